@@ -1,0 +1,35 @@
+# Two commands for a newcomer: `make run` (the simulator) and `make test` (the test suite).
+# Both set everything up on a fresh machine: Debian packages, a virtualenv in .venv, the package.
+VENV ?= .venv
+BIN := $(VENV)/bin
+PYTHON ?= python3
+STAMP := $(VENV)/.installed
+
+.PHONY: setup run test fmus check-fmus validate clean
+
+setup: $(STAMP)
+
+$(STAMP): pyproject.toml tools/system-packages.txt
+	tools/install-system-deps
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install --quiet --upgrade pip
+	$(BIN)/pip install --quiet -e '.[test]'
+	touch $(STAMP)
+
+run: setup
+	$(BIN)/kaxan msd --plot out/msd.png
+
+test: setup
+	SDL_VIDEODRIVER=dummy SDL_AUDIODRIVER=dummy MPLBACKEND=Agg $(BIN)/pytest -q
+
+fmus: setup
+	$(BIN)/kaxan build
+
+check-fmus: setup
+	$(BIN)/kaxan build --check
+
+validate: setup
+	$(BIN)/kaxan validate fmus/*.fmu
+
+clean:
+	rm -rf $(VENV) out build .pytest_cache

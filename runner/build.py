@@ -1,0 +1,409 @@
+"""`kaxan build`: compile modelica/ into FMI 2.0 co-simulation FMUs in fmus/.
+
+For every model in ``fmus/manifest.toml``::
+
+    rumoca compile <source> --model <model> --target fmi2     (source FMU, C only)
+    normalise  -> reproducible GUID, modelIdentifier = name, units, DefaultExperiment,
+                  source hash recorded in VendorAnnotations
+    cmake      -> binaries/linux64/<name>.so  (fmpy.build.build_platform_binary)
+    zip        -> fmus/<name>.fmu  (sorted entries, fixed timestamps)
+
+rumoca mints a random GUID and a ``Rumoca_<guid>`` modelIdentifier on every compile; replacing
+both with values derived from the Modelica sources makes two builds of the same sources give
+byte-identical modelDescription.xml and sources (checked by ``kaxan build --check``).
+"""
+from __future__ import annotations
+
+import argparse
+import hashlib
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import tomllib
+import uuid
+import xml.etree.ElementTree as ET
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parent.parent
+MANIFEST = REPO / "fmus" / "manifest.toml"
+RUMOCA_VERSION = "0.10.2"
+TOOL_NAME = "kaxan-build"
+# Fixed namespace so the GUID is a pure function of (model name, source hash).
+GUID_NAMESPACE = uuid.UUID("6f6b0b59-2f7e-4d0e-9a55-4b4158414e31")
+ZIP_DATE = (2020, 1, 1, 0, 0, 0)
+
+
+class BuildError(RuntimeError):
+    """A build step failed; the message says which and why."""
+
+
+@dataclass(frozen=True)
+class FmuSpec:
+    """One exported model of the manifest."""
+
+    name: str
+    model: str
+    source: Path
+
+    @property
+    def package_dir(self) -> Path:
+        return self.source.parent
+
+
+def read_manifest(path: Path = MANIFEST) -> list[FmuSpec]:
+    """Parse fmus/manifest.toml, naming the table and key of any mistake."""
+    try:
+        data = tomllib.loads(path.read_text())
+    except (OSError, tomllib.TOMLDecodeError) as exc:
+        raise BuildError(f"{path}: {exc}") from exc
+    specs = []
+    for i, table in enumerate(data.get("fmu", [])):
+        for key in ("name", "model", "source"):
+            if not isinstance(table.get(key), str):
+                raise BuildError(f"{path}: [[fmu]] #{i + 1} needs a string '{key}'")
+        if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", table["name"]):
+            raise BuildError(f"{path}: [[fmu]] #{i + 1} name {table['name']!r} is not a C identifier")
+        source = REPO / table["source"]
+        if not source.is_file():
+            raise BuildError(f"{path}: [[fmu]] {table['name']}: source {table['source']} does not exist")
+        specs.append(FmuSpec(table["name"], table["model"], source))
+    if not specs:
+        raise BuildError(f"{path}: no [[fmu]] tables")
+    return specs
+
+
+def find_rumoca() -> Path:
+    """$RUMOCA, then ../shared/bin/rumoca beside the repository, then PATH."""
+    candidates = []
+    if os.environ.get("RUMOCA"):
+        candidates.append(Path(os.environ["RUMOCA"]))
+    candidates.append(REPO.parent / "shared" / "bin" / "rumoca")
+    on_path = shutil.which("rumoca")
+    if on_path:
+        candidates.append(Path(on_path))
+    for candidate in candidates:
+        if candidate.is_file() and os.access(candidate, os.X_OK):
+            return candidate
+    raise BuildError(
+        f"rumoca {RUMOCA_VERSION} CLI not found (looked at $RUMOCA, {REPO.parent / 'shared/bin/rumoca'}, PATH). "
+        "The PyPI wheel lacks FMI export: build the CLI with tools/build-rumoca "
+        "(about 35 min) and put it on PATH or point $RUMOCA at it.")
+
+
+def source_files(package_dir: Path) -> list[Path]:
+    """The Modelica sources of a package: every .mo and package.order below it."""
+    files = [p for p in package_dir.rglob("*") if p.is_file()
+             and (p.suffix == ".mo" or p.name == "package.order")]
+    return sorted(files, key=lambda p: p.relative_to(package_dir).as_posix())
+
+
+def source_hash(package_dir: Path) -> str:
+    """sha256 over the relative paths and contents of the package's sources."""
+    digest = hashlib.sha256()
+    for path in source_files(package_dir):
+        rel = path.relative_to(REPO).as_posix()
+        digest.update(rel.encode() + b"\0" + path.read_bytes() + b"\0")
+    return digest.hexdigest()
+
+
+def _strip_ansi(text: str) -> str:
+    return re.sub(r"\x1b\[[0-9;]*m", "", text)
+
+
+def _summarise_rumoca_error(output: str) -> str:
+    """First 'file:line:col: message' of a rumoca diagnostic, then its full text."""
+    text = _strip_ansi(output)
+    where = re.search(r"\[([^\[\]\s]+\.mo):(\d+):(\d+)\]", text)
+    what = re.search(r"\[(E[A-Z]*\d+)\]\s*(.*)", text)
+    lines = []
+    if where:
+        path = where.group(1)
+        try:
+            path = str(Path(path).resolve().relative_to(REPO))
+        except ValueError:
+            pass
+        message = f"{what.group(1)} {what.group(2).strip()}" if what else "error"
+        lines.append(f"{path}:{where.group(2)}:{where.group(3)}: {message}")
+    lines.append(text.strip())
+    return "\n".join(lines)
+
+
+def run_rumoca(rumoca: Path, spec: FmuSpec, out_dir: Path) -> Path:
+    """Compile one model to an unpacked source FMU; return its directory."""
+    command = [str(rumoca), "compile", str(spec.source), "--model", spec.model,
+               "--target", "fmi2", "--output", str(out_dir)]
+    result = subprocess.run(command, capture_output=True, text=True,
+                            env={**os.environ, "NO_COLOR": "1"})
+    if result.returncode != 0:
+        raise BuildError(f"rumoca failed on {spec.model}:\n"
+                         + _summarise_rumoca_error(result.stdout + result.stderr))
+    unpacked = [p for p in out_dir.iterdir() if p.is_dir()]
+    if len(unpacked) != 1 or not (unpacked[0] / "modelDescription.xml").is_file():
+        raise BuildError(f"rumoca wrote no unpacked FMU into {out_dir}: {sorted(os.listdir(out_dir))}")
+    return unpacked[0]
+
+
+def flat_variables(rumoca: Path, spec: FmuSpec) -> dict[str, dict]:
+    """Variable attributes (unit, quantity, ...) from rumoca's flattened model."""
+    import json
+
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "flat.json"
+        command = [str(rumoca), "compile", str(spec.source), "--model", spec.model,
+                   "--emit", "flat-json", "--output", str(out)]
+        result = subprocess.run(command, capture_output=True, text=True,
+                                env={**os.environ, "NO_COLOR": "1"})
+        if result.returncode != 0:
+            raise BuildError(f"rumoca --emit flat-json failed on {spec.model}:\n"
+                             + _summarise_rumoca_error(result.stdout + result.stderr))
+        return json.loads(out.read_text())["variables"]
+
+
+# Modelica experiment(...) key -> FMI 2.0 DefaultExperiment attribute
+_EXPERIMENT_KEYS = {"StartTime": "startTime", "StopTime": "stopTime",
+                    "Tolerance": "tolerance", "Interval": "stepSize"}
+
+
+def experiment_annotation(spec: FmuSpec) -> dict[str, str]:
+    """The experiment(...) annotation of the exported class as DefaultExperiment attributes."""
+    parts = spec.model.split(".")
+    path = spec.package_dir.joinpath(*parts[1:]).with_suffix(".mo")
+    if not path.is_file():
+        raise BuildError(f"{spec.model}: expected its class in {path.relative_to(REPO)} "
+                         "(one class per file)")
+    match = re.search(r"experiment\s*\(([^)]*)\)", path.read_text())
+    if not match:
+        raise BuildError(f"{path.relative_to(REPO)}: {spec.model} has no experiment(...) annotation")
+    values = dict(re.findall(r"(\w+)\s*=\s*([-+0-9.eE]+)", match.group(1)))
+    unknown = set(values) - set(_EXPERIMENT_KEYS)
+    if unknown:
+        raise BuildError(f"{path.relative_to(REPO)}: unknown experiment keys {sorted(unknown)}")
+    return {fmi: repr(float(values[key])) for key, fmi in _EXPERIMENT_KEYS.items() if key in values}
+
+
+def normalise(fmu_dir: Path, spec: FmuSpec, digest: str, variables: dict[str, dict],
+              experiment: dict[str, str]) -> None:
+    """Rewrite rumoca's output in place so it is reproducible and self-describing."""
+    md_path = fmu_dir / "modelDescription.xml"
+    text = md_path.read_text()
+    old_guid = re.search(r'guid="\{([0-9a-f-]+)\}"', text).group(1)
+    old_identifier = "Rumoca_" + old_guid.replace("-", "_")
+    new_guid = str(uuid.uuid5(GUID_NAMESPACE, f"{spec.name}:{digest}"))
+    for path in [md_path, *sorted((fmu_dir / "sources").iterdir())]:
+        content = path.read_text()
+        content = content.replace(old_identifier, spec.name).replace(old_guid, new_guid)
+        path.write_text(content)
+
+    tree = ET.parse(md_path)
+    root = tree.getroot()
+    _drop_independent_time(root)
+    root.set("modelName", spec.model)
+    root.set("generationTool", f"Rumoca {RUMOCA_VERSION} + {TOOL_NAME}")
+    units = set()
+    for sv in root.iter("ScalarVariable"):
+        real = sv.find("Real")
+        info = variables.get(sv.get("name"), {})
+        if real is not None and info.get("unit") and real.get("derivative") is None:
+            real.set("unit", info["unit"])
+            if info.get("quantity"):
+                real.set("quantity", info["quantity"])
+        if real is not None and real.get("unit"):
+            units.add(real.get("unit"))
+    unit_defs = root.find("UnitDefinitions")
+    if unit_defs is None:
+        unit_defs = ET.Element("UnitDefinitions")
+        root.insert(_child_index(root, ("ModelExchange", "CoSimulation")) + 1, unit_defs)
+    known = {u.get("name") for u in unit_defs.findall("Unit")}
+    for name in sorted(units - known):
+        ET.SubElement(unit_defs, "Unit", name=name)
+    unit_defs[:] = sorted(unit_defs, key=lambda u: u.get("name"))
+
+    for old in root.findall("DefaultExperiment") + root.findall("VendorAnnotations"):
+        root.remove(old)
+    at = _child_index(root, ("ModelExchange", "CoSimulation", "UnitDefinitions",
+                             "TypeDefinitions", "LogCategories")) + 1
+    root.insert(at, ET.Element("DefaultExperiment", experiment))
+    vendor = ET.Element("VendorAnnotations")
+    tool = ET.SubElement(vendor, "Tool", name=TOOL_NAME)
+    ET.SubElement(tool, "Sources", model=spec.model, package=spec.package_dir.relative_to(REPO).as_posix(),
+                  sha256=digest, files=str(len(source_files(spec.package_dir))))
+    root.insert(at + 1, vendor)
+    ET.indent(tree, space="  ")
+    tree.write(md_path, encoding="UTF-8", xml_declaration=True)
+    with open(md_path, "a") as f:
+        f.write("\n")
+
+
+def _drop_independent_time(root: ET.Element) -> None:
+    """Remove the explicit 'independent' time variable and renumber ModelStructure.
+
+    FMI 2.0 (§2.2.7) lets time be implicit. rumoca lists it, and the FMI Library inside
+    libcosim wrongly demands a start value for it, printing an error on every load.
+    """
+    variables = root.find("ModelVariables")
+    for position, sv in enumerate(list(variables), start=1):
+        if sv.get("causality") == "independent":
+            variables.remove(sv)
+            break
+    else:
+        return
+
+    def shift(index: str) -> str:
+        return str(int(index) - 1) if int(index) > position else index
+
+    for unknown in root.iter("Unknown"):
+        if int(unknown.get("index")) == position:
+            raise BuildError("ModelStructure refers to the independent variable")
+        unknown.set("index", shift(unknown.get("index")))
+        if unknown.get("dependencies"):
+            unknown.set("dependencies", " ".join(shift(i) for i in unknown.get("dependencies").split()))
+    for real in root.iter("Real"):
+        # derivative="N" also counts ScalarVariables from 1
+        if real.get("derivative"):
+            real.set("derivative", shift(real.get("derivative")))
+
+
+def _child_index(root: ET.Element, tags: tuple[str, ...]) -> int:
+    """Index of the last child whose tag is in tags (-1 if none)."""
+    index = -1
+    for i, child in enumerate(root):
+        if child.tag in tags:
+            index = i
+    return index
+
+
+def build_binary(fmu_dir: Path) -> None:
+    """Compile binaries/linux64 from the FMU's own sources with cmake (via fmpy)."""
+    from fmpy.build import build_platform_binary
+
+    if not shutil.which("cmake"):
+        raise BuildError("cmake not found: install it (apt-get install cmake) to build FMU binaries")
+    with tempfile.TemporaryDirectory() as build_dir:
+        log = Path(build_dir) / "build.log"
+        try:
+            with open(log, "w") as out:
+                _run_quiet(build_platform_binary, out, str(fmu_dir.resolve()), build_dir=build_dir)
+        except subprocess.CalledProcessError as exc:
+            raise BuildError(f"C build of {fmu_dir.name} failed ({exc}):\n{log.read_text()[-4000:]}") from exc
+
+
+def _run_quiet(function, out, *args, **kwargs):
+    """Run function with the process' stdout/stderr (cmake's chatter) sent to out."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    saved = os.dup(1), os.dup(2)
+    try:
+        os.dup2(out.fileno(), 1)
+        os.dup2(out.fileno(), 2)
+        return function(*args, **kwargs)
+    finally:
+        os.dup2(saved[0], 1)
+        os.dup2(saved[1], 2)
+        os.close(saved[0])
+        os.close(saved[1])
+
+
+def write_fmu(fmu_dir: Path, target: Path) -> None:
+    """Zip the FMU folder with sorted entries and fixed timestamps."""
+    tmp = target.with_suffix(".fmu.tmp")
+    with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as zf:
+        for path in sorted(p for p in fmu_dir.rglob("*") if p.is_file()):
+            info = zipfile.ZipInfo(path.relative_to(fmu_dir).as_posix(), ZIP_DATE)
+            info.compress_type = zipfile.ZIP_DEFLATED
+            info.external_attr = 0o644 << 16
+            zf.writestr(info, path.read_bytes())
+    tmp.replace(target)
+
+
+def compile_sources(spec: FmuSpec, work: Path, rumoca: Path | None = None) -> Path:
+    """rumoca + normalisation: the reproducible unpacked source FMU under work/."""
+    rumoca = rumoca or find_rumoca()
+    digest = source_hash(spec.package_dir)
+    fmu_dir = run_rumoca(rumoca, spec, work / "rumoca")
+    normalise(fmu_dir, spec, digest, flat_variables(rumoca, spec), experiment_annotation(spec))
+    final = work / spec.name
+    fmu_dir.rename(final)
+    return final
+
+
+def build(spec: FmuSpec, out_dir: Path, rumoca: Path | None = None) -> Path:
+    """Build fmus/<name>.fmu (sources + linux64 binary) for one manifest entry."""
+    with tempfile.TemporaryDirectory() as tmp:
+        fmu_dir = compile_sources(spec, Path(tmp), rumoca)
+        build_binary(fmu_dir)
+        out_dir.mkdir(parents=True, exist_ok=True)
+        target = out_dir / f"{spec.name}.fmu"
+        write_fmu(fmu_dir, target)
+        return target
+
+
+def recorded_hash(fmu: Path) -> str | None:
+    """The modelica/ source hash an FMU was built from (None if not recorded)."""
+    with zipfile.ZipFile(fmu) as zf:
+        root = ET.fromstring(zf.read("modelDescription.xml"))
+    node = root.find(f"VendorAnnotations/Tool[@name='{TOOL_NAME}']/Sources")
+    return None if node is None else node.get("sha256")
+
+
+def check(spec: FmuSpec, fmu_dir: Path, rumoca: Path | None) -> list[str]:
+    """Problems of a committed FMU: stale source hash; with rumoca, any byte that differs."""
+    fmu = fmu_dir / f"{spec.name}.fmu"
+    if not fmu.is_file():
+        return [f"{fmu.relative_to(REPO)} is missing: run `kaxan build`"]
+    problems = []
+    current = source_hash(spec.package_dir)
+    if recorded_hash(fmu) != current:
+        problems.append(f"{fmu.name} was built from other sources than the current "
+                        f"{spec.package_dir.relative_to(REPO)} (recorded {recorded_hash(fmu)}, "
+                        f"now {current}): run `kaxan build`")
+    if rumoca is not None:
+        with tempfile.TemporaryDirectory() as tmp:
+            fresh = compile_sources(spec, Path(tmp), rumoca)
+            with zipfile.ZipFile(fmu) as zf:
+                committed = {n: zf.read(n) for n in zf.namelist()
+                             if n == "modelDescription.xml" or n.startswith("sources/")}
+            rebuilt = {p.relative_to(fresh).as_posix(): p.read_bytes()
+                       for p in fresh.rglob("*") if p.is_file()}
+            for name in sorted(set(committed) | set(rebuilt)):
+                if committed.get(name) != rebuilt.get(name):
+                    problems.append(f"{fmu.name}: {name} differs from a fresh rebuild")
+    return problems
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("names", nargs="*", help="FMU names from fmus/manifest.toml (default: all)")
+    parser.add_argument("--out", type=Path, default=REPO / "fmus", help="output folder (default fmus/)")
+    parser.add_argument("--check", action="store_true",
+                        help="build nothing; report FMUs that are stale or differ from a rebuild")
+    parser.add_argument("--no-rumoca", action="store_true",
+                        help="with --check: only compare source hashes (no compiler needed)")
+
+
+def main(args: argparse.Namespace) -> int:
+    try:
+        specs = read_manifest()
+        unknown = set(args.names) - {s.name for s in specs}
+        if unknown:
+            raise BuildError(f"not in {MANIFEST.relative_to(REPO)}: {', '.join(sorted(unknown))}")
+        specs = [s for s in specs if not args.names or s.name in args.names]
+        if args.check:
+            rumoca = None if args.no_rumoca else find_rumoca()
+            problems = [p for s in specs for p in check(s, args.out, rumoca)]
+            for p in problems:
+                print(p)
+            print(f"{len(specs)} FMU(s) checked, {len(problems)} problem(s)")
+            return len(problems)
+        rumoca = find_rumoca()
+        for spec in specs:
+            print(f"[{spec.name}] rumoca compile {spec.model} ...", flush=True)
+            target = build(spec, args.out, rumoca)
+            print(f"[{spec.name}] wrote {target}", flush=True)
+        return 0
+    except BuildError as exc:
+        print(f"kaxan build: {exc}", file=sys.stderr)
+        return 1

@@ -1,0 +1,58 @@
+"""The `kaxan` command line: one parser, one sub-command per verb.
+
+Each sub-command lives in its own module exposing ``add_arguments(parser)`` and
+``main(args) -> int``; the module is imported only when its verb runs, so
+``kaxan --help`` stays fast and a missing optional dependency of one verb does
+not break the others.
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+# verb -> (module, one-line help). Add a verb only when it works.
+COMMANDS: dict[str, tuple[str, str]] = {
+    "build": ("runner.build", "compile modelica/ into FMI 2.0 co-simulation FMUs in fmus/"),
+    "validate": ("runner.validate", "check an FMU with fmpy and OSP libcosim"),
+    "msd": ("runner.msd_tables", "thesis tables 3.1-3.15: mass-spring-damper FMU vs exact"),
+}
+
+EPILOG = """examples:
+  kaxan build                         rebuild every FMU listed in fmus/manifest.toml
+  kaxan validate fmus/KaxanROV.fmu    exit status = number of problems
+  kaxan msd --plot msd.png            thesis tables 3.1-3.15 beside this FMU
+"""
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="kaxan", description=__doc__.splitlines()[0],
+                                     epilog=EPILOG,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for verb, (module, help_text) in COMMANDS.items():
+        p = sub.add_parser(verb, help=help_text, description=help_text)
+        p.set_defaults(_module=module)
+        _module(module).add_arguments(p)
+    return parser
+
+
+def _module(name: str):
+    return importlib.import_module(name)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "command", None):
+        parser.print_help()
+        return 2
+    try:
+        return int(_module(args._module).main(args) or 0)
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

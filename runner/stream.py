@@ -1,0 +1,163 @@
+"""State stream from the runner to the viewer: one UDP datagram per message.
+
+Wire format, version 1 (all little-endian, 188 bytes, no padding)::
+
+    offset  type       field
+    0       4 bytes    magic  b"KXAN"
+    4       uint16     version (1)
+    6       uint16     flags: bit0 depth_hold, bit1 heading_hold,
+                       bit2 camera_reset (set on the message after the
+                       reset button was pressed), bit3 pad_connected,
+                       bit4 failsafe, bit5 test_mode
+    8       uint32     seq: sequence number, +1 per message, wraps at 2**32
+    12      float64    t: simulation time [s]
+    20      6*float64  eta = x, y, z [m] (NED), phi, theta, psi [rad]
+    68      6*float64  nu  = u, v, w [m/s], p, q, r [rad/s] (body frame)
+    116     4*float64  V1..V4: applied thruster voltages [V]
+    148     float64    depth_ref Z_d [m]
+    156     float64    heading_ref psi_d [rad]
+    164     float64    camera_angle: orbit camera angle [deg] (thesis App. C.2)
+    172     float64    camera_height: orbit camera height offset [m], NED z
+    180     float64    wall_time: sender's monotonic clock [s], for the
+                       viewer's real-time factor
+
+Anything that is not exactly this size, or carries another magic or version,
+is rejected by :func:`decode` with :class:`StreamFormatError`; receivers count
+and drop such datagrams.
+"""
+from __future__ import annotations
+
+import math
+import socket
+import struct
+from dataclasses import dataclass, field
+
+MAGIC = b"KXAN"
+VERSION = 1
+DEFAULT_HOST = "127.0.0.1"
+DEFAULT_PORT = 47800
+
+_FORMAT = struct.Struct("<4sHHI" + "d" * 22)
+MESSAGE_SIZE = _FORMAT.size
+
+FLAG_DEPTH_HOLD = 1 << 0
+FLAG_HEADING_HOLD = 1 << 1
+FLAG_CAMERA_RESET = 1 << 2
+FLAG_PAD_CONNECTED = 1 << 3
+FLAG_FAILSAFE = 1 << 4
+FLAG_TEST_MODE = 1 << 5
+
+
+class StreamFormatError(ValueError):
+    """A datagram that is not a valid version-1 state message."""
+
+
+@dataclass
+class StateMessage:
+    """One vehicle state sample as sent to the viewer (see module docstring)."""
+
+    seq: int = 0
+    t: float = 0.0
+    eta: tuple[float, ...] = (0.0,) * 6
+    nu: tuple[float, ...] = (0.0,) * 6
+    voltages: tuple[float, ...] = (0.0,) * 4
+    depth_ref: float = 0.0
+    heading_ref: float = 0.0
+    camera_angle: float = 45.0
+    camera_height: float = -3.0
+    wall_time: float = 0.0
+    flags: int = 0
+    version: int = field(default=VERSION)
+
+    def has(self, flag: int) -> bool:
+        """True if the given FLAG_* bit is set."""
+        return bool(self.flags & flag)
+
+
+def encode(msg: StateMessage) -> bytes:
+    """Pack a message into its 188-byte datagram."""
+    if len(msg.eta) != 6 or len(msg.nu) != 6 or len(msg.voltages) != 4:
+        raise ValueError("eta and nu need 6 values, voltages 4")
+    return _FORMAT.pack(
+        MAGIC, VERSION, msg.flags & 0xFFFF, msg.seq & 0xFFFFFFFF, msg.t,
+        *msg.eta, *msg.nu, *msg.voltages, msg.depth_ref, msg.heading_ref,
+        msg.camera_angle, msg.camera_height, msg.wall_time)
+
+
+def decode(data: bytes) -> StateMessage:
+    """Unpack a datagram; raise StreamFormatError naming what is wrong."""
+    if len(data) != MESSAGE_SIZE:
+        raise StreamFormatError(f"datagram has {len(data)} bytes, expected {MESSAGE_SIZE}")
+    magic, version, flags, seq, *values = _FORMAT.unpack(data)
+    if magic != MAGIC:
+        raise StreamFormatError(f"bad magic {magic!r}")
+    if version != VERSION:
+        raise StreamFormatError(f"unsupported version {version}, this build reads {VERSION}")
+    if not all(math.isfinite(v) for v in values):
+        raise StreamFormatError("non-finite value in message")
+    return StateMessage(seq=seq, t=values[0], eta=tuple(values[1:7]), nu=tuple(values[7:13]),
+                        voltages=tuple(values[13:17]), depth_ref=values[17],
+                        heading_ref=values[18], camera_angle=values[19],
+                        camera_height=values[20], wall_time=values[21], flags=flags,
+                        version=version)
+
+
+class StreamSender:
+    """Non-blocking UDP sender; a missing listener is not an error."""
+
+    def __init__(self, host: str = DEFAULT_HOST, port: int = DEFAULT_PORT):
+        self.address = (host, port)
+        self.sent = 0
+        self.dropped = 0
+        self._seq = 0
+        self._sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self._sock.setblocking(False)
+
+    def send(self, msg: StateMessage) -> None:
+        """Stamp the next sequence number on msg and send it; never blocks."""
+        msg.seq = self._seq
+        self._seq = (self._seq + 1) & 0xFFFFFFFF
+        try:
+            self._sock.sendto(encode(msg), self.address)
+            self.sent += 1
+        except (BlockingIOError, ConnectionRefusedError, OSError):
+            # Full socket buffer or ICMP port-unreachable: drop, never stall the loop.
+            self.dropped += 1
+
+    def close(self) -> None:
+        self._sock.close()
+
+
+class StreamReceiver:
+    """Non-blocking UDP receiver that counts and drops malformed datagrams."""
+
+    def __init__(self, host: str = DEFAULT_HOST, port: int = DEFAULT_PORT):
+        self._sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self._sock.bind((host, port))
+        self._sock.setblocking(False)
+        self.address = self._sock.getsockname()
+        self.received = 0
+        self.rejected = 0
+        self.last_error = ""
+
+    def poll(self) -> list[StateMessage]:
+        """Return every valid message waiting in the socket (possibly none)."""
+        messages = []
+        while True:
+            try:
+                data = self._sock.recv(65536)
+            except (BlockingIOError, InterruptedError):
+                break
+            except OSError as exc:  # e.g. ICMP errors surfaced on some platforms
+                self.last_error = str(exc)
+                break
+            try:
+                messages.append(decode(data))
+                self.received += 1
+            except StreamFormatError as exc:
+                self.rejected += 1
+                self.last_error = str(exc)
+        return messages
+
+    def close(self) -> None:
+        self._sock.close()

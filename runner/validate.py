@@ -1,0 +1,242 @@
+"""`kaxan validate FMU`: check any FMI 2.0 co-simulation FMU in two independent importers.
+
+1. fmpy.validation.validate_fmu: the modelDescription against the FMI schema and rules;
+2. fmpy FMU2Slave: instantiate, set up, initialise and step it as co-simulation;
+3. OSP libcosim (libcosimpy): load and step the same FMU, then compare its outputs with fmpy's.
+
+Every problem is printed as one plain sentence; the exit status is the number of problems.
+"""
+from __future__ import annotations
+
+import argparse
+import contextlib
+import math
+import os
+import shutil
+import sys
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+DEFAULT_STEPS = 100
+# Same FMU, same steps, same (default) tolerance in both importers: outputs should agree closely.
+AGREEMENT_RTOL = 1e-9
+
+
+@dataclass
+class Report:
+    """Problems found, and the output values each importer ended with."""
+
+    problems: list[str] = field(default_factory=list)
+    fmpy_outputs: dict[str, float] = field(default_factory=dict)
+    cosim_outputs: dict[str, float] = field(default_factory=dict)
+    steps: int = 0
+    step_size: float = 0.0
+
+
+def _step_size(model_description, requested: float | None) -> float:
+    if requested:
+        return requested
+    experiment = model_description.defaultExperiment
+    if experiment is not None and experiment.stepSize:
+        return float(experiment.stepSize)
+    return 0.01
+
+
+def check_schema(path: Path, report: Report) -> None:
+    from fmpy.validation import validate_fmu
+
+    for problem in validate_fmu(str(path)):
+        report.problems.append(f"fmpy validation: {problem}")
+
+
+def run_fmpy(path: Path, model_description, step_size: float, steps: int, report: Report) -> None:
+    """Step the FMU with fmpy's FMU2Slave and record its final Real outputs."""
+    from fmpy import extract
+    from fmpy.fmi2 import FMU2Slave
+
+    if model_description.coSimulation is None:
+        report.problems.append("fmpy: the FMU offers no co-simulation interface")
+        return
+    unzipdir = extract(str(path))
+    outputs = [v for v in model_description.modelVariables
+               if v.causality == "output" and v.type == "Real"]
+    fmu = None
+    stage = "instantiate"
+    try:
+        fmu = FMU2Slave(guid=model_description.guid, unzipDirectory=unzipdir,
+                        modelIdentifier=model_description.coSimulation.modelIdentifier,
+                        instanceName="validate")
+        fmu.instantiate()
+        stage = "setupExperiment"
+        fmu.setupExperiment(startTime=0.0)
+        stage = "enterInitializationMode"
+        fmu.enterInitializationMode()
+        stage = "exitInitializationMode"
+        fmu.exitInitializationMode()
+        time = 0.0
+        for i in range(steps):
+            stage = f"doStep {i + 1} at t = {time:g} s"
+            fmu.doStep(currentCommunicationPoint=time, communicationStepSize=step_size)
+            time += step_size
+        stage = "getReal"
+        values = fmu.getReal([v.valueReference for v in outputs]) if outputs else []
+        report.fmpy_outputs = {v.name: x for v, x in zip(outputs, values)}
+        bad = [n for n, x in report.fmpy_outputs.items() if not math.isfinite(x)]
+        if bad:
+            report.problems.append(f"fmpy: outputs not finite after {steps} steps: {', '.join(bad)}")
+        stage = "terminate"
+        fmu.terminate()
+    except Exception as exc:  # fmpy raises FMICallException and friends
+        report.problems.append(f"fmpy: {stage} failed: {exc}")
+    finally:
+        if fmu is not None:
+            try:
+                fmu.freeInstance()
+            except Exception:
+                pass
+        shutil.rmtree(unzipdir, ignore_errors=True)
+
+
+def run_libcosim(path: Path, model_description, step_size: float, steps: int,
+                 report: Report) -> None:
+    """Load and step the FMU in OSP libcosim, in a child process so a crash is a problem too.
+
+    libcosim's logged errors count as problems; its outputs are compared with fmpy's.
+    """
+    import multiprocessing
+
+    context = multiprocessing.get_context("spawn")
+    queue = context.Queue()
+    outputs = [(v.name, v.valueReference) for v in model_description.modelVariables
+               if v.causality == "output" and v.type == "Real"]
+    child = context.Process(target=_libcosim_child, args=(str(path), outputs, step_size, steps, queue))
+    child.start()
+    child.join(timeout=600)
+    if child.is_alive():
+        child.kill()
+        report.problems.append("libcosim: did not finish within 600 s")
+        return
+    if child.exitcode != 0 or queue.empty():
+        report.problems.append(f"libcosim: the importer crashed (exit code {child.exitcode}) "
+                               "while loading or stepping the FMU")
+        return
+    problems, outputs = queue.get()
+    report.problems.extend(problems)
+    report.cosim_outputs = outputs
+    for name, fmpy_value in report.fmpy_outputs.items():
+        cosim_value = outputs.get(name)
+        if cosim_value is None or not math.isfinite(fmpy_value):
+            continue
+        if not math.isclose(fmpy_value, cosim_value, rel_tol=AGREEMENT_RTOL, abs_tol=1e-12):
+            report.problems.append(f"fmpy and libcosim disagree on output {name} after {steps} "
+                                   f"steps: {fmpy_value!r} vs {cosim_value!r}")
+
+
+def _libcosim_child(path: str, outputs: list[tuple[str, int]], step_size: float, steps: int,
+                    queue) -> None:
+    child_report = Report()
+    with tempfile.TemporaryFile(mode="w+") as log:
+        with _redirected_output(log):
+            _run_libcosim(path, outputs, step_size, steps, child_report)
+        log.seek(0)
+        for line in log:
+            if "[error]" in line or "[fatal]" in line:
+                child_report.problems.append("libcosim reported: " + line.split("]", 2)[-1].strip())
+    queue.put((child_report.problems, child_report.cosim_outputs))
+
+
+@contextlib.contextmanager
+def _redirected_output(file):
+    """Send this process' C-level stdout/stderr (libcosim's log) to file."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    saved = os.dup(1), os.dup(2)
+    os.dup2(file.fileno(), 1)
+    os.dup2(file.fileno(), 2)
+    try:
+        yield
+    finally:
+        os.dup2(saved[0], 1)
+        os.dup2(saved[1], 2)
+        os.close(saved[0])
+        os.close(saved[1])
+
+
+def _run_libcosim(path: str, outputs: list[tuple[str, int]], step_size: float, steps: int,
+                  report: Report) -> None:
+    """Load and step the FMU in OSP libcosim and read the given Real outputs."""
+    try:
+        from libcosimpy.CosimExecution import CosimExecution
+        from libcosimpy.CosimObserver import CosimObserver
+        from libcosimpy.CosimSlave import CosimLocalSlave
+    except ImportError as exc:
+        report.problems.append(f"libcosim: libcosimpy is not installed ({exc})")
+        return
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+
+    log_output_level(CosimLogLevel.WARNING)
+    nanos = round(step_size * 1e9)
+    execution = CosimExecution.from_step_size(step_size=nanos)
+    slave = CosimLocalSlave(fmu_path=path, instance_name="validate")
+    if not slave.ptr():   # NULL: the FMU did not load or instantiate
+        report.problems.append("libcosim: could not load or instantiate the FMU")
+        return
+    index = execution.add_local_slave(local_slave=slave)
+    if index is None or index < 0:
+        report.problems.append("libcosim: could not add the FMU to an execution")
+        return
+    observer = CosimObserver.create_last_value()
+    execution.add_observer(observer=observer)
+    if not execution.step(step_count=steps):
+        report.problems.append(f"libcosim: stepping {steps} steps of {step_size:g} s failed")
+        return
+    if outputs:
+        values = observer.last_real_values(slave_index=index,
+                                           variable_references=[vr for _, vr in outputs])
+        report.cosim_outputs = {name: x for (name, _), x in zip(outputs, values)}
+    bad = [n for n, x in report.cosim_outputs.items() if not math.isfinite(x)]
+    if bad:
+        report.problems.append(f"libcosim: outputs not finite after {steps} steps: {', '.join(bad)}")
+
+
+def validate(path: Path, steps: int = DEFAULT_STEPS, step_size: float | None = None) -> Report:
+    """Run all three checks on one FMU and return what they found."""
+    from fmpy import read_model_description
+
+    report = Report()
+    if not path.is_file():
+        report.problems.append(f"{path}: no such file")
+        return report
+    check_schema(path, report)
+    try:
+        model_description = read_model_description(str(path), validate=False)
+    except Exception as exc:
+        report.problems.append(f"cannot read the modelDescription of {path}: {exc}")
+        return report
+    report.steps = steps
+    report.step_size = _step_size(model_description, step_size)
+    run_fmpy(path, model_description, report.step_size, steps, report)
+    run_libcosim(path, model_description, report.step_size, steps, report)
+    return report
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("fmus", nargs="+", type=Path, help="FMU files to check")
+    parser.add_argument("--steps", type=int, default=DEFAULT_STEPS,
+                        help=f"co-simulation steps to take in each importer (default {DEFAULT_STEPS})")
+    parser.add_argument("--step-size", type=float, default=None,
+                        help="communication step [s] (default: the FMU's DefaultExperiment stepSize, else 0.01)")
+
+
+def main(args: argparse.Namespace) -> int:
+    total = 0
+    for path in args.fmus:
+        report = validate(path, args.steps, args.step_size)
+        for problem in report.problems:
+            print(f"{path}: {problem}")
+        compared = len(set(report.fmpy_outputs) & set(report.cosim_outputs))
+        print(f"{path}: {len(report.problems)} problem(s); stepped {report.steps} x "
+              f"{report.step_size:g} s in fmpy and libcosim, {compared} output(s) compared")
+        total += len(report.problems)
+    return total

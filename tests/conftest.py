@@ -1,0 +1,30 @@
+"""Shared fixtures: repository paths, committed FMUs, the rumoca CLI when present."""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
+os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
+os.environ.setdefault("MPLBACKEND", "Agg")
+
+REPO = Path(__file__).resolve().parent.parent
+FMUS = REPO / "fmus"
+
+
+@pytest.fixture(scope="session")
+def repo() -> Path:
+    return REPO
+
+
+@pytest.fixture(scope="session")
+def rumoca():
+    """Path of the rumoca CLI, or skip the test when it is not on this machine."""
+    from runner.build import BuildError, find_rumoca
+
+    try:
+        return find_rumoca()
+    except BuildError as exc:
+        pytest.skip(str(exc))

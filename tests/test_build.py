@@ -1,0 +1,109 @@
+"""kaxan build: manifest, reproducibility, recorded source hash, binaries from the FMU's sources."""
+from __future__ import annotations
+
+import shutil
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from runner import build
+from runner.build import BuildError
+
+SPECS = build.read_manifest()
+
+
+@pytest.mark.parametrize("spec", SPECS, ids=lambda s: s.name)
+def test_committed_fmu_records_current_sources(spec):
+    fmu = build.REPO / "fmus" / f"{spec.name}.fmu"
+    assert fmu.is_file(), f"{fmu} missing: run `kaxan build`"
+    assert build.recorded_hash(fmu) == build.source_hash(spec.package_dir), \
+        f"{fmu.name} is stale: modelica/ changed since it was built; run `kaxan build`"
+
+
+@pytest.mark.parametrize("spec", SPECS, ids=lambda s: s.name)
+def test_rebuild_is_byte_identical(spec, rumoca):
+    assert build.check(spec, build.REPO / "fmus", rumoca) == []
+
+
+@pytest.mark.parametrize("spec", SPECS, ids=lambda s: s.name)
+def test_fmu_identity_is_normalised(spec):
+    with zipfile.ZipFile(build.REPO / "fmus" / f"{spec.name}.fmu") as zf:
+        names = zf.namelist()
+        description = zf.read("modelDescription.xml").decode()
+        sources = "".join(zf.read(n).decode() for n in names if n.startswith("sources/"))
+    assert f'modelIdentifier="{spec.name}"' in description
+    assert "Rumoca_" not in description + sources
+    assert "<DefaultExperiment" in description
+    assert f"binaries/linux64/{spec.name}.so" in names
+    guid = description.split('guid="{')[1].split("}")[0]
+    assert guid in sources, "the GUID checked by fmi2Instantiate must be the one in modelDescription.xml"
+
+
+def test_binary_rebuilt_from_fmu_sources_gives_same_trajectory(tmp_path):
+    from fmpy import simulate_fmu
+
+    original = build.REPO / "fmus" / "MassSpringDamper.fmu"
+    unpacked = tmp_path / "unpacked"
+    with zipfile.ZipFile(original) as zf:
+        zf.extractall(unpacked)
+    shutil.rmtree(unpacked / "binaries")
+    build.build_binary(unpacked)
+    rebuilt = tmp_path / "MassSpringDamper.fmu"
+    build.write_fmu(unpacked, rebuilt)
+    runs = [simulate_fmu(str(f), fmi_type="CoSimulation", stop_time=2.0, output_interval=0.01,
+                         start_values={"controllerType": 3}, output=["x", "v", "a", "F"])
+            for f in (original, rebuilt)]
+    for name in ("x", "v", "a", "F"):
+        np.testing.assert_allclose(runs[1][name], runs[0][name], rtol=1e-12, atol=1e-12)
+
+
+def test_manifest_errors_name_the_key(tmp_path):
+    bad = tmp_path / "manifest.toml"
+    bad.write_text('[[fmu]]\nname = "X"\nsource = "modelica/KaxanROV/package.mo"\n')
+    with pytest.raises(BuildError, match="needs a string 'model'"):
+        build.read_manifest(bad)
+    bad.write_text('[[fmu]]\nname = "9bad"\nmodel = "A.B"\nsource = "modelica/KaxanROV/package.mo"\n')
+    with pytest.raises(BuildError, match="not a C identifier"):
+        build.read_manifest(bad)
+
+
+def test_modelica_error_reports_file_and_line(tmp_path, rumoca):
+    package = tmp_path / "Broken"
+    package.mkdir()
+    (package / "package.mo").write_text(
+        'within;\npackage Broken "b"\n  model M "m"\n    Real x(start=0, fixed=true) "x";\n'
+        '  equation\n    der(x) = undefinedName;\n  end M;\nend Broken;\n')
+    spec = build.FmuSpec("Broken", "Broken.M", package / "package.mo")
+    with pytest.raises(BuildError) as info:
+        build.run_rumoca(rumoca, spec, tmp_path / "out")
+    first_line = str(info.value).splitlines()[1]
+    assert "package.mo:6:" in first_line, first_line
+
+
+def test_missing_compiler_says_how_to_get_it(monkeypatch, tmp_path):
+    monkeypatch.setenv("RUMOCA", str(tmp_path / "nothing"))
+    monkeypatch.setattr(build, "REPO", tmp_path / "repo")
+    monkeypatch.setenv("PATH", str(tmp_path))
+    with pytest.raises(BuildError, match="tools/build-rumoca"):
+        build.find_rumoca()
+
+
+def test_source_hash_follows_every_modelica_file(tmp_path):
+    package = tmp_path / "P"
+    (package / "Sub").mkdir(parents=True)
+    (package / "package.mo").write_text("within; package P end P;")
+    (package / "Sub" / "M.mo").write_text("model M end M;")
+    monkey_repo = build.REPO
+    try:
+        build.REPO = tmp_path
+        before = build.source_hash(package)
+        (package / "Sub" / "M.mo").write_text("model M  end M;")
+        assert build.source_hash(package) != before
+        (package / "notes.txt").write_text("not a source")
+        after = build.source_hash(package)
+        (package / "notes.txt").write_text("still not a source")
+        assert build.source_hash(package) == after
+    finally:
+        build.REPO = monkey_repo
