@@ -1,0 +1,139 @@
+within KaxanROV.Export;
+model KaxanROV "KAXAN ROV for FMI export: operator voltages, holds and sea current in; eta, nu, nu_dot, tau, thrusts, voltages out"
+  // parameters (names and units are the FMU interface, SPEC.md; defaults: UsersGuide.ParameterEstimation)
+  parameter Types.Mass m(min = 1e-3, max = 1e4) = 108 "Mass of the vehicle (thesis §2.5)";
+  parameter Types.MomentOfInertia Ix(min = 1e-6, max = 1e4) = 6.05 "Moment of inertia about the body x axis (solid box estimate)";
+  parameter Types.MomentOfInertia Iy(min = 1e-6, max = 1e4) = 13.14 "Moment of inertia about the body y axis (solid box estimate)";
+  parameter Types.MomentOfInertia Iz(min = 1e-6, max = 1e4) = 14.69 "Moment of inertia about the body z axis (solid box estimate)";
+  parameter Types.Position xG(min = -1, max = 1) = 0 "Centre of gravity, body x coordinate";
+  parameter Types.Position yG(min = -1, max = 1) = 0 "Centre of gravity, body y coordinate";
+  parameter Types.Position zG(min = -1, max = 1) = 0 "Centre of gravity, body z coordinate";
+  parameter Types.Position xB(min = -1, max = 1) = 0 "Centre of buoyancy, body x coordinate (z_B < 0: above the CG)";
+  parameter Types.Position yB(min = -1, max = 1) = 0 "Centre of buoyancy, body y coordinate (z_B < 0: above the CG)";
+  parameter Types.Position zB(min = -1, max = 1) = -0.05 "Centre of buoyancy, body z coordinate (z_B < 0: above the CG)";
+  parameter Types.Density rho(min = 900, max = 1100) = 1025 "Density of the water";
+  parameter Types.Volume volume(min = 1e-6, max = 10) = 108/1025 "Displaced volume (default m/rho: neutrally buoyant)";
+  parameter Types.Acceleration_g g(min = 9, max = 10) = 9.81 "Gravitational acceleration";
+  parameter Types.AddedMass X_udot(min = -1e4, max = 0) = -72.8 "Added-mass derivative in surge (SNAME sign, <= 0)";
+  parameter Types.AddedMass Y_vdot(min = -1e4, max = 0) = -72.8 "Added-mass derivative in sway (SNAME sign, <= 0)";
+  parameter Types.AddedMass Z_wdot(min = -1e4, max = 0) = -79.6 "Added-mass derivative in heave (SNAME sign, <= 0)";
+  parameter Types.AddedMomentOfInertia K_pdot(min = -1e4, max = 0) = -4.3 "Added-mass derivative in roll (SNAME sign, <= 0)";
+  parameter Types.AddedMomentOfInertia M_qdot(min = -1e4, max = 0) = -9.5 "Added-mass derivative in pitch (SNAME sign, <= 0)";
+  parameter Types.AddedMomentOfInertia N_rdot(min = -1e4, max = 0) = -9.9 "Added-mass derivative in yaw (SNAME sign, <= 0)";
+  parameter Types.TranslationalDampingConstant X_u(min = -1e4, max = 0) = -16.7 "Linear damping derivative in surge (SNAME sign, <= 0)";
+  parameter Types.TranslationalDampingConstant Y_v(min = -1e4, max = 0) = -28.2 "Linear damping derivative in sway (SNAME sign, <= 0)";
+  parameter Types.TranslationalDampingConstant Z_w(min = -1e4, max = 0) = -86.1 "Linear damping derivative in heave (SNAME sign, <= 0)";
+  parameter Types.RotationalDampingConstant K_p(min = -1e4, max = 0) = -0.43 "Linear damping derivative in roll (SNAME sign, <= 0)";
+  parameter Types.RotationalDampingConstant M_q(min = -1e4, max = 0) = -1.6 "Linear damping derivative in pitch (SNAME sign, <= 0)";
+  parameter Types.RotationalDampingConstant N_r(min = -1e4, max = 0) = -1.3 "Linear damping derivative in yaw (SNAME sign, <= 0)";
+  parameter Types.QuadraticTranslationalDamping X_uu(min = -1e4, max = 0) = -166.6 "Quadratic damping derivative in surge (SNAME sign, <= 0)";
+  parameter Types.QuadraticTranslationalDamping Y_vv(min = -1e4, max = 0) = -281.9 "Quadratic damping derivative in sway (SNAME sign, <= 0)";
+  parameter Types.QuadraticTranslationalDamping Z_ww(min = -1e4, max = 0) = -10.0 "Quadratic damping derivative in heave (SNAME sign, <= 0)";
+  parameter Types.QuadraticRotationalDamping K_pp(min = -1e4, max = 0) = -4.25 "Quadratic damping derivative in roll (SNAME sign, <= 0)";
+  parameter Types.QuadraticRotationalDamping M_qq(min = -1e4, max = 0) = -15.9 "Quadratic damping derivative in pitch (SNAME sign, <= 0)";
+  parameter Types.QuadraticRotationalDamping N_rr(min = -1e4, max = 0) = -13.2 "Quadratic damping derivative in yaw (SNAME sign, <= 0)";
+  parameter Types.DepthProportionalGain depth_Kp(min = 0, max = 1e4) = 65 "Depth PID proportional gain (thesis 'new', table 4.4)";
+  parameter Types.DepthIntegralGain depth_Ki(min = 0, max = 1e4) = 0 "Depth PID integral gain";
+  parameter Types.DepthDerivativeGain depth_Kd(min = 0, max = 1e4) = 30 "Depth PID derivative gain";
+  parameter Types.HeadingProportionalGain heading_Kp(min = 0, max = 1e5) = 250 "Heading PID proportional gain (thesis §5.1)";
+  parameter Types.HeadingIntegralGain heading_Ki(min = 0, max = 1e5) = 300 "Heading PID integral gain (thesis §5.2)";
+  parameter Types.HeadingDerivativeGain heading_Kd(min = 0, max = 1e5) = 50 "Heading PID derivative gain (thesis §5.3)";
+  parameter Types.Time pid_Tf(min = 1e-4, max = 10) = 0.05 "Derivative filter time constant of both PIDs";
+  parameter Types.Time pid_Ttrack(min = 1e-3, max = 100) = 0.5 "Bumpless-transfer tracking time constant of both PIDs";
+  parameter Types.Voltage pid_umax(min = 0, max = 5) = 5 "Output limit of both PIDs (thruster input range)";
+  parameter Types.Time thruster_T(min = 0, max = 10) = 0 "First-order thruster time constant (0 = static thrusters)";
+  parameter Types.Position r1x(min = -1, max = 1) = -0.45 "Position of thruster 1 (back left), body x coordinate";
+  parameter Types.Position r1y(min = -1, max = 1) = -0.175 "Position of thruster 1 (back left), body y coordinate";
+  parameter Types.Position r1z(min = -1, max = 1) = -0.1 "Position of thruster 1 (back left), body z coordinate";
+  parameter Types.Position r2x(min = -1, max = 1) = -0.45 "Position of thruster 2 (back right), body x coordinate";
+  parameter Types.Position r2y(min = -1, max = 1) = 0.215 "Position of thruster 2 (back right), body y coordinate";
+  parameter Types.Position r2z(min = -1, max = 1) = -0.1 "Position of thruster 2 (back right), body z coordinate";
+  parameter Types.Position r3x(min = -1, max = 1) = 0.135 "Position of thruster 3 (lateral), body x coordinate";
+  parameter Types.Position r3y(min = -1, max = 1) = 0.0 "Position of thruster 3 (lateral), body y coordinate";
+  parameter Types.Position r3z(min = -1, max = 1) = 0.07 "Position of thruster 3 (lateral), body z coordinate";
+  parameter Types.Position r4x(min = -1, max = 1) = -0.022 "Position of thruster 4 (vertical), body x coordinate";
+  parameter Types.Position r4y(min = -1, max = 1) = 0.02 "Position of thruster 4 (vertical), body y coordinate";
+  parameter Types.Position r4z(min = -1, max = 1) = 0.0 "Position of thruster 4 (vertical), body z coordinate";
+  parameter Types.Position x_start(min = -1e4, max = 1e4) = 0 "Initial NED x position";
+  parameter Types.Position y_start(min = -1e4, max = 1e4) = 0 "Initial NED y position";
+  parameter Types.Position z_start(min = -1e4, max = 1e4) = 0 "Initial NED z position (depth, positive down)";
+  parameter Types.Angle phi_start(min = -3.1416, max = 3.1416) = 0 "Initial roll angle";
+  parameter Types.Angle theta_start(min = -1.5, max = 1.5) = 0 "Initial pitch angle";
+  parameter Types.Angle psi_start(min = -100, max = 100) = 0 "Initial heading angle";
+  // inputs
+  input Types.Voltage V1_cmd(start = 0) "Operator control voltage for thruster 1 (back left)";
+  input Types.Voltage V2_cmd(start = 0) "Operator control voltage for thruster 2 (back right)";
+  input Types.Voltage V3_cmd(start = 0) "Operator control voltage for thruster 3 (lateral)";
+  input Types.Voltage V4_cmd(start = 0) "Operator control voltage for thruster 4 (vertical)";
+  input Types.Position depth_ref(start = 0) "Desired depth (NED z, positive down)";
+  input Types.Angle heading_ref(start = 0) "Desired heading psi_d";
+  input Boolean depth_hold(start = false) "= true, if the depth PID drives thruster 4 instead of V4_cmd";
+  input Boolean heading_hold(start = false) "= true, if the heading PID drives thruster 3 instead of V3_cmd";
+  input Types.Velocity current_speed(start = 0) "Sea-current speed V_c";
+  input Types.Angle current_alpha(start = 0) "Sea-current angle of attack alpha_c";
+  input Types.Angle current_beta(start = 0) "Sea-current sideslip angle beta_c";
+  // outputs
+  output Types.Position x "North position (eta)";
+  output Types.Position y "East position (eta)";
+  output Types.Position z "Depth, positive down (eta)";
+  output Types.Angle phi "Roll angle (eta)";
+  output Types.Angle theta "Pitch angle (eta)";
+  output Types.Angle psi "Heading, not wrapped (eta)";
+  output Types.Velocity u "Surge velocity (nu)";
+  output Types.Velocity v "Sway velocity (nu)";
+  output Types.Velocity w "Heave velocity (nu)";
+  output Types.AngularVelocity p "Roll rate (nu)";
+  output Types.AngularVelocity q "Pitch rate (nu)";
+  output Types.AngularVelocity r "Yaw rate (nu)";
+  output Types.Acceleration u_dot "Surge acceleration (nu_dot)";
+  output Types.Acceleration v_dot "Sway acceleration (nu_dot)";
+  output Types.Acceleration w_dot "Heave acceleration (nu_dot)";
+  output Types.AngularAcceleration p_dot "Roll acceleration (nu_dot)";
+  output Types.AngularAcceleration q_dot "Pitch acceleration (nu_dot)";
+  output Types.AngularAcceleration r_dot "Yaw acceleration (nu_dot)";
+  output Types.Force tau_X "Thruster surge force X (tau = B F)";
+  output Types.Force tau_Y "Thruster sway force Y";
+  output Types.Force tau_Z "Thruster heave force Z";
+  output Types.Torque tau_K "Thruster roll moment K";
+  output Types.Torque tau_M "Thruster pitch moment M";
+  output Types.Torque tau_N "Thruster yaw moment N";
+  output Types.Force F1 "Thrust of thruster 1 (back left)";
+  output Types.Force F2 "Thrust of thruster 2 (back right)";
+  output Types.Force F3 "Thrust of thruster 3 (lateral)";
+  output Types.Force F4 "Thrust of thruster 4 (vertical)";
+  output Types.Voltage V1 "Applied control voltage of thruster 1 (after control and saturation)";
+  output Types.Voltage V2 "Applied control voltage of thruster 2 (after control and saturation)";
+  output Types.Voltage V3 "Applied control voltage of thruster 3 (after control and saturation)";
+  output Types.Voltage V4 "Applied control voltage of thruster 4 (after control and saturation)";
+
+  Vehicles.Kaxan vehicle(m = m, Ix = Ix, Iy = Iy, Iz = Iz, rG = {xG, yG, zG}, rB = {xB, yB, zB}, g = g, rho = rho, volume = volume, X_udot = X_udot, Y_vdot = Y_vdot, Z_wdot = Z_wdot, K_pdot = K_pdot, M_qdot = M_qdot, N_rdot = N_rdot, X_u = X_u, Y_v = Y_v, Z_w = Z_w, K_p = K_p, M_q = M_q, N_r = N_r, X_uu = X_uu, Y_vv = Y_vv, Z_ww = Z_ww, K_pp = K_pp, M_qq = M_qq, N_rr = N_rr, r = {{r1x, r1y, r1z}, {r2x, r2y, r2z}, {r3x, r3y, r3z}, {r4x, r4y, r4z}}, thrusterT = thruster_T, depthKp = depth_Kp, depthKi = depth_Ki, depthKd = depth_Kd, headingKp = heading_Kp, headingKi = heading_Ki, headingKd = heading_Kd, pidTf = pid_Tf, pidTtrack = pid_Ttrack, pidUmax = pid_umax, eta1_start = {x_start, y_start, z_start}, eta2_start = {phi_start, theta_start, psi_start}) "The KAXAN vehicle model";
+equation
+  vehicle.voltageCommand = {V1_cmd, V2_cmd, V3_cmd, V4_cmd};
+  vehicle.depthRef = depth_ref;
+  vehicle.headingRef = heading_ref;
+  vehicle.depthHoldOn = if depth_hold then 1.0 else 0.0;
+  vehicle.headingHoldOn = if heading_hold then 1.0 else 0.0;
+  vehicle.currentSpeed = current_speed;
+  vehicle.currentAlpha = current_alpha;
+  vehicle.currentBeta = current_beta;
+  {x, y, z, phi, theta, psi} = vehicle.eta;
+  {u, v, w, p, q, r} = vehicle.nu;
+  {u_dot, v_dot, w_dot, p_dot, q_dot, r_dot} = vehicle.nuDot;
+  {tau_X, tau_Y, tau_Z, tau_K, tau_M, tau_N} = vehicle.tau;
+  {F1, F2, F3, F4} = vehicle.F;
+  {V1, V2, V3, V4} = vehicle.V;
+  annotation(experiment(StopTime = 25, Interval = 0.01, Tolerance = 1e-6),
+    Documentation(info="<html>
+<p>Signal-only top level of <code>Vehicles.Kaxan</code> (thesis eq. 2.18) with the exact FMI
+variable names of SPEC.md: inputs <code>V1_cmd..V4_cmd</code>, <code>depth_ref</code>,
+<code>heading_ref</code>, <code>depth_hold</code>, <code>heading_hold</code>,
+<code>current_speed/alpha/beta</code>; outputs &eta; = (x, y, z, &phi;, &theta;, &psi;), &nu;,
+&nu;&#775;, &tau;, F1..F4 and the applied voltages V1..V4. Every parameter has a physical
+min/max (hydrodynamic derivatives &le; 0). The experiment annotation (25 s, the thesis' test
+length, 10 ms output interval = the thesis' 100 Hz test mode, tolerance 1e-6) becomes the FMU's
+DefaultExperiment. The interface, equations and parameter sources are tabulated in
+<code>fmus/KaxanROV.md</code>.</p>
+<p>The Boolean holds are turned into the Real enable signals of the controllers here (rumoca
+0.10.2 accepts a Boolean input only in a continuous expression).</p>
+</html>"));
+end KaxanROV;

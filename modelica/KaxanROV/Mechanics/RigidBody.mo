@@ -1,0 +1,42 @@
+within KaxanROV.Mechanics;
+block RigidBody "6-DOF rigid body with added mass: M*der(nu) + C_RB(nu)*nu = sum of loads (thesis eq. 2.11-2.14, 2.18)"
+  parameter Types.Mass m = 108 "Mass of the vehicle";
+  parameter Types.MomentOfInertia Ix = 6.05 "Moment of inertia about the body x axis";
+  parameter Types.MomentOfInertia Iy = 13.14 "Moment of inertia about the body y axis";
+  parameter Types.MomentOfInertia Iz = 14.69 "Moment of inertia about the body z axis";
+  parameter Types.Position rG[3] = {0.0, 0.0, 0.0} "Centre of gravity {xG, yG, zG} in the body frame";
+  parameter Types.AddedMass X_udot = -72.8 "Added mass in surge, X_udot";
+  parameter Types.AddedMass Y_vdot = -72.8 "Added mass in sway, Y_vdot";
+  parameter Types.AddedMass Z_wdot = -79.6 "Added mass in heave, Z_wdot";
+  parameter Types.AddedMomentOfInertia K_pdot = -4.3 "Added inertia in roll, K_pdot";
+  parameter Types.AddedMomentOfInertia M_qdot = -9.5 "Added inertia in pitch, M_qdot";
+  parameter Types.AddedMomentOfInertia N_rdot = -9.9 "Added inertia in yaw, N_rdot";
+  final parameter Real M_RB[6,6] = Functions.rigidBodyMass(m, {Ix, Iy, Iz}, rG) "Rigid-body inertia matrix, eq. 2.11";
+  final parameter Real M_A[6,6] = diagonal({-X_udot, -Y_vdot, -Z_wdot, -K_pdot, -M_qdot, -N_rdot}) "Added-mass matrix, diagonal form of eq. 2.13 (thesis §2.3.5)";
+  final parameter Real M[6,6] = M_RB + M_A "Total inertia matrix, eq. 2.14";
+  Interfaces.RealInput tau[6] "Thruster forces and moments {X, Y, Z, K, M, N}, eq. 2.17";
+  Interfaces.RealInput tauAddedMassCoriolis[6] "Added-mass Coriolis load -C_A(nu_r)*nu_r";
+  Interfaces.RealInput tauDamping[6] "Damping load -D(nu_r)*nu_r";
+  Interfaces.RealInput tauRestoring[6] "Restoring load -g(eta)";
+  Interfaces.RealOutput nu[6](each start = 0.0, each fixed = true) "Body-frame velocity {u, v, w, p, q, r}";
+  Interfaces.RealOutput nuDot[6] "Body-frame acceleration der(nu)";
+  Real C_RB[6,6] "Rigid-body Coriolis-centripetal matrix C_RB(nu) (Fossen's skew-symmetric form)";
+equation
+  C_RB = Functions.coriolisMatrix(M_RB, nu);
+  M*nuDot + C_RB*nu = tau + tauAddedMassCoriolis + tauDamping + tauRestoring;
+  der(nu) = nuDot;
+  annotation(Documentation(info="<html>
+<p>Thesis eq. 2.18 (Fossen 1994 eq. 3.48) solved for &nu;&#775;:</p>
+<pre>  M nu_dot + C_RB(nu) nu = tau - C_A(nu_r) nu_r - D(nu_r) nu_r - g(eta)</pre>
+<p>where the three hydrodynamic/hydrostatic loads on the right arrive as inputs from the
+<code>Hydrodynamics</code> blocks. M = M<sub>RB</sub> + M<sub>A</sub> (eq. 2.14) with
+M<sub>RB</sub> of eq. 2.11 for a general centre of gravity r<sub>G</sub> and principal inertias
+I<sub>0</sub> = diag(I<sub>x</sub>, I<sub>y</sub>, I<sub>z</sub>), and the diagonal added mass
+M<sub>A</sub> = -diag(X<sub>u&#775;</sub>, Y<sub>v&#775;</sub>, Z<sub>w&#775;</sub>, K<sub>p&#775;</sub>,
+M<sub>q&#775;</sub>, N<sub>r&#775;</sub>) of §2.3.5 (SNAME signs: the derivatives are negative).
+C<sub>RB</sub>(&nu;) is Fossen's skew-symmetric Kirchhoff form
+(<code>Functions.coriolisMatrix</code>), not the thesis appendix E.1 matrix (which has sign
+errors). The added mass is accelerated with the vehicle (d&nu;<sub>c</sub>/dt &asymp; 0, §2.4).
+Default values: see <code>UsersGuide.ParameterEstimation</code>.</p>
+</html>"));
+end RigidBody;

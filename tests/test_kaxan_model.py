@@ -1,0 +1,416 @@
+"""fmus/KaxanROV.fmu (Modelica, rumoca) against the independent numpy reference and the thesis.
+
+The reference (runner/reference_model.py) was written from the thesis and SPEC.md without
+reading the Modelica source.  The FMU runs as FMI 2.0 co-simulation with
+fmi2SetupExperiment(tolerance=1e-8); inputs are held constant over each communication step.
+Thesis data (tables 3.16-3.20, matrix_f_2_tau) are in tests/data/.
+
+Set KAXAN_FMU=/path/to/KaxanROV.fmu to test another build; without an FMU the FMU tests skip.
+"""
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from runner import reference_model as rm
+from runner.reference_model import KaxanReference, simulate
+
+ROOT = Path(__file__).resolve().parents[1]
+DATA = Path(__file__).parent / "data"
+FMU_PATH = Path(os.environ.get("KAXAN_FMU", ROOT / "fmus" / "KaxanROV.fmu"))
+TOLERANCE = 1e-8
+
+STATE_OUTPUTS = rm.ETA_NAMES + rm.NU_NAMES
+ALGEBRAIC_OUTPUTS = rm.NU_DOT_NAMES + rm.TAU_NAMES + ("F1", "F2", "F3", "F4")
+VOLTAGE_OUTPUTS = ("V1", "V2", "V3", "V4")
+ZERO_DAMPING = {n: 0.0 for n in ("X_u", "Y_v", "Z_w", "K_p", "M_q", "N_r",
+                                 "X_uu", "Y_vv", "Z_ww", "K_pp", "M_qq", "N_rr")}
+THESIS_GAINS = {"depth_Kp": 65.0, "depth_Ki": 0.0, "depth_Kd": 30.0,      # sec. 3.6.1, ch. 4
+                "heading_Kp": 250.0, "heading_Ki": 300.0, "heading_Kd": 50.0}   # ch. 5
+# voltages where the sec. 3.5 Matlab code switches branch (+ dead band and saturation)
+BREAKPOINTS = (0.75, 1.5, 1.74, 1.77, 2.0, 2.13, 2.14, 2.39, 2.63, 2.87, 3.12, 3.14, 3.37,
+               3.62, 3.75, 3.88, 3.89, 4.12, 4.13, 4.25, 4.36, 4.38, 4.64, 5.0)
+
+
+def load_table(name: str) -> np.ndarray:
+    """Numeric rows of a tests/data CSV ('#' comment lines, then one header line)."""
+    lines = [ln for ln in (DATA / name).read_text().splitlines() if ln and not ln.startswith("#")]
+    return np.array([[float(c) for c in ln.split(",")] for ln in lines[1:]])
+
+
+# ---------------------------------------------------------------------------------------------
+# FMU driver: a minimal FMI 2.0 co-simulation master (fmpy), one instance reused via reset()
+# ---------------------------------------------------------------------------------------------
+class FmuRunner:
+    def __init__(self, path: Path):
+        from fmpy import extract, read_model_description
+        from fmpy.fmi2 import FMU2Slave
+
+        self.md = read_model_description(str(path))
+        if self.md.coSimulation is None:
+            raise RuntimeError(f"{path}: no CoSimulation interface")
+        self.vars = {v.name: v for v in self.md.modelVariables}
+        missing = [n for n in rm.INPUT_NAMES + rm.OUTPUT_NAMES if n not in self.vars]
+        if missing:
+            raise RuntimeError(f"{path}: missing SPEC.md variables {missing}")
+        self.defaults = rm.parameters_from_fmu(str(path))
+        self.unzipdir = extract(str(path))
+        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.unzipdir,
+                             modelIdentifier=self.md.coSimulation.modelIdentifier,
+                             instanceName="kaxan_test")
+        self.fmu.instantiate()
+        self._used = False
+        self.out_vrs = [self.vars[n].valueReference for n in rm.OUTPUT_NAMES]
+
+    def _set(self, name: str, value) -> None:
+        var = self.vars[name]
+        if var.type == "Boolean":
+            self.fmu.setBoolean([var.valueReference], [bool(value)])
+        elif var.type == "Integer":
+            self.fmu.setInteger([var.valueReference], [int(value)])
+        else:
+            self.fmu.setReal([var.valueReference], [float(value)])
+
+    def run(self, params: dict, inputs, stop_time: float, step: float) -> dict:
+        """Same conventions as reference_model.simulate(): outputs at t_k+1 use the inputs of step k."""
+        if self._used:
+            self.fmu.reset()
+        self._used = True
+        n = int(round(stop_time / step))
+        self.fmu.setupExperiment(tolerance=TOLERANCE, startTime=0.0)
+        for name, value in params.items():
+            if name in self.vars and self.vars[name].causality == "parameter":
+                self._set(name, value)
+            elif name in self.vars:
+                raise RuntimeError(f"FMU variable {name} is not a parameter")
+        u0 = rm._inputs_at(inputs, 0, 0.0)
+        for name, value in u0.items():
+            self._set(name, value)
+        self.fmu.enterInitializationMode()
+        self.fmu.exitInitializationMode()
+        rows = [self.fmu.getReal(self.out_vrs)]
+        for k in range(n):
+            for name, value in rm._inputs_at(inputs, k, k * step).items():
+                self._set(name, value)
+            # fmpy raises FMICallException if fmi2DoStep does not return fmi2OK
+            self.fmu.doStep(currentCommunicationPoint=k * step, communicationStepSize=step)
+            rows.append(self.fmu.getReal(self.out_vrs))
+        data = np.array(rows)
+        res = {name: data[:, i] for i, name in enumerate(rm.OUTPUT_NAMES)}
+        res["time"] = np.arange(n + 1) * step
+        return res
+
+
+@pytest.fixture(scope="module")
+def fmu():
+    if not FMU_PATH.exists():
+        pytest.skip(f"{FMU_PATH} does not exist yet (build it with `kaxan build`)")
+    runner = FmuRunner(FMU_PATH)
+    yield runner
+    runner.fmu.terminate()
+    runner.fmu.freeInstance()
+
+
+def neutral(params: dict) -> dict:
+    """W = B and r_B = r_G: g(eta) = 0 (thesis eq. 2.16)."""
+    p = dict(params)
+    p["volume"] = p["m"] / p["rho"]
+    p["xB"], p["yB"], p["zB"] = p["xG"], p["yG"], p["zG"]
+    return p
+
+
+def rel_errors(fmu_res: dict, ref_res: dict, names, start: int = 0, floor: float = 1e-2) -> dict:
+    """max_t |fmu - ref| / max(max_t |ref|, floor) per output."""
+    return {n: float(np.abs(fmu_res[n][start:] - ref_res[n][start:]).max()
+                     / max(np.abs(ref_res[n][start:]).max(), floor)) for n in names}
+
+
+# ---------------------------------------------------------------------------------------------
+# 1. trajectories: random inputs, currents, poses and parameter sets
+# ---------------------------------------------------------------------------------------------
+SCALED = ("m", "Ix", "Iy", "Iz", "X_udot", "Y_vdot", "Z_wdot", "K_pdot", "M_qdot", "N_rdot",
+          "X_u", "Y_v", "Z_w", "K_p", "M_q", "N_r", "X_uu", "Y_vv", "Z_ww", "K_pp", "M_qq", "N_rr",
+          "depth_Kp", "depth_Kd", "heading_Kp", "heading_Ki", "heading_Kd")
+
+
+def random_case(defaults: dict, seed: int, holds: bool) -> tuple[dict, list]:
+    rng = np.random.default_rng(seed)
+    p = dict(defaults)
+    for name in SCALED:
+        p[name] = defaults[name] * rng.uniform(0.7, 1.3)
+    p.update(xG=rng.uniform(-0.02, 0.02), yG=rng.uniform(-0.02, 0.02), zG=rng.uniform(0.0, 0.05),
+             xB=rng.uniform(-0.02, 0.02), yB=rng.uniform(-0.02, 0.02), zB=rng.uniform(-0.06, -0.01))
+    p["volume"] = p["m"] / p["rho"] * rng.uniform(0.98, 1.02)
+    p.update(x_start=rng.uniform(-10, 10), y_start=rng.uniform(-10, 10), z_start=rng.uniform(0, 20),
+             phi_start=rng.uniform(-0.3, 0.3), theta_start=rng.uniform(-0.3, 0.3),
+             psi_start=rng.uniform(-math.pi, math.pi))
+    p["thruster_T"] = float(rng.choice([0.0, rng.uniform(0.1, 0.5)]))
+    for i in range(1, 5):
+        for c in "xyz":
+            p[f"r{i}{c}"] = defaults[f"r{i}{c}"] + rng.uniform(-0.03, 0.03)
+    current = dict(current_speed=rng.uniform(0.0, 1.0), current_alpha=rng.uniform(-0.5, 0.5),
+                   current_beta=rng.uniform(-math.pi, math.pi))
+    inputs = []
+    depth_hold = heading_hold = False
+    for k in range(100):
+        if holds and k % 20 == 0:
+            depth_hold, heading_hold = bool(rng.integers(2)), bool(rng.integers(2))
+            if k == 0:
+                depth_hold = heading_hold = True
+        u = {f"V{i}_cmd": float(rng.uniform(-6, 6)) for i in range(1, 5)}
+        u.update(current)
+        if holds:
+            u.update(depth_ref=p["z_start"] + rng.uniform(-3, 3),
+                     heading_ref=float(rng.uniform(-math.pi, math.pi)) if k % 20 == 0
+                     else inputs[-1]["heading_ref"],
+                     depth_hold=depth_hold, heading_hold=heading_hold)
+        inputs.append(u)
+    return p, inputs
+
+
+@pytest.mark.parametrize("seed,holds", [(1, False), (2, False), (3, False), (11, True), (12, True),
+                                        (13, True)])
+def test_trajectory_matches_reference(fmu, seed, holds, record_property):
+    p, inputs = random_case(fmu.defaults, seed, holds)
+    step, stop = 0.1, 10.0
+    got = fmu.run(p, inputs, stop, step)
+    ref = simulate(KaxanReference(p), inputs, stop, step, rtol=1e-11, atol=1e-11)
+    err = rel_errors(got, ref, STATE_OUTPUTS)
+    if holds:
+        # PID voltages V = Kp e + I - Kd (y - y_f)/Tf amplify the state error by up to
+        # Kd/Tf ~ 800 1/s, so they get an absolute bound; F/tau/nu_dot jump where a PID voltage
+        # crosses a thrust-curve breakpoint, so they are compared through the states only.
+        dV = max(float(np.abs(got[n] - ref[n]).max()) for n in VOLTAGE_OUTPUTS)
+        print(f"seed {seed} holds: max |V_fmu - V_ref| = {dV:.3e} V")
+        assert dV <= 1e-3
+    else:
+        err.update(rel_errors(got, ref, VOLTAGE_OUTPUTS))
+        err.update(rel_errors(got, ref, ALGEBRAIC_OUTPUTS, start=1))
+    worst = max(err, key=err.get)
+    record_property("max_rel_error", err[worst])
+    print(f"seed {seed} holds {holds}: max relative error {err[worst]:.3e} ({worst})")
+    assert err[worst] <= 1e-5, {k: v for k, v in err.items() if v > 1e-5}
+
+
+# ---------------------------------------------------------------------------------------------
+# 2. energy balance (damping and restoring off, tau = 0 after a spin-up)
+# ---------------------------------------------------------------------------------------------
+R_G_OFFSET = (0.02, -0.01, 0.04)
+
+
+def energy_case(defaults: dict, r_G=R_G_OFFSET, seed: int = 1) -> tuple[dict, list]:
+    """Spin up 2 s with random voltages on all four thrusters (gives all six nu components via
+    the Coriolis coupling), then cut thrust: 100 s of free, undamped, unrestored motion.
+    Damping 0, W = B, r_B = r_G, so g(eta) = 0 and tau = 0 after the spin-up."""
+    rng = np.random.default_rng(seed)
+    p = {**defaults, **ZERO_DAMPING, "thruster_T": 0.0}
+    p.update(xG=r_G[0], yG=r_G[1], zG=r_G[2])
+    p = neutral(p)
+    spin = {f"V{i}_cmd": float(rng.choice([-1, 1]) * rng.uniform(3, 5)) for i in range(1, 5)}
+    return p, [spin, spin] + [{}] * 100
+
+
+def kinetic_energy_drift(model: KaxanReference, res: dict) -> tuple[float, np.ndarray]:
+    nu = np.column_stack([res[n] for n in rm.NU_NAMES])[2:]
+    T = np.array([model.kinetic_energy(n) for n in nu])
+    return float(np.abs(T / T[0] - 1).max()), nu[0]
+
+
+def test_energy_conserved_fmu(fmu, record_property):
+    p, inputs = energy_case(fmu.defaults)
+    res = fmu.run(p, inputs, 102.0, 1.0)
+    drift, nu0 = kinetic_energy_drift(KaxanReference(p), res)
+    record_property("energy_drift", drift)
+    print(f"FMU kinetic energy drift over 100 s: {drift:.3e}, nu(2 s) = {np.round(nu0, 4)}")
+    assert np.abs(nu0[3:]).min() > 0.1    # rotating in p, q and r: the test is meaningful
+    assert drift <= 1e-6
+
+
+def reference_energy_drift(defaults: dict, crb: str, r_G) -> float:
+    p, inputs = energy_case(defaults, r_G)
+    model = KaxanReference(p, crb=crb)
+    try:
+        with np.errstate(over="ignore", invalid="ignore"):
+            res = simulate(model, inputs, 102.0, 1.0, rtol=1e-10, atol=1e-10)
+    except RuntimeError:   # the integrator gave up: the energy grew without bound
+        return math.inf
+    return kinetic_energy_drift(model, res)[0]
+
+
+def _defaults() -> dict:
+    return rm.parameters_from_fmu(str(FMU_PATH)) if FMU_PATH.exists() else rm.make_parameters()
+
+
+@pytest.mark.parametrize("crb,r_G", [
+    ("fossen", R_G_OFFSET),
+    pytest.param("thesis_E1", (0.0, 0.0, 0.0), marks=pytest.mark.xfail(   # E.1 assumes r_G = 0
+        strict=True, reason="thesis appendix E.1 C_RB is not skew-symmetric: energy not conserved"))])
+def test_energy_conserved_reference(crb, r_G):
+    """The same energy test on the reference: passes with Fossen's C_RB, fails (xfail strict)
+    with the thesis' appendix E.1 C_RB (its lower-right block is symmetric, so
+    nu^T C_RB nu = -2 (Ix + Iy + Iz) p q r != 0 and the energy blows up)."""
+    drift = reference_energy_drift(_defaults(), crb, r_G)
+    print(f"reference ({crb}, r_G = {r_G}) kinetic energy drift over 100 s: {drift:.3e}")
+    assert drift <= 1e-6
+
+
+# ---------------------------------------------------------------------------------------------
+# 3. thrusters vs the thesis Matlab curves and the datasheet tables
+# ---------------------------------------------------------------------------------------------
+def voltage_grid() -> np.ndarray:
+    bp = np.array(BREAKPOINTS)
+    grid = np.concatenate([np.linspace(-5.6, 5.6, 1121), bp, -bp, bp + 1e-9, -bp - 1e-9,
+                           bp - 1e-9, -bp + 1e-9])
+    return np.unique(grid)
+
+
+def test_thrusters_match_thesis_matlab_curves(fmu, record_property):
+    V = voltage_grid()
+    assert len(V) >= 1000
+    p = {**fmu.defaults, "thruster_T": 0.0}
+    inputs = [{f"V{i}_cmd": float(v) for i in range(1, 5)} for v in V]
+    res = fmu.run(p, inputs, len(V) * 1e-3, 1e-3)
+    worst = 0.0
+    for i, model in ((1, "520"), (2, "520"), (3, "540"), (4, "540")):
+        expected = rm.thrust_curve(model, V)
+        got = res[f"F{i}"][1:]
+        np.testing.assert_allclose(res[f"V{i}"][1:], np.clip(V, -5, 5), rtol=0, atol=1e-12)
+        assert np.abs(got).max() > 50.0     # the grid really drives the thruster
+        err = np.abs(got - expected)
+        worst = max(worst, err.max())
+        assert err.max() <= 1e-9, f"F{i}: max error {err.max():.3e} at V = {V[np.argmax(err)]}"
+    record_property("thruster_max_error", worst)
+    print(f"thrusters: {len(V)} voltages, max |F_fmu - F_thesis| = {worst:.3e} N")
+
+
+@pytest.mark.parametrize("table,model,backward,thesis_l2", [
+    ("tecnadyne520_forward_table_3_16.csv", "520", False, 1.7552),   # Table 3.17, degree 5
+    ("tecnadyne520_backward_table_3_18.csv", "520", True, None),
+    ("tecnadyne540_forward_table_3_19.csv", "540", False, None),
+    ("tecnadyne540_backward_table_3_20.csv", "540", True, None)])
+def test_thrusters_vs_datasheet_tables(fmu, table, model, backward, thesis_l2, record_property):
+    """Fit error of the model curves (read from the FMU) against the datasheet tables.
+
+    error = sqrt(sum (f(a_i) - p(a_i))^2) as in sec. 3.5.1; the thesis reports 1.7552 for eq. 3.13
+    on Table 3.16 and "a really good fit" (fig. 3.37, 3.38) for the piecewise codes.
+    """
+    t = load_table(table)
+    V = -np.abs(t[:, 0]) if backward else t[:, 0]
+    F_table = -t[:, 2] if backward else t[:, 2]
+    thruster = 1 if model == "520" else 3
+    res = fmu.run({**fmu.defaults, "thruster_T": 0.0},
+                  [{f"V{thruster}_cmd": float(v)} for v in V], len(V) * 1e-3, 1e-3)
+    err = res[f"F{thruster}"][1:] - F_table
+    l2, rms, mx = math.sqrt(np.sum(err ** 2)), math.sqrt(np.mean(err ** 2)), np.abs(err).max()
+    record_property("fit_error", {"L2": l2, "rms": rms, "max": mx})
+    print(f"{table}: L2 {l2:.4f} N, RMS {rms:.4f} N, max {mx:.4f} N")
+    if thesis_l2 is not None:
+        assert l2 == pytest.approx(thesis_l2, abs=1e-4)
+    else:   # piecewise-linear codes: better than the degree-5 polynomial fit of the 520 forward
+        assert l2 < 1.7552 and mx < 0.8
+
+
+# ---------------------------------------------------------------------------------------------
+# 4. allocation matrix
+# ---------------------------------------------------------------------------------------------
+def test_allocation_equals_thesis_matrix_f_2_tau(fmu):
+    expected = load_table("matrix_f_2_tau.csv")
+    p = {**fmu.defaults, "thruster_T": 0.0}   # the FMU's default thruster positions
+    for i in range(4):
+        res = fmu.run(p, {f"V{i + 1}_cmd": 5.0}, 1e-3, 1e-3)
+        F = res[f"F{i + 1}"][1]
+        assert abs(F) > 10
+        column = np.array([res[n][1] for n in rm.TAU_NAMES]) / F
+        np.testing.assert_allclose(column, expected[:, i], rtol=1e-12, atol=1e-14,
+                                   err_msg=f"column {i + 1} (thruster F{i + 1})")
+
+
+# ---------------------------------------------------------------------------------------------
+# 5. statics and currents
+# ---------------------------------------------------------------------------------------------
+def test_neutral_buoyancy_holds_position(fmu):
+    p = dict(fmu.defaults)
+    p["volume"] = p["m"] / p["rho"]
+    p["xB"], p["yB"] = p["xG"], p["yG"]       # B straight above (or at) G: upright equilibrium
+    p.update(x_start=3.0, y_start=-4.0, z_start=12.0, phi_start=0.0, theta_start=0.0,
+             psi_start=1.2)
+    res = fmu.run(p, {}, 60.0, 0.5)
+    for name, start in (("x", 3.0), ("y", -4.0), ("z", 12.0), ("phi", 0.0), ("theta", 0.0),
+                        ("psi", 1.2)):
+        assert np.abs(res[name] - start).max() < 1e-9, name
+    for name in rm.NU_NAMES:
+        assert np.abs(res[name]).max() < 1e-10, name
+
+
+def test_current_drifts_rov_with_the_water(fmu):
+    """No thrust, W = B: the earth-frame velocity J1 nu_1 tends to nu_c^E (thesis sec. 6.1)."""
+    p = dict(fmu.defaults)
+    p["volume"] = p["m"] / p["rho"]
+    p["xB"], p["yB"] = p["xG"], p["yG"]
+    Vc, alpha, beta = 0.5, 0.2, 0.7
+    current = {"current_speed": Vc, "current_alpha": alpha, "current_beta": beta}
+    res = fmu.run(p, current, 300.0, 1.0)
+    eta_dot = np.column_stack([np.gradient(res[n], res["time"]) for n in ("x", "y", "z")])
+    body = np.column_stack([res[n] for n in ("u", "v", "w")])
+    ned = np.array([rm.Rzyx(res["phi"][k], res["theta"][k], res["psi"][k]) @ body[k]
+                    for k in range(len(body))])
+    nu_c_E = rm.current_velocity_ned(Vc, alpha, beta)
+    assert np.linalg.norm(ned[-1] - nu_c_E) < 1e-3 * Vc
+    assert np.linalg.norm(eta_dot[-5] - nu_c_E) < 1e-3 * Vc
+    assert np.abs([res["p"][-1], res["q"][-1], res["r"][-1]]).max() < 1e-4
+
+
+def test_pitch_settles_where_BG_is_vertical(fmu):
+    """W = B, G aft of and below B: the stern sinks until BG is vertical,
+    theta -> atan(-BG_x / BG_z) > 0 (nose up).  Checks the x_G row-5 term of eq. 2.16."""
+    p = dict(fmu.defaults)
+    p["volume"] = p["m"] / p["rho"]
+    p.update(xG=-0.02, yG=0.0, zG=0.05, xB=0.0, yB=0.0, zB=-0.03)
+    p["M_q"] = -30.0   # enough pitch damping to settle within 60 s
+    res = fmu.run(p, {}, 60.0, 1.0)
+    theta_eq = math.atan(-(p["xG"] - p["xB"]) / (p["zG"] - p["zB"]))
+    assert res["theta"][-1] == pytest.approx(theta_eq, abs=1e-5)
+
+
+# ---------------------------------------------------------------------------------------------
+# 6. controllers (thesis ch. 4-5, test mode sec. 3.6.5)
+# ---------------------------------------------------------------------------------------------
+def test_depth_step_and_heading_hold_test_mode(fmu, record_property):
+    p = {**fmu.defaults, **THESIS_GAINS, "x_start": 0.0, "y_start": 0.0, "z_start": 0.0,
+         "phi_start": 0.0, "theta_start": 0.0, "psi_start": 0.0}
+    u = {"V1_cmd": 2.5, "V2_cmd": 2.5, "depth_ref": 5.0, "heading_ref": 0.0,
+         "depth_hold": True, "heading_hold": True}
+    res = fmu.run(p, u, 30.0, 0.01)   # 100 Hz, as the thesis test mode
+    z, psi = res["z"], np.degrees(res["psi"])
+    overshoot = (z.max() - 5.0) / 5.0 * 100
+    rise = res["time"][np.argmax(z >= 0.9 * 5.0)]
+    outside = np.nonzero(np.abs(z - 5.0) > 0.05 * 5.0)[0]        # thesis ch. 4: +-5 % band
+    settling = res["time"][outside[-1] + 1]
+    record_property("depth", {"overshoot_percent": overshoot, "rise_time_90": rise,
+                              "settling_time_5pc": settling, "z_final": z[-1],
+                              "max_abs_psi_deg": np.abs(psi).max()})
+    print(f"depth step: overshoot {overshoot:.2f} % (thesis 4.01), 90 % rise {rise:.2f} s, "
+          f"settling {settling:.2f} s (thesis 6.41), z(30) {z[-1]:.4f} m, "
+          f"max |psi| {np.abs(psi).max():.3f} deg")
+    assert 0.0 < overshoot < 10.0                # approaches 5 m, small overshoot (thesis 4.01 %)
+    assert settling < 15.0
+    assert abs(z[-1] - 5.0) < 0.1                # PD (Ki = 0): small steady-state offset
+    assert np.abs(z[-500:] - z[-1]).max() < 0.01  # settled
+    assert np.abs(psi).max() < 2.0               # heading held near 0
+    for i in range(1, 5):
+        assert np.abs(res[f"V{i}"]).max() <= 5.0 + 1e-12
+    assert np.all(res["V1"] == 2.5) and np.all(res["V2"] == 2.5)
+
+
+def test_heading_wrap_turns_the_short_way(fmu):
+    p = {**fmu.defaults, **THESIS_GAINS, "psi_start": math.radians(-179.0)}
+    res = fmu.run(p, {"heading_ref": math.radians(179.0), "heading_hold": True}, 10.0, 0.05)
+    assert res["V3"][1] < -4.9   # e = ssa(179 - (-179)) = -2 deg: full negative voltage
+    psi = np.degrees(np.unwrap(res["psi"]))
+    assert psi.min() > -185.0 and psi.max() < -178.0      # 2 deg the short way, never 358 deg
+    # then it hunts in a small limit cycle: |V3| < 0.75 V is the thrusters' dead band
+    assert np.abs(np.degrees(rm.ssa(res["psi"][100:] - math.radians(179.0)))).max() < 1.0
