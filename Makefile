@@ -16,8 +16,14 @@ $(STAMP): pyproject.toml tools/system-packages.txt
 	$(BIN)/pip install --quiet -e '.[test]'
 	touch $(STAMP)
 
+# With a display: the interactive simulator (normal mode, gamepad or keyboard, 3D viewer).
+# Headless: the thesis' test mode for 25 s as fast as possible -> telemetry CSV, plots, summary.
 run: setup
-	$(BIN)/kaxan msd --plot out/msd.png
+	@if [ -n "$$DISPLAY$$WAYLAND_DISPLAY" ]; then \
+		$(BIN)/kaxan run; \
+	else \
+		$(BIN)/kaxan run --test --duration 25 --headless --speed 0 --telemetry out/test-mode.csv; \
+	fi
 
 test: setup
 	SDL_VIDEODRIVER=dummy SDL_AUDIODRIVER=dummy MPLBACKEND=Agg $(BIN)/pytest -q

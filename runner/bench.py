@@ -1,0 +1,190 @@
+"""`kaxan bench`: a small registry of named performance measurements.
+
+Examples::
+
+    kaxan bench                          # every registered measurement
+    kaxan bench --only fmu_vs_numpy      # one of them
+    kaxan bench --json out/bench.json    # also write the figures as JSON
+
+Adding a measurement is one line at the bottom of this file::
+
+    register("viewer_fps", "viewer.bench:orbit_fps", "viewer frames/s, offscreen", unit="frames/s")
+
+The target is ``"module:function"`` (imported only when it runs).  A function
+with a ``ctx`` parameter gets the :class:`BenchContext`, one without parameters is
+called bare.  It returns ``{figure_name: (value, unit)}``, or a single number that
+is reported under the measurement's name with ``unit``.  A function that raises is
+reported as failed and the others still run; the exit status is the number of
+failures.
+"""
+from __future__ import annotations
+
+import importlib
+import json
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+DEFAULT_FMU = "fmus/KaxanROV.fmu"
+BENCH_INPUTS = {"V1_cmd": 2.5, "V2_cmd": 2.5, "V3_cmd": 0.0, "V4_cmd": 0.0, "depth_ref": 5.0,
+                "heading_ref": 0.0, "depth_hold": True, "heading_hold": True,
+                "current_speed": 0.0, "current_alpha": 0.0, "current_beta": 0.0}
+
+
+@dataclass
+class BenchContext:
+    fmu: str = DEFAULT_FMU
+    seconds: float = 10.0      # simulated seconds per stepping measurement
+    realtime_seconds: float = 5.0
+    step: float = 0.01         # thesis test mode: 10 ms communication steps
+
+
+# name -> (target "module:function", description, unit of a single-number result)
+MEASUREMENTS: dict[str, tuple[str, str, str]] = {}
+
+
+def register(name: str, target: str, description: str, unit: str = "") -> None:
+    """Add a named measurement (see module docstring)."""
+    if ":" not in target:
+        raise ValueError(f"bench target must be 'module:function', got {target!r}")
+    MEASUREMENTS[name] = (target, description, unit)
+
+
+def _call(func, ctx: BenchContext):
+    import inspect
+
+    params = inspect.signature(func).parameters
+    return func(ctx) if "ctx" in params else func()
+
+
+def _resolve(target: str):
+    module, _, func = target.partition(":")
+    return getattr(importlib.import_module(module), func)
+
+
+def _fmu_path(ctx: BenchContext) -> Path:
+    from runner.run import resolve_fmu
+
+    p = resolve_fmu(ctx.fmu)
+    if not p.is_file():
+        raise FileNotFoundError(f"FMU not found: {p} (build it with `kaxan build`)")
+    return p
+
+
+def measure_fmu_vs_numpy(ctx: BenchContext) -> dict:
+    """Steps/s of the FMU and of runner.reference_model's numpy RK4, both at ctx.step.
+
+    Each step in both loops: set the inputs, advance one communication step, read all
+    34 outputs -- what the real-time loop does.  Same simulated span, same run.
+    """
+    from runner.fmu_session import OUTPUTS, FMUSession
+    from runner.reference_model import KaxanReference, RK4Stepper, parameters_from_fmu
+
+    path = _fmu_path(ctx)
+    n = int(round(ctx.seconds / ctx.step))
+    with FMUSession(path, step_size=ctx.step) as fmu:
+        read = fmu.reader(OUTPUTS)
+        t0 = time.perf_counter()
+        for _ in range(n):
+            fmu.set_inputs(BENCH_INPUTS)
+            fmu.step()
+            read()
+        fmu_wall = time.perf_counter() - t0
+        z_fmu = fmu.get("z")
+    stepper = RK4Stepper(KaxanReference(parameters_from_fmu(str(path))), step_size=ctx.step)
+    t0 = time.perf_counter()
+    for _ in range(n):
+        stepper.do_step(BENCH_INPUTS)
+        stepper.outputs()
+    np_wall = time.perf_counter() - t0
+    z_np = stepper.outputs()["z"]
+    fmu_rate, np_rate = n / fmu_wall, n / np_wall
+    return {
+        "fmu_steps_per_s": (fmu_rate, "steps/s"),
+        "numpy_steps_per_s": (np_rate, "steps/s"),
+        "fmu_over_numpy": (fmu_rate / np_rate, "x"),
+        "fmu_realtime_factor": (fmu_rate * ctx.step, "x real time"),
+        "z_end_fmu": (z_fmu, "m"),
+        "z_end_numpy": (z_np, "m"),
+    }
+
+
+def measure_realtime_lateness(ctx: BenchContext) -> dict:
+    """The real loop (runner.app, test mode, stream on, no telemetry) paced at 1/ctx.step Hz."""
+    from runner.app import RunConfig, Simulator
+    from runner.scenario import default_scenario
+    from runner.stream import DEFAULT_HOST
+
+    sc = default_scenario("test")
+    sc.step = ctx.step
+    cfg = RunConfig(fmu=_fmu_path(ctx), scenario=sc, speed=1.0, duration=ctx.realtime_seconds,
+                    stream=(DEFAULT_HOST, 47899), use_input=False, quiet=True)
+    sim = Simulator(cfg, log=lambda m: None)
+    try:
+        res = sim.run()
+    finally:
+        sim.close()
+    st = res.pacing
+    return {
+        "rt_rate": (1.0 / ctx.step, "Hz"),
+        "rt_steps": (st.steps, "steps"),
+        "rt_late_steps": (st.late, "steps"),
+        "rt_lateness_p50": (st.lateness_p50 * 1e3, "ms"),
+        "rt_lateness_p99": (st.lateness_p99 * 1e3, "ms"),
+        "rt_lateness_max": (st.lateness_max * 1e3, "ms"),
+    }
+
+
+def add_arguments(p) -> None:
+    p.add_argument("--fmu", default=DEFAULT_FMU, help=f"FMU to step (default {DEFAULT_FMU})")
+    p.add_argument("--only", nargs="+", metavar="NAME", help="run only these measurements")
+    p.add_argument("--seconds", type=float, default=10.0,
+                   help="simulated seconds per stepping measurement (default 10)")
+    p.add_argument("--realtime-seconds", type=float, default=5.0,
+                   help="wall seconds of the 100 Hz real-time loop (default 5)")
+    p.add_argument("--json", metavar="FILE", help="write the figures as JSON")
+    p.add_argument("--list", action="store_true", help="list the registered measurements")
+
+
+def run_measurements(ctx: BenchContext, names=None, out=sys.stdout) -> tuple[dict, dict]:
+    figures, failures = {}, {}
+    for name in names or list(MEASUREMENTS):
+        if name not in MEASUREMENTS:
+            failures[name] = f"unknown measurement (registered: {', '.join(MEASUREMENTS)})"
+            continue
+        target, desc, unit = MEASUREMENTS[name]
+        print(f"[{name}] {desc}", file=out, flush=True)
+        try:
+            result = _call(_resolve(target), ctx)
+            if not isinstance(result, dict):
+                result = {name: (float(result), unit)}
+        except Exception as exc:
+            failures[name] = f"{type(exc).__name__}: {exc}"
+            print(f"  FAILED: {failures[name]}", file=out)
+            continue
+        for key, (value, unit) in result.items():
+            figures[key] = {"value": value, "unit": unit, "measurement": name}
+            print(f"  {key:24s} {value:14.6g} {unit}", file=out)
+    return figures, failures
+
+
+def main(args) -> int:
+    if args.list:
+        for name, (target, desc, _) in MEASUREMENTS.items():
+            print(f"{name:22s} {target:40s} {desc}")
+        return 0
+    ctx = BenchContext(fmu=args.fmu, seconds=args.seconds, realtime_seconds=args.realtime_seconds)
+    figures, failures = run_measurements(ctx, args.only)
+    if args.json:
+        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.json).write_text(json.dumps({"figures": figures, "failures": failures}, indent=2))
+        print(f"wrote {args.json}")
+    return len(failures)
+
+
+# ---- the registry: one line per measurement ------------------------------------------
+register("fmu_vs_numpy", "runner.bench:measure_fmu_vs_numpy",
+         "KaxanROV.fmu vs numpy eq. 2.18 (RK4), steps/s at 10 ms communication steps")
+register("realtime_lateness", "runner.bench:measure_realtime_lateness",
+         "real-time loop at 100 Hz: late steps, wake-up lateness p50/p99")

@@ -1,0 +1,456 @@
+"""Operator input: a pygame joystick with the thesis mapping, hot-plug, keyboard fallback.
+
+Usage::
+
+    pad = GamepadInput(load_mapping("xbox360"))
+    for event in pygame.event.get():
+        for action in pad.handle(event):     # "pad_added", "pad_removed", "reset_camera",
+            ...                              # "toggle_heading_hold", "quit"
+    cmd = pad.command()                      # OperatorCommand: volts and rates
+
+Thesis mapping (§3.3, Appendix C.2), scaled to the full stick deflection:
+
+* left stick Y  -> V1 = V2 (thrusters 1 and 2, surge), +-5 V, stick forward = ahead
+* left stick X  -> V3 (thruster 3, sway/yaw), +-5 V, stick right = +5 V
+* Z axis (or the two triggers) -> rate of the depth set-point Z_d, 0.6 m/s at full
+  deflection (the caller integrates it and keeps Z_d >= 0)
+* right stick X -> camera orbit angle, 90 deg/s;  right stick Y -> camera height, 3 m/s
+* button 0 (cross / A) -> reset the camera;  button 1 (circle / B) -> toggle heading hold
+
+Axis state is kept from ``JOYAXISMOTION`` events (so scripted pads in tests are just
+posted events).  Pads are kept in a dict keyed by ``instance_id`` (pygame's
+``examples/joystick.py``); the first pad added drives.  Removing it produces
+``"pad_removed"`` and the caller goes failsafe.  Without a pad the keyboard drives
+(:data:`KEY_HELP`); keyboard events need the runner's own window to have focus.
+"""
+from __future__ import annotations
+
+import math
+import os
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+VOLT_MAX = 5.0          # thesis App. C.2: +-5 V on thrusters 1-3
+DEPTH_RATE = 0.6        # m/s of Z_d at full Z deflection (App. C.2: 0.6 * sample time)
+ORBIT_RATE = 90.0       # deg/s camera orbit (App. C.2: 90 * sample time)
+HEIGHT_RATE = 3.0       # m/s camera height (App. C.2: 3 * sample time)
+
+MAPPINGS_DIR = Path(__file__).with_name("mappings")
+DEFAULT_MAPPING = "xbox360"
+ACTIONS = ("surge", "sway", "depth", "camera_orbit", "camera_height")
+BUTTON_ACTIONS = ("reset_camera", "heading_hold", "quit")
+
+KEY_HELP = """keyboard (when no gamepad is connected; the runner window must have focus):
+  W / Up       ahead:   V1 = V2 = +5 V        S / Down    astern: V1 = V2 = -5 V
+  D / Right    thruster 3 +5 V (starboard)    A / Left    thruster 3 -5 V (port)
+  F / PageDown deeper:  Z_d + 0.6 m/s         R / PageUp  shallower: Z_d - 0.6 m/s
+  E / Q        camera orbit +/- 90 deg/s      G / T       camera down / up 3 m/s
+  C            reset camera                   H           toggle heading hold
+  Enter        leave failsafe and drive with the keyboard after a pad was unplugged
+  Esc          stop the run"""
+
+
+class MappingError(ValueError):
+    """A gamepad mapping file that cannot be used."""
+
+
+@dataclass
+class AxisBinding:
+    """One pad axis feeding an action: value = scale * axis (trigger: (axis + 1) / 2)."""
+
+    axis: int
+    scale: float = 1.0
+    trigger: bool = False
+
+
+@dataclass
+class Mapping:
+    name: str = "default"
+    deadzone: float = 0.1
+    axes: dict = field(default_factory=dict)      # action -> [AxisBinding, ...]
+    buttons: dict = field(default_factory=dict)   # button index -> action
+    source: str = "<built-in>"
+
+
+@dataclass
+class OperatorCommand:
+    """What the operator asks for this instant (before failsafe and set-point logic)."""
+
+    surge: float = 0.0          # V on thrusters 1 and 2
+    sway: float = 0.0           # V on thruster 3
+    depth_rate: float = 0.0     # m/s, dZ_d/dt (NED: + is deeper)
+    orbit_rate: float = 0.0     # deg/s
+    height_rate: float = 0.0    # m/s, d(camera NED z)/dt
+
+
+def apply_deadzone(value: float, deadzone: float) -> float:
+    """0 inside |value| < deadzone, then rescaled so full deflection is still +-1."""
+    if not math.isfinite(value):
+        return 0.0
+    value = max(-1.0, min(1.0, value))
+    a = abs(value)
+    if a <= deadzone:
+        return 0.0
+    return math.copysign((a - deadzone) / (1.0 - deadzone), value)
+
+
+def _mapping_path(name_or_path: str | Path) -> Path:
+    p = Path(name_or_path)
+    if p.suffix == ".toml" or p.exists():
+        return p
+    return MAPPINGS_DIR / f"{name_or_path}.toml"
+
+
+def available_mappings() -> list[str]:
+    return sorted(p.stem for p in MAPPINGS_DIR.glob("*.toml"))
+
+
+def load_mapping(name_or_path: str | Path = DEFAULT_MAPPING) -> Mapping:
+    """Read a mapping TOML (a shipped name such as ``xbox360`` or a path); see mappings/README."""
+    path = _mapping_path(name_or_path)
+    src = str(path)
+    try:
+        with open(path, "rb") as f:
+            doc = tomllib.load(f)
+    except FileNotFoundError:
+        raise MappingError(f"{src}: no such mapping (shipped: {', '.join(available_mappings())})") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise MappingError(f"{src}: not valid TOML: {exc}") from None
+    problems = []
+    for key in doc:
+        if key not in ("name", "description", "deadzone", "axes", "buttons"):
+            problems.append(f"{src}: unknown key {key!r}")
+    dz = doc.get("deadzone", 0.1)
+    if isinstance(dz, bool) or not isinstance(dz, (int, float)) or not 0 <= dz < 1:
+        problems.append(f"{src}: deadzone: expected a number in [0, 1), got {dz!r}")
+        dz = 0.1
+    mapping = Mapping(name=str(doc.get("name", path.stem)), deadzone=float(dz), source=src)
+    for action, spec in doc.get("axes", {}).items():
+        where = f"{src}: [axes] {action}"
+        if action not in ACTIONS:
+            problems.append(f"{where}: unknown action (known: {', '.join(ACTIONS)})")
+            continue
+        specs = spec if isinstance(spec, list) else [spec]
+        bindings = []
+        for s in specs:
+            if not isinstance(s, dict) or not isinstance(s.get("axis"), int) or isinstance(s.get("axis"), bool) \
+                    or s["axis"] < 0:
+                problems.append(f"{where}: expected {{axis = N, scale = k, trigger = false}}, got {s!r}")
+                continue
+            extra = set(s) - {"axis", "scale", "trigger"}
+            if extra:
+                problems.append(f"{where}: unknown key(s) {', '.join(sorted(extra))}")
+            scale = s.get("scale", 1.0)
+            if isinstance(scale, bool) or not isinstance(scale, (int, float)) or not math.isfinite(scale):
+                problems.append(f"{where}: scale must be a number, got {scale!r}")
+                continue
+            trig = s.get("trigger", False)
+            if not isinstance(trig, bool):
+                problems.append(f"{where}: trigger must be true or false, got {trig!r}")
+                continue
+            bindings.append(AxisBinding(s["axis"], float(scale), trig))
+        mapping.axes[action] = bindings
+    for action, button in doc.get("buttons", {}).items():
+        where = f"{src}: [buttons] {action}"
+        if action not in BUTTON_ACTIONS:
+            problems.append(f"{where}: unknown action (known: {', '.join(BUTTON_ACTIONS)})")
+        elif isinstance(button, bool) or not isinstance(button, int) or button < 0:
+            problems.append(f"{where}: expected a button index >= 0, got {button!r}")
+        elif button in mapping.buttons:
+            problems.append(f"{where}: button {button} already bound to {mapping.buttons[button]}")
+        else:
+            mapping.buttons[button] = action
+    if problems:
+        raise MappingError("\n".join(problems))
+    return mapping
+
+
+@dataclass
+class _Pad:
+    instance_id: int
+    name: str
+    joystick: object = None
+    axes: dict = field(default_factory=dict)
+    seen: set = field(default_factory=set)      # axes that sent at least one motion event
+
+
+def _open_pygame_joystick(device_index: int):
+    if device_index == SCRIPT_DEVICE_INDEX:
+        return ScriptedJoystick()
+    import pygame
+
+    js = pygame.joystick.Joystick(device_index)
+    js.init()
+    return js
+
+
+class GamepadInput:
+    """Pads (hot-plugged) and keyboard turned into :class:`OperatorCommand` (module docstring).
+
+    ``open_joystick(device_index)`` returns an object with ``get_instance_id()``,
+    ``get_name()``, ``get_numaxes()`` and ``get_axis(i)``; tests inject a fake.
+    """
+
+    def __init__(self, mapping: Mapping | None = None, open_joystick=_open_pygame_joystick,
+                 keyboard: bool = True, log=print):
+        import pygame
+
+        self._pg = pygame
+        self.mapping = mapping or load_mapping()
+        self.open_joystick = open_joystick
+        self.keyboard = keyboard
+        self.log = log
+        self.pads: dict[int, _Pad] = {}
+        self.active: int | None = None
+        self.keys_down: set[int] = set()
+        self.rejected = 0           # non-finite axis values dropped
+        K = pygame
+        self._key_axes = {
+            "surge": ((K.K_w, K.K_UP), (K.K_s, K.K_DOWN)),
+            "sway": ((K.K_d, K.K_RIGHT), (K.K_a, K.K_LEFT)),
+            "depth": ((K.K_f, K.K_PAGEDOWN), (K.K_r, K.K_PAGEUP)),
+            "camera_orbit": ((K.K_e,), (K.K_q,)),
+            "camera_height": ((K.K_g,), (K.K_t,)),
+        }
+        self._key_actions = {K.K_c: "reset_camera", K.K_h: "toggle_heading_hold",
+                             K.K_ESCAPE: "quit", K.K_RETURN: "resume"}
+
+    @property
+    def connected(self) -> bool:
+        return self.active is not None
+
+    @property
+    def pad_name(self) -> str:
+        return self.pads[self.active].name if self.active is not None else ""
+
+    # -- events ----------------------------------------------------------------------
+    def handle(self, event) -> list[str]:
+        """Update state from one pygame event; return the actions it triggers."""
+        pg = self._pg
+        t = event.type
+        if t == pg.JOYDEVICEADDED:
+            return self._added(event.device_index)
+        if t == pg.JOYDEVICEREMOVED:
+            return self._removed(event.instance_id)
+        if t == pg.JOYAXISMOTION:
+            pad = self.pads.get(event.instance_id)
+            if pad is not None:
+                v = float(event.value)
+                if math.isfinite(v):
+                    pad.axes[event.axis] = max(-1.0, min(1.0, v))
+                    pad.seen.add(event.axis)
+                else:
+                    self.rejected += 1
+            return []
+        if t == pg.JOYBUTTONDOWN:
+            if event.instance_id != self.active:
+                return []
+            action = self.mapping.buttons.get(event.button)
+            return ["toggle_heading_hold" if action == "heading_hold" else action] if action else []
+        if t == pg.JOYBUTTONDOWN:
+            return []
+        if t == pg.KEYDOWN and self.keyboard:
+            self.keys_down.add(event.key)
+            action = self._key_actions.get(event.key)
+            return [action] if action else []
+        if t == pg.KEYUP and self.keyboard:
+            self.keys_down.discard(event.key)
+            return []
+        if t == pg.QUIT:
+            return ["quit"]
+        return []
+
+    def _added(self, device_index: int) -> list[str]:
+        try:
+            js = self.open_joystick(device_index)
+        except Exception as exc:  # a pad that vanished again, or a bad driver
+            self.log(f"gamepad {device_index}: cannot open ({exc})")
+            return []
+        iid = js.get_instance_id()
+        if iid in self.pads:
+            return []
+        pad = _Pad(iid, js.get_name(), js)
+        try:
+            for i in range(js.get_numaxes()):
+                pad.axes[i] = float(js.get_axis(i))
+        except Exception:
+            pass
+        self.pads[iid] = pad
+        if self.active is None:
+            self.active = iid
+            self.log(f"gamepad connected: {pad.name} (instance {iid}), mapping {self.mapping.name}")
+            return ["pad_added"]
+        self.log(f"gamepad {pad.name} (instance {iid}) connected; {self.pad_name} keeps driving")
+        return []
+
+    def _removed(self, instance_id: int) -> list[str]:
+        pad = self.pads.pop(instance_id, None)
+        if pad is None:
+            return []
+        if instance_id != self.active:
+            return []
+        self.active = None
+        self.keys_down.clear()
+        return ["pad_removed"]
+
+    def activate_next(self) -> bool:
+        """Let another connected pad drive (after a failsafe); False if none."""
+        if self.pads:
+            self.active = next(iter(self.pads))
+            return True
+        return False
+
+    # -- command ---------------------------------------------------------------------
+    def _axis_value(self, action: str) -> float:
+        pad = self.pads.get(self.active)
+        total = 0.0
+        for b in self.mapping.axes.get(action, ()):
+            raw = pad.axes.get(b.axis, 0.0)
+            if b.trigger:
+                # A trigger rests at -1; SDL may report 0 until its first event.
+                v = (raw + 1.0) / 2.0 if b.axis in pad.seen else 0.0
+                v = 0.0 if v <= self.mapping.deadzone else (v - self.mapping.deadzone) / (1 - self.mapping.deadzone)
+            else:
+                v = apply_deadzone(raw, self.mapping.deadzone)
+            total += b.scale * v
+        return max(-1.0, min(1.0, total))
+
+    def _key_value(self, action: str) -> float:
+        plus, minus = self._key_axes[action]
+        return float(any(k in self.keys_down for k in plus)) - float(any(k in self.keys_down for k in minus))
+
+    def command(self) -> OperatorCommand:
+        """The operator's demand now: from the active pad, else from held keys."""
+        if self.active is not None:
+            value = self._axis_value
+        elif self.keyboard:
+            value = self._key_value
+        else:
+            return OperatorCommand()
+        return OperatorCommand(surge=VOLT_MAX * value("surge"), sway=VOLT_MAX * value("sway"),
+                               depth_rate=DEPTH_RATE * value("depth"),
+                               orbit_rate=ORBIT_RATE * value("camera_orbit"),
+                               height_rate=HEIGHT_RATE * value("camera_height"))
+
+
+def init_pygame_input(headless: bool) -> None:
+    """Initialise pygame's event system and joysticks (dummy video when headless)."""
+    os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
+    # Pads keep working while the viewer window, not ours, has the focus.
+    os.environ.setdefault("SDL_JOYSTICK_ALLOW_BACKGROUND_EVENTS", "1")
+    if headless:
+        os.environ["SDL_VIDEODRIVER"] = "dummy"
+    import pygame
+
+    pygame.display.init()
+    pygame.joystick.init()
+
+
+# ---- scripted pads: a TOML list of timed pad events replayed through pygame's queue ----------
+SCRIPT_DEVICE_INDEX = 1000   # device_index of the JOYDEVICEADDED a script posts
+SCRIPT_INSTANCE_ID = 1000
+
+
+class ScriptedJoystick:
+    """The joystick object GamepadInput opens for a scripted pad (axes at rest)."""
+
+    def __init__(self, name: str = "scripted pad"):
+        self._name = name
+
+    def get_instance_id(self) -> int:
+        return SCRIPT_INSTANCE_ID
+
+    def get_name(self) -> str:
+        return self._name
+
+    def get_numaxes(self) -> int:
+        return 6
+
+    def get_axis(self, i: int) -> float:
+        return 0.0
+
+
+@dataclass
+class PadScript:
+    """Timed pad events (simulation time); :meth:`due` posts those reached as pygame events.
+
+    File format (``kaxan run --pad-script FILE``)::
+
+        name = "ahead and dive"
+        [[event]]  t = 0.0  connect = true        # JOYDEVICEADDED
+        [[event]]  t = 0.5  axis = 1  value = -1.0  # JOYAXISMOTION (raw SDL axis, -1..1)
+        [[event]]  t = 3.0  button = 1            # JOYBUTTONDOWN + JOYBUTTONUP
+        [[event]]  t = 9.0  disconnect = true     # JOYDEVICEREMOVED
+    """
+
+    name: str
+    events: list          # [(t, kind, value dict)], sorted by t
+    source: str = "<script>"
+    _next: int = 0
+
+    def due(self, t: float) -> int:
+        """Post every event with time <= t (to the pygame queue); return how many."""
+        import pygame
+
+        n = 0
+        while self._next < len(self.events) and self.events[self._next][0] <= t + 1e-9:
+            _, kind, v = self.events[self._next]
+            self._next += 1
+            iid = SCRIPT_INSTANCE_ID
+            if kind == "connect":
+                pygame.event.post(pygame.event.Event(pygame.JOYDEVICEADDED, device_index=SCRIPT_DEVICE_INDEX))
+            elif kind == "disconnect":
+                pygame.event.post(pygame.event.Event(pygame.JOYDEVICEREMOVED, instance_id=iid))
+            elif kind == "axis":
+                pygame.event.post(pygame.event.Event(pygame.JOYAXISMOTION, instance_id=iid, joy=iid,
+                                                     axis=v["axis"], value=v["value"]))
+            elif kind == "button":
+                for etype in (pygame.JOYBUTTONDOWN, pygame.JOYBUTTONUP):
+                    pygame.event.post(pygame.event.Event(etype, instance_id=iid, joy=iid, button=v["button"]))
+            n += 1
+        return n
+
+
+def load_pad_script(path: str | Path) -> PadScript:
+    """Read a pad script (see :class:`PadScript`); errors name the file and the event."""
+    path = Path(path)
+    src = str(path)
+    try:
+        with open(path, "rb") as f:
+            doc = tomllib.load(f)
+    except FileNotFoundError:
+        raise MappingError(f"{src}: no such pad script") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise MappingError(f"{src}: not valid TOML: {exc}") from None
+    problems, events = [], []
+    for key in doc:
+        if key not in ("name", "description", "event"):
+            problems.append(f"{src}: unknown key {key!r}")
+    last = -math.inf
+    for i, e in enumerate(doc.get("event", []), start=1):
+        where = f"{src}: [[event]] #{i}"
+        t = e.get("t") if isinstance(e, dict) else None
+        if isinstance(t, bool) or not isinstance(t, (int, float)) or not math.isfinite(t) or t < 0:
+            problems.append(f"{where}: t must be a time >= 0, got {t!r}")
+            continue
+        if t < last:
+            problems.append(f"{where}: t = {t} is before the previous event ({last})")
+        last = t
+        keys = set(e) - {"t"}
+        if keys == {"connect"} and e["connect"] is True:
+            events.append((float(t), "connect", {}))
+        elif keys == {"disconnect"} and e["disconnect"] is True:
+            events.append((float(t), "disconnect", {}))
+        elif keys == {"axis", "value"} and isinstance(e["axis"], int) and not isinstance(e["axis"], bool) \
+                and e["axis"] >= 0 and isinstance(e["value"], (int, float)) and not isinstance(e["value"], bool):
+            events.append((float(t), "axis", {"axis": e["axis"], "value": float(e["value"])}))
+        elif keys == {"button"} and isinstance(e["button"], int) and not isinstance(e["button"], bool) \
+                and e["button"] >= 0:
+            events.append((float(t), "button", {"button": e["button"]}))
+        else:
+            problems.append(f"{where}: expected one of connect = true, disconnect = true, "
+                            f"axis = N + value = x, button = N; got {sorted(keys)}")
+    if problems:
+        raise MappingError("\n".join(problems))
+    return PadScript(name=str(doc.get("name", path.stem)), events=events, source=src)

@@ -1,0 +1,123 @@
+"""Wall-clock pacing of a fixed-step simulation with absolute deadlines.
+
+Usage::
+
+    pacer = Pacer(step=0.01, speed=1.0)        # 1 = real time, 0 = as fast as possible
+    while running:
+        fmu.step(0.01)
+        pacer.wait()                            # sleeps until t0 + k*step/speed
+    print(pacer.stats().summary())
+
+Step k's deadline is ``t0 + k*step/speed`` (absolute, so sleep overshoot does not
+accumulate: no drift).  A step whose work finished after its deadline is *late*;
+the loop then continues at once without sleeping so it catches up.  If it falls
+more than ``max_lag`` seconds behind (machine suspended, debugger), the deadlines
+are re-anchored at the present instead of racing through hundreds of steps; each
+re-anchoring is counted.  ``clock`` and ``sleep`` are injectable for tests (use
+``spin=0`` with a fake clock: the final busy-wait polls ``clock`` only).
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+
+@dataclass
+class PacingStats:
+    steps: int
+    late: int
+    resyncs: int
+    lateness_p50: float
+    lateness_p99: float
+    lateness_max: float
+    wall_time: float
+
+    def summary(self) -> str:
+        return (f"{self.steps} steps, {self.late} late ({100.0 * self.late / max(self.steps, 1):.2f} %), "
+                f"{self.resyncs} re-anchored; wake-up lateness p50 {1e3 * self.lateness_p50:.3f} ms, "
+                f"p99 {1e3 * self.lateness_p99:.3f} ms, max {1e3 * self.lateness_max:.3f} ms")
+
+
+def percentile(values: list[float], q: float) -> float:
+    """Nearest-rank percentile (q in [0, 100]) of a list; 0.0 if empty."""
+    if not values:
+        return 0.0
+    s = sorted(values)
+    k = max(0, min(len(s) - 1, math.ceil(q / 100.0 * len(s)) - 1))
+    return s[k]
+
+
+class Pacer:
+    """Absolute-deadline pacer (see module docstring)."""
+
+    def __init__(self, step: float, speed: float = 1.0, clock=time.perf_counter,
+                 sleep=time.sleep, max_lag: float = 0.5, spin: float = 0.0005,
+                 keep_samples: int = 1_000_000):
+        if step <= 0:
+            raise ValueError(f"step must be > 0, got {step}")
+        if speed < 0:
+            raise ValueError(f"speed must be >= 0 (0 = as fast as possible), got {speed}")
+        self.step = step
+        self.speed = speed
+        self.clock = clock
+        self.sleep = sleep
+        self.max_lag = max_lag
+        self.spin = spin
+        self.keep_samples = keep_samples
+        self.steps = 0
+        self.late = 0
+        self.resyncs = 0
+        self.lateness: list[float] = []
+        self._t0 = clock()
+        self._k = 0
+        self._start = self._t0
+
+    @property
+    def period(self) -> float:
+        """Wall-clock seconds per step (0 when running as fast as possible)."""
+        return self.step / self.speed if self.speed > 0 else 0.0
+
+    def restart(self) -> None:
+        """Anchor step 0 at the present (call right before the loop starts)."""
+        self._t0 = self._start = self.clock()
+        self._k = 0
+
+    def deadline(self, k: int | None = None) -> float:
+        return self._t0 + (self._k if k is None else k) * self.period
+
+    def wait(self) -> float:
+        """Mark one step done and wait for the next deadline; return the lateness [s]."""
+        self.steps += 1
+        if self.speed == 0:
+            return 0.0
+        self._k += 1
+        deadline = self._t0 + self._k * self.period
+        now = self.clock()
+        if now > deadline:
+            self.late += 1
+            if now - deadline > self.max_lag:
+                self.resyncs += 1
+                self._t0, self._k = now, 0
+            lateness = now - deadline
+        else:
+            remaining = deadline - now
+            if remaining > self.spin:
+                self.sleep(remaining - self.spin)
+            while True:  # busy-wait the last `spin` seconds (sleep wakes up late)
+                now = self.clock()
+                if now >= deadline:
+                    break
+                if not self.spin:
+                    self.sleep(deadline - now)
+            lateness = now - deadline
+        if len(self.lateness) < self.keep_samples:
+            self.lateness.append(lateness)
+        return lateness
+
+    def stats(self) -> PacingStats:
+        lat = self.lateness
+        return PacingStats(steps=self.steps, late=self.late, resyncs=self.resyncs,
+                           lateness_p50=percentile(lat, 50), lateness_p99=percentile(lat, 99),
+                           lateness_max=max(lat) if lat else 0.0,
+                           wall_time=self.clock() - self._start)

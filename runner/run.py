@@ -1,0 +1,233 @@
+"""`kaxan run`: the trainee's application (FMU + pad + telemetry + stream + viewer).
+
+Examples::
+
+    kaxan run                                   # normal mode, pad or keyboard, viewer window
+    kaxan run --test --duration 25 --headless   # thesis test mode, no display: CSV + plots
+    kaxan run --scenario scenarios/strong-current.toml
+    kaxan run --fmu other/KaxanROV.fmu          # any FMU with the SPEC.md interface
+    kaxan run --scenario scenarios/normal-mode.toml --headless --duration 20 \\
+              --pad-script scenarios/pad-scripts/drive-demo.toml   # a scripted pad
+"""
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+DEFAULT_FMU = "fmus/KaxanROV.fmu"
+
+
+def _host_port(text: str) -> tuple[str, int]:
+    import argparse
+
+    host, sep, port = text.rpartition(":")
+    if not sep or not host or not port.isdigit() or not 0 < int(port) < 65536:
+        raise argparse.ArgumentTypeError(f"expected HOST:PORT, got {text!r}")
+    return host, int(port)
+
+
+def add_arguments(p) -> None:
+    from runner.stream import DEFAULT_HOST, DEFAULT_PORT
+
+    import argparse
+
+    p.description = (__doc__ or "").split("\n\n")[0]
+    p.epilog = "examples:\n" + "\n".join(
+        line[4:] for line in (__doc__ or "").split("::", 1)[1].strip("\n").splitlines()) + \
+        "\n\nkeys and gamepad mapping: runner/README.md"
+    p.formatter_class = argparse.RawDescriptionHelpFormatter
+    p.add_argument("--fmu", default=DEFAULT_FMU, help=f"FMU with the SPEC.md interface (default {DEFAULT_FMU})")
+    p.add_argument("--scenario", help="scenario TOML (scenarios/*.toml); default: thesis mode defaults")
+    p.add_argument("--test", action="store_true",
+                   help="test mode (thesis §3.6.5): fixed commands, 10 ms steps, for --duration")
+    p.add_argument("--duration", type=float, help="simulated seconds (test mode default 25)")
+    p.add_argument("--step", type=float,
+                   help="communication step [s] (default: scenario, else 0.01 test / 0.016 normal)")
+    p.add_argument("--speed", type=float, default=1.0,
+                   help="wall-clock pacing: 1 = real time, 2 = twice as fast, 0 = as fast as possible")
+    p.add_argument("--headless", action="store_true",
+                   help="no display: no viewer, no window (SDL dummy driver); pads still work")
+    p.add_argument("--no-viewer", action="store_true", help="do not start `kaxan view`")
+    p.add_argument("--stream", type=_host_port, default=(DEFAULT_HOST, DEFAULT_PORT),
+                   metavar="HOST:PORT", help=f"viewer address (default {DEFAULT_HOST}:{DEFAULT_PORT})")
+    p.add_argument("--no-stream", action="store_true", help="send no UDP state messages")
+    p.add_argument("--stream-rate", type=float, metavar="HZ", help="stream rate (default: every step)")
+    p.add_argument("--telemetry", metavar="CSV", help="telemetry file (default runs/<mode>-<time>.csv)")
+    p.add_argument("--plots", metavar="DIR", help="write the thesis figure set here at the end "
+                   "(default in test mode: next to the CSV)")
+    p.add_argument("--no-plots", action="store_true", help="no plots at the end")
+    p.add_argument("--mapping", default=None, metavar="NAME|TOML",
+                   help="gamepad mapping: xbox360 (default), dualshock, thesis-directinput, or a file")
+    p.add_argument("--pad-script", metavar="TOML",
+                   help="replay timed pad events (scenarios/pad-scripts/*.toml) as if a pad were used")
+    p.add_argument("--deadzone", type=float, help="override the mapping's dead zone (0..1)")
+    p.add_argument("--no-keyboard", action="store_true", help="no keyboard fallback window")
+    p.add_argument("--quiet", action="store_true", help="only the final summary")
+
+
+def has_display() -> bool:
+    if os.environ.get("SDL_VIDEODRIVER") in ("dummy", "offscreen"):
+        return False
+    if sys.platform.startswith("linux"):
+        return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+    return True
+
+
+def resolve_fmu(path: str) -> Path:
+    p = Path(path)
+    if p.exists() or p.is_absolute():
+        return p
+    alt = REPO / p
+    return alt if alt.exists() else p
+
+
+def start_viewer(host: str, port: int, log=print):
+    """Start `python -m viewer --listen HOST:PORT` (the viewer package); None if it cannot."""
+    import importlib.util
+
+    if importlib.util.find_spec("viewer.__main__") is None:
+        log("viewer not available (no viewer/__main__.py); running without it")
+        return None
+    try:
+        return subprocess.Popen([sys.executable, "-m", "viewer", "--listen", f"{host}:{port}"],
+                                cwd=str(REPO))
+    except OSError as exc:
+        log(f"cannot start the viewer: {exc}")
+        return None
+
+
+def stop_viewer(proc) -> None:
+    if proc is None or proc.poll() is not None:
+        return
+    proc.terminate()
+    try:
+        proc.wait(timeout=3)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+
+
+def main(args) -> int:
+    from runner.app import RunConfig, Simulator
+    from runner.fmu_session import (FMUInterfaceError, FMUParameterError, FMUSession,
+                                     check_interface)
+    from runner.scenario import ScenarioError, default_scenario, load_scenario
+
+    def log(msg):
+        if not args.quiet:
+            print(msg, file=sys.stderr)
+
+    mode = "test" if args.test else None
+    try:
+        scenario = load_scenario(args.scenario, mode=mode) if args.scenario else \
+            default_scenario(mode or "normal")
+    except ScenarioError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    if args.step is not None:
+        if args.step <= 0:
+            print("error: --step must be > 0", file=sys.stderr)
+            return 2
+        scenario.step = args.step
+    if args.duration is not None and args.duration <= 0:
+        print("error: --duration must be > 0", file=sys.stderr)
+        return 2
+    if args.speed < 0:
+        print("error: --speed must be >= 0", file=sys.stderr)
+        return 2
+    headless = args.headless or not has_display()
+    test_mode = scenario.mode == "test"
+
+    mapping = pad_script = None
+    if args.pad_script and test_mode:
+        print("error: --pad-script needs normal mode (test mode ignores the pad)", file=sys.stderr)
+        return 2
+    if not test_mode:
+        from runner.gamepad import MappingError, load_mapping
+
+        try:
+            mapping = load_mapping(args.mapping) if args.mapping else load_mapping()
+        except MappingError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
+        if args.pad_script:
+            from runner.gamepad import load_pad_script
+
+            try:
+                pad_script = load_pad_script(args.pad_script)
+            except MappingError as exc:
+                print(f"error: {exc}", file=sys.stderr)
+                return 2
+        if args.deadzone is not None:
+            if not 0 <= args.deadzone < 1:
+                print("error: --deadzone must be in [0, 1)", file=sys.stderr)
+                return 2
+            mapping.deadzone = args.deadzone
+
+    fmu_path = resolve_fmu(args.fmu)
+    if not fmu_path.is_file():
+        print(f"error: FMU not found: {fmu_path}\nhint: build it with `kaxan build` (make fmus)",
+              file=sys.stderr)
+        return 2
+    try:
+        from fmpy import read_model_description
+
+        md = read_model_description(str(fmu_path))
+        problems = check_interface(md, source=str(fmu_path))
+        if problems:
+            raise FMUInterfaceError(f"{fmu_path} does not offer the interface the runner needs "
+                                    "(SPEC.md):\n  " + "\n  ".join(problems))
+        scenario.validate(md)
+        session = FMUSession(fmu_path, step_size=scenario.step, start_values=scenario.start_values())
+    except (FMUInterfaceError, ScenarioError, FMUParameterError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except Exception as exc:  # not a zip, broken modelDescription, missing binary ...
+        print(f"error: cannot load {fmu_path}: {exc}", file=sys.stderr)
+        return 2
+
+    telemetry = args.telemetry or str(Path("runs") / f"{scenario.mode}-{time.strftime('%Y%m%d-%H%M%S')}.csv")
+    want_window = not headless and not args.no_keyboard
+    if not test_mode or want_window:
+        from runner.gamepad import init_pygame_input
+
+        init_pygame_input(headless)
+    config = RunConfig(fmu=fmu_path, scenario=scenario, speed=args.speed, duration=args.duration,
+                       telemetry=telemetry, stream=None if args.no_stream else args.stream,
+                       stream_rate=args.stream_rate, use_input=not test_mode,
+                       keyboard=want_window, status_window=want_window, mapping=mapping,
+                       pad_script=pad_script, quiet=args.quiet)
+    viewer = None
+    if not headless and not args.no_viewer and not args.no_stream:
+        viewer = start_viewer(*args.stream, log=log)
+    sim = None
+    try:
+        sim = Simulator(config, session=session, log=log)
+        if not test_mode and not headless and not sim.pad_connected:
+            from runner.gamepad import KEY_HELP
+            log("no gamepad yet (plug one in any time); " + KEY_HELP)
+        result = sim.run()
+    finally:
+        if sim is not None:
+            sim.close()
+        else:
+            session.close()
+        stop_viewer(viewer)
+    print(f"{scenario.name} ({fmu_path}):")
+    print(result.summary())
+    if result.stream_sent:
+        print(f"stream: {result.stream_sent} messages to {args.stream[0]}:{args.stream[1]}")
+    plots_dir = args.plots
+    if plots_dir is None and test_mode and not args.no_plots:
+        plots_dir = str(Path(telemetry).with_suffix("")) + "_plots"
+    if plots_dir and not args.no_plots and result.steps > 0:
+        from runner.plot import plot_run
+
+        files = plot_run(telemetry, plots_dir, title=scenario.name)
+        print(f"plots: {len(files)} PNG in {plots_dir}/")
+    if not result.ok:
+        return 1
+    return 130 if result.reason.startswith("interrupted") else 0

@@ -1,0 +1,300 @@
+"""Training scenarios: a TOML file -> validated :class:`Scenario`.
+
+Usage::
+
+    sc = load_scenario("scenarios/strong-current.toml")
+    sc.validate(fmu_model_description)        # ScenarioError listing file + key of each problem
+    sc.start_values()                         # FMU parameter overrides (pose, gains, [parameters])
+    sc.current_at(12.0)                       # (speed, alpha, beta) from the schedule
+
+File layout (every section optional; angles in rad, or with a ``_deg`` suffix in degrees)::
+
+    [scenario]   name, description, mode = "test" | "normal", duration [s], step [s]
+    [initial]    x y z [m], phi theta psi [rad]        -> x_start ... psi_start
+    [inputs]     V1 V2 V3 V4 [V], depth_ref [m], heading_ref [rad], depth_hold, heading_hold
+                 test mode: held for the whole run; normal mode: the commands used when
+                 no input device is present (thesis §3.6.5) and the initial set-points
+    [current]    speed [m/s], alpha, beta [rad]  (thesis §2.4, §3.6.1 Fig. 3.41)
+    [[current.schedule]]  t [s] and any of speed/alpha/beta: step change at time t
+    [gains]      depth = {Kp, Ki, Kd}, heading = {Kp, Ki, Kd}  -> depth_Kp ... heading_Kd
+    [parameters] any FMU parameter by name (checked against the modelDescription:
+                 unknown name, non-tunable or outside [min, max] is an error)
+
+Defaults are the thesis' test mode (§3.6.5: 100 Hz, Z_d = 5 m, psi_d = 0, V1 = V2 =
+2.5 V) or normal mode (§3.6.5: 16 ms step, 2.5 V on thrusters 1-3 with no joystick).
+"""
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from runner.fmu_session import check_start_values
+
+TEST_STEP = 0.01     # thesis §3.6.5: test mode at 100 Hz
+NORMAL_STEP = 0.016  # thesis §3.6.1/§3.6.6: normal mode updates every 16 ms
+TEST_DURATION = 25.0
+
+INITIAL_KEYS = {"x": "x_start", "y": "y_start", "z": "z_start",
+                "phi": "phi_start", "theta": "theta_start", "psi": "psi_start"}
+ANGLE_KEYS = {"phi", "theta", "psi", "heading_ref", "alpha", "beta"}
+INPUT_KEYS = {"V1": "V1_cmd", "V2": "V2_cmd", "V3": "V3_cmd", "V4": "V4_cmd",
+              "depth_ref": "depth_ref", "heading_ref": "heading_ref",
+              "depth_hold": "depth_hold", "heading_hold": "heading_hold"}
+BOOL_INPUTS = {"depth_hold", "heading_hold"}
+GAIN_LOOPS = ("depth", "heading")
+GAIN_TERMS = ("Kp", "Ki", "Kd")
+CURRENT_KEYS = ("speed", "alpha", "beta")
+
+
+class ScenarioError(ValueError):
+    """A scenario file that cannot be used; the message names file and key of each problem."""
+
+
+def default_inputs(mode: str) -> dict:
+    """FMU input values of the thesis modes (§3.6.5)."""
+    if mode == "test":
+        return {"V1_cmd": 2.5, "V2_cmd": 2.5, "V3_cmd": 0.0, "V4_cmd": 0.0, "depth_ref": 5.0,
+                "heading_ref": 0.0, "depth_hold": True, "heading_hold": True}
+    return {"V1_cmd": 2.5, "V2_cmd": 2.5, "V3_cmd": 2.5, "V4_cmd": 0.0, "depth_ref": 0.0,
+            "heading_ref": 0.0, "depth_hold": True, "heading_hold": True}
+
+
+@dataclass
+class Scenario:
+    name: str = "default"
+    description: str = ""
+    mode: str = "test"
+    duration: float | None = TEST_DURATION
+    step: float = TEST_STEP
+    source: str = "<defaults>"
+    initial: dict = field(default_factory=dict)          # FMU names x_start ...
+    inputs: dict = field(default_factory=lambda: default_inputs("test"))
+    current: tuple = (0.0, 0.0, 0.0)
+    schedule: list = field(default_factory=list)          # [(t, {speed/alpha/beta: value})]
+    gains: dict = field(default_factory=dict)             # FMU names depth_Kp ...
+    parameters: dict = field(default_factory=dict)        # FMU names as written
+
+    def start_values(self) -> dict:
+        """All FMU parameter overrides of this scenario."""
+        return {**self.parameters, **self.gains, **self.initial}
+
+    def validate(self, model_description) -> None:
+        """Check every FMU parameter override against the model description."""
+        problems = []
+        for section, values in (("[parameters]", self.parameters), ("[gains]", self.gains),
+                                ("[initial]", self.initial)):
+            problems += check_start_values(model_description, values,
+                                           where=f"{self.source}: {section}")
+        if problems:
+            raise ScenarioError("\n".join(problems))
+
+    def current_at(self, t: float) -> tuple[float, float, float]:
+        """(speed, alpha, beta) in force at time t: the last schedule entry with t_i <= t."""
+        speed, alpha, beta = self.current
+        for t_i, change in self.schedule:
+            if t_i > t:
+                break
+            speed = change.get("speed", speed)
+            alpha = change.get("alpha", alpha)
+            beta = change.get("beta", beta)
+        return speed, alpha, beta
+
+
+def default_scenario(mode: str = "test") -> Scenario:
+    if mode == "test":
+        return Scenario(name="thesis test mode", mode="test")
+    return Scenario(name="normal mode", mode="normal", duration=None, step=NORMAL_STEP,
+                    inputs=default_inputs("normal"))
+
+
+class _Section:
+    """Typed access to one TOML table that remembers which keys were read."""
+
+    def __init__(self, source: str, name: str, table, problems: list):
+        self.source, self.name, self.problems = source, name, problems
+        if not isinstance(table, dict):
+            problems.append(f"{source}: [{name}] must be a table")
+            table = {}
+        self.table = table
+        self.used: set[str] = set()
+
+    def where(self, key: str) -> str:
+        return f"{self.source}: [{self.name}] {key}"
+
+    def number(self, key: str, default=None, positive=False, angle=False):
+        deg = key + "_deg"
+        if angle and deg in self.table:
+            self.used.add(deg)
+            if key in self.table:
+                self.used.add(key)
+                self.problems.append(f"{self.where(key)}: give {key} or {deg}, not both")
+                return default
+            v = self._num(deg, self.table[deg], positive)
+            return None if v is None else math.radians(v)
+        if key not in self.table:
+            return default
+        self.used.add(key)
+        v = self._num(key, self.table[key], positive)
+        return default if v is None else v
+
+    def _num(self, key, value, positive):
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            self.problems.append(f"{self.where(key)}: expected a number, got {value!r}")
+            return None
+        value = float(value)
+        if not math.isfinite(value):
+            self.problems.append(f"{self.where(key)}: {value} is not finite")
+            return None
+        if positive and value <= 0:
+            self.problems.append(f"{self.where(key)}: must be > 0, got {value}")
+            return None
+        return value
+
+    def boolean(self, key: str, default=None):
+        if key not in self.table:
+            return default
+        self.used.add(key)
+        v = self.table[key]
+        if not isinstance(v, bool):
+            self.problems.append(f"{self.where(key)}: expected true or false, got {v!r}")
+            return default
+        return v
+
+    def string(self, key: str, default=None, choices=None):
+        if key not in self.table:
+            return default
+        self.used.add(key)
+        v = self.table[key]
+        if not isinstance(v, str) or (choices and v not in choices):
+            want = " or ".join(repr(c) for c in choices) if choices else "a string"
+            self.problems.append(f"{self.where(key)}: expected {want}, got {v!r}")
+            return default
+        return v
+
+    def finish(self, allowed_extra=()) -> None:
+        for key in self.table:
+            if key not in self.used and key not in allowed_extra:
+                self.problems.append(f"{self.where(key)}: unknown key")
+
+
+def load_scenario(path: str | Path, mode: str | None = None) -> Scenario:
+    """Parse and check a scenario file (structure, types, ranges); see module docstring.
+
+    ``mode`` overrides [scenario] mode (``kaxan run --test``).  Parameter names are
+    checked later against the FMU with :meth:`Scenario.validate`.
+    """
+    path = Path(path)
+    source = str(path)
+    try:
+        with open(path, "rb") as f:
+            doc = tomllib.load(f)
+    except FileNotFoundError:
+        raise ScenarioError(f"{source}: no such scenario file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{source}: not valid TOML: {exc}") from None
+    problems: list[str] = []
+    for key in doc:
+        if key not in ("scenario", "initial", "inputs", "current", "gains", "parameters"):
+            problems.append(f"{source}: unknown section [{key}]")
+
+    head = _Section(source, "scenario", doc.get("scenario", {}), problems)
+    file_mode = head.string("mode", "test", choices=("test", "normal"))
+    mode = mode or file_mode
+    sc = default_scenario(mode)
+    sc.source = source
+    sc.name = head.string("name", path.stem)
+    sc.description = head.string("description", "")
+    sc.duration = head.number("duration", sc.duration, positive=True)
+    sc.step = head.number("step", sc.step, positive=True)
+    head.finish()
+
+    initial = _Section(source, "initial", doc.get("initial", {}), problems)
+    for key, fmi in INITIAL_KEYS.items():
+        v = initial.number(key, angle=key in ANGLE_KEYS)
+        if v is not None:
+            sc.initial[fmi] = v
+    if sc.initial.get("z_start", 0.0) < 0:
+        problems.append(f"{source}: [initial] z: {sc.initial['z_start']} is above the surface "
+                        "(NED: z >= 0 under water)")
+    initial.finish()
+
+    inputs = _Section(source, "inputs", doc.get("inputs", {}), problems)
+    for key, fmi in INPUT_KEYS.items():
+        if key in BOOL_INPUTS:
+            v = inputs.boolean(key)
+        else:
+            v = inputs.number(key, angle=key in ANGLE_KEYS)
+        if v is not None:
+            sc.inputs[fmi] = v
+    if sc.inputs["depth_ref"] < 0:
+        problems.append(f"{source}: [inputs] depth_ref: must be >= 0 (thesis §3.3: Z_d >= 0), "
+                        f"got {sc.inputs['depth_ref']}")
+    inputs.finish()
+
+    current = _Section(source, "current", doc.get("current", {}), problems)
+    speed = current.number("speed", 0.0)
+    if speed < 0:
+        problems.append(f"{current.where('speed')}: must be >= 0, got {speed}")
+    sc.current = (speed, current.number("alpha", 0.0, angle=True),
+                  current.number("beta", 0.0, angle=True))
+    schedule = current.table.get("schedule", [])
+    current.used.add("schedule")
+    if not isinstance(schedule, list):
+        problems.append(f"{source}: [current] schedule must be an array of tables [[current.schedule]]")
+        schedule = []
+    last_t = -math.inf
+    for i, entry in enumerate(schedule, start=1):
+        s = _Section(source, f"current.schedule #{i}", entry, problems)
+        t = s.number("t")
+        if t is None:
+            if "t" not in s.table:
+                problems.append(f"{source}: [current.schedule #{i}] t: missing")
+            continue
+        if t < 0 or t <= last_t:
+            problems.append(f"{s.where('t')}: times must be >= 0 and increasing, got {t}")
+        last_t = t
+        change = {}
+        for key in CURRENT_KEYS:
+            v = s.number(key, angle=key != "speed")
+            if v is not None:
+                change[key] = v
+        if change.get("speed", 0.0) < 0:
+            problems.append(f"{s.where('speed')}: must be >= 0, got {change['speed']}")
+        if not change:
+            problems.append(f"{source}: [current.schedule #{i}]: no speed, alpha or beta given")
+        s.finish()
+        sc.schedule.append((t, change))
+    current.finish()
+
+    gains = _Section(source, "gains", doc.get("gains", {}), problems)
+    for loop in GAIN_LOOPS:
+        if loop not in gains.table:
+            continue
+        gains.used.add(loop)
+        g = _Section(source, f"gains.{loop}", gains.table[loop], problems)
+        for term in GAIN_TERMS:
+            v = g.number(term)
+            if v is not None:
+                sc.gains[f"{loop}_{term}"] = v
+        g.finish()
+    gains.finish()
+
+    params = doc.get("parameters", {})
+    if not isinstance(params, dict):
+        problems.append(f"{source}: [parameters] must be a table")
+        params = {}
+    for key, value in params.items():
+        if isinstance(value, dict):
+            problems.append(f"{source}: [parameters] {key}: expected a value, got a table")
+            continue
+        sc.parameters[key] = value
+    for name in sc.parameters:
+        for section, values in (("[gains]", sc.gains), ("[initial]", sc.initial)):
+            if name in values:
+                problems.append(f"{source}: [parameters] {name}: also set by {section}")
+
+    if problems:
+        raise ScenarioError("\n".join(problems))
+    return sc

@@ -1,0 +1,57 @@
+"""`kaxan bench`: the measurement registry and the two runner measurements."""
+from __future__ import annotations
+
+import io
+import json
+
+import pytest
+
+from runner import bench, cli
+from runner_helpers import require_kaxan_fmu
+
+
+def fake_measure(ctx):
+    return {"answer": (42.0, "units"), "seconds": (ctx.seconds, "s")}
+
+
+def broken_measure(ctx):
+    raise RuntimeError("no GPU")
+
+
+def bare_number():
+    return 59.5
+
+
+def test_registry_is_one_line_per_measurement(monkeypatch):
+    monkeypatch.setattr(bench, "MEASUREMENTS", dict(bench.MEASUREMENTS))
+    assert {"fmu_vs_numpy", "realtime_lateness"} <= set(bench.MEASUREMENTS)
+    bench.register("fake", "test_bench:fake_measure", "a fake")
+    bench.register("broken", "test_bench:broken_measure", "raises")
+    bench.register("viewer_fps", "test_bench:bare_number", "a function without ctx", unit="frames/s")
+    out = io.StringIO()
+    figures, failures = bench.run_measurements(bench.BenchContext(seconds=3.0),
+                                               ["fake", "broken", "nope", "viewer_fps"], out)
+    assert figures["viewer_fps"] == {"value": 59.5, "unit": "frames/s", "measurement": "viewer_fps"}
+    assert figures["answer"] == {"value": 42.0, "unit": "units", "measurement": "fake"}
+    assert figures["seconds"]["value"] == 3.0
+    assert "RuntimeError: no GPU" in failures["broken"] and "unknown measurement" in failures["nope"]
+    assert "FAILED" in out.getvalue()
+    with pytest.raises(ValueError):
+        bench.register("bad", "no_colon", "x")
+
+
+def test_bench_figures_on_the_kaxan_fmu(tmp_path, capsys):
+    fmu = require_kaxan_fmu()
+    out = tmp_path / "bench.json"
+    rc = cli.main(["bench", "--fmu", str(fmu), "--seconds", "0.5", "--realtime-seconds", "0.3",
+                   "--json", str(out)])
+    assert rc == 0, capsys.readouterr().out
+    fig = json.loads(out.read_text())["figures"]
+    for key in ("fmu_steps_per_s", "numpy_steps_per_s", "fmu_over_numpy", "rt_lateness_p50",
+                "rt_lateness_p99", "rt_late_steps"):
+        assert key in fig
+    assert fig["fmu_over_numpy"]["value"] == pytest.approx(
+        fig["fmu_steps_per_s"]["value"] / fig["numpy_steps_per_s"]["value"])
+    assert fig["rt_steps"]["value"] == 30
+    # both models stepped through the same 0.5 s of the thesis test mode
+    assert fig["z_end_fmu"]["value"] == pytest.approx(fig["z_end_numpy"]["value"], abs=1e-3)

@@ -1,0 +1,368 @@
+"""`kaxan run`: FMU session, interface check, loop, faults, SIGKILL, stream.
+
+Generic FMU-session behaviour is checked on fmus/MassSpringDamper.fmu against the analytic
+solution of m x'' + c x' + k x = f (thesis §3.4); the loop on fmus/KaxanROV.fmu (or any FMU
+with the SPEC.md interface named by $KAXAN_TEST_FMU).
+"""
+from __future__ import annotations
+
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from runner import cli
+from runner.app import RunConfig, Simulator
+from runner.fmu_session import (KAXAN_INTERFACE, OUTPUTS, FMUInterfaceError, FMUParameterError,
+                                FMUSession, FMUStepError, check_interface)
+from runner.scenario import default_scenario, load_scenario
+from runner.stream import (FLAG_DEPTH_HOLD, FLAG_TEST_MODE, StreamReceiver, decode, encode)
+from runner.telemetry import read_telemetry
+from runner_helpers import REPO, FakeSession, require_kaxan_fmu
+
+MSD = REPO / "fmus" / "MassSpringDamper.fmu"
+
+
+def msd_exact(t, m=1.0, c=10.0, k=20.0, f=50.0):
+    """x(t) of m x'' + c x' + k x = f from rest (overdamped: two real roots)."""
+    d = math.sqrt(c * c - 4 * m * k)
+    s1, s2 = (-c + d) / (2 * m), (-c - d) / (2 * m)
+    return f / k * (1 + (s2 * math.exp(s1 * t) - s1 * math.exp(s2 * t)) / (s1 - s2))
+
+
+@pytest.fixture
+def msd():
+    if not MSD.is_file():
+        pytest.skip("MassSpringDamper.fmu not built")
+    return MSD
+
+
+# ---- FMU session ---------------------------------------------------------------------
+def test_session_steps_match_the_analytic_solution(msd):
+    with FMUSession(msd, step_size=0.01, required=None) as s:
+        for _ in range(100):
+            s.step()
+        assert s.time == pytest.approx(1.0)
+        assert s.get("x") == pytest.approx(msd_exact(1.0), abs=1e-6)
+        # reset + new start value: the same instance, linear in f
+        s.reset({"f": 100.0})
+        assert s.time == 0.0 and s.get("x") == 0.0
+        for _ in range(100):
+            s.step()
+        assert s.get("x") == pytest.approx(msd_exact(1.0, f=100.0), abs=1e-6)
+
+
+def test_session_refuses_non_finite_inputs_and_bad_start_values(msd):
+    with pytest.raises(FMUParameterError, match="m = -1.0 outside"):
+        FMUSession(msd, required=None, start_values={"m": -1.0})
+    with pytest.raises(FMUParameterError, match="plant.m: not a tunable parameter"):
+        FMUSession(msd, required=None, start_values={"plant.m": 2.0})
+    with pytest.raises(FMUParameterError, match=r"controllerType = 5 outside \[0, 3\]"):
+        FMUSession(msd, required=None, start_values={"controllerType": 5})
+    with pytest.raises(FMUParameterError, match="controllerType: expected an integer"):
+        FMUSession(msd, required=None, start_values={"controllerType": 1.5})
+    with FMUSession(msd, step_size=0.01, required=None) as s:
+        with pytest.raises(ValueError, match="non-finite"):
+            s.set_inputs({"f": math.nan})
+
+
+def test_step_error_is_reported_with_time_and_status(msd):
+    with FMUSession(msd, step_size=0.01, required=None) as s:
+        s.step()
+        with pytest.raises(FMUStepError) as e:
+            s.step(-0.01)          # the FMU answers fmi2Error
+        assert e.value.status == 3 and "t = 0.01" in str(e.value) and "Error" in str(e.value)
+
+
+def test_interface_check_lists_everything_missing(msd):
+    from fmpy import read_model_description
+
+    md = read_model_description(str(msd))
+    problems = check_interface(md, KAXAN_INTERFACE, source="MSD")
+    text = "\n".join(problems)
+    for name in ("V1_cmd", "depth_hold", "heading_ref", "psi", "tau_N", "x_start", "pid_umax"):
+        assert name in text
+    assert "m" not in [p.split()[1] for p in problems]   # m exists as a Real parameter
+    wrong = check_interface(md, {"controllerType": ("parameter", "Real"), "x": ("input", "Real")})
+    assert any("controllerType is Integer, expected Real" in p for p in wrong)
+    assert any("x has causality output, expected input" in p for p in wrong)
+    with pytest.raises(FMUInterfaceError, match="does not offer the interface"):
+        FMUSession(msd)
+
+
+def test_cli_refuses_an_fmu_without_the_interface(msd, capsys):
+    rc = cli.main(["run", "--fmu", str(msd), "--test", "--headless", "--duration", "1",
+                   "--speed", "0", "--no-stream"])
+    assert rc == 2
+    err = capsys.readouterr().err
+    assert "does not offer the interface" in err and "V1_cmd" in err
+
+
+def test_cli_missing_fmu(tmp_path, capsys):
+    assert cli.main(["run", "--fmu", str(tmp_path / "none.fmu"), "--test", "--headless"]) == 2
+    assert "FMU not found" in capsys.readouterr().err
+
+
+# ---- the loop with a fake session -------------------------------------------------------
+def test_fmu_failure_stops_cleanly_with_telemetry_flushed(tmp_path):
+    session = FakeSession({"z": 1.0})
+    session.fail_at = 0.5
+    sc = default_scenario("test")
+    sim = Simulator(RunConfig(fmu="fake", scenario=sc, speed=0.0, telemetry=tmp_path / "f.csv",
+                              use_input=False), session=session, log=lambda m: None)
+    res = sim.run()
+    sim.close()
+    assert not res.ok and "FMU step failed" in res.reason and "Error" in res.reason
+    assert res.steps == 50
+    data = read_telemetry(tmp_path / "f.csv")
+    assert len(data["t"]) == 51 and data["t"][-1] == pytest.approx(0.5)
+    assert session.closed
+
+
+def test_test_mode_sends_the_thesis_commands():
+    session = FakeSession()
+    sim = Simulator(RunConfig(fmu="fake", scenario=default_scenario("test"), speed=0.0,
+                              duration=0.1, use_input=False), session=session, log=lambda m: None)
+    res = sim.run()
+    assert res.steps == 10 and sim.h == 0.01
+    for i in session.inputs_log:
+        assert (i["V1_cmd"], i["V2_cmd"], i["depth_ref"], i["heading_ref"]) == (2.5, 2.5, 5.0, 0.0)
+        assert i["depth_hold"] is True and i["heading_hold"] is True
+
+
+def test_sigint_ends_the_loop_cleanly(tmp_path):
+    session = FakeSession()
+    sim = Simulator(RunConfig(fmu="fake", scenario=default_scenario("test"), speed=0.0,
+                              duration=100.0, use_input=False, telemetry=tmp_path / "i.csv"),
+                    session=session, log=lambda m: None)
+    original = sim._update
+
+    def update():
+        original()
+        if len(session.inputs_log) == 30:
+            os.kill(os.getpid(), signal.SIGINT)
+
+    sim._update = update
+    res = sim.run()
+    assert res.reason == "interrupted (Ctrl-C)" and res.ok and 30 <= res.steps <= 31
+    assert len(read_telemetry(tmp_path / "i.csv")["t"]) == res.steps + 1
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+# ---- the loop on the KaxanROV interface ---------------------------------------------------
+def test_headless_test_mode_writes_telemetry_and_plots(tmp_path, capsys):
+    fmu = require_kaxan_fmu()
+    csv = tmp_path / "test.csv"
+    rc = cli.main(["run", "--fmu", str(fmu), "--test", "--duration", "2", "--headless",
+                   "--speed", "0", "--no-stream", "--telemetry", str(csv)])
+    out = capsys.readouterr().out
+    assert rc == 0, out
+    assert "duration reached" in out and "depth" in out
+    data = read_telemetry(csv)
+    assert len(data["t"]) == 201 and data["t"][-1] == pytest.approx(2.0)
+    assert set(data["Z_d"]) == {5.0} and set(data["psi_d"]) == {0.0}
+    assert set(data["V1_cmd"]) == {2.5} and set(data["depth_hold"]) == {1.0}
+    plots = sorted(p.name for p in (tmp_path / "test_plots").glob("*.png"))
+    assert plots == ["acceleration.png", "depth.png", "heading.png", "position.png",
+                     "velocity.png", "voltages.png"]
+
+
+def test_runner_stepping_equals_fmpy_simulate(tmp_path):
+    """Our set-inputs/doStep loop gives what fmpy's own co-simulation loop gives."""
+    fmu = require_kaxan_fmu()
+    from fmpy import simulate_fmu
+
+    sc = default_scenario("test")
+    sim = Simulator(RunConfig(fmu=fmu, scenario=sc, speed=0.0, duration=1.0, use_input=False,
+                              telemetry=tmp_path / "a.csv"), log=lambda m: None)
+    sim.run()
+    sim.close()
+    ours = read_telemetry(tmp_path / "a.csv")
+    start = {k: v for k, v in sc.inputs.items()}
+    start.update(current_speed=0.0, current_alpha=0.0, current_beta=0.0)
+    ref = simulate_fmu(str(fmu), stop_time=1.0, step_size=0.01, output_interval=0.01,
+                       start_values=start, output=["z", "u", "psi"], fmi_type="CoSimulation")
+    for name in ("z", "u", "psi"):
+        assert ours[name][-1] == pytest.approx(ref[name][-1], rel=1e-9, abs=1e-12)
+
+
+def test_scripted_pad_drives_the_rov():
+    fmu = require_kaxan_fmu()
+    os.environ["SDL_VIDEODRIVER"] = "dummy"
+    import pygame
+
+    from runner.gamepad import GamepadInput, load_mapping
+    from runner_helpers import FakeJoystick
+
+    pygame.display.init()
+    pygame.event.clear()
+    pad = GamepadInput(load_mapping("xbox360"), open_joystick=lambda i: FakeJoystick(3),
+                       keyboard=False, log=lambda m: None)
+    sc = load_scenario(REPO / "scenarios" / "normal-mode.toml")
+    sim = Simulator(RunConfig(fmu=fmu, scenario=sc, speed=0.0, duration=4.0), gamepad=pad,
+                    log=lambda m: None)
+    pygame.event.post(pygame.event.Event(pygame.JOYDEVICEADDED, device_index=0))
+    pygame.event.post(pygame.event.Event(pygame.JOYAXISMOTION, instance_id=3, joy=3, axis=1, value=-1.0))
+    pygame.event.post(pygame.event.Event(pygame.JOYAXISMOTION, instance_id=3, joy=3, axis=5, value=1.0))
+    try:
+        res = sim.run()
+    finally:
+        sim.close()
+        pygame.event.clear()
+    o = res.outputs
+    assert res.steps == 250 and o["V1"] == pytest.approx(5.0) and o["V2"] == pytest.approx(5.0)
+    assert o["u"] > 0.1 and o["x"] > 0.2            # full ahead moved it forward
+    assert o["Z_d"] == pytest.approx(0.6 * 4.0)     # right trigger: Z_d grew at 0.6 m/s
+    assert o["z"] > 0.05                             # and depth hold followed it down
+
+
+def test_killed_run_leaves_readable_telemetry(tmp_path):
+    fmu = require_kaxan_fmu()
+    csv = tmp_path / "killed.csv"
+    proc = subprocess.Popen([sys.executable, "-m", "runner.cli", "run", "--fmu", str(fmu), "--test",
+                             "--duration", "60", "--speed", "1", "--headless", "--no-stream",
+                             "--no-plots", "--quiet", "--telemetry", str(csv)], cwd=str(REPO),
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 30
+        while time.monotonic() < deadline:
+            if csv.exists() and csv.read_text().count("\n") > 80:
+                break
+            time.sleep(0.1)
+        time.sleep(0.3)
+    finally:
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=10)
+    assert proc.returncode == -signal.SIGKILL
+    data = read_telemetry(csv)
+    n = len(data["t"])
+    assert n > 80
+    assert data["t"] == pytest.approx([0.01 * k for k in range(n)], abs=1e-9)
+    assert all(math.isfinite(v) for v in data["z"])
+
+
+def test_stream_messages_parse_back_exactly(tmp_path):
+    fmu = require_kaxan_fmu()
+    rx = StreamReceiver("127.0.0.1", 0)
+    try:
+        sim = Simulator(RunConfig(fmu=fmu, scenario=default_scenario("test"), speed=0.0,
+                                  duration=0.2, use_input=False, stream=rx.address,
+                                  telemetry=tmp_path / "s.csv"), log=lambda m: None)
+        res = sim.run()
+        sim.close()
+        time.sleep(0.05)
+        msgs = rx.poll()
+    finally:
+        rx.close()
+    data = read_telemetry(tmp_path / "s.csv")
+    assert res.stream_sent == 21 and len(msgs) == 21 and rx.rejected == 0
+    assert [m.seq for m in msgs] == list(range(21))
+    for k, m in enumerate(msgs):
+        assert m.t == data["t"][k]
+        assert m.eta == tuple(data[n][k] for n in OUTPUTS[:6])
+        assert m.nu == tuple(data[n][k] for n in OUTPUTS[6:12])
+        assert m.voltages == tuple(data[f"V{i}"][k] for i in range(1, 5))
+        assert m.depth_ref == 5.0 and m.heading_ref == 0.0
+        assert m.has(FLAG_DEPTH_HOLD) and m.has(FLAG_TEST_MODE)
+        assert decode(encode(m)) == m
+
+
+def test_stream_rate_decimates():
+    session = FakeSession()
+    rx = StreamReceiver("127.0.0.1", 0)
+    try:
+        sim = Simulator(RunConfig(fmu="fake", scenario=default_scenario("test"), speed=0.0,
+                                  duration=1.0, use_input=False, stream=rx.address, stream_rate=20.0),
+                        session=session, log=lambda m: None)
+        res = sim.run()
+        time.sleep(0.05)
+        msgs = rx.poll()
+    finally:
+        rx.close()
+    assert res.stream_sent == 21 == len(msgs)          # t = 0, 0.05, ..., 1.0
+    assert [round(m.t, 9) for m in msgs] == [round(0.05 * k, 9) for k in range(21)]
+
+
+def test_cli_scripted_pad_drives_then_unplug_failsafe(tmp_path, capsys):
+    fmu = require_kaxan_fmu()
+    csv = tmp_path / "pad.csv"
+    rc = cli.main(["run", "--fmu", str(fmu), "--scenario", str(REPO / "scenarios" / "normal-mode.toml"),
+                   "--pad-script", str(REPO / "scenarios" / "pad-scripts" / "drive-demo.toml"),
+                   "--headless", "--speed", "0", "--duration", "16", "--no-stream", "--no-plots",
+                   "--telemetry", str(csv)])
+    assert rc == 0
+    assert "FAILSAFE at t = 15.0" in capsys.readouterr().err
+    d = read_telemetry(csv)
+    t = d["t"]
+
+    def at(name, time):
+        return d[name][int(round(time / 0.016))]
+
+    # script: ahead from 0.5 s, right trigger 1..6 s (0.6 m/s -> Z_d = 3 m), turn 8..11 s
+    assert at("V1_cmd", 5.0) == 5.0 and at("V2_cmd", 5.0) == 5.0 and at("V1", 5.0) == 5.0
+    assert at("Z_d", 0.9) == 0.0
+    assert at("Z_d", 7.0) == pytest.approx(3.0, abs=0.6 * 0.016 + 1e-9)
+    assert at("heading_hold", 9.0) == 0.0 and at("V3_cmd", 9.0) == 5.0 and at("V3", 9.0) == 5.0
+    assert at("heading_hold", 12.0) == 1.0
+    k11 = int(round(11.0 / 0.016)) + 1
+    assert at("psi_d", 12.0) == pytest.approx(d["psi"][k11 - 1], abs=1e-12)
+    assert abs(at("psi_d", 12.0)) > 0.3        # it did turn
+    assert at("x", 14.0) > 1.0 and at("z", 14.0) > 1.0
+    # unplugged at 15 s: failsafe, 0 V, Z_d = depth of that instant
+    after = t > 15.02
+    assert set(d["failsafe"][after]) == {1.0} and set(d["failsafe"][t < 14.9]) == {0.0}
+    assert set(d["V1_cmd"][after]) == {0.0} and set(d["V3_cmd"][after]) == {0.0}
+    k = int(round(15.0 / 0.016))
+    zd_hold = d["Z_d"][after][0]
+    assert zd_hold == pytest.approx(d["z"][k], abs=0.01) and set(d["Z_d"][after]) == {zd_hold}
+
+
+def test_viewer_is_started_with_the_agreed_arguments(monkeypatch):
+    """`kaxan run` spawns `python -m viewer --listen HOST:PORT`; the viewer parses exactly that."""
+    from runner import run
+
+    calls = []
+
+    class FakePopen:
+        def __init__(self, argv, cwd=None):
+            calls.append(argv)
+
+        def poll(self):
+            return 0
+
+    monkeypatch.setattr(run.subprocess, "Popen", FakePopen)
+    proc = run.start_viewer("127.0.0.1", 47811, log=lambda m: None)
+    assert proc is not None
+    argv = calls[0]
+    assert argv[:3] == [sys.executable, "-m", "viewer"] and argv[3:] == ["--listen", "127.0.0.1:47811"]
+    view = pytest.importorskip("viewer.view")
+    assert view.build_parser().parse_args(argv[3:]).listen == ("127.0.0.1", 47811)
+    run.stop_viewer(proc)
+
+
+def test_ctrl_c_on_a_real_run_ends_cleanly(tmp_path):
+    fmu = require_kaxan_fmu()
+    csv = tmp_path / "int.csv"
+    proc = subprocess.Popen([sys.executable, "-m", "runner.cli", "run", "--fmu", str(fmu), "--test",
+                             "--duration", "60", "--speed", "1", "--headless", "--no-stream",
+                             "--telemetry", str(csv)], cwd=str(REPO),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 30
+        while time.monotonic() < deadline and not (csv.exists() and csv.read_text().count("\n") > 50):
+            time.sleep(0.1)
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 130, err
+    assert "stopped: interrupted (Ctrl-C)" in out and "Traceback" not in err
+    assert "plots: 6 PNG" in out                     # the end-of-run work still happened
+    text = csv.read_text()
+    assert text.endswith("\n")                        # closed cleanly, no cut row
+    assert len(read_telemetry(csv)["t"]) > 50

@@ -1,0 +1,76 @@
+"""Telemetry CSV: written as it goes, readable after the writer is SIGKILLed."""
+from __future__ import annotations
+
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+
+from runner.telemetry import COLUMNS, TelemetryWriter, read_telemetry
+from runner_helpers import REPO
+
+
+def test_columns_cover_the_thesis_record():
+    # thesis §3.6.5 saves eta, nu, nu_dot, tau, time, Z_d, psi_d; the issue adds F, V, inputs
+    for name in ("t", "x", "psi", "u", "r", "u_dot", "r_dot", "tau_X", "tau_N", "F1", "F4",
+                 "V1", "V4", "Z_d", "psi_d", "V1_cmd", "depth_hold", "heading_hold",
+                 "current_speed"):
+        assert name in COLUMNS
+
+
+def test_round_trip_exact(tmp_path):
+    p = tmp_path / "run.csv"
+    rows = [{"t": 0.01 * k, "x": math.sin(k) / 3.0, "depth_hold": True, "heading_hold": False}
+            for k in range(50)]
+    with TelemetryWriter(p) as tel:
+        for r in rows:
+            tel.write(r)
+    data = read_telemetry(p)
+    assert len(data["t"]) == 50
+    assert list(data["x"]) == [r["x"] for r in rows]          # repr() round-trips exactly
+    assert set(data["depth_hold"]) == {1.0} and set(data["heading_hold"]) == {0.0}
+    assert all(math.isnan(v) for v in data["y"])               # not given -> empty -> NaN
+
+
+def test_truncated_last_line_is_ignored(tmp_path):
+    p = tmp_path / "run.csv"
+    with TelemetryWriter(p, columns=("t", "x")) as tel:
+        for k in range(10):
+            tel.write({"t": k * 0.1, "x": float(k)})
+    with open(p, "a") as f:
+        f.write("1.0,9")        # a row cut mid-write, no newline
+    data = read_telemetry(p)
+    assert len(data["t"]) == 10 and data["x"][-1] == 9.0
+
+
+WRITER = """
+import sys, time
+from runner.telemetry import TelemetryWriter
+tel = TelemetryWriter(sys.argv[1], flush_interval=0.05)
+k = 0
+while True:
+    tel.write({"t": k * 0.01, "x": float(k)})
+    k += 1
+    if k == 20:
+        print("ready", flush=True)
+    time.sleep(0.001)
+"""
+
+
+def test_sigkilled_writer_leaves_a_readable_file(tmp_path):
+    p = tmp_path / "killed.csv"
+    proc = subprocess.Popen([sys.executable, "-c", WRITER, str(p)], cwd=str(REPO),
+                            stdout=subprocess.PIPE, text=True)
+    try:
+        assert proc.stdout.readline().strip() == "ready"
+        time.sleep(0.5)
+    finally:
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=10)
+    assert proc.returncode == -signal.SIGKILL
+    data = read_telemetry(p)
+    n = len(data["t"])
+    assert n >= 20
+    assert list(data["x"]) == [float(k) for k in range(n)]    # every row complete, in order
