@@ -19,6 +19,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "run": ("runner.run", "the trainee's simulator: FMU + gamepad + telemetry + viewer stream"),
     "plot": ("runner.plot", "thesis figure set (PNG) from a `kaxan run` telemetry CSV"),
     "bench": ("runner.bench", "steps/s of the FMU vs numpy eq. 2.18, real-time lateness p50/p99"),
+    "view": ("viewer.view", "3D view of the ROV: live stream, --replay RUN.csv, --screenshot(s) offscreen"),
     "table44": ("runner.table44", "thesis table 4.4: depth-step rise/settling/overshoot of KaxanROV.fmu vs the thesis"),
 }
 

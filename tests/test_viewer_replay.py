@@ -1,0 +1,227 @@
+"""Replay of a telemetry CSV, the `kaxan view` headless CLI, models and the bench hook."""
+from __future__ import annotations
+
+import csv
+import math
+
+import numpy as np
+import pytest
+
+from runner.stream import FLAG_DEPTH_HOLD, FLAG_HEADING_HOLD, StateMessage
+
+
+def write_run(path, n=101, dt=0.05, wrap=False):
+    """A synthetic run written with the runner's own telemetry writer."""
+    from runner.telemetry import TelemetryWriter
+    with TelemetryWriter(path) as tel:
+        for k in range(n):
+            t = k * dt
+            psi = 0.4 + 0.1 * t
+            if wrap:
+                psi = math.remainder(3.0 + 0.5 * t, 2 * math.pi)
+            tel.write({"t": t, "x": 0.2 * t, "y": -0.1 * t, "z": 5.0 + 0.3 * t, "phi": 0.01 * t, "theta": -0.02 * t,
+                       "psi": psi, "u": 0.2, "V1": 2.5, "V2": 2.5, "V3": -1.0 + 0.2 * t, "V4": 0.5,
+                       "Z_d": 6.0, "psi_d": 0.7, "depth_hold": k >= 40, "heading_hold": k >= 70,
+                       "camera_angle": 45.0 + 2.0 * t, "camera_height": -3.0 + 0.1 * t, "wall_time": 100.0 + t})
+    return path
+
+
+def read_rows(path):
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def test_replay_rows_exact_and_interpolated(tmp_path):
+    from viewer.replay import Replay
+    path = write_run(tmp_path / "run.csv")
+    run = Replay.load(path)
+    rows = read_rows(path)
+    assert run.rows == len(rows) and run.start == 0.0 and run.end == pytest.approx(5.0)
+    for i in (0, 17, 40, 69, 70, 100):
+        row = rows[i]
+        m = run.at(float(row["t"]))
+        assert m.eta == tuple(float(row[k]) for k in ("x", "y", "z", "phi", "theta", "psi"))
+        assert m.voltages == tuple(float(row[f"V{k}"]) for k in range(1, 5))
+        assert (m.depth_ref, m.heading_ref) == (float(row["Z_d"]), float(row["psi_d"]))
+        assert m.camera_angle == float(row["camera_angle"]) and m.camera_height == float(row["camera_height"])
+        assert bool(m.flags & FLAG_DEPTH_HOLD) == (row["depth_hold"] == "1")
+        assert bool(m.flags & FLAG_HEADING_HOLD) == (row["heading_hold"] == "1")
+    # half-way between rows 10 and 11: the mean; the hold switch steps, it is not blended
+    m = run.at(0.525)
+    assert m.eta[0] == pytest.approx(0.5 * (float(rows[10]["x"]) + float(rows[11]["x"])), abs=1e-12)
+    assert run.at(1.99).flags & FLAG_DEPTH_HOLD == 0 and run.at(2.0).flags & FLAG_DEPTH_HOLD
+    assert run.at(-5.0).t == 0.0 and run.at(99.0).t == pytest.approx(5.0)   # clamped to the run
+
+
+def test_replay_unwraps_heading(tmp_path):
+    from viewer.replay import Replay
+    run = Replay.load(write_run(tmp_path / "wrap.csv", wrap=True))
+    for t in np.arange(0.0, 5.0, 0.0371):
+        expected = 3.0 + 0.5 * t         # the heading went through +-pi; never the long way round
+        assert math.remainder(run.at(t).eta[5] - expected, 2 * math.pi) == pytest.approx(0.0, abs=1e-9)
+
+
+def test_replay_errors_name_the_problem(tmp_path):
+    from viewer.replay import Replay, ReplayError
+    with pytest.raises(ReplayError, match="does not exist"):
+        Replay.load(tmp_path / "missing.csv")
+    bad = tmp_path / "bad.csv"
+    bad.write_text("t,x,y\n0,1,2\n")
+    with pytest.raises(ReplayError, match="z, phi, theta, psi"):
+        Replay.load(bad)
+
+
+def test_replay_source_pause_speed_seek(tmp_path):
+    from viewer.replay import Replay, ReplaySource
+    src = ReplaySource(Replay.load(write_run(tmp_path / "run.csv")), speed=2.0)
+    src.update(10.0)
+    src.update(11.0)
+    assert src.state(11.0).t == pytest.approx(2.0)
+    src.toggle_pause()
+    src.update(12.0)
+    assert src.state(12.0).t == pytest.approx(2.0)
+    src.toggle_pause()
+    src.faster(1)
+    assert src.speed == 4.0
+    src.seek(-10)
+    assert src.sim_time == 0.0
+    src.update(20.0)
+    assert src.sim_time == pytest.approx(5.0)   # 8 s x 4 clamped at the end of the run
+
+
+@pytest.fixture(scope="module")
+def gl():
+    from viewer.offscreen import NoContextError, create_context
+    try:
+        ctx = create_context()
+    except NoContextError as exc:
+        pytest.skip(f"no OpenGL context for headless rendering: {exc}")
+    yield ctx
+    ctx.release()
+
+
+def test_replay_frame_matches_csv_row(tmp_path, gl):
+    """The replay frame at T is the frame of that CSV row's state (built here from the raw CSV)."""
+    from viewer.hud import HudInfo
+    from viewer.offscreen import Offscreen
+    from viewer.render import ViewSettings
+    from viewer.replay import Replay
+    path = write_run(tmp_path / "run.csv")
+    row = read_rows(path)[73]
+    T = float(row["t"])
+    f = lambda k: float(row[k])  # noqa: E731
+    direct = StateMessage(t=T, eta=tuple(f(k) for k in ("x", "y", "z", "phi", "theta", "psi")),
+                          nu=(f("u"), 0.0, 0.0, 0.0, 0.0, 0.0), voltages=tuple(f(f"V{k}") for k in range(1, 5)),
+                          depth_ref=f("Z_d"), heading_ref=f("psi_d"), camera_angle=f("camera_angle"),
+                          camera_height=f("camera_height"), flags=FLAG_DEPTH_HOLD | FLAG_HEADING_HOLD)
+    off = Offscreen((200, 120), ctx=gl)
+    images = []
+    for msg in (Replay.load(path).at(T), direct):
+        for mode in ("orbit", "front"):
+            off.draw(msg, ViewSettings(mode=mode), HudInfo(state=msg, link="R", link_ok=True))
+            images.append(off.pixels().copy())
+    off.fbo.release()
+    assert np.array_equal(images[0], images[2]) and np.array_equal(images[1], images[3])
+    assert not np.array_equal(images[0], images[1])
+
+
+def test_cli_screenshots(tmp_path, gl):
+    from runner.cli import main
+    run = write_run(tmp_path / "run.csv")
+    out = tmp_path / "a.png"
+    assert main(["view", "--screenshot", str(out), "--replay", str(run), "--at", "2.5", "--size", "160x90"]) == 0
+    from PIL import Image
+    assert Image.open(out).size == (160, 90)
+    out2 = tmp_path / "b.png"
+    assert main(["view", "--screenshot", str(out2), "--state", "x=1,z=6,psi=30deg,depth_hold=1",
+                 "--view", "split", "--size", "160x90", "--platform"]) == 0
+    assert out2.exists()
+    from viewer.view import screenshots
+    paths = screenshots(tmp_path / "shots", size=(128, 72))
+    assert sorted(p.name for p in paths) == sorted(f"{m}_{d}.png" for m in ("orbit", "front", "split")
+                                                   for d in ("shallow", "deep"))
+    mean = {p.stem: np.asarray(Image.open(p), float).mean() for p in paths}
+    assert mean["front_deep"] < mean["front_shallow"] and mean["orbit_deep"] < mean["orbit_shallow"]
+
+
+def test_cli_bad_input_is_a_clear_error(tmp_path, capsys):
+    from runner.cli import main
+    assert main(["view", "--screenshot", str(tmp_path / "x.png"), "--state", "x=1,warp=9"]) == 2
+    assert "unknown key 'warp'" in capsys.readouterr().err
+    assert main(["view", "--screenshot", str(tmp_path / "x.png"), "--replay", str(tmp_path / "no.csv")]) == 2
+    assert "does not exist" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["view", "--listen", "nohost"])
+
+
+def test_parse_state_units():
+    from viewer.view import parse_state
+    m = parse_state("x=1.5,psi=90deg,heading_hold=1,V3=-2")
+    assert m.eta == (1.5, 0.0, 0.0, 0.0, 0.0, math.pi / 2)
+    assert m.flags == FLAG_HEADING_HOLD and m.voltages == (0.0, 0.0, -2.0, 0.0)
+    with pytest.raises(ValueError, match="not an angle"):
+        parse_state("z=3deg")
+
+
+def test_bench_orbit_fps(gl):
+    from viewer.bench import orbit_fps
+    fps = orbit_fps(frames=4, size=(96, 54))
+    assert fps > 0 and math.isfinite(fps)
+
+
+def test_models_are_generated_and_match_spec(tmp_path):
+    """The committed OBJ files are what make_models.py writes; thrusters at the SPEC positions."""
+    import importlib.util
+    from pathlib import Path
+
+    from viewer.objloader import load_obj
+    assets = Path(__file__).resolve().parent.parent / "viewer" / "assets"
+    spec = importlib.util.spec_from_file_location("make_models", assets / "make_models.py")
+    mm = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mm)
+    for p in mm.main(tmp_path):
+        assert p.read_text() == (assets / p.name).read_text(), f"{p.name} is stale: rerun make_models.py"
+    frame = load_obj(assets / "rov_frame.obj")
+    lo, hi = frame.positions.min(0), frame.positions.max(0)
+    assert np.allclose(hi - lo, (1.1, 0.65, 0.5), atol=1e-4)          # thesis §2.5 dimensions
+    thr = load_obj(assets / "rov_thrusters.obj").positions
+    spec_positions = [(-0.45, -0.175, -0.1), (-0.45, 0.215, -0.1), (0.135, 0.0, 0.07), (-0.022, 0.02, 0.0)]
+    for r in spec_positions:   # a closed cylinder is centred on each SPEC position (to 1 cm)
+        near = thr[np.linalg.norm(thr - np.array(r), axis=1) < 0.125]
+        assert len(near) > 50 and np.allclose(near.mean(axis=0), r, atol=0.01)
+
+
+def test_objloader_faces_and_errors():
+    from viewer.objloader import ObjError, parse_obj
+    text = """# a unit square as one quad, no normals (computed), and a triangle with v//vn, negative indices
+v 0 0 0
+v 1 0 0
+v 1 1 0
+v 0 1 0
+vn 0 0 -1
+f 1 2 3 4
+f -4//1 -3//1 -2//1
+"""
+    m = parse_obj(text)
+    assert m.triangles == 3
+    assert np.allclose(m.normals[:6], (0, 0, 1))        # right-hand rule for the quad
+    assert np.allclose(m.normals[6:], (0, 0, -1))       # the given normal
+    with pytest.raises(ObjError, match=r"<obj>:2: index 9 out of range"):
+        parse_obj("v 0 0 0\nf 1 1 9\n")
+    with pytest.raises(ObjError, match=":1:"):
+        parse_obj("v 0 zero 0\n")
+
+
+def test_scenario_viewer_section(tmp_path):
+    from viewer.view import _config, build_parser
+    sc = tmp_path / "s.toml"
+    sc.write_text('[scenario]\nname = "x"\n[viewer]\nplatform = true\nplatform_x = 5.0\nseabed_depth = 42\n')
+    cfg = _config(build_parser().parse_args(["--scenario", str(sc)]))
+    assert cfg.platform and cfg.platform_position == (5.0, 8.0) and cfg.seabed_depth == 42.0
+    cfg = _config(build_parser().parse_args(["--scenario", str(sc), "--seabed", "30"]))
+    assert cfg.seabed_depth == 30.0
+    sc.write_text("[viewer]\nplatfrom = true\n")
+    with pytest.raises(ValueError, match=r"\[viewer\] platfrom: unknown key"):
+        _config(build_parser().parse_args(["--scenario", str(sc)]))
+    cfg = _config(build_parser().parse_args([]))
+    assert not cfg.platform and cfg.seabed_depth == 20.0

@@ -1,0 +1,12 @@
+"""3D viewer of the KAXAN simulator: the thesis' training-platform views driven by the runner's stream.
+
+``kaxan view`` (module :mod:`viewer.view`) opens a pygame/moderngl window;
+``python -m viewer`` does the same so the runner can spawn it.  Modules:
+camera (NED world, the single NED -> GL conversion, orbit and front cameras),
+objloader, textures, scene, hud, render (one frame), live (stream +
+interpolation), replay (telemetry CSV), offscreen (headless PNGs), app (window
+loop), bench (frames/s).
+"""
+import os as _os
+
+_os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")

@@ -1,0 +1,74 @@
+"""Headless rendering: a standalone moderngl context and a framebuffer read back to a PNG.
+
+Usage::
+
+    off = Offscreen((640, 360), SceneConfig())
+    image = off.render(msg, ViewSettings(mode="front"))     # PIL.Image (RGB)
+    image.save("front.png")
+
+The context comes from EGL first (no X server needed; Mesa's llvmpipe
+works), then from the default backend (GLX, e.g. under Xvfb).
+"""
+from __future__ import annotations
+
+import os
+
+from .render import FrameRenderer, ViewSettings
+from .scene import SceneConfig
+
+
+class NoContextError(RuntimeError):
+    """No OpenGL 3.3 context could be created on this machine."""
+
+
+def create_context():
+    """A standalone OpenGL >= 3.3 context: EGL, else the platform default (GLX/WGL/CGL)."""
+    import moderngl
+    errors = []
+    backends = ["egl", None] if os.name == "posix" else [None]
+    for backend in backends:
+        try:
+            kwargs = {"backend": backend} if backend else {}
+            ctx = moderngl.create_standalone_context(require=330, **kwargs)
+            return ctx
+        except Exception as exc:  # each backend fails in its own way
+            errors.append(f"{backend or 'default'}: {exc}")
+    raise NoContextError("no OpenGL 3.3 context (" + "; ".join(errors) + ")")
+
+
+def context_description(ctx) -> str:
+    info = ctx.info
+    return f"{info.get('GL_RENDERER', '?')} (GL {ctx.version_code})"
+
+
+class Offscreen:
+    """A FrameRenderer drawing into an offscreen framebuffer of a fixed size."""
+
+    def __init__(self, size=(1280, 720), config: SceneConfig | None = None, ctx=None, render_scale: float = 1.0):
+        self.ctx = ctx or create_context()
+        self.size = (int(size[0]), int(size[1]))
+        if self.size[0] < 16 or self.size[1] < 16:
+            raise ValueError(f"render size {self.size} too small (at least 16 x 16)")
+        self.fbo = self.ctx.framebuffer(color_attachments=[self.ctx.renderbuffer(self.size, 4)],
+                                        depth_attachment=self.ctx.depth_renderbuffer(self.size))
+        self.frame = FrameRenderer(self.ctx, self.size, config, render_scale)
+
+    def draw(self, msg, settings: ViewSettings | None = None, info=None, hud: bool = True) -> None:
+        """Render one frame into the framebuffer (no read-back)."""
+        self.frame.render(self.fbo, msg, settings or ViewSettings(), info, hud)
+
+    def pixels(self):
+        """The framebuffer as a (height, width, 3) uint8 array, row 0 at the top."""
+        import numpy as np
+        data = self.fbo.read(components=3, alignment=1)
+        return np.frombuffer(data, np.uint8).reshape(self.size[1], self.size[0], 3)[::-1]
+
+    def render(self, msg, settings: ViewSettings | None = None, info=None, hud: bool = True):
+        """Render and return a PIL image."""
+        from PIL import Image
+        self.draw(msg, settings, info, hud)
+        return Image.fromarray(self.pixels().copy())
+
+    def release(self) -> None:
+        self.fbo.release()
+        self.ctx.release()

@@ -1,0 +1,190 @@
+"""Replay of a recorded run (the runner's telemetry CSV, thesis §3.6.5 record).
+
+Usage::
+
+    run = Replay.load("runs/test.csv")
+    msg = run.at(12.5)                       # StateMessage at t = 12.5 s (interpolated)
+    source = ReplaySource(run, speed=2.0)    # plays on the wall clock; pause(), seek(), faster()
+
+Columns are the FMI names written by :mod:`runner.telemetry`: ``t`` (or
+``time``), ``x y z phi theta psi`` are required; ``u v w p q r``, ``V1..V4``,
+``Z_d``/``depth_ref``, ``psi_d``/``heading_ref``, ``depth_hold``,
+``heading_hold``, ``camera_angle``, ``camera_height``, ``pad_connected``,
+``failsafe`` are used when present.  Between rows values are interpolated
+linearly (angles unwrapped first); the hold switches and other flags step
+(value of the last row at or before t).  At a row's time the state is that
+row exactly.
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from runner.stream import (FLAG_DEPTH_HOLD, FLAG_FAILSAFE, FLAG_HEADING_HOLD, FLAG_PAD_CONNECTED,
+                           StateMessage)
+
+REQUIRED = ("x", "y", "z", "phi", "theta", "psi")
+ALIASES = {"t": ("t", "time"), "depth_ref": ("depth_ref", "Z_d"), "heading_ref": ("heading_ref", "psi_d")}
+FLAG_COLUMNS = (("depth_hold", FLAG_DEPTH_HOLD), ("heading_hold", FLAG_HEADING_HOLD),
+                ("pad_connected", FLAG_PAD_CONNECTED), ("failsafe", FLAG_FAILSAFE))
+ANGLES = {"phi": 2 * math.pi, "theta": 2 * math.pi, "psi": 2 * math.pi, "heading_ref": 2 * math.pi,
+          "camera_angle": 360.0}
+DEFAULTS = {"camera_angle": StateMessage.camera_angle, "camera_height": StateMessage.camera_height}
+
+
+class ReplayError(ValueError):
+    """A telemetry file the replay cannot use."""
+
+
+def _ffill(a: np.ndarray, default: float) -> np.ndarray:
+    """Replace NaN by the last valid value before it (or `default`)."""
+    a = np.array(a, dtype=float)
+    bad = ~np.isfinite(a)
+    if not bad.any():
+        return a
+    idx = np.where(~bad, np.arange(len(a)), 0)
+    np.maximum.accumulate(idx, out=idx)
+    out = a[idx]
+    out[~np.isfinite(out)] = default
+    return out
+
+
+class Replay:
+    """A recorded run as arrays over time, sampled with :meth:`at`."""
+
+    def __init__(self, columns: dict, name: str = "<replay>"):
+        self.name = name
+        cols = {}
+        for key, names in ALIASES.items():
+            for n in names:
+                if n in columns:
+                    cols[key] = columns[n]
+                    break
+        for k, v in columns.items():
+            cols.setdefault(k, v)
+        missing = [c for c in ("t",) + REQUIRED if c not in cols]
+        if missing:
+            raise ReplayError(f"{name}: telemetry lacks column(s) {', '.join(missing)}")
+        t = np.asarray(cols["t"], dtype=float)
+        ok = np.isfinite(t)
+        if ok.sum() == 0:
+            raise ReplayError(f"{name}: no rows with a finite time")
+        order = np.argsort(t[ok], kind="stable")
+        self.t = t[ok][order]
+        self.data: dict[str, np.ndarray] = {}
+        for k, v in cols.items():
+            if k == "t":
+                continue
+            a = np.asarray(v, dtype=float)[ok][order]
+            a = _ffill(a, DEFAULTS.get(k, 0.0))
+            if k in ANGLES:
+                a = np.unwrap(a, period=ANGLES[k])
+            self.data[k] = a
+        self.rows = len(self.t)
+
+    @classmethod
+    def load(cls, path) -> "Replay":
+        from runner.telemetry import read_telemetry
+        path = Path(path)
+        if not path.is_file():
+            raise ReplayError(f"replay file {path} does not exist")
+        try:
+            columns = read_telemetry(path)
+        except (ValueError, UnicodeDecodeError) as exc:
+            raise ReplayError(f"{path}: {exc}") from None
+        return cls(columns, str(path))
+
+    @property
+    def start(self) -> float:
+        return float(self.t[0])
+
+    @property
+    def end(self) -> float:
+        return float(self.t[-1])
+
+    def _value(self, key: str, t: float, default: float = 0.0) -> float:
+        a = self.data.get(key)
+        if a is None:
+            return DEFAULTS.get(key, default)
+        return float(np.interp(t, self.t, a))  # angles stay unwrapped: a row reads back exactly
+
+    def _step(self, key: str, t: float) -> float:
+        a = self.data.get(key)
+        if a is None:
+            return 0.0
+        i = max(0, int(np.searchsorted(self.t, t, side="right")) - 1)
+        return float(a[i])
+
+    def at(self, t: float) -> StateMessage:
+        """The recorded state at simulation time t (clamped to the run)."""
+        if not math.isfinite(t):
+            raise ValueError(f"replay time must be finite, got {t}")
+        t = min(max(t, self.start), self.end)
+        flags = 0
+        for key, bit in FLAG_COLUMNS:
+            if self._step(key, t) > 0.5:
+                flags |= bit
+        i = max(0, int(np.searchsorted(self.t, t, side="right")) - 1)
+        return StateMessage(
+            seq=i, t=t,
+            eta=tuple(self._value(k, t) for k in REQUIRED),
+            nu=tuple(self._value(k, t) for k in ("u", "v", "w", "p", "q", "r")),
+            voltages=tuple(self._value(f"V{k}", t) for k in range(1, 5)),
+            depth_ref=self._value("depth_ref", t), heading_ref=self._value("heading_ref", t),
+            camera_angle=self._value("camera_angle", t), camera_height=self._value("camera_height", t),
+            wall_time=t, flags=flags)
+
+
+class ReplaySource:
+    """Plays a Replay on the local clock: pause, speed, seek (same interface as LiveSource)."""
+
+    SPEEDS = (0.1, 0.25, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0)
+
+    def __init__(self, replay: Replay, speed: float = 1.0, start: float | None = None, loop: bool = False):
+        if not (math.isfinite(speed) and speed > 0):
+            raise ValueError(f"replay speed must be positive, got {speed}")
+        self.replay = replay
+        self.speed = speed
+        self.loop = loop
+        self.paused = False
+        self.sim_time = replay.start if start is None else min(max(start, replay.start), replay.end)
+        self._last: float | None = None
+        self.rejected = 0
+        self.camera_resets = 0
+
+    def update(self, now: float) -> int:
+        if self._last is not None and not self.paused:
+            self.sim_time += (now - self._last) * self.speed
+            if self.sim_time > self.replay.end:
+                if self.loop and self.replay.end > self.replay.start:
+                    span = self.replay.end - self.replay.start
+                    self.sim_time = self.replay.start + (self.sim_time - self.replay.start) % span
+                else:
+                    self.sim_time = self.replay.end
+        self._last = now
+        return 0
+
+    def state(self, now: float) -> StateMessage:
+        return self.replay.at(self.sim_time)
+
+    def toggle_pause(self) -> None:
+        self.paused = not self.paused
+
+    def faster(self, steps: int = 1) -> None:
+        i = min(range(len(self.SPEEDS)), key=lambda k: abs(self.SPEEDS[k] - self.speed))
+        self.speed = self.SPEEDS[min(max(i + steps, 0), len(self.SPEEDS) - 1)]
+
+    def seek(self, dt: float) -> None:
+        self.sim_time = min(max(self.sim_time + dt, self.replay.start), self.replay.end)
+
+    def link_ok(self, now: float) -> bool:
+        return True
+
+    def real_time_factor(self) -> float | None:
+        return 0.0 if self.paused else self.speed
+
+    def label(self) -> str:
+        state = "PAUSED" if self.paused else f"x{self.speed:g}"
+        return f"REPLAY {state}  {self.sim_time - self.replay.start:.1f}/{self.replay.end - self.replay.start:.1f} s"

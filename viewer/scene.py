@@ -1,0 +1,269 @@
+"""The 3D scene drawn with moderngl: ROV, seabed, water surface, optional oil platform.
+
+Usage::
+
+    scene = Scene(ctx, SceneConfig(seabed_depth=30.0, platform=True))
+    scene.draw(camera, eta, fbo, viewport=(0, 0, 1280, 720))
+
+Thesis mapping:
+
+* §3.2.1/§3.2.7: the ROV is two OBJ parts drawn in one colour each, frame
+  yellow and thrusters black (``viewer/assets``), loaded with normals.
+* §3.2.2: one directional white light, position vector (1, 1, -1, 0) taken in
+  NED (from the north-east, above); material ambient 0.2-ish, diffuse 0.8,
+  specular with shininess 25, colour tracking ambient and diffuse
+  (``GL.ColorMaterial``).  Underwater the light weakens with the fragment's
+  depth (exp(-z / 40 m), an assumption of this viewer).
+* §3.2.3: a sand texture tiled over the seabed plane at ``seabed_depth``.
+* §3.2.4: the sea surface at z = 0, drawn from both sides (the thesis' second,
+  opposite polygon) and blended with alpha 0.9 (SrcAlpha, OneMinusSrcAlpha).
+* §3.2.5: linear fog, colour (0, 0, 0.3), start 25 m, end 50 m.  The thesis'
+  fog is fixed; here it thickens with the camera's depth d:
+  start, end = (25, 50) / (1 + d / 25 m) and the colour darkens as
+  (0, 0, 0.3) * exp(-d / 80 m)  (:func:`fog_params`).  At the surface the
+  thesis values hold exactly.
+* §3.6.1 "Buildings": the oil platform of Fig. 3.3 (optional).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from . import camera as cam
+from .objloader import load_obj
+
+ASSETS = Path(__file__).resolve().parent / "assets"
+
+YELLOW = (1.0, 0.85, 0.0)
+BLACK = (0.06, 0.06, 0.06)
+PLATFORM_GREY = (0.55, 0.55, 0.5)
+SKY = (0.55, 0.75, 0.95)
+
+FOG_START, FOG_END = 25.0, 50.0          # thesis §3.2.5
+FOG_COLOR = (0.0, 0.0, 0.3)              # thesis §3.2.5
+FOG_DEPTH_SCALE = 25.0                   # m: fog distances halve at 25 m depth
+FOG_DARKEN_SCALE = 80.0                  # m: fog colour e-folding depth
+LIGHT_DEPTH_SCALE = 40.0                 # m: light e-folding depth
+LIGHT_DIRECTION_NED = (1.0, 1.0, -1.0)   # thesis §3.2.2 Light0 position (w = 0)
+SURFACE_ALPHA = 0.9                      # thesis §3.2.4
+
+
+def fog_params(depth: float) -> tuple[float, float, tuple[float, float, float]]:
+    """(start, end, colour) of the linear fog for a camera at `depth` m (see module docstring)."""
+    d = max(float(depth), 0.0)
+    s = 1.0 / (1.0 + d / FOG_DEPTH_SCALE)
+    k = math.exp(-d / FOG_DARKEN_SCALE)
+    return FOG_START * s, FOG_END * s, tuple(c * k for c in FOG_COLOR)
+
+
+@dataclass
+class SceneConfig:
+    """What the scene contains."""
+
+    seabed_depth: float = 30.0       # m, NED z of the sea bottom
+    platform: bool = False           # show the oil platform (thesis "Buildings")
+    platform_position: tuple[float, float] = (20.0, 8.0)  # NED x, y of its centre [m]
+    sand_tile: float = 2.0           # m per repetition of the sand texture
+    sea_tile: float = 8.0            # m per repetition of the sea texture
+    plane_extent: float = 200.0      # half-size of the seabed / surface planes [m]
+
+    def __post_init__(self):
+        if not (math.isfinite(self.seabed_depth) and self.seabed_depth > 0):
+            raise ValueError(f"seabed depth must be a positive number of metres, got {self.seabed_depth}")
+
+
+_COMMON = """
+uniform vec3 u_fog_color;
+uniform float u_fog_start;
+uniform float u_fog_end;
+vec3 fogged(vec3 c, vec3 eye_pos) {
+    float f = clamp((u_fog_end - length(eye_pos)) / (u_fog_end - u_fog_start), 0.0, 1.0);
+    return mix(u_fog_color, c, f);
+}
+float light_at(float z) { return 0.3 + 0.7 * exp(-max(z, 0.0) / %(light_scale)f); }
+""" % {"light_scale": LIGHT_DEPTH_SCALE}
+
+LIT_VS = """
+#version 330
+uniform mat4 u_model;
+uniform mat4 u_view;
+uniform mat4 u_proj;
+in vec3 in_pos;
+in vec3 in_normal;
+out vec3 v_eye;
+out vec3 v_normal;
+out float v_z;
+void main() {
+    vec4 w = u_model * vec4(in_pos, 1.0);
+    vec4 e = u_view * w;
+    v_eye = e.xyz;
+    v_z = w.z;
+    v_normal = mat3(u_view) * mat3(u_model) * in_normal;
+    gl_Position = u_proj * e;
+}
+"""
+
+LIT_FS = """
+#version 330
+uniform vec3 u_color;
+uniform vec3 u_light_eye;   // unit vector towards the light, eye space
+uniform bool u_ortho;
+in vec3 v_eye;
+in vec3 v_normal;
+in float v_z;
+out vec4 f_color;
+""" + _COMMON + """
+void main() {
+    vec3 n = normalize(v_normal);
+    if (!gl_FrontFacing) n = -n;
+    vec3 view_dir = u_ortho ? vec3(0.0, 0.0, 1.0) : normalize(-v_eye);
+    float k = light_at(v_z);
+    float diff = max(dot(n, u_light_eye), 0.0);
+    float spec = diff > 0.0 ? pow(max(dot(reflect(-u_light_eye, n), view_dir), 0.0), 25.0) : 0.0;
+    vec3 c = k * (u_color * (0.35 + 0.8 * diff) + vec3(0.5 * spec));
+    f_color = vec4(fogged(c, v_eye), 1.0);
+}
+"""
+
+PLANE_VS = """
+#version 330
+uniform mat4 u_model;
+uniform mat4 u_view;
+uniform mat4 u_proj;
+uniform float u_tile;
+in vec2 in_pos;
+out vec3 v_eye;
+out vec2 v_uv;
+void main() {
+    vec4 w = u_model * vec4(in_pos, 0.0, 1.0);
+    vec4 e = u_view * w;
+    v_eye = e.xyz;
+    v_uv = w.xy / u_tile;
+    gl_Position = u_proj * e;
+}
+"""
+
+PLANE_FS = """
+#version 330
+uniform sampler2D u_texture;
+uniform float u_alpha;
+uniform float u_brightness;
+in vec3 v_eye;
+in vec2 v_uv;
+out vec4 f_color;
+""" + _COMMON + """
+void main() {
+    if (length(v_eye) >= u_fog_end) { f_color = vec4(u_fog_color, u_alpha); return; }
+    vec3 c = texture(u_texture, v_uv).rgb * u_brightness;  // light_at(z) of the plane folded in
+    f_color = vec4(fogged(c, v_eye), u_alpha);
+}
+"""
+
+
+class Scene:
+    """GPU resources of the scene and its draw call."""
+
+    def __init__(self, ctx, config: SceneConfig | None = None):
+        import moderngl
+
+        from . import textures
+
+        self.ctx = ctx
+        self.config = config or SceneConfig()
+        self._lit = ctx.program(vertex_shader=LIT_VS, fragment_shader=LIT_FS)
+        self._plane = ctx.program(vertex_shader=PLANE_VS, fragment_shader=PLANE_FS)
+        self.rov_parts = [(self._mesh_vao(ASSETS / "rov_frame.obj"), YELLOW),
+                          (self._mesh_vao(ASSETS / "rov_thrusters.obj"), BLACK)]
+        self._platform = self._mesh_vao(ASSETS / "platform.obj")
+        quad = np.array([-1, -1, 1, -1, 1, 1, -1, -1, 1, 1, -1, 1], dtype="f4")
+        self._quad = ctx.vertex_array(self._plane, [(ctx.buffer(quad.tobytes()), "2f", "in_pos")])
+        self._sand = self._texture(textures.sand(256))
+        self._sea = self._texture(textures.sea(256))
+        self._moderngl = moderngl
+
+    def _mesh_vao(self, path):
+        mesh = load_obj(path)
+        vbo = self.ctx.buffer(mesh.interleaved().tobytes())
+        return self.ctx.vertex_array(self._lit, [(vbo, "3f 3f", "in_pos", "in_normal")])
+
+    def _texture(self, rgb: np.ndarray):
+        import moderngl
+        tex = self.ctx.texture((rgb.shape[1], rgb.shape[0]), 3, np.ascontiguousarray(rgb).tobytes())
+        tex.repeat_x = tex.repeat_y = True
+        tex.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
+        tex.build_mipmaps()   # no anisotropic filtering: llvmpipe pays ~20x for it
+        return tex
+
+    def _draw_plane(self, cx, cy, z, eye_z, fog_end, tile, alpha) -> None:
+        """Horizontal textured plane at depth z around (cx, cy).
+
+        Beyond the fog's end a fragment is exactly the clear colour, so the
+        plane only needs to reach fog_end from the eye (software rasterizers
+        pay per covered pixel): it is cut to that radius, or skipped.
+        """
+        dz = abs(z - eye_z)
+        if dz >= fog_end:
+            return
+        ext = min(self.config.plane_extent, math.sqrt(fog_end ** 2 - dz ** 2) + 1.0)
+        plane = np.diag([ext, ext, 1.0, 1.0])
+        plane[:3, 3] = (cx, cy, z)
+        self._plane["u_model"].write(cam.gl_bytes(plane))
+        self._plane["u_tile"].value = tile
+        self._plane["u_alpha"].value = alpha
+        self._plane["u_brightness"].value = 0.3 + 0.7 * math.exp(-max(z, 0.0) / LIGHT_DEPTH_SCALE)
+        self._quad.render()
+
+    def clear_color(self, camera: cam.Camera) -> tuple[float, float, float]:
+        """Background: sky above the surface, otherwise the fog colour at the camera's depth."""
+        if camera.eye[2] < 0.0:
+            return SKY
+        return fog_params(camera.eye[2])[2]
+
+    def draw(self, camera: cam.Camera, eta, fbo, viewport: tuple[int, int, int, int]) -> None:
+        """Draw the scene for `camera` with the ROV at `eta` into `viewport` of `fbo`."""
+        mgl = self._moderngl
+        ctx = self.ctx
+        fbo.use()
+        fbo.viewport = viewport
+        fbo.clear(*self.clear_color(camera), 1.0, depth=1.0, viewport=viewport)
+        start, end, color = fog_params(camera.eye[2])
+        if camera.eye[2] < 0.0:  # above water: no underwater fog in the air
+            start, end = 1e4, 2e4
+        for prog in (self._lit, self._plane):
+            prog["u_view"].write(cam.gl_bytes(camera.view))
+            prog["u_proj"].write(cam.gl_bytes(camera.proj))
+            prog["u_fog_color"].value = color
+            prog["u_fog_start"].value = start
+            prog["u_fog_end"].value = end
+        light = camera.view[:3, :3] @ np.asarray(LIGHT_DIRECTION_NED, float)
+        self._lit["u_light_eye"].value = tuple(light / np.linalg.norm(light))
+        self._lit["u_ortho"].value = camera.orthographic
+
+        ctx.enable(mgl.DEPTH_TEST | mgl.CULL_FACE)
+        ctx.front_face = "ccw"
+        m = cam.model_matrix(eta)
+        self._lit["u_model"].write(cam.gl_bytes(m))
+        for vao, rgb in self.rov_parts:
+            self._lit["u_color"].value = rgb
+            vao.render()
+        if self.config.platform:
+            px, py = self.config.platform_position
+            self._lit["u_model"].write(cam.gl_bytes(cam.model_matrix((px, py, 0, 0, 0, 0))))
+            self._lit["u_color"].value = PLATFORM_GREY
+            self._platform.render()
+
+        ctx.disable(mgl.CULL_FACE)
+        cx, cy, cz = (float(v) for v in camera.eye)
+        self._sand.use(0)
+        self._plane["u_texture"].value = 0
+        self._draw_plane(cx, cy, self.config.seabed_depth, cz, end, self.config.sand_tile, 1.0)
+        self._sea.use(0)
+        ctx.enable(mgl.BLEND)
+        ctx.blend_func = mgl.SRC_ALPHA, mgl.ONE_MINUS_SRC_ALPHA
+        fbo.depth_mask = False
+        self._draw_plane(cx, cy, 0.0, cz, end, self.config.sea_tile, SURFACE_ALPHA)
+        fbo.depth_mask = True
+        ctx.disable(mgl.BLEND | mgl.DEPTH_TEST)

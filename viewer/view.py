@@ -1,0 +1,319 @@
+"""`kaxan view`: the 3D view of the ROV, live from the runner's stream, a replay, or headless PNGs.
+
+Examples::
+
+    kaxan view                                   # live, listens on 127.0.0.1:47800
+    kaxan view --listen 0.0.0.0:47801 --view split
+    kaxan view --replay runs/test.csv --speed 2
+    kaxan view --demo                            # scripted run, no runner needed
+    kaxan view --screenshot out.png --state x=1,y=2,z=5,psi=30deg,depth_hold=1 --view front
+    kaxan view --screenshot out.png --replay runs/test.csv --at 12.5
+    kaxan view --screenshots shots/              # orbit/front/split, shallow and deep
+    python -m viewer ...                         # the same, for the runner to spawn
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+from pathlib import Path
+
+os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")  # also when `viewer` resolves as a namespace package
+
+STATE_KEYS = ("t", "x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r",
+              "V1", "V2", "V3", "V4", "depth_ref", "heading_ref", "depth_hold", "heading_hold",
+              "camera_angle", "camera_height")
+ANGLE_KEYS = ("phi", "theta", "psi", "p", "q", "r", "heading_ref")
+
+
+def _host_port(text: str) -> tuple[str, int]:
+    host, sep, port = text.rpartition(":")
+    if not sep or not host:
+        raise argparse.ArgumentTypeError(f"expected HOST:PORT, got {text!r}")
+    try:
+        p = int(port)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"port {port!r} is not a number") from None
+    if not 0 <= p <= 65535:
+        raise argparse.ArgumentTypeError(f"port {p} out of range 0..65535")
+    return host, p
+
+
+def _size(text: str) -> tuple[int, int]:
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected WIDTHxHEIGHT such as 1280x720, got {text!r}") from None
+    if not (16 <= w <= 8192 and 16 <= h <= 8192):
+        raise argparse.ArgumentTypeError(f"size {w}x{h} outside 16..8192")
+    return w, h
+
+
+def _scale(text: str) -> float | None:
+    if text == "auto":
+        return None
+    try:
+        v = float(text)
+    except ValueError:
+        v = math.nan
+    if not 0.1 <= v <= 1.0:
+        raise argparse.ArgumentTypeError(f"render scale must be 'auto' or 0.1..1, got {text!r}")
+    return v
+
+
+def _triple(text: str) -> tuple[float, float, float]:
+    try:
+        vals = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        vals = ()
+    if len(vals) != 3 or not all(math.isfinite(v) for v in vals):
+        raise argparse.ArgumentTypeError(f"expected X,Y,Z in metres, got {text!r}")
+    return vals
+
+
+def parse_state(text: str):
+    """A StateMessage from 'x=1,y=2,z=5,psi=30deg,depth_hold=1' (SI units; 'deg' suffix for angles)."""
+    from runner.stream import FLAG_DEPTH_HOLD, FLAG_HEADING_HOLD, StateMessage
+    values = {}
+    for item in filter(None, (s.strip() for s in text.split(","))):
+        key, sep, raw = item.partition("=")
+        key = key.strip()
+        if not sep:
+            raise ValueError(f"--state: {item!r} is not KEY=VALUE")
+        if key not in STATE_KEYS:
+            raise ValueError(f"--state: unknown key {key!r} (known: {', '.join(STATE_KEYS)})")
+        raw = raw.strip()
+        deg = raw.endswith("deg")
+        try:
+            v = float(raw[:-3] if deg else raw)
+        except ValueError:
+            raise ValueError(f"--state: value of {key} is not a number: {raw!r}") from None
+        if not math.isfinite(v):
+            raise ValueError(f"--state: value of {key} must be finite")
+        if deg:
+            if key not in ANGLE_KEYS:
+                raise ValueError(f"--state: {key} is not an angle, 'deg' does not apply")
+            v = math.radians(v)
+        values[key] = v
+    msg = StateMessage()
+    msg.t = values.get("t", 0.0)
+    msg.eta = tuple(values.get(k, 0.0) for k in ("x", "y", "z", "phi", "theta", "psi"))
+    msg.nu = tuple(values.get(k, 0.0) for k in ("u", "v", "w", "p", "q", "r"))
+    msg.voltages = tuple(values.get(f"V{i}", 0.0) for i in range(1, 5))
+    msg.depth_ref = values.get("depth_ref", msg.eta[2])
+    msg.heading_ref = values.get("heading_ref", msg.eta[5])
+    msg.camera_angle = values.get("camera_angle", msg.camera_angle)
+    msg.camera_height = values.get("camera_height", msg.camera_height)
+    msg.flags = (FLAG_DEPTH_HOLD if values.get("depth_hold", 0) > 0.5 else 0) | \
+        (FLAG_HEADING_HOLD if values.get("heading_hold", 0) > 0.5 else 0)
+    return msg
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.description = (parser.description or "") + "\n\n" + __doc__.split("\n", 2)[2]
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
+    src = parser.add_argument_group("source (default: live stream)")
+    src.add_argument("--listen", type=_host_port, default=None, metavar="HOST:PORT",
+                     help="stream address to listen on (default 127.0.0.1:47800)")
+    src.add_argument("--replay", type=Path, metavar="RUN.csv", help="play a recorded telemetry CSV")
+    src.add_argument("--speed", type=float, default=1.0, help="replay speed factor (default 1)")
+    src.add_argument("--loop", action="store_true", help="replay: start over at the end")
+    src.add_argument("--demo", action="store_true", help="a scripted run instead of the stream")
+    out = parser.add_argument_group("headless output")
+    out.add_argument("--screenshot", type=Path, metavar="OUT.png", help="render one frame offscreen, write PNG")
+    out.add_argument("--state", default=None, metavar="K=V,...",
+                     help="state for --screenshot: x,y,z,phi,theta,psi,V1..V4,depth_ref,heading_ref,"
+                          "depth_hold,heading_hold,camera_angle,camera_height,t (SI; '30deg' for angles)")
+    out.add_argument("--at", type=float, default=None, metavar="T", help="replay time for --screenshot [s]")
+    out.add_argument("--screenshots", type=Path, metavar="DIR",
+                     help="write orbit/front/split views, shallow and deep, into DIR")
+    look = parser.add_argument_group("scene and view")
+    look.add_argument("--view", choices=("orbit", "front", "split"), default="orbit", help="initial view")
+    look.add_argument("--size", type=_size, default=(1280, 720), metavar="WxH", help="window / image size")
+    look.add_argument("--scenario", type=Path, default=None, metavar="TOML",
+                      help="read the scene from the scenario's [viewer] section "
+                           "(platform = true, platform_x, platform_y [m], seabed_depth [m]); options below override")
+    look.add_argument("--seabed", type=float, default=None, metavar="M", help="sea-bottom depth [m] (default 20)")
+    look.add_argument("--platform", action="store_true", default=None,
+                      help="show the oil platform (thesis 'Buildings')")
+    look.add_argument("--platform-at", type=float, nargs=2, default=None, metavar=("X", "Y"),
+                      help="platform centre, NED [m] (default 20 8)")
+    look.add_argument("--orbit-center", type=_triple, default=None, metavar="X,Y,Z",
+                      help="orbit a fixed NED point instead of the ROV")
+    look.add_argument("--zoom", type=float, default=1.0, help="orthographic zoom (default 1)")
+    look.add_argument("--no-hud", action="store_true", help="scene only")
+    win = parser.add_argument_group("window")
+    win.add_argument("--fullscreen", action="store_true")
+    win.add_argument("--render-scale", type=_scale, default=None, metavar="S|auto",
+                     help="draw the 3D view at S x the window size, stretched (default auto: "
+                          "0.5 on a software rasterizer such as llvmpipe for windows above 640x360, else 1)")
+    win.add_argument("--no-vsync", action="store_true", help="do not wait for the display's refresh")
+    win.add_argument("--fps-cap", type=float, default=0.0, help="limit the frame rate (0 = none)")
+    win.add_argument("--duration", type=float, default=None, help="close after this many seconds")
+    win.add_argument("--timeout", type=float, default=1.0, help="'no signal' after this many s without data")
+    win.add_argument("--save-on-exit", type=Path, default=None, metavar="PNG",
+                     help="write the last frame shown to PNG (F12 saves one any time)")
+
+
+VIEWER_KEYS = {"platform": bool, "platform_x": float, "platform_y": float, "seabed_depth": float}
+
+
+def scenario_scene(path: Path) -> dict:
+    """The [viewer] section of a scenario TOML as SceneConfig keywords (other sections ignored)."""
+    import tomllib
+    try:
+        with open(path, "rb") as f:
+            doc = tomllib.load(f)
+    except FileNotFoundError:
+        raise ValueError(f"{path}: no such scenario file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ValueError(f"{path}: not valid TOML: {exc}") from None
+    section = doc.get("viewer", {})
+    if not isinstance(section, dict):
+        raise ValueError(f"{path}: [viewer] must be a table")
+    out = {}
+    for key, value in section.items():
+        kind = VIEWER_KEYS.get(key)
+        if kind is None:
+            raise ValueError(f"{path}: [viewer] {key}: unknown key (known: {', '.join(VIEWER_KEYS)})")
+        if kind is bool and not isinstance(value, bool) or \
+                kind is float and (isinstance(value, bool) or not isinstance(value, (int, float))):
+            raise ValueError(f"{path}: [viewer] {key}: expected {'true/false' if kind is bool else 'a number'}")
+        out[key] = kind(value)
+    scene = {}
+    if "platform" in out:
+        scene["platform"] = out["platform"]
+    if "platform_x" in out or "platform_y" in out:
+        scene["platform_position"] = (out.get("platform_x", 20.0), out.get("platform_y", 8.0))
+    if "seabed_depth" in out:
+        scene["seabed_depth"] = out["seabed_depth"]
+    return scene
+
+
+def _config(args):
+    from .scene import SceneConfig
+    kw = scenario_scene(args.scenario) if args.scenario is not None else {}
+    if args.seabed is not None:
+        kw["seabed_depth"] = args.seabed
+    if args.platform:
+        kw["platform"] = True
+    if args.platform_at is not None:
+        kw["platform_position"] = tuple(args.platform_at)
+    kw.setdefault("seabed_depth", 20.0)
+    return SceneConfig(**kw)
+
+
+def _settings(args):
+    from .render import ViewSettings
+    if not (math.isfinite(args.zoom) and args.zoom > 0):
+        raise ValueError(f"--zoom must be positive, got {args.zoom}")
+    return ViewSettings(mode=args.view, zoom=args.zoom, orbit_center=args.orbit_center)
+
+
+def screenshot(args) -> int:
+    from .hud import HudInfo
+    from .offscreen import Offscreen
+    if args.replay is not None:
+        from .replay import Replay
+        run = Replay.load(args.replay)
+        t = run.start if args.at is None else args.at
+        msg = run.at(t)
+        link = f"REPLAY {args.replay.name}  t={t:g} s"
+    else:
+        if args.at is not None:
+            raise ValueError("--at needs --replay")
+        msg = parse_state(args.state or "")
+        link = "STATE"
+    off = Offscreen(args.size, _config(args))
+    try:
+        img = off.render(msg, _settings(args), HudInfo(state=msg, link=link, link_ok=True), hud=not args.no_hud)
+    finally:
+        off.release()
+    args.screenshot.parent.mkdir(parents=True, exist_ok=True)
+    img.save(args.screenshot)
+    print(f"wrote {args.screenshot}")
+    return 0
+
+
+SHOTS = {  # name: (state, seabed depth [m])
+    "shallow": ("x=0,y=0,z=4,psi=10deg,V1=2.5,V2=2.5,depth_ref=4,heading_ref=10deg,depth_hold=1", 12.0),
+    "deep": ("x=0,y=0,z=55,psi=10deg,V1=2.5,V2=2.5,depth_ref=55,heading_ref=10deg,depth_hold=1,"
+             "heading_hold=1", 60.0),
+}
+
+
+def screenshots(directory: Path, size=(1280, 720), platform: bool = True) -> list[Path]:
+    """Orbit, front and split views at a shallow and a deep state; returns the PNG paths."""
+    from .hud import HudInfo
+    from .offscreen import Offscreen
+    from .render import ViewSettings
+    from .scene import SceneConfig
+    directory.mkdir(parents=True, exist_ok=True)
+    written = []
+    for name, (state, seabed) in SHOTS.items():
+        msg = parse_state(state)
+        off = Offscreen(size, SceneConfig(seabed_depth=seabed, platform=platform, platform_position=(16.0, -2.0)))
+        try:
+            for mode in ("orbit", "front", "split"):
+                path = directory / f"{mode}_{name}.png"
+                off.render(msg, ViewSettings(mode=mode),
+                           HudInfo(state=msg, link=f"SCREENSHOT {name}", link_ok=True)).save(path)
+                written.append(path)
+        finally:
+            off.release()
+    return written
+
+
+def main(args) -> int:
+    try:
+        if args.screenshots is not None:
+            for p in screenshots(args.screenshots, args.size, platform=True):
+                print(f"wrote {p}")
+            return 0
+        if args.screenshot is not None:
+            return screenshot(args)
+        return window(args)
+    except (ValueError, OSError) as exc:
+        print(f"kaxan view: {exc}", file=sys.stderr)
+        return 2
+    except RuntimeError as exc:  # e.g. no OpenGL context
+        print(f"kaxan view: {exc}", file=sys.stderr)
+        return 1
+
+
+def window(args) -> int:
+    from .app import App, DemoSource, display_available
+    if not display_available():
+        raise RuntimeError("no display (DISPLAY unset): use --screenshot/--screenshots, or run under xvfb-run")
+    if args.replay is not None:
+        from .replay import Replay, ReplaySource
+        source = ReplaySource(Replay.load(args.replay), speed=args.speed, start=args.at, loop=args.loop)
+    elif args.demo:
+        source = DemoSource()
+    else:
+        from runner.stream import DEFAULT_HOST, DEFAULT_PORT
+        from .live import LiveSource
+        host, port = args.listen or (DEFAULT_HOST, DEFAULT_PORT)
+        source = LiveSource.listen(host, port, timeout=args.timeout)
+    app = App(source, args.size, _config(args), _settings(args), fullscreen=args.fullscreen,
+              vsync=not args.no_vsync, fps_cap=args.fps_cap, render_scale=args.render_scale)
+    app.show_hud = not args.no_hud
+    try:
+        status = app.run(duration=args.duration, save_on_exit=args.save_on_exit)
+    except Exception as exc:
+        import pygame
+        if isinstance(exc, pygame.error):
+            raise RuntimeError(f"cannot open the viewer window: {exc}") from None
+        raise
+    print(f"{app.frames} frames, {app.measured_fps:.1f} frames/s at {app.size[0]}x{app.size[1]}, "
+          f"render scale {app.render_scale:g}, {app.renderer}")
+    if hasattr(source, "received"):
+        print(f"stream {source.address}: {source.received} messages, {source.rejected} rejected")
+    return status
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="python -m viewer", description="3D view of the KAXAN ROV")
+    add_arguments(parser)
+    return parser
