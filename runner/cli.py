@@ -16,6 +16,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "build": ("runner.build", "compile modelica/ into FMI 2.0 co-simulation FMUs in fmus/"),
     "validate": ("runner.validate", "check an FMU with fmpy and OSP libcosim"),
     "msd": ("runner.msd_tables", "thesis tables 3.1-3.15: mass-spring-damper FMU vs exact"),
+    "sweep": ("runner.sweep", "batch runs from a TOML spec: metrics per run -> CSV/Parquet, plots"),
     "run": ("runner.run", "the trainee's simulator: FMU + gamepad + telemetry + viewer stream"),
     "plot": ("runner.plot", "thesis figure set (PNG) from a `kaxan run` telemetry CSV"),
     "bench": ("runner.bench", "steps/s of the FMU vs numpy eq. 2.18, real-time lateness p50/p99"),

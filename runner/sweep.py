@@ -1,0 +1,101 @@
+"""`kaxan sweep`: batch runs of an FMU from a TOML spec, metrics per run, CSV + Parquet.
+
+Examples::
+
+    kaxan sweep sweeps/table_4_1.toml                   # thesis Table 4.1, beside the thesis
+    kaxan sweep sweeps/random_1000.toml --workers 2     # local process pool
+    kaxan sweep SPEC --dask local --workers 2           # Dask LocalCluster on 127.0.0.1
+    kaxan sweep SPEC --dask tcp://10.0.0.5:8786         # a running Dask scheduler
+    kaxan sweep SPEC --resume                           # skip the rows already written
+    kaxan sweep SPEC --plot                             # + metric-vs-parameter PNGs
+
+Spec format: ``sweeps/README.md`` and :mod:`runner.sweep_spec`.  Results go to
+``--out STEM`` (default ``sweep-results/<spec name>``): ``STEM.csv``,
+``STEM.parquet``, ``STEM.meta.json``, plots in ``STEM-plots/``.
+
+Exit status: 0 when every run finished with status ok, 1 when some runs
+failed or diverged (they are recorded, the sweep went on), 2 for a bad spec or
+unusable result files.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.formatter_class = argparse.RawDescriptionHelpFormatter
+    p.epilog = "examples:" + __doc__.split("Examples::", 1)[1].split("Spec format", 1)[0]
+    p.add_argument("spec", help="sweep spec (TOML), e.g. sweeps/table_4_1.toml")
+    p.add_argument("--out", metavar="STEM", help="result files STEM.csv/.parquet/.meta.json "
+                   "(default sweep-results/<spec name>)")
+    p.add_argument("--workers", type=int, default=1, metavar="N",
+                   help="worker processes (default 1; 0 = run in this process)")
+    p.add_argument("--dask", metavar="ADDRESS",
+                   help="use Dask distributed: 'local' (LocalCluster of --workers processes on "
+                        "127.0.0.1) or a scheduler address tcp://host:port")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--resume", action="store_true", help="continue: skip runs already in STEM.csv")
+    g.add_argument("--overwrite", action="store_true", help="discard existing result files")
+    p.add_argument("--retry-failed", action="store_true",
+                   help="with --resume: run again the rows whose status is not ok")
+    p.add_argument("--batch", type=int, metavar="K", help="runs per task (default: automatic)")
+    p.add_argument("--samples", type=int, help="override the spec's samples (random sampling)")
+    p.add_argument("--seed", type=int, help="override the spec's seed")
+    p.add_argument("--stop-time", type=float, help="override the spec's stop_time [s]")
+    p.add_argument("--step", type=float, help="override the spec's communication step [s]")
+    p.add_argument("--plot", action="store_true",
+                   help="draw metric-vs-parameter PNGs (thesis Figs 4.1/4.3/4.5/5.1/5.3/5.5 style)")
+    p.add_argument("--plot-dir", metavar="DIR", help="where the PNGs go (default STEM-plots/)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--no-table", action="store_true", help="do not print the result table")
+
+
+def main(args: argparse.Namespace) -> int:
+    from .sweep_backends import make_backend
+    from .sweep_engine import run_sweep
+    from .sweep_report import format_stats, format_table, summary
+    from .sweep_spec import SpecError, load_spec
+    from .sweep_store import StoreError
+
+    overrides = {"samples": args.samples, "seed": args.seed, "stop_time": args.stop_time,
+                 "step": args.step}
+    try:
+        spec = load_spec(args.spec, overrides)
+    except SpecError as exc:
+        print(f"kaxan sweep: {exc}", file=sys.stderr)
+        return 2
+    if args.retry_failed and not args.resume:
+        print("kaxan sweep: --retry-failed needs --resume", file=sys.stderr)
+        return 2
+    out = Path(args.out) if args.out else Path("sweep-results") / spec.name
+    try:
+        backend = make_backend(args.workers, args.dask)
+    except (ValueError, OSError) as exc:
+        print(f"kaxan sweep: {exc}", file=sys.stderr)
+        return 2
+    try:
+        result = run_sweep(spec, out, backend, resume=args.resume, overwrite=args.overwrite,
+                           retry_failed=args.retry_failed, batch=args.batch,
+                           progress=not args.no_progress)
+        description = backend.describe()
+    except (SpecError, StoreError) as exc:
+        print(f"kaxan sweep: {exc}", file=sys.stderr)
+        return 2
+    finally:
+        backend.close()
+    if not args.no_table:
+        if len(result.rows) <= 200:
+            print(format_table(spec, result.rows))
+        else:
+            print(f"{len(result.rows)} rows (table not printed; see the CSV/Parquet files):")
+            print(format_stats(spec, result.rows))
+    print(summary(result, description))
+    if args.plot:
+        from .sweep_plot import plot_sweep
+
+        plotdir = Path(args.plot_dir) if args.plot_dir else out.with_name(out.name + "-plots")
+        for path in plot_sweep(spec, result.rows, plotdir):
+            print(f"figure: {path}")
+    return 0 if set(result.counts) <= {"ok"} else 1

@@ -1,0 +1,136 @@
+"""Sweep results as text tables, beside reference values (the thesis tables).
+
+A spec's ``[reference]`` table names a CSV whose columns are swept variable
+names (the row keys) and metric column names (the values), e.g.
+``tests/data/thesis_table_4_1.csv``::
+
+    depth_Kp,rise_time,settling_time,overshoot
+    5,6.74,10.87,14.52
+
+Empty cells are "not given" (the blank No-error cells of Table 5.2).
+:func:`format_table` prints ``ours`` and ``thesis`` side by side.
+"""
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+
+from .sweep_spec import SweepSpec
+
+
+def load_reference(path: str | Path) -> list[dict]:
+    """Rows of a reference CSV; numeric cells as float, empty cells as NaN."""
+    with open(path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    out = []
+    for r in rows:
+        out.append({k: _num(v) for k, v in r.items()})
+    return out
+
+
+def _num(text: str):
+    text = text.strip()
+    if text == "":
+        return math.nan
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
+def _key_match(a, b) -> bool:
+    try:
+        return math.isclose(float(a), float(b), rel_tol=1e-9, abs_tol=1e-12)
+    except (TypeError, ValueError):
+        return str(a) == str(b)
+
+
+def pair_with_reference(spec: SweepSpec, rows: list[dict]) -> tuple[list[dict], list[str]]:
+    """Each result row plus ``<metric>@ref`` cells from the reference, matched on
+    the swept variables present in the reference file.  Returns (rows, ref columns)."""
+    if not spec.reference:
+        return rows, []
+    ref = load_reference(spec.reference["file"])
+    keys = [n for n in spec.swept_names if ref and n in ref[0]]
+    ref_cols = [c for c in spec.metric_columns if ref and c in ref[0]]
+    paired = []
+    for r in rows:
+        match = next((x for x in ref if all(_key_match(x[k], r[k]) for k in keys)), None)
+        p = dict(r)
+        for c in ref_cols:
+            p[c + "@ref"] = match[c] if match is not None else math.nan
+        paired.append(p)
+    return paired, ref_cols
+
+
+def format_table(spec: SweepSpec, rows: list[dict], *, digits: int = 4) -> str:
+    """Plain-text table: swept variables, then each metric (and its reference
+    value when the spec has one), then the status."""
+    rows, ref_cols = pair_with_reference(spec, sorted(rows, key=lambda r: r["run_id"]))
+    ref_name = (spec.reference or {}).get("label", "thesis")
+    header, cols = [], []
+    for n in spec.swept_names:
+        header.append(n)
+        cols.append((n, "key"))
+    for c in spec.metric_columns:
+        header.append(c)
+        cols.append((c, "val"))
+        if c in ref_cols:
+            header.append(ref_name)
+            cols.append((c + "@ref", "val"))
+    header.append("status")
+    cols.append(("status", "str"))
+    body = [[_fmt(r.get(name), kind, digits) for name, kind in cols] for r in rows]
+    widths = [max(len(h), *(len(b[i]) for b in body)) if body else len(h) for i, h in enumerate(header)]
+    lines = []
+    title = (spec.reference or {}).get("title")
+    if title:
+        lines.append(title)
+    lines.append("  ".join(h.rjust(w) for h, w in zip(header, widths)))
+    lines.append("  ".join("-" * w for w in widths))
+    for b in body:
+        lines.append("  ".join(c.rjust(w) for c, w in zip(b, widths)))
+    failed = [r for r in rows if r["status"] != "ok"]
+    for r in failed[:10]:
+        lines.append(f"run {r['run_id']}: {r['status']}: {r['error']}")
+    if len(failed) > 10:
+        lines.append(f"... and {len(failed) - 10} more failed runs")
+    return "\n".join(lines)
+
+
+def _fmt(v, kind: str, digits: int) -> str:
+    if v is None:
+        return ""
+    if kind == "str" or isinstance(v, (str, bool)):
+        return str(v)
+    if kind == "key":
+        return f"{v:g}"
+    if isinstance(v, float) and math.isnan(v):
+        return "-"
+    if v != 0 and (abs(v) < 1e-3 or abs(v) >= 1e5):
+        return f"{v:.{digits - 1}e}"
+    return f"{v:.{digits}g}" if abs(v) >= 1 else f"{v:.{digits}f}".rstrip("0").rstrip(".") or "0"
+
+
+def format_stats(spec: SweepSpec, rows: list[dict]) -> str:
+    """Per metric column: finite count, min, median, max over the ok rows (for big sweeps)."""
+    ok = [r for r in rows if r["status"] == "ok"]
+    lines = [f"{'metric':>18s}  {'n':>6s}  {'min':>11s}  {'median':>11s}  {'max':>11s}"]
+    for c in spec.metric_columns:
+        v = sorted(r[c] for r in ok if isinstance(r[c], float) and math.isfinite(r[c]))
+        if v:
+            med = v[len(v) // 2] if len(v) % 2 else 0.5 * (v[len(v) // 2 - 1] + v[len(v) // 2])
+            lines.append(f"{c:>18s}  {len(v):6d}  {v[0]:11.4g}  {med:11.4g}  {v[-1]:11.4g}")
+        else:
+            lines.append(f"{c:>18s}  {0:6d}")
+    return "\n".join(lines)
+
+
+def summary(result, backend_description: str) -> str:
+    counts = ", ".join(f"{k} {v}" for k, v in sorted(result.counts.items()))
+    util = f", worker utilisation {100 * result.utilisation:.0f} %" if result.new_runs else ""
+    return (f"{len(result.rows)} rows ({counts}); {result.new_runs} runs now in "
+            f"{result.elapsed:.2f} s = {result.runs_per_second:.2f} runs/s on {backend_description}"
+            f"{util}\n"
+            f"results: {result.csv_path}  {result.parquet_path}")

@@ -1,0 +1,406 @@
+"""Sweep specifications (TOML): parsing, validation and expansion into runs.
+
+A spec names an FMU, the fixed start values, the swept variables, the
+sampling plan, the time grid and the metrics.  Example (the shipped ones are in
+``sweeps/``; ``sweeps/README.md`` documents every key)::
+
+    fmu = "../fmus/KaxanROV.fmu"    # relative to this file
+    # scenario_file = "../scenarios/strong-current.toml"   # optional: a `kaxan run` scenario
+    stop_time = 25.0                # [s]
+    step = 0.001                    # communication step [s] (thesis: 1 kHz)
+    sampling = "grid"               # "grid" (full factorial) | "random"
+    # samples = 1000 ; seed = 1     # random sampling only
+
+    [start]                         # fixed start values (FMI names)
+    depth_hold = true
+    depth_ref = 5.0
+
+    [vary]                          # swept: list | range | distribution
+    depth_Kp = [5, 10, 20]
+    depth_Kd = {from = 0, to = 100, step = 10}
+    depth_Ki = {from = 0.1, to = 10, num = 5, scale = "log"}
+    current_speed = {distribution = "uniform", low = 0, high = 0.5}
+
+    [scenario]                      # named numbers that are not FMU variables
+    t_off = 10.0
+
+    [[event]]                       # input changes during a run
+    time = "t_off"                  # number or a scenario/variable name
+    set = {V1_cmd = 0.0}
+
+    [[metric]]
+    name = "rise_time"              # a runner.metrics function
+    signal = "z"                    # any FMU variable
+    setpoint = "depth_ref"          # number or a variable/scenario name
+    options = {never = "end"}       # keyword options of the metric
+    # column = "tr_z"  scale = 57.29577951308232  (rad -> deg, applies to setpoint too)
+
+Names in ``[vary]`` may also be run settings (``stop_time``, ``step``,
+``tolerance``) or ``[scenario]`` fields.  Everything is checked against the
+FMU's modelDescription before a single run starts; bad input raises
+:class:`SpecError` naming the file and the key.
+"""
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import metrics as _metrics
+
+RUN_SETTINGS = ("start_time", "stop_time", "step", "tolerance")
+DISTRIBUTIONS = {
+    "uniform": ("low", "high"),
+    "loguniform": ("low", "high"),
+    "normal": ("mean", "std"),
+    "randint": ("low", "high"),  # inclusive integers
+}
+_TOP_KEYS = {"fmu", "name", "description", "scenario_file", "sampling", "samples", "seed",
+             "start", "vary",
+             "scenario", "event", "metric", "reference", "diverge_limit", "run_timeout",
+             "batch", "record", *RUN_SETTINGS}
+
+
+class SpecError(ValueError):
+    """A sweep specification is invalid; the message names the file and key."""
+
+
+@dataclass(frozen=True)
+class Axis:
+    """One swept quantity: discrete ``values`` or a random ``distribution``."""
+    name: str
+    values: tuple | None = None
+    distribution: str | None = None
+    args: tuple[float, ...] = ()
+
+    def sample(self, rng: np.random.Generator, n: int) -> list:
+        if self.values is not None:
+            return [self.values[i] for i in rng.integers(0, len(self.values), size=n)]
+        a, b = self.args
+        if self.distribution == "uniform":
+            return rng.uniform(a, b, size=n).tolist()
+        if self.distribution == "loguniform":
+            return np.exp(rng.uniform(math.log(a), math.log(b), size=n)).tolist()
+        if self.distribution == "normal":
+            return rng.normal(a, b, size=n).tolist()
+        if self.distribution == "randint":
+            return rng.integers(int(a), int(b) + 1, size=n).tolist()
+        raise AssertionError(self.distribution)
+
+
+@dataclass(frozen=True)
+class MetricSpec:
+    column: str
+    name: str
+    signal: str
+    setpoint: Any = None          # number, variable/scenario name, or None
+    scale: float = 1.0
+    options: dict = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Event:
+    time: Any                     # number or name
+    set: dict                     # FMU input name -> value (number/bool or name)
+
+
+@dataclass
+class SweepSpec:
+    path: Path | None
+    fmu: Path
+    name: str
+    sampling: str
+    samples: int | None
+    seed: int | None
+    settings: dict                # start_time, stop_time, step, tolerance
+    start: dict                   # fixed FMU start values
+    axes: list[Axis]
+    scenario: dict
+    events: list[Event]
+    metrics: list[MetricSpec]
+    record: list[str]             # extra signals to keep (none by default)
+    diverge_limit: float
+    run_timeout: float
+    batch: int | None
+    reference: dict | None        # {"file": Path, "match": [...], "columns": {...}}
+    raw: dict
+
+    @property
+    def swept_names(self) -> list[str]:
+        return [a.name for a in self.axes]
+
+    @property
+    def metric_columns(self) -> list[str]:
+        return [m.column for m in self.metrics]
+
+    def digest(self) -> str:
+        """Hash of everything that determines the runs (for --resume checks)."""
+        return hashlib.sha256(json.dumps(self.raw, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
+# ----------------------------------------------------------------------------- parsing
+def load_spec(path: str | Path, overrides: dict | None = None) -> SweepSpec:
+    """Read and validate a TOML spec; ``overrides`` replace top-level keys
+    (e.g. ``{"samples": 10, "stop_time": 1.0}`` from the command line)."""
+    path = Path(path)
+    try:
+        with open(path, "rb") as f:
+            raw = tomllib.load(f)
+    except FileNotFoundError:
+        raise SpecError(f"{path}: sweep spec not found") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise SpecError(f"{path}: not valid TOML: {exc}") from None
+    for k, v in (overrides or {}).items():
+        if v is not None:
+            raw[k] = v
+    return parse_spec(raw, path)
+
+
+def parse_spec(raw: dict, path: str | Path | None = None) -> SweepSpec:
+    """Validate a spec given as a dict (what tomllib returns)."""
+    where = str(path) if path is not None else "<spec>"
+    base = Path(path).resolve().parent if path is not None else Path.cwd()
+
+    def err(key: str, msg: str) -> SpecError:
+        return SpecError(f"{where}: {key}: {msg}")
+
+    unknown = set(raw) - _TOP_KEYS
+    if unknown:
+        raise err(", ".join(sorted(unknown)), f"unknown key(s); known: {', '.join(sorted(_TOP_KEYS))}")
+    if "fmu" not in raw:
+        raise err("fmu", "missing (path of the FMU, relative to the spec file)")
+    fmu = Path(raw["fmu"])
+    if not fmu.is_absolute():
+        fmu = (base / fmu).resolve()
+
+    base_start, base_events, scenario_digest = {}, [], None
+    if "scenario_file" in raw:
+        base_start, base_events, run_defaults, scenario_digest = _training_scenario(
+            raw["scenario_file"], base, err)
+        raw = {**run_defaults, **raw}
+    settings = {"start_time": 0.0, "tolerance": None}
+    for key in ("stop_time", "step"):
+        if key not in raw:
+            raise err(key, "missing")
+    for key in RUN_SETTINGS:
+        if key in raw:
+            settings[key] = _number(raw[key], err, key)
+    _check_settings(settings, err)
+
+    sampling = raw.get("sampling", "grid")
+    if sampling not in ("grid", "random"):
+        raise err("sampling", f"must be 'grid' or 'random', got {sampling!r}")
+    samples = raw.get("samples")
+    seed = raw.get("seed")
+    if sampling == "random":
+        if not isinstance(samples, int) or isinstance(samples, bool) or samples < 1:
+            raise err("samples", f"random sampling needs a positive integer, got {samples!r}")
+        if seed is not None and (not isinstance(seed, int) or isinstance(seed, bool)):
+            raise err("seed", f"must be an integer, got {seed!r}")
+        if seed is None:
+            raise err("seed", "random sampling needs a seed (runs must be reproducible for --resume)")
+
+    start = {**base_start, **_table(raw, "start", err)}
+    scenario = _table(raw, "scenario", err)
+    for k, v in scenario.items():
+        if not isinstance(v, (int, float)) or isinstance(v, bool):
+            raise err(f"scenario.{k}", f"must be a number, got {v!r}")
+    vary = _table(raw, "vary", err)
+    axes = [_axis(name, value, sampling, err) for name, value in vary.items()]
+    clash = set(raw.get("start", {})) & set(vary)
+    if clash:
+        raise err("start/vary", f"{', '.join(sorted(clash))} both fixed and swept")
+    for name in vary:  # a swept name replaces the training scenario's start value
+        start.pop(name, None)
+
+    events = list(base_events)
+    for i, ev in enumerate(raw.get("event", [])):
+        if not isinstance(ev, dict) or "time" not in ev or not isinstance(ev.get("set"), dict):
+            raise err(f"event[{i}]", "needs time = number|name and set = {input = value, ...}")
+        events.append(Event(ev["time"], dict(ev["set"])))
+
+    metric_list = raw.get("metric", [])
+    if not isinstance(metric_list, list) or not metric_list:
+        raise err("metric", "at least one [[metric]] table is required")
+    mspecs, columns = [], set()
+    for i, m in enumerate(metric_list):
+        key = f"metric[{i}]"
+        if not isinstance(m, dict) or "name" not in m or "signal" not in m:
+            raise err(key, "needs name = '<metric>' and signal = '<FMU variable>'")
+        extra = set(m) - {"name", "signal", "setpoint", "scale", "options", "column"}
+        if extra:
+            raise err(key, f"unknown key(s) {', '.join(sorted(extra))}")
+        if m["name"] not in _metrics.METRICS:
+            raise err(f"{key}.name", f"unknown metric {m['name']!r}; known: {', '.join(_metrics.METRICS)}")
+        column = m.get("column", m["name"])
+        if column in columns:
+            raise err(f"{key}.column", f"duplicate column {column!r}: give each metric a distinct column")
+        columns.add(column)
+        options = m.get("options", {})
+        if not isinstance(options, dict):
+            raise err(f"{key}.options", "must be a table")
+        mspecs.append(MetricSpec(column, m["name"], str(m["signal"]), m.get("setpoint"),
+                                 _number(m.get("scale", 1.0), err, f"{key}.scale"), dict(options)))
+    reserved = {"run_id", "status", "error", "wall_time", "worker"}
+    bad = (columns | set(vary)) & reserved
+    if bad or columns & set(vary):
+        raise err("metric/vary", f"column name clash: {sorted(bad or columns & set(vary))}")
+
+    record = raw.get("record", [])
+    if not isinstance(record, list) or not all(isinstance(s, str) for s in record):
+        raise err("record", "must be a list of FMU variable names")
+
+    reference = raw.get("reference")
+    if reference is not None:
+        if not isinstance(reference, dict) or "file" not in reference:
+            raise err("reference", "must be a table with file = '<csv>' (thesis values)")
+        reference = dict(reference)
+        ref_file = Path(reference["file"])
+        reference["file"] = ref_file if ref_file.is_absolute() else (base / ref_file).resolve()
+
+    batch = raw.get("batch")
+    if batch is not None and (not isinstance(batch, int) or batch < 1):
+        raise err("batch", f"must be a positive integer, got {batch!r}")
+
+    return SweepSpec(
+        path=Path(path) if path is not None else None, fmu=fmu,
+        name=str(raw.get("name", Path(path).stem if path else "sweep")),
+        sampling=sampling, samples=samples, seed=seed, settings=settings, start=start,
+        axes=axes, scenario=scenario, events=events, metrics=mspecs, record=list(record),
+        diverge_limit=_number(raw.get("diverge_limit", 1e6), err, "diverge_limit"),
+        run_timeout=_number(raw.get("run_timeout", 600.0), err, "run_timeout"),
+        batch=batch, reference=reference,
+        raw=raw if scenario_digest is None else {**raw, "scenario_sha256": scenario_digest})
+
+
+def _training_scenario(value, base: Path, err):
+    """Start values, events and run defaults from a `kaxan run` scenario file
+    (runner.scenario): its [initial], [inputs], [gains], [parameters] become start
+    values, its current and [[current.schedule]] become current_* inputs and
+    events, its duration/step the default stop_time/step."""
+    from .scenario import ScenarioError, load_scenario
+
+    path = Path(value)
+    path = path if path.is_absolute() else (base / path).resolve()
+    try:
+        sc = load_scenario(path, mode="test")
+    except ScenarioError as exc:
+        raise err("scenario_file", str(exc)) from None
+    start = {**sc.inputs, **sc.start_values()}
+    start.update(current_speed=sc.current[0], current_alpha=sc.current[1],
+                 current_beta=sc.current[2])
+    events = []
+    for t_i, change in sc.schedule:
+        events.append(Event(float(t_i), {f"current_{k}": float(v) for k, v in change.items()}))
+    defaults = {"step": sc.step}
+    if sc.duration:
+        defaults["stop_time"] = sc.duration
+    digest = hashlib.sha256(path.read_bytes()).hexdigest()[:16]
+    return start, events, defaults, digest
+
+
+def _table(raw, key, err) -> dict:
+    value = raw.get(key, {})
+    if not isinstance(value, dict):
+        raise err(key, "must be a table")
+    return dict(value)
+
+
+def _number(value, err, key) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise err(key, f"must be a number, got {value!r}")
+    return float(value)
+
+
+def _check_settings(s: dict, err) -> None:
+    if not s["step"] > 0:
+        raise err("step", f"must be > 0, got {s['step']}")
+    if not s["stop_time"] > s["start_time"]:
+        raise err("stop_time", f"must be > start_time ({s['start_time']}), got {s['stop_time']}")
+    if s.get("tolerance") is not None and not s["tolerance"] > 0:
+        raise err("tolerance", f"must be > 0, got {s['tolerance']}")
+
+
+def _axis(name: str, value, sampling: str, err) -> Axis:
+    key = f"vary.{name}"
+    if isinstance(value, list):
+        if not value:
+            raise err(key, "empty list")
+        return Axis(name, values=tuple(value))
+    if not isinstance(value, dict):
+        raise err(key, f"must be a list, a range {{from, to, step|num}} or a distribution, got {value!r}")
+    if "distribution" in value:
+        dist = value["distribution"]
+        if dist not in DISTRIBUTIONS:
+            raise err(key, f"unknown distribution {dist!r}; known: {', '.join(DISTRIBUTIONS)}")
+        if sampling != "random":
+            raise err(key, "a distribution needs sampling = 'random'")
+        names = DISTRIBUTIONS[dist]
+        missing = [n for n in names if n not in value]
+        if missing:
+            raise err(key, f"{dist} needs {', '.join(names)}")
+        args = tuple(_number(value[n], err, f"{key}.{n}") for n in names)
+        if dist in ("uniform", "loguniform") and not args[0] < args[1]:
+            raise err(key, f"needs low < high, got {args}")
+        if dist == "randint" and not args[0] <= args[1]:
+            raise err(key, f"needs low <= high, got {args}")
+        if dist == "loguniform" and args[0] <= 0:
+            raise err(key, "loguniform needs low > 0")
+        if dist == "normal" and args[1] < 0:
+            raise err(key, "normal needs std >= 0")
+        return Axis(name, distribution=dist, args=args)
+    if "from" in value and "to" in value:
+        a = _number(value["from"], err, f"{key}.from")
+        b = _number(value["to"], err, f"{key}.to")
+        scale = value.get("scale", "linear")
+        if "step" in value:
+            h = _number(value["step"], err, f"{key}.step")
+            if h <= 0 or b < a:
+                raise err(key, "needs step > 0 and from <= to")
+            n = int(math.floor((b - a) / h + 1e-9)) + 1
+            vals = [a + i * h for i in range(n)]
+        elif "num" in value:
+            n = value["num"]
+            if not isinstance(n, int) or n < 1:
+                raise err(f"{key}.num", f"must be a positive integer, got {n!r}")
+            if scale == "log":
+                if a <= 0 or b <= 0:
+                    raise err(key, "scale = 'log' needs from, to > 0")
+                vals = np.geomspace(a, b, n).tolist()
+            elif scale == "linear":
+                vals = np.linspace(a, b, n).tolist()
+            else:
+                raise err(f"{key}.scale", f"must be 'linear' or 'log', got {scale!r}")
+        else:
+            raise err(key, "a range needs step or num")
+        # clean binary noise (0.1 * 3 -> 0.30000000000000004)
+        vals = [float(f"{v:.12g}") for v in vals]
+        return Axis(name, values=tuple(vals))
+    raise err(key, "must be a list, a range {from, to, step|num} or {distribution = ...}")
+
+
+# ----------------------------------------------------------------------------- expansion
+def expand(spec: SweepSpec) -> list[dict]:
+    """The runs of a spec: ``[{"run_id": i, name: value, ...}, ...]``.
+
+    Grid: the full factorial product of the axes in spec order (the last axis
+    varies fastest).  Random: ``samples`` independent draws per axis from
+    ``numpy.random.default_rng(seed)``, axes drawn in spec order; lists and
+    ranges are sampled uniformly among their values.  Deterministic, so the
+    run ids are stable for ``--resume``.  No axes -> a single run.
+    """
+    names = spec.swept_names
+    if spec.sampling == "grid":
+        combos = itertools.product(*(a.values for a in spec.axes))
+        return [{"run_id": i, **dict(zip(names, c))} for i, c in enumerate(combos)]
+    rng = np.random.default_rng(spec.seed)
+    columns = [a.sample(rng, spec.samples) for a in spec.axes]
+    return [{"run_id": i, **{n: col[i] for n, col in zip(names, columns)}}
+            for i in range(spec.samples)]

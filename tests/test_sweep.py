@@ -1,0 +1,427 @@
+"""`kaxan sweep`: spec expansion, execution backends, result store, resume, plots.
+
+Runs use fmus/MassSpringDamper.fmu (thesis §3.4) with short stop times; the
+engine is generic, nothing here is specific to that model.
+"""
+from __future__ import annotations
+
+import csv
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from runner import metrics
+from runner.sweep_spec import SpecError, expand, load_spec, parse_spec
+
+REPO = Path(__file__).resolve().parent.parent
+MSD = REPO / "fmus" / "MassSpringDamper.fmu"
+needs_msd = pytest.mark.skipif(not MSD.is_file(), reason="fmus/MassSpringDamper.fmu not built")
+
+METRICS_TOML = """
+[[metric]]
+name = "rise_time"
+signal = "x"
+setpoint = "x_d"
+[[metric]]
+name = "overshoot"
+signal = "x"
+setpoint = "x_d"
+[[metric]]
+name = "settling_time"
+signal = "x"
+setpoint = "x_d"
+options = {never = "end"}
+"""
+
+
+def write_spec(tmp_path: Path, body: str, name: str = "spec") -> Path:
+    p = tmp_path / f"{name}.toml"
+    p.write_text(f'fmu = "{MSD}"\n' + body)
+    return p
+
+
+def base(**kw) -> dict:
+    raw = {"fmu": "x.fmu", "stop_time": 1.0, "step": 0.01,
+           "metric": [{"name": "last_value", "signal": "x"}]}
+    raw.update(kw)
+    return raw
+
+
+# ------------------------------------------------------------------ expansion
+def test_grid_full_factorial_in_spec_order():
+    spec = parse_spec(base(vary={"a": [1, 2, 3],
+                                 "b": {"from": 0, "to": 1, "step": 0.25},
+                                 "c": {"from": 1, "to": 100, "num": 3, "scale": "log"}}))
+    runs = expand(spec)
+    assert len(runs) == 3 * 5 * 3
+    assert [r["run_id"] for r in runs] == list(range(45))
+    assert runs[0] == {"run_id": 0, "a": 1, "b": 0.0, "c": 1.0}
+    assert runs[1]["c"] == pytest.approx(10.0)          # last axis fastest
+    assert [r["b"] for r in runs[:15:3]] == [0.0, 0.25, 0.5, 0.75, 1.0]  # `to` included
+    combos = {(r["a"], r["b"], round(r["c"], 9)) for r in runs}
+    assert len(combos) == 45
+    # binary noise cleaned: 0.1 * 3 is written as 0.3
+    spec = parse_spec(base(vary={"k": {"from": 0, "to": 0.3, "step": 0.1}}))
+    assert [r["k"] for r in expand(spec)] == [0.0, 0.1, 0.2, 0.3]
+
+
+def test_no_axes_is_one_run():
+    assert expand(parse_spec(base())) == [{"run_id": 0}]
+
+
+def test_random_sampling_seeded_and_bounded():
+    vary = {"u": {"distribution": "uniform", "low": 2.0, "high": 3.0},
+            "lu": {"distribution": "loguniform", "low": 1e-3, "high": 1e1},
+            "n": {"distribution": "normal", "mean": 5.0, "std": 0.5},
+            "i": {"distribution": "randint", "low": 1, "high": 4},
+            "l": [10, 20, 30],
+            "r": {"from": 0, "to": 1, "step": 0.5}}
+    spec = parse_spec(base(sampling="random", samples=4000, seed=7, vary=vary))
+    runs = expand(spec)
+    again = expand(parse_spec(base(sampling="random", samples=4000, seed=7, vary=vary)))
+    other = expand(parse_spec(base(sampling="random", samples=4000, seed=8, vary=vary)))
+    assert runs == again and runs != other
+    col = {k: np.array([r[k] for r in runs]) for k in vary}
+    assert col["u"].min() >= 2 and col["u"].max() < 3 and abs(col["u"].mean() - 2.5) < 0.02
+    assert col["lu"].min() >= 1e-3 and col["lu"].max() < 10
+    assert abs(np.log10(col["lu"]).mean() - (-1.0)) < 0.1  # uniform in log10 over [-3, 1]
+    assert abs(col["n"].mean() - 5.0) < 0.05 and abs(col["n"].std() - 0.5) < 0.05
+    assert set(col["i"]) == {1, 2, 3, 4}                     # inclusive bounds
+    assert set(col["l"]) == {10, 20, 30} and set(col["r"]) == {0.0, 0.5, 1.0}
+    assert all(type(r["u"]) is float and type(r["i"]) is int for r in runs[:5])
+
+
+@pytest.mark.parametrize("raw,match", [
+    (base(bogus=1), "bogus: unknown key"),
+    ({"stop_time": 1.0, "step": 0.1, "metric": [{"name": "iae", "signal": "x"}]}, "fmu: missing"),
+    (base(vary={"k": {"distribution": "uniform", "low": 0, "high": 1}}), "needs sampling = 'random'"),
+    (base(sampling="random", samples=3), "needs a seed"),
+    (base(metric=[{"name": "peak_time", "signal": "x"}]), "unknown metric 'peak_time'"),
+    (base(metric=[{"name": "iae", "signal": "x"}, {"name": "iae", "signal": "v"}]), "duplicate column"),
+    (base(vary={"k": []}), "vary.k: empty list"),
+    (base(step=0.0), "step: must be > 0"),
+    (base(start={"k": 1}, vary={"k": [1, 2]}), "both fixed and swept"),
+])
+def test_spec_errors_name_the_key(raw, match):
+    with pytest.raises(SpecError, match=match):
+        parse_spec(raw, "bad.toml")
+
+
+@needs_msd
+def test_unknown_fmu_variable_is_a_spec_error(tmp_path):
+    from runner.sweep_worker import make_job
+
+    spec = load_spec(write_spec(tmp_path, "stop_time = 0.1\nstep = 0.01\n[vary]\nKq = [1, 2]\n"
+                                + METRICS_TOML))
+    with pytest.raises(SpecError, match=r"vary.Kq: 'Kq' is not a variable"):
+        make_job(spec)
+    spec = load_spec(write_spec(tmp_path, "stop_time = 0.1\nstep = 0.01\n[vary]\nx = [1, 2]\n"
+                                + METRICS_TOML))
+    with pytest.raises(SpecError, match="causality 'output'"):
+        make_job(spec)
+
+
+# ------------------------------------------------------------------ execution
+def _run(spec_path, out, backend_args=(0, None), **kw):
+    from runner.sweep_backends import make_backend
+    from runner.sweep_engine import run_sweep
+
+    backend = make_backend(*backend_args)
+    try:
+        return run_sweep(load_spec(spec_path), out, backend, progress=False, **kw)
+    finally:
+        backend.close()
+
+
+GRID = """stop_time = 1.5
+step = 0.001
+[start]
+controllerType = 3
+[vary]
+Kp = [200, 350]
+Kd = [30, 50]
+Ki = [0, 300]
+""" + METRICS_TOML
+
+
+@needs_msd
+def test_rows_match_an_independent_fmpy_simulation(tmp_path):
+    """The engine's metrics for one run equal those of fmpy.simulate_fmu on the same settings."""
+    from fmpy import simulate_fmu
+
+    res = _run(write_spec(tmp_path, GRID), tmp_path / "grid")
+    assert res.counts == {"ok": 8} and res.new_runs == 8
+    row = next(r for r in res.rows if (r["Kp"], r["Kd"], r["Ki"]) == (350, 50, 300))
+    sim = simulate_fmu(str(MSD), stop_time=1.5, output_interval=0.001, fmi_type="CoSimulation",
+                       start_values={"controllerType": 3, "Kp": 350, "Kd": 50, "Ki": 300},
+                       output=["x"])
+    t, x = sim["time"], sim["x"]
+    assert len(t) == 1501
+    assert row["rise_time"] == pytest.approx(metrics.rise_time(t, x, 1.0), abs=1e-9)
+    assert row["overshoot"] == pytest.approx(metrics.overshoot(t, x, 1.0), abs=1e-9)
+    assert row["settling_time"] == pytest.approx(metrics.settling_time(t, x, 1.0, never="end"), abs=1e-9)
+    # runs differ, i.e. each run really got its own gains after reset()
+    assert len({round(r["overshoot"], 9) for r in res.rows}) == 8
+
+
+@needs_msd
+def test_failing_and_diverging_runs_are_recorded(tmp_path):
+    body = """stop_time = 0.5
+step = 0.01
+[start]
+controllerType = 3
+[vary]
+c = [10.0, -1e4]
+m = [1.0, -1.0, 0.0]
+""" + METRICS_TOML
+    res = _run(write_spec(tmp_path, body), tmp_path / "fail")
+    by = {(r["c"], r["m"]): r for r in res.rows}
+    assert len(res.rows) == 6
+    assert by[(10.0, 1.0)]["status"] == "ok" and not math.isnan(by[(10.0, 1.0)]["overshoot"])
+    assert by[(10.0, -1.0)]["status"] == "diverged"          # negative mass: x grows without bound
+    assert "diverged" in by[(10.0, -1.0)]["error"]
+    assert by[(10.0, 0.0)]["status"] == "error"              # m = 0: the FMU refuses to initialise
+    assert "FMICallException" in by[(10.0, 0.0)]["error"]
+    assert by[(-1e4, 1.0)]["status"] == "error"              # the integrator gives up in doStep
+    assert math.isnan(by[(-1e4, 1.0)]["rise_time"])
+    # the runs after a failure are fine again (the instance was re-created)
+    assert res.counts["ok"] >= 1 and sum(res.counts.values()) == 6
+
+
+@needs_msd
+def test_a_lost_worker_is_retried_run_by_run(tmp_path):
+    """A task that dies (e.g. its process crashed) is re-run one run per task,
+    once; a run that kills its worker twice is recorded as an error."""
+    from runner.sweep_backends import InlineBackend
+    from runner.sweep_engine import run_sweep
+
+    class Flaky(InlineBackend):
+        workers = 2
+
+        def submit(self, fn, job, runs):
+            ids = {r["run_id"] for r in runs}
+            if 5 in ids or (2 in ids and not runs[0].get("_retried")):
+                return _Raise()
+            return super().submit(fn, job, runs)
+
+    class _Raise:
+        def result(self):
+            raise RuntimeError("worker process died")
+
+    res = run_sweep(load_spec(write_spec(tmp_path, GRID)), tmp_path / "flaky", Flaky(),
+                    batch=3, progress=False)
+    by = {r["run_id"]: r for r in res.rows}
+    assert sorted(by) == list(range(8))
+    assert by[5]["status"] == "error" and "worker process died" in by[5]["error"]
+    assert all(by[i]["status"] == "ok" for i in by if i != 5)   # 2 and 3, 4 re-ran fine
+    assert all("_retried" not in r for r in res.rows)
+
+
+@needs_msd
+def test_csv_and_parquet_hold_the_same_rows(tmp_path):
+    from runner.sweep_store import read_results
+
+    res = _run(write_spec(tmp_path, GRID), tmp_path / "grid")
+    pq_rows = read_results(tmp_path / "grid")
+    with open(tmp_path / "grid.csv", newline="") as f:
+        csv_rows = list(csv.DictReader(f))
+    assert [r["run_id"] for r in pq_rows] == list(range(8))
+    assert len(csv_rows) == 8
+    for a, b in zip(sorted(csv_rows, key=lambda r: int(r["run_id"])), pq_rows):
+        assert float(a["overshoot"]) == b["overshoot"]  # repr round-trip: exact
+        assert int(a["Kp"]) == b["Kp"] and a["status"] == b["status"]
+    assert _nan_safe(pq_rows) == _nan_safe(sorted(res.rows, key=lambda r: r["run_id"]))
+
+
+def _nan_safe(rows):
+    """NaN != NaN: compare rows with NaN replaced by a marker."""
+    return [{k: "NaN" if isinstance(v, float) and math.isnan(v) else v for k, v in r.items()}
+            for r in rows]
+
+
+def _comparable(rows):
+    return _nan_safe({k: v for k, v in r.items() if k not in ("wall_time", "worker")}
+                     for r in sorted(rows, key=lambda r: r["run_id"]))
+
+
+@needs_msd
+def test_dask_gives_the_same_rows_as_the_local_pool(tmp_path):
+    """--workers 2, --dask local and --dask tcp://... (a running scheduler) agree."""
+    from distributed import LocalCluster
+
+    spec = write_spec(tmp_path, GRID)
+    local = _run(spec, tmp_path / "local", (2, None), batch=1)
+    dask_local = _run(spec, tmp_path / "dask", (2, "local"), batch=3)
+    assert local.counts == {"ok": 8}
+    assert _comparable(local.rows) == _comparable(dask_local.rows)
+    assert len({r["worker"] for r in dask_local.rows}) <= 2
+    cluster = LocalCluster(n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1",
+                           dashboard_address=None, silence_logs=40)
+    try:
+        assert cluster.scheduler_address.startswith("tcp://127.0.0.1:")
+        remote = _run(spec, tmp_path / "remote", (1, cluster.scheduler_address))
+    finally:
+        cluster.close()
+    assert _comparable(remote.rows) == _comparable(local.rows)
+
+
+@needs_msd
+def test_existing_results_need_resume_or_overwrite(tmp_path):
+    from runner.sweep_store import StoreError
+
+    spec = write_spec(tmp_path, GRID)
+    _run(spec, tmp_path / "r")
+    with pytest.raises(StoreError, match="--resume"):
+        _run(spec, tmp_path / "r")
+    assert _run(spec, tmp_path / "r", resume=True).new_runs == 0
+    # another spec may not be resumed into these files
+    other = write_spec(tmp_path, GRID.replace("Kp = [200, 350]", "Kp = [200, 351]"), "other")
+    with pytest.raises(StoreError, match="spec_digest differs"):
+        _run(other, tmp_path / "r", resume=True)
+
+
+@needs_msd
+def test_resume_drops_a_cut_line_and_retries_failed(tmp_path):
+    spec = write_spec(tmp_path, GRID)
+    _run(spec, tmp_path / "r")
+    path = tmp_path / "r.csv"
+    lines = path.read_text().splitlines(keepends=True)
+    # keep header + 3 rows, then half of the 4th row without its newline (a kill mid-write)
+    path.write_text("".join(lines[:4]) + lines[4][: len(lines[4]) // 2])
+    res = _run(spec, tmp_path / "r", resume=True)
+    assert res.new_runs == 5
+    assert sorted(r["run_id"] for r in res.rows) == list(range(8))
+    # mark a row failed by hand: --retry-failed runs it again
+    text = path.read_text().replace(",ok,", ",error,", 1)
+    path.write_text(text)
+    res = _run(spec, tmp_path / "r", resume=True, retry_failed=True)
+    assert res.new_runs == 1 and res.counts == {"ok": 8}
+
+
+@needs_msd
+def test_resume_after_killing_the_sweep_process(tmp_path):
+    """Really kill a `kaxan sweep` subprocess mid-sweep, resume: every run once."""
+    n = 40
+    body = f"""stop_time = 2.0
+step = 0.0001
+[start]
+controllerType = 3
+[vary]
+Kp = {{from = 100, to = {100 + 10 * (n - 1)}, step = 10}}
+""" + METRICS_TOML
+    spec = write_spec(tmp_path, body)
+    out = tmp_path / "killed"
+    cmd = [sys.executable, "-m", "runner.cli", "sweep", str(spec), "--out", str(out),
+           "--workers", "1", "--batch", "1", "--no-progress", "--no-table"]
+    proc = subprocess.Popen(cmd, cwd=REPO, start_new_session=True,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    csv_path = out.with_name(out.name + ".csv")
+    deadline = time.monotonic() + 90
+    rows_at_kill = 0
+    try:
+        while time.monotonic() < deadline:
+            if csv_path.exists():
+                rows_at_kill = csv_path.read_text().count("\n") - 1
+                if rows_at_kill >= 4:
+                    break
+            assert proc.poll() is None, proc.stderr.read().decode()
+            time.sleep(0.05)
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)  # the sweep and its worker process
+        proc.wait(timeout=30)
+    assert 4 <= rows_at_kill < n, "the sweep must be killed mid-way"
+    before = {r["run_id"]: r for r in csv.DictReader(open(csv_path, newline=""))}
+
+    res = _run(spec, out, (1, None), resume=True)
+    ids = sorted(r["run_id"] for r in res.rows)
+    assert ids == list(range(n))                       # nothing lost, nothing twice
+    assert res.new_runs == n - len(before)
+    with open(csv_path, newline="") as f:
+        final = list(csv.DictReader(f))
+    assert sorted(int(r["run_id"]) for r in final) == list(range(n))
+    for r in final:                                    # rows written before the kill kept as is
+        if r["run_id"] in before:
+            assert r == before[r["run_id"]]
+
+
+# ------------------------------------------------------------------ reporting
+@needs_msd
+def test_cli_table_reference_and_plots(tmp_path, capsys):
+    from runner.cli import main
+
+    ref = tmp_path / "ref.csv"
+    ref.write_text("Kp,overshoot\n200,1.5\n350,\n")
+    body = """name = "demo"
+stop_time = 1.0
+step = 0.001
+[start]
+controllerType = 3
+[vary]
+Kp = [200, 350]
+[reference]
+file = "ref.csv"
+title = "Demo table"
+""" + METRICS_TOML
+    spec = write_spec(tmp_path, body)
+    rc = main(["sweep", str(spec), "--out", str(tmp_path / "demo"), "--workers", "0",
+               "--no-progress", "--plot"])
+    out = capsys.readouterr().out
+    assert rc == 0
+    assert "Demo table" in out and "thesis" in out and "1.5" in out
+    pngs = sorted((tmp_path / "demo-plots").glob("*.png"))
+    assert [p.name for p in pngs] == ["demo_Kp.png"]
+    assert pngs[0].stat().st_size > 5000 and pngs[0].read_bytes()[:4] == b"\x89PNG"
+    assert main(["sweep", str(tmp_path / "missing.toml")]) == 2
+
+
+# ------------------------------------------------------------------ shipped specs
+SPECS = sorted((REPO / "sweeps").glob("*.toml"))
+
+
+@pytest.mark.parametrize("path", SPECS, ids=[p.stem for p in SPECS])
+def test_shipped_specs_parse_and_match_their_reference(path):
+    from runner.sweep_report import load_reference
+
+    spec = load_spec(path)
+    runs = expand(spec)
+    assert runs and spec.fmu.parent == REPO / "fmus"
+    if spec.reference:
+        ref = load_reference(spec.reference["file"])
+        assert set(ref[0]) <= set(spec.swept_names) | set(spec.metric_columns)
+        # every thesis row is one of our runs (same swept values), and vice versa
+        (var,) = spec.swept_names
+        assert sorted(float(r[var]) for r in ref) == sorted(float(r[var]) for r in runs)
+
+
+@needs_msd
+def test_sweep_throughput_figures():
+    from runner.sweep_bench import sweep_throughput
+
+    figs = sweep_throughput(MSD, runs=4, stop_time=0.2, step=0.001, configs=(("local", 1),))
+    value, unit = figs["sweep_local_1w_runs_per_s"]
+    assert unit == "runs/s" and value > 0
+    assert figs["sweep_runs"] == (4, "runs")
+    assert 0 < figs["sweep_local_1w_utilisation"][0] <= 1.05
+
+
+def test_training_scenario_file_gives_start_values_and_events(tmp_path):
+    scen = REPO / "scenarios" / "strong-current.toml"
+    if not scen.is_file():
+        pytest.skip("scenarios/strong-current.toml not present")
+    spec = parse_spec(base(scenario_file=str(scen), start={"depth_ref": 12.0},
+                           vary={"depth_Kp": [30, 65], "z_start": [5.0]}), tmp_path / "s.toml")
+    assert spec.start["depth_ref"] == 12.0                    # [start] wins over the scenario
+    assert spec.start["current_speed"] == pytest.approx(0.2)  # [current] speed = 0.2 m/s
+    assert spec.start["current_beta"] == pytest.approx(math.pi)
+    assert "z_start" not in spec.start                        # swept: not fixed any more
+    times = [e.time for e in spec.events]
+    assert times == [20.0, 40.0, 70.0]
+    assert spec.events[1].set["current_speed"] == pytest.approx(0.9)
+    assert spec.settings["stop_time"] == 1.0                  # the spec's own stop_time wins
