@@ -397,7 +397,7 @@ def main(args: argparse.Namespace) -> int:
             for p in problems:
                 print(p)
             print(f"{len(specs)} FMU(s) checked, {len(problems)} problem(s)")
-            return len(problems)
+            return min(len(problems), 255)   # an exit status wraps at 256
         rumoca = find_rumoca()
         for spec in specs:
             print(f"[{spec.name}] rumoca compile {spec.model} ...", flush=True)

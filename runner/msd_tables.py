@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import csv
 import math
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -177,6 +178,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
+    if not args.fmu.is_file():
+        print(f"kaxan msd: {args.fmu}: no such FMU (build it with `kaxan build MassSpringDamper`)",
+              file=sys.stderr)
+        return 2
     comparisons = compare(args.fmu)
     print(format_tables(comparisons))
     failures = 0
@@ -188,4 +193,4 @@ def main(args: argparse.Namespace) -> int:
     if args.plot:
         plot(args.fmu, args.plot)
         print(f"wrote {args.plot}")
-    return failures
+    return min(failures, 255)

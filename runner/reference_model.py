@@ -1,4 +1,4 @@
-"""Independent pure-numpy reference of the KAXAN ROV model (thesis eq. 2.18, SPEC.md).
+"""Independent pure-numpy reference of the KAXAN ROV model (thesis eq. 2.18, fmus/KaxanROV.md).
 
 Usage::
 
@@ -13,7 +13,7 @@ Usage::
     stepper.outputs()["x"]
 
 This module is written from the thesis text (Cruz, "Training platform for the KAXAN ROV",
-ch. 2, sec. 3.5, 3.6.3-3.6.5, appendix E) and the shared SPEC.md only, as the independent
+ch. 2, sec. 3.5, 3.6.3-3.6.5, appendix E) and the model description now in fmus/KaxanROV.md only, as the independent
 reference the Modelica model (fmus/KaxanROV.fmu) is verified against, and as the speed baseline
 of ``kaxan bench``.  Names follow Fossen's PythonVehicleSimulator (eta, nu, nu_r, tau, MRB, MA,
 CRB, Smtrx, Rzyx, Tzyx, gvect, ssa, sat).  "Fossen (2011)" is the Handbook of Marine Craft
@@ -38,10 +38,10 @@ Model (thesis eq. 2.18, 2.9)::
 * tau = B F (thesis eq. 2.17), column i = [d_i; r_i x d_i].
 * Thrusters: Tecnadyne 520 (1, 2) and 540 (3, 4), thesis eq. 3.13 and the sec. 3.5 Matlab
   code, with saturation to +-5 V, dead band |V| < 0.75 V and an optional first-order lag.
-* Two PIDs (depth -> thruster 4, heading -> thruster 3) exactly as SPEC.md: derivative on the
+* Two PIDs (depth -> thruster 4, heading -> thruster 3) exactly as fmus/KaxanROV.md: derivative on the
   filtered measurement, conditional-integration anti-windup, bumpless transfer, heading wrap.
 
-Readings of the thesis / SPEC.md where the text leaves room (the FMU agrees with all of them):
+Readings of the thesis / fmus/KaxanROV.md where the text leaves room (the FMU agrees with all of them):
 
 * M_RB is built from the block form of eq. 2.11; the printed matrix has +m x_G at (3, 5), the
   block form (and symmetry) gives -m x_G.
@@ -65,7 +65,7 @@ from typing import Callable, Mapping
 import numpy as np
 
 # ---------------------------------------------------------------------------------------------
-# FMI names (SPEC.md "KaxanROV.fmu interface")
+# FMI names (fmus/KaxanROV.md, "Interface")
 # ---------------------------------------------------------------------------------------------
 INPUT_NAMES = ("V1_cmd", "V2_cmd", "V3_cmd", "V4_cmd", "depth_ref", "heading_ref",
                "depth_hold", "heading_hold", "current_speed", "current_alpha", "current_beta")
@@ -83,7 +83,7 @@ OUTPUT_NAMES = (ETA_NAMES + NU_NAMES + NU_DOT_NAMES + TAU_NAMES
 # vehicle (thesis sec. 2.5).  For verification always use the FMU's own defaults:
 # ``parameters_from_fmu("fmus/KaxanROV.fmu")``.  PID gains are the thesis defaults
 # (sec. 3.6.1: depth Kp=65 Ki=0 Kd=30, heading Kp=250 Ki=300 Kd=50); thruster positions are
-# the SPEC.md values that reproduce matrix_f_2_tau (sec. 3.6.3).
+# the values that reproduce matrix_f_2_tau (sec. 3.6.3).
 DEFAULT_PARAMETERS: dict[str, float] = {
     "m": 108.0, "Ix": 6.05, "Iy": 13.1, "Iz": 14.7,
     "xG": 0.0, "yG": 0.0, "zG": 0.0, "xB": 0.0, "yB": 0.0, "zB": -0.05,
@@ -106,7 +106,7 @@ PARAMETER_NAMES = tuple(DEFAULT_PARAMETERS)
 
 DEFAULT_INPUTS: dict[str, float] = {name: 0.0 for name in INPUT_NAMES}
 
-# Thruster directions d_i (SPEC.md: fixed), eq. 2.17.
+# Thruster directions d_i (fixed), eq. 2.17.
 THRUSTER_DIRECTIONS = np.array([[1.0, 0.0, 0.0], [1.0, 0.0, 0.0],
                                 [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
 V_SATURATION = 5.0   # [V] control voltage range of both Tecnadyne models (sec. 3.5.1)
@@ -127,7 +127,7 @@ def make_parameters(overrides: Mapping[str, float] | None = None,
                     base: Mapping[str, float] | None = None) -> dict[str, float]:
     """Return a full parameter dict: ``base`` (default DEFAULT_PARAMETERS) updated by overrides.
 
-    Raises KeyError naming any override that is not a SPEC.md parameter name.
+    Raises KeyError naming any override that is not a KaxanROV.fmu parameter name.
     """
     params = dict(DEFAULT_PARAMETERS if base is None else base)
     for name in DEFAULT_PARAMETERS:
@@ -141,7 +141,7 @@ def make_parameters(overrides: Mapping[str, float] | None = None,
 
 def parameters_from_fmu(filename: str, overrides: Mapping[str, float] | None = None
                         ) -> dict[str, float]:
-    """Read the parameter start values of an FMU (fmpy.read_model_description) for the SPEC names.
+    """Read the parameter start values of an FMU (fmpy.read_model_description) for the KaxanROV.fmu parameter names.
 
     Names the FMU does not declare keep DEFAULT_PARAMETERS; ``overrides`` are applied last.
     """
@@ -203,7 +203,7 @@ def Jeta(eta) -> np.ndarray:
 
 
 def ssa(angle):
-    """ssa(angle): smallest signed angle atan2(sin a, cos a), in [-pi, pi] (SPEC.md heading wrap)."""
+    """ssa(angle): smallest signed angle atan2(sin a, cos a), in [-pi, pi] (heading wrap)."""
     return np.arctan2(np.sin(angle), np.cos(angle)) if np.ndim(angle) else \
         math.atan2(math.sin(angle), math.cos(angle))
 
@@ -424,10 +424,10 @@ def _bool(value) -> bool:
 
 
 class KaxanReference:
-    """model = KaxanReference(params=None, crb="fossen"): KAXAN ROV, thesis eq. 2.18 + SPEC.md.
+    """model = KaxanReference(params=None, crb="fossen"): KAXAN ROV, thesis eq. 2.18 as in fmus/KaxanROV.md.
 
     params: dict keyed by the FMI parameter names (missing names take DEFAULT_PARAMETERS);
-    crb: "fossen" (Kirchhoff C_RB from M_RB, the model of SPEC.md) or "thesis_E1" (the
+    crb: "fossen" (Kirchhoff C_RB from M_RB, the model of fmus/KaxanROV.md) or "thesis_E1" (the
     appendix E.1 matrix, for the energy test only).
     Inputs are dicts keyed by the FMI input names; missing inputs default to 0 / false.
     """
@@ -478,7 +478,7 @@ class KaxanReference:
 
     # -- model pieces --------------------------------------------------------------------------
     def CRB(self, nu) -> np.ndarray:
-        """C_RB(nu): Kirchhoff form of M_RB (SPEC.md), or thesis E.1 if crb == 'thesis_E1'."""
+        """C_RB(nu): Kirchhoff form of M_RB, or thesis E.1 if crb == 'thesis_E1'."""
         if self.crb == "thesis_E1":
             p = self.params
             return CRB_thesis_E1(nu, p["m"], p["Ix"], p["Iy"], p["Iz"])
@@ -512,7 +512,7 @@ class KaxanReference:
         return out
 
     def initial_state(self) -> np.ndarray:
-        """x0: eta = (x_start..psi_start), nu = 0, F = 0, I = 0, y_f = y(0) (SPEC.md)."""
+        """x0: eta = (x_start..psi_start), nu = 0, F = 0, I = 0, y_f = y(0)."""
         p = self.params
         x0 = np.zeros(N_STATES)
         x0[ETA] = [p["x_start"], p["y_start"], p["z_start"],
@@ -523,7 +523,7 @@ class KaxanReference:
 
     def _pid(self, prefix: str, e: float, y: float, I: float, y_f: float, hold: bool,
              V_cmd: float) -> tuple[float, float, float]:
-        """One SPEC.md PID: returns (applied voltage, dI/dt, dy_f/dt)."""
+        """One PID of fmus/KaxanROV.md: returns (applied voltage, dI/dt, dy_f/dt)."""
         p = self.params
         Kp, Ki, Kd = p[prefix + "_Kp"], p[prefix + "_Ki"], p[prefix + "_Kd"]
         Tf, Ttrack, umax = p["pid_Tf"], p["pid_Ttrack"], p["pid_umax"]
@@ -591,7 +591,7 @@ class KaxanReference:
         return self._evaluate(t, x, inputs)[0]
 
     def outputs(self, t: float, x, inputs: Mapping) -> dict[str, float]:
-        """y = outputs(t, x, inputs): dict with every FMI output name of SPEC.md."""
+        """y = outputs(t, x, inputs): dict with every FMI output name of KaxanROV.fmu."""
         x = np.asarray(x, float)
         _, nu_dot, tau, F, V = self._evaluate(t, x, inputs)
         y = dict(zip(ETA_NAMES, x[ETA].tolist()))

@@ -48,10 +48,15 @@ def comparisons():
     return msd.compare()
 
 
+# The foundation issue's targets, fixed here rather than read from the module under test.
+TARGETS = {"open": 1e-6, "P": 1e-5, "PI": 1e-5, "PID": 1e-5}
+
+
 def test_fmu_meets_the_targets_against_the_exact_solution(comparisons):
     worst = msd.worst_errors(comparisons)
+    assert set(worst) == set(TARGETS)
     for controller, error in worst.items():
-        assert error <= msd.TOLERANCE[controller], (controller, error)
+        assert error <= TARGETS[controller], (controller, error)
 
 
 def test_fmu_is_closer_to_exact_than_the_thesis_csharp_and_simulink(comparisons):

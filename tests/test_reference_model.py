@@ -339,7 +339,7 @@ def test_thesis_E1_CRB_does_not_conserve_energy():
     assert kinetic_energy_drift(mdl) > 1e-2
 
 
-# --- PIDs (SPEC.md) -----------------------------------------------------------------------------
+# --- PIDs (fmus/KaxanROV.md) -----------------------------------------------------------------------------
 def test_heading_hold_takes_short_way_across_pi():
     p = rm.make_parameters({"psi_start": math.radians(-179)})
     res = simulate(KaxanReference(p), {"heading_ref": math.radians(179), "heading_hold": True},

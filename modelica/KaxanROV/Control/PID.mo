@@ -32,7 +32,7 @@ equation
   annotation(Documentation(info="<html>
 <p>The controller of thesis §3.6.4 / ch. 4-5, u = K<sub>p</sub>&epsilon; + K<sub>i</sub>&int;&epsilon;
 + K<sub>d</sub>&epsilon;&#775; limited to &plusmn;5 V, made robust for an operator simulator
-(SPEC.md):</p>
+(fmus/KaxanROV.md):</p>
 <ul>
 <li><b>Derivative on the measurement</b> through a first-order filter:
 dy<sub>f</sub>/dt = (y - y<sub>f</sub>)/T<sub>f</sub>, D = -K<sub>d</sub>(y - y<sub>f</sub>)/T<sub>f</sub>

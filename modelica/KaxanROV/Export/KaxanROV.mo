@@ -1,6 +1,6 @@
 within KaxanROV.Export;
 model KaxanROV "KAXAN ROV for FMI export: operator voltages, holds and sea current in; eta, nu, nu_dot, tau, thrusts, voltages out"
-  // parameters (names and units are the FMU interface, SPEC.md; defaults: UsersGuide.ParameterEstimation)
+  // parameters (names and units are the FMU interface, fmus/KaxanROV.md; defaults: UsersGuide.ParameterEstimation)
   parameter Types.Mass m(min = 1e-3, max = 1e4) = 108 "Mass of the vehicle (thesis §2.5)";
   parameter Types.MomentOfInertia Ix(min = 1e-6, max = 1e4) = 6.05 "Moment of inertia about the body x axis (solid box estimate)";
   parameter Types.MomentOfInertia Iy(min = 1e-6, max = 1e4) = 13.14 "Moment of inertia about the body y axis (solid box estimate)";
@@ -125,7 +125,7 @@ equation
   annotation(experiment(StopTime = 25, Interval = 0.01, Tolerance = 1e-6),
     Documentation(info="<html>
 <p>Signal-only top level of <code>Vehicles.Kaxan</code> (thesis eq. 2.18) with the exact FMI
-variable names of SPEC.md: inputs <code>V1_cmd..V4_cmd</code>, <code>depth_ref</code>,
+variable names of fmus/KaxanROV.md: inputs <code>V1_cmd..V4_cmd</code>, <code>depth_ref</code>,
 <code>heading_ref</code>, <code>depth_hold</code>, <code>heading_hold</code>,
 <code>current_speed/alpha/beta</code>; outputs &eta; = (x, y, z, &phi;, &theta;, &psi;), &nu;,
 &nu;&#775;, &tau;, F1..F4 and the applied voltages V1..V4. Every parameter has a physical

@@ -19,7 +19,7 @@ algorithm
 <p>Thesis eq. 2.17, &tau; = B F, written generally: a thrust F<sub>i</sub> along the unit vector
 d<sub>i</sub> applied at r<sub>i</sub> contributes the force d<sub>i</sub>F<sub>i</sub> and the moment
 (r<sub>i</sub>&times;d<sub>i</sub>)F<sub>i</sub> about the body origin (Fossen 1994 §4.1.1).
-With the SPEC.md default positions this reproduces the thesis' <code>matrix_f_2_tau</code>
+With the default positions this reproduces the thesis' <code>matrix_f_2_tau</code>
 (§3.6.3) exactly:</p>
 <pre>  { 1,     1,     0,     0     }
   { 0,     0,     1,     0     }

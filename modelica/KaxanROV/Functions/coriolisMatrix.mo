@@ -20,7 +20,7 @@ inertia matrix M = [M<sub>11</sub> M<sub>12</sub>; M<sub>21</sub> M<sub>22</sub>
 <pre>  C(nu) = [ 0,                          -S(M11 nu1 + M12 nu2) ;
            -S(M11 nu1 + M12 nu2),       -S(M21 nu1 + M22 nu2) ]</pre>
 <p>is skew-symmetric, C = -C<sup>T</sup>, so nu<sup>T</sup> C(nu) nu = 0: the Coriolis and
-centripetal terms do no work. Used twice (SPEC.md):</p>
+centripetal terms do no work. Used twice:</p>
 <ul>
 <li>C<sub>RB</sub>(&nu;) = coriolisMatrix(M<sub>RB</sub>, &nu;) (thesis §2.3.2);</li>
 <li>C<sub>A</sub>(&nu;<sub>r</sub>) = coriolisMatrix(M<sub>A</sub>, &nu;<sub>r</sub>); with the
@@ -43,6 +43,6 @@ i.e. the Coriolis term does work in combined roll/pitch/yaw motion. (E.1 also re
   [ 0    m w -m v  0     Iz r -Iy q ]
   [-m w  0    m u -Iz r  0     Ix p ]
   [ m v -m u  0    Iy q -Ix p  0   ]</pre>
-<p>This library uses Fossen's form above for any r<sub>G</sub> (SPEC.md).</p>
+<p>This library uses Fossen's form above for any r<sub>G</sub>.</p>
 </html>"));
 end coriolisMatrix;

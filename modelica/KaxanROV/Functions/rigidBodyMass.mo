@@ -14,7 +14,7 @@ algorithm
   annotation(Documentation(info="<html>
 <p>Thesis eq. 2.11 (Fossen 1994 eq. 2.91) with a general centre of gravity
 r<sub>G</sub> and I<sub>0</sub> = diag(I<sub>x</sub>, I<sub>y</sub>, I<sub>z</sub>)
-(products of inertia zero, as in SPEC.md). M<sub>RB</sub> = [m I<sub>3</sub>, -m S(r<sub>G</sub>);
+(products of inertia zero). M<sub>RB</sub> = [m I<sub>3</sub>, -m S(r<sub>G</sub>);
 m S(r<sub>G</sub>), I<sub>0</sub>].</p>
 <p>Note: the thesis prints entry (3,5) as +m x<sub>G</sub> and (5,3) as -m x<sub>G</sub>;
 -m S(r<sub>G</sub>) gives (3,5) = -m x<sub>G</sub> and (5,3) = -m x<sub>G</sub> (symmetric), which

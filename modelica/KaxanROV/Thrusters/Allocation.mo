@@ -9,7 +9,7 @@ equation
   tau = B*F;
   annotation(Documentation(info="<html>
 <p>Thesis eq. 2.17, &tau; = B F, with B built from the thruster geometry
-(<code>Functions.allocationMatrix</code>). The default positions (SPEC.md) reproduce the thesis'
+(<code>Functions.allocationMatrix</code>). The default positions reproduce the thesis'
 <code>matrix_f_2_tau</code> exactly; the coordinates that do not enter B (r<sub>x</sub> of thrusters
 1 and 2, r<sub>y</sub> of 3, r<sub>z</sub> of 4) were chosen from the 1.1 m &times; 0.65 m &times;
 0.5 m frame.</p>

@@ -63,9 +63,9 @@ K<sub>p</sub> = <b>-0.43 N&middot;m&middot;s</b>, M<sub>q</sub> = <b>-1.6</b>, N
 heave calibrated: <b>Z<sub>w</sub> = -86.1 N&middot;s/m</b>, <b>Z<sub>w|w|</sub> = -10.0 N&middot;s<sup>2</sup>/m<sup>2</sup></b>.</p>
 
 <h4>5. Thrusters and controllers</h4>
-<p>Curves and positions exactly as the thesis (§3.5, §3.6.3; SPEC.md positions reproduce
+<p>Curves and positions exactly as the thesis (§3.5, §3.6.3; the default positions reproduce
 <code>matrix_f_2_tau</code>). Depth gains 65/0/30 (ch. 4, 'new'), heading gains 250/300/50 (ch. 5),
-output limit 5 V; derivative filter T<sub>f</sub> = 0.05 s and tracking time 0.5 s (SPEC.md);
+output limit 5 V; derivative filter T<sub>f</sub> = 0.05 s and tracking time 0.5 s (design choices of this library);
 static thrusters (T = 0) as in the thesis.</p>
 </html>"));
 end ParameterEstimation;

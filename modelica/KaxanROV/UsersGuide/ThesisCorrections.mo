@@ -19,7 +19,7 @@ thesis' own W = B special case and Fossen eq. 2.171 have +). The thesis code E.4
 z<sub>B</sub> terms and assumes W = B; the library keeps all terms.</li>
 <li><b>M<sub>RB</sub> (eq. 2.11).</b> The printed entry (3,5) = +m x<sub>G</sub> should be -m x<sub>G</sub>
 (M<sub>RB</sub> is symmetric); irrelevant for the default r<sub>G</sub> = 0.</li>
-<li><b>PID (§3.6.4).</b> SPEC.md's robust form: derivative on the filtered measurement instead
+<li><b>PID (§3.6.4).</b> The robust form used here: derivative on the filtered measurement instead
 of the error (no derivative kick), conditional-integration anti-windup, bumpless enable. For a
 constant set-point and Ki = 0 (the thesis' depth controller) it reduces to the thesis' PD law
 up to the 50 ms derivative filter.</li>

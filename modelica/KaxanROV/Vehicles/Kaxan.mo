@@ -33,7 +33,7 @@ model Kaxan "CIDESI's KAXAN ROV: 6-DOF dynamics (thesis eq. 2.18), four Tecnadyn
   // Thrusters (thesis §2.3.6, §3.5)
   parameter Types.Position r[4,3] = {{-0.45, -0.175, -0.1}, {-0.45, 0.215, -0.1}, {0.135, 0.0, 0.07}, {-0.022, 0.02, 0.0}} "Thruster positions r_i (row i = thruster i)";
   parameter Types.Time thrusterT = 0 "Thruster time constant (0 = static)";
-  // Controllers (thesis ch. 4-5, SPEC.md)
+  // Controllers (thesis ch. 4-5, UsersGuide.ThesisCorrections)
   parameter Real depthKp = 65 "Depth PID proportional gain, V/m";
   parameter Real depthKi = 0 "Depth PID integral gain, V/(m.s)";
   parameter Real depthKd = 30 "Depth PID derivative gain, V.s/m";
@@ -116,7 +116,7 @@ equation
   V = {backLeftThruster.voltage, backRightThruster.voltage, lateralThruster.voltage, verticalThruster.voltage};
   annotation(Documentation(info="<html>
 <p>The KAXAN ROV of thesis §2.5 (108 kg, 1.1 m &times; 0.65 m &times; 0.5 m, four Tecnadyne
-thrusters), solving thesis eq. 2.18 with Fossen's skew-symmetric Coriolis matrices (SPEC.md):</p>
+thrusters), solving thesis eq. 2.18 with Fossen's skew-symmetric Coriolis matrices:</p>
 <pre>  M nu_dot + C_RB(nu) nu + C_A(nu_r) nu_r + D(nu_r) nu_r + g(eta) = tau = B F
   eta_dot = J(eta) nu,   nu_r = nu - nu_c</pre>
 <p>Signal flow: <code>voltageCommand</code> &rarr; (thrusters 3/4 through <code>headingControl</code>
