@@ -5,7 +5,7 @@ Usage::
     sim = Simulator(RunConfig(fmu="fmus/KaxanROV.fmu", scenario=default_scenario("test")))
     result = sim.run()            # RunResult: stop reason, pacing stats, final outputs
 
-One iteration (STYLE.md loop split):
+One iteration, split into three methods (input / model / output):
 
 * ``_process_events()`` -- pygame events: pad hot-plug, buttons, keys (thesis §3.3)
 * ``_update()``         -- operator command -> set-points and voltages (thesis App. C.2),
@@ -30,7 +30,8 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from runner.fmu_session import OUTPUTS, FMUSession, FMUStepError
+from runner.fmu_session import (BOOLEAN_INPUTS, KAXAN_INTERFACE, OUTPUTS, REAL_INPUTS, VOLTAGES,
+                                FMUSession, FMUStepError)
 from runner.realtime import Pacer, PacingStats
 from runner.scenario import Scenario
 from runner.stream import (FLAG_CAMERA_RESET, FLAG_DEPTH_HOLD, FLAG_FAILSAFE,
@@ -39,6 +40,13 @@ from runner.stream import (FLAG_CAMERA_RESET, FLAG_DEPTH_HOLD, FLAG_FAILSAFE,
 
 CAMERA_ANGLE0 = 45.0    # deg, thesis App. C.2 reset: eye_angle = 45
 CAMERA_HEIGHT0 = -3.0   # m (NED z of the camera relative to the ROV), App. C.2 eye_z = -3
+
+#: the FMU inputs in the order the loop sets them (= telemetry's INPUT_COLUMNS)
+INPUT_NAMES = REAL_INPUTS + BOOLEAN_INPUTS
+_V0 = OUTPUTS.index(VOLTAGES[0])
+_Z = OUTPUTS.index("z")
+_PSI = OUTPUTS.index("psi")
+_isfinite = math.isfinite
 
 
 @dataclass
@@ -81,9 +89,10 @@ class RunResult:
                              psi_d_=math.degrees(o["psi"]), **o))
             lines.append(f"final nu: u {o['u']:.3f} m/s, v {o['v']:.3f} m/s, w {o['w']:.3f} m/s; "
                          f"V = {o['V1']:.2f} {o['V2']:.2f} {o['V3']:.2f} {o['V4']:.2f} V")
-            if "Z_d" in o:
-                lines.append(f"depth {o['z']:.3f} m vs Z_d {o['Z_d']:.3f} m; heading "
-                             f"{math.degrees(o['psi']):.2f} deg vs psi_d {math.degrees(o['psi_d']):.2f} deg")
+            if "depth_ref" in o:
+                lines.append(f"depth {o['z']:.3f} m vs Z_d {o['depth_ref']:.3f} m; heading "
+                             f"{math.degrees(o['psi']):.2f} deg vs psi_d "
+                             f"{math.degrees(o['heading_ref']):.2f} deg")
         if self.rejected_inputs:
             lines.append(f"rejected {self.rejected_inputs} non-finite input value(s)")
         if self.telemetry:
@@ -103,7 +112,8 @@ class Simulator:
         self.duration = config.duration if config.duration is not None else sc.duration
         self.log = log or (lambda msg: print(msg, file=sys.stderr))
         self.session = session or FMUSession(config.fmu, step_size=self.h,
-                                             start_values=sc.start_values())
+                                             start_values=sc.start_values(),
+                                             required=KAXAN_INTERFACE)
         self.pacer = pacer or Pacer(self.h, config.speed)
         self.wall_clock = wall_clock
         self.gamepad = gamepad
@@ -137,14 +147,17 @@ class Simulator:
         self.stop_reason: str | None = None
         self.rejected = 0
         self._rejected_names: set[str] = set()
-        self._last_inputs: dict = {}
+        self._last_reals = [0.0] * len(REAL_INPUTS)
+        # fast path: value references resolved once, outputs as a list in OUTPUTS order
+        self._set_inputs = self.session.setter(INPUT_NAMES)
         self.read_outputs = self.session.reader(OUTPUTS)
-        self.outputs = dict(zip(OUTPUTS, self.read_outputs()))
+        self.out: list[float] = self.read_outputs()
         self.telemetry = None
         if config.telemetry:
-            from runner.telemetry import TelemetryWriter
+            from runner.telemetry import COLUMNS, TelemetryWriter
 
-            self.telemetry = TelemetryWriter(config.telemetry)
+            assert COLUMNS[1:1 + len(OUTPUTS) + len(INPUT_NAMES)] == OUTPUTS + INPUT_NAMES
+            self.telemetry = TelemetryWriter(config.telemetry, columns=COLUMNS)
         self.sender = StreamSender(*config.stream) if config.stream else None
         self._stream_period = (1.0 / config.stream_rate) if config.stream_rate else 0.0
         self._next_stream = 0.0
@@ -155,6 +168,11 @@ class Simulator:
     @property
     def t(self) -> float:
         return self.session.time
+
+    @property
+    def outputs(self) -> dict:
+        """The last outputs by name (built on demand; the loop works on ``self.out``)."""
+        return dict(zip(OUTPUTS, self.out))
 
     @property
     def pad_connected(self) -> bool:
@@ -181,7 +199,7 @@ class Simulator:
         self.failsafe = True
         self.V_cmd = [0.0, 0.0, 0.0, 0.0]
         self.depth_hold = True
-        self.depth_ref = max(0.0, self.outputs["z"])
+        self.depth_ref = max(0.0, self.out[_Z])
         self.log(f"FAILSAFE at t = {self.t:.2f} s: {why}; operator voltages 0 V, holding depth "
                  f"Z_d = {self.depth_ref:.2f} m" + (", heading hold on" if self.heading_hold else ""))
 
@@ -193,7 +211,7 @@ class Simulator:
     def toggle_heading_hold(self) -> None:
         self.heading_hold = not self.heading_hold
         if self.heading_hold:
-            self.heading_ref = self.outputs["psi"]   # thesis §3.6.4: psi_d := current heading
+            self.heading_ref = self.out[_PSI]   # thesis §3.6.4: psi_d := current heading
         self.say(f"heading hold {'ON, psi_d = %.1f deg' % math.degrees(self.heading_ref) if self.heading_hold else 'OFF'}")
 
     def reset_camera(self) -> None:
@@ -259,48 +277,61 @@ class Simulator:
             self.log(f"rejected non-finite {name} = {value} at t = {self.t:.3f} s "
                      "(previous value kept; further rejections counted silently)")
 
-    def fmu_inputs(self) -> dict:
-        """The FMU input values for the next step, every one finite (else the last good one)."""
+    def input_values(self) -> list:
+        """The FMU inputs for the next step in :data:`INPUT_NAMES` order, every Real finite
+        (a non-finite one is replaced by its last good value and counted)."""
         speed, alpha, beta = self.scenario.current_at(self.t)
-        values = {"V1_cmd": self.V_cmd[0], "V2_cmd": self.V_cmd[1], "V3_cmd": self.V_cmd[2],
-                  "V4_cmd": self.V_cmd[3], "depth_ref": self.depth_ref,
-                  "heading_ref": self.heading_ref, "current_speed": speed,
-                  "current_alpha": alpha, "current_beta": beta}
-        for name, v in values.items():
+        V = self.V_cmd
+        reals = [V[0], V[1], V[2], V[3], self.depth_ref, self.heading_ref, speed, alpha, beta]
+        try:
+            ok = all(map(_isfinite, reals))           # the one finiteness check per step
+        except TypeError:
+            ok = False
+        if not ok:
+            reals = self._repair(reals)
+        self._last_reals = reals
+        return reals + [bool(self.depth_hold), bool(self.heading_hold)]
+
+    def _repair(self, reals: list) -> list:
+        fixed = []
+        for name, v, last in zip(REAL_INPUTS, reals, self._last_reals):
             try:
-                ok = math.isfinite(float(v))
+                good = _isfinite(float(v))
             except (TypeError, ValueError):
-                ok = False
-            if not ok:
+                good = False
+            if not good:
                 self._reject(name, v)
-                values[name] = self._last_inputs.get(name, 0.0)
-        values["depth_hold"] = bool(self.depth_hold)
-        values["heading_hold"] = bool(self.heading_hold)
-        self._last_inputs = values
-        return values
+                v = last
+            fixed.append(v)
+        return fixed
+
+    def fmu_inputs(self) -> dict:
+        """:meth:`input_values` by name (for inspection; the loop uses the list)."""
+        return dict(zip(INPUT_NAMES, self.input_values()))
 
     def _update(self) -> None:
         if not self.test_mode:
             self._operator()
-        inputs = self.fmu_inputs()
-        self.session.set_inputs(inputs)
+        values = self.input_values()
+        self._set_inputs(values)
         self.session.step(self.h)
-        self.outputs = dict(zip(OUTPUTS, self.read_outputs()))
-        if not all(math.isfinite(v) for v in self.outputs.values()):
-            bad = [n for n, v in self.outputs.items() if not math.isfinite(v)]
+        out = self.out = self.read_outputs()
+        if not all(map(_isfinite, out)):
+            bad = [n for n, v in zip(OUTPUTS, out) if not _isfinite(v)]
             self.stop_reason = f"FMU produced non-finite outputs at t = {self.t:.3f} s: {', '.join(bad)}"
-        self._record(inputs)
+        self._record(values)
 
-    def _record(self, inputs: dict) -> None:
+    def _record(self, values: list) -> None:
+        """One telemetry row in runner.telemetry.COLUMNS order: time, outputs, inputs, status."""
         if self.telemetry is None:
             return
-        row = dict(self.outputs)
-        row.update(inputs)
-        row.update(t=self.t, Z_d=inputs["depth_ref"], psi_d=inputs["heading_ref"],
-                   pad_connected=self.pad_connected, failsafe=self.failsafe,
-                   camera_angle=self.camera_angle, camera_height=self.camera_height,
-                   wall_time=self.wall_clock())
-        self.telemetry.write(row)
+        row = [self.t]
+        row += self.out
+        row += values
+        row[-2:] = (int(values[-2]), int(values[-1]))     # booleans as 0/1
+        row += (int(self.pad_connected), int(self.failsafe), self.camera_angle,
+                self.camera_height, self.wall_clock())
+        self.telemetry.write_row(row)
 
     def flags(self) -> int:
         f = 0
@@ -313,10 +344,9 @@ class Simulator:
         return f
 
     def message(self) -> StateMessage:
-        o = self.outputs
-        return StateMessage(t=self.t, eta=tuple(o[n] for n in OUTPUTS[0:6]),
-                            nu=tuple(o[n] for n in OUTPUTS[6:12]),
-                            voltages=(o["V1"], o["V2"], o["V3"], o["V4"]),
+        o = self.out       # OUTPUTS order: eta, nu, ..., voltages
+        return StateMessage(t=self.t, eta=tuple(o[0:6]), nu=tuple(o[6:12]),
+                            voltages=tuple(o[_V0:_V0 + 4]),
                             depth_ref=self.depth_ref, heading_ref=self.heading_ref,
                             camera_angle=self.camera_angle, camera_height=self.camera_height,
                             wall_time=self.wall_clock(), flags=self.flags())
@@ -392,7 +422,7 @@ class Simulator:
                                                        ", until stopped")
                      + f", input: {self.input_source}")
             self._process_events()
-            self._record(self.fmu_inputs())      # the initial state, t = 0
+            self._record(self.input_values())    # the initial state, t = 0
             self._draw()
             self.pacer.restart()
             while self.stop_reason is None:
@@ -418,8 +448,8 @@ class Simulator:
                 signal.signal(s, h)
             if self.telemetry is not None:
                 self.telemetry.close()
-        outputs = dict(self.outputs)
-        outputs.update(Z_d=self.depth_ref, psi_d=self.heading_ref)
+        outputs = self.outputs
+        outputs.update(depth_ref=self.depth_ref, heading_ref=self.heading_ref)
         return RunResult(reason=self.stop_reason, ok=ok, time=self.t, steps=steps,
                          pacing=self.pacer.stats(), outputs=outputs, rejected_inputs=self.rejected,
                          telemetry=str(self.config.telemetry) if self.config.telemetry else None,

@@ -4,6 +4,8 @@ Examples::
 
     kaxan bench                          # every registered measurement
     kaxan bench --only fmu_vs_numpy      # one of them
+    kaxan bench --only loop_overhead     # runner cost per step beside the FMU's doStep
+    kaxan bench --list                   # the registered names
     kaxan bench --json out/bench.json    # also write the figures as JSON
 
 Adding a measurement is one line at the bottom of this file::
@@ -14,8 +16,9 @@ The target is ``"module:function"`` (imported only when it runs).  A function
 with a ``ctx`` parameter gets the :class:`BenchContext`, one without parameters is
 called bare.  It returns ``{figure_name: (value, unit)}``, or a single number that
 is reported under the measurement's name with ``unit``.  A function that raises is
-reported as failed and the others still run; the exit status is the number of
-failures.
+reported as failed and the others still run; an unknown ``--only`` name is
+reported with the list of registered ones.  The exit status is the number of
+failures (unknown names included), at most 255.
 """
 from __future__ import annotations
 
@@ -27,9 +30,13 @@ from dataclasses import dataclass
 from pathlib import Path
 
 DEFAULT_FMU = "fmus/KaxanROV.fmu"
-BENCH_INPUTS = {"V1_cmd": 2.5, "V2_cmd": 2.5, "V3_cmd": 0.0, "V4_cmd": 0.0, "depth_ref": 5.0,
-                "heading_ref": 0.0, "depth_hold": True, "heading_hold": True,
-                "current_speed": 0.0, "current_alpha": 0.0, "current_beta": 0.0}
+
+
+def bench_inputs() -> dict:
+    """Every FMU input of the thesis test mode (runner.scenario.default_scenario("test"))."""
+    from runner.scenario import default_scenario
+
+    return default_scenario("test").all_inputs()
 
 
 @dataclass
@@ -63,7 +70,8 @@ def _resolve(target: str):
     return getattr(importlib.import_module(module), func)
 
 
-def _fmu_path(ctx: BenchContext) -> Path:
+def fmu_path(ctx: BenchContext) -> Path:
+    """ctx.fmu as given, else relative to the repository; FileNotFoundError if absent."""
     from runner.run import resolve_fmu
 
     p = resolve_fmu(ctx.fmu)
@@ -81,13 +89,16 @@ def measure_fmu_vs_numpy(ctx: BenchContext) -> dict:
     from runner.fmu_session import OUTPUTS, FMUSession
     from runner.reference_model import KaxanReference, RK4Stepper, parameters_from_fmu
 
-    path = _fmu_path(ctx)
+    path = fmu_path(ctx)
     n = int(round(ctx.seconds / ctx.step))
+    inputs = bench_inputs()
     with FMUSession(path, step_size=ctx.step) as fmu:
+        set_inputs = fmu.setter(tuple(inputs))
+        values = tuple(inputs.values())
         read = fmu.reader(OUTPUTS)
         t0 = time.perf_counter()
         for _ in range(n):
-            fmu.set_inputs(BENCH_INPUTS)
+            set_inputs(values)
             fmu.step()
             read()
         fmu_wall = time.perf_counter() - t0
@@ -95,7 +106,7 @@ def measure_fmu_vs_numpy(ctx: BenchContext) -> dict:
     stepper = RK4Stepper(KaxanReference(parameters_from_fmu(str(path))), step_size=ctx.step)
     t0 = time.perf_counter()
     for _ in range(n):
-        stepper.do_step(BENCH_INPUTS)
+        stepper.do_step(inputs)
         stepper.outputs()
     np_wall = time.perf_counter() - t0
     z_np = stepper.outputs()["z"]
@@ -110,6 +121,56 @@ def measure_fmu_vs_numpy(ctx: BenchContext) -> dict:
     }
 
 
+def measure_loop_overhead(ctx: BenchContext) -> dict:
+    """Wall time per step of the real loop (runner.app, test mode, unpaced, telemetry and
+    stream on) beside the FMU calls it cannot avoid: fmi2DoStep alone, and set inputs +
+    doStep + read the 34 outputs.  runner_overhead_us = loop - that FMU work."""
+    import tempfile
+
+    from runner.app import INPUT_NAMES, RunConfig, Simulator
+    from runner.fmu_session import OUTPUTS, FMUSession
+    from runner.scenario import default_scenario
+    from runner.stream import DEFAULT_HOST
+
+    path = fmu_path(ctx)
+    n = int(round(ctx.seconds / ctx.step))
+    sc = default_scenario("test")
+    sc.step = ctx.step
+    inputs = bench_inputs()
+    values = [inputs[name] for name in INPUT_NAMES]
+    with FMUSession(path, step_size=ctx.step) as fmu:
+        set_inputs, read = fmu.setter(INPUT_NAMES), fmu.reader(OUTPUTS)
+        set_inputs(values)
+        t0 = time.perf_counter()
+        for _ in range(n):
+            fmu.step()
+        do_step = (time.perf_counter() - t0) / n
+        fmu.reset()
+        t0 = time.perf_counter()
+        for _ in range(n):
+            set_inputs(values)
+            fmu.step()
+            read()
+        fmu_io = (time.perf_counter() - t0) / n
+    with tempfile.TemporaryDirectory(prefix="kaxan-bench-") as tmp:
+        cfg = RunConfig(fmu=path, scenario=sc, speed=0.0, duration=n * ctx.step,
+                        telemetry=Path(tmp) / "bench.csv", stream=(DEFAULT_HOST, 47899),
+                        use_input=False, quiet=True)
+        sim = Simulator(cfg, log=lambda m: None)
+        try:
+            t0 = time.perf_counter()
+            res = sim.run()
+            loop = (time.perf_counter() - t0) / max(res.steps, 1)
+        finally:
+            sim.close()
+    return {
+        "loop_us_per_step": (loop * 1e6, "us/step"),
+        "fmu_do_step_us": (do_step * 1e6, "us/step"),
+        "fmu_set_step_get_us": (fmu_io * 1e6, "us/step"),
+        "runner_overhead_us": ((loop - fmu_io) * 1e6, "us/step"),
+    }
+
+
 def measure_realtime_lateness(ctx: BenchContext) -> dict:
     """The real loop (runner.app, test mode, stream on, no telemetry) paced at 1/ctx.step Hz."""
     from runner.app import RunConfig, Simulator
@@ -118,7 +179,7 @@ def measure_realtime_lateness(ctx: BenchContext) -> dict:
 
     sc = default_scenario("test")
     sc.step = ctx.step
-    cfg = RunConfig(fmu=_fmu_path(ctx), scenario=sc, speed=1.0, duration=ctx.realtime_seconds,
+    cfg = RunConfig(fmu=fmu_path(ctx), scenario=sc, speed=1.0, duration=ctx.realtime_seconds,
                     stream=(DEFAULT_HOST, 47899), use_input=False, quiet=True)
     sim = Simulator(cfg, log=lambda m: None)
     try:
@@ -137,6 +198,8 @@ def measure_realtime_lateness(ctx: BenchContext) -> dict:
 
 
 def add_arguments(p) -> None:
+    p.epilog = ("exit status: the number of failed or unknown measurements, at most 255 "
+                "(0 = all ran)")
     p.add_argument("--fmu", default=DEFAULT_FMU, help=f"FMU to step (default {DEFAULT_FMU})")
     p.add_argument("--only", nargs="+", metavar="NAME", help="run only these measurements")
     p.add_argument("--seconds", type=float, default=10.0,
@@ -147,11 +210,14 @@ def add_arguments(p) -> None:
     p.add_argument("--list", action="store_true", help="list the registered measurements")
 
 
-def run_measurements(ctx: BenchContext, names=None, out=sys.stdout) -> tuple[dict, dict]:
+def run_measurements(ctx: BenchContext, names=None, out=None) -> tuple[dict, dict]:
+    """Run the named (default: all) measurements; return (figures, failures by name)."""
+    out = sys.stdout if out is None else out     # looked up now: callers may redirect it
     figures, failures = {}, {}
     for name in names or list(MEASUREMENTS):
         if name not in MEASUREMENTS:
             failures[name] = f"unknown measurement (registered: {', '.join(MEASUREMENTS)})"
+            print(f"[{name}] {failures[name]}", file=out, flush=True)
             continue
         target, desc, unit = MEASUREMENTS[name]
         print(f"[{name}] {desc}", file=out, flush=True)
@@ -180,11 +246,17 @@ def main(args) -> int:
         Path(args.json).parent.mkdir(parents=True, exist_ok=True)
         Path(args.json).write_text(json.dumps({"figures": figures, "failures": failures}, indent=2))
         print(f"wrote {args.json}")
-    return len(failures)
+    return min(len(failures), 255)   # exit statuses are 8 bits
 
 
 # ---- the registry: one line per measurement ------------------------------------------
 register("fmu_vs_numpy", "runner.bench:measure_fmu_vs_numpy",
          "KaxanROV.fmu vs numpy eq. 2.18 (RK4), steps/s at 10 ms communication steps")
+register("loop_overhead", "runner.bench:measure_loop_overhead",
+         "runner loop cost per step (telemetry + stream) beside the FMU's fmi2DoStep")
 register("realtime_lateness", "runner.bench:measure_realtime_lateness",
          "real-time loop at 100 Hz: late steps, wake-up lateness p50/p99")
+register("sweep_throughput", "runner.sweep_bench:measure_sweep_throughput",
+         "kaxan sweep runs/s, 1 and 2 workers, local process pool and Dask LocalCluster")
+register("viewer_fps", "viewer.bench:orbit_fps",
+         "viewer frames/s, scripted orbit rendered offscreen at 1280x720", unit="frames/s")

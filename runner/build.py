@@ -29,6 +29,8 @@ import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
+from .osutil import redirected_output
+
 REPO = Path(__file__).resolve().parent.parent
 MANIFEST = REPO / "fmus" / "manifest.toml"
 RUMOCA_VERSION = "0.10.2"
@@ -287,25 +289,10 @@ def build_binary(fmu_dir: Path) -> None:
         log = Path(build_dir) / "build.log"
         try:
             with open(log, "w") as out:
-                _run_quiet(build_platform_binary, out, str(fmu_dir.resolve()), build_dir=build_dir)
+                with redirected_output(out):   # cmake's chatter goes to the log
+                    build_platform_binary(str(fmu_dir.resolve()), build_dir=build_dir)
         except subprocess.CalledProcessError as exc:
             raise BuildError(f"C build of {fmu_dir.name} failed ({exc}):\n{log.read_text()[-4000:]}") from exc
-
-
-def _run_quiet(function, out, *args, **kwargs):
-    """Run function with the process' stdout/stderr (cmake's chatter) sent to out."""
-    sys.stdout.flush()
-    sys.stderr.flush()
-    saved = os.dup(1), os.dup(2)
-    try:
-        os.dup2(out.fileno(), 1)
-        os.dup2(out.fileno(), 2)
-        return function(*args, **kwargs)
-    finally:
-        os.dup2(saved[0], 1)
-        os.dup2(saved[1], 2)
-        os.close(saved[0])
-        os.close(saved[1])
 
 
 def write_fmu(fmu_dir: Path, target: Path) -> None:

@@ -26,7 +26,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
 
 EPILOG = """examples:
   kaxan build                         rebuild every FMU listed in fmus/manifest.toml
-  kaxan validate fmus/KaxanROV.fmu    exit status = number of problems
+  kaxan validate fmus/KaxanROV.fmu    exit status = number of problems (at most 255)
   kaxan msd --plot msd.png            thesis tables 3.1-3.15 beside this FMU
 """
 

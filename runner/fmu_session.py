@@ -3,27 +3,46 @@
 Usage::
 
     with FMUSession("fmus/KaxanROV.fmu", start_values={"m": 120.0}) as fmu:
-        fmu.set_inputs({"V1_cmd": 2.5, "V2_cmd": 2.5, "depth_ref": 5.0})
+        fmu.set_inputs({"V1_cmd": 2.5, "V2_cmd": 2.5, "depth_ref": 5.0})   # by name
         fmu.step(0.01)
         z = fmu.get("z")
 
+    # hot loops: value references resolved once, one FMI call per type
+    set_u = fmu.setter(("V1_cmd", "depth_ref", "depth_hold"))   # Real, Integer, Boolean
+    read_y = fmu.reader(("x", "z", "psi"))                      # -> list of floats
+    for k in range(n):
+        set_u((2.5, 5.0, True))
+        fmu.step()                                              # t_k = t0 + k*h
+        y = read_y()
+
+    fmu.reset({"depth_Kp": 80.0})     # fmi2Reset + new start values, same instance
+
+    # batch runs (kaxan sweep): n steps recorded into a numpy array in one call
+    record = fmu.recorder(("z", "V4"))
+    Y = numpy.empty((n + 1, 2)); Y[0] = fmu.reader(("z", "V4"), numpy=True)()
+    record(Y[1:])                     # t_k = t0 + k*h, outputs after step k in Y[k]
+
 The FMU is extracted once; names are mapped to value references from its
 ``modelDescription.xml``; :meth:`FMUSession.reset` re-initialises the same
-instance (FMPy's ``efficient_loops.py`` pattern).  Before instantiating,
-:func:`check_interface` compares the model description with the interface the
-runner needs (:data:`KAXAN_INTERFACE`, the one fixed in SPEC.md), so swapping in
-another FMU (``kaxan run --fmu PATH``) fails with a list of every missing or
-mistyped variable rather than somewhere inside the loop.
+instance (FMPy's ``efficient_loops.py`` pattern) and :meth:`FMUSession.reinstantiate`
+frees and re-creates it (after an error, when the FMU need not accept a reset).
+The session is generic: with ``required=None`` it runs any co-simulation FMU.
+With ``required=KAXAN_INTERFACE`` (the default) :func:`require_interface`
+first compares the model description with the interface the runner needs
+(the variables of fmus/KaxanROV.md), so swapping in another FMU
+(``kaxan run --fmu PATH``) fails with a list of every missing or mistyped
+variable rather than somewhere inside the loop.
 """
 from __future__ import annotations
 
+import ctypes
 import math
+import operator
 import shutil
-from dataclasses import dataclass
 from pathlib import Path
 
 # --------------------------------------------------------------------------------------
-# The KaxanROV.fmu interface of SPEC.md: name -> (causality, type)
+# The KaxanROV.fmu interface (fmus/KaxanROV.md): name -> (causality, type)
 # --------------------------------------------------------------------------------------
 ETA = ("x", "y", "z", "phi", "theta", "psi")
 NU = ("u", "v", "w", "p", "q", "r")
@@ -67,6 +86,16 @@ class FMUParameterError(ValueError):
     """A start-value override names an unknown, non-settable or out-of-range variable."""
 
 
+class FMUInitError(RuntimeError):
+    """Instantiation or initialisation failed; ``stage`` names the FMI call
+    (instantiate, setupExperiment, set start values, enterInitializationMode,
+    exitInitializationMode).  The message reads "<stage> failed: <reason>"."""
+
+    def __init__(self, stage: str, reason: str):
+        super().__init__(f"{stage} failed: {reason}")
+        self.stage = stage
+
+
 class FMUStepError(RuntimeError):
     """``fmi2DoStep`` returned Discard, Error or Fatal."""
 
@@ -100,9 +129,23 @@ def check_interface(model_description, required: dict[str, tuple[str, str]] = KA
     return problems
 
 
+def require_interface(model_description, source: str = "FMU",
+                      required: dict[str, tuple[str, str]] = KAXAN_INTERFACE) -> None:
+    """Raise :class:`FMUInterfaceError` listing every missing or mistyped variable."""
+    problems = check_interface(model_description, required, source=source)
+    if problems:
+        raise FMUInterfaceError(
+            f"{source} does not offer the interface the runner needs (the variables of "
+            "fmus/KaxanROV.md):\n  " + "\n  ".join(problems))
+
+
 def check_start_values(model_description, values: dict[str, float],
-                       where: str = "start values") -> list[str]:
-    """Check overrides against the model description: known, settable, within [min, max]."""
+                       where: str = "start values", inputs: bool = False) -> list[str]:
+    """Check overrides against the model description: known, settable, within [min, max].
+
+    Settable are tunable/fixed parameters and, with ``inputs=True``, inputs (FMI 2.0
+    lets an input's start value be set before initialisation, as the sweep does).
+    """
     problems = []
     variables = {v.name: v for v in model_description.modelVariables}
     for name, value in values.items():
@@ -110,9 +153,11 @@ def check_start_values(model_description, values: dict[str, float],
         if v is None:
             problems.append(f"{where}: {name}: no such variable in {model_description.modelName}")
             continue
-        if v.causality != "parameter" or v.variability not in SETTABLE_VARIABILITY:
-            problems.append(f"{where}: {name}: not a tunable parameter "
-                            f"(causality={v.causality}, variability={v.variability})")
+        is_input = inputs and v.causality == "input"
+        if not is_input and (v.causality != "parameter" or v.variability not in SETTABLE_VARIABILITY):
+            problems.append(f"{where}: {name}: not a tunable parameter"
+                            + (" or input" if inputs else "")
+                            + f" (causality={v.causality}, variability={v.variability})")
             continue
         if v.type in ("Real", "Integer", "Enumeration"):
             integer = v.type != "Real"
@@ -132,97 +177,199 @@ def check_start_values(model_description, values: dict[str, float],
     return problems
 
 
-@dataclass
-class _Ref:
-    vr: int
-    type: str
+
+_INTEGER_TYPES = ("Integer", "Enumeration")
+_STATUS_LABEL = {2: "Discard", 3: "Error", 4: "Fatal"}
+
+
+def _kind(vtype: str) -> str:
+    """FMI setter family of a variable type: Real, Integer (incl. Enumeration), Boolean, String."""
+    return "Integer" if vtype in _INTEGER_TYPES else vtype
 
 
 class FMUSession:
-    """An extracted, instantiated FMU2Slave with name-based access (see module docstring)."""
+    """An extracted, instantiated FMU2Slave with name-based and fast access (see module docstring).
+
+    ``path``             the .fmu file
+    ``step_size``        default communication step of :meth:`step`
+    ``start_values``     {name: value} set before initialisation: tunable parameters and
+                         inputs, each checked against the model description (known,
+                         settable, type, [min, max]) -> :class:`FMUParameterError`
+    ``required``         interface to require (default :data:`KAXAN_INTERFACE`); ``None``
+                         for any co-simulation FMU
+    ``tolerance``        fmi2SetupExperiment tolerance; None: the DefaultExperiment's (as
+                         fmpy.simulate_fmu does), or with ``default_tolerance=False``
+                         none at all (toleranceDefined = false, as libcosim does)
+    ``start_time``, ``stop_time``   fmi2SetupExperiment; communication points are
+                         ``start_time + k*h``
+    ``model_description``   an already read fmpy ModelDescription (not read again)
+    ``unzipdir``         extract into this directory (kept on close: the caller owns it)
+    ``validate``         False: start values are set as given, unchecked (the sweep
+                         records what the FMU makes of e.g. an out-of-range mass)
+    ``initialize``       False: instantiate only; the first :meth:`reset` initialises
+                         (without fmi2Reset), so a batch of runs, each with its own start
+                         values and experiment, starts from a fresh instance
+
+    A failure after fmi2Instantiate raises :class:`FMUInitError` (the instance and the
+    extracted files are freed first); a failed step raises :class:`FMUStepError`.
+    """
 
     def __init__(self, path: str | Path, step_size: float | None = None,
-                 start_values: dict[str, float] | None = None,
+                 start_values: dict | None = None,
                  required: dict[str, tuple[str, str]] | None = KAXAN_INTERFACE,
-                 tolerance: float | None = None, instance_name: str = "kaxan"):
+                 tolerance: float | None = None, instance_name: str = "kaxan", *,
+                 start_time: float = 0.0, stop_time: float | None = None,
+                 model_description=None, unzipdir: str | Path | None = None,
+                 default_tolerance: bool = True, validate: bool = True,
+                 initialize: bool = True):
         from fmpy import extract, read_model_description
+        from fmpy.fmi1 import FMICallException
 
+        self._fmu = None
+        self._unzipdir = None
+        self._own_unzipdir = unzipdir is None
+        self._initialized = False
+        self._pristine = False   # instantiated, never initialised (initialize=False)
+        self._validate = validate
+        self._call_exception = FMICallException
         self.path = Path(path)
         if not self.path.is_file():
             raise FileNotFoundError(f"FMU not found: {self.path}")
-        self.model_description = read_model_description(str(self.path))
-        md = self.model_description
+        md = self.model_description = (model_description if model_description is not None
+                                       else read_model_description(str(self.path)))
         if required:
-            problems = check_interface(md, required, source=str(self.path))
-            if problems:
-                raise FMUInterfaceError(
-                    f"{self.path} does not offer the interface the runner needs "
-                    f"(SPEC.md):\n  " + "\n  ".join(problems))
+            require_interface(md, str(self.path), required)
         elif md.coSimulation is None:
-            raise FMUInterfaceError(f"{self.path}: no CoSimulation interface")
-        self.start_values = dict(start_values or {})
-        problems = check_start_values(md, self.start_values)
-        if problems:
-            raise FMUParameterError("\n".join(problems))
+            raise FMUInterfaceError(f"{self.path}: no CoSimulation interface "
+                                    "(FMI 2.0 co-simulation needed)")
+        self._vars = {v.name: v for v in md.modelVariables}
+        self.start_values = self._checked(start_values or {})
         self.step_size = step_size
-        if tolerance is None and md.defaultExperiment is not None and md.defaultExperiment.tolerance:
-            tolerance = float(md.defaultExperiment.tolerance)   # as fmpy.simulate_fmu does
+        if (tolerance is None and default_tolerance and md.defaultExperiment is not None
+                and md.defaultExperiment.tolerance):
+            tolerance = float(md.defaultExperiment.tolerance)
         self.tolerance = tolerance
-        self._refs = {v.name: _Ref(v.valueReference, v.type) for v in md.modelVariables}
-        self._unzipdir = extract(str(self.path))
-        self._fmu = None
-        self.time = 0.0
+        self.start_time = float(start_time)
+        self.stop_time = stop_time
+        self.time = self.start_time
+        self._grid_t0, self._grid_h, self._grid_k = self.start_time, None, 0
         self._instance_name = instance_name
+        self._unzipdir = extract(str(self.path), unzipdir=None if unzipdir is None else str(unzipdir))
         try:
-            self._instantiate()
+            self._instantiate(initialize)
         except Exception:
-            shutil.rmtree(self._unzipdir, ignore_errors=True)
+            self.close()   # free the instance (if any) and the extracted files
             raise
 
     # -- lifecycle -------------------------------------------------------------------
-    def _instantiate(self) -> None:
+    def _checked(self, values: dict) -> dict:
+        problems = (check_start_values(self.model_description, values, inputs=True)
+                    if self._validate else None)
+        if problems:
+            raise FMUParameterError("\n".join(problems))
+        return dict(values)
+
+    def _instantiate(self, initialize: bool = True) -> None:
         from fmpy.fmi2 import FMU2Slave
 
         md = self.model_description
-        self._fmu = FMU2Slave(guid=md.guid, unzipDirectory=self._unzipdir,
-                              modelIdentifier=md.coSimulation.modelIdentifier,
-                              instanceName=self._instance_name)
-        self._fmu.instantiate()
-        self._initialize()
+        try:
+            fmu = FMU2Slave(guid=md.guid, unzipDirectory=self._unzipdir,
+                            modelIdentifier=md.coSimulation.modelIdentifier,
+                            instanceName=self._instance_name)
+            fmu.instantiate()   # raises if the component is NULL (nothing to free then)
+        except Exception as exc:
+            raise FMUInitError("instantiate", str(exc)) from exc
+        self._fmu = fmu
+        self._pristine = True
+        if initialize:
+            self._initialize()
 
     def _initialize(self) -> None:
-        self._fmu.setupExperiment(tolerance=self.tolerance, startTime=0.0)
-        self._apply(self.start_values)
-        self._fmu.enterInitializationMode()
-        self._fmu.exitInitializationMode()
-        self.time = 0.0
-        self._grid_t0, self._grid_h, self._grid_k = 0.0, None, 0
+        self._initialized = self._pristine = False
+        fmu = self._fmu
+        stage = "setupExperiment"
+        try:
+            fmu.setupExperiment(tolerance=self.tolerance, startTime=self.start_time,
+                                stopTime=self.stop_time)
+            stage = "set start values"
+            if self.start_values:
+                self.set_values(self.start_values)
+            stage = "enterInitializationMode"
+            fmu.enterInitializationMode()
+            stage = "exitInitializationMode"
+            fmu.exitInitializationMode()
+        except Exception as exc:
+            raise FMUInitError(stage, str(exc)) from exc
+        self._initialized = True
+        self.time = self.start_time
+        self._grid_t0, self._grid_h, self._grid_k = self.start_time, None, 0
 
-    def reset(self, start_values: dict[str, float] | None = None) -> None:
-        """fmi2Reset and initialise again (optionally with new start values), t = 0."""
+    def _update_experiment(self, start_values, start_time, stop_time, tolerance) -> None:
         if start_values is not None:
-            problems = check_start_values(self.model_description, start_values)
-            if problems:
-                raise FMUParameterError("\n".join(problems))
-            self.start_values = dict(start_values)
-        self._fmu.reset()
+            self.start_values = self._checked(start_values)
+        if tolerance is not ...:
+            self.tolerance = tolerance
+        if start_time is not None:
+            self.start_time = float(start_time)
+        if stop_time is not ...:
+            self.stop_time = stop_time
+
+    def reset(self, start_values: dict | None = None, *, start_time: float | None = None,
+              stop_time=..., tolerance=...) -> None:
+        """fmi2Reset and initialise again, optionally with new start values / experiment.
+
+        ``start_values`` replaces the previous set (None keeps it); ``start_time``,
+        ``stop_time``, ``tolerance`` replace the fmi2SetupExperiment arguments when given
+        (None is a value for the last two: not defined).  Time -> start_time.  Setters,
+        readers and recorders made earlier stay valid.  An instance never initialised
+        (``initialize=False``) is initialised without fmi2Reset.
+        """
+        self._update_experiment(start_values, start_time, stop_time, tolerance)
+        if not self._pristine:
+            self._fmu.reset()
         self._initialize()
+
+    def reinstantiate(self, start_values: dict | None = None, *, start_time: float | None = None,
+                      stop_time=..., tolerance=...) -> None:
+        """Free the instance and create a new one from the extracted files (after a failed
+        step: an FMU in the Error state need not accept fmi2Reset); arguments as reset()."""
+        self._update_experiment(start_values, start_time, stop_time, tolerance)
+        self._free()
+        self._instantiate()
+
+    def terminate(self) -> None:
+        """fmi2Terminate now, raising if the FMU refuses (close() would only ignore it)."""
+        if self._initialized:
+            self._initialized = False
+            self._fmu.terminate()
+
+    def _free(self) -> None:
+        fmu, self._fmu = self._fmu, None
+        if fmu is None:
+            return
+        if self._initialized:
+            try:
+                fmu.terminate()
+            except Exception:  # an instance in Error state may refuse; still free it
+                pass
+        self._initialized = False
+        try:
+            fmu.freeInstance()
+        except Exception:
+            pass
 
     def close(self) -> None:
         """Terminate, free the instance and delete the extracted files (idempotent)."""
-        if self._fmu is not None:
-            try:
-                self._fmu.terminate()
-            except Exception:  # an instance in Error state may refuse; still free it
-                pass
-            try:
-                self._fmu.freeInstance()
-            except Exception:
-                pass
-            self._fmu = None
-        if self._unzipdir:
+        self._free()
+        if self._unzipdir and self._own_unzipdir:
             shutil.rmtree(self._unzipdir, ignore_errors=True)
-            self._unzipdir = None
+        self._unzipdir = None
+
+    @property
+    def unzipdir(self) -> str | None:
+        """Directory the FMU is extracted to (None once closed)."""
+        return self._unzipdir
 
     def __enter__(self) -> "FMUSession":
         return self
@@ -230,70 +377,201 @@ class FMUSession:
     def __exit__(self, *exc) -> None:
         self.close()
 
-    # -- values ----------------------------------------------------------------------
+    # -- values by name (convenience) ------------------------------------------------
+    def _var(self, name: str):
+        v = self._vars.get(name)
+        if v is None:
+            raise KeyError(f"{self.path.name} has no variable {name!r}")
+        return v
+
     def refs(self, names) -> list[int]:
-        return [self._refs[n].vr for n in names]
+        """Value references of names (KeyError naming the FMU for an unknown one)."""
+        return [self._var(n).valueReference for n in names]
 
-    def has(self, name: str) -> bool:
-        return name in self._refs
-
-    def _apply(self, values: dict) -> None:
-        reals = [(self._refs[n].vr, float(v)) for n, v in values.items()
-                 if self._refs[n].type == "Real"]
-        bools = [(self._refs[n].vr, bool(v)) for n, v in values.items()
-                 if self._refs[n].type == "Boolean"]
-        ints = [(self._refs[n].vr, int(v)) for n, v in values.items()
-                if self._refs[n].type in ("Integer", "Enumeration")]
-        if reals:
-            self._fmu.setReal([r for r, _ in reals], [v for _, v in reals])
-        if bools:
-            self._fmu.setBoolean([r for r, _ in bools], [v for _, v in bools])
-        if ints:
-            self._fmu.setInteger([r for r, _ in ints], [v for _, v in ints])
+    def set_values(self, values: dict) -> None:
+        """Set variables by name, one FMI call per type (Real, Integer, Boolean, String)."""
+        if values:
+            self.setter(tuple(values))(tuple(values.values()))
 
     def set_inputs(self, values: dict) -> None:
-        """Set inputs by name; a non-finite Real is refused (ValueError) before the FMU sees it."""
+        """Set by name; a non-finite Real is refused (ValueError) before the FMU sees it."""
         for n, v in values.items():
-            if n not in self._refs:
-                raise KeyError(f"{self.path.name} has no variable {n!r}")
-            if self._refs[n].type == "Real" and not math.isfinite(float(v)):
+            if self._var(n).type == "Real" and not math.isfinite(float(v)):
                 raise ValueError(f"refusing non-finite input {n} = {v}")
-        self._apply(values)
-
-    def get_reals(self, names) -> list[float]:
-        return self._fmu.getReal(self.refs(names))
+        self.set_values(values)
 
     def get(self, name: str):
-        ref = self._refs[name]
-        if ref.type == "Boolean":
-            return bool(self._fmu.getBoolean([ref.vr])[0])
-        if ref.type in ("Integer", "Enumeration"):
-            return self._fmu.getInteger([ref.vr])[0]
-        return self._fmu.getReal([ref.vr])[0]
+        v = self._var(name)
+        kind = _kind(v.type)
+        if kind == "Boolean":
+            return bool(self._fmu.getBoolean([v.valueReference])[0])
+        if kind == "Integer":
+            return self._fmu.getInteger([v.valueReference])[0]
+        if kind == "String":
+            return self._fmu.getString([v.valueReference])[0]
+        return self._fmu.getReal([v.valueReference])[0]
 
-    def reader(self, names):
-        """A fast getter of many Reals: ``read = fmu.reader(OUTPUTS); values = read()``."""
-        vrs = self.refs(names)
-        get_real = self._fmu.getReal
-        return lambda: get_real(vrs)
+    # -- fast path: value references resolved once -----------------------------------
+    def setter(self, names, check_finite: bool = False):
+        """``set = fmu.setter(names); set(values)`` -- values in ``names`` order.
+
+        References and ctypes arrays are built once; each call makes one FMI set call
+        per variable type present.  With ``check_finite`` a non-finite Real raises
+        ValueError before anything is set (one check over all Reals).
+        """
+        from fmpy.fmi2 import fmi2Boolean, fmi2Integer, fmi2Real, fmi2String
+
+        names = tuple(names)
+        groups: dict[str, tuple[list[int], list[int]]] = {}
+        for i, n in enumerate(names):
+            v = self._var(n)
+            pos, vrs = groups.setdefault(_kind(v.type), ([], []))
+            pos.append(i)
+            vrs.append(v.valueReference)
+        ctype = {"Real": fmi2Real, "Integer": fmi2Integer, "Boolean": fmi2Boolean,
+                 "String": fmi2String}
+        convert = {"Real": float, "Integer": int, "Boolean": bool,
+                   "String": lambda s: str(s).encode("utf-8")}
+        fname = {"Real": "fmi2SetReal", "Integer": "fmi2SetInteger",
+                 "Boolean": "fmi2SetBoolean", "String": "fmi2SetString"}
+        parts = []
+        for kind, (pos, vrs) in groups.items():
+            n = len(vrs)
+            vr_array = (ctypes.c_uint * n)(*vrs)
+            array_type = ctype[kind] * n
+            if pos == list(range(pos[0], pos[0] + n)):     # contiguous: a slice
+                pick = (lambda a, b: lambda values: values[a:b])(pos[0], pos[0] + n)
+            else:
+                getter = operator.itemgetter(*pos)
+                pick = getter if n > 1 else (lambda g: lambda values: (g(values),))(getter)
+            parts.append((fname[kind], vr_array, n, array_type, pick,
+                          None if kind == "Real" else convert[kind]))
+        real_pick = next((p[4] for p in parts if p[0] == "fmi2SetReal"), None)
+        isfinite = math.isfinite
+
+        def set_values(values) -> None:
+            if check_finite and real_pick is not None:
+                reals = real_pick(values)
+                if not all(map(isfinite, reals)):
+                    bad = [f"{n} = {v}" for n, v in zip(names, values)
+                           if isinstance(v, float) and not isfinite(v)]
+                    raise ValueError(f"refusing non-finite input {', '.join(bad)}")
+            fmu = self._fmu
+            comp = fmu.component
+            for func, vr_array, n, array_type, pick, conv in parts:
+                vals = pick(values)
+                getattr(fmu, func)(comp, vr_array, n,
+                                   array_type(*(vals if conv is None else map(conv, vals))))
+
+        set_values.names = names
+        return set_values
+
+    def reader(self, names, numpy: bool = False):
+        """``read = fmu.reader(names); values = read()`` -- Reals, in ``names`` order.
+
+        Returns a list of floats, or with ``numpy=True`` a float64 numpy array that
+        *shares* the read buffer (overwritten by the next call; copy it, e.g.
+        ``Y[i] = read()``).  References are resolved and the buffer allocated once.
+        """
+        names = tuple(names)
+        for n in names:
+            if self._var(n).type != "Real":
+                raise TypeError(f"reader: {n} is {self._var(n).type}, not Real")
+        k = len(names)
+        vr_array = (ctypes.c_uint * k)(*self.refs(names))
+        buf = (ctypes.c_double * k)()
+        if numpy:
+            import numpy as np
+
+            view = np.frombuffer(buf, dtype=np.float64)
+
+            def read_array():
+                fmu = self._fmu
+                fmu.fmi2GetReal(fmu.component, vr_array, k, buf)
+                return view
+            return read_array
+
+        def read():
+            fmu = self._fmu
+            fmu.fmi2GetReal(fmu.component, vr_array, k, buf)
+            return buf[:]
+        return read
+
+    def recorder(self, names):
+        """``record = fmu.recorder(names); t = record(out, h=None)`` -- batch stepping.
+
+        Steps ``len(out)`` times from self.time (as many :meth:`step` calls: the
+        communication points ``t0 + k*h``, :class:`FMUStepError` on a failed step, with
+        self.time at that step) and writes the Reals ``names`` after step j to
+        ``out[j]`` (a float64 array of shape (n, len(names)), e.g. a slice of a larger
+        one); returns the new time.  References and the read buffer are set up once;
+        the loop is the bare FMI calls plus a copy through a numpy view of the buffer.
+        """
+        import numpy as np
+
+        names = tuple(names)
+        for n in names:
+            if self._var(n).type != "Real":
+                raise TypeError(f"recorder: {n} is {self._var(n).type}, not Real")
+        k = len(names)
+        vr_array = (ctypes.c_uint * k)(*self.refs(names))
+        buf = (ctypes.c_double * k)()
+        view = np.frombuffer(buf, dtype=np.float64)
+        call_exception = self._call_exception
+
+        def record(out, h: float | None = None) -> float:
+            if out.ndim != 2 or out.shape[1] != k:
+                raise ValueError(f"recorder: out must have shape (n, {k}), got {out.shape}")
+            h = self.step_size if h is None else h
+            if h != self._grid_h:
+                self._grid_t0, self._grid_h, self._grid_k = self.time, h, 0
+            t0, k0 = self._grid_t0, self._grid_k
+            fmu = self._fmu
+            do_step, get_real, comp = fmu.fmi2DoStep, fmu.fmi2GetReal, fmu.component
+            j = 0
+            try:
+                for j in range(len(out)):
+                    do_step(comp, t0 + (k0 + j) * h, h, 1)
+                    get_real(comp, vr_array, k, buf)
+                    out[j] = view
+            except call_exception as exc:
+                done = j if exc.function == "fmi2DoStep" else j + 1
+                self._grid_k = k0 + done
+                self.time = t0 + self._grid_k * h
+                if exc.function != "fmi2DoStep":
+                    raise
+                label = _STATUS_LABEL.get(exc.status, str(exc.status))
+                raise FMUStepError(self.time, exc.status,
+                                   f"fmi2DoStep at t = {self.time:.6g} s (h = {h} s) returned "
+                                   f"{label}") from exc
+            except BaseException:        # KeyboardInterrupt: at step j, done or not
+                self._grid_k = k0 + j
+                self.time = t0 + self._grid_k * h
+                raise
+            self._grid_k = k0 + len(out)
+            self.time = t0 + self._grid_k * h
+            return self.time
+
+        record.names = names
+        return record
 
     # -- stepping --------------------------------------------------------------------
     def step(self, h: float | None = None) -> float:
         """Advance one communication step from self.time; return the new time.
 
-        Raises :class:`FMUStepError` if the FMU answers Discard, Error or Fatal.
+        On a constant step the communication points are ``t0 + k*h`` (no round-off
+        accumulation over long runs).  Raises :class:`FMUStepError` if the FMU
+        answers Discard, Error or Fatal.
         """
-        from fmpy.fmi1 import FMICallException
-
         h = self.step_size if h is None else h
+        fmu = self._fmu
         try:
-            self._fmu.doStep(currentCommunicationPoint=self.time, communicationStepSize=h)
-        except FMICallException as exc:
-            label = {2: "Discard", 3: "Error", 4: "Fatal"}.get(exc.status, str(exc.status))
+            fmu.fmi2DoStep(fmu.component, self.time, h, 1)
+        except self._call_exception as exc:
+            label = _STATUS_LABEL.get(exc.status, str(exc.status))
             raise FMUStepError(self.time, exc.status,
                                f"fmi2DoStep at t = {self.time:.6g} s (h = {h} s) returned "
                                f"{label}") from exc
-        # t = t_base + k*h on a constant step (no round-off accumulation over long runs)
         if h != self._grid_h:
             self._grid_t0, self._grid_h, self._grid_k = self.time, h, 0
         self._grid_k += 1

@@ -248,8 +248,6 @@ class GamepadInput:
                 return []
             action = self.mapping.buttons.get(event.button)
             return ["toggle_heading_hold" if action == "heading_hold" else action] if action else []
-        if t == pg.JOYBUTTONDOWN:
-            return []
         if t == pg.KEYDOWN and self.keyboard:
             self.keys_down.add(event.key)
             action = self._key_actions.get(event.key)
@@ -293,13 +291,6 @@ class GamepadInput:
         self.active = None
         self.keys_down.clear()
         return ["pad_removed"]
-
-    def activate_next(self) -> bool:
-        """Let another connected pad drive (after a failsafe); False if none."""
-        if self.pads:
-            self.active = next(iter(self.pads))
-            return True
-        return False
 
     # -- command ---------------------------------------------------------------------
     def _axis_value(self, action: str) -> float:
@@ -353,19 +344,25 @@ SCRIPT_INSTANCE_ID = 1000
 
 
 class ScriptedJoystick:
-    """The joystick object GamepadInput opens for a scripted pad (axes at rest)."""
+    """The joystick object GamepadInput opens for a scripted pad (axes at rest).
 
-    def __init__(self, name: str = "scripted pad"):
+    ``instance_id`` and ``numaxes`` let tests stand in several pads.
+    """
+
+    def __init__(self, name: str = "scripted pad", instance_id: int = SCRIPT_INSTANCE_ID,
+                 numaxes: int = 6):
         self._name = name
+        self._iid = instance_id
+        self._n = numaxes
 
     def get_instance_id(self) -> int:
-        return SCRIPT_INSTANCE_ID
+        return self._iid
 
     def get_name(self) -> str:
         return self._name
 
     def get_numaxes(self) -> int:
-        return 6
+        return self._n
 
     def get_axis(self, i: int) -> float:
         return 0.0

@@ -83,9 +83,6 @@ class Pacer:
         self._t0 = self._start = self.clock()
         self._k = 0
 
-    def deadline(self, k: int | None = None) -> float:
-        return self._t0 + (self._k if k is None else k) * self.period
-
     def wait(self) -> float:
         """Mark one step done and wait for the next deadline; return the lateness [s]."""
         self.steps += 1

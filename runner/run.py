@@ -5,33 +5,25 @@ Examples::
     kaxan run                                   # normal mode, pad or keyboard, viewer window
     kaxan run --test --duration 25 --headless   # thesis test mode, no display: CSV + plots
     kaxan run --scenario scenarios/strong-current.toml
-    kaxan run --fmu other/KaxanROV.fmu          # any FMU with the SPEC.md interface
+    kaxan run --fmu other/KaxanROV.fmu          # any FMU with the fmus/KaxanROV.md interface
     kaxan run --scenario scenarios/normal-mode.toml --headless --duration 20 \\
               --pad-script scenarios/pad-scripts/drive-demo.toml   # a scripted pad
 """
 from __future__ import annotations
 
-import os
 import subprocess
 import sys
 import time
 from pathlib import Path
 
+from runner.osutil import display_available
+
 REPO = Path(__file__).resolve().parents[1]
 DEFAULT_FMU = "fmus/KaxanROV.fmu"
 
 
-def _host_port(text: str) -> tuple[str, int]:
-    import argparse
-
-    host, sep, port = text.rpartition(":")
-    if not sep or not host or not port.isdigit() or not 0 < int(port) < 65536:
-        raise argparse.ArgumentTypeError(f"expected HOST:PORT, got {text!r}")
-    return host, int(port)
-
-
 def add_arguments(p) -> None:
-    from runner.stream import DEFAULT_HOST, DEFAULT_PORT
+    from runner.stream import DEFAULT_HOST, DEFAULT_PORT, parse_host_port
 
     import argparse
 
@@ -40,7 +32,7 @@ def add_arguments(p) -> None:
         line[4:] for line in (__doc__ or "").split("::", 1)[1].strip("\n").splitlines()) + \
         "\n\nkeys and gamepad mapping: runner/README.md"
     p.formatter_class = argparse.RawDescriptionHelpFormatter
-    p.add_argument("--fmu", default=DEFAULT_FMU, help=f"FMU with the SPEC.md interface (default {DEFAULT_FMU})")
+    p.add_argument("--fmu", default=DEFAULT_FMU, help=f"FMU with the interface of fmus/KaxanROV.md (default {DEFAULT_FMU})")
     p.add_argument("--scenario", help="scenario TOML (scenarios/*.toml); default: thesis mode defaults")
     p.add_argument("--test", action="store_true",
                    help="test mode (thesis §3.6.5): fixed commands, 10 ms steps, for --duration")
@@ -52,7 +44,7 @@ def add_arguments(p) -> None:
     p.add_argument("--headless", action="store_true",
                    help="no display: no viewer, no window (SDL dummy driver); pads still work")
     p.add_argument("--no-viewer", action="store_true", help="do not start `kaxan view`")
-    p.add_argument("--stream", type=_host_port, default=(DEFAULT_HOST, DEFAULT_PORT),
+    p.add_argument("--stream", type=parse_host_port, default=(DEFAULT_HOST, DEFAULT_PORT),
                    metavar="HOST:PORT", help=f"viewer address (default {DEFAULT_HOST}:{DEFAULT_PORT})")
     p.add_argument("--no-stream", action="store_true", help="send no UDP state messages")
     p.add_argument("--stream-rate", type=float, metavar="HZ", help="stream rate (default: every step)")
@@ -67,14 +59,8 @@ def add_arguments(p) -> None:
     p.add_argument("--deadzone", type=float, help="override the mapping's dead zone (0..1)")
     p.add_argument("--no-keyboard", action="store_true", help="no keyboard fallback window")
     p.add_argument("--quiet", action="store_true", help="only the final summary")
-
-
-def has_display() -> bool:
-    if os.environ.get("SDL_VIDEODRIVER") in ("dummy", "offscreen"):
-        return False
-    if sys.platform.startswith("linux"):
-        return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
-    return True
+    p.epilog += ("\n\nexit status: 0 done, 1 FMU failure, 2 bad arguments/files/FMU, "
+                 "130 interrupted (Ctrl-C), 143 terminated (SIGTERM)")
 
 
 def resolve_fmu(path: str) -> Path:
@@ -85,16 +71,22 @@ def resolve_fmu(path: str) -> Path:
     return alt if alt.exists() else p
 
 
-def start_viewer(host: str, port: int, log=print):
-    """Start `python -m viewer --listen HOST:PORT` (the viewer package); None if it cannot."""
+def start_viewer(host: str, port: int, log=print, scenario: str | Path | None = None):
+    """Start `python -m viewer --listen HOST:PORT [--scenario PATH]`; None if it cannot.
+
+    The viewer runs in its own session (process group), so a Ctrl-C in the terminal
+    reaches only the runner, which then stops the viewer with :func:`stop_viewer`.
+    """
     import importlib.util
 
     if importlib.util.find_spec("viewer.__main__") is None:
         log("viewer not available (no viewer/__main__.py); running without it")
         return None
+    cmd = [sys.executable, "-m", "viewer", "--listen", f"{host}:{port}"]
+    if scenario is not None:
+        cmd += ["--scenario", str(Path(scenario).resolve())]
     try:
-        return subprocess.Popen([sys.executable, "-m", "viewer", "--listen", f"{host}:{port}"],
-                                cwd=str(REPO))
+        return subprocess.Popen(cmd, cwd=str(REPO), start_new_session=True)
     except OSError as exc:
         log(f"cannot start the viewer: {exc}")
         return None
@@ -113,7 +105,7 @@ def stop_viewer(proc) -> None:
 def main(args) -> int:
     from runner.app import RunConfig, Simulator
     from runner.fmu_session import (FMUInterfaceError, FMUParameterError, FMUSession,
-                                     check_interface)
+                                     require_interface)
     from runner.scenario import ScenarioError, default_scenario, load_scenario
 
     def log(msg):
@@ -138,7 +130,7 @@ def main(args) -> int:
     if args.speed < 0:
         print("error: --speed must be >= 0", file=sys.stderr)
         return 2
-    headless = args.headless or not has_display()
+    headless = args.headless or not display_available()
     test_mode = scenario.mode == "test"
 
     mapping = pad_script = None
@@ -176,12 +168,10 @@ def main(args) -> int:
         from fmpy import read_model_description
 
         md = read_model_description(str(fmu_path))
-        problems = check_interface(md, source=str(fmu_path))
-        if problems:
-            raise FMUInterfaceError(f"{fmu_path} does not offer the interface the runner needs "
-                                    "(SPEC.md):\n  " + "\n  ".join(problems))
+        require_interface(md, str(fmu_path))
         scenario.validate(md)
-        session = FMUSession(fmu_path, step_size=scenario.step, start_values=scenario.start_values())
+        session = FMUSession(fmu_path, step_size=scenario.step, start_values=scenario.start_values(),
+                             required=None, model_description=md)   # checked just above
     except (FMUInterfaceError, ScenarioError, FMUParameterError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -202,7 +192,7 @@ def main(args) -> int:
                        pad_script=pad_script, quiet=args.quiet)
     viewer = None
     if not headless and not args.no_viewer and not args.no_stream:
-        viewer = start_viewer(*args.stream, log=log)
+        viewer = start_viewer(*args.stream, log=log, scenario=args.scenario)
     sim = None
     try:
         sim = Simulator(config, session=session, log=log)
@@ -230,4 +220,8 @@ def main(args) -> int:
         print(f"plots: {len(files)} PNG in {plots_dir}/")
     if not result.ok:
         return 1
-    return 130 if result.reason.startswith("interrupted") else 0
+    if result.reason.startswith("interrupted"):
+        return 130
+    if result.reason.startswith("terminated"):
+        return 143     # 128 + SIGTERM, as a shell reports a process killed by it
+    return 0

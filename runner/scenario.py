@@ -19,12 +19,17 @@ File layout (every section optional; angles in rad, or with a ``_deg`` suffix in
     [gains]      depth = {Kp, Ki, Kd}, heading = {Kp, Ki, Kd}  -> depth_Kp ... heading_Kd
     [parameters] any FMU parameter by name (checked against the modelDescription:
                  unknown name, non-tunable or outside [min, max] is an error)
+    [viewer]     what the 3D viewer shows (not FMU values; ``kaxan run`` passes the
+                 file to the viewer): platform = true|false (thesis §3.6.1 oil
+                 platform), platform_x, platform_y [m] (NED position of its centre),
+                 seabed_depth [m] > 0 (NED z of the sea bottom)
 
 Defaults are the thesis' test mode (§3.6.5: 100 Hz, Z_d = 5 m, psi_d = 0, V1 = V2 =
 2.5 V) or normal mode (§3.6.5: 16 ms step, 2.5 V on thrusters 1-3 with no joystick).
 """
 from __future__ import annotations
 
+import bisect
 import math
 import tomllib
 from dataclasses import dataclass, field
@@ -46,6 +51,7 @@ BOOL_INPUTS = {"depth_hold", "heading_hold"}
 GAIN_LOOPS = ("depth", "heading")
 GAIN_TERMS = ("Kp", "Ki", "Kd")
 CURRENT_KEYS = ("speed", "alpha", "beta")
+SECTIONS = ("scenario", "initial", "inputs", "current", "gains", "parameters", "viewer")
 
 
 class ScenarioError(ValueError):
@@ -75,6 +81,13 @@ class Scenario:
     schedule: list = field(default_factory=list)          # [(t, {speed/alpha/beta: value})]
     gains: dict = field(default_factory=dict)             # FMU names depth_Kp ...
     parameters: dict = field(default_factory=dict)        # FMU names as written
+    viewer: dict = field(default_factory=dict)            # [viewer] keys given in the file
+
+    def all_inputs(self, t: float = 0.0) -> dict:
+        """Every FMU input at time t: :attr:`inputs` plus the current of the schedule."""
+        speed, alpha, beta = self.current_at(t)
+        return {**self.inputs, "current_speed": speed, "current_alpha": alpha,
+                "current_beta": beta}
 
     def start_values(self) -> dict:
         """All FMU parameter overrides of this scenario."""
@@ -91,15 +104,31 @@ class Scenario:
             raise ScenarioError("\n".join(problems))
 
     def current_at(self, t: float) -> tuple[float, float, float]:
-        """(speed, alpha, beta) in force at time t: the last schedule entry with t_i <= t."""
+        """(speed, alpha, beta) in force at time t: the last schedule entry with t_i <= t.
+
+        The cumulative state after each entry is computed once (rebuilt when entries
+        are added or removed or the base current changes; edit an entry in place by
+        replacing the list); a lookup is a bisection, so the loop's per-step call is
+        O(log n) whatever the time order.
+        """
+        if not self.schedule:
+            return self.current
+        key = (len(self.schedule), self.current)
+        if getattr(self, "_index_key", None) != key:
+            self._build_index(key)
+        i = bisect.bisect_right(self._index_times, t)
+        return self._index_states[i]
+
+    def _build_index(self, key) -> None:
         speed, alpha, beta = self.current
+        times, states = [], [self.current]
         for t_i, change in self.schedule:
-            if t_i > t:
-                break
             speed = change.get("speed", speed)
             alpha = change.get("alpha", alpha)
             beta = change.get("beta", beta)
-        return speed, alpha, beta
+            times.append(t_i)
+            states.append((speed, alpha, beta))
+        self._index_times, self._index_states, self._index_key = times, states, key
 
 
 def default_scenario(mode: str = "test") -> Scenario:
@@ -196,8 +225,9 @@ def load_scenario(path: str | Path, mode: str | None = None) -> Scenario:
         raise ScenarioError(f"{source}: not valid TOML: {exc}") from None
     problems: list[str] = []
     for key in doc:
-        if key not in ("scenario", "initial", "inputs", "current", "gains", "parameters"):
-            problems.append(f"{source}: unknown section [{key}]")
+        if key not in SECTIONS:
+            problems.append(f"{source}: unknown section [{key}] "
+                            f"(known: {', '.join('[%s]' % k for k in SECTIONS)})")
 
     head = _Section(source, "scenario", doc.get("scenario", {}), problems)
     file_mode = head.string("mode", "test", choices=("test", "normal"))
@@ -294,6 +324,19 @@ def load_scenario(path: str | Path, mode: str | None = None) -> Scenario:
         for section, values in (("[gains]", sc.gains), ("[initial]", sc.initial)):
             if name in values:
                 problems.append(f"{source}: [parameters] {name}: also set by {section}")
+
+    view = _Section(source, "viewer", doc.get("viewer", {}), problems)
+    platform = view.boolean("platform")
+    if platform is not None:
+        sc.viewer["platform"] = platform
+    for key in ("platform_x", "platform_y"):
+        v = view.number(key)
+        if v is not None:
+            sc.viewer[key] = v
+    v = view.number("seabed_depth", positive=True)
+    if v is not None:
+        sc.viewer["seabed_depth"] = v
+    view.finish()
 
     if problems:
         raise ScenarioError("\n".join(problems))

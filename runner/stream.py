@@ -48,6 +48,29 @@ FLAG_FAILSAFE = 1 << 4
 FLAG_TEST_MODE = 1 << 5
 
 
+def parse_host_port(text: str, allow_zero: bool = False) -> tuple[str, int]:
+    """``"HOST:PORT"`` -> (host, port); usable as an argparse ``type=``.
+
+    The port is 1..65535 (0, "any free port", too with ``allow_zero``); an IPv6
+    host may be written in brackets (``[::1]:47800``).  Raises
+    ``argparse.ArgumentTypeError`` (a plain sentence) otherwise.
+    """
+    import argparse
+
+    host, sep, port = str(text).rpartition(":")
+    if host.startswith("[") and host.endswith("]"):
+        host = host[1:-1]
+    if not sep or not host:
+        raise argparse.ArgumentTypeError(f"expected HOST:PORT, got {text!r}")
+    if not port.isdigit():
+        raise argparse.ArgumentTypeError(f"port {port!r} is not a number (in {text!r})")
+    p = int(port)
+    lo = 0 if allow_zero else 1
+    if not lo <= p <= 65535:
+        raise argparse.ArgumentTypeError(f"port {p} out of range {lo}..65535 (in {text!r})")
+    return host, p
+
+
 class StreamFormatError(ValueError):
     """A datagram that is not a valid version-1 state message."""
 

@@ -3,7 +3,8 @@
 Usage::
 
     with TelemetryWriter("runs/test.csv") as tel:
-        tel.write({"t": 0.01, "x": 0.0, ...})     # missing columns are written empty
+        tel.write({"time": 0.01, "x": 0.0, ...})  # by name; missing columns are written empty
+        tel.write_row(values)                      # fast path: one value per COLUMNS entry
     data = read_telemetry("runs/test.csv")         # dict name -> numpy array
 
 The thesis (§3.6.5) saves eta, nu, nu_dot, tau, time, Z_d and psi_d at the end of a
@@ -12,6 +13,11 @@ voltages V and the operator's inputs, and flushed to the OS at least every
 ``flush_interval`` seconds of wall time and every ``flush_rows`` rows, so a run
 that is killed (SIGKILL, power loss of the process) leaves a readable file up to
 the last flush.  :func:`read_telemetry` ignores a truncated last line.
+
+Column names are the FMI variable names of fmus/KaxanROV.md: ``time`` for the
+simulated time, the outputs, and the inputs -- the set-points Z_d and psi_d are
+the FMU inputs ``depth_ref`` and ``heading_ref`` (Z_d/psi_d are only plot labels).
+Booleans are written as 0/1; floats with ``repr`` (exact round trip).
 """
 from __future__ import annotations
 
@@ -21,13 +27,13 @@ import os
 import time
 from pathlib import Path
 
-from runner.fmu_session import ETA, FORCES, NU, NU_DOT, TAU, VOLTAGES
+from runner.fmu_session import BOOLEAN_INPUTS, OUTPUTS, REAL_INPUTS
 
-INPUT_COLUMNS = ("V1_cmd", "V2_cmd", "V3_cmd", "V4_cmd", "depth_hold", "heading_hold",
-                 "current_speed", "current_alpha", "current_beta")
+TIME_COLUMN = "time"
+#: every FMU input, Reals first (V1_cmd..V4_cmd, depth_ref, heading_ref, current_*)
+INPUT_COLUMNS = REAL_INPUTS + BOOLEAN_INPUTS
 STATUS_COLUMNS = ("pad_connected", "failsafe", "camera_angle", "camera_height", "wall_time")
-COLUMNS = (("t",) + ETA + NU + NU_DOT + TAU + FORCES + VOLTAGES + ("Z_d", "psi_d")
-           + INPUT_COLUMNS + STATUS_COLUMNS)
+COLUMNS = (TIME_COLUMN,) + OUTPUTS + INPUT_COLUMNS + STATUS_COLUMNS
 
 
 class TelemetryWriter:
@@ -51,14 +57,16 @@ class TelemetryWriter:
         self.flush()
 
     def write(self, row: dict) -> None:
-        values = []
-        for c in self.columns:
-            v = row.get(c, "")
-            if isinstance(v, bool):
-                v = int(v)
-            elif isinstance(v, float):
-                v = repr(v) if math.isfinite(v) else str(v)
-            values.append(v)
+        """Write one row given by name (convenience; missing columns are left empty)."""
+        self.write_row([int(v) if isinstance(v, bool) else v
+                        for v in (row.get(c, "") for c in self.columns)])
+
+    def write_row(self, values) -> None:
+        """Write one row given as a sequence in ``self.columns`` order (the loop's fast path).
+
+        Floats are written by the csv module with ``repr`` (nan/inf as such); pass
+        booleans as 0/1 ints -- ``True`` would be written as the word.
+        """
         self._writer.writerow(values)
         self.rows += 1
         self._pending += 1

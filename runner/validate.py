@@ -4,19 +4,18 @@
 2. fmpy FMU2Slave: instantiate, set up, initialise and step it as co-simulation;
 3. OSP libcosim (libcosimpy): load and step the same FMU, then compare its outputs with fmpy's.
 
-Every problem is printed as one plain sentence; the exit status is the number of problems.
+Every problem is printed as one plain sentence; the exit status is the number of
+problems, at most 255 (exit statuses are 8 bits: 256 problems would read as success).
 """
 from __future__ import annotations
 
 import argparse
-import contextlib
 import math
-import os
-import shutil
-import sys
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
+
+from runner.osutil import redirected_output
 
 DEFAULT_STEPS = 100
 # Same FMU, same steps, same (default) tolerance in both importers: outputs should agree closely.
@@ -51,51 +50,52 @@ def check_schema(path: Path, report: Report) -> None:
 
 
 def run_fmpy(path: Path, model_description, step_size: float, steps: int, report: Report) -> None:
-    """Step the FMU with fmpy's FMU2Slave and record its final Real outputs."""
-    from fmpy import extract
-    from fmpy.fmi2 import FMU2Slave
+    """Step the FMU with fmpy's FMU2Slave (runner.fmu_session) and record its final Real outputs.
+
+    No interface is required (any FMU), no tolerance is set (as libcosim), and the
+    communication points are k*h, as in libcosim's fixed-step algorithm.
+    """
+    from runner.fmu_session import FMUInitError, FMUSession, FMUStepError
 
     if model_description.coSimulation is None:
         report.problems.append("fmpy: the FMU offers no co-simulation interface")
         return
-    unzipdir = extract(str(path))
-    outputs = [v for v in model_description.modelVariables
+    outputs = [v.name for v in model_description.modelVariables
                if v.causality == "output" and v.type == "Real"]
-    fmu = None
-    stage = "instantiate"
     try:
-        fmu = FMU2Slave(guid=model_description.guid, unzipDirectory=unzipdir,
-                        modelIdentifier=model_description.coSimulation.modelIdentifier,
-                        instanceName="validate")
-        fmu.instantiate()
-        stage = "setupExperiment"
-        fmu.setupExperiment(startTime=0.0)
-        stage = "enterInitializationMode"
-        fmu.enterInitializationMode()
-        stage = "exitInitializationMode"
-        fmu.exitInitializationMode()
-        time = 0.0
+        session = FMUSession(path, step_size=step_size, required=None, instance_name="validate",
+                             model_description=model_description, default_tolerance=False)
+    except FMUInitError as exc:      # "instantiate failed: ...", "setupExperiment failed: ..."
+        report.problems.append(f"fmpy: {exc}")
+        return
+    except Exception as exc:         # cannot extract or load the binary
+        report.problems.append(f"fmpy: instantiate failed: {exc}")
+        return
+    with session:
+        read = session.reader(outputs)
         for i in range(steps):
-            stage = f"doStep {i + 1} at t = {time:g} s"
-            fmu.doStep(currentCommunicationPoint=time, communicationStepSize=step_size)
-            time += step_size
-        stage = "getReal"
-        values = fmu.getReal([v.valueReference for v in outputs]) if outputs else []
-        report.fmpy_outputs = {v.name: x for v, x in zip(outputs, values)}
+            try:
+                session.step()
+            except FMUStepError as exc:
+                report.problems.append(f"fmpy: doStep {i + 1} at t = {exc.time:g} s failed: {exc}")
+                return
+            except Exception as exc:
+                report.problems.append(f"fmpy: doStep {i + 1} at t = {session.time:g} s "
+                                       f"failed: {exc}")
+                return
+        try:
+            values = read() if outputs else []
+        except Exception as exc:
+            report.problems.append(f"fmpy: getReal failed: {exc}")
+            return
+        report.fmpy_outputs = dict(zip(outputs, values))
         bad = [n for n, x in report.fmpy_outputs.items() if not math.isfinite(x)]
         if bad:
             report.problems.append(f"fmpy: outputs not finite after {steps} steps: {', '.join(bad)}")
-        stage = "terminate"
-        fmu.terminate()
-    except Exception as exc:  # fmpy raises FMICallException and friends
-        report.problems.append(f"fmpy: {stage} failed: {exc}")
-    finally:
-        if fmu is not None:
-            try:
-                fmu.freeInstance()
-            except Exception:
-                pass
-        shutil.rmtree(unzipdir, ignore_errors=True)
+        try:
+            session.terminate()
+        except Exception as exc:
+            report.problems.append(f"fmpy: terminate failed: {exc}")
 
 
 def run_libcosim(path: Path, model_description, step_size: float, steps: int,
@@ -137,30 +137,13 @@ def _libcosim_child(path: str, outputs: list[tuple[str, int]], step_size: float,
                     queue) -> None:
     child_report = Report()
     with tempfile.TemporaryFile(mode="w+") as log:
-        with _redirected_output(log):
+        with redirected_output(log):
             _run_libcosim(path, outputs, step_size, steps, child_report)
         log.seek(0)
         for line in log:
             if "[error]" in line or "[fatal]" in line:
                 child_report.problems.append("libcosim reported: " + line.split("]", 2)[-1].strip())
     queue.put((child_report.problems, child_report.cosim_outputs))
-
-
-@contextlib.contextmanager
-def _redirected_output(file):
-    """Send this process' C-level stdout/stderr (libcosim's log) to file."""
-    sys.stdout.flush()
-    sys.stderr.flush()
-    saved = os.dup(1), os.dup(2)
-    os.dup2(file.fileno(), 1)
-    os.dup2(file.fileno(), 2)
-    try:
-        yield
-    finally:
-        os.dup2(saved[0], 1)
-        os.dup2(saved[1], 2)
-        os.close(saved[0])
-        os.close(saved[1])
 
 
 def _run_libcosim(path: str, outputs: list[tuple[str, int]], step_size: float, steps: int,
@@ -222,6 +205,10 @@ def validate(path: Path, steps: int = DEFAULT_STEPS, step_size: float | None = N
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.description = ("Check FMI 2.0 co-simulation FMUs: the FMI schema (fmpy), then "
+                          "stepping in fmpy and in OSP libcosim, whose outputs must agree.")
+    parser.epilog = ("exit status: the number of problems found over all FMUs, capped at 255 "
+                     "(0 = all clean)")
     parser.add_argument("fmus", nargs="+", type=Path, help="FMU files to check")
     parser.add_argument("--steps", type=int, default=DEFAULT_STEPS,
                         help=f"co-simulation steps to take in each importer (default {DEFAULT_STEPS})")
@@ -239,4 +226,4 @@ def main(args: argparse.Namespace) -> int:
         print(f"{path}: {len(report.problems)} problem(s); stepped {report.steps} x "
               f"{report.step_size:g} s in fmpy and libcosim, {compared} output(s) compared")
         total += len(report.problems)
-    return total
+    return min(total, 255)   # exit statuses are 8 bits: 256 problems must not read as 0

@@ -13,8 +13,8 @@ REPO = Path(__file__).resolve().parent.parent
 
 
 def kaxan_fmu_path() -> Path:
-    """fmus/KaxanROV.fmu, or $KAXAN_TEST_FMU (any FMU with the SPEC.md interface)."""
-    return Path(os.environ.get("KAXAN_TEST_FMU", REPO / "fmus" / "KaxanROV.fmu"))
+    """fmus/KaxanROV.fmu, or $KAXAN_FMU (any FMU with the interface of fmus/KaxanROV.md)."""
+    return Path(os.environ.get("KAXAN_FMU", REPO / "fmus" / "KaxanROV.fmu"))
 
 
 def require_kaxan_fmu() -> Path:
@@ -41,6 +41,10 @@ class FakeSession:
                 raise AssertionError(f"non-finite {n} reached the FMU")
         self.inputs_log.append(dict(values))
 
+    def setter(self, names, check_finite: bool = False):
+        names = tuple(names)
+        return lambda values: self.set_inputs(dict(zip(names, values, strict=True)))
+
     def step(self, h=None):
         from runner.fmu_session import FMUStepError
 
@@ -56,23 +60,11 @@ class FakeSession:
         self.closed = True
 
 
-class FakeJoystick:
-    """What GamepadInput needs from pygame.joystick.Joystick."""
+def fake_joystick(instance_id: int = 0, name: str = "Scripted pad"):
+    """What GamepadInput needs from pygame.joystick.Joystick: runner.gamepad's scripted pad."""
+    from runner.gamepad import ScriptedJoystick
 
-    def __init__(self, instance_id: int = 0, name: str = "Scripted pad", numaxes: int = 6):
-        self._iid, self._name, self._n = instance_id, name, numaxes
-
-    def get_instance_id(self):
-        return self._iid
-
-    def get_name(self):
-        return self._name
-
-    def get_numaxes(self):
-        return self._n
-
-    def get_axis(self, i):
-        return 0.0
+    return ScriptedJoystick(name, instance_id=instance_id)
 
 
 class FakeClock:
@@ -92,3 +84,30 @@ class FakeClock:
 
     def work(self, dt):
         self.now += dt
+
+
+# ---- KaxanROV parameter sets shared by the model tests ----------------------------------
+ZERO_DAMPING = {n: 0.0 for n in ("X_u", "Y_v", "Z_w", "K_p", "M_q", "N_r",
+                                 "X_uu", "Y_vv", "Z_ww", "K_pp", "M_qq", "N_rr")}
+
+
+def neutral(params: dict, upright: bool = False) -> dict:
+    """W = B (volume = m / rho) and r_B = r_G, so g(eta) = 0 (thesis eq. 2.16).
+
+    ``upright=True`` keeps z_B: B straight above (or at) G, the upright equilibrium.
+    """
+    p = dict(params)
+    p["volume"] = p["m"] / p["rho"]
+    p["xB"], p["yB"] = p["xG"], p["yG"]
+    if not upright:
+        p["zB"] = p["zG"]
+    return p
+
+
+def load_table(name: str):
+    """Numeric rows of a tests/data CSV ('#' comment lines, then one header line)."""
+    import numpy as np
+
+    text = (REPO / "tests" / "data" / name).read_text()
+    lines = [ln for ln in text.splitlines() if ln and not ln.startswith("#")]
+    return np.array([[float(c) for c in ln.split(",")] for ln in lines[1:]])

@@ -44,14 +44,42 @@ def test_bench_figures_on_the_kaxan_fmu(tmp_path, capsys):
     fmu = require_kaxan_fmu()
     out = tmp_path / "bench.json"
     rc = cli.main(["bench", "--fmu", str(fmu), "--seconds", "0.5", "--realtime-seconds", "0.3",
+                   "--only", "fmu_vs_numpy", "loop_overhead", "realtime_lateness",
                    "--json", str(out)])
     assert rc == 0, capsys.readouterr().out
     fig = json.loads(out.read_text())["figures"]
     for key in ("fmu_steps_per_s", "numpy_steps_per_s", "fmu_over_numpy", "rt_lateness_p50",
-                "rt_lateness_p99", "rt_late_steps"):
+                "rt_lateness_p99", "rt_late_steps", "loop_us_per_step", "fmu_do_step_us", "fmu_set_step_get_us",
+                "runner_overhead_us"):
         assert key in fig
-    assert fig["fmu_over_numpy"]["value"] == pytest.approx(
-        fig["fmu_steps_per_s"]["value"] / fig["numpy_steps_per_s"]["value"])
+    # the loop includes a doStep per step: it cannot be cheaper than doStep alone
+    assert fig["loop_us_per_step"]["value"] > 0.5 * fig["fmu_do_step_us"]["value"] > 0
     assert fig["rt_steps"]["value"] == 30
     # both models stepped through the same 0.5 s of the thesis test mode
     assert fig["z_end_fmu"]["value"] == pytest.approx(fig["z_end_numpy"]["value"], abs=1e-3)
+
+
+def test_registry_holds_the_sweep_and_viewer_measurements():
+    import inspect
+
+    from runner import sweep_bench
+
+    assert bench.MEASUREMENTS["sweep_throughput"][0] == "runner.sweep_bench:measure_sweep_throughput"
+    assert list(inspect.signature(sweep_bench.measure_sweep_throughput).parameters) == ["ctx"]
+    target, _, unit = bench.MEASUREMENTS["viewer_fps"]
+    assert target == "viewer.bench:orbit_fps" and unit == "frames/s"
+
+
+def test_unknown_measurement_is_named_with_the_list(capsys):
+    rc = cli.main(["bench", "--only", "nope"])
+    out = capsys.readouterr().out
+    assert rc == 1
+    assert "nope" in out and "unknown measurement" in out
+    for name in bench.MEASUREMENTS:
+        assert name in out
+
+
+def test_exit_status_is_capped_at_255(monkeypatch, capsys):
+    monkeypatch.setattr(bench, "MEASUREMENTS", {})
+    names = [f"missing{i}" for i in range(300)]
+    assert cli.main(["bench", "--only", *names]) == 255

@@ -18,7 +18,7 @@ from runner.gamepad import (GamepadInput, MappingError, apply_deadzone,  # noqa:
                             available_mappings, load_mapping)
 from runner.scenario import default_scenario  # noqa: E402
 from runner.stream import FLAG_FAILSAFE, FLAG_HEADING_HOLD, FLAG_PAD_CONNECTED, decode, encode  # noqa: E402
-from runner_helpers import REPO, FakeJoystick, FakeSession  # noqa: E402
+from runner_helpers import REPO, fake_joystick, FakeSession  # noqa: E402
 
 REPO_SCRIPTS = REPO / "scenarios" / "pad-scripts"
 
@@ -35,7 +35,7 @@ def pg():
 
 
 def make_sim(mapping="xbox360", keyboard=True, outputs=None, log=None):
-    pad = GamepadInput(load_mapping(mapping), open_joystick=lambda i: FakeJoystick(10 + i),
+    pad = GamepadInput(load_mapping(mapping), open_joystick=lambda i: fake_joystick(10 + i),
                        keyboard=keyboard, log=lambda m: None)
     session = FakeSession(outputs)
     sc = default_scenario("normal")
@@ -282,7 +282,7 @@ def test_mapping_errors_name_file_and_key(tmp_path):
 
 
 def test_status_window_draws_under_the_dummy_driver(pg):
-    pad = GamepadInput(load_mapping("xbox360"), open_joystick=lambda i: FakeJoystick(10 + i),
+    pad = GamepadInput(load_mapping("xbox360"), open_joystick=lambda i: fake_joystick(10 + i),
                        keyboard=True, log=lambda m: None)
     sim = Simulator(RunConfig(fmu="fake.fmu", scenario=default_scenario("normal"), speed=0.0,
                               duration=0.08, keyboard=True, status_window=True),

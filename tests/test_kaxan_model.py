@@ -1,7 +1,7 @@
 """fmus/KaxanROV.fmu (Modelica, rumoca) against the independent numpy reference and the thesis.
 
-The reference (runner/reference_model.py) was written from the thesis and SPEC.md without
-reading the Modelica source.  The FMU runs as FMI 2.0 co-simulation with
+The reference (runner/reference_model.py) was written from the thesis and the interface and
+equations of fmus/KaxanROV.md without reading the Modelica source.  The FMU runs as FMI 2.0 co-simulation with
 fmi2SetupExperiment(tolerance=1e-8); inputs are held constant over each communication step.
 Thesis data (tables 3.16-3.20, matrix_f_2_tau) are in tests/data/.
 
@@ -10,25 +10,24 @@ Set KAXAN_FMU=/path/to/KaxanROV.fmu to test another build; without an FMU the FM
 from __future__ import annotations
 
 import math
-import os
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from runner import metrics
 from runner import reference_model as rm
+from runner.fmu_session import FMUSession
 from runner.reference_model import KaxanReference, simulate
+from runner.scenario import default_scenario
+from runner_helpers import ZERO_DAMPING, kaxan_fmu_path, load_table, neutral
 
-ROOT = Path(__file__).resolve().parents[1]
-DATA = Path(__file__).parent / "data"
-FMU_PATH = Path(os.environ.get("KAXAN_FMU", ROOT / "fmus" / "KaxanROV.fmu"))
+FMU_PATH = kaxan_fmu_path()     # $KAXAN_FMU or fmus/KaxanROV.fmu
 TOLERANCE = 1e-8
 
 STATE_OUTPUTS = rm.ETA_NAMES + rm.NU_NAMES
 ALGEBRAIC_OUTPUTS = rm.NU_DOT_NAMES + rm.TAU_NAMES + ("F1", "F2", "F3", "F4")
 VOLTAGE_OUTPUTS = ("V1", "V2", "V3", "V4")
-ZERO_DAMPING = {n: 0.0 for n in ("X_u", "Y_v", "Z_w", "K_p", "M_q", "N_r",
-                                 "X_uu", "Y_vv", "Z_ww", "K_pp", "M_qq", "N_rr")}
 THESIS_GAINS = {"depth_Kp": 65.0, "depth_Ki": 0.0, "depth_Kd": 30.0,      # sec. 3.6.1, ch. 4
                 "heading_Kp": 250.0, "heading_Ki": 300.0, "heading_Kd": 50.0}   # ch. 5
 # voltages where the sec. 3.5 Matlab code switches branch (+ dead band and saturation)
@@ -36,69 +35,52 @@ BREAKPOINTS = (0.75, 1.5, 1.74, 1.77, 2.0, 2.13, 2.14, 2.39, 2.63, 2.87, 3.12, 3
                3.62, 3.75, 3.88, 3.89, 4.12, 4.13, 4.25, 4.36, 4.38, 4.64, 5.0)
 
 
-def load_table(name: str) -> np.ndarray:
-    """Numeric rows of a tests/data CSV ('#' comment lines, then one header line)."""
-    lines = [ln for ln in (DATA / name).read_text().splitlines() if ln and not ln.startswith("#")]
-    return np.array([[float(c) for c in ln.split(",")] for ln in lines[1:]])
+# ---------------------------------------------------------------------------------------------
+# FMU driver: runner.fmu_session.FMUSession, one instance reused via reset(start_values)
+# ---------------------------------------------------------------------------------------------
+def inputs_at(inputs, k: int) -> dict:
+    """All inputs of step k, as reference_model.simulate() reads ``inputs``: one dict held for
+    the whole run, or a list (the last entry held); unnamed inputs are rm.DEFAULT_INPUTS."""
+    u = inputs[min(k, len(inputs) - 1)] if isinstance(inputs, (list, tuple)) else inputs
+    unknown = set(u) - set(rm.INPUT_NAMES)
+    if unknown:
+        raise KeyError(f"unknown KAXAN input(s) {sorted(unknown)}")
+    full = {**rm.DEFAULT_INPUTS, **u}
+    for name in rm.BOOLEAN_INPUTS:          # DEFAULT_INPUTS has 0.0: FMI Booleans are bool
+        full[name] = bool(full[name])
+    return full
 
 
-# ---------------------------------------------------------------------------------------------
-# FMU driver: a minimal FMI 2.0 co-simulation master (fmpy), one instance reused via reset()
-# ---------------------------------------------------------------------------------------------
 class FmuRunner:
     def __init__(self, path: Path):
-        from fmpy import extract, read_model_description
-        from fmpy.fmi2 import FMU2Slave
-
-        self.md = read_model_description(str(path))
-        if self.md.coSimulation is None:
-            raise RuntimeError(f"{path}: no CoSimulation interface")
+        # required=KAXAN_INTERFACE (the default): every variable of fmus/KaxanROV.md, typed
+        self.session = FMUSession(path, tolerance=TOLERANCE, instance_name="kaxan_test")
+        self.md = self.session.model_description
         self.vars = {v.name: v for v in self.md.modelVariables}
-        missing = [n for n in rm.INPUT_NAMES + rm.OUTPUT_NAMES if n not in self.vars]
-        if missing:
-            raise RuntimeError(f"{path}: missing SPEC.md variables {missing}")
         self.defaults = rm.parameters_from_fmu(str(path))
-        self.unzipdir = extract(str(path))
-        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.unzipdir,
-                             modelIdentifier=self.md.coSimulation.modelIdentifier,
-                             instanceName="kaxan_test")
-        self.fmu.instantiate()
-        self._used = False
-        self.out_vrs = [self.vars[n].valueReference for n in rm.OUTPUT_NAMES]
-
-    def _set(self, name: str, value) -> None:
-        var = self.vars[name]
-        if var.type == "Boolean":
-            self.fmu.setBoolean([var.valueReference], [bool(value)])
-        elif var.type == "Integer":
-            self.fmu.setInteger([var.valueReference], [int(value)])
-        else:
-            self.fmu.setReal([var.valueReference], [float(value)])
+        self.set_inputs = self.session.setter(rm.INPUT_NAMES)
+        self.read_outputs = self.session.reader(rm.OUTPUT_NAMES)
 
     def run(self, params: dict, inputs, stop_time: float, step: float) -> dict:
         """Same conventions as reference_model.simulate(): outputs at t_k+1 use the inputs of step k."""
-        if self._used:
-            self.fmu.reset()
-        self._used = True
         n = int(round(stop_time / step))
-        self.fmu.setupExperiment(tolerance=TOLERANCE, startTime=0.0)
+        start = {}
+        convert = {"Boolean": bool, "Integer": int, "Enumeration": int, "Real": float}
         for name, value in params.items():
             if name in self.vars and self.vars[name].causality == "parameter":
-                self._set(name, value)
+                # rm parameter sets are all floats (a Boolean switch is 0.0/1.0): FMI type
+                start[name] = convert[self.vars[name].type](value)
             elif name in self.vars:
                 raise RuntimeError(f"FMU variable {name} is not a parameter")
-        u0 = rm._inputs_at(inputs, 0, 0.0)
-        for name, value in u0.items():
-            self._set(name, value)
-        self.fmu.enterInitializationMode()
-        self.fmu.exitInitializationMode()
-        rows = [self.fmu.getReal(self.out_vrs)]
+        start.update(inputs_at(inputs, 0))     # inputs' start values, before initialisation
+        self.session.reset(start)               # fmi2Reset, setupExperiment(1e-8), init
+        rows = [self.read_outputs()]
         for k in range(n):
-            for name, value in rm._inputs_at(inputs, k, k * step).items():
-                self._set(name, value)
-            # fmpy raises FMICallException if fmi2DoStep does not return fmi2OK
-            self.fmu.doStep(currentCommunicationPoint=k * step, communicationStepSize=step)
-            rows.append(self.fmu.getReal(self.out_vrs))
+            u = inputs_at(inputs, k)
+            self.set_inputs([u[name] for name in rm.INPUT_NAMES])
+            # FMUStepError if fmi2DoStep does not return fmi2OK; communication point k*step
+            self.session.step(step)
+            rows.append(self.read_outputs())
         data = np.array(rows)
         res = {name: data[:, i] for i, name in enumerate(rm.OUTPUT_NAMES)}
         res["time"] = np.arange(n + 1) * step
@@ -111,16 +93,9 @@ def fmu():
         pytest.skip(f"{FMU_PATH} does not exist yet (build it with `kaxan build`)")
     runner = FmuRunner(FMU_PATH)
     yield runner
-    runner.fmu.terminate()
-    runner.fmu.freeInstance()
-
-
-def neutral(params: dict) -> dict:
-    """W = B and r_B = r_G: g(eta) = 0 (thesis eq. 2.16)."""
-    p = dict(params)
-    p["volume"] = p["m"] / p["rho"]
-    p["xB"], p["yB"], p["zB"] = p["xG"], p["yG"], p["zG"]
-    return p
+    unzipdir = runner.session.unzipdir
+    runner.session.close()
+    assert unzipdir is None or not Path(unzipdir).exists()   # extracted files removed
 
 
 def rel_errors(fmu_res: dict, ref_res: dict, names, start: int = 0, floor: float = 1e-2) -> dict:
@@ -333,9 +308,7 @@ def test_allocation_equals_thesis_matrix_f_2_tau(fmu):
 # 5. statics and currents
 # ---------------------------------------------------------------------------------------------
 def test_neutral_buoyancy_holds_position(fmu):
-    p = dict(fmu.defaults)
-    p["volume"] = p["m"] / p["rho"]
-    p["xB"], p["yB"] = p["xG"], p["yG"]       # B straight above (or at) G: upright equilibrium
+    p = neutral(fmu.defaults, upright=True)   # B straight above (or at) G: upright equilibrium
     p.update(x_start=3.0, y_start=-4.0, z_start=12.0, phi_start=0.0, theta_start=0.0,
              psi_start=1.2)
     res = fmu.run(p, {}, 60.0, 0.5)
@@ -348,9 +321,7 @@ def test_neutral_buoyancy_holds_position(fmu):
 
 def test_current_drifts_rov_with_the_water(fmu):
     """No thrust, W = B: the earth-frame velocity J1 nu_1 tends to nu_c^E (thesis sec. 6.1)."""
-    p = dict(fmu.defaults)
-    p["volume"] = p["m"] / p["rho"]
-    p["xB"], p["yB"] = p["xG"], p["yG"]
+    p = neutral(fmu.defaults, upright=True)
     Vc, alpha, beta = 0.5, 0.2, 0.7
     current = {"current_speed": Vc, "current_alpha": alpha, "current_beta": beta}
     res = fmu.run(p, current, 300.0, 1.0)
@@ -382,20 +353,22 @@ def test_pitch_settles_where_BG_is_vertical(fmu):
 def test_depth_step_and_heading_hold_test_mode(fmu, record_property):
     p = {**fmu.defaults, **THESIS_GAINS, "x_start": 0.0, "y_start": 0.0, "z_start": 0.0,
          "phi_start": 0.0, "theta_start": 0.0, "psi_start": 0.0}
-    u = {"V1_cmd": 2.5, "V2_cmd": 2.5, "depth_ref": 5.0, "heading_ref": 0.0,
-         "depth_hold": True, "heading_hold": True}
+    u = dict(default_scenario("test").inputs)      # thesis test mode, sec. 3.6.5
+    assert u["depth_ref"] == 5.0 and u["V1_cmd"] == u["V2_cmd"] == 2.5   # what is checked below
     res = fmu.run(p, u, 30.0, 0.01)   # 100 Hz, as the thesis test mode
-    z, psi = res["z"], np.degrees(res["psi"])
-    overshoot = (z.max() - 5.0) / 5.0 * 100
-    rise = res["time"][np.argmax(z >= 0.9 * 5.0)]
-    outside = np.nonzero(np.abs(z - 5.0) > 0.05 * 5.0)[0]        # thesis ch. 4: +-5 % band
-    settling = res["time"][outside[-1] + 1]
-    record_property("depth", {"overshoot_percent": overshoot, "rise_time_90": rise,
+    t, z, psi = res["time"], res["z"], np.degrees(res["psi"])
+    # thesis ch. 4 definitions (runner.metrics): overshoot in % of Z_d, 0-100 % rise time,
+    # settling into the +-5 % band
+    overshoot = metrics.overshoot(t, z, 5.0)
+    rise = metrics.rise_time(t, z, 5.0)
+    settling = metrics.settling_time(t, z, 5.0)
+    record_property("depth", {"overshoot_percent": overshoot, "rise_time": rise,
                               "settling_time_5pc": settling, "z_final": z[-1],
                               "max_abs_psi_deg": np.abs(psi).max()})
-    print(f"depth step: overshoot {overshoot:.2f} % (thesis 4.01), 90 % rise {rise:.2f} s, "
+    print(f"depth step: overshoot {overshoot:.2f} % (thesis 4.01), rise {rise:.2f} s, "
           f"settling {settling:.2f} s (thesis 6.41), z(30) {z[-1]:.4f} m, "
           f"max |psi| {np.abs(psi).max():.3f} deg")
+    assert 0.0 < rise < 30.0                     # reaches Z_d within the record
     assert 0.0 < overshoot < 10.0                # approaches 5 m, small overshoot (thesis 4.01 %)
     assert settling < 15.0
     assert abs(z[-1] - 5.0) < 0.1                # PD (Ki = 0): small steady-state offset

@@ -6,7 +6,6 @@ matrix_f_2_tau, appendix E) and from closed-form solutions, never from the code 
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,27 +13,14 @@ import pytest
 from runner import reference_model as rm
 from runner.reference_model import (KaxanReference, RK4Stepper, Rzyx, Smtrx, Tzyx, gvect, m2c,
                                     simulate, simulate_fixed_step, ssa)
+from runner_helpers import ZERO_DAMPING, load_table, neutral
 
-DATA = Path(__file__).parent / "data"
 RNG = np.random.default_rng(20261214)
 
 
-def load_table(name: str) -> np.ndarray:
-    """Numeric rows of a tests/data CSV ('#' comment lines, then one header line)."""
-    lines = [ln for ln in (DATA / name).read_text().splitlines() if ln and not ln.startswith("#")]
-    return np.array([[float(c) for c in ln.split(",")] for ln in lines[1:]])
-
-
 def no_restoring(**extra) -> dict:
-    """Parameters with W = B and r_B = r_G, i.e. g(eta) = 0 (thesis eq. 2.16)."""
-    p = rm.make_parameters(extra)
-    p["volume"] = p["m"] / p["rho"]
-    p["xB"], p["yB"], p["zB"] = p["xG"], p["yG"], p["zG"]
-    return p
-
-
-ZERO_DAMPING = {n: 0.0 for n in ("X_u", "Y_v", "Z_w", "K_p", "M_q", "N_r",
-                                 "X_uu", "Y_vv", "Z_ww", "K_pp", "M_qq", "N_rr")}
+    """Default parameters with W = B and r_B = r_G, i.e. g(eta) = 0 (thesis eq. 2.16)."""
+    return neutral(rm.make_parameters(extra))
 
 
 # --- kinematics (thesis sec. 2.2) ---------------------------------------------------------------

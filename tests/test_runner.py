@@ -2,7 +2,7 @@
 
 Generic FMU-session behaviour is checked on fmus/MassSpringDamper.fmu against the analytic
 solution of m x'' + c x' + k x = f (thesis §3.4); the loop on fmus/KaxanROV.fmu (or any FMU
-with the SPEC.md interface named by $KAXAN_TEST_FMU).
+with the interface of fmus/KaxanROV.md named by $KAXAN_FMU).
 """
 from __future__ import annotations
 
@@ -18,7 +18,7 @@ import pytest
 from runner import cli
 from runner.app import RunConfig, Simulator
 from runner.fmu_session import (KAXAN_INTERFACE, OUTPUTS, FMUInterfaceError, FMUParameterError,
-                                FMUSession, FMUStepError, check_interface)
+                                FMUSession, FMUStepError, check_interface, require_interface)
 from runner.scenario import default_scenario, load_scenario
 from runner.stream import (FLAG_DEPTH_HOLD, FLAG_TEST_MODE, StreamReceiver, decode, encode)
 from runner.telemetry import read_telemetry
@@ -78,6 +78,158 @@ def test_step_error_is_reported_with_time_and_status(msd):
         assert e.value.status == 3 and "t = 0.01" in str(e.value) and "Error" in str(e.value)
 
 
+def test_communication_points_are_k_times_h(msd):
+    """t_k = k*h, not a running sum: 1000 steps of 1 ms end at exactly 1.0 s (a sum of
+    0.001 a thousand times is 1.0000000000000007)."""
+    assert sum([0.001] * 1000) != 1.0            # the round-off this guards against
+    seen = []
+    with FMUSession(msd, step_size=0.001, required=None) as s:
+        do_step = s._fmu.fmi2DoStep
+
+        def spy(component, t, h, flag):
+            seen.append(t)
+            return do_step(component, t, h, flag)
+
+        s._fmu.fmi2DoStep = spy
+        for _ in range(1000):
+            s.step()
+        assert s.time == 1.0
+    assert seen == [k * 0.001 for k in range(1000)]
+
+
+def test_setter_and_reader_fast_path(msd):
+    """Precomputed setters/readers give what set-by-name/get give: linear in f, typed sets."""
+    with FMUSession(msd, step_size=0.01, required=None, stop_time=1.0, tolerance=1e-8) as s:
+        assert (s.stop_time, s.tolerance) == (1.0, 1e-8)
+        set_f = s.setter(("f",))
+        read = s.reader(("x", "v"))
+        read_np = s.reader(("x", "v"), numpy=True)
+        set_f([100.0])
+        for _ in range(100):
+            s.step()
+        x, v = read()
+        assert x == pytest.approx(msd_exact(1.0, f=100.0), abs=1e-6)
+        assert list(read_np()) == [x, v] and x == s.get("x")
+        with pytest.raises(ValueError, match="non-finite input f = nan"):
+            s.setter(("f",), check_finite=True)([math.nan])
+        with pytest.raises(KeyError, match="no variable 'nope'"):
+            s.setter(("nope",))
+        with pytest.raises(TypeError, match="controllerType is Integer"):
+            s.reader(("controllerType",))
+        # Integer + Real start values through reset, one FMI call per type; new experiment
+        s.reset({"controllerType": 0, "f": 25.0}, stop_time=2.0, tolerance=None)
+        assert (s.stop_time, s.tolerance) == (2.0, None)
+        assert s.time == 0.0 and s.get("controllerType") == 0
+        for _ in range(100):
+            s.step()
+        assert read()[0] == pytest.approx(msd_exact(1.0, f=25.0), abs=1e-6)
+        # after a failed step: a fresh instance, same start values, same result
+        with pytest.raises(FMUStepError):
+            s.step(-0.01)
+        s.reinstantiate()
+        for _ in range(100):
+            s.step()
+        assert read()[0] == pytest.approx(msd_exact(1.0, f=25.0), abs=1e-6)
+
+
+def test_recorder_steps_like_step_and_reader(msd):
+    """recorder(): the same communication points and outputs as step() + reader(), in
+    chunks of any size; a failed step is an FMUStepError with the time at that step."""
+    import numpy as np
+
+    with FMUSession(msd, step_size=0.001, required=None) as s:
+        read = s.reader(("x", "F"), numpy=True)
+        ref = np.empty((1001, 2))
+        ref[0] = read()
+        for i in range(1000):
+            s.step()
+            ref[i + 1] = read()
+        s.reset()
+        seen = []
+        do_step = s._fmu.fmi2DoStep
+
+        def spy(component, t, h, flag):
+            seen.append(t)
+            return do_step(component, t, h, flag)
+
+        s._fmu.fmi2DoStep = spy
+        record = s.recorder(("x", "F"))
+        Y = np.empty((1001, 2))
+        Y[0] = read()
+        assert record(Y[1:257]) == 0.256 and s.time == 0.256
+        s.step()                                  # step() and recorder share the grid
+        Y[257] = read()
+        assert record(Y[258:]) == 1.0 and s.time == 1.0
+        assert np.array_equal(Y, ref)
+        assert seen == [k * 0.001 for k in range(1000)]
+        with pytest.raises(ValueError, match=r"shape \(n, 2\)"):
+            record(np.empty((3, 1)))
+        with pytest.raises(TypeError, match="controllerType is Integer"):
+            s.recorder(("controllerType",))
+        with pytest.raises(FMUStepError) as e:
+            record(np.empty((3, 2)), -0.01)       # the FMU answers fmi2Error
+        assert e.value.status == 3 and e.value.time == 1.0 and "t = 1 s" in str(e.value)
+
+
+def test_lazy_initialisation_and_unchecked_start_values(msd, monkeypatch):
+    """initialize=False: instantiate only, the first reset() initialises without fmi2Reset;
+    validate=False: start values reach the FMU unchecked (here m = 0, refused by the FMU)."""
+    from fmpy.fmi2 import FMU2Slave
+
+    from runner.fmu_session import FMUInitError
+
+    calls = []
+    for name in ("reset", "setupExperiment", "exitInitializationMode"):
+        real = getattr(FMU2Slave, name)
+        monkeypatch.setattr(FMU2Slave, name,
+                            (lambda n, f: lambda self, *a, **k: (calls.append(n), f(self, *a, **k))[1])(name, real))
+    with FMUSession(msd, step_size=0.01, required=None, validate=False, initialize=False,
+                    default_tolerance=False) as s:
+        assert calls == [] and s.tolerance is None
+        s.reset({"f": 100.0}, stop_time=1.0)
+        assert calls == ["setupExperiment", "exitInitializationMode"]
+        for _ in range(100):
+            s.step()
+        assert s.get("x") == pytest.approx(msd_exact(1.0, f=100.0), abs=1e-6)
+        s.reset({"f": 50.0})
+        assert calls[2:] == ["reset", "setupExperiment", "exitInitializationMode"]
+        with pytest.raises(FMUInitError, match="exitInitializationMode failed") as e:
+            s.reset({"m": 0.0})                   # outside [1e-6, inf): the FMU itself refuses
+        assert "fmi2ExitInitializationMode failed" in str(e.value.__cause__)
+        s.reinstantiate({"k": 10.0})              # a new instance, initialised at once
+        for _ in range(100):
+            s.step()
+        assert s.get("x") == pytest.approx(msd_exact(1.0, k=10.0), abs=1e-6)
+    with FMUSession(msd, required=None, initialize=False) as s:
+        with pytest.raises(FMUParameterError, match="m = 0.0 outside"):
+            s.reset({"m": 0.0})                   # validated by default
+
+
+def test_failed_initialisation_frees_the_instance(msd, monkeypatch):
+    from fmpy.fmi2 import FMU2Slave
+
+    from runner.fmu_session import FMUInitError
+
+    freed, dirs = [], []
+    real_free = FMU2Slave.freeInstance
+
+    def exit_fails(self):
+        dirs.append(self.unzipDirectory)
+        raise RuntimeError("model equations have no solution")
+
+    def free(self):
+        freed.append(True)
+        real_free(self)
+
+    monkeypatch.setattr(FMU2Slave, "exitInitializationMode", exit_fails)
+    monkeypatch.setattr(FMU2Slave, "freeInstance", free)
+    with pytest.raises(FMUInitError, match="exitInitializationMode failed: model equations") as e:
+        FMUSession(msd, required=None)
+    assert e.value.stage == "exitInitializationMode"
+    assert freed == [True]                            # fmi2FreeInstance was called
+    assert dirs and not os.path.exists(dirs[0])       # and the extracted files are gone
+
+
 def test_interface_check_lists_everything_missing(msd):
     from fmpy import read_model_description
 
@@ -90,8 +242,12 @@ def test_interface_check_lists_everything_missing(msd):
     wrong = check_interface(md, {"controllerType": ("parameter", "Real"), "x": ("input", "Real")})
     assert any("controllerType is Integer, expected Real" in p for p in wrong)
     assert any("x has causality output, expected input" in p for p in wrong)
-    with pytest.raises(FMUInterfaceError, match="does not offer the interface"):
+    with pytest.raises(FMUInterfaceError, match="does not offer the interface") as e:
         FMUSession(msd)
+    assert "V1_cmd" in str(e.value) and "fmus/KaxanROV.md" in str(e.value)
+    with pytest.raises(FMUInterfaceError, match="x has causality output, expected input"):
+        require_interface(md, "MSD", {"x": ("input", "Real")})
+    require_interface(md, "MSD", {"x": ("output", "Real"), "m": ("parameter", "Real")})  # fits
 
 
 def test_cli_refuses_an_fmu_without_the_interface(msd, capsys):
@@ -119,7 +275,7 @@ def test_fmu_failure_stops_cleanly_with_telemetry_flushed(tmp_path):
     assert not res.ok and "FMU step failed" in res.reason and "Error" in res.reason
     assert res.steps == 50
     data = read_telemetry(tmp_path / "f.csv")
-    assert len(data["t"]) == 51 and data["t"][-1] == pytest.approx(0.5)
+    assert len(data["time"]) == 51 and data["time"][-1] == pytest.approx(0.5)
     assert session.closed
 
 
@@ -149,7 +305,7 @@ def test_sigint_ends_the_loop_cleanly(tmp_path):
     sim._update = update
     res = sim.run()
     assert res.reason == "interrupted (Ctrl-C)" and res.ok and 30 <= res.steps <= 31
-    assert len(read_telemetry(tmp_path / "i.csv")["t"]) == res.steps + 1
+    assert len(read_telemetry(tmp_path / "i.csv")["time"]) == res.steps + 1
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
 
 
@@ -163,11 +319,11 @@ def test_headless_test_mode_writes_telemetry_and_plots(tmp_path, capsys):
     assert rc == 0, out
     assert "duration reached" in out and "depth" in out
     data = read_telemetry(csv)
-    assert len(data["t"]) == 201 and data["t"][-1] == pytest.approx(2.0)
-    assert set(data["Z_d"]) == {5.0} and set(data["psi_d"]) == {0.0}
+    assert len(data["time"]) == 201 and data["time"][-1] == pytest.approx(2.0)
+    assert set(data["depth_ref"]) == {5.0} and set(data["heading_ref"]) == {0.0}
     assert set(data["V1_cmd"]) == {2.5} and set(data["depth_hold"]) == {1.0}
     plots = sorted(p.name for p in (tmp_path / "test_plots").glob("*.png"))
-    assert plots == ["acceleration.png", "depth.png", "heading.png", "position.png",
+    assert plots == ["acceleration.png", "depth.png", "forces.png", "heading.png", "position.png",
                      "velocity.png", "voltages.png"]
 
 
@@ -196,11 +352,11 @@ def test_scripted_pad_drives_the_rov():
     import pygame
 
     from runner.gamepad import GamepadInput, load_mapping
-    from runner_helpers import FakeJoystick
+    from runner_helpers import fake_joystick
 
     pygame.display.init()
     pygame.event.clear()
-    pad = GamepadInput(load_mapping("xbox360"), open_joystick=lambda i: FakeJoystick(3),
+    pad = GamepadInput(load_mapping("xbox360"), open_joystick=lambda i: fake_joystick(3),
                        keyboard=False, log=lambda m: None)
     sc = load_scenario(REPO / "scenarios" / "normal-mode.toml")
     sim = Simulator(RunConfig(fmu=fmu, scenario=sc, speed=0.0, duration=4.0), gamepad=pad,
@@ -216,7 +372,7 @@ def test_scripted_pad_drives_the_rov():
     o = res.outputs
     assert res.steps == 250 and o["V1"] == pytest.approx(5.0) and o["V2"] == pytest.approx(5.0)
     assert o["u"] > 0.1 and o["x"] > 0.2            # full ahead moved it forward
-    assert o["Z_d"] == pytest.approx(0.6 * 4.0)     # right trigger: Z_d grew at 0.6 m/s
+    assert o["depth_ref"] == pytest.approx(0.6 * 4.0)     # right trigger: Z_d grew at 0.6 m/s
     assert o["z"] > 0.05                             # and depth hold followed it down
 
 
@@ -239,9 +395,9 @@ def test_killed_run_leaves_readable_telemetry(tmp_path):
         proc.wait(timeout=10)
     assert proc.returncode == -signal.SIGKILL
     data = read_telemetry(csv)
-    n = len(data["t"])
+    n = len(data["time"])
     assert n > 80
-    assert data["t"] == pytest.approx([0.01 * k for k in range(n)], abs=1e-9)
+    assert data["time"] == pytest.approx([0.01 * k for k in range(n)], abs=1e-9)
     assert all(math.isfinite(v) for v in data["z"])
 
 
@@ -262,7 +418,7 @@ def test_stream_messages_parse_back_exactly(tmp_path):
     assert res.stream_sent == 21 and len(msgs) == 21 and rx.rejected == 0
     assert [m.seq for m in msgs] == list(range(21))
     for k, m in enumerate(msgs):
-        assert m.t == data["t"][k]
+        assert m.t == data["time"][k]
         assert m.eta == tuple(data[n][k] for n in OUTPUTS[:6])
         assert m.nu == tuple(data[n][k] for n in OUTPUTS[6:12])
         assert m.voltages == tuple(data[f"V{i}"][k] for i in range(1, 5))
@@ -297,28 +453,28 @@ def test_cli_scripted_pad_drives_then_unplug_failsafe(tmp_path, capsys):
     assert rc == 0
     assert "FAILSAFE at t = 15.0" in capsys.readouterr().err
     d = read_telemetry(csv)
-    t = d["t"]
+    t = d["time"]
 
     def at(name, time):
         return d[name][int(round(time / 0.016))]
 
     # script: ahead from 0.5 s, right trigger 1..6 s (0.6 m/s -> Z_d = 3 m), turn 8..11 s
     assert at("V1_cmd", 5.0) == 5.0 and at("V2_cmd", 5.0) == 5.0 and at("V1", 5.0) == 5.0
-    assert at("Z_d", 0.9) == 0.0
-    assert at("Z_d", 7.0) == pytest.approx(3.0, abs=0.6 * 0.016 + 1e-9)
+    assert at("depth_ref", 0.9) == 0.0
+    assert at("depth_ref", 7.0) == pytest.approx(3.0, abs=0.6 * 0.016 + 1e-9)
     assert at("heading_hold", 9.0) == 0.0 and at("V3_cmd", 9.0) == 5.0 and at("V3", 9.0) == 5.0
     assert at("heading_hold", 12.0) == 1.0
     k11 = int(round(11.0 / 0.016)) + 1
-    assert at("psi_d", 12.0) == pytest.approx(d["psi"][k11 - 1], abs=1e-12)
-    assert abs(at("psi_d", 12.0)) > 0.3        # it did turn
+    assert at("heading_ref", 12.0) == pytest.approx(d["psi"][k11 - 1], abs=1e-12)
+    assert abs(at("heading_ref", 12.0)) > 0.3        # it did turn
     assert at("x", 14.0) > 1.0 and at("z", 14.0) > 1.0
     # unplugged at 15 s: failsafe, 0 V, Z_d = depth of that instant
     after = t > 15.02
     assert set(d["failsafe"][after]) == {1.0} and set(d["failsafe"][t < 14.9]) == {0.0}
     assert set(d["V1_cmd"][after]) == {0.0} and set(d["V3_cmd"][after]) == {0.0}
     k = int(round(15.0 / 0.016))
-    zd_hold = d["Z_d"][after][0]
-    assert zd_hold == pytest.approx(d["z"][k], abs=0.01) and set(d["Z_d"][after]) == {zd_hold}
+    zd_hold = d["depth_ref"][after][0]
+    assert zd_hold == pytest.approx(d["z"][k], abs=0.01) and set(d["depth_ref"][after]) == {zd_hold}
 
 
 def test_viewer_is_started_with_the_agreed_arguments(monkeypatch):
@@ -327,9 +483,12 @@ def test_viewer_is_started_with_the_agreed_arguments(monkeypatch):
 
     calls = []
 
+    kwargs = []
+
     class FakePopen:
-        def __init__(self, argv, cwd=None):
+        def __init__(self, argv, cwd=None, **kw):
             calls.append(argv)
+            kwargs.append(kw)
 
         def poll(self):
             return 0
@@ -339,12 +498,23 @@ def test_viewer_is_started_with_the_agreed_arguments(monkeypatch):
     assert proc is not None
     argv = calls[0]
     assert argv[:3] == [sys.executable, "-m", "viewer"] and argv[3:] == ["--listen", "127.0.0.1:47811"]
+    # own session: a terminal Ctrl-C reaches only the runner, which stops the viewer
+    assert kwargs[0].get("start_new_session") is True
     view = pytest.importorskip("viewer.view")
     assert view.build_parser().parse_args(argv[3:]).listen == ("127.0.0.1", 47811)
     run.stop_viewer(proc)
+    # with a scenario file the viewer gets it too (its [viewer] section: platform, seabed)
+    scenario = REPO / "scenarios" / "strong-current.toml"
+    run.start_viewer("127.0.0.1", 47811, log=lambda m: None, scenario=scenario)
+    assert calls[1][3:] == ["--listen", "127.0.0.1:47811", "--scenario", str(scenario.resolve())]
+    assert kwargs[1].get("start_new_session") is True
 
 
-def test_ctrl_c_on_a_real_run_ends_cleanly(tmp_path):
+@pytest.mark.parametrize("signum, status, reason", [
+    (signal.SIGINT, 130, "stopped: interrupted (Ctrl-C)"),
+    (signal.SIGTERM, 143, "stopped: terminated (SIGTERM)"),     # 128 + 15, as a shell reports
+])
+def test_ctrl_c_or_sigterm_on_a_real_run_ends_cleanly(tmp_path, signum, status, reason):
     fmu = require_kaxan_fmu()
     csv = tmp_path / "int.csv"
     proc = subprocess.Popen([sys.executable, "-m", "runner.cli", "run", "--fmu", str(fmu), "--test",
@@ -355,14 +525,34 @@ def test_ctrl_c_on_a_real_run_ends_cleanly(tmp_path):
         deadline = time.monotonic() + 30
         while time.monotonic() < deadline and not (csv.exists() and csv.read_text().count("\n") > 50):
             time.sleep(0.1)
-        proc.send_signal(signal.SIGINT)
+        proc.send_signal(signum)
         out, err = proc.communicate(timeout=60)
     finally:
         if proc.poll() is None:
             proc.kill()
-    assert proc.returncode == 130, err
-    assert "stopped: interrupted (Ctrl-C)" in out and "Traceback" not in err
-    assert "plots: 6 PNG" in out                     # the end-of-run work still happened
+    assert proc.returncode == status, err
+    assert reason in out and "Traceback" not in err
+    assert "plots: 7 PNG" in out                     # the end-of-run work still happened
     text = csv.read_text()
     assert text.endswith("\n")                        # closed cleanly, no cut row
-    assert len(read_telemetry(csv)["t"]) > 50
+    assert len(read_telemetry(csv)["time"]) > 50
+
+
+def test_plot_of_a_missing_file_is_a_plain_error(tmp_path, capsys):
+    missing = tmp_path / "missing.csv"
+    assert cli.main(["plot", str(missing)]) == 2
+    err = capsys.readouterr().err
+    assert err.strip() == f"kaxan plot: {missing}: no such file"
+
+
+def test_parse_host_port():
+    import argparse
+
+    from runner.stream import parse_host_port
+
+    assert parse_host_port("127.0.0.1:47800") == ("127.0.0.1", 47800)
+    assert parse_host_port("[::1]:9") == ("::1", 9)
+    assert parse_host_port("host:0", allow_zero=True) == ("host", 0)
+    for bad in ("127.0.0.1", ":47800", "h:x", "h:65536", "h:0", "h:-1"):
+        with pytest.raises(argparse.ArgumentTypeError):
+            parse_host_port(bad)

@@ -81,24 +81,21 @@ def heavy_fmu(tmp_path_factory):
         VARIANT.format(m=repr(2 * p0["m"]), volume=repr(2 * p0["volume"])))
     with open(pkg / "Export" / "package.order", "a") as f:
         f.write("HeavyKaxanROV\n")
-    return base, build_fmu(rumoca, pkg / "package.mo", "KaxanROV.Export.HeavyKaxanROV", tmp / "out")
+    return base, build_fmu(rumoca, pkg / "package.mo", "KaxanROV.Export.HeavyKaxanROV", tmp)
 
 
-def build_fmu(rumoca, source: Path, model: str, out: Path) -> Path:
-    """rumoca -> source FMU -> linux64 binary (fmpy.build) -> zip (shared/bin/README.md)."""
-    import subprocess
+def build_fmu(rumoca, source: Path, model: str, tmp: Path) -> Path:
+    """The steps of `kaxan build` (runner.build) for one model outside fmus/manifest.toml:
+    rumoca -> unpacked source FMU, linux64 binary, zip.  (build.compile_sources also
+    normalises, which needs the sources inside the repository; the test variant lives in
+    a temporary copy.)  rumoca itself: README.md "Rebuilding the FMUs", tools/build-rumoca."""
+    from runner import build
 
-    from fmpy.build import build_platform_binary
-
-    proc = subprocess.run([str(rumoca), "compile", str(source), "--model", model, "--target", "fmi2",
-                           "--output", str(out)], capture_output=True, text=True)
-    assert proc.returncode == 0, proc.stdout + proc.stderr
-    (fmu_dir,) = [p for p in out.iterdir() if p.is_dir()]
-    build_platform_binary(str(fmu_dir.resolve()))
-    shutil.rmtree(fmu_dir / "build", ignore_errors=True)
-    target = out / "KaxanHeavy.fmu"
-    shutil.make_archive(str(target.with_suffix("")), "zip", fmu_dir)
-    target.with_suffix(".zip").rename(target)
+    spec = build.FmuSpec(name="KaxanHeavy", model=model, source=source)
+    fmu_dir = build.run_rumoca(rumoca, spec, tmp / "rumoca")
+    build.build_binary(fmu_dir)
+    target = tmp / "KaxanHeavy.fmu"
+    build.write_fmu(fmu_dir, target)
     return target
 
 

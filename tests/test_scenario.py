@@ -15,7 +15,7 @@ SCENARIOS = sorted((REPO / "scenarios").glob("*.toml"))
 
 
 def fake_md(extra=()):
-    """A model description with the SPEC.md interface: m has min 0, depth_Kp in [0, 1000],
+    """A model description with the fmus/KaxanROV.md interface: m has min 0, depth_Kp in [0, 1000],
     plus a calculatedParameter and a constant to test 'not tunable'."""
     variables = []
     for name, (causality, vtype) in KAXAN_INTERFACE.items():
@@ -115,6 +115,13 @@ m = 120.0
     ("[gains]\ndepth = { Kp = 1.0 }\n[parameters]\ndepth_Kp = 2.0\n",
      "[parameters] depth_Kp: also set by [gains]"),
     ("[scenario\n", "not valid TOML"),
+    ("[viewer]\nplatform = 1\n", "[viewer] platform: expected true or false"),
+    ("[viewer]\nplatform_x = 'east'\n", "[viewer] platform_x: expected a number"),
+    ("[viewer]\nplatform_y = inf\n", "[viewer] platform_y: inf is not finite"),
+    ("[viewer]\nseabed_depth = 0\n", "[viewer] seabed_depth: must be > 0"),
+    ("[viewer]\nseabed_depth = -30.0\n", "[viewer] seabed_depth: must be > 0"),
+    ("[viewer]\nfog = true\n", "[viewer] fog: unknown key"),
+    ("viewer = 3\n", "[viewer] must be a table"),
 ])
 def test_structural_errors_name_file_and_key(tmp_path, text, fragment):
     p = write(tmp_path, text)
@@ -122,6 +129,57 @@ def test_structural_errors_name_file_and_key(tmp_path, text, fragment):
         load_scenario(p)
     assert str(p) in str(e.value)
     assert fragment in str(e.value)
+
+
+def test_viewer_section_is_exposed(tmp_path):
+    p = write(tmp_path, """
+[viewer]
+platform = true
+platform_x = 20.0
+platform_y = -8
+seabed_depth = 25
+""")
+    sc = load_scenario(p)
+    assert sc.viewer == {"platform": True, "platform_x": 20.0, "platform_y": -8.0,
+                         "seabed_depth": 25.0}
+    assert sc.start_values() == {}                 # viewer settings are not FMU values
+    assert load_scenario(write(tmp_path, "[scenario]\nname = 'x'\n", "n.toml")).viewer == {}
+    assert default_scenario("normal").viewer == {}
+
+
+def test_current_schedule_lookup_matches_a_linear_scan(tmp_path):
+    """The indexed current_at against the definition: apply every entry with t_i <= t."""
+    p = write(tmp_path, """
+[current]
+speed = 0.1
+alpha = 0.0
+beta = 1.0
+[[current.schedule]]
+t = 1.0
+speed = 0.2
+[[current.schedule]]
+t = 2.0
+beta = 2.0
+[[current.schedule]]
+t = 3.5
+alpha = 0.3
+speed = 0.4
+""")
+    sc = load_scenario(p)
+    entries = [(1.0, {"speed": 0.2}), (2.0, {"beta": 2.0}), (3.5, {"alpha": 0.3, "speed": 0.4})]
+
+    def scan(t):
+        state = {"speed": 0.1, "alpha": 0.0, "beta": 1.0}
+        for t_i, change in entries:
+            if t_i <= t:
+                state.update(change)
+        return state["speed"], state["alpha"], state["beta"]
+
+    for t in (-1.0, 0.0, 0.999, 1.0, 1.5, 2.0, 3.4999, 3.5, 9.0, 2.5, 0.5):   # not monotonic too
+        assert sc.current_at(t) == scan(t), t
+    sc.schedule.append((5.0, {"speed": 0.9}))     # edited after loading: the index follows
+    assert sc.current_at(6.0) == (0.9, 0.3, 2.0)
+    assert sc.all_inputs(6.0)["current_speed"] == 0.9
 
 
 def test_missing_file():

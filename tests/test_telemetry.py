@@ -13,25 +13,41 @@ from runner_helpers import REPO
 
 
 def test_columns_cover_the_thesis_record():
-    # thesis §3.6.5 saves eta, nu, nu_dot, tau, time, Z_d, psi_d; the issue adds F, V, inputs
-    for name in ("t", "x", "psi", "u", "r", "u_dot", "r_dot", "tau_X", "tau_N", "F1", "F4",
-                 "V1", "V4", "Z_d", "psi_d", "V1_cmd", "depth_hold", "heading_hold",
-                 "current_speed"):
+    # thesis §3.6.5 saves eta, nu, nu_dot, tau, time, Z_d, psi_d; the issue adds F, V, inputs.
+    # Columns carry the FMI names (fmus/KaxanROV.md): Z_d, psi_d are the inputs depth_ref,
+    # heading_ref, and the time column is "time".
+    for name in ("time", "x", "psi", "u", "r", "u_dot", "r_dot", "tau_X", "tau_N", "F1", "F4",
+                 "V1", "V4", "depth_ref", "heading_ref", "V1_cmd", "V4_cmd", "depth_hold",
+                 "heading_hold", "current_speed", "current_alpha", "current_beta"):
         assert name in COLUMNS
+    for label in ("t", "Z_d", "psi_d"):      # plot labels only, never data columns
+        assert label not in COLUMNS
+    assert len(set(COLUMNS)) == len(COLUMNS)
 
 
 def test_round_trip_exact(tmp_path):
     p = tmp_path / "run.csv"
-    rows = [{"t": 0.01 * k, "x": math.sin(k) / 3.0, "depth_hold": True, "heading_hold": False}
+    rows = [{"time": 0.01 * k, "x": math.sin(k) / 3.0, "depth_hold": True, "heading_hold": False}
             for k in range(50)]
     with TelemetryWriter(p) as tel:
         for r in rows:
             tel.write(r)
     data = read_telemetry(p)
-    assert len(data["t"]) == 50
+    assert len(data["time"]) == 50
     assert list(data["x"]) == [r["x"] for r in rows]          # repr() round-trips exactly
     assert set(data["depth_hold"]) == {1.0} and set(data["heading_hold"]) == {0.0}
     assert all(math.isnan(v) for v in data["y"])               # not given -> empty -> NaN
+
+
+def test_write_row_fast_path_round_trips_non_finite_and_exact_floats(tmp_path):
+    p = tmp_path / "rows.csv"
+    values = [1.0 / 3.0, math.nan, math.inf, -math.inf, 1e-300, 1]
+    with TelemetryWriter(p, columns=("a", "b", "c", "d", "e", "f")) as tel:
+        tel.write_row(values)
+    data = read_telemetry(p)
+    assert data["a"][0] == 1.0 / 3.0 and math.isnan(data["b"][0])
+    assert data["c"][0] == math.inf and data["d"][0] == -math.inf
+    assert data["e"][0] == 1e-300 and data["f"][0] == 1.0
 
 
 def test_truncated_last_line_is_ignored(tmp_path):
@@ -51,7 +67,7 @@ from runner.telemetry import TelemetryWriter
 tel = TelemetryWriter(sys.argv[1], flush_interval=0.05)
 k = 0
 while True:
-    tel.write({"t": k * 0.01, "x": float(k)})
+    tel.write({"time": k * 0.01, "x": float(k)})
     k += 1
     if k == 20:
         print("ready", flush=True)
@@ -71,6 +87,6 @@ def test_sigkilled_writer_leaves_a_readable_file(tmp_path):
         proc.wait(timeout=10)
     assert proc.returncode == -signal.SIGKILL
     data = read_telemetry(p)
-    n = len(data["t"])
+    n = len(data["time"])
     assert n >= 20
     assert list(data["x"]) == [float(k) for k in range(n)]    # every row complete, in order

@@ -54,3 +54,17 @@ def test_missing_file_counts_as_problem(tmp_path, capsys):
     status = validate.main(parser.parse_args([str(tmp_path / "none.fmu")]))
     assert status == 1
     assert "no such file" in capsys.readouterr().out
+
+
+def test_exit_status_is_the_problem_count_capped_at_255(monkeypatch, capsys):
+    import argparse
+
+    def many_problems(path, steps, step_size):
+        return validate.Report(problems=[f"problem {i}" for i in range(300)])
+
+    monkeypatch.setattr(validate, "validate", many_problems)
+    parser = argparse.ArgumentParser()
+    validate.add_arguments(parser)
+    assert validate.main(parser.parse_args(["a.fmu"])) == 255     # 300 % 256 would be 44
+    assert "300 problem(s)" in capsys.readouterr().out
+    assert "255" in parser.format_help()                          # documented in --help
