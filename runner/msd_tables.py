@@ -11,13 +11,14 @@ matrix [[A, b], [0, 0]] (exact up to rounding). Open loop it reduces to thesis e
 from __future__ import annotations
 
 import argparse
-import csv
 import math
 import sys
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+
+from .thesis_data import read_table
 
 DATA = Path(__file__).resolve().parent / "data" / "thesis_msd_tables.csv"
 FMU = Path(__file__).resolve().parent.parent / "fmus" / "MassSpringDamper.fmu"
@@ -76,11 +77,11 @@ class ThesisRow:
 
 def thesis_rows(path: Path = DATA) -> list[ThesisRow]:
     """The transcribed thesis tables 3.1-3.15."""
-    with open(path) as f:
-        reader = csv.DictReader(line for line in f if not line.startswith("#"))
-        return [ThesisRow(r["table"], r["controller"], r["quantity"], float(r["time"]),
-                          float(r["simulink"]), float(r["csharp"]), float(r["real"]))
-                for r in reader]
+    from .thesis_data import read_table
+
+    return [ThesisRow(r["table"], r["controller"], r["quantity"], float(r["time"]),
+                      float(r["simulink"]), float(r["csharp"]), float(r["real"]))
+            for r in read_table(path, text=("table", "controller", "quantity"))]
 
 
 def simulate_fmu_response(fmu: Path, controller: str, stop_time: float = 0.1,

@@ -155,7 +155,11 @@ class InlineBackend:
         return set(futures), set()
 
     def close(self) -> None:
-        pass
+        # as a pool's worker processes do when they exit: free this process's FMU
+        # instances and delete their extracted copies
+        from .sweep_worker import _close_sessions
+
+        _close_sessions()
 
     def describe(self) -> str:
         return "in-process (no workers)"

@@ -35,8 +35,10 @@ def bench_spec_dict(fmu: str | Path, runs: int, stop_time: float, step: float, s
     raw = {"name": "bench", "fmu": str(Path(fmu).resolve()), "stop_time": stop_time, "step": step,
            "sampling": "random", "samples": runs, "seed": seed}
     if {"depth_Kp", "depth_Kd", "z", "depth_ref"} <= names:  # KaxanROV (thesis ch. 4 set-up)
-        raw["start"] = {"depth_hold": True, "heading_hold": False, "depth_ref": 5.0,
-                        "V1_cmd": 2.5, "V2_cmd": 2.5, "V3_cmd": 0.0}
+        from .scenario import default_scenario
+
+        # thesis test-mode commands (Z_d = 5 m, V1 = V2 = 2.5 V), heading hold off as in ch. 4
+        raw["start"] = {**default_scenario("test").inputs, "heading_hold": False}
         raw["vary"] = {"depth_Kp": {"distribution": "uniform", "low": 5.0, "high": 200.0},
                        "depth_Kd": {"distribution": "uniform", "low": 0.0, "high": 100.0}}
         signal, setpoint = "z", "depth_ref"
@@ -95,8 +97,8 @@ def sweep_throughput(fmu: str | Path = "fmus/KaxanROV.fmu", runs: int = 40, stop
 
 
 def measure_sweep_throughput(ctx) -> dict:
-    """`kaxan bench` entry point: ctx.fmu, ctx.step; 5 simulated seconds per run."""
-    fmu = Path(ctx.fmu)
-    if not fmu.is_file():
-        fmu = Path(__file__).resolve().parent.parent / ctx.fmu
-    return sweep_throughput(fmu, runs=40, stop_time=5.0, step=ctx.step)
+    """`kaxan bench` entry point: ctx.fmu (looked up as bench does), ctx.step; 5 simulated
+    seconds per run."""
+    from .bench import fmu_path
+
+    return sweep_throughput(fmu_path(ctx), runs=40, stop_time=5.0, step=ctx.step)

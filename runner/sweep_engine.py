@@ -27,7 +27,7 @@ from pathlib import Path
 
 from .sweep_spec import SweepSpec, expand
 from .sweep_store import ResultStore, column_types
-from .sweep_worker import make_job, run_batch
+from .sweep_worker import make_job, release_job, run_batch
 
 
 @dataclass
@@ -66,8 +66,12 @@ def run_sweep(spec: SweepSpec, out: str | Path, backend, *, resume: bool = False
     meta = {"name": spec.name, "spec": str(spec.path) if spec.path else None,
             "spec_digest": spec.digest(), "fmu": str(spec.fmu), "fmu_sha256": job.fmu_sha256,
             "runs": len(runs)}
-    store = ResultStore(out, types, meta, resume=resume, overwrite=overwrite,
-                        retry_failed=retry_failed, parquet_every=parquet_every)
+    try:
+        store = ResultStore(out, types, meta, resume=resume, overwrite=overwrite,
+                            retry_failed=retry_failed, parquet_every=parquet_every)
+    except BaseException:
+        release_job(job)
+        raise
     try:
         todo = [r for r in runs if r["run_id"] not in store.done_ids]
         workers = max(1, getattr(backend, "workers", 1))
@@ -120,6 +124,7 @@ def run_sweep(spec: SweepSpec, out: str | Path, backend, *, resume: bool = False
         bar.close()
     finally:
         store.close()
+        release_job(job)  # the workers hold their own extracted copies
     rows = sorted(store.rows, key=lambda r: r["run_id"])
     counts: dict = {}
     for r in rows:

@@ -1,42 +1,45 @@
 """Sweep results as text tables, beside reference values (the thesis tables).
 
-A spec's ``[reference]`` table names a CSV whose columns are swept variable
-names (the row keys) and metric column names (the values), e.g.
-``tests/data/thesis_table_4_1.csv``::
+A spec's ``[reference]`` table names a CSV (read by
+:func:`runner.thesis_data.read_table`; the thesis tables are shipped in
+``runner/data/``, e.g. ``thesis_table_4_1.csv``) whose columns are FMU names
+(the row keys) and metric column names (the values)::
 
     depth_Kp,rise_time,settling_time,overshoot
     5,6.74,10.87,14.52
 
+A reference row belongs to a run when it agrees with the run on every key
+column the spec sets: the swept variables, and the fixed ``[start]`` values
+(so one CSV can hold several sweeps, e.g. Table 4.4's "old" and "new" gains,
+each spec picking its rows).  Other text columns (``controller``) are labels.
 Empty cells are "not given" (the blank No-error cells of Table 5.2).
 :func:`format_table` prints ``ours`` and ``thesis`` side by side.
 """
 from __future__ import annotations
 
-import csv
 import math
 from pathlib import Path
 
 from .sweep_spec import SweepSpec
+from .thesis_data import read_table
 
 
 def load_reference(path: str | Path) -> list[dict]:
     """Rows of a reference CSV; numeric cells as float, empty cells as NaN."""
-    with open(path, newline="") as f:
-        rows = list(csv.DictReader(f))
-    out = []
-    for r in rows:
-        out.append({k: _num(v) for k, v in r.items()})
-    return out
+    return read_table(path)
 
 
-def _num(text: str):
-    text = text.strip()
-    if text == "":
-        return math.nan
-    try:
-        return float(text)
-    except ValueError:
-        return text
+def reference_rows(spec: SweepSpec) -> tuple[list[dict], list[str]]:
+    """The reference rows of ``spec`` (those whose fixed-start-value columns agree
+    with the spec's [start]) and the swept names they are matched on."""
+    if not spec.reference:
+        return [], []
+    ref = load_reference(spec.reference["file"])
+    if not ref:
+        return [], []
+    fixed = [k for k in ref[0] if k in spec.start and k not in spec.swept_names]
+    ref = [r for r in ref if all(_key_match(r[k], spec.start[k]) for k in fixed)]
+    return ref, [n for n in spec.swept_names if n in (ref[0] if ref else {})]
 
 
 def _key_match(a, b) -> bool:
@@ -51,8 +54,7 @@ def pair_with_reference(spec: SweepSpec, rows: list[dict]) -> tuple[list[dict], 
     the swept variables present in the reference file.  Returns (rows, ref columns)."""
     if not spec.reference:
         return rows, []
-    ref = load_reference(spec.reference["file"])
-    keys = [n for n in spec.swept_names if ref and n in ref[0]]
+    ref, keys = reference_rows(spec)
     ref_cols = [c for c in spec.metric_columns if ref and c in ref[0]]
     paired = []
     for r in rows:

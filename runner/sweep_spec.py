@@ -35,6 +35,9 @@ sampling plan, the time grid and the metrics.  Example (the shipped ones are in
     options = {never = "end"}       # keyword options of the metric
     # column = "tr_z"  scale = 57.29577951308232  (rad -> deg, applies to setpoint too)
 
+    [reference]                     # optional: values printed/plotted beside ours
+    file = "thesis_table_4_1.csv"   # relative to this file, else a table in runner/data/
+
 Names in ``[vary]`` may also be run settings (``stop_time``, ``step``,
 ``tolerance``) or ``[scenario]`` fields.  Everything is checked against the
 FMU's modelDescription before a single run starts; bad input raises
@@ -54,6 +57,7 @@ from typing import Any
 import numpy as np
 
 from . import metrics as _metrics
+from . import thesis_data as _thesis_data
 
 RUN_SETTINGS = ("start_time", "stop_time", "step", "tolerance")
 DISTRIBUTIONS = {
@@ -69,7 +73,16 @@ _TOP_KEYS = {"fmu", "name", "description", "scenario_file", "sampling", "samples
 
 
 class SpecError(ValueError):
-    """A sweep specification is invalid; the message names the file and key."""
+    """A sweep specification is invalid; the message names the file and key.
+
+    ``key`` (e.g. ``"start.Z_ww"``) and ``detail`` (the message without file and
+    key) are set when known, so a wrapper such as ``kaxan table44`` can name its
+    own option instead of the spec file."""
+
+    def __init__(self, message: str, *, key: str | None = None, detail: str | None = None):
+        super().__init__(message)
+        self.key = key
+        self.detail = detail if detail is not None else message
 
 
 @dataclass(frozen=True)
@@ -129,7 +142,7 @@ class SweepSpec:
     diverge_limit: float
     run_timeout: float
     batch: int | None
-    reference: dict | None        # {"file": Path, "match": [...], "columns": {...}}
+    reference: dict | None        # {"file": Path, "title": str, "label": str}
     raw: dict
 
     @property
@@ -169,7 +182,7 @@ def parse_spec(raw: dict, path: str | Path | None = None) -> SweepSpec:
     base = Path(path).resolve().parent if path is not None else Path.cwd()
 
     def err(key: str, msg: str) -> SpecError:
-        return SpecError(f"{where}: {key}: {msg}")
+        return SpecError(f"{where}: {key}: {msg}", key=key, detail=msg)
 
     unknown = set(raw) - _TOP_KEYS
     if unknown:
@@ -262,8 +275,14 @@ def parse_spec(raw: dict, path: str | Path | None = None) -> SweepSpec:
         if not isinstance(reference, dict) or "file" not in reference:
             raise err("reference", "must be a table with file = '<csv>' (thesis values)")
         reference = dict(reference)
-        ref_file = Path(reference["file"])
-        reference["file"] = ref_file if ref_file.is_absolute() else (base / ref_file).resolve()
+        if not isinstance(reference["file"], str):
+            raise err("reference.file", f"must be a string, got {reference['file']!r}")
+        # a path relative to this spec file, else (a bare name) a table shipped in
+        # runner/data/ (runner.thesis_data.resolve)
+        reference["file"] = _thesis_data.resolve(reference["file"], base)
+        if not reference["file"].is_file():
+            raise err("reference.file", f"{reference['file']} not found (a path relative to the "
+                      "spec file, or the bare name of a table in runner/data/)")
 
     batch = raw.get("batch")
     if batch is not None and (not isinstance(batch, int) or batch < 1):

@@ -5,11 +5,13 @@ against the FMU's modelDescription and turns it into a small picklable
 :class:`Job`.  :func:`run_batch` (in a worker process, local pool or Dask) runs
 a list of runs on that job and returns one result row per run.
 
-Per worker process the FMU is extracted once and instantiated once
-(``fmpy.fmi2.FMU2Slave``); between runs ``fmu.reset()`` returns it to the
-instantiated state, as in FMPy's ``efficient_loops.py``.  After a failed run the
-instance is freed and re-created, because an FMU in the error state need not
-accept ``reset()``.
+Per worker process the FMU is extracted once and instantiated once, as a
+:class:`runner.fmu_session.FMUSession` (the project's one FMU2Slave driver); each
+run is ``FMUSession.reset()`` with the run's experiment and start values (fmi2Reset,
+as in FMPy's ``efficient_loops.py``, except before the first run), then
+``FMUSession.recorder`` steps it, copying the recorded signals into a numpy array.
+After a failed run the next one starts with ``FMUSession.reinstantiate()`` (a new
+instance), because an FMU in the error state need not accept fmi2Reset.
 
 A run never raises out of :func:`run_batch`: a failing FMU call gives status
 ``"error"``, NaN/inf or a signal beyond ``diverge_limit`` gives ``"diverged"``,
@@ -18,7 +20,6 @@ both with the message in the ``error`` column.
 from __future__ import annotations
 
 import atexit
-import ctypes
 import hashlib
 import math
 import os
@@ -26,13 +27,14 @@ import shutil
 import socket
 import tempfile
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from . import metrics as _metrics
+from .fmu_session import FMUInitError, FMUSession, FMUStepError
 from .sweep_spec import RUN_SETTINGS, SpecError, SweepSpec
 
 
@@ -68,21 +70,32 @@ def make_job(spec: SweepSpec) -> Job:
     from fmpy import read_model_description
 
     where = str(spec.path) if spec.path else "<spec>"
+
+    def err(key: str, msg: str) -> SpecError:
+        return SpecError(f"{where}: {key}: {msg}", key=key, detail=msg)
+
     if not spec.fmu.is_file():
-        raise SpecError(f"{where}: fmu: {spec.fmu} does not exist (run `kaxan build`?)")
+        raise err("fmu", f"{spec.fmu} does not exist (run `kaxan build`?)")
     fmu_path, fmu_sha = _snapshot(spec.fmu)
-    md = read_model_description(fmu_path)
+    try:
+        return _check(spec, fmu_path, fmu_sha, read_model_description(fmu_path), err)
+    except BaseException:
+        _drop_snapshot(fmu_path)  # a bad spec leaves no temp copy behind
+        raise
+
+
+def _check(spec: SweepSpec, fmu_path: str, fmu_sha: str, md, err) -> Job:
     if md.coSimulation is None:
-        raise SpecError(f"{where}: fmu: {spec.fmu} has no co-simulation interface")
+        raise err("fmu", f"{spec.fmu} has no co-simulation interface")
     mvars = {v.name: v for v in md.modelVariables}
 
     def var(name: str, key: str, causalities=None):
         v = mvars.get(name)
         if v is None:
-            raise SpecError(f"{where}: {key}: {name!r} is not a variable of {spec.fmu.name}")
+            raise err(key, f"{name!r} is not a variable of {spec.fmu.name}")
         if causalities and v.causality not in causalities:
-            raise SpecError(f"{where}: {key}: {name!r} has causality {v.causality!r}, "
-                            f"expected {' or '.join(causalities)}")
+            raise err(key, f"{name!r} has causality {v.causality!r}, "
+                           f"expected {' or '.join(causalities)}")
         return v
 
     settable = ("parameter", "input")
@@ -106,8 +119,8 @@ def make_job(spec: SweepSpec) -> Job:
             if value not in known:
                 v = var(value, key)
                 if v.start is None:
-                    raise SpecError(f"{where}: {key}: {value!r} has no start value to refer to; "
-                                    "fix it in [start] or [vary]")
+                    raise err(key, f"{value!r} has no start value to refer to; "
+                                   "fix it in [start] or [vary]")
                 defaults[value] = _parse_start(v.start, v.type)
             return value
         return value
@@ -125,7 +138,7 @@ def make_job(spec: SweepSpec) -> Job:
     for i, m in enumerate(spec.metrics):
         v = var(m.signal, f"metric[{i}].signal")
         if v.type != "Real":
-            raise SpecError(f"{where}: metric[{i}].signal: {m.signal!r} is {v.type}, not Real")
+            raise err(f"metric[{i}].signal", f"{m.signal!r} is {v.type}, not Real")
         if m.signal not in signals:
             signals.append(m.signal)
         if m.setpoint is not None:
@@ -159,6 +172,16 @@ def _snapshot(path: Path) -> tuple[str, str]:
     return copy, digest
 
 
+def release_job(job: Job) -> None:
+    """Delete the job's FMU snapshot once no more batches will be submitted (the
+    workers keep their own extracted copy; otherwise it goes at exit)."""
+    _drop_snapshot(job.fmu_path)
+
+
+def _drop_snapshot(fmu_path: str) -> None:
+    shutil.rmtree(os.path.dirname(fmu_path), ignore_errors=True)
+
+
 def _parse_start(text: str, typ: str):
     if typ == "Real":
         return float(text)
@@ -170,162 +193,149 @@ def _parse_start(text: str, typ: str):
 
 
 # ------------------------------------------------------------------------ worker side
-_SESSIONS: dict[str, "_Session"] = {}
+@dataclass
+class _Worker:
+    """This process's :class:`~runner.fmu_session.FMUSession` for one FMU (by sha256)."""
+    fmu: FMUSession
+    tmp: str                        # kaxan-sweep-*: the extracted FMU (and shipped bytes)
+    name: str                       # "host:pid", the rows' worker column
+    new_instance: bool = False      # the last run failed: re-create the instance first
+    io: dict = field(default_factory=dict)   # signals -> (reader, recorder), made once
+
+
+_SESSIONS: dict[str, _Worker] = {}
 
 
 def run_batch(job: Job, runs: list[dict]) -> list[dict]:
     """Run ``runs`` on this process's FMU instance; one row per run, never raises
     for a failing run."""
-    session = _SESSIONS.get(job.fmu_sha256)
-    if session is None:
-        session = _SESSIONS[job.fmu_sha256] = _Session(job)
-    return [session.run(job, run) for run in runs]
+    w = _SESSIONS.get(job.fmu_sha256)
+    if w is None:
+        w = _SESSIONS[job.fmu_sha256] = _open(job)
+    return [_run(w, job, run) for run in runs]
+
+
+def _open(job: Job) -> _Worker:
+    """Extract the job's FMU once into a private temp dir and instantiate it (not yet
+    initialised: each run's reset() sets its experiment and start values)."""
+    tmp = tempfile.mkdtemp(prefix="kaxan-sweep-")
+    try:
+        fmu_file = job.fmu_path
+        if job.fmu_bytes is not None:  # shipped to a (possibly remote) Dask worker
+            fmu_file = os.path.join(tmp, "model.fmu")
+            with open(fmu_file, "wb") as f:
+                f.write(job.fmu_bytes)
+        elif not os.path.isfile(fmu_file):
+            raise FileNotFoundError(f"{fmu_file} not found on worker {socket.gethostname()}")
+        # required=None: make_job checked every name; validate=False: start values go to
+        # the FMU as given (a run with, e.g., an out-of-range mass records what it does);
+        # tolerance: each run's own (None = not defined), not the DefaultExperiment's.
+        fmu = FMUSession(fmu_file, required=None, instance_name="sweep",
+                         unzipdir=os.path.join(tmp, "fmu"), default_tolerance=False,
+                         validate=False, initialize=False)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return _Worker(fmu, tmp, f"{socket.gethostname()}:{os.getpid()}")
 
 
 def _close_sessions() -> None:
-    for s in list(_SESSIONS.values()):
-        s.close()
+    for w in list(_SESSIONS.values()):
+        w.fmu.close()
+        shutil.rmtree(w.tmp, ignore_errors=True)
     _SESSIONS.clear()
 
 
 atexit.register(_close_sessions)
 
 
-class _Session:
-    """One extracted FMU and one FMU2Slave instance in this process."""
-
-    def __init__(self, job: Job):
-        from fmpy import extract
-
-        self.tmp = tempfile.mkdtemp(prefix="kaxan-sweep-")
-        fmu_file = job.fmu_path
-        if job.fmu_bytes is not None:  # shipped to a (possibly remote) Dask worker
-            fmu_file = os.path.join(self.tmp, "model.fmu")
-            with open(fmu_file, "wb") as f:
-                f.write(job.fmu_bytes)
-        elif not os.path.isfile(fmu_file):
-            raise FileNotFoundError(f"{fmu_file} not found on worker {socket.gethostname()}")
-        self.unzipdir = extract(fmu_file, unzipdir=os.path.join(self.tmp, "fmu"))
-        self.fmu = None
-        self.fresh = True
-        self.worker = f"{socket.gethostname()}:{os.getpid()}"
-        self._instantiate(job)
-
-    def _instantiate(self, job: Job) -> None:
-        from fmpy.fmi2 import FMU2Slave
-
-        if self.fmu is not None:
-            try:
-                self.fmu.freeInstance()
-            except Exception:
-                pass
-        self.fmu = FMU2Slave(guid=job.guid, unzipDirectory=self.unzipdir,
-                             modelIdentifier=job.model_identifier, instanceName="sweep")
-        self.fmu.instantiate()
-        self.fresh = True
-
-    def close(self) -> None:
-        if self.fmu is not None:
-            try:
-                self.fmu.freeInstance()
-            except Exception:
-                pass
-            self.fmu = None
-        shutil.rmtree(self.tmp, ignore_errors=True)
-
-    # -------------------------------------------------------------------- one run
-    def run(self, job: Job, run: dict) -> dict:
-        wall = time.perf_counter()
-        row = dict(run)
+def _run(w: _Worker, job: Job, run: dict) -> dict:
+    """One run -> one result row (status ok / diverged / error, never raises)."""
+    wall = time.perf_counter()
+    row = dict(run)
+    for m in job.metrics:
+        row[m.column] = math.nan
+    env = {**job.defaults, **job.start, **job.settings, **job.scenario,
+           **{k: v for k, v in run.items() if k != "run_id"}}
+    status, error = "ok", ""
+    try:
+        t, Y = _simulate(w, job, run, env)
+        notes = []
         for m in job.metrics:
-            row[m.column] = math.nan
-        env = {**job.defaults, **job.start, **job.settings, **job.scenario,
-               **{k: v for k, v in run.items() if k != "run_id"}}
-        status, error = "ok", ""
-        try:
-            t, Y = self._simulate(job, run, env)
-            notes = []
-            for m in job.metrics:
-                y = Y[:, job.signals.index(m.signal)] * m.scale
-                sp = _resolve(m.setpoint, env)
-                sp = None if sp is None else float(sp) * m.scale
-                try:
-                    row[m.column] = float(_metrics.compute(m.name, t, y, sp, None, **m.options))
-                except ValueError as exc:
-                    notes.append(f"{m.column}: {exc}")
-            error = "; ".join(notes)
-        except Diverged as exc:
-            status, error = "diverged", str(exc)
-            self._instantiate(job)
-        except Exception as exc:  # an FMU call failed, a timeout, ...: record, go on
-            status, error = "error", f"{type(exc).__name__}: {exc}"
-            self._instantiate(job)
-        row.update(status=status, error=error, wall_time=time.perf_counter() - wall,
-                   worker=self.worker)
-        return row
+            y = Y[:, job.signals.index(m.signal)] * m.scale
+            sp = _resolve(m.setpoint, env)
+            sp = None if sp is None else float(sp) * m.scale
+            try:
+                row[m.column] = float(_metrics.compute(m.name, t, y, sp, None, **m.options))
+            except ValueError as exc:
+                notes.append(f"{m.column}: {exc}")
+        error = "; ".join(notes)
+    except Diverged as exc:
+        status, error = "diverged", str(exc)
+        w.new_instance = True
+    except Exception as exc:  # an FMU call failed, a timeout, ...: record, go on
+        exc = _fmi_cause(exc)
+        status, error = "error", f"{type(exc).__name__}: {exc}"
+        w.new_instance = True   # an FMU in the error state need not accept fmi2Reset
+    row.update(status=status, error=error, wall_time=time.perf_counter() - wall,
+               worker=w.name)
+    return row
 
-    def _simulate(self, job: Job, run: dict, env: dict) -> tuple[np.ndarray, np.ndarray]:
-        fmu = self.fmu
-        if not self.fresh:
-            fmu.reset()
-        self.fresh = False
-        s = {k: float(env[k]) if env.get(k) is not None else None for k in RUN_SETTINGS}
-        t0, t_end, h = s["start_time"], s["stop_time"], s["step"]
-        if not (h > 0 and t_end > t0):
-            raise ValueError(f"bad time grid start={t0} stop={t_end} step={h}")
-        fmu.setupExperiment(tolerance=s["tolerance"], startTime=t0, stopTime=t_end)
-        values = {**job.start, **{n: run[n] for n in job.fmu_names}}
-        self._set(job, values, env)
-        fmu.enterInitializationMode()
-        fmu.exitInitializationMode()
 
-        n = int(round((t_end - t0) / h))
-        events = sorted(((float(_resolve(tr, env)), sets) for tr, sets in job.events),
-                        key=lambda e: e[0])
-        ev_steps = [max(0, int(math.ceil((te - t0) / h - 1e-9))) for te, _ in events]
-        k = len(job.signals)
-        vr_arr = (ctypes.c_uint * k)(*[job.variables[name][0] for name in job.signals])
-        Y = np.empty((n + 1, k))
-        buf = (ctypes.c_double * k)()
-        view = np.frombuffer(buf, dtype=np.float64)  # numpy view: Y[i] = view is a memcpy
-        get_real, do_step, comp = fmu.fmi2GetReal, fmu.fmi2DoStep, fmu.component
-        limit, deadline = job.diverge_limit, time.perf_counter() + job.run_timeout
-        get_real(comp, vr_arr, k, buf)
-        Y[0] = view
-        ev = 0
-        for i in range(n):
-            while ev < len(events) and ev_steps[ev] <= i:
-                self._set(job, events[ev][1], env)
-                ev += 1
-            do_step(comp, t0 + i * h, h, 1)  # fmpy raises FMICallException on error
-            get_real(comp, vr_arr, k, buf)
-            Y[i + 1] = view
-            if i % 256 == 255:
-                _check_finite(Y[i - 255:i + 2], limit, job.signals, t0 + (i + 1) * h)
-                if time.perf_counter() > deadline:
-                    raise TimeoutError(f"run exceeded run_timeout = {job.run_timeout} s "
-                                       f"at t = {t0 + (i + 1) * h:g} s")
-        _check_finite(Y, limit, job.signals, t_end)
-        t = t0 + h * np.arange(n + 1)
-        return t, Y
+def _fmi_cause(exc: Exception) -> Exception:
+    """The fmpy exception an FMUInitError / FMUStepError wraps: the error column keeps
+    fmpy's own message ("fmi2DoStep failed with status 3 (error)." etc.)."""
+    if isinstance(exc, (FMUInitError, FMUStepError)) and exc.__cause__ is not None:
+        return exc.__cause__
+    return exc
 
-    def _set(self, job: Job, values: dict, env: dict) -> None:
-        by_type: dict[str, tuple[list, list]] = {}
-        for name, value in values.items():
-            vr, typ = job.variables[name]
-            value = _resolve(value, env)
-            refs, vals = by_type.setdefault(typ, ([], []))
-            refs.append(vr)
-            vals.append(value)
-        for typ, (refs, vals) in by_type.items():
-            if typ == "Real":
-                self.fmu.setReal(refs, [float(v) for v in vals])
-            elif typ in ("Integer", "Enumeration"):
-                self.fmu.setInteger(refs, [int(v) for v in vals])
-            elif typ == "Boolean":
-                self.fmu.setBoolean(refs, [bool(v) for v in vals])
-            else:
-                self.fmu.setString(refs, [str(v) for v in vals])
+
+def _simulate(w: _Worker, job: Job, run: dict, env: dict) -> tuple[np.ndarray, np.ndarray]:
+    s = {k: float(env[k]) if env.get(k) is not None else None for k in RUN_SETTINGS}
+    t0, t_end, h = s["start_time"], s["stop_time"], s["step"]
+    if not (h > 0 and t_end > t0):
+        raise ValueError(f"bad time grid start={t0} stop={t_end} step={h}")
+    values = {name: _resolve(value, env)
+              for name, value in {**job.start, **{n: run[n] for n in job.fmu_names}}.items()}
+    fmu = w.fmu
+    # fmi2Reset (or, after a failed run, a new instance), setupExperiment, start values
+    # by type, enter/exitInitializationMode -- all in FMUSession
+    start = fmu.reinstantiate if w.new_instance else fmu.reset
+    w.new_instance = False
+    start(values, start_time=t0, stop_time=t_end, tolerance=s["tolerance"])
+
+    n = int(round((t_end - t0) / h))
+    events = sorted(((float(_resolve(tr, env)), sets) for tr, sets in job.events),
+                    key=lambda e: e[0])
+    ev_steps = [max(0, int(math.ceil((te - t0) / h - 1e-9))) for te, _ in events]
+    key = tuple(job.signals)
+    if key not in w.io:
+        w.io[key] = fmu.reader(key, numpy=True), fmu.recorder(key)
+    read, record = w.io[key]
+    Y = np.empty((n + 1, len(key)))
+    Y[0] = read()
+    limit, deadline = job.diverge_limit, time.perf_counter() + job.run_timeout
+    i = ev = 0
+    while i < n:
+        while ev < len(events) and ev_steps[ev] <= i:   # events due before step i
+            fmu.set_values({name: _resolve(v, env) for name, v in events[ev][1].items()})
+            ev += 1
+        stop = min(n, (i // _CHECK_EVERY + 1) * _CHECK_EVERY)
+        if ev < len(events):
+            stop = min(stop, ev_steps[ev])
+        record(Y[i + 1:stop + 1], h)   # steps i .. stop-1 at t0 + k*h, outputs after each
+        i = stop
+        if i % _CHECK_EVERY == 0:
+            _check_finite(Y[i - _CHECK_EVERY:i + 1], limit, job.signals, t0 + i * h)
+            if time.perf_counter() > deadline:
+                raise TimeoutError(f"run exceeded run_timeout = {job.run_timeout} s "
+                                   f"at t = {t0 + i * h:g} s")
+    _check_finite(Y, limit, job.signals, t_end)
+    t = t0 + h * np.arange(n + 1)
+    return t, Y
+
+
+_CHECK_EVERY = 256   # steps between the divergence / run_timeout checks
 
 
 def _resolve(value, env: dict):

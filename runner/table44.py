@@ -2,80 +2,115 @@
 
 Thesis ch. 4.4: the depth controller of [12] ("old", Kp = 100, Ki = 0, Kd = 10) and the one
 tuned in ch. 4 ("new", Kp = 65, Ki = 0, Kd = 30), for depth steps Zd = 1, 3, 5, 10, 20 m from
-the surface. The runs use the thesis' test conditions (§3.6.5, ch. 4): thrusters 1 and 2 at
-2.5 V, depth hold on, heading hold on with psi_d = 0 (the training platform's default; switch it
-off with --no-heading-hold), 25 s record sampled at 1 kHz.
+the surface.  The two halves are the sweep specs ``sweeps/table_4_4_old.toml`` and
+``sweeps/table_4_4_new.toml``; this command is a thin wrapper that runs both through the
+sweep engine (``runner.sweep_engine``, the same code as ``kaxan sweep``) and prints them as one
+table beside the thesis.  The test conditions are the specs' (the chapter-4 conditions shared
+by every ``sweeps/table_4_*.toml``, see ``sweeps/README.md``): thrusters 1 and 2 at 2.5 V,
+depth hold on, heading hold on with psi_d = 0, 25 s record at a 1 ms step, FMU tolerance 1e-6.
 
 Metrics (runner.metrics, the thesis' definitions): rise time 0->100 % (the first time z reaches
 Zd; the thesis lists rise times longer than settling times, e.g. 6.79 s vs 6.41 s, which only a
 0->100 % rise time allows), settling time into the +-5 % band of Zd, overshoot in % of Zd.
-The thesis numbers are in runner/data/thesis_table_4_4.csv.
+The thesis numbers are in ``runner/data/thesis_table_4_4.csv`` (runner.thesis_data).
+
+Exit status: 0 all runs ok, 1 some runs failed, 2 bad options (unknown --set name, no FMU).
 """
 from __future__ import annotations
 
 import argparse
 import csv
 import math
+import sys
+import tempfile
+import tomllib
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parent.parent
-DATA = Path(__file__).resolve().parent / "data" / "thesis_table_4_4.csv"
+SPECS = {"old": REPO / "sweeps" / "table_4_4_old.toml",
+         "new": REPO / "sweeps" / "table_4_4_new.toml"}
+THESIS = "thesis_table_4_4.csv"      # in runner/data/
 FMU = REPO / "fmus" / "KaxanROV.fmu"
 METRICS = ("rise_time", "settling_time", "overshoot")
 UNITS = {"rise_time": "s", "settling_time": "s", "overshoot": "%"}
 
 
-def load_thesis(path: Path = DATA) -> list[dict]:
-    """Rows of table 4.4: controller, Kp, Ki, Kd, Zd, rise_time, settling_time, overshoot."""
-    lines = [ln for ln in path.read_text().splitlines() if ln.strip() and not ln.startswith("#")]
-    rows = []
-    for rec in csv.DictReader(lines):
-        rows.append({k: (v if k == "controller" else float(v)) for k, v in rec.items()})
+def load_thesis(name_or_path: str | Path = THESIS) -> list[dict]:
+    """Rows of table 4.4: controller, depth_Kp, depth_Ki, depth_Kd, depth_ref (Zd) and the
+    metric columns (runner.thesis_data.read_table)."""
+    from .thesis_data import read_table
+
+    rows = read_table(name_or_path)
     if not rows:
-        raise ValueError(f"{path}: no rows of thesis table 4.4")
+        raise ValueError(f"{name_or_path}: no rows of thesis table 4.4")
     return rows
 
 
-def depth_step(fmu_dir: str, zd: float, kp: float, ki: float, kd: float, *, stop_time: float,
-               interval: float, heading_hold: bool, tolerance: float,
-               start_values: dict | None = None):
-    """Simulate one depth step with the FMU (co-simulation); returns (t, z) numpy arrays."""
-    from fmpy import simulate_fmu
+def load_specs(fmu: str | Path | None = None, sets: dict | None = None, *,
+               stop_time: float | None = None, step: float | None = None,
+               tolerance: float | None = None) -> dict:
+    """The two table-4.4 sweep specs ({"old": spec, "new": spec}) with the command-line
+    overrides applied: ``fmu`` (a path relative to the working directory), ``sets``
+    (extra/replaced [start] values) and the run settings.  Raises SpecError."""
+    from .sweep_spec import SpecError, parse_spec
 
-    values = {"V1_cmd": 2.5, "V2_cmd": 2.5, "V3_cmd": 0.0, "V4_cmd": 0.0,
-              "depth_ref": zd, "heading_ref": 0.0, "depth_hold": True, "heading_hold": heading_hold,
-              "depth_Kp": kp, "depth_Ki": ki, "depth_Kd": kd}
-    values.update(start_values or {})
-    res = simulate_fmu(fmu_dir, fmi_type="CoSimulation", start_values=values, stop_time=stop_time,
-                       output_interval=interval, step_size=interval, relative_tolerance=tolerance,
-                       output=["z"])
-    return res["time"], res["z"]
+    specs = {}
+    for label, path in SPECS.items():
+        try:
+            with open(path, "rb") as f:
+                raw = tomllib.load(f)
+        except FileNotFoundError:
+            raise SpecError(f"{path}: the table 4.4 sweep spec is missing", key="spec") from None
+        if fmu is not None:
+            raw["fmu"] = str(Path(fmu).resolve())
+        for key, value in (("stop_time", stop_time), ("step", step), ("tolerance", tolerance)):
+            if value is not None:
+                raw[key] = value
+        swept = set(raw.get("vary", {}))
+        for name in sets or {}:
+            if name in swept:
+                raise SpecError(f"--set {name}: swept by table 4.4 (its rows), cannot be fixed",
+                                key=f"start.{name}", detail="swept by table 4.4 (its rows), "
+                                                            "cannot be fixed")
+        raw["start"] = {**raw.get("start", {}), **(sets or {})}
+        specs[label] = parse_spec(raw, path)
+    return specs
 
 
-def achieved(t, z, zd: float) -> dict[str, float]:
-    from runner import metrics
+def run_table(fmu: str | Path | None = None, *, sets: dict | None = None,
+              stop_time: float | None = None, step: float | None = None,
+              tolerance: float | None = None, workers: int = 0, progress: bool = False,
+              thesis: str | Path = THESIS) -> list[dict]:
+    """Every row of table 4.4 with the thesis values and the FMU's (keys '<metric>_fmu',
+    'status', 'error').  ``workers`` = 0 runs in this process, N a local pool of N."""
+    from .sweep_backends import make_backend
+    from .sweep_engine import run_sweep
+    from .sweep_worker import make_job, release_job
 
-    return {"rise_time": metrics.rise_time(t, z, zd, y0=0.0),
-            "settling_time": metrics.settling_time(t, z, zd, y0=0.0),
-            "overshoot": metrics.overshoot(t, z, zd, y0=0.0)}
-
-
-def run_table(fmu: Path, *, stop_time: float = 25.0, interval: float = 0.001,
-              heading_hold: bool = True, tolerance: float = 1e-6,
-              start_values: dict | None = None, thesis_path: Path = DATA) -> list[dict]:
-    """Every row of table 4.4 with the thesis values and the FMU's (keys '<metric>_fmu')."""
-    from fmpy import extract
-
-    if not Path(fmu).is_file():
-        raise FileNotFoundError(f"FMU not found: {fmu} (build it with `kaxan build KaxanROV`)")
-    unzipped = extract(str(fmu))
+    specs = load_specs(fmu, sets, stop_time=stop_time, step=step, tolerance=tolerance)
+    for spec in specs.values():          # every name against the modelDescription, before a run
+        release_job(make_job(spec))
+    ref = load_thesis(thesis)
     out = []
-    for row in load_thesis(thesis_path):
-        t, z = depth_step(unzipped, row["Zd"], row["Kp"], row["Ki"], row["Kd"], stop_time=stop_time,
-                          interval=interval, heading_hold=heading_hold, tolerance=tolerance,
-                          start_values=start_values)
-        got = achieved(t, z, row["Zd"])
-        out.append({**row, **{f"{k}_fmu": v for k, v in got.items()}})
+    backend = make_backend(workers)
+    try:
+        with tempfile.TemporaryDirectory(prefix="kaxan-table44-") as tmp:
+            for label, spec in specs.items():
+                result = run_sweep(spec, Path(tmp) / spec.name, backend, progress=progress)
+                for run in result.rows:
+                    zd = float(run["depth_ref"])
+                    row = next((r for r in ref if r["controller"] == label
+                                and math.isclose(r["depth_ref"], zd)), None)
+                    if row is None:
+                        raise ValueError(f"{thesis}: no thesis row for {label} Zd = {zd:g} m "
+                                         f"({spec.path})")
+                    out.append({"controller": label, "Kp": row["depth_Kp"], "Ki": row["depth_Ki"],
+                                "Kd": row["depth_Kd"], "Zd": zd,
+                                **{m: row[m] for m in METRICS},
+                                **{f"{m}_fmu": run[m] for m in METRICS},
+                                "status": run["status"], "error": run["error"]})
+    finally:
+        backend.close()
     return out
 
 
@@ -94,50 +129,81 @@ def format_table(rows: list[dict]) -> str:
         d = [abs(r[f'{m}_fmu'] - r[m]) for r in rows if not math.isnan(r[f'{m}_fmu'])]
         if d:
             lines.append(f"mean |diff| {m}: {sum(d) / len(d):.2f} {UNITS[m]} (max {max(d):.2f})")
+    for r in rows:
+        if r.get("status", "ok") != "ok":
+            lines.append(f"{r['controller']} Zd = {r['Zd']:g} m: {r['status']}: {r['error']}")
     return "\n".join(lines)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--fmu", type=Path, default=FMU, help=f"KaxanROV FMU (default {FMU.relative_to(REPO)})")
-    parser.add_argument("--stop-time", type=float, default=25.0, help="record length [s] (thesis: 25)")
-    parser.add_argument("--interval", type=float, default=0.001,
-                        help="communication/sampling interval [s] (thesis: 0.001)")
-    parser.add_argument("--tolerance", type=float, default=1e-6, help="FMU integrator tolerance")
+    parser.add_argument("--fmu", type=Path, default=None,
+                        help=f"KaxanROV FMU (default: the specs', {FMU.relative_to(REPO)})")
+    parser.add_argument("--stop-time", type=float, help="record length [s] (spec/thesis: 25)")
+    parser.add_argument("--step", "--interval", dest="step", type=float,
+                        help="communication/sampling step [s] (spec/thesis: 0.001)")
+    parser.add_argument("--tolerance", type=float, help="FMU integrator tolerance (spec: 1e-6)")
     parser.add_argument("--no-heading-hold", action="store_true",
-                        help="heading hold off, V3 = 0 (as the thesis' Simulink depth check, §3.6.6)")
+                        help="heading hold off, V3 = 0 (same as --set heading_hold=false)")
     parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
-                        help="override an FMU parameter, e.g. --set Z_ww=-120 (repeatable)")
+                        help="override an FMU parameter or input, e.g. --set Z_ww=-120 (repeatable)")
+    parser.add_argument("--workers", type=int, default=1, metavar="N",
+                        help="worker processes (default 1; 0 = run in this process)")
     parser.add_argument("--csv", type=Path, help="also write the comparison to this CSV file")
 
 
-def _parse_sets(items: list[str]) -> dict[str, float]:
-    values = {}
+def _parse_sets(items: list[str]) -> dict:
+    values: dict = {}
     for item in items:
         name, sep, value = item.partition("=")
-        if not sep or not name.strip():
+        name, value = name.strip(), value.strip()
+        if not sep or not name:
             raise ValueError(f"--set expects NAME=VALUE, got {item!r}")
+        if value.lower() in ("true", "false"):
+            values[name] = value.lower() == "true"
+            continue
         try:
-            values[name.strip()] = float(value)
+            values[name] = float(value)
         except ValueError:
-            raise ValueError(f"--set {name}: {value!r} is not a number") from None
+            raise ValueError(f"--set {name}: {value!r} is not a number (or true/false)") from None
     return values
 
 
+def _option_error(exc, sets: dict) -> str:
+    """A SpecError in the words of this command: name the option, not the spec file."""
+    key = getattr(exc, "key", None) or ""
+    if key.startswith("start.") and key[len("start."):] in sets:
+        return f"--set {key[len('start.'):]}: {exc.detail}"
+    if key == "fmu":
+        return f"--fmu: {exc.detail}"
+    return str(exc)
+
+
 def main(args: argparse.Namespace) -> int:
+    from .sweep_spec import SpecError
+    from .sweep_store import StoreError
+
     try:
-        rows = run_table(args.fmu, stop_time=args.stop_time, interval=args.interval,
-                         heading_hold=not args.no_heading_hold, tolerance=args.tolerance,
-                         start_values=_parse_sets(args.set))
-    except (FileNotFoundError, ValueError) as exc:
-        print(f"kaxan table44: {exc}")
-        return 1
-    print(f"Thesis table 4.4 vs {args.fmu} (V1 = V2 = 2.5 V, heading hold "
-          f"{'off' if args.no_heading_hold else 'on'}, rise time 0->100 %, settling +-5 % of Zd)")
+        sets = _parse_sets(args.set)
+        if args.no_heading_hold:
+            sets["heading_hold"] = False
+        if args.workers < 0:
+            raise ValueError(f"--workers must be >= 0, got {args.workers}")
+        rows = run_table(args.fmu, sets=sets, stop_time=args.stop_time, step=args.step,
+                         tolerance=args.tolerance, workers=args.workers,
+                         progress=sys.stderr.isatty())
+    except SpecError as exc:
+        print(f"kaxan table44: {_option_error(exc, sets)}", file=sys.stderr)
+        return 2
+    except (FileNotFoundError, ValueError, StoreError, OSError) as exc:
+        print(f"kaxan table44: {exc}", file=sys.stderr)
+        return 2
+    hold = load_specs(args.fmu, sets)["new"].start.get("heading_hold", False)
+    print(f"Thesis table 4.4 vs {args.fmu or FMU.relative_to(REPO)} (V1 = V2 = 2.5 V, heading hold "
+          f"{'on' if hold else 'off'}, rise time 0->100 %, settling +-5 % of Zd)")
     print(format_table(rows))
     if args.csv:
-        keys = list(rows[0].keys())
         with open(args.csv, "w", newline="") as fh:
-            w = csv.DictWriter(fh, fieldnames=keys)
+            w = csv.DictWriter(fh, fieldnames=list(rows[0].keys()))
             w.writeheader()
             w.writerows(rows)
-    return 0
+    return 0 if all(r["status"] == "ok" for r in rows) else 1

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from runner import msd_tables as msd
+from runner.thesis_data import read_table
 
 ROWS = msd.thesis_rows()
 
@@ -24,11 +25,8 @@ def test_exact_solution_matches_thesis_closed_form_eq_3_7_to_3_9():
 
 def test_exact_solution_reproduces_the_thesis_real_column():
     """Within one unit of the last digit the thesis printed, for all 165 values."""
-    raw = {}
-    import csv
-    with open(msd.DATA) as f:
-        for r in csv.DictReader(line for line in f if not line.startswith("#")):
-            raw[(r["table"], float(r["time"]))] = r["real"]
+    raw = {(r["table"], float(r["time"])): r["real"]
+           for r in read_table(msd.DATA, text=("table", "real"))}
     for row in ROWS:
         text = raw[(row.table, row.time)]
         unit = 10.0 ** -(len(text.split(".")[1]) if "." in text else 0)

@@ -387,17 +387,98 @@ SPECS = sorted((REPO / "sweeps").glob("*.toml"))
 
 @pytest.mark.parametrize("path", SPECS, ids=[p.stem for p in SPECS])
 def test_shipped_specs_parse_and_match_their_reference(path):
-    from runner.sweep_report import load_reference
+    from runner.sweep_report import reference_rows
+    from runner.thesis_data import DATA_DIR
 
     spec = load_spec(path)
     runs = expand(spec)
     assert runs and spec.fmu.parent == REPO / "fmus"
     if spec.reference:
-        ref = load_reference(spec.reference["file"])
-        assert set(ref[0]) <= set(spec.swept_names) | set(spec.metric_columns)
+        assert spec.reference["file"].parent == DATA_DIR       # shipped package data
+        ref, keys = reference_rows(spec)
+        # the reference is keyed on swept variables; a spec may sweep more (e.g. table 4.3
+        # runs each thesis row with and without anti-windup)
+        assert ref and keys and set(keys) <= set(spec.swept_names)
+        labels = {k for k, v in ref[0].items() if isinstance(v, str)}   # e.g. "controller"
+        assert set(ref[0]) <= set(spec.swept_names) | set(spec.metric_columns) | set(spec.start) | labels
         # every thesis row is one of our runs (same swept values), and vice versa
-        (var,) = spec.swept_names
-        assert sorted(float(r[var]) for r in ref) == sorted(float(r[var]) for r in runs)
+        for var in keys:
+            assert sorted({float(r[var]) for r in ref}) == sorted({float(r[var]) for r in runs})
+
+
+CHAPTER_4 = sorted((REPO / "sweeps").glob("table_4_*.toml"))
+THESIS_TABLES = sorted((REPO / "sweeps").glob("table_*.toml"))
+
+
+def test_chapter_4_specs_share_one_set_of_test_conditions():
+    """Tables 4.1-4.4: the same start values (but for the controller gains and Z_d each
+    table sets or sweeps), record, step and tolerance."""
+    gains_and_zd = {"depth_Kp", "depth_Ki", "depth_Kd", "depth_ref"}
+    specs = [load_spec(p) for p in CHAPTER_4]
+    assert len(specs) == 5
+    conditions = [{k: v for k, v in s.start.items() if k not in gains_and_zd} for s in specs]
+    assert all(c == conditions[0] for c in conditions), conditions
+    assert conditions[0] == {"depth_hold": True, "heading_hold": True, "heading_ref": 0.0,
+                             "V1_cmd": 2.5, "V2_cmd": 2.5, "V3_cmd": 0.0, "V4_cmd": 0.0,
+                             "current_speed": 0.0}
+    for s in [load_spec(p) for p in THESIS_TABLES]:   # every thesis table, chapters 4 and 5
+        assert s.settings == {"start_time": 0.0, "stop_time": 25.0, "step": 0.001,
+                              "tolerance": 1e-6}, s.name
+
+
+def test_product_code_does_not_read_tests_data():
+    """Specs, sweep code and the thesis data name shipped files only (no tests/data, no
+    private paths)."""
+    mine = [*(REPO / "runner").glob("sweep*.py"), REPO / "runner" / "table44.py",
+            REPO / "runner" / "thesis_data.py", *(REPO / "sweeps").iterdir(),
+            *(REPO / "runner" / "data").glob("thesis_*"),
+            REPO / "runner" / "data" / "README_thesis_tables.md"]
+    for path in mine:
+        text = path.read_text(encoding="utf-8")
+        for bad in ("tests/data", "SPEC.md", "/work/", "shared/"):
+            assert bad not in text, f"{path.name} mentions {bad}"
+
+
+# ------------------------------------------------------------------ thesis data
+def test_read_table_comments_numbers_text_and_empty_cells(tmp_path):
+    from runner.thesis_data import read_table
+
+    p = tmp_path / "t.csv"
+    p.write_text("# a comment\ntable,name,x,y\n\n3.10,old,1.5,\n  # indented comment\n3.2,new,-2e-3,7\n")
+    rows = read_table(p)
+    assert rows[0]["table"] == 3.1 and rows[0]["name"] == "old" and rows[0]["x"] == 1.5
+    assert math.isnan(rows[0]["y"]) and rows[1]["x"] == -0.002 and rows[1]["y"] == 7.0
+    assert read_table(p, text=("table",))[0]["table"] == "3.10"      # kept as written
+    with pytest.raises(FileNotFoundError, match="no_such_table.csv"):
+        read_table("no_such_table.csv")
+
+
+def test_reference_names_resolve_to_package_data_or_the_spec_dir(tmp_path):
+    from runner.thesis_data import DATA_DIR, read_table, resolve
+
+    assert resolve("thesis_table_4_1.csv") == DATA_DIR / "thesis_table_4_1.csv"
+    assert resolve("thesis_table_4_1.csv", tmp_path) == DATA_DIR / "thesis_table_4_1.csv"
+    (tmp_path / "thesis_table_4_1.csv").write_text("depth_Kp,rise_time\n5,1\n")
+    assert resolve("thesis_table_4_1.csv", tmp_path) == tmp_path / "thesis_table_4_1.csv"
+    assert resolve("../x/y.csv", tmp_path / "s") == tmp_path / "x" / "y.csv"
+    assert read_table("thesis_table_4_4.csv")[0]["controller"] == "old"
+    spec = parse_spec(base(reference={"file": "thesis_table_4_2.csv"}), tmp_path / "s.toml")
+    assert spec.reference["file"] == DATA_DIR / "thesis_table_4_2.csv"
+    with pytest.raises(SpecError, match="reference.file: .*missing.csv not found"):
+        parse_spec(base(reference={"file": "missing.csv"}), tmp_path / "s.toml")
+
+
+def test_reference_rows_are_picked_by_the_fixed_start_values(tmp_path):
+    from runner.sweep_report import format_table, pair_with_reference
+
+    (tmp_path / "ref.csv").write_text("controller,Kp,Kd,Zd,last_value\nold,100,10,1,1.1\n"
+                                      "old,100,10,3,3.3\nnew,65,30,1,-1.1\nnew,65,30,3,-3.3\n")
+    spec = parse_spec(base(start={"Kp": 65.0, "Kd": 30}, vary={"Zd": [1, 3]},
+                           reference={"file": "ref.csv"}), tmp_path / "s.toml")
+    rows = [dict(r, last_value=0.0, status="ok", error="") for r in expand(spec)]
+    paired, cols = pair_with_reference(spec, rows)
+    assert cols == ["last_value"] and [p["last_value@ref"] for p in paired] == [-1.1, -3.3]
+    assert "-3.3" in format_table(spec, rows)
 
 
 @needs_msd
