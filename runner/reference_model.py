@@ -39,7 +39,8 @@ Model (thesis eq. 2.18, 2.9)::
 * Thrusters: Tecnadyne 520 (1, 2) and 540 (3, 4), thesis eq. 3.13 and the sec. 3.5 Matlab
   code, with saturation to +-5 V, dead band |V| < 0.75 V and an optional first-order lag.
 * Two PIDs (depth -> thruster 4, heading -> thruster 3) exactly as fmus/KaxanROV.md: derivative on the
-  filtered measurement, conditional-integration anti-windup, bumpless transfer, heading wrap.
+  filtered measurement, conditional-integration anti-windup (switched off by pid_antiwindup = 0,
+  the thesis' plain integral), bumpless transfer, heading wrap.
 
 Readings of the thesis / fmus/KaxanROV.md where the text leaves room (the FMU agrees with all of them):
 
@@ -94,7 +95,7 @@ DEFAULT_PARAMETERS: dict[str, float] = {
     "X_uu": -50.0, "Y_vv": -100.0, "Z_ww": -120.0, "K_pp": -5.0, "M_qq": -10.0, "N_rr": -10.0,
     "depth_Kp": 65.0, "depth_Ki": 0.0, "depth_Kd": 30.0,
     "heading_Kp": 250.0, "heading_Ki": 300.0, "heading_Kd": 50.0,
-    "pid_Tf": 0.05, "pid_Ttrack": 0.5, "pid_umax": 5.0, "thruster_T": 0.0,
+    "pid_Tf": 0.05, "pid_Ttrack": 0.5, "pid_umax": 5.0, "pid_antiwindup": 1.0, "thruster_T": 0.0,
     "x_start": 0.0, "y_start": 0.0, "z_start": 0.0,
     "phi_start": 0.0, "theta_start": 0.0, "psi_start": 0.0,
     "r1x": -0.45, "r1y": -0.175, "r1z": -0.1,
@@ -151,8 +152,9 @@ def parameters_from_fmu(filename: str, overrides: Mapping[str, float] | None = N
     base = dict(DEFAULT_PARAMETERS)
     for var in md.modelVariables:
         if var.name in base and var.start is not None:
+            start = {"true": 1.0, "false": 0.0}.get(str(var.start), var.start)  # Boolean starts
             try:
-                base[var.name] = float(var.start)
+                base[var.name] = float(start)
             except ValueError as exc:
                 raise ValueError(f"{filename}: parameter {var.name} has non-numeric start "
                                  f"{var.start!r}") from exc
@@ -532,7 +534,8 @@ class KaxanReference:
         u_pid = Kp * e + I + D_term
         if hold:
             V = sat(u_pid, umax)
-            if (u_pid > umax and e > 0.0) or (u_pid < -umax and e < 0.0):
+            saturating = (u_pid > umax and e > 0.0) or (u_pid < -umax and e < 0.0)
+            if p["pid_antiwindup"] and saturating:
                 dI = 0.0                                  # conditional integration
             else:
                 dI = Ki * e

@@ -6,6 +6,7 @@ block PID "PID with output limit, conditional-integration anti-windup, filtered 
   parameter Types.Time Tf(min = 1e-6) = 0.05 "Time constant of the first-order derivative filter";
   parameter Types.Time Ttrack(min = 1e-6) = 0.5 "Time constant of the bumpless-transfer tracking and of the bias bleed-off when Ki = 0";
   parameter Real umax(min = 0) = 5 "Output limit, the output stays in [-umax, umax]";
+  parameter Real antiWindup(min = 0, max = 1) = 1 "1 = conditional-integration anti-windup, 0 = plain integral as in the thesis";
   parameter Real manualLimit(min = 0) = 5 "Limit of the manual value (the thrusters' +-5 V input range)";
   parameter Real yStart = 0 "Measurement at t = 0 (start value of the derivative filter)";
   Interfaces.RealInput e "Control error (reference - measurement, possibly wrapped)";
@@ -27,7 +28,7 @@ equation
   uManualLimited = Functions.saturation(uManual, manualLimit);
   u = noEvent(if enable > 0.5 then Functions.saturation(u_pid, umax) else uManualLimited);
   der(I) = noEvent(if enable > 0.5 then
-      (if (u_pid > umax and e > 0) or (u_pid < -umax and e < 0) then 0.0 else Ki*e) - bleed*I/Ttrack
+      (if antiWindup > 0.5 and ((u_pid > umax and e > 0) or (u_pid < -umax and e < 0)) then 0.0 else Ki*e) - bleed*I/Ttrack
     else (uManualLimited - u_pid)/Ttrack);
   annotation(Documentation(info="<html>
 <p>The controller of thesis §3.6.4 / ch. 4-5, u = K<sub>p</sub>&epsilon; + K<sub>i</sub>&int;&epsilon;
@@ -42,6 +43,9 @@ reference equal to K<sub>d</sub>&epsilon;&#775; of the thesis); y<sub>f</sub>(0)
 <li><b>Conditional-integration anti-windup</b>: while enabled, dI/dt = 0 if the output is saturated
 and the error would drive it further into saturation (u<sub>pid</sub> &gt; u<sub>max</sub> and &epsilon; &gt; 0,
 or u<sub>pid</sub> &lt; -u<sub>max</sub> and &epsilon; &lt; 0), else K<sub>i</sub>&epsilon;.
+With <code>antiWindup</code> = 0 the integral always grows with K<sub>i</sub>&epsilon;, as in the
+thesis' controller, whose wind-up during the saturated descent explains the large overshoots of
+its table 4.3 (K<sub>i</sub> = 1: 10 %, K<sub>i</sub> = 5: 34 %).
 If K<sub>i</sub> = 0, dI/dt additionally gets -I/T<sub>track</sub>, so a bias left by the
 bumpless transfer bleeds off and the PD law of the thesis is recovered.</li>
 <li><b>Enable with bumpless transfer</b>: while disabled the output is the manual value (limited

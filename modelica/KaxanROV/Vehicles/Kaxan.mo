@@ -43,6 +43,7 @@ model Kaxan "CIDESI's KAXAN ROV: 6-DOF dynamics (thesis eq. 2.18), four Tecnadyn
   parameter Types.Time pidTf = 0.05 "Derivative filter time constant of both PIDs";
   parameter Types.Time pidTtrack = 0.5 "Bumpless-transfer tracking time constant of both PIDs";
   parameter Types.Voltage pidUmax = 5 "Output limit of both PIDs";
+  parameter Real pidAntiWindup(min = 0, max = 1) = 1 "1 = conditional-integration anti-windup in both PIDs, 0 = plain integral (thesis)";
   // Initial state
   parameter Types.Position eta1_start[3] = {0.0, 0.0, 0.0} "Initial position {x, y, z}";
   parameter Types.Angle eta2_start[3] = {0.0, 0.0, 0.0} "Initial attitude {phi, theta, psi}";
@@ -73,8 +74,8 @@ model Kaxan "CIDESI's KAXAN ROV: 6-DOF dynamics (thesis eq. 2.18), four Tecnadyn
   Thrusters.Tecnadyne540 lateralThruster(T = thrusterT) "Thruster 3, lateral";
   Thrusters.Tecnadyne540 verticalThruster(T = thrusterT) "Thruster 4, vertical";
   Thrusters.Allocation allocation(r = r) "tau = B*F";
-  Control.DepthHold depthControl(Kp = depthKp, Ki = depthKi, Kd = depthKd, Tf = pidTf, Ttrack = pidTtrack, umax = pidUmax, zStart = eta1_start[3]) "Depth hold on thruster 4";
-  Control.HeadingHold headingControl(Kp = headingKp, Ki = headingKi, Kd = headingKd, Tf = pidTf, Ttrack = pidTtrack, umax = pidUmax, psiStart = eta2_start[3]) "Heading hold on thruster 3";
+  Control.DepthHold depthControl(Kp = depthKp, Ki = depthKi, Kd = depthKd, Tf = pidTf, Ttrack = pidTtrack, umax = pidUmax, antiWindup = pidAntiWindup, zStart = eta1_start[3]) "Depth hold on thruster 4";
+  Control.HeadingHold headingControl(Kp = headingKp, Ki = headingKi, Kd = headingKd, Tf = pidTf, Ttrack = pidTtrack, umax = pidUmax, antiWindup = pidAntiWindup, psiStart = eta2_start[3]) "Heading hold on thruster 3";
 equation
   // sea current and relative velocity
   connect(seaCurrent.speed, currentSpeed);
