@@ -19,9 +19,9 @@ def write_run(path, n=101, dt=0.05, wrap=False):
             psi = 0.4 + 0.1 * t
             if wrap:
                 psi = math.remainder(3.0 + 0.5 * t, 2 * math.pi)
-            tel.write({"t": t, "x": 0.2 * t, "y": -0.1 * t, "z": 5.0 + 0.3 * t, "phi": 0.01 * t, "theta": -0.02 * t,
+            tel.write({"time": t, "x": 0.2 * t, "y": -0.1 * t, "z": 5.0 + 0.3 * t, "phi": 0.01 * t, "theta": -0.02 * t,
                        "psi": psi, "u": 0.2, "V1": 2.5, "V2": 2.5, "V3": -1.0 + 0.2 * t, "V4": 0.5,
-                       "Z_d": 6.0, "psi_d": 0.7, "depth_hold": k >= 40, "heading_hold": k >= 70,
+                       "depth_ref": 6.0, "heading_ref": 0.7, "depth_hold": k >= 40, "heading_hold": k >= 70,
                        "camera_angle": 45.0 + 2.0 * t, "camera_height": -3.0 + 0.1 * t, "wall_time": 100.0 + t})
     return path
 
@@ -39,10 +39,10 @@ def test_replay_rows_exact_and_interpolated(tmp_path):
     assert run.rows == len(rows) and run.start == 0.0 and run.end == pytest.approx(5.0)
     for i in (0, 17, 40, 69, 70, 100):
         row = rows[i]
-        m = run.at(float(row["t"]))
+        m = run.at(float(row["time"]))
         assert m.eta == tuple(float(row[k]) for k in ("x", "y", "z", "phi", "theta", "psi"))
         assert m.voltages == tuple(float(row[f"V{k}"]) for k in range(1, 5))
-        assert (m.depth_ref, m.heading_ref) == (float(row["Z_d"]), float(row["psi_d"]))
+        assert (m.depth_ref, m.heading_ref) == (float(row["depth_ref"]), float(row["heading_ref"]))
         assert m.camera_angle == float(row["camera_angle"]) and m.camera_height == float(row["camera_height"])
         assert bool(m.flags & FLAG_DEPTH_HOLD) == (row["depth_hold"] == "1")
         assert bool(m.flags & FLAG_HEADING_HOLD) == (row["heading_hold"] == "1")
@@ -66,8 +66,11 @@ def test_replay_errors_name_the_problem(tmp_path):
     with pytest.raises(ReplayError, match="does not exist"):
         Replay.load(tmp_path / "missing.csv")
     bad = tmp_path / "bad.csv"
-    bad.write_text("t,x,y\n0,1,2\n")
-    with pytest.raises(ReplayError, match="z, phi, theta, psi"):
+    bad.write_text("time,x,y\n0,1,2\n")
+    with pytest.raises(ReplayError, match="lacks column\\(s\\) z, phi, theta, psi$"):
+        Replay.load(bad)
+    bad.write_text("t,x,y,z,phi,theta,psi\n0,1,2,3,0,0,0\n")   # the time column is 'time' (FMI name)
+    with pytest.raises(ReplayError, match="lacks column\\(s\\) time$"):
         Replay.load(bad)
 
 
@@ -108,11 +111,11 @@ def test_replay_frame_matches_csv_row(tmp_path, gl):
     from viewer.replay import Replay
     path = write_run(tmp_path / "run.csv")
     row = read_rows(path)[73]
-    T = float(row["t"])
+    T = float(row["time"])
     f = lambda k: float(row[k])  # noqa: E731
     direct = StateMessage(t=T, eta=tuple(f(k) for k in ("x", "y", "z", "phi", "theta", "psi")),
                           nu=(f("u"), 0.0, 0.0, 0.0, 0.0, 0.0), voltages=tuple(f(f"V{k}") for k in range(1, 5)),
-                          depth_ref=f("Z_d"), heading_ref=f("psi_d"), camera_angle=f("camera_angle"),
+                          depth_ref=f("depth_ref"), heading_ref=f("heading_ref"), camera_angle=f("camera_angle"),
                           camera_height=f("camera_height"), flags=FLAG_DEPTH_HOLD | FLAG_HEADING_HOLD)
     off = Offscreen((200, 120), ctx=gl)
     images = []
@@ -152,6 +155,12 @@ def test_cli_bad_input_is_a_clear_error(tmp_path, capsys):
     assert "does not exist" in capsys.readouterr().err
     with pytest.raises(SystemExit):
         main(["view", "--listen", "nohost"])
+    assert "expected HOST:PORT" in capsys.readouterr().err
+    with pytest.raises(SystemExit):              # runner.stream.parse_host_port: ports 1..65535
+        main(["view", "--listen", "127.0.0.1:0"])
+    assert "out of range 1..65535" in capsys.readouterr().err
+    from viewer.view import build_parser
+    assert build_parser().parse_args(["--listen", "0.0.0.0:47801"]).listen == ("0.0.0.0", 47801)
 
 
 def test_parse_state_units():
@@ -164,13 +173,21 @@ def test_parse_state_units():
 
 
 def test_bench_orbit_fps(gl):
+    import inspect
+    import time
+
     from viewer.bench import orbit_fps
     fps = orbit_fps(frames=4, size=(96, 54))
-    assert fps > 0 and math.isfinite(fps)
+    assert type(fps) is float and fps > 0 and math.isfinite(fps)
+    t0 = time.perf_counter()                      # the time budget ends a long run early
+    fps = orbit_fps(frames=10 ** 6, size=(96, 54), max_seconds=0.3)
+    assert type(fps) is float and fps > 0 and time.perf_counter() - t0 < 10
+    assert "ctx" not in inspect.signature(orbit_fps).parameters   # `kaxan bench` calls it bare
 
 
-def test_models_are_generated_and_match_spec(tmp_path):
-    """The committed OBJ files are what make_models.py writes; thrusters at the SPEC positions."""
+def test_models_are_generated_and_match_the_fmu(tmp_path):
+    """The committed OBJ files are what make_models.py writes; thrusters where the FMU has them
+    (parameters r1x..r4z, fmus/KaxanROV.md)."""
     import importlib.util
     from pathlib import Path
 
@@ -185,8 +202,10 @@ def test_models_are_generated_and_match_spec(tmp_path):
     lo, hi = frame.positions.min(0), frame.positions.max(0)
     assert np.allclose(hi - lo, (1.1, 0.65, 0.5), atol=1e-4)          # thesis §2.5 dimensions
     thr = load_obj(assets / "rov_thrusters.obj").positions
-    spec_positions = [(-0.45, -0.175, -0.1), (-0.45, 0.215, -0.1), (0.135, 0.0, 0.07), (-0.022, 0.02, 0.0)]
-    for r in spec_positions:   # a closed cylinder is centred on each SPEC position (to 1 cm)
+    from runner.reference_model import parameters_from_fmu
+    params = parameters_from_fmu(str(Path(__file__).resolve().parent.parent / "fmus" / "KaxanROV.fmu"))
+    fmu_positions = [(params[f"r{i}x"], params[f"r{i}y"], params[f"r{i}z"]) for i in range(1, 5)]
+    for r in fmu_positions:   # a closed cylinder is centred on each thruster position (to 1 cm)
         near = thr[np.linalg.norm(thr - np.array(r), axis=1) < 0.125]
         assert len(near) > 50 and np.allclose(near.mean(axis=0), r, atol=0.01)
 
@@ -212,16 +231,22 @@ f -4//1 -3//1 -2//1
         parse_obj("v 0 zero 0\n")
 
 
-def test_scenario_viewer_section(tmp_path):
-    from viewer.view import _config, build_parser
+def test_scenario_viewer_section(tmp_path, capsys):
+    """--scenario: the [viewer] section as runner.scenario reads it; options override it."""
+    from runner.cli import main
+    from viewer.view import build_parser, scene_config
     sc = tmp_path / "s.toml"
     sc.write_text('[scenario]\nname = "x"\n[viewer]\nplatform = true\nplatform_x = 5.0\nseabed_depth = 42\n')
-    cfg = _config(build_parser().parse_args(["--scenario", str(sc)]))
+    cfg = scene_config(build_parser().parse_args(["--scenario", str(sc)]))
     assert cfg.platform and cfg.platform_position == (5.0, 8.0) and cfg.seabed_depth == 42.0
-    cfg = _config(build_parser().parse_args(["--scenario", str(sc), "--seabed", "30"]))
+    cfg = scene_config(build_parser().parse_args(["--scenario", str(sc), "--seabed", "30"]))
     assert cfg.seabed_depth == 30.0
     sc.write_text("[viewer]\nplatfrom = true\n")
-    with pytest.raises(ValueError, match=r"\[viewer\] platfrom: unknown key"):
-        _config(build_parser().parse_args(["--scenario", str(sc)]))
-    cfg = _config(build_parser().parse_args([]))
+    with pytest.raises(ValueError, match=r"s\.toml: \[viewer\] platfrom: unknown key"):
+        scene_config(build_parser().parse_args(["--scenario", str(sc)]))
+    cfg = scene_config(build_parser().parse_args([]))
     assert not cfg.platform and cfg.seabed_depth == 20.0
+    # through the CLI: a clear error naming file and key, exit status 2
+    sc.write_text("[viewer]\nseabed_depth = true\n")
+    assert main(["view", "--screenshot", str(tmp_path / "x.png"), "--scenario", str(sc)]) == 2
+    assert f"{sc}: [viewer] seabed_depth: expected a number" in capsys.readouterr().err

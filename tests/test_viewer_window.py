@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import os
 import shutil
+import signal
 import socket
 import subprocess
 import sys
@@ -68,3 +69,90 @@ def test_window_shows_live_stream_then_no_signal(tmp_path):
     link = img[y:y + h, x:x + w]
     red = (link[..., 0] > 180) & (link[..., 1] < 100)
     assert red.sum() > 10, "stream stopped 2.5 s before the end: link must read NO SIGNAL in red"
+
+
+@pytest.fixture
+def display_env():
+    """Environment with a DISPLAY: the current one, or a private Xvfb started here (so the
+    viewer is our direct child and gets our signals, unlike under xvfb-run)."""
+    env = dict(os.environ)
+    env.pop("SDL_VIDEODRIVER", None)          # conftest's dummy driver has no OpenGL
+    if os.environ.get("DISPLAY"):
+        yield env
+        return
+    if shutil.which("Xvfb") is None:
+        pytest.skip("no display and no Xvfb (Debian package xvfb) for the window test")
+    r, w = os.pipe()
+    xvfb = subprocess.Popen(["Xvfb", "-displayfd", str(w), "-screen", "0", "640x480x24", "-nolisten", "tcp"],
+                            pass_fds=(w,), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    os.close(w)
+    try:
+        with os.fdopen(r) as f:
+            number = f.readline().strip()
+        if not number:
+            pytest.skip("Xvfb did not start")
+        env["DISPLAY"] = f":{number}"
+        yield env
+    finally:
+        xvfb.terminate()
+        xvfb.wait(timeout=10)
+
+
+def _port_taken(port: int) -> bool:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        try:
+            s.bind(("127.0.0.1", port))
+        except OSError:
+            return True
+    return False
+
+
+def test_ctrl_c_in_the_window_exits_130_without_traceback(display_env):
+    """SIGINT (Ctrl-C; the runner starts the viewer in its own session) while the window runs."""
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    proc = subprocess.Popen([sys.executable, "-m", "viewer", "--listen", f"127.0.0.1:{port}", "--size", "320x180",
+                             "--duration", "60"], env=display_env, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True, start_new_session=True)
+    try:
+        t0 = time.monotonic()
+        while not _port_taken(port) and proc.poll() is None and time.monotonic() - t0 < 30:
+            time.sleep(0.05)                  # the viewer binds the stream port just before the window opens
+        time.sleep(1.5)                       # window open, frames drawn
+        assert proc.poll() is None, proc.communicate()[0]
+        proc.send_signal(signal.SIGINT)
+        out, _ = proc.communicate(timeout=20)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    if "cannot open" in out or "no OpenGL" in out or "GLX" in out:
+        pytest.skip(f"no OpenGL window here: {out.strip()[-300:]}")
+    assert proc.returncode == 130, out
+    assert "Traceback" not in out and "KeyboardInterrupt" not in out, out
+    assert "frames/s" in out and f"stream 127.0.0.1:{port}" in out, out   # the normal shutdown summary
+
+
+def test_ctrl_c_headless_exits_130_without_traceback(tmp_path):
+    """SIGINT early (while the heavy modules import or the first PNGs render): 130, no traceback."""
+    env = dict(os.environ, PYTHONFAULTHANDLER="1")
+    interrupted = 0
+    for delay in (0.2, 1.0):
+        proc = subprocess.Popen([sys.executable, "-m", "viewer", "--screenshots", str(tmp_path / f"s{delay}")],
+                                env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                                start_new_session=True)
+        try:
+            time.sleep(delay)
+            proc.send_signal(signal.SIGINT)
+            out, _ = proc.communicate(timeout=30)
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+                proc.communicate()
+        if proc.returncode == 0:
+            continue                          # finished before the signal: nothing to check
+        assert proc.returncode == 130, out
+        assert "Traceback" not in out and "KeyboardInterrupt" not in out, out
+        interrupted += 1
+    assert interrupted, "both runs finished before Ctrl-C: nothing was tested"

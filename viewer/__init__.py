@@ -10,3 +10,6 @@ loop), bench (frames/s).
 import os as _os
 
 _os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
+
+#: Exit status of `kaxan view` / `python -m viewer` / App.run after Ctrl-C: 128 + SIGINT.
+INTERRUPTED = 130

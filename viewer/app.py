@@ -15,16 +15,17 @@ Keys: V or Tab next view (orbit / front / split), 1 2 3 choose it;
 arrows orbit angle and height (90 deg/s, 3 m/s as App. C.2's joystick),
 mouse drag the same, wheel zoom, R reset the camera (the runner's
 camera-reset flag does too), H hide the HUD, Esc/Q quit; replay: Space
-pause, + / - speed, , / . seek -5 / +5 s, Home restart.
+pause, + / - speed, , / . seek -5 / +5 s, Home restart.  Ctrl-C closes
+like Esc and :meth:`App.run` returns 130 (:data:`INTERRUPTED`).
 """
 from __future__ import annotations
 
 import math
-import os
 import time
 
 from runner.stream import StateMessage
 
+from . import INTERRUPTED
 from .hud import HudInfo
 from .render import MODES, ViewSettings
 from .scene import SceneConfig
@@ -95,6 +96,11 @@ class App:
 
     # -- setup ---------------------------------------------------------------------------
     def _open_window(self):
+        from .offscreen import signals_to_main_thread
+        with signals_to_main_thread():
+            self._create_window_and_context()
+
+    def _create_window_and_context(self):
         import moderngl
         import pygame
 
@@ -129,15 +135,20 @@ class App:
     def run(self, duration: float | None = None, frames: int | None = None, save_on_exit=None) -> int:
         """Run until closed (or `duration` s / `frames` frames); returns an exit status.
 
-        `save_on_exit`: PNG path for the last frame shown.
+        0 when closed (window, Esc/Q, SIGTERM via SDL's quit event, duration/frames),
+        :data:`INTERRUPTED` (130) on Ctrl-C (KeyboardInterrupt); either way the window,
+        the GL context and the source are closed.  `save_on_exit`: PNG path for the last
+        frame shown.
         """
-        self._open_window()
-        pg = self._pg
-        self.running = True
-        t_start = last = t_first = time.monotonic()
+        status = 0
+        t_start = t_first = time.monotonic()
         frames_first = 0
-        clock = pg.time.Clock()
         try:
+            self._open_window()
+            pg = self._pg
+            self.running = True
+            t_start = last = t_first = time.monotonic()
+            clock = pg.time.Clock()
             while self.running:
                 now = time.monotonic()
                 dt, last = now - last, now
@@ -160,17 +171,30 @@ class App:
                     break
                 if frames is not None and self.frames >= frames:
                     break
+        except KeyboardInterrupt:             # Ctrl-C: close as Esc does, no traceback
+            status = INTERRUPTED
         finally:
+            self.running = False
             end = time.monotonic()
             if self.frames > 2:
                 self.measured_fps = (self.frames - frames_first) / max(end - t_first, 1e-9)
             else:
                 self.measured_fps = self.frames / max(end - t_start, 1e-9)
-            close = getattr(self.source, "close", None)
-            if close:
-                close()
-            pg.display.quit()
-        return 0
+            self.close()
+        return status
+
+    def close(self) -> None:
+        """Close the source, release the GL context and close the window (safe to call twice)."""
+        import sys
+        close = getattr(self.source, "close", None)
+        if close:
+            close()
+        ctx, self.ctx = getattr(self, "ctx", None), None
+        if ctx is not None:
+            ctx.release()
+        display = getattr(sys.modules.get("pygame"), "display", None)  # None: interrupted while importing
+        if display is not None and display.get_init():
+            display.quit()
 
     def _process_events(self) -> None:
         pg = self._pg
@@ -272,10 +296,3 @@ def is_software(ctx) -> bool:
     """True for Mesa's CPU rasterizers (llvmpipe, softpipe, swrast), which pay per pixel."""
     renderer = str(ctx.info.get("GL_RENDERER", "")).lower()
     return any(name in renderer for name in ("llvmpipe", "softpipe", "swrast", "software"))
-
-
-def display_available() -> bool:
-    """True if SDL can probably open a window here (X11/Wayland display, or not Linux)."""
-    if os.name != "posix" or os.uname().sysname == "Darwin":
-        return True
-    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))

@@ -3,7 +3,7 @@
 Usage::
 
     from viewer.bench import orbit_fps
-    fps = orbit_fps(frames=240, size=(1280, 720))      # frames per second, float
+    fps = orbit_fps(frames=240, size=(1280, 720))      # frames per second, float (<= 8 s of frames)
 
 Every frame draws the full picture (scene, HUD text and bars, upload) and
 waits for the GPU (``ctx.finish()``), so the number is what the window loop
@@ -34,8 +34,13 @@ def scripted_state(k: int, n: int, dt: float = 1.0 / 60.0) -> StateMessage:
 
 
 def orbit_fps(frames: int = 240, size=(1280, 720), mode: str = "orbit", warmup: int = 5,
-              render_scale: float = 1.0) -> float:
-    """Frames per second of the scripted orbit rendered offscreen at `size` in view `mode`."""
+              render_scale: float = 1.0, max_seconds: float = 8.0) -> float:
+    """Frames per second of the scripted orbit rendered offscreen at `size` in view `mode`.
+
+    Measures `frames` frames or for `max_seconds` s, whichever ends first (after `warmup`
+    untimed frames), so the defaults finish in about 10 s even on a CPU rasterizer
+    (llvmpipe).  Headless: EGL, else GLX (:func:`viewer.offscreen.create_context`).
+    """
     from .hud import HudInfo
     from .offscreen import Offscreen
     from .render import ViewSettings
@@ -43,6 +48,8 @@ def orbit_fps(frames: int = 240, size=(1280, 720), mode: str = "orbit", warmup: 
 
     if frames < 1:
         raise ValueError(f"frames must be >= 1, got {frames}")
+    if not max_seconds > 0:
+        raise ValueError(f"max_seconds must be > 0, got {max_seconds}")
     off = Offscreen(size, SceneConfig(seabed_depth=20.0, platform=True), render_scale=render_scale)
     settings = ViewSettings(mode=mode)
     try:
@@ -50,14 +57,20 @@ def orbit_fps(frames: int = 240, size=(1280, 720), mode: str = "orbit", warmup: 
             off.draw(scripted_state(k, frames), settings)
         off.ctx.finish()
         fps = None
+        done = 0
         start = time.perf_counter()
-        for k in range(frames):
-            msg = scripted_state(k, frames)
+        while done < frames:
+            msg = scripted_state(done, frames)
             off.draw(msg, settings, HudInfo(state=msg, link="BENCH", link_ok=True, fps=fps))
-            if k % 10 == 9:
-                fps = (k + 1) / (time.perf_counter() - start)
+            done += 1
+            if done % 10 == 0:
+                off.ctx.finish()
+                elapsed = time.perf_counter() - start
+                fps = done / elapsed
+                if elapsed >= max_seconds:
+                    break
         off.ctx.finish()
-        return frames / (time.perf_counter() - start)
+        return float(done / (time.perf_counter() - start))
     finally:
         off.release()
 

@@ -29,6 +29,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from runner.reference_model import Rzyx  # body -> NED rotation J1(eta2), thesis eq. 2.4
+
 #: Orbit radius in the XY plane, thesis §3.6.1: sqrt(18) ~= 4.2426 m.
 ORBIT_RADIUS = math.sqrt(18.0)
 #: Default orbit angle [deg] and height offset [m, NED] (App. C.2 reset values).
@@ -49,21 +51,10 @@ NED_TO_GL = np.array([[0.0, 1.0, 0.0, 0.0],
                       [0.0, 0.0, 0.0, 1.0]])
 
 
-def rzyx(phi: float, theta: float, psi: float) -> np.ndarray:
-    """Body -> NED rotation J1(eta2) = Rz(psi) Ry(theta) Rx(phi), thesis eq. 2.4 (Fossen 2.18)."""
-    cphi, sphi = math.cos(phi), math.sin(phi)
-    cth, sth = math.cos(theta), math.sin(theta)
-    cpsi, spsi = math.cos(psi), math.sin(psi)
-    return np.array([
-        [cpsi * cth, -spsi * cphi + cpsi * sth * sphi, spsi * sphi + cpsi * cphi * sth],
-        [spsi * cth, cpsi * cphi + sphi * sth * spsi, -cpsi * sphi + sth * spsi * cphi],
-        [-sth, cth * sphi, cth * cphi]])
-
-
 def model_matrix(eta) -> np.ndarray:
     """4x4 body -> NED transform for eta = (x, y, z, phi, theta, psi)."""
     m = np.eye(4)
-    m[:3, :3] = rzyx(eta[3], eta[4], eta[5])
+    m[:3, :3] = Rzyx(eta[3], eta[4], eta[5])
     m[:3, 3] = eta[:3]
     return m
 

@@ -22,6 +22,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from runner.reference_model import ssa
+
 LED_ON = (0, 210, 0)
 LED_OFF = (220, 0, 0)
 PANEL = (0, 0, 0, 150)
@@ -62,8 +64,8 @@ def layout(width: int, height: int) -> dict[str, tuple[int, int, int, int]]:
 
 
 def _deg(a: float) -> float:
-    """Angle in degrees wrapped to (-180, 180]."""
-    return math.degrees(math.atan2(math.sin(a), math.cos(a)))
+    """Angle [rad] in degrees wrapped to [-180, 180] (runner.reference_model.ssa)."""
+    return math.degrees(ssa(a))
 
 
 def _f(v: float, spec: str) -> str:

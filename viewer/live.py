@@ -28,6 +28,7 @@ import math
 from collections import deque
 from dataclasses import replace
 
+from runner.reference_model import ssa
 from runner.stream import FLAG_CAMERA_RESET, StateMessage, StreamReceiver
 
 
@@ -36,8 +37,9 @@ def _lerp(a: float, b: float, s: float) -> float:
 
 
 def _lerp_angle(a: float, b: float, s: float, period: float = 2 * math.pi) -> float:
-    d = math.remainder(b - a, period)
-    return a + d * s
+    """From a towards b along the shorter arc (`period` 2 pi for radians, 360 for degrees)."""
+    turn = 2 * math.pi / period
+    return a + ssa((b - a) * turn) / turn * s
 
 
 def interpolate(a: StateMessage, b: StateMessage, s: float) -> StateMessage:

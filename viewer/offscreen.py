@@ -11,7 +11,9 @@ works), then from the default backend (GLX, e.g. under Xvfb).
 """
 from __future__ import annotations
 
+import contextlib
 import os
+import signal
 
 from .render import FrameRenderer, ViewSettings
 from .scene import SceneConfig
@@ -21,8 +23,34 @@ class NoContextError(RuntimeError):
     """No OpenGL 3.3 context could be created on this machine."""
 
 
+@contextlib.contextmanager
+def signals_to_main_thread():
+    """Block SIGINT and SIGTERM while GL driver threads are created (Mesa llvmpipe, xcb).
+
+    The threads inherit the mask, so Ctrl-C / SIGTERM are always handled by the main
+    thread (one landing in a driver thread can wedge the next buffer swap); a signal that
+    arrives meanwhile fires on leaving the block.  SIGINT also gets SA_RESTART, so the
+    driver's system calls are not cut short with EINTR; Python still raises
+    KeyboardInterrupt.  Call from the main thread; a no-op where the calls do not exist.
+    """
+    masked = {signal.SIGINT, signal.SIGTERM}
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, masked) if hasattr(signal, "pthread_sigmask") else None
+    try:
+        if hasattr(signal, "siginterrupt") and signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+            signal.siginterrupt(signal.SIGINT, False)
+        yield
+    finally:
+        if old is not None:
+            signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
 def create_context():
     """A standalone OpenGL >= 3.3 context: EGL, else the platform default (GLX/WGL/CGL)."""
+    with signals_to_main_thread():
+        return _create_context()
+
+
+def _create_context():
     import moderngl
     errors = []
     backends = ["egl", None] if os.name == "posix" else [None]

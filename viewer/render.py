@@ -15,6 +15,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from runner.reference_model import ssa
+
 from . import camera as cam
 from .hud import Hud, HudInfo
 from .scene import Scene, SceneConfig
@@ -46,8 +48,7 @@ def drawable_eta(msg) -> tuple[float, ...]:
     x, y, z, phi, theta, psi = (float(v) for v in msg.eta)
     lim = POSITION_LIMIT
     clamp = lambda v: max(-lim, min(lim, v))  # noqa: E731
-    wrap = lambda a: float(np.remainder(a + np.pi, 2 * np.pi) - np.pi)  # noqa: E731
-    return clamp(x), clamp(y), clamp(z), wrap(phi), wrap(theta), wrap(psi)
+    return clamp(x), clamp(y), clamp(z), ssa(phi), ssa(theta), ssa(psi)
 
 
 def cameras(msg, settings: ViewSettings, size: tuple[int, int]):

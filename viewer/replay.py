@@ -6,14 +6,15 @@ Usage::
     msg = run.at(12.5)                       # StateMessage at t = 12.5 s (interpolated)
     source = ReplaySource(run, speed=2.0)    # plays on the wall clock; pause(), seek(), faster()
 
-Columns are the FMI names written by :mod:`runner.telemetry`: ``t`` (or
-``time``), ``x y z phi theta psi`` are required; ``u v w p q r``, ``V1..V4``,
-``Z_d``/``depth_ref``, ``psi_d``/``heading_ref``, ``depth_hold``,
-``heading_hold``, ``camera_angle``, ``camera_height``, ``pad_connected``,
-``failsafe`` are used when present.  Between rows values are interpolated
-linearly (angles unwrapped first); the hold switches and other flags step
-(value of the last row at or before t).  At a row's time the state is that
-row exactly.
+Columns are the FMI names written by :mod:`runner.telemetry` (``COLUMNS``):
+``time`` and ``x y z phi theta psi`` are required; ``u v w p q r``,
+``V1..V4``, the set-points ``depth_ref`` and ``heading_ref`` (the thesis'
+Z_d and psi_d), ``depth_hold``, ``heading_hold``, ``camera_angle``,
+``camera_height``, ``pad_connected``, ``failsafe`` are used when present
+(files with the pre-FMI names ``t``, ``Z_d``, ``psi_d`` are not read).
+Between rows values are interpolated linearly (angles unwrapped first); the
+hold switches and other flags step (value of the last row at or before t).
+At a row's time the state is that row exactly.
 """
 from __future__ import annotations
 
@@ -24,9 +25,9 @@ import numpy as np
 
 from runner.stream import (FLAG_DEPTH_HOLD, FLAG_FAILSAFE, FLAG_HEADING_HOLD, FLAG_PAD_CONNECTED,
                            StateMessage)
+from runner.telemetry import TIME_COLUMN
 
 REQUIRED = ("x", "y", "z", "phi", "theta", "psi")
-ALIASES = {"t": ("t", "time"), "depth_ref": ("depth_ref", "Z_d"), "heading_ref": ("heading_ref", "psi_d")}
 FLAG_COLUMNS = (("depth_hold", FLAG_DEPTH_HOLD), ("heading_hold", FLAG_HEADING_HOLD),
                 ("pad_connected", FLAG_PAD_CONNECTED), ("failsafe", FLAG_FAILSAFE))
 ANGLES = {"phi": 2 * math.pi, "theta": 2 * math.pi, "psi": 2 * math.pi, "heading_ref": 2 * math.pi,
@@ -56,26 +57,18 @@ class Replay:
 
     def __init__(self, columns: dict, name: str = "<replay>"):
         self.name = name
-        cols = {}
-        for key, names in ALIASES.items():
-            for n in names:
-                if n in columns:
-                    cols[key] = columns[n]
-                    break
-        for k, v in columns.items():
-            cols.setdefault(k, v)
-        missing = [c for c in ("t",) + REQUIRED if c not in cols]
+        missing = [c for c in (TIME_COLUMN,) + REQUIRED if c not in columns]
         if missing:
             raise ReplayError(f"{name}: telemetry lacks column(s) {', '.join(missing)}")
-        t = np.asarray(cols["t"], dtype=float)
+        t = np.asarray(columns[TIME_COLUMN], dtype=float)
         ok = np.isfinite(t)
         if ok.sum() == 0:
             raise ReplayError(f"{name}: no rows with a finite time")
         order = np.argsort(t[ok], kind="stable")
         self.t = t[ok][order]
         self.data: dict[str, np.ndarray] = {}
-        for k, v in cols.items():
-            if k == "t":
+        for k, v in columns.items():
+            if k == TIME_COLUMN:
                 continue
             a = np.asarray(v, dtype=float)[ok][order]
             a = _ffill(a, DEFAULTS.get(k, 0.0))

@@ -19,25 +19,14 @@ import os
 import sys
 from pathlib import Path
 
+from . import INTERRUPTED  # exit status after Ctrl-C (130)
+
 os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")  # also when `viewer` resolves as a namespace package
 
 STATE_KEYS = ("t", "x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r",
               "V1", "V2", "V3", "V4", "depth_ref", "heading_ref", "depth_hold", "heading_hold",
               "camera_angle", "camera_height")
 ANGLE_KEYS = ("phi", "theta", "psi", "p", "q", "r", "heading_ref")
-
-
-def _host_port(text: str) -> tuple[str, int]:
-    host, sep, port = text.rpartition(":")
-    if not sep or not host:
-        raise argparse.ArgumentTypeError(f"expected HOST:PORT, got {text!r}")
-    try:
-        p = int(port)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"port {port!r} is not a number") from None
-    if not 0 <= p <= 65535:
-        raise argparse.ArgumentTypeError(f"port {p} out of range 0..65535")
-    return host, p
 
 
 def _size(text: str) -> tuple[int, int]:
@@ -114,7 +103,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.description = (parser.description or "") + "\n\n" + __doc__.split("\n", 2)[2]
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
     src = parser.add_argument_group("source (default: live stream)")
-    src.add_argument("--listen", type=_host_port, default=None, metavar="HOST:PORT",
+    from runner.stream import parse_host_port
+    src.add_argument("--listen", type=parse_host_port, default=None, metavar="HOST:PORT",
                      help="stream address to listen on (default 127.0.0.1:47800)")
     src.add_argument("--replay", type=Path, metavar="RUN.csv", help="play a recorded telemetry CSV")
     src.add_argument("--speed", type=float, default=1.0, help="replay speed factor (default 1)")
@@ -156,42 +146,32 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                      help="write the last frame shown to PNG (F12 saves one any time)")
 
 
-VIEWER_KEYS = {"platform": bool, "platform_x": float, "platform_y": float, "seabed_depth": float}
-
-
 def scenario_scene(path: Path) -> dict:
-    """The [viewer] section of a scenario TOML as SceneConfig keywords (other sections ignored)."""
-    import tomllib
-    try:
-        with open(path, "rb") as f:
-            doc = tomllib.load(f)
-    except FileNotFoundError:
-        raise ValueError(f"{path}: no such scenario file") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ValueError(f"{path}: not valid TOML: {exc}") from None
-    section = doc.get("viewer", {})
-    if not isinstance(section, dict):
-        raise ValueError(f"{path}: [viewer] must be a table")
-    out = {}
-    for key, value in section.items():
-        kind = VIEWER_KEYS.get(key)
-        if kind is None:
-            raise ValueError(f"{path}: [viewer] {key}: unknown key (known: {', '.join(VIEWER_KEYS)})")
-        if kind is bool and not isinstance(value, bool) or \
-                kind is float and (isinstance(value, bool) or not isinstance(value, (int, float))):
-            raise ValueError(f"{path}: [viewer] {key}: expected {'true/false' if kind is bool else 'a number'}")
-        out[key] = kind(value)
+    """SceneConfig keywords from a scenario's [viewer] section.
+
+    The file is read and checked by :func:`runner.scenario.load_scenario`, exactly as
+    ``kaxan run`` reads it; its errors (:class:`runner.scenario.ScenarioError`, a
+    ValueError) name the file and the key.
+    """
+    from runner.scenario import load_scenario
+
+    from .scene import SceneConfig
+    section = load_scenario(path).viewer         # only the keys the file gives
     scene = {}
-    if "platform" in out:
-        scene["platform"] = out["platform"]
-    if "platform_x" in out or "platform_y" in out:
-        scene["platform_position"] = (out.get("platform_x", 20.0), out.get("platform_y", 8.0))
-    if "seabed_depth" in out:
-        scene["seabed_depth"] = out["seabed_depth"]
+    if "platform" in section:
+        scene["platform"] = section["platform"]
+    if "platform_x" in section or "platform_y" in section:
+        default = SceneConfig().platform_position
+        scene["platform_position"] = (section.get("platform_x", default[0]),
+                                      section.get("platform_y", default[1]))
+    if "seabed_depth" in section:
+        scene["seabed_depth"] = section["seabed_depth"]
     return scene
 
 
-def _config(args):
+def scene_config(args):
+    """The scene the parsed options describe: --scenario's [viewer] section, then
+    --seabed, --platform, --platform-at on top (default sea bottom 20 m); a SceneConfig."""
     from .scene import SceneConfig
     kw = scenario_scene(args.scenario) if args.scenario is not None else {}
     if args.seabed is not None:
@@ -225,7 +205,7 @@ def screenshot(args) -> int:
             raise ValueError("--at needs --replay")
         msg = parse_state(args.state or "")
         link = "STATE"
-    off = Offscreen(args.size, _config(args))
+    off = Offscreen(args.size, scene_config(args))
     try:
         img = off.render(msg, _settings(args), HudInfo(state=msg, link=link, link_ok=True), hud=not args.no_hud)
     finally:
@@ -266,6 +246,7 @@ def screenshots(directory: Path, size=(1280, 720), platform: bool = True) -> lis
 
 
 def main(args) -> int:
+    """Run `kaxan view`; exit status 0, 1 (no OpenGL / window), 2 (bad input), 130 (Ctrl-C)."""
     try:
         if args.screenshots is not None:
             for p in screenshots(args.screenshots, args.size, platform=True):
@@ -280,12 +261,17 @@ def main(args) -> int:
     except RuntimeError as exc:  # e.g. no OpenGL context
         print(f"kaxan view: {exc}", file=sys.stderr)
         return 1
+    except KeyboardInterrupt:     # Ctrl-C outside the window loop (App.run returns 130 itself)
+        return INTERRUPTED
 
 
 def window(args) -> int:
-    from .app import App, DemoSource, display_available
+    from runner.osutil import display_available
+
+    from .app import App, DemoSource
     if not display_available():
-        raise RuntimeError("no display (DISPLAY unset): use --screenshot/--screenshots, or run under xvfb-run")
+        raise RuntimeError("no display ($DISPLAY/$WAYLAND_DISPLAY unset, or SDL_VIDEODRIVER=dummy): "
+                           "use --screenshot/--screenshots, or run under xvfb-run")
     if args.replay is not None:
         from .replay import Replay, ReplaySource
         source = ReplaySource(Replay.load(args.replay), speed=args.speed, start=args.at, loop=args.loop)
@@ -296,7 +282,7 @@ def window(args) -> int:
         from .live import LiveSource
         host, port = args.listen or (DEFAULT_HOST, DEFAULT_PORT)
         source = LiveSource.listen(host, port, timeout=args.timeout)
-    app = App(source, args.size, _config(args), _settings(args), fullscreen=args.fullscreen,
+    app = App(source, args.size, scene_config(args), _settings(args), fullscreen=args.fullscreen,
               vsync=not args.no_vsync, fps_cap=args.fps_cap, render_scale=args.render_scale)
     app.show_hud = not args.no_hud
     try:
@@ -306,8 +292,9 @@ def window(args) -> int:
         if isinstance(exc, pygame.error):
             raise RuntimeError(f"cannot open the viewer window: {exc}") from None
         raise
+    scale = "auto" if app.render_scale is None else f"{app.render_scale:g}"  # None: no window opened
     print(f"{app.frames} frames, {app.measured_fps:.1f} frames/s at {app.size[0]}x{app.size[1]}, "
-          f"render scale {app.render_scale:g}, {app.renderer}")
+          f"render scale {scale}, {app.renderer}")
     if hasattr(source, "received"):
         print(f"stream {source.address}: {source.received} messages, {source.rejected} rejected")
     return status

@@ -11,8 +11,8 @@ Like the thesis' two-part KAXAN (``rov_p1.obj`` yellow, ``rov_p2.obj`` black,
   vertical thruster, corner posts, skids and cross bars; 1.1 x 0.65 x 0.5 m
   (§2.5), centred on the body origin, body axes (x forward, y starboard,
   z down, as §3.2.1 asks of the CAD axes).
-* ``rov_thrusters.obj`` (black): the four thrusters at the SPEC positions
-  r1 = (-0.45, -0.175, -0.1), r2 = (-0.45, 0.215, -0.1) (the two back
+* ``rov_thrusters.obj`` (black): the four thrusters at the FMU's default
+  thruster positions (parameters ``r1x`` .. ``r4z`` in fmus/KaxanROV.md) r1 = (-0.45, -0.175, -0.1), r2 = (-0.45, 0.215, -0.1) (the two back
   thrusters, along x), r3 = (0.135, 0, 0.07) (lateral, along y),
   r4 = (-0.022, 0.02, 0) (vertical, along z), the front camera housing and
   two lamps.
@@ -32,7 +32,8 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 
-#: Thruster positions in the body frame [m] (SPEC.md defaults) and their axes.
+#: Thruster positions in the body frame [m] (defaults of the KaxanROV.fmu parameters r1x .. r4z,
+#: fmus/KaxanROV.md "Parameters") and their axes (fixed, thesis eq. 2.17).
 THRUSTERS = {
     1: ((-0.45, -0.175, -0.1), (1.0, 0.0, 0.0)),
     2: ((-0.45, 0.215, -0.1), (1.0, 0.0, 0.0)),
@@ -130,7 +131,7 @@ def rov_frame() -> Part:
 
 
 def rov_thrusters() -> Part:
-    """Black part: thrusters 1..4 at the SPEC positions, camera housing, lamps."""
+    """Black part: thrusters 1..4 at the FMU's thruster positions, camera housing, lamps."""
     p = Part("KAXAN thrusters (black)")
     sizes = {1: (0.07, 0.20), 2: (0.07, 0.20), 3: (0.06, 0.16), 4: (0.07, 0.16)}
     for i, (pos, axis) in THRUSTERS.items():
