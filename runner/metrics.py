@@ -212,12 +212,7 @@ def overshoot(t, y, setpoint, y0=None, *, reference: str = "setpoint") -> float:
     the minimum and the sign is flipped so that going past the set-point is
     positive.  With no step (setpoint == y0, chapter 5) "over" means above.
     """
-    t, y = _as_arrays(t, y)
-    sp = _scalar("setpoint", setpoint)
-    y0 = float(y[0]) if y0 is None else _scalar("y0", y0)
-    d = _direction(sp, y0)
-    peak = float(np.max(d * y))
-    return 100.0 * (peak - d * sp) / _reference(sp, y0, reference)
+    return _excursion(t, y, setpoint, y0, reference, np.max)
 
 
 def undershoot(t, y, setpoint, y0=None, *, reference: str = "setpoint") -> float:
@@ -230,12 +225,16 @@ def undershoot(t, y, setpoint, y0=None, *, reference: str = "setpoint") -> float
     for a depth step from 0), as the thesis definition implies; for a
     downward step the sign is flipped like :func:`overshoot`.
     """
+    return _excursion(t, y, setpoint, y0, reference, np.min)
+
+
+def _excursion(t, y, setpoint, y0, reference: str, extreme) -> float:
+    """100 (extreme(d y) - d setpoint) / reference, d = +1 for an upward step, -1 downward."""
     t, y = _as_arrays(t, y)
     sp = _scalar("setpoint", setpoint)
     y0 = float(y[0]) if y0 is None else _scalar("y0", y0)
     d = _direction(sp, y0)
-    low = float(np.min(d * y))
-    return 100.0 * (low - d * sp) / _reference(sp, y0, reference)
+    return 100.0 * (float(extreme(d * y)) - d * sp) / _reference(sp, y0, reference)
 
 
 def stationary_error(t, y, setpoint, y0=None, *, n: int = 100) -> float:

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import os
+import signal
 from pathlib import Path
 
 import pytest
@@ -28,3 +29,10 @@ def rumoca():
         return find_rumoca()
     except BuildError as exc:
         pytest.skip(str(exc))
+
+
+def default_sigint() -> None:
+    """preexec_fn for child processes that must react to Ctrl-C: a job started in the
+    background (e.g. CI under a non-interactive shell) inherits SIGINT ignored, and Python
+    then installs no KeyboardInterrupt handler."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)

@@ -303,10 +303,11 @@ def test_sigint_ends_the_loop_cleanly(tmp_path):
             os.kill(os.getpid(), signal.SIGINT)
 
     sim._update = update
+    before = signal.getsignal(signal.SIGINT)   # SIG_IGN when pytest runs as a background job
     res = sim.run()
     assert res.reason == "interrupted (Ctrl-C)" and res.ok and 30 <= res.steps <= 31
     assert len(read_telemetry(tmp_path / "i.csv")["time"]) == res.steps + 1
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    assert signal.getsignal(signal.SIGINT) is before       # the runner put back what it found
 
 
 # ---- the loop on the KaxanROV interface ---------------------------------------------------

@@ -12,6 +12,7 @@ import time
 import numpy as np
 import pytest
 
+from conftest import default_sigint
 from runner.stream import FLAG_DEPTH_HOLD, StateMessage, StreamSender
 
 
@@ -114,7 +115,8 @@ def test_ctrl_c_in_the_window_exits_130_without_traceback(display_env):
         port = s.getsockname()[1]
     proc = subprocess.Popen([sys.executable, "-m", "viewer", "--listen", f"127.0.0.1:{port}", "--size", "320x180",
                              "--duration", "60"], env=display_env, stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True, start_new_session=True)
+                            stderr=subprocess.STDOUT, text=True, start_new_session=True,
+                            preexec_fn=default_sigint)
     try:
         t0 = time.monotonic()
         while not _port_taken(port) and proc.poll() is None and time.monotonic() - t0 < 30:
@@ -141,7 +143,7 @@ def test_ctrl_c_headless_exits_130_without_traceback(tmp_path):
     for delay in (0.2, 1.0):
         proc = subprocess.Popen([sys.executable, "-m", "viewer", "--screenshots", str(tmp_path / f"s{delay}")],
                                 env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                                start_new_session=True)
+                                start_new_session=True, preexec_fn=default_sigint)
         try:
             time.sleep(delay)
             proc.send_signal(signal.SIGINT)
