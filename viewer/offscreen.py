@@ -73,13 +73,16 @@ class Offscreen:
     """A FrameRenderer drawing into an offscreen framebuffer of a fixed size."""
 
     def __init__(self, size=(1280, 720), config: SceneConfig | None = None, ctx=None, render_scale: float = 1.0):
-        self.ctx = ctx or create_context()
         self.size = (int(size[0]), int(size[1]))
         if self.size[0] < 16 or self.size[1] < 16:
             raise ValueError(f"render size {self.size} too small (at least 16 x 16)")
-        self.fbo = self.ctx.framebuffer(color_attachments=[self.ctx.renderbuffer(self.size, 4)],
-                                        depth_attachment=self.ctx.depth_renderbuffer(self.size))
-        self.frame = FrameRenderer(self.ctx, self.size, config, render_scale)
+        # Shader compilation runs in LLVM on llvmpipe: a Ctrl-C landing there crashed Mesa
+        # (seen in CI), so it is deferred past the driver work like the context creation.
+        with signals_to_main_thread():
+            self.ctx = ctx or _create_context()
+            self.fbo = self.ctx.framebuffer(color_attachments=[self.ctx.renderbuffer(self.size, 4)],
+                                            depth_attachment=self.ctx.depth_renderbuffer(self.size))
+            self.frame = FrameRenderer(self.ctx, self.size, config, render_scale)
 
     def draw(self, msg, settings: ViewSettings | None = None, info=None, hud: bool = True) -> None:
         """Render one frame into the framebuffer (no read-back)."""
