@@ -473,13 +473,7 @@ class FMUSession:
         *shares* the read buffer (overwritten by the next call; copy it, e.g.
         ``Y[i] = read()``).  References are resolved and the buffer allocated once.
         """
-        names = tuple(names)
-        for n in names:
-            if self._var(n).type != "Real":
-                raise TypeError(f"reader: {n} is {self._var(n).type}, not Real")
-        k = len(names)
-        vr_array = (ctypes.c_uint * k)(*self.refs(names))
-        buf = (ctypes.c_double * k)()
+        vr_array, buf, k = self._real_buffer(names, "reader")
         if numpy:
             import numpy as np
 
@@ -497,6 +491,15 @@ class FMUSession:
             return buf[:]
         return read
 
+    def _real_buffer(self, names, caller: str):
+        """(value-reference array, read buffer, count) for Real variables ``names``."""
+        names = tuple(names)
+        for n in names:
+            if self._var(n).type != "Real":
+                raise TypeError(f"{caller}: {n} is {self._var(n).type}, not Real")
+        k = len(names)
+        return (ctypes.c_uint * k)(*self.refs(names)), (ctypes.c_double * k)(), k
+
     def recorder(self, names):
         """``record = fmu.recorder(names); t = record(out, h=None)`` -- batch stepping.
 
@@ -509,13 +512,7 @@ class FMUSession:
         """
         import numpy as np
 
-        names = tuple(names)
-        for n in names:
-            if self._var(n).type != "Real":
-                raise TypeError(f"recorder: {n} is {self._var(n).type}, not Real")
-        k = len(names)
-        vr_array = (ctypes.c_uint * k)(*self.refs(names))
-        buf = (ctypes.c_double * k)()
+        vr_array, buf, k = self._real_buffer(names, "recorder")
         view = np.frombuffer(buf, dtype=np.float64)
         call_exception = self._call_exception
 

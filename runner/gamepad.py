@@ -27,9 +27,10 @@ from __future__ import annotations
 
 import math
 import os
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
+
+from runner.osutil import read_toml
 
 VOLT_MAX = 5.0          # thesis App. C.2: +-5 V on thrusters 1-3
 DEPTH_RATE = 0.6        # m/s of Z_d at full Z deflection (App. C.2: 0.6 * sample time)
@@ -110,13 +111,8 @@ def load_mapping(name_or_path: str | Path = DEFAULT_MAPPING) -> Mapping:
     """Read a mapping TOML (a shipped name such as ``xbox360`` or a path); see mappings/README."""
     path = _mapping_path(name_or_path)
     src = str(path)
-    try:
-        with open(path, "rb") as f:
-            doc = tomllib.load(f)
-    except FileNotFoundError:
-        raise MappingError(f"{src}: no such mapping (shipped: {', '.join(available_mappings())})") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise MappingError(f"{src}: not valid TOML: {exc}") from None
+    doc = read_toml(path, MappingError,
+                    missing=f"no such mapping (shipped: {', '.join(available_mappings())})")
     problems = []
     for key in doc:
         if key not in ("name", "description", "deadzone", "axes", "buttons"):
@@ -413,13 +409,7 @@ def load_pad_script(path: str | Path) -> PadScript:
     """Read a pad script (see :class:`PadScript`); errors name the file and the event."""
     path = Path(path)
     src = str(path)
-    try:
-        with open(path, "rb") as f:
-            doc = tomllib.load(f)
-    except FileNotFoundError:
-        raise MappingError(f"{src}: no such pad script") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise MappingError(f"{src}: not valid TOML: {exc}") from None
+    doc = read_toml(path, MappingError, missing="no such pad script")
     problems, events = [], []
     for key in doc:
         if key not in ("name", "description", "event"):

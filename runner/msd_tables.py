@@ -77,8 +77,6 @@ class ThesisRow:
 
 def thesis_rows(path: Path = DATA) -> list[ThesisRow]:
     """The transcribed thesis tables 3.1-3.15."""
-    from .thesis_data import read_table
-
     return [ThesisRow(r["table"], r["controller"], r["quantity"], float(r["time"]),
                       float(r["simulink"]), float(r["csharp"]), float(r["real"]))
             for r in read_table(path, text=("table", "controller", "quantity"))]

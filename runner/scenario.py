@@ -31,11 +31,11 @@ from __future__ import annotations
 
 import bisect
 import math
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from runner.fmu_session import check_start_values
+from runner.osutil import read_toml
 
 TEST_STEP = 0.01     # thesis §3.6.5: test mode at 100 Hz
 NORMAL_STEP = 0.016  # thesis §3.6.1/§3.6.6: normal mode updates every 16 ms
@@ -216,13 +216,7 @@ def load_scenario(path: str | Path, mode: str | None = None) -> Scenario:
     """
     path = Path(path)
     source = str(path)
-    try:
-        with open(path, "rb") as f:
-            doc = tomllib.load(f)
-    except FileNotFoundError:
-        raise ScenarioError(f"{source}: no such scenario file") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"{source}: not valid TOML: {exc}") from None
+    doc = read_toml(path, ScenarioError, missing="no such scenario file")
     problems: list[str] = []
     for key in doc:
         if key not in SECTIONS:

@@ -49,7 +49,6 @@ import hashlib
 import itertools
 import json
 import math
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -58,6 +57,7 @@ import numpy as np
 
 from . import metrics as _metrics
 from . import thesis_data as _thesis_data
+from .osutil import read_toml
 
 RUN_SETTINGS = ("start_time", "stop_time", "step", "tolerance")
 DISTRIBUTIONS = {
@@ -163,13 +163,7 @@ def load_spec(path: str | Path, overrides: dict | None = None) -> SweepSpec:
     """Read and validate a TOML spec; ``overrides`` replace top-level keys
     (e.g. ``{"samples": 10, "stop_time": 1.0}`` from the command line)."""
     path = Path(path)
-    try:
-        with open(path, "rb") as f:
-            raw = tomllib.load(f)
-    except FileNotFoundError:
-        raise SpecError(f"{path}: sweep spec not found") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise SpecError(f"{path}: not valid TOML: {exc}") from None
+    raw = read_toml(path, SpecError, missing="sweep spec not found")
     for k, v in (overrides or {}).items():
         if v is not None:
             raw[k] = v
