@@ -140,7 +140,7 @@ def test_ctrl_c_headless_exits_130_without_traceback(tmp_path):
     """SIGINT early (while the heavy modules import or the first PNGs render): 130, no traceback."""
     env = dict(os.environ, PYTHONFAULTHANDLER="1")
     interrupted = 0
-    for delay in (0.2, 1.0):
+    for delay in (0.2, 0.6, 1.0):
         proc = subprocess.Popen([sys.executable, "-m", "viewer", "--screenshots", str(tmp_path / f"s{delay}")],
                                 env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                                 start_new_session=True, preexec_fn=default_sigint)
@@ -152,9 +152,12 @@ def test_ctrl_c_headless_exits_130_without_traceback(tmp_path):
             if proc.poll() is None:
                 proc.kill()
                 proc.communicate()
-        if proc.returncode == 0:
-            continue                          # finished before the signal: nothing to check
+        if proc.returncode in (0, -signal.SIGINT):
+            # finished before the signal, or the signal came before the interpreter had
+            # installed its Ctrl-C handler (slow start-up on a loaded machine): the viewer's
+            # own handling was not exercised, so nothing to check for this delay
+            continue
         assert proc.returncode == 130, out
         assert "Traceback" not in out and "KeyboardInterrupt" not in out, out
         interrupted += 1
-    assert interrupted, "both runs finished before Ctrl-C: nothing was tested"
+    assert interrupted, "no run was interrupted inside the viewer: nothing was tested"
