@@ -1,1 +1,14 @@
-"""KAXAN ROV simulator: FMU build/validation, real-time runner, sweeps (the `kaxan` CLI)."""
+"""KAXAN ROV simulator, everything but the 3D view: installed as ``kaxan.runner``.
+
+Sub-packages, lowest layer first; each imports only from the layers above it in this list:
+
+* ``common``  -- OS helpers, the TOML reader, the thesis' step-response metrics (no kaxan imports)
+* ``fmi``     -- the FMUs: one fmpy session, ``kaxan build`` (rumoca + post-processing), ``kaxan validate``
+* ``thesis``  -- what the thesis says: its transcribed tables, an independent numpy model, its MSD tables
+* ``formats`` -- what the parts exchange: scenario files, telemetry CSV, the viewer's UDP stream
+* ``sweep``   -- ``kaxan sweep`` and ``kaxan table44``: batch runs, metrics, results, reports
+* ``live``    -- ``kaxan run`` and ``kaxan plot``: the trainee's real-time loop and its devices
+
+``cli`` maps each ``kaxan`` verb to the module that implements it; ``bench`` measures all of
+them and may import anything. Nothing imports ``live`` but ``cli`` and ``bench``.
+"""

@@ -10,7 +10,7 @@ Examples::
 
 Adding a measurement is one line at the bottom of this file::
 
-    register("viewer_fps", "viewer.bench:orbit_fps", "viewer frames/s, offscreen", unit="frames/s")
+    register("viewer_fps", "kaxan.viewer.bench:orbit_fps", "viewer frames/s, offscreen", unit="frames/s")
 
 The target is ``"module:function"`` (imported only when it runs).  A function
 with a ``ctx`` parameter gets the :class:`BenchContext`, one without parameters is
@@ -33,8 +33,8 @@ DEFAULT_FMU = "fmus/KaxanROV.fmu"
 
 
 def bench_inputs() -> dict:
-    """Every FMU input of the thesis test mode (runner.scenario.default_scenario("test"))."""
-    from runner.scenario import default_scenario
+    """Every FMU input of the thesis test mode (kaxan.runner.formats.scenario.default_scenario("test"))."""
+    from .formats.scenario import default_scenario
 
     return default_scenario("test").all_inputs()
 
@@ -72,7 +72,7 @@ def _resolve(target: str):
 
 def fmu_path(ctx: BenchContext) -> Path:
     """ctx.fmu as given, else relative to the repository; FileNotFoundError if absent."""
-    from runner.run import resolve_fmu
+    from .live.run import resolve_fmu
 
     p = resolve_fmu(ctx.fmu)
     if not p.is_file():
@@ -81,13 +81,13 @@ def fmu_path(ctx: BenchContext) -> Path:
 
 
 def measure_fmu_vs_numpy(ctx: BenchContext) -> dict:
-    """Steps/s of the FMU and of runner.reference_model's numpy RK4, both at ctx.step.
+    """Steps/s of the FMU and of kaxan.runner.thesis.reference_model's numpy RK4, both at ctx.step.
 
     Each step in both loops: set the inputs, advance one communication step, read all
     34 outputs -- what the real-time loop does.  Same simulated span, same run.
     """
-    from runner.fmu_session import OUTPUTS, FMUSession
-    from runner.reference_model import KaxanReference, RK4Stepper, parameters_from_fmu
+    from .fmi.session import OUTPUTS, FMUSession
+    from .thesis.reference_model import KaxanReference, RK4Stepper, parameters_from_fmu
 
     path = fmu_path(ctx)
     n = int(round(ctx.seconds / ctx.step))
@@ -122,15 +122,15 @@ def measure_fmu_vs_numpy(ctx: BenchContext) -> dict:
 
 
 def measure_loop_overhead(ctx: BenchContext) -> dict:
-    """Wall time per step of the real loop (runner.app, test mode, unpaced, telemetry and
+    """Wall time per step of the real loop (kaxan.runner.live.app, test mode, unpaced, telemetry and
     stream on) beside the FMU calls it cannot avoid: fmi2DoStep alone, and set inputs +
     doStep + read the 34 outputs.  runner_overhead_us = loop - that FMU work."""
     import tempfile
 
-    from runner.app import INPUT_NAMES, RunConfig, Simulator
-    from runner.fmu_session import OUTPUTS, FMUSession
-    from runner.scenario import default_scenario
-    from runner.stream import DEFAULT_HOST
+    from .live.app import INPUT_NAMES, RunConfig, Simulator
+    from .fmi.session import OUTPUTS, FMUSession
+    from .formats.scenario import default_scenario
+    from .formats.stream import DEFAULT_HOST
 
     path = fmu_path(ctx)
     n = int(round(ctx.seconds / ctx.step))
@@ -172,10 +172,10 @@ def measure_loop_overhead(ctx: BenchContext) -> dict:
 
 
 def measure_realtime_lateness(ctx: BenchContext) -> dict:
-    """The real loop (runner.app, test mode, stream on, no telemetry) paced at 1/ctx.step Hz."""
-    from runner.app import RunConfig, Simulator
-    from runner.scenario import default_scenario
-    from runner.stream import DEFAULT_HOST
+    """The real loop (kaxan.runner.live.app, test mode, stream on, no telemetry) paced at 1/ctx.step Hz."""
+    from .live.app import RunConfig, Simulator
+    from .formats.scenario import default_scenario
+    from .formats.stream import DEFAULT_HOST
 
     sc = default_scenario("test")
     sc.step = ctx.step
@@ -250,13 +250,13 @@ def main(args) -> int:
 
 
 # ---- the registry: one line per measurement ------------------------------------------
-register("fmu_vs_numpy", "runner.bench:measure_fmu_vs_numpy",
+register("fmu_vs_numpy", "kaxan.runner.bench:measure_fmu_vs_numpy",
          "KaxanROV.fmu vs numpy eq. 2.18 (RK4), steps/s at 10 ms communication steps")
-register("loop_overhead", "runner.bench:measure_loop_overhead",
+register("loop_overhead", "kaxan.runner.bench:measure_loop_overhead",
          "runner loop cost per step (telemetry + stream) beside the FMU's fmi2DoStep")
-register("realtime_lateness", "runner.bench:measure_realtime_lateness",
+register("realtime_lateness", "kaxan.runner.bench:measure_realtime_lateness",
          "real-time loop at 100 Hz: late steps, wake-up lateness p50/p99")
-register("sweep_throughput", "runner.sweep_bench:measure_sweep_throughput",
+register("sweep_throughput", "kaxan.runner.sweep.bench:measure_sweep_throughput",
          "kaxan sweep runs/s, 1 and 2 workers, local process pool and Dask LocalCluster")
-register("viewer_fps", "viewer.bench:orbit_fps",
+register("viewer_fps", "kaxan.viewer.bench:orbit_fps",
          "viewer frames/s, scripted orbit rendered offscreen at 1280x720", unit="frames/s")

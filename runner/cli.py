@@ -13,15 +13,15 @@ import sys
 
 # verb -> (module, one-line help). Add a verb only when it works.
 COMMANDS: dict[str, tuple[str, str]] = {
-    "build": ("runner.build", "compile modelica/ into FMI 2.0 co-simulation FMUs in fmus/"),
-    "validate": ("runner.validate", "check an FMU with fmpy and OSP libcosim"),
-    "msd": ("runner.msd_tables", "thesis tables 3.1-3.15: mass-spring-damper FMU vs exact"),
-    "sweep": ("runner.sweep", "batch runs from a TOML spec: metrics per run -> CSV/Parquet, plots"),
-    "run": ("runner.run", "the trainee's simulator: FMU + gamepad + telemetry + viewer stream"),
-    "plot": ("runner.plot", "thesis figure set (PNG) from a `kaxan run` telemetry CSV"),
-    "bench": ("runner.bench", "steps/s of the FMU vs numpy eq. 2.18, real-time lateness p50/p99"),
-    "view": ("viewer.view", "3D view of the ROV: live stream, --replay RUN.csv, --screenshot(s) offscreen"),
-    "table44": ("runner.table44", "thesis table 4.4: depth-step rise/settling/overshoot of KaxanROV.fmu vs the thesis"),
+    "build": ("kaxan.runner.fmi.build", "compile modelica/ into FMI 2.0 co-simulation FMUs in fmus/"),
+    "validate": ("kaxan.runner.fmi.validate", "check an FMU with fmpy and OSP libcosim"),
+    "msd": ("kaxan.runner.thesis.msd", "thesis tables 3.1-3.15: mass-spring-damper FMU vs exact"),
+    "sweep": ("kaxan.runner.sweep.command", "batch runs from a TOML spec: metrics per run -> CSV/Parquet, plots"),
+    "run": ("kaxan.runner.live.run", "the trainee's simulator: FMU + gamepad + telemetry + viewer stream"),
+    "plot": ("kaxan.runner.live.plot", "thesis figure set (PNG) from a `kaxan run` telemetry CSV"),
+    "bench": ("kaxan.runner.bench", "steps/s of the FMU vs numpy eq. 2.18, real-time lateness p50/p99"),
+    "view": ("kaxan.viewer.view", "3D view of the ROV: live stream, --replay RUN.csv, --screenshot(s) offscreen"),
+    "table44": ("kaxan.runner.sweep.table44", "thesis table 4.4: depth-step rise/settling/overshoot of KaxanROV.fmu vs the thesis"),
 }
 
 EPILOG = """examples:

@@ -23,7 +23,7 @@ def repo() -> Path:
 @pytest.fixture(scope="session")
 def rumoca():
     """Path of the rumoca CLI, or skip the test when it is not on this machine."""
-    from runner.build import BuildError, find_rumoca
+    from kaxan.runner.fmi.build import BuildError, find_rumoca
 
     try:
         return find_rumoca()

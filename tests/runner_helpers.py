@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from runner.fmu_session import OUTPUTS
+from kaxan.runner.fmi.session import OUTPUTS
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -46,7 +46,7 @@ class FakeSession:
         return lambda values: self.set_inputs(dict(zip(names, values, strict=True)))
 
     def step(self, h=None):
-        from runner.fmu_session import FMUStepError
+        from kaxan.runner.fmi.session import FMUStepError
 
         if self.fail_at is not None and self.time >= self.fail_at - 1e-12:
             raise FMUStepError(self.time, 3, f"fmi2DoStep at t = {self.time:.6g} s returned Error")
@@ -61,8 +61,8 @@ class FakeSession:
 
 
 def fake_joystick(instance_id: int = 0, name: str = "Scripted pad"):
-    """What GamepadInput needs from pygame.joystick.Joystick: runner.gamepad's scripted pad."""
-    from runner.gamepad import ScriptedJoystick
+    """What GamepadInput needs from pygame.joystick.Joystick: kaxan.runner.live.gamepad's scripted pad."""
+    from kaxan.runner.live.gamepad import ScriptedJoystick
 
     return ScriptedJoystick(name, instance_id=instance_id)
 

@@ -11,9 +11,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from runner import metrics
-from runner import reference_model as rm
-from runner.thesis_data import read_table
+from kaxan.runner.common import metrics
+from kaxan.runner.thesis import reference_model as rm
+from kaxan.runner.thesis.tables import read_table
 from conftest import FMUS
 
 FMU = FMUS / "KaxanROV.fmu"

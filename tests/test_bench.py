@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from runner import bench, cli
+from kaxan.runner import bench, cli
 from runner_helpers import require_kaxan_fmu
 
 
@@ -62,12 +62,12 @@ def test_bench_figures_on_the_kaxan_fmu(tmp_path, capsys):
 def test_registry_holds_the_sweep_and_viewer_measurements():
     import inspect
 
-    from runner import sweep_bench
+    from kaxan.runner.sweep import bench as sweep_bench
 
-    assert bench.MEASUREMENTS["sweep_throughput"][0] == "runner.sweep_bench:measure_sweep_throughput"
+    assert bench.MEASUREMENTS["sweep_throughput"][0] == "kaxan.runner.sweep.bench:measure_sweep_throughput"
     assert list(inspect.signature(sweep_bench.measure_sweep_throughput).parameters) == ["ctx"]
     target, _, unit = bench.MEASUREMENTS["viewer_fps"]
-    assert target == "viewer.bench:orbit_fps" and unit == "frames/s"
+    assert target == "kaxan.viewer.bench:orbit_fps" and unit == "frames/s"
 
 
 def test_unknown_measurement_is_named_with_the_list(capsys):

@@ -7,8 +7,8 @@ import zipfile
 import numpy as np
 import pytest
 
-from runner import build
-from runner.build import BuildError
+from kaxan.runner.fmi import build
+from kaxan.runner.fmi.build import BuildError
 
 SPECS = build.read_manifest()
 

@@ -13,11 +13,11 @@ import pytest
 os.environ["SDL_VIDEODRIVER"] = "dummy"
 pygame = pytest.importorskip("pygame")
 
-from runner.app import RunConfig, Simulator  # noqa: E402
-from runner.gamepad import (GamepadInput, MappingError, apply_deadzone,  # noqa: E402
+from kaxan.runner.live.app import RunConfig, Simulator  # noqa: E402
+from kaxan.runner.live.gamepad import (GamepadInput, MappingError, apply_deadzone,  # noqa: E402
                             available_mappings, load_mapping)
-from runner.scenario import default_scenario  # noqa: E402
-from runner.stream import FLAG_FAILSAFE, FLAG_HEADING_HOLD, FLAG_PAD_CONNECTED, decode, encode  # noqa: E402
+from kaxan.runner.formats.scenario import default_scenario  # noqa: E402
+from kaxan.runner.formats.stream import FLAG_FAILSAFE, FLAG_HEADING_HOLD, FLAG_PAD_CONNECTED, decode, encode  # noqa: E402
 from runner_helpers import REPO, fake_joystick, FakeSession  # noqa: E402
 
 REPO_SCRIPTS = REPO / "scenarios" / "pad-scripts"
@@ -159,7 +159,7 @@ def test_camera_orbit_height_and_reset(pg):
     tick(sim)
     assert (sim.camera_angle, sim.camera_height) == (45.0, -3.0)
     msg = decode(encode(sim.message()))
-    from runner.stream import FLAG_CAMERA_RESET
+    from kaxan.runner.formats.stream import FLAG_CAMERA_RESET
     assert msg.has(FLAG_CAMERA_RESET)
 
 
@@ -297,7 +297,7 @@ def test_status_window_draws_under_the_dummy_driver(pg):
 
 
 def test_pad_script_errors_name_file_and_event(tmp_path):
-    from runner.gamepad import load_pad_script
+    from kaxan.runner.live.gamepad import load_pad_script
 
     p = tmp_path / "script.toml"
     p.write_text("[[event]]\nt = 1.0\naxis = 1\n[[event]]\nt = 0.5\nbutton = 0\n[[event]]\nt = -1\nconnect = true\n")

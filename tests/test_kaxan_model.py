@@ -1,6 +1,6 @@
 """fmus/KaxanROV.fmu (Modelica, rumoca) against the independent numpy reference and the thesis.
 
-The reference (runner/reference_model.py) was written from the thesis and the interface and
+The reference (runner/thesis/reference_model.py) was written from the thesis and the interface and
 equations of fmus/KaxanROV.md without reading the Modelica source.  The FMU runs as FMI 2.0 co-simulation with
 fmi2SetupExperiment(tolerance=1e-8); inputs are held constant over each communication step.
 Thesis data (tables 3.16-3.20, matrix_f_2_tau) are in tests/data/.
@@ -15,11 +15,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from runner import metrics
-from runner import reference_model as rm
-from runner.fmu_session import FMUSession
-from runner.reference_model import KaxanReference, simulate
-from runner.scenario import default_scenario
+from kaxan.runner.common import metrics
+from kaxan.runner.thesis import reference_model as rm
+from kaxan.runner.fmi.session import FMUSession
+from kaxan.runner.thesis.reference_model import KaxanReference, simulate
+from kaxan.runner.formats.scenario import default_scenario
 from runner_helpers import ZERO_DAMPING, kaxan_fmu_path, load_table, neutral
 
 FMU_PATH = kaxan_fmu_path()     # $KAXAN_FMU or fmus/KaxanROV.fmu
@@ -36,7 +36,7 @@ BREAKPOINTS = (0.75, 1.5, 1.74, 1.77, 2.0, 2.13, 2.14, 2.39, 2.63, 2.87, 3.12, 3
 
 
 # ---------------------------------------------------------------------------------------------
-# FMU driver: runner.fmu_session.FMUSession, one instance reused via reset(start_values)
+# FMU driver: kaxan.runner.fmi.session.FMUSession, one instance reused via reset(start_values)
 # ---------------------------------------------------------------------------------------------
 def inputs_at(inputs, k: int) -> dict:
     """All inputs of step k, as reference_model.simulate() reads ``inputs``: one dict held for
@@ -357,7 +357,7 @@ def test_depth_step_and_heading_hold_test_mode(fmu, record_property):
     assert u["depth_ref"] == 5.0 and u["V1_cmd"] == u["V2_cmd"] == 2.5   # what is checked below
     res = fmu.run(p, u, 30.0, 0.01)   # 100 Hz, as the thesis test mode
     t, z, psi = res["time"], res["z"], np.degrees(res["psi"])
-    # thesis ch. 4 definitions (runner.metrics): overshoot in % of Z_d, 0-100 % rise time,
+    # thesis ch. 4 definitions (kaxan.runner.common.metrics): overshoot in % of Z_d, 0-100 % rise time,
     # settling into the +-5 % band
     overshoot = metrics.overshoot(t, z, 5.0)
     rise = metrics.rise_time(t, z, 5.0)

@@ -1,4 +1,4 @@
-"""runner.metrics against closed-form step responses.
+"""kaxan.runner.common.metrics against closed-form step responses.
 
 References are analytic (first/second-order step responses) or found by an
 independent root finder (scipy.optimize.brentq on the closed form), never by
@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from runner import metrics
+from kaxan.runner.common import metrics
 
 DT = 1e-3  # the thesis' 1 kHz logging (§4, §5)
 

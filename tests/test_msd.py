@@ -4,8 +4,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from runner import msd_tables as msd
-from runner.thesis_data import read_table
+from kaxan.runner.thesis import msd
+from kaxan.runner.thesis.tables import read_table
 
 ROWS = msd.thesis_rows()
 

@@ -1,4 +1,4 @@
-"""Unit tests of the independent numpy reference model (runner/reference_model.py).
+"""Unit tests of the independent numpy reference model (runner/thesis/reference_model.py).
 
 Reference values come from the thesis text (eq. 2.1-2.19, sec. 3.5 tables, sec. 3.6.3
 matrix_f_2_tau, appendix E) and from closed-form solutions, never from the code under test.
@@ -10,8 +10,8 @@ import math
 import numpy as np
 import pytest
 
-from runner import reference_model as rm
-from runner.reference_model import (KaxanReference, RK4Stepper, Rzyx, Smtrx, Tzyx, gvect, m2c,
+from kaxan.runner.thesis import reference_model as rm
+from kaxan.runner.thesis.reference_model import (KaxanReference, RK4Stepper, Rzyx, Smtrx, Tzyx, gvect, m2c,
                                     simulate, simulate_fixed_step, ssa)
 from runner_helpers import ZERO_DAMPING, load_table, neutral
 

@@ -15,13 +15,13 @@ import time
 
 import pytest
 
-from runner import cli
-from runner.app import RunConfig, Simulator
-from runner.fmu_session import (KAXAN_INTERFACE, OUTPUTS, FMUInterfaceError, FMUParameterError,
+from kaxan.runner import cli
+from kaxan.runner.live.app import RunConfig, Simulator
+from kaxan.runner.fmi.session import (KAXAN_INTERFACE, OUTPUTS, FMUInterfaceError, FMUParameterError,
                                 FMUSession, FMUStepError, check_interface, require_interface)
-from runner.scenario import default_scenario, load_scenario
-from runner.stream import (FLAG_DEPTH_HOLD, FLAG_TEST_MODE, StreamReceiver, decode, encode)
-from runner.telemetry import read_telemetry
+from kaxan.runner.formats.scenario import default_scenario, load_scenario
+from kaxan.runner.formats.stream import (FLAG_DEPTH_HOLD, FLAG_TEST_MODE, StreamReceiver, decode, encode)
+from kaxan.runner.formats.telemetry import read_telemetry
 from runner_helpers import REPO, FakeSession, require_kaxan_fmu
 
 MSD = REPO / "fmus" / "MassSpringDamper.fmu"
@@ -176,7 +176,7 @@ def test_lazy_initialisation_and_unchecked_start_values(msd, monkeypatch):
     validate=False: start values reach the FMU unchecked (here m = 0, refused by the FMU)."""
     from fmpy.fmi2 import FMU2Slave
 
-    from runner.fmu_session import FMUInitError
+    from kaxan.runner.fmi.session import FMUInitError
 
     calls = []
     for name in ("reset", "setupExperiment", "exitInitializationMode"):
@@ -208,7 +208,7 @@ def test_lazy_initialisation_and_unchecked_start_values(msd, monkeypatch):
 def test_failed_initialisation_frees_the_instance(msd, monkeypatch):
     from fmpy.fmi2 import FMU2Slave
 
-    from runner.fmu_session import FMUInitError
+    from kaxan.runner.fmi.session import FMUInitError
 
     freed, dirs = [], []
     real_free = FMU2Slave.freeInstance
@@ -352,7 +352,7 @@ def test_scripted_pad_drives_the_rov():
     os.environ["SDL_VIDEODRIVER"] = "dummy"
     import pygame
 
-    from runner.gamepad import GamepadInput, load_mapping
+    from kaxan.runner.live.gamepad import GamepadInput, load_mapping
     from runner_helpers import fake_joystick
 
     pygame.display.init()
@@ -380,7 +380,7 @@ def test_scripted_pad_drives_the_rov():
 def test_killed_run_leaves_readable_telemetry(tmp_path):
     fmu = require_kaxan_fmu()
     csv = tmp_path / "killed.csv"
-    proc = subprocess.Popen([sys.executable, "-m", "runner.cli", "run", "--fmu", str(fmu), "--test",
+    proc = subprocess.Popen([sys.executable, "-m", "kaxan.runner.cli", "run", "--fmu", str(fmu), "--test",
                              "--duration", "60", "--speed", "1", "--headless", "--no-stream",
                              "--no-plots", "--quiet", "--telemetry", str(csv)], cwd=str(REPO),
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
@@ -479,8 +479,8 @@ def test_cli_scripted_pad_drives_then_unplug_failsafe(tmp_path, capsys):
 
 
 def test_viewer_is_started_with_the_agreed_arguments(monkeypatch):
-    """`kaxan run` spawns `python -m viewer --listen HOST:PORT`; the viewer parses exactly that."""
-    from runner import run
+    """`kaxan run` spawns `python -m kaxan.viewer --listen HOST:PORT`; the viewer parses exactly that."""
+    from kaxan.runner.live import run
 
     calls = []
 
@@ -498,10 +498,10 @@ def test_viewer_is_started_with_the_agreed_arguments(monkeypatch):
     proc = run.start_viewer("127.0.0.1", 47811, log=lambda m: None)
     assert proc is not None
     argv = calls[0]
-    assert argv[:3] == [sys.executable, "-m", "viewer"] and argv[3:] == ["--listen", "127.0.0.1:47811"]
+    assert argv[:3] == [sys.executable, "-m", "kaxan.viewer"] and argv[3:] == ["--listen", "127.0.0.1:47811"]
     # own session: a terminal Ctrl-C reaches only the runner, which stops the viewer
     assert kwargs[0].get("start_new_session") is True
-    view = pytest.importorskip("viewer.view")
+    view = pytest.importorskip("kaxan.viewer.view")
     assert view.build_parser().parse_args(argv[3:]).listen == ("127.0.0.1", 47811)
     run.stop_viewer(proc)
     # with a scenario file the viewer gets it too (its [viewer] section: platform, seabed)
@@ -518,7 +518,7 @@ def test_viewer_is_started_with_the_agreed_arguments(monkeypatch):
 def test_ctrl_c_or_sigterm_on_a_real_run_ends_cleanly(tmp_path, signum, status, reason):
     fmu = require_kaxan_fmu()
     csv = tmp_path / "int.csv"
-    proc = subprocess.Popen([sys.executable, "-m", "runner.cli", "run", "--fmu", str(fmu), "--test",
+    proc = subprocess.Popen([sys.executable, "-m", "kaxan.runner.cli", "run", "--fmu", str(fmu), "--test",
                              "--duration", "60", "--speed", "1", "--headless", "--no-stream",
                              "--telemetry", str(csv)], cwd=str(REPO),
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -549,7 +549,7 @@ def test_plot_of_a_missing_file_is_a_plain_error(tmp_path, capsys):
 def test_parse_host_port():
     import argparse
 
-    from runner.stream import parse_host_port
+    from kaxan.runner.formats.stream import parse_host_port
 
     assert parse_host_port("127.0.0.1:47800") == ("127.0.0.1", 47800)
     assert parse_host_port("[::1]:9") == ("::1", 9)

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import pytest
 
-from runner.realtime import Pacer, percentile
+from kaxan.runner.live.realtime import Pacer, percentile
 from runner_helpers import FakeClock
 
 

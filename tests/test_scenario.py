@@ -7,8 +7,8 @@ from types import SimpleNamespace
 
 import pytest
 
-from runner.fmu_session import KAXAN_INTERFACE
-from runner.scenario import ScenarioError, default_scenario, load_scenario
+from kaxan.runner.fmi.session import KAXAN_INTERFACE
+from kaxan.runner.formats.scenario import ScenarioError, default_scenario, load_scenario
 from runner_helpers import REPO, kaxan_fmu_path
 
 SCENARIOS = sorted((REPO / "scenarios").glob("*.toml"))

@@ -17,8 +17,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from runner import metrics
-from runner.sweep_spec import SpecError, expand, load_spec, parse_spec
+from kaxan.runner.common import metrics
+from kaxan.runner.sweep.spec import SpecError, expand, load_spec, parse_spec
 
 REPO = Path(__file__).resolve().parent.parent
 MSD = REPO / "fmus" / "MassSpringDamper.fmu"
@@ -116,7 +116,7 @@ def test_spec_errors_name_the_key(raw, match):
 
 @needs_msd
 def test_unknown_fmu_variable_is_a_spec_error(tmp_path):
-    from runner.sweep_worker import make_job
+    from kaxan.runner.sweep.worker import make_job
 
     spec = load_spec(write_spec(tmp_path, "stop_time = 0.1\nstep = 0.01\n[vary]\nKq = [1, 2]\n"
                                 + METRICS_TOML))
@@ -130,8 +130,8 @@ def test_unknown_fmu_variable_is_a_spec_error(tmp_path):
 
 # ------------------------------------------------------------------ execution
 def _run(spec_path, out, backend_args=(0, None), **kw):
-    from runner.sweep_backends import make_backend
-    from runner.sweep_engine import run_sweep
+    from kaxan.runner.sweep.backends import make_backend
+    from kaxan.runner.sweep.engine import run_sweep
 
     backend = make_backend(*backend_args)
     try:
@@ -199,8 +199,8 @@ m = [1.0, -1.0, 0.0]
 def test_a_lost_worker_is_retried_run_by_run(tmp_path):
     """A task that dies (e.g. its process crashed) is re-run one run per task,
     once; a run that kills its worker twice is recorded as an error."""
-    from runner.sweep_backends import InlineBackend
-    from runner.sweep_engine import run_sweep
+    from kaxan.runner.sweep.backends import InlineBackend
+    from kaxan.runner.sweep.engine import run_sweep
 
     class Flaky(InlineBackend):
         workers = 2
@@ -226,7 +226,7 @@ def test_a_lost_worker_is_retried_run_by_run(tmp_path):
 
 @needs_msd
 def test_csv_and_parquet_hold_the_same_rows(tmp_path):
-    from runner.sweep_store import read_results
+    from kaxan.runner.sweep.store import read_results
 
     res = _run(write_spec(tmp_path, GRID), tmp_path / "grid")
     pq_rows = read_results(tmp_path / "grid")
@@ -274,7 +274,7 @@ def test_dask_gives_the_same_rows_as_the_local_pool(tmp_path):
 
 @needs_msd
 def test_existing_results_need_resume_or_overwrite(tmp_path):
-    from runner.sweep_store import StoreError
+    from kaxan.runner.sweep.store import StoreError
 
     spec = write_spec(tmp_path, GRID)
     _run(spec, tmp_path / "r")
@@ -318,7 +318,7 @@ Kp = {{from = 100, to = {100 + 10 * (n - 1)}, step = 10}}
 """ + METRICS_TOML
     spec = write_spec(tmp_path, body)
     out = tmp_path / "killed"
-    cmd = [sys.executable, "-m", "runner.cli", "sweep", str(spec), "--out", str(out),
+    cmd = [sys.executable, "-m", "kaxan.runner.cli", "sweep", str(spec), "--out", str(out),
            "--workers", "1", "--batch", "1", "--no-progress", "--no-table"]
     proc = subprocess.Popen(cmd, cwd=REPO, start_new_session=True,
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
@@ -354,7 +354,7 @@ Kp = {{from = 100, to = {100 + 10 * (n - 1)}, step = 10}}
 # ------------------------------------------------------------------ reporting
 @needs_msd
 def test_cli_table_reference_and_plots(tmp_path, capsys):
-    from runner.cli import main
+    from kaxan.runner.cli import main
 
     ref = tmp_path / "ref.csv"
     ref.write_text("Kp,overshoot\n200,1.5\n350,\n")
@@ -387,8 +387,8 @@ SPECS = sorted((REPO / "sweeps").glob("*.toml"))
 
 @pytest.mark.parametrize("path", SPECS, ids=[p.stem for p in SPECS])
 def test_shipped_specs_parse_and_match_their_reference(path):
-    from runner.sweep_report import reference_rows
-    from runner.thesis_data import DATA_DIR
+    from kaxan.runner.sweep.report import reference_rows
+    from kaxan.runner.thesis.tables import DATA_DIR
 
     spec = load_spec(path)
     runs = expand(spec)
@@ -429,10 +429,10 @@ def test_chapter_4_specs_share_one_set_of_test_conditions():
 def test_product_code_does_not_read_tests_data():
     """Specs, sweep code and the thesis data name shipped files only (no tests/data, no
     private paths)."""
-    mine = [*(REPO / "runner").glob("sweep*.py"), REPO / "runner" / "table44.py",
-            REPO / "runner" / "thesis_data.py", *(REPO / "sweeps").iterdir(),
-            *(REPO / "runner" / "data").glob("thesis_*"),
-            REPO / "runner" / "data" / "README_thesis_tables.md"]
+    mine = [*(REPO / "runner" / "sweep").glob("*.py"),
+            REPO / "runner" / "thesis" / "tables.py", *(REPO / "sweeps").iterdir(),
+            *(REPO / "runner" / "thesis" / "data").glob("thesis_*"),
+            REPO / "runner" / "thesis" / "data" / "README_thesis_tables.md"]
     for path in mine:
         text = path.read_text(encoding="utf-8")
         for bad in ("tests/data", "SPEC.md", "/work/", "shared/"):
@@ -441,7 +441,7 @@ def test_product_code_does_not_read_tests_data():
 
 # ------------------------------------------------------------------ thesis data
 def test_read_table_comments_numbers_text_and_empty_cells(tmp_path):
-    from runner.thesis_data import read_table
+    from kaxan.runner.thesis.tables import read_table
 
     p = tmp_path / "t.csv"
     p.write_text("# a comment\ntable,name,x,y\n\n3.10,old,1.5,\n  # indented comment\n3.2,new,-2e-3,7\n")
@@ -454,7 +454,7 @@ def test_read_table_comments_numbers_text_and_empty_cells(tmp_path):
 
 
 def test_reference_names_resolve_to_package_data_or_the_spec_dir(tmp_path):
-    from runner.thesis_data import DATA_DIR, read_table, resolve
+    from kaxan.runner.thesis.tables import DATA_DIR, read_table, resolve
 
     assert resolve("thesis_table_4_1.csv") == DATA_DIR / "thesis_table_4_1.csv"
     assert resolve("thesis_table_4_1.csv", tmp_path) == DATA_DIR / "thesis_table_4_1.csv"
@@ -469,7 +469,7 @@ def test_reference_names_resolve_to_package_data_or_the_spec_dir(tmp_path):
 
 
 def test_reference_rows_are_picked_by_the_fixed_start_values(tmp_path):
-    from runner.sweep_report import format_table, pair_with_reference
+    from kaxan.runner.sweep.report import format_table, pair_with_reference
 
     (tmp_path / "ref.csv").write_text("controller,Kp,Kd,Zd,last_value\nold,100,10,1,1.1\n"
                                       "old,100,10,3,3.3\nnew,65,30,1,-1.1\nnew,65,30,3,-3.3\n")
@@ -483,7 +483,7 @@ def test_reference_rows_are_picked_by_the_fixed_start_values(tmp_path):
 
 @needs_msd
 def test_sweep_throughput_figures():
-    from runner.sweep_bench import sweep_throughput
+    from kaxan.runner.sweep.bench import sweep_throughput
 
     figs = sweep_throughput(MSD, runs=4, stop_time=0.2, step=0.001, configs=(("local", 1),))
     value, unit = figs["sweep_local_1w_runs_per_s"]

@@ -1,5 +1,5 @@
 """Thesis Table 4.4 regression: `kaxan table44` (sweeps/table_4_4_{old,new}.toml through the
-sweep engine) must stay close to the thesis values in runner/data/thesis_table_4_4.csv.
+sweep engine) must stay close to the thesis values in runner/thesis/data/thesis_table_4_4.csv.
 
 The runs use a 10 ms communication step instead of the specs' 1 ms: the FMU integrates with
 its own solver (tolerance 1e-6) inside each step and the metrics interpolate the crossing
@@ -17,8 +17,8 @@ from pathlib import Path
 
 import pytest
 
-from runner import table44
-from runner.thesis_data import read_table
+from kaxan.runner.sweep import table44
+from kaxan.runner.thesis.tables import read_table
 
 REPO = Path(__file__).resolve().parent.parent
 FMU = REPO / "fmus" / "KaxanROV.fmu"
@@ -79,7 +79,7 @@ def test_cli_prints_the_table_and_leaves_no_temp_files(rows, tmp_path):
     tmp.mkdir()
     out_csv = tmp_path / "t44.csv"
     env = dict(os.environ, TMPDIR=str(tmp))
-    proc = subprocess.run([sys.executable, "-m", "runner.cli", "table44", "--step", str(STEP),
+    proc = subprocess.run([sys.executable, "-m", "kaxan.runner.cli", "table44", "--step", str(STEP),
                            "--workers", "1", "--csv", str(out_csv)],
                           cwd=REPO, env=env, capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr
@@ -108,7 +108,7 @@ def test_cli_prints_the_table_and_leaves_no_temp_files(rows, tmp_path):
     (["--fmu", "no/such.fmu"], "--fmu: "),
 ])
 def test_bad_options_are_errors_on_stderr(argv, message, capsys, tmp_path, monkeypatch):
-    from runner.cli import main
+    from kaxan.runner.cli import main
 
     monkeypatch.setenv("TMPDIR", str(tmp_path))
     monkeypatch.setattr("tempfile.tempdir", None)    # let tempfile see the new TMPDIR
@@ -120,7 +120,7 @@ def test_bad_options_are_errors_on_stderr(argv, message, capsys, tmp_path, monke
 
 def test_specs_match_the_thesis_rows():
     """The shipped specs hold the thesis' gains and depth steps (the table's source of truth)."""
-    from runner.sweep_spec import expand
+    from kaxan.runner.sweep.spec import expand
 
     thesis = read_table("thesis_table_4_4.csv")
     for label, spec in table44.load_specs().items():

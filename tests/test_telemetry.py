@@ -8,7 +8,7 @@ import subprocess
 import sys
 import time
 
-from runner.telemetry import COLUMNS, TelemetryWriter, read_telemetry
+from kaxan.runner.formats.telemetry import COLUMNS, TelemetryWriter, read_telemetry
 from runner_helpers import REPO
 
 
@@ -63,7 +63,7 @@ def test_truncated_last_line_is_ignored(tmp_path):
 
 WRITER = """
 import sys, time
-from runner.telemetry import TelemetryWriter
+from kaxan.runner.formats.telemetry import TelemetryWriter
 tel = TelemetryWriter(sys.argv[1], flush_interval=0.05)
 k = 0
 while True:

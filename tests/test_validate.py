@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from runner import build, validate
+from kaxan.runner.fmi import build, validate
 
 FMUS = [build.REPO / "fmus" / f"{s.name}.fmu" for s in build.read_manifest()]
 

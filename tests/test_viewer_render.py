@@ -5,7 +5,7 @@ the orthographic view volume must stay under the (translucent) surface.
 The expected pixel positions are computed here from the thesis' camera
 description (App. C.2: eye = centre + (-r cos a, r sin a, h), r = sqrt(18),
 orthographic; front camera a pinhole on the nose) with a look-at written
-directly in NED, not with viewer.camera's matrices.
+directly in NED, not with kaxan.viewer.camera's matrices.
 """
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ import math
 import numpy as np
 import pytest
 
-from runner.stream import FLAG_DEPTH_HOLD, FLAG_HEADING_HOLD, StateMessage
+from kaxan.runner.formats.stream import FLAG_DEPTH_HOLD, FLAG_HEADING_HOLD, StateMessage
 
 W, H = 320, 180
 R_ORBIT = math.sqrt(18.0)   # thesis §3.6.1
@@ -23,8 +23,8 @@ ROV_HALF = (0.55, 0.325, 0.25)  # 1.1 x 0.65 x 0.5 m, thesis §2.5
 
 @pytest.fixture(scope="module")
 def off():
-    from viewer.offscreen import NoContextError, Offscreen
-    from viewer.scene import SceneConfig
+    from kaxan.viewer.offscreen import NoContextError, Offscreen
+    from kaxan.viewer.scene import SceneConfig
     try:
         o = Offscreen((W, H), SceneConfig(seabed_depth=20.0))
     except NoContextError as exc:
@@ -34,7 +34,7 @@ def off():
 
 
 def settings(**kw):
-    from viewer.render import ViewSettings
+    from kaxan.viewer.render import ViewSettings
     return ViewSettings(**kw)
 
 
@@ -54,7 +54,7 @@ def rot(phi, theta, psi):
 
 def ortho_pixel(points, center, angle_deg, height, half_h=None):
     """Project NED points with the orbit camera, computed in NED (no GL axes)."""
-    from viewer.camera import ORTHO_HALF_HEIGHT  # the documented view-volume size, a setting
+    from kaxan.viewer.camera import ORTHO_HALF_HEIGHT  # the documented view-volume size, a setting
     half_h = half_h or ORTHO_HALF_HEIGHT
     half_w = half_h * W / H
     a = math.radians(angle_deg)
@@ -150,9 +150,9 @@ def test_camera_angle_from_stream_turns_view(off):
 
 def test_front_camera_sees_platform_leg_where_pinhole_predicts(off):
     """ROV in the middle of the platform jacket looking at one leg, then turned 10 degrees."""
-    from viewer.camera import FRONT_CAMERA_FOVY_DEG, FRONT_CAMERA_POSITION
-    from viewer.offscreen import Offscreen
-    from viewer.scene import SceneConfig
+    from kaxan.viewer.camera import FRONT_CAMERA_FOVY_DEG, FRONT_CAMERA_POSITION
+    from kaxan.viewer.offscreen import Offscreen
+    from kaxan.viewer.scene import SceneConfig
     size = 240
     sq = Offscreen((size, size), SceneConfig(seabed_depth=20.0, platform=True, platform_position=(16.0, 8.0)),
                    ctx=off.ctx)
@@ -177,7 +177,7 @@ def test_front_camera_sees_platform_leg_where_pinhole_predicts(off):
 
 
 def test_fog_darkens_deep_scene(off):
-    from viewer.scene import fog_params
+    from kaxan.viewer.scene import fog_params
     assert fog_params(0.0) == (25.0, 50.0, (0.0, 0.0, 0.3))   # thesis §3.2.5 at the surface
     s_shallow, e_shallow, _ = fog_params(3.0)
     s_deep, e_deep, _ = fog_params(80.0)
@@ -203,9 +203,9 @@ def test_split_view_has_both(off):
 
 
 def test_hud_regions_and_leds(off):
-    from viewer.hud import LED_OFF, LED_ON, HudInfo, layout
+    from kaxan.viewer.hud import LED_OFF, LED_ON, HudInfo, layout
     lay = layout(W * 2, H * 2)
-    from viewer.offscreen import Offscreen
+    from kaxan.viewer.offscreen import Offscreen
     big = Offscreen((W * 2, H * 2), ctx=off.ctx)
 
     def shot(flags, link_ok):
@@ -246,7 +246,7 @@ def test_hud_regions_and_leds(off):
 
 def test_half_resolution_rendering_matches(off):
     """render_scale 0.5 (the window's default on llvmpipe) puts the ROV where full resolution does."""
-    from viewer.offscreen import Offscreen
+    from kaxan.viewer.offscreen import Offscreen
     half = Offscreen((W, H), ctx=off.ctx, render_scale=0.5)
     eta = (0.6, -0.4, 6.0, 0.0, 0.0, 0.4)
     full = yellow_stats(render(off, eta, orbit_center=(0.0, 0.0, 6.0)))

@@ -7,12 +7,12 @@ import math
 import numpy as np
 import pytest
 
-from runner.stream import FLAG_DEPTH_HOLD, FLAG_HEADING_HOLD, StateMessage
+from kaxan.runner.formats.stream import FLAG_DEPTH_HOLD, FLAG_HEADING_HOLD, StateMessage
 
 
 def write_run(path, n=101, dt=0.05, wrap=False):
     """A synthetic run written with the runner's own telemetry writer."""
-    from runner.telemetry import TelemetryWriter
+    from kaxan.runner.formats.telemetry import TelemetryWriter
     with TelemetryWriter(path) as tel:
         for k in range(n):
             t = k * dt
@@ -32,7 +32,7 @@ def read_rows(path):
 
 
 def test_replay_rows_exact_and_interpolated(tmp_path):
-    from viewer.replay import Replay
+    from kaxan.viewer.replay import Replay
     path = write_run(tmp_path / "run.csv")
     run = Replay.load(path)
     rows = read_rows(path)
@@ -54,7 +54,7 @@ def test_replay_rows_exact_and_interpolated(tmp_path):
 
 
 def test_replay_unwraps_heading(tmp_path):
-    from viewer.replay import Replay
+    from kaxan.viewer.replay import Replay
     run = Replay.load(write_run(tmp_path / "wrap.csv", wrap=True))
     for t in np.arange(0.0, 5.0, 0.0371):
         expected = 3.0 + 0.5 * t         # the heading went through +-pi; never the long way round
@@ -62,7 +62,7 @@ def test_replay_unwraps_heading(tmp_path):
 
 
 def test_replay_errors_name_the_problem(tmp_path):
-    from viewer.replay import Replay, ReplayError
+    from kaxan.viewer.replay import Replay, ReplayError
     with pytest.raises(ReplayError, match="does not exist"):
         Replay.load(tmp_path / "missing.csv")
     bad = tmp_path / "bad.csv"
@@ -75,7 +75,7 @@ def test_replay_errors_name_the_problem(tmp_path):
 
 
 def test_replay_source_pause_speed_seek(tmp_path):
-    from viewer.replay import Replay, ReplaySource
+    from kaxan.viewer.replay import Replay, ReplaySource
     src = ReplaySource(Replay.load(write_run(tmp_path / "run.csv")), speed=2.0)
     src.update(10.0)
     src.update(11.0)
@@ -94,7 +94,7 @@ def test_replay_source_pause_speed_seek(tmp_path):
 
 @pytest.fixture(scope="module")
 def gl():
-    from viewer.offscreen import NoContextError, create_context
+    from kaxan.viewer.offscreen import NoContextError, create_context
     try:
         ctx = create_context()
     except NoContextError as exc:
@@ -105,10 +105,10 @@ def gl():
 
 def test_replay_frame_matches_csv_row(tmp_path, gl):
     """The replay frame at T is the frame of that CSV row's state (built here from the raw CSV)."""
-    from viewer.hud import HudInfo
-    from viewer.offscreen import Offscreen
-    from viewer.render import ViewSettings
-    from viewer.replay import Replay
+    from kaxan.viewer.hud import HudInfo
+    from kaxan.viewer.offscreen import Offscreen
+    from kaxan.viewer.render import ViewSettings
+    from kaxan.viewer.replay import Replay
     path = write_run(tmp_path / "run.csv")
     row = read_rows(path)[73]
     T = float(row["time"])
@@ -129,7 +129,7 @@ def test_replay_frame_matches_csv_row(tmp_path, gl):
 
 
 def test_cli_screenshots(tmp_path, gl):
-    from runner.cli import main
+    from kaxan.runner.cli import main
     run = write_run(tmp_path / "run.csv")
     out = tmp_path / "a.png"
     assert main(["view", "--screenshot", str(out), "--replay", str(run), "--at", "2.5", "--size", "160x90"]) == 0
@@ -139,7 +139,7 @@ def test_cli_screenshots(tmp_path, gl):
     assert main(["view", "--screenshot", str(out2), "--state", "x=1,z=6,psi=30deg,depth_hold=1",
                  "--view", "split", "--size", "160x90", "--platform"]) == 0
     assert out2.exists()
-    from viewer.view import screenshots
+    from kaxan.viewer.view import screenshots
     paths = screenshots(tmp_path / "shots", size=(128, 72))
     assert sorted(p.name for p in paths) == sorted(f"{m}_{d}.png" for m in ("orbit", "front", "split")
                                                    for d in ("shallow", "deep"))
@@ -148,7 +148,7 @@ def test_cli_screenshots(tmp_path, gl):
 
 
 def test_cli_bad_input_is_a_clear_error(tmp_path, capsys):
-    from runner.cli import main
+    from kaxan.runner.cli import main
     assert main(["view", "--screenshot", str(tmp_path / "x.png"), "--state", "x=1,warp=9"]) == 2
     assert "unknown key 'warp'" in capsys.readouterr().err
     assert main(["view", "--screenshot", str(tmp_path / "x.png"), "--replay", str(tmp_path / "no.csv")]) == 2
@@ -156,15 +156,15 @@ def test_cli_bad_input_is_a_clear_error(tmp_path, capsys):
     with pytest.raises(SystemExit):
         main(["view", "--listen", "nohost"])
     assert "expected HOST:PORT" in capsys.readouterr().err
-    with pytest.raises(SystemExit):              # runner.stream.parse_host_port: ports 1..65535
+    with pytest.raises(SystemExit):              # kaxan.runner.formats.stream.parse_host_port: ports 1..65535
         main(["view", "--listen", "127.0.0.1:0"])
     assert "out of range 1..65535" in capsys.readouterr().err
-    from viewer.view import build_parser
+    from kaxan.viewer.view import build_parser
     assert build_parser().parse_args(["--listen", "0.0.0.0:47801"]).listen == ("0.0.0.0", 47801)
 
 
 def test_parse_state_units():
-    from viewer.view import parse_state
+    from kaxan.viewer.view import parse_state
     m = parse_state("x=1.5,psi=90deg,heading_hold=1,V3=-2")
     assert m.eta == (1.5, 0.0, 0.0, 0.0, 0.0, math.pi / 2)
     assert m.flags == FLAG_HEADING_HOLD and m.voltages == (0.0, 0.0, -2.0, 0.0)
@@ -176,7 +176,7 @@ def test_bench_orbit_fps(gl):
     import inspect
     import time
 
-    from viewer.bench import orbit_fps
+    from kaxan.viewer.bench import orbit_fps
     fps = orbit_fps(frames=4, size=(96, 54))
     assert type(fps) is float and fps > 0 and math.isfinite(fps)
     t0 = time.perf_counter()                      # the time budget ends a long run early
@@ -191,7 +191,7 @@ def test_models_are_generated_and_match_the_fmu(tmp_path):
     import importlib.util
     from pathlib import Path
 
-    from viewer.objloader import load_obj
+    from kaxan.viewer.objloader import load_obj
     assets = Path(__file__).resolve().parent.parent / "viewer" / "assets"
     spec = importlib.util.spec_from_file_location("make_models", assets / "make_models.py")
     mm = importlib.util.module_from_spec(spec)
@@ -202,7 +202,7 @@ def test_models_are_generated_and_match_the_fmu(tmp_path):
     lo, hi = frame.positions.min(0), frame.positions.max(0)
     assert np.allclose(hi - lo, (1.1, 0.65, 0.5), atol=1e-4)          # thesis §2.5 dimensions
     thr = load_obj(assets / "rov_thrusters.obj").positions
-    from runner.reference_model import parameters_from_fmu
+    from kaxan.runner.thesis.reference_model import parameters_from_fmu
     params = parameters_from_fmu(str(Path(__file__).resolve().parent.parent / "fmus" / "KaxanROV.fmu"))
     fmu_positions = [(params[f"r{i}x"], params[f"r{i}y"], params[f"r{i}z"]) for i in range(1, 5)]
     for r in fmu_positions:   # a closed cylinder is centred on each thruster position (to 1 cm)
@@ -211,7 +211,7 @@ def test_models_are_generated_and_match_the_fmu(tmp_path):
 
 
 def test_objloader_faces_and_errors():
-    from viewer.objloader import ObjError, parse_obj
+    from kaxan.viewer.objloader import ObjError, parse_obj
     text = """# a unit square as one quad, no normals (computed), and a triangle with v//vn, negative indices
 v 0 0 0
 v 1 0 0
@@ -232,9 +232,9 @@ f -4//1 -3//1 -2//1
 
 
 def test_scenario_viewer_section(tmp_path, capsys):
-    """--scenario: the [viewer] section as runner.scenario reads it; options override it."""
-    from runner.cli import main
-    from viewer.view import build_parser, scene_config
+    """--scenario: the [viewer] section as kaxan.runner.formats.scenario reads it; options override it."""
+    from kaxan.runner.cli import main
+    from kaxan.viewer.view import build_parser, scene_config
     sc = tmp_path / "s.toml"
     sc.write_text('[scenario]\nname = "x"\n[viewer]\nplatform = true\nplatform_x = 5.0\nseabed_depth = 42\n')
     cfg = scene_config(build_parser().parse_args(["--scenario", str(sc)]))

@@ -9,9 +9,9 @@ import struct
 import numpy as np
 import pytest
 
-from runner.stream import (FLAG_CAMERA_RESET, MAGIC, MESSAGE_SIZE, VERSION, StateMessage, StreamReceiver,
+from kaxan.runner.formats.stream import (FLAG_CAMERA_RESET, MAGIC, MESSAGE_SIZE, VERSION, StateMessage, StreamReceiver,
                            encode)
-from viewer.live import LiveSource, interpolate
+from kaxan.viewer.live import LiveSource, interpolate
 
 # The wire layout written out here from the stream.py docstring (offsets), not taken from its Struct.
 LAYOUT = struct.Struct("<4sHHI22d")
@@ -79,9 +79,9 @@ def test_fuzz_datagrams_counted_and_never_crash():
 
 def test_extreme_states_render_without_error():
     """Finite but absurd values (1e300 m, 1e300 rad) are drawable: clamped, not crashing."""
-    from viewer.hud import HudInfo
-    from viewer.offscreen import NoContextError, Offscreen
-    from viewer.render import ViewSettings
+    from kaxan.viewer.hud import HudInfo
+    from kaxan.viewer.offscreen import NoContextError, Offscreen
+    from kaxan.viewer.render import ViewSettings
     try:
         off = Offscreen((96, 64))
     except NoContextError as exc:
@@ -186,14 +186,14 @@ def test_listens_on_localhost_by_default():
         assert src.receiver.address[0] == "127.0.0.1"
     finally:
         src.close()
-    from viewer.view import build_parser
+    from kaxan.viewer.view import build_parser
     args = build_parser().parse_args([])
-    assert args.listen is None   # -> runner.stream defaults 127.0.0.1:47800 in view.window()
+    assert args.listen is None   # -> kaxan.runner.formats.stream defaults 127.0.0.1:47800 in view.window()
 
 
 def test_live_stream_end_to_end():
     """Messages from the runner's StreamSender arrive through the real socket."""
-    from runner.stream import StreamSender
+    from kaxan.runner.formats.stream import StreamSender
     src = LiveSource.listen("127.0.0.1", 0, delay=0.0)
     tx = StreamSender(*src.receiver.address[:2])
     try:

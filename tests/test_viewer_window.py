@@ -1,4 +1,4 @@
-"""The real window loop: `python -m viewer` under Xvfb (or the current display) fed by the runner's sender."""
+"""The real window loop: `python -m kaxan.viewer` under Xvfb (or the current display) fed by the runner's sender."""
 from __future__ import annotations
 
 import os
@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from conftest import default_sigint
-from runner.stream import FLAG_DEPTH_HOLD, StateMessage, StreamSender
+from kaxan.runner.formats.stream import FLAG_DEPTH_HOLD, StateMessage, StreamSender
 
 
 def _command():
@@ -33,7 +33,7 @@ def test_window_shows_live_stream_then_no_signal(tmp_path):
     shot = tmp_path / "window.png"
     env = dict(os.environ)
     env.pop("SDL_VIDEODRIVER", None)          # conftest's dummy driver has no OpenGL
-    proc = subprocess.Popen(prefix + [sys.executable, "-m", "viewer", "--listen", f"127.0.0.1:{port}",
+    proc = subprocess.Popen(prefix + [sys.executable, "-m", "kaxan.viewer", "--listen", f"127.0.0.1:{port}",
                                       "--size", "320x180", "--duration", "6", "--save-on-exit", str(shot)],
                             env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     tx = StreamSender("127.0.0.1", port)
@@ -65,7 +65,7 @@ def test_window_shows_live_stream_then_no_signal(tmp_path):
     rows, cols = np.nonzero(yellow)
     assert len(rows) > 50, "ROV not drawn"
     assert abs(cols.mean() - 160) < 15 and abs(rows.mean() - 90) < 20   # orbit view: ROV in the centre
-    from viewer.hud import layout
+    from kaxan.viewer.hud import layout
     x, y, w, h = layout(320, 180)["link"]
     link = img[y:y + h, x:x + w]
     red = (link[..., 0] > 180) & (link[..., 1] < 100)
@@ -113,7 +113,7 @@ def test_ctrl_c_in_the_window_exits_130_without_traceback(display_env):
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
-    proc = subprocess.Popen([sys.executable, "-m", "viewer", "--listen", f"127.0.0.1:{port}", "--size", "320x180",
+    proc = subprocess.Popen([sys.executable, "-m", "kaxan.viewer", "--listen", f"127.0.0.1:{port}", "--size", "320x180",
                              "--duration", "60"], env=display_env, stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True, start_new_session=True,
                             preexec_fn=default_sigint)
@@ -141,7 +141,7 @@ def test_ctrl_c_headless_exits_130_without_traceback(tmp_path):
     env = dict(os.environ, PYTHONFAULTHANDLER="1")
     interrupted = 0
     for delay in (0.2, 0.6, 1.0):
-        proc = subprocess.Popen([sys.executable, "-m", "viewer", "--screenshots", str(tmp_path / f"s{delay}")],
+        proc = subprocess.Popen([sys.executable, "-m", "kaxan.viewer", "--screenshots", str(tmp_path / f"s{delay}")],
                                 env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                                 start_new_session=True, preexec_fn=default_sigint)
         try:

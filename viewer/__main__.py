@@ -1,13 +1,13 @@
-"""`python -m viewer [options]`: the same as `kaxan view` (for the runner to spawn).
+"""`python -m kaxan.viewer [options]`: the same as `kaxan view` (for the runner to spawn).
 
 Ctrl-C at any point (also while the heavy modules import) exits with status 130, no traceback.
 """
 import sys
 
-from viewer import INTERRUPTED
+from . import INTERRUPTED
 
 try:
-    from viewer.view import build_parser, main
+    from .view import build_parser, main
     status = main(build_parser().parse_args())
 except KeyboardInterrupt:
     status = INTERRUPTED

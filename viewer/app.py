@@ -23,7 +23,7 @@ from __future__ import annotations
 import math
 import time
 
-from runner.stream import StateMessage
+from ..runner.formats.stream import StateMessage
 
 from . import INTERRUPTED
 from .hud import HudInfo

@@ -2,7 +2,7 @@
 
 Usage::
 
-    from viewer.bench import orbit_fps
+    from kaxan.viewer.bench import orbit_fps
     fps = orbit_fps(frames=240, size=(1280, 720))      # frames per second, float (<= 8 s of frames)
 
 Every frame draws the full picture (scene, HUD text and bars, upload) and
@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 import time
 
-from runner.stream import FLAG_DEPTH_HOLD, FLAG_HEADING_HOLD, StateMessage
+from ..runner.formats.stream import FLAG_DEPTH_HOLD, FLAG_HEADING_HOLD, StateMessage
 
 
 def scripted_state(k: int, n: int, dt: float = 1.0 / 60.0) -> StateMessage:
@@ -39,7 +39,7 @@ def orbit_fps(frames: int = 240, size=(1280, 720), mode: str = "orbit", warmup: 
 
     Measures `frames` frames or for `max_seconds` s, whichever ends first (after `warmup`
     untimed frames), so the defaults finish in about 10 s even on a CPU rasterizer
-    (llvmpipe).  Headless: EGL, else GLX (:func:`viewer.offscreen.create_context`).
+    (llvmpipe).  Headless: EGL, else GLX (:func:`kaxan.viewer.offscreen.create_context`).
     """
     from .hud import HudInfo
     from .offscreen import Offscreen

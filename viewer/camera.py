@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from runner.reference_model import Rzyx  # body -> NED rotation J1(eta2), thesis eq. 2.4
+from ..runner.thesis.reference_model import Rzyx  # body -> NED rotation J1(eta2), thesis eq. 2.4
 
 #: Orbit radius in the XY plane, thesis §3.6.1: sqrt(18) ~= 4.2426 m.
 ORBIT_RADIUS = math.sqrt(18.0)

@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from runner.reference_model import ssa
+from ..runner.thesis.reference_model import ssa
 
 LED_ON = (0, 210, 0)
 LED_OFF = (220, 0, 0)
@@ -36,7 +36,7 @@ V_MAX = 5.0
 class HudInfo:
     """Everything the HUD shows besides the vehicle state."""
 
-    state: object = None                 # runner.stream.StateMessage or None
+    state: object = None                 # kaxan.runner.formats.stream.StateMessage or None
     link: str = ""
     link_ok: bool = False
     fps: float | None = None
@@ -64,7 +64,7 @@ def layout(width: int, height: int) -> dict[str, tuple[int, int, int, int]]:
 
 
 def _deg(a: float) -> float:
-    """Angle [rad] in degrees wrapped to [-180, 180] (runner.reference_model.ssa)."""
+    """Angle [rad] in degrees wrapped to [-180, 180] (kaxan.runner.thesis.reference_model.ssa)."""
     return math.degrees(ssa(a))
 
 
@@ -79,7 +79,7 @@ class Hud:
     def __init__(self, ctx, size: tuple[int, int]):
         import pygame
 
-        from runner.stream import FLAG_DEPTH_HOLD, FLAG_HEADING_HOLD
+        from ..runner.formats.stream import FLAG_DEPTH_HOLD, FLAG_HEADING_HOLD
         self._flags = (FLAG_DEPTH_HOLD, FLAG_HEADING_HOLD)
         self._pg = pygame
         if not pygame.font.get_init():

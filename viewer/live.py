@@ -19,7 +19,7 @@ creep up slowly so clock drift does not freeze the picture.  A message whose
 ``wall_time`` or ``seq`` goes backwards (runner restarted) clears the buffer.
 
 Malformed datagrams are counted and dropped by
-:class:`runner.stream.StreamReceiver`; the link is "no signal" when no valid
+:class:`kaxan.runner.formats.stream.StreamReceiver`; the link is "no signal" when no valid
 message arrived for ``timeout`` seconds.
 """
 from __future__ import annotations
@@ -28,8 +28,8 @@ import math
 from collections import deque
 from dataclasses import replace
 
-from runner.reference_model import ssa
-from runner.stream import FLAG_CAMERA_RESET, StateMessage, StreamReceiver
+from ..runner.thesis.reference_model import ssa
+from ..runner.formats.stream import FLAG_CAMERA_RESET, StateMessage, StreamReceiver
 
 
 def _lerp(a: float, b: float, s: float) -> float:

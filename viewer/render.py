@@ -15,7 +15,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from runner.reference_model import ssa
+from ..runner.thesis.reference_model import ssa
 
 from . import camera as cam
 from .hud import Hud, HudInfo
@@ -127,7 +127,7 @@ class FrameRenderer:
                 self._upscale = self.ctx.vertex_array(prog, [(self.ctx.buffer(quad.tobytes()), "2f", "in_pos")])
 
     def render(self, fbo, msg, settings: ViewSettings, info: HudInfo | None = None, hud: bool = True) -> None:
-        from runner.stream import StateMessage
+        from ..runner.formats.stream import StateMessage
         if msg is None:
             msg = StateMessage()
         info = info or HudInfo(state=msg)

@@ -6,7 +6,7 @@ Usage::
     msg = run.at(12.5)                       # StateMessage at t = 12.5 s (interpolated)
     source = ReplaySource(run, speed=2.0)    # plays on the wall clock; pause(), seek(), faster()
 
-Columns are the FMI names written by :mod:`runner.telemetry` (``COLUMNS``):
+Columns are the FMI names written by :mod:`kaxan.runner.formats.telemetry` (``COLUMNS``):
 ``time`` and ``x y z phi theta psi`` are required; ``u v w p q r``,
 ``V1..V4``, the set-points ``depth_ref`` and ``heading_ref`` (the thesis'
 Z_d and psi_d), ``depth_hold``, ``heading_hold``, ``camera_angle``,
@@ -23,9 +23,9 @@ from pathlib import Path
 
 import numpy as np
 
-from runner.stream import (FLAG_DEPTH_HOLD, FLAG_FAILSAFE, FLAG_HEADING_HOLD, FLAG_PAD_CONNECTED,
+from ..runner.formats.stream import (FLAG_DEPTH_HOLD, FLAG_FAILSAFE, FLAG_HEADING_HOLD, FLAG_PAD_CONNECTED,
                            StateMessage)
-from runner.telemetry import TIME_COLUMN
+from ..runner.formats.telemetry import TIME_COLUMN
 
 REQUIRED = ("x", "y", "z", "phi", "theta", "psi")
 FLAG_COLUMNS = (("depth_hold", FLAG_DEPTH_HOLD), ("heading_hold", FLAG_HEADING_HOLD),
@@ -79,7 +79,7 @@ class Replay:
 
     @classmethod
     def load(cls, path) -> "Replay":
-        from runner.telemetry import read_telemetry
+        from ..runner.formats.telemetry import read_telemetry
         path = Path(path)
         if not path.is_file():
             raise ReplayError(f"replay file {path} does not exist")

@@ -9,7 +9,7 @@ Examples::
     kaxan view --screenshot out.png --state x=1,y=2,z=5,psi=30deg,depth_hold=1 --view front
     kaxan view --screenshot out.png --replay runs/test.csv --at 12.5
     kaxan view --screenshots shots/              # orbit/front/split, shallow and deep
-    python -m viewer ...                         # the same, for the runner to spawn
+    python -m kaxan.viewer ...                         # the same, for the runner to spawn
 """
 from __future__ import annotations
 
@@ -63,7 +63,7 @@ def _triple(text: str) -> tuple[float, float, float]:
 
 def parse_state(text: str):
     """A StateMessage from 'x=1,y=2,z=5,psi=30deg,depth_hold=1' (SI units; 'deg' suffix for angles)."""
-    from runner.stream import FLAG_DEPTH_HOLD, FLAG_HEADING_HOLD, StateMessage
+    from ..runner.formats.stream import FLAG_DEPTH_HOLD, FLAG_HEADING_HOLD, StateMessage
     values = {}
     for item in filter(None, (s.strip() for s in text.split(","))):
         key, sep, raw = item.partition("=")
@@ -103,7 +103,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.description = (parser.description or "") + "\n\n" + __doc__.split("\n", 2)[2]
     parser.formatter_class = argparse.RawDescriptionHelpFormatter
     src = parser.add_argument_group("source (default: live stream)")
-    from runner.stream import parse_host_port
+    from ..runner.formats.stream import parse_host_port
     src.add_argument("--listen", type=parse_host_port, default=None, metavar="HOST:PORT",
                      help="stream address to listen on (default 127.0.0.1:47800)")
     src.add_argument("--replay", type=Path, metavar="RUN.csv", help="play a recorded telemetry CSV")
@@ -149,11 +149,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def scenario_scene(path: Path) -> dict:
     """SceneConfig keywords from a scenario's [viewer] section.
 
-    The file is read and checked by :func:`runner.scenario.load_scenario`, exactly as
-    ``kaxan run`` reads it; its errors (:class:`runner.scenario.ScenarioError`, a
+    The file is read and checked by :func:`kaxan.runner.formats.scenario.load_scenario`, exactly as
+    ``kaxan run`` reads it; its errors (:class:`kaxan.runner.formats.scenario.ScenarioError`, a
     ValueError) name the file and the key.
     """
-    from runner.scenario import load_scenario
+    from ..runner.formats.scenario import load_scenario
 
     from .scene import SceneConfig
     section = load_scenario(path).viewer         # only the keys the file gives
@@ -266,7 +266,7 @@ def main(args) -> int:
 
 
 def window(args) -> int:
-    from runner.osutil import display_available
+    from ..runner.common.osutil import display_available
 
     from .app import App, DemoSource
     if not display_available():
@@ -278,7 +278,7 @@ def window(args) -> int:
     elif args.demo:
         source = DemoSource()
     else:
-        from runner.stream import DEFAULT_HOST, DEFAULT_PORT
+        from ..runner.formats.stream import DEFAULT_HOST, DEFAULT_PORT
         from .live import LiveSource
         host, port = args.listen or (DEFAULT_HOST, DEFAULT_PORT)
         source = LiveSource.listen(host, port, timeout=args.timeout)
@@ -301,6 +301,6 @@ def window(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="python -m viewer", description="3D view of the KAXAN ROV")
+    parser = argparse.ArgumentParser(prog="python -m kaxan.viewer", description="3D view of the KAXAN ROV")
     add_arguments(parser)
     return parser

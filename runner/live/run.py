@@ -16,14 +16,14 @@ import sys
 import time
 from pathlib import Path
 
-from runner.osutil import display_available
+from ..common.osutil import display_available
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 DEFAULT_FMU = "fmus/KaxanROV.fmu"
 
 
 def add_arguments(p) -> None:
-    from runner.stream import DEFAULT_HOST, DEFAULT_PORT, parse_host_port
+    from ..formats.stream import DEFAULT_HOST, DEFAULT_PORT, parse_host_port
 
     import argparse
 
@@ -72,17 +72,17 @@ def resolve_fmu(path: str) -> Path:
 
 
 def start_viewer(host: str, port: int, log=print, scenario: str | Path | None = None):
-    """Start `python -m viewer --listen HOST:PORT [--scenario PATH]`; None if it cannot.
+    """Start `python -m kaxan.viewer --listen HOST:PORT [--scenario PATH]`; None if it cannot.
 
     The viewer runs in its own session (process group), so a Ctrl-C in the terminal
     reaches only the runner, which then stops the viewer with :func:`stop_viewer`.
     """
     import importlib.util
 
-    if importlib.util.find_spec("viewer.__main__") is None:
+    if importlib.util.find_spec("kaxan.viewer.__main__") is None:
         log("viewer not available (no viewer/__main__.py); running without it")
         return None
-    cmd = [sys.executable, "-m", "viewer", "--listen", f"{host}:{port}"]
+    cmd = [sys.executable, "-m", "kaxan.viewer", "--listen", f"{host}:{port}"]
     if scenario is not None:
         cmd += ["--scenario", str(Path(scenario).resolve())]
     try:
@@ -103,10 +103,10 @@ def stop_viewer(proc) -> None:
 
 
 def main(args) -> int:
-    from runner.app import RunConfig, Simulator
-    from runner.fmu_session import (FMUInterfaceError, FMUParameterError, FMUSession,
+    from .app import RunConfig, Simulator
+    from ..fmi.session import (FMUInterfaceError, FMUParameterError, FMUSession,
                                      require_interface)
-    from runner.scenario import ScenarioError, default_scenario, load_scenario
+    from ..formats.scenario import ScenarioError, default_scenario, load_scenario
 
     def log(msg):
         if not args.quiet:
@@ -138,7 +138,7 @@ def main(args) -> int:
         print("error: --pad-script needs normal mode (test mode ignores the pad)", file=sys.stderr)
         return 2
     if not test_mode:
-        from runner.gamepad import MappingError, load_mapping
+        from .gamepad import MappingError, load_mapping
 
         try:
             mapping = load_mapping(args.mapping) if args.mapping else load_mapping()
@@ -146,7 +146,7 @@ def main(args) -> int:
             print(f"error: {exc}", file=sys.stderr)
             return 2
         if args.pad_script:
-            from runner.gamepad import load_pad_script
+            from .gamepad import load_pad_script
 
             try:
                 pad_script = load_pad_script(args.pad_script)
@@ -182,7 +182,7 @@ def main(args) -> int:
     telemetry = args.telemetry or str(Path("runs") / f"{scenario.mode}-{time.strftime('%Y%m%d-%H%M%S')}.csv")
     want_window = not headless and not args.no_keyboard
     if not test_mode or want_window:
-        from runner.gamepad import init_pygame_input
+        from .gamepad import init_pygame_input
 
         init_pygame_input(headless)
     config = RunConfig(fmu=fmu_path, scenario=scenario, speed=args.speed, duration=args.duration,
@@ -197,7 +197,7 @@ def main(args) -> int:
     try:
         sim = Simulator(config, session=session, log=log)
         if not test_mode and not headless and not sim.pad_connected:
-            from runner.gamepad import KEY_HELP
+            from .gamepad import KEY_HELP
             log("no gamepad yet (plug one in any time); " + KEY_HELP)
         result = sim.run()
     finally:
@@ -214,7 +214,7 @@ def main(args) -> int:
     if plots_dir is None and test_mode and not args.no_plots:
         plots_dir = str(Path(telemetry).with_suffix("")) + "_plots"
     if plots_dir and not args.no_plots and result.steps > 0:
-        from runner.plot import plot_run
+        from .plot import plot_run
 
         files = plot_run(telemetry, plots_dir, title=scenario.name)
         print(f"plots: {len(files)} PNG in {plots_dir}/")

@@ -2,18 +2,18 @@
 
 Usage::
 
-    from runner.sweep_bench import sweep_throughput
+    from kaxan.runner.sweep.bench import sweep_throughput
     figs = sweep_throughput("fmus/KaxanROV.fmu", runs=40)
     # {'sweep_local_1w_runs_per_s': (12.3, 'runs/s'), ..., 'sweep_run_seconds': (5.0, 's')}
 
     # in runner/bench.py (its registry):
-    register("sweep_throughput", "runner.sweep_bench:measure_sweep_throughput",
+    register("sweep_throughput", "kaxan.runner.sweep.bench:measure_sweep_throughput",
              "kaxan sweep runs/s, 1 and 2 workers, local process pool and Dask LocalCluster")
 
 Each configuration first runs a warm-up sweep of 2 runs per worker (worker
 start, FMU extraction and instantiation happen there) and then the timed
 random sweep of ``runs`` runs on the same backend: the figure is the steady
-state throughput of :func:`runner.sweep_engine.run_sweep`, with the time to
+state throughput of :func:`kaxan.runner.sweep.engine.run_sweep`, with the time to
 start the backend reported separately.  The sweep varies the depth gains of
 KaxanROV.fmu (or the PID gains of MassSpringDamper.fmu, or of any FMU with
 parameters Kp, Kd and output x).
@@ -35,7 +35,7 @@ def bench_spec_dict(fmu: str | Path, runs: int, stop_time: float, step: float, s
     raw = {"name": "bench", "fmu": str(Path(fmu).resolve()), "stop_time": stop_time, "step": step,
            "sampling": "random", "samples": runs, "seed": seed}
     if {"depth_Kp", "depth_Kd", "z", "depth_ref"} <= names:  # KaxanROV (thesis ch. 4 set-up)
-        from .scenario import default_scenario
+        from ..formats.scenario import default_scenario
 
         # thesis test-mode commands (Z_d = 5 m, V1 = V2 = 2.5 V), heading hold off as in ch. 4
         raw["start"] = {**default_scenario("test").inputs, "heading_hold": False}
@@ -66,9 +66,9 @@ def sweep_throughput(fmu: str | Path = "fmus/KaxanROV.fmu", runs: int = 40, stop
     workers idle waiting for tasks; CPU contention slows the runs instead), plus ``sweep_run_seconds`` (simulated
     seconds per run) and ``sweep_runs`` (timed runs per configuration).
     """
-    from .sweep_backends import make_backend
-    from .sweep_engine import run_sweep
-    from .sweep_spec import parse_spec
+    from .backends import make_backend
+    from .engine import run_sweep
+    from .spec import parse_spec
 
     fmu = Path(fmu)
     if not fmu.is_file():
@@ -99,6 +99,6 @@ def sweep_throughput(fmu: str | Path = "fmus/KaxanROV.fmu", runs: int = 40, stop
 def measure_sweep_throughput(ctx) -> dict:
     """`kaxan bench` entry point: ctx.fmu (looked up as bench does), ctx.step; 5 simulated
     seconds per run."""
-    from .bench import fmu_path
+    from ..bench import fmu_path
 
     return sweep_throughput(fmu_path(ctx), runs=40, stop_time=5.0, step=ctx.step)

@@ -27,7 +27,7 @@ import os
 import time
 from pathlib import Path
 
-from runner.fmu_session import BOOLEAN_INPUTS, OUTPUTS, REAL_INPUTS
+from ..fmi.session import BOOLEAN_INPUTS, OUTPUTS, REAL_INPUTS
 
 TIME_COLUMN = "time"
 #: every FMU input, Reals first (V1_cmd..V4_cmd, depth_ref, heading_ref, current_*)

@@ -1,12 +1,12 @@
-"""The transcribed thesis tables shipped in ``runner/data/``, and their one reader.
+"""The transcribed thesis tables shipped in ``runner/thesis/data/``, and their one reader.
 
 Every reference table (thesis tables 3.1-3.15, 4.1-4.4, 5.1-5.3) is a CSV file
-in ``runner/data/`` (package data, see ``runner/data/README_thesis_tables.md``):
+in ``runner/thesis/data/`` (package data, see ``runner/thesis/data/README_thesis_tables.md``):
 optional ``#`` comment lines, one header line, one row per thesis row.
 :func:`read_table` reads any of them::
 
-    from runner.thesis_data import read_table
-    rows = read_table("thesis_table_4_4.csv")      # a name in runner/data/
+    from kaxan.runner.thesis.tables import read_table
+    rows = read_table("thesis_table_4_4.csv")      # a name in runner/thesis/data/
     rows = read_table("some/dir/my_values.csv")    # or a path
 
 Cells that parse as numbers are floats, empty cells are NaN ("not given", e.g.
@@ -28,8 +28,8 @@ def resolve(name_or_path: str | Path, base: str | Path | None = None) -> Path:
 
     With ``base`` (a spec file's directory): a path relative to ``base``; when no
     such file exists and the value is a bare file name (no directory part, e.g.
-    ``"thesis_table_4_1.csv"``), the table of that name shipped in ``runner/data/``.
-    Without ``base``: a bare file name is a table in ``runner/data/``, anything else
+    ``"thesis_table_4_1.csv"``), the table of that name shipped in ``runner/thesis/data/``.
+    Without ``base``: a bare file name is a table in ``runner/thesis/data/``, anything else
     a path (relative to the working directory).  Absolute paths are used as given.
     """
     p = Path(name_or_path)

@@ -9,7 +9,7 @@ Examples::
     kaxan sweep SPEC --resume                           # skip the rows already written
     kaxan sweep SPEC --plot                             # + metric-vs-parameter PNGs
 
-Spec format: ``sweeps/README.md`` and :mod:`runner.sweep_spec`.  Results go to
+Spec format: ``sweeps/README.md`` and :mod:`kaxan.runner.sweep.spec`.  Results go to
 ``--out STEM`` (default ``sweep-results/<spec name>``): ``STEM.csv``,
 ``STEM.parquet``, ``STEM.meta.json``, plots in ``STEM-plots/``.
 
@@ -53,11 +53,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
-    from .sweep_backends import make_backend
-    from .sweep_engine import run_sweep
-    from .sweep_report import format_stats, format_table, summary
-    from .sweep_spec import SpecError, load_spec
-    from .sweep_store import StoreError
+    from .backends import make_backend
+    from .engine import run_sweep
+    from .report import format_stats, format_table, summary
+    from .spec import SpecError, load_spec
+    from .store import StoreError
 
     overrides = {"samples": args.samples, "seed": args.seed, "stop_time": args.stop_time,
                  "step": args.step}
@@ -93,7 +93,7 @@ def main(args: argparse.Namespace) -> int:
             print(format_stats(spec, result.rows))
     print(summary(result, description))
     if args.plot:
-        from .sweep_plot import plot_sweep
+        from .plot import plot_sweep
 
         plotdir = Path(args.plot_dir) if args.plot_dir else out.with_name(out.name + "-plots")
         for path in plot_sweep(spec, result.rows, plotdir):

@@ -1,8 +1,8 @@
 """Sweep results as text tables, beside reference values (the thesis tables).
 
 A spec's ``[reference]`` table names a CSV (read by
-:func:`runner.thesis_data.read_table`; the thesis tables are shipped in
-``runner/data/``, e.g. ``thesis_table_4_1.csv``) whose columns are FMU names
+:func:`kaxan.runner.thesis.tables.read_table`; the thesis tables are shipped in
+``runner/thesis/data/``, e.g. ``thesis_table_4_1.csv``) whose columns are FMU names
 (the row keys) and metric column names (the values)::
 
     depth_Kp,rise_time,settling_time,overshoot
@@ -20,8 +20,8 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from .sweep_spec import SweepSpec
-from .thesis_data import read_table
+from .spec import SweepSpec
+from ..thesis.tables import read_table
 
 
 def load_reference(path: str | Path) -> list[dict]:

@@ -2,7 +2,7 @@
 
 Usage::
 
-    from runner.reference_model import KaxanReference, RK4Stepper, simulate
+    from kaxan.runner.thesis.reference_model import KaxanReference, RK4Stepper, simulate
     model = KaxanReference(parameters_from_fmu("fmus/KaxanROV.fmu"))
     res = simulate(model, {"V1_cmd": 2.5, "V2_cmd": 2.5}, stop_time=10.0, step_size=0.01)
     res["z"][-1]

@@ -1,12 +1,12 @@
 """What runs inside a sweep worker: one FMU instance per process, reset between runs.
 
-:func:`make_job` (in the parent) checks a :class:`~runner.sweep_spec.SweepSpec`
+:func:`make_job` (in the parent) checks a :class:`~kaxan.runner.sweep.spec.SweepSpec`
 against the FMU's modelDescription and turns it into a small picklable
 :class:`Job`.  :func:`run_batch` (in a worker process, local pool or Dask) runs
 a list of runs on that job and returns one result row per run.
 
 Per worker process the FMU is extracted once and instantiated once, as a
-:class:`runner.fmu_session.FMUSession` (the project's one FMU2Slave driver); each
+:class:`kaxan.runner.fmi.session.FMUSession` (the project's one FMU2Slave driver); each
 run is ``FMUSession.reset()`` with the run's experiment and start values (fmi2Reset,
 as in FMPy's ``efficient_loops.py``, except before the first run), then
 ``FMUSession.recorder`` steps it, copying the recorded signals into a numpy array.
@@ -33,9 +33,9 @@ from typing import Any
 
 import numpy as np
 
-from . import metrics as _metrics
-from .fmu_session import FMUInitError, FMUSession, FMUStepError
-from .sweep_spec import RUN_SETTINGS, SpecError, SweepSpec
+from ..common import metrics as _metrics
+from ..fmi.session import FMUInitError, FMUSession, FMUStepError
+from .spec import RUN_SETTINGS, SpecError, SweepSpec
 
 
 
@@ -195,7 +195,7 @@ def _parse_start(text: str, typ: str):
 # ------------------------------------------------------------------------ worker side
 @dataclass
 class _Worker:
-    """This process's :class:`~runner.fmu_session.FMUSession` for one FMU (by sha256)."""
+    """This process's :class:`~kaxan.runner.fmi.session.FMUSession` for one FMU (by sha256)."""
     fmu: FMUSession
     tmp: str                        # kaxan-sweep-*: the extracted FMU (and shipped bytes)
     name: str                       # "host:pid", the rows' worker column

@@ -1,6 +1,6 @@
 """Execution backends for sweeps: a local process pool, Dask distributed, or in-process.
 
-All three expose the same four calls, so :func:`runner.sweep_engine.run_sweep`
+All three expose the same four calls, so :func:`kaxan.runner.sweep.engine.run_sweep`
 has one code path::
 
     handle = backend.share(job)                   # ship the job once
@@ -20,7 +20,7 @@ has one code path::
   (debugging, profiling).
 
 Each worker process keeps one extracted FMU and one instance (see
-:mod:`runner.sweep_worker`).
+:mod:`kaxan.runner.sweep.worker`).
 """
 from __future__ import annotations
 
@@ -157,7 +157,7 @@ class InlineBackend:
     def close(self) -> None:
         # as a pool's worker processes do when they exit: free this process's FMU
         # instances and delete their extracted copies
-        from .sweep_worker import _close_sessions
+        from .worker import _close_sessions
 
         _close_sessions()
 

@@ -30,7 +30,7 @@ import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from runner.osutil import read_toml
+from ..common.osutil import read_toml
 
 VOLT_MAX = 5.0          # thesis App. C.2: +-5 V on thrusters 1-3
 DEPTH_RATE = 0.6        # m/s of Z_d at full Z deflection (App. C.2: 0.6 * sample time)

@@ -4,15 +4,15 @@ Thesis ch. 4.4: the depth controller of [12] ("old", Kp = 100, Ki = 0, Kd = 10) 
 tuned in ch. 4 ("new", Kp = 65, Ki = 0, Kd = 30), for depth steps Zd = 1, 3, 5, 10, 20 m from
 the surface.  The two halves are the sweep specs ``sweeps/table_4_4_old.toml`` and
 ``sweeps/table_4_4_new.toml``; this command is a thin wrapper that runs both through the
-sweep engine (``runner.sweep_engine``, the same code as ``kaxan sweep``) and prints them as one
+sweep engine (``kaxan.runner.sweep.engine``, the same code as ``kaxan sweep``) and prints them as one
 table beside the thesis.  The test conditions are the specs' (the chapter-4 conditions shared
 by every ``sweeps/table_4_*.toml``, see ``sweeps/README.md``): thrusters 1 and 2 at 2.5 V,
 depth hold on, heading hold on with psi_d = 0, 25 s record at a 1 ms step, FMU tolerance 1e-6.
 
-Metrics (runner.metrics, the thesis' definitions): rise time 0->100 % (the first time z reaches
+Metrics (kaxan.runner.common.metrics, the thesis' definitions): rise time 0->100 % (the first time z reaches
 Zd; the thesis lists rise times longer than settling times, e.g. 6.79 s vs 6.41 s, which only a
 0->100 % rise time allows), settling time into the +-5 % band of Zd, overshoot in % of Zd.
-The thesis numbers are in ``runner/data/thesis_table_4_4.csv`` (runner.thesis_data).
+The thesis numbers are in ``runner/thesis/data/thesis_table_4_4.csv`` (kaxan.runner.thesis.tables).
 
 Exit status: 0 all runs ok, 1 some runs failed, 2 bad options (unknown --set name, no FMU).
 """
@@ -26,10 +26,10 @@ import tempfile
 import tomllib
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parent.parent
+REPO = Path(__file__).resolve().parents[2]
 SPECS = {"old": REPO / "sweeps" / "table_4_4_old.toml",
          "new": REPO / "sweeps" / "table_4_4_new.toml"}
-THESIS = "thesis_table_4_4.csv"      # in runner/data/
+THESIS = "thesis_table_4_4.csv"      # in runner/thesis/data/
 FMU = REPO / "fmus" / "KaxanROV.fmu"
 METRICS = ("rise_time", "settling_time", "overshoot")
 UNITS = {"rise_time": "s", "settling_time": "s", "overshoot": "%"}
@@ -37,8 +37,8 @@ UNITS = {"rise_time": "s", "settling_time": "s", "overshoot": "%"}
 
 def load_thesis(name_or_path: str | Path = THESIS) -> list[dict]:
     """Rows of table 4.4: controller, depth_Kp, depth_Ki, depth_Kd, depth_ref (Zd) and the
-    metric columns (runner.thesis_data.read_table)."""
-    from .thesis_data import read_table
+    metric columns (kaxan.runner.thesis.tables.read_table)."""
+    from ..thesis.tables import read_table
 
     rows = read_table(name_or_path)
     if not rows:
@@ -52,7 +52,7 @@ def load_specs(fmu: str | Path | None = None, sets: dict | None = None, *,
     """The two table-4.4 sweep specs ({"old": spec, "new": spec}) with the command-line
     overrides applied: ``fmu`` (a path relative to the working directory), ``sets``
     (extra/replaced [start] values) and the run settings.  Raises SpecError."""
-    from .sweep_spec import SpecError, parse_spec
+    from .spec import SpecError, parse_spec
 
     specs = {}
     for label, path in SPECS.items():
@@ -83,9 +83,9 @@ def run_table(fmu: str | Path | None = None, *, sets: dict | None = None,
               thesis: str | Path = THESIS) -> list[dict]:
     """Every row of table 4.4 with the thesis values and the FMU's (keys '<metric>_fmu',
     'status', 'error').  ``workers`` = 0 runs in this process, N a local pool of N."""
-    from .sweep_backends import make_backend
-    from .sweep_engine import run_sweep
-    from .sweep_worker import make_job, release_job
+    from .backends import make_backend
+    from .engine import run_sweep
+    from .worker import make_job, release_job
 
     specs = load_specs(fmu, sets, stop_time=stop_time, step=step, tolerance=tolerance)
     for spec in specs.values():          # every name against the modelDescription, before a run
@@ -179,8 +179,8 @@ def _option_error(exc, sets: dict) -> str:
 
 
 def main(args: argparse.Namespace) -> int:
-    from .sweep_spec import SpecError
-    from .sweep_store import StoreError
+    from .spec import SpecError
+    from .store import StoreError
 
     try:
         sets = _parse_sets(args.set)

@@ -10,8 +10,8 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from .sweep_report import pair_with_reference
-from .sweep_spec import SweepSpec
+from .report import pair_with_reference
+from .spec import SweepSpec
 
 
 def plot_sweep(spec: SweepSpec, rows: list[dict], outdir: str | Path) -> list[Path]:

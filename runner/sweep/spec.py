@@ -29,14 +29,14 @@ sampling plan, the time grid and the metrics.  Example (the shipped ones are in
     set = {V1_cmd = 0.0}
 
     [[metric]]
-    name = "rise_time"              # a runner.metrics function
+    name = "rise_time"              # a kaxan.runner.common.metrics function
     signal = "z"                    # any FMU variable
     setpoint = "depth_ref"          # number or a variable/scenario name
     options = {never = "end"}       # keyword options of the metric
     # column = "tr_z"  scale = 57.29577951308232  (rad -> deg, applies to setpoint too)
 
     [reference]                     # optional: values printed/plotted beside ours
-    file = "thesis_table_4_1.csv"   # relative to this file, else a table in runner/data/
+    file = "thesis_table_4_1.csv"   # relative to this file, else a table in runner/thesis/data/
 
 Names in ``[vary]`` may also be run settings (``stop_time``, ``step``,
 ``tolerance``) or ``[scenario]`` fields.  Everything is checked against the
@@ -55,9 +55,9 @@ from typing import Any
 
 import numpy as np
 
-from . import metrics as _metrics
-from . import thesis_data as _thesis_data
-from .osutil import read_toml
+from ..common import metrics as _metrics
+from ..thesis import tables as _thesis_data
+from ..common.osutil import read_toml
 
 RUN_SETTINGS = ("start_time", "stop_time", "step", "tolerance")
 DISTRIBUTIONS = {
@@ -272,11 +272,11 @@ def parse_spec(raw: dict, path: str | Path | None = None) -> SweepSpec:
         if not isinstance(reference["file"], str):
             raise err("reference.file", f"must be a string, got {reference['file']!r}")
         # a path relative to this spec file, else (a bare name) a table shipped in
-        # runner/data/ (runner.thesis_data.resolve)
+        # runner/thesis/data/ (kaxan.runner.thesis.tables.resolve)
         reference["file"] = _thesis_data.resolve(reference["file"], base)
         if not reference["file"].is_file():
             raise err("reference.file", f"{reference['file']} not found (a path relative to the "
-                      "spec file, or the bare name of a table in runner/data/)")
+                      "spec file, or the bare name of a table in runner/thesis/data/)")
 
     batch = raw.get("batch")
     if batch is not None and (not isinstance(batch, int) or batch < 1):
@@ -295,10 +295,10 @@ def parse_spec(raw: dict, path: str | Path | None = None) -> SweepSpec:
 
 def _training_scenario(value, base: Path, err):
     """Start values, events and run defaults from a `kaxan run` scenario file
-    (runner.scenario): its [initial], [inputs], [gains], [parameters] become start
+    (kaxan.runner.formats.scenario): its [initial], [inputs], [gains], [parameters] become start
     values, its current and [[current.schedule]] become current_* inputs and
     events, its duration/step the default stop_time/step."""
-    from .scenario import ScenarioError, load_scenario
+    from ..formats.scenario import ScenarioError, load_scenario
 
     path = Path(value)
     path = path if path.is_absolute() else (base / path).resolve()

@@ -15,7 +15,7 @@ import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from runner.osutil import redirected_output
+from ..common.osutil import redirected_output
 
 DEFAULT_STEPS = 100
 # Same FMU, same steps, same (default) tolerance in both importers: outputs should agree closely.
@@ -50,12 +50,12 @@ def check_schema(path: Path, report: Report) -> None:
 
 
 def run_fmpy(path: Path, model_description, step_size: float, steps: int, report: Report) -> None:
-    """Step the FMU with fmpy's FMU2Slave (runner.fmu_session) and record its final Real outputs.
+    """Step the FMU with fmpy's FMU2Slave (kaxan.runner.fmi.session) and record its final Real outputs.
 
     No interface is required (any FMU), no tolerance is set (as libcosim), and the
     communication points are k*h, as in libcosim's fixed-step algorithm.
     """
-    from runner.fmu_session import FMUInitError, FMUSession, FMUStepError
+    from .session import FMUInitError, FMUSession, FMUStepError
 
     if model_description.coSimulation is None:
         report.problems.append("fmpy: the FMU offers no co-simulation interface")

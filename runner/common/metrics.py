@@ -2,7 +2,7 @@
 
 Usage::
 
-    from runner import metrics
+    from kaxan.runner.common import metrics
     tr = metrics.rise_time(t, z, setpoint=5.0)            # thesis Table 4.1 "Rise Time"
     ts = metrics.settling_time(t, z, setpoint=5.0)        # +-5 % band, §4 / §5
     os = metrics.overshoot(t, z, setpoint=5.0)            # percent, signed

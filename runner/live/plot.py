@@ -15,7 +15,7 @@ Example::
 
     kaxan plot runs/test-20261214-193000.csv --out runs/plots
 
-Data columns carry the FMI names of runner.telemetry (``time``, ``depth_ref``,
+Data columns carry the FMI names of kaxan.runner.formats.telemetry (``time``, ``depth_ref``,
 ``heading_ref``); t, Z_d and psi_d appear only as axis labels and legends.
 Exit status: 0, or 2 when the CSV is missing or unusable.
 """
@@ -61,7 +61,7 @@ def plot_run(csv_path: str | Path, out_dir: str | Path | None = None, title: str
     import matplotlib.pyplot as plt
     import numpy as np
 
-    from runner.telemetry import read_telemetry
+    from ..formats.telemetry import read_telemetry
 
     csv_path = Path(csv_path)
     data = read_telemetry(csv_path)

@@ -34,8 +34,8 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from runner.fmu_session import check_start_values
-from runner.osutil import read_toml
+from ..fmi.session import check_start_values
+from ..common.osutil import read_toml
 
 TEST_STEP = 0.01     # thesis §3.6.5: test mode at 100 Hz
 NORMAL_STEP = 0.016  # thesis §3.6.1/§3.6.6: normal mode updates every 16 ms

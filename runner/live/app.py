@@ -10,7 +10,7 @@ One iteration, split into three methods (input / model / output):
 * ``_process_events()`` -- pygame events: pad hot-plug, buttons, keys (thesis §3.3)
 * ``_update()``         -- operator command -> set-points and voltages (thesis App. C.2),
   NaN/Inf guard, ``fmi2DoStep`` of one communication step, outputs, telemetry row
-* ``_draw()``           -- state datagram to the viewer (runner/stream.py), status window
+* ``_draw()``           -- state datagram to the viewer (runner/formats/stream.py), status window
 
 Modes (thesis §3.6.5): *test* holds the scenario's commands (default Z_d = 5 m,
 psi_d = 0, V1 = V2 = 2.5 V at 100 Hz) for ``duration``; *normal* runs until stopped
@@ -30,11 +30,11 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from runner.fmu_session import (BOOLEAN_INPUTS, KAXAN_INTERFACE, OUTPUTS, REAL_INPUTS, VOLTAGES,
+from ..fmi.session import (BOOLEAN_INPUTS, KAXAN_INTERFACE, OUTPUTS, REAL_INPUTS, VOLTAGES,
                                 FMUSession, FMUStepError)
-from runner.realtime import Pacer, PacingStats
-from runner.scenario import Scenario
-from runner.stream import (FLAG_CAMERA_RESET, FLAG_DEPTH_HOLD, FLAG_FAILSAFE,
+from .realtime import Pacer, PacingStats
+from ..formats.scenario import Scenario
+from ..formats.stream import (FLAG_CAMERA_RESET, FLAG_DEPTH_HOLD, FLAG_FAILSAFE,
                            FLAG_HEADING_HOLD, FLAG_PAD_CONNECTED, FLAG_TEST_MODE,
                            StateMessage, StreamSender)
 
@@ -122,7 +122,7 @@ class Simulator:
         self._font = None
         self._last_draw = -1.0
         if not self.test_mode and config.use_input and self.gamepad is None:
-            from runner.gamepad import GamepadInput
+            from .gamepad import GamepadInput
 
             self.gamepad = GamepadInput(config.mapping, keyboard=config.keyboard, log=self.log)
         if self.gamepad is not None or config.status_window:
@@ -154,7 +154,7 @@ class Simulator:
         self.out: list[float] = self.read_outputs()
         self.telemetry = None
         if config.telemetry:
-            from runner.telemetry import COLUMNS, TelemetryWriter
+            from ..formats.telemetry import COLUMNS, TelemetryWriter
 
             assert COLUMNS[1:1 + len(OUTPUTS) + len(INPUT_NAMES)] == OUTPUTS + INPUT_NAMES
             self.telemetry = TelemetryWriter(config.telemetry, columns=COLUMNS)
@@ -322,7 +322,7 @@ class Simulator:
         self._record(values)
 
     def _record(self, values: list) -> None:
-        """One telemetry row in runner.telemetry.COLUMNS order: time, outputs, inputs, status."""
+        """One telemetry row in kaxan.runner.formats.telemetry.COLUMNS order: time, outputs, inputs, status."""
         if self.telemetry is None:
             return
         row = [self.t]
@@ -386,7 +386,7 @@ class Simulator:
         if self.failsafe:
             lines.append("FAILSAFE: pad unplugged - plug it in again, or Enter for keyboard")
         if self.input_source == "keyboard":
-            from runner.gamepad import KEY_HELP
+            from .gamepad import KEY_HELP
 
             lines += KEY_HELP.splitlines()[1:]
         return lines

@@ -29,9 +29,9 @@ import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
-from .osutil import redirected_output
+from ..common.osutil import redirected_output
 
-REPO = Path(__file__).resolve().parent.parent
+REPO = Path(__file__).resolve().parents[2]
 MANIFEST = REPO / "fmus" / "manifest.toml"
 RUMOCA_VERSION = "0.10.2"
 TOOL_NAME = "kaxan-build"

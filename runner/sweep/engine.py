@@ -2,9 +2,9 @@
 
 Usage::
 
-    from runner.sweep_spec import load_spec
-    from runner.sweep_backends import make_backend
-    from runner.sweep_engine import run_sweep
+    from kaxan.runner.sweep.spec import load_spec
+    from kaxan.runner.sweep.backends import make_backend
+    from kaxan.runner.sweep.engine import run_sweep
 
     spec = load_spec("sweeps/table_4_1.toml")
     backend = make_backend(workers=2)              # or make_backend(2, dask="local")
@@ -14,7 +14,7 @@ Usage::
         backend.close()
     print(result.runs_per_second)
 
-The same function drives every backend (:mod:`runner.sweep_backends`).  At
+The same function drives every backend (:mod:`kaxan.runner.sweep.backends`).  At
 most ``2 x workers`` batches are in flight; rows are appended to the store as
 each batch returns, so a killed sweep loses only the batches in flight.
 """
@@ -25,9 +25,9 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .sweep_spec import SweepSpec, expand
-from .sweep_store import ResultStore, column_types
-from .sweep_worker import make_job, release_job, run_batch
+from .spec import SweepSpec, expand
+from .store import ResultStore, column_types
+from .worker import make_job, release_job, run_batch
 
 
 @dataclass
