@@ -72,12 +72,9 @@ def _resolve(target: str):
 
 def fmu_path(ctx: BenchContext) -> Path:
     """ctx.fmu as given, else relative to the repository; FileNotFoundError if absent."""
-    from .live.run import resolve_fmu
+    from .common.paths import existing_fmu
 
-    p = resolve_fmu(ctx.fmu)
-    if not p.is_file():
-        raise FileNotFoundError(f"FMU not found: {p} (build it with `kaxan build`)")
-    return p
+    return existing_fmu(ctx.fmu)
 
 
 def measure_fmu_vs_numpy(ctx: BenchContext) -> dict:

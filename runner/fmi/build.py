@@ -30,8 +30,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..common.osutil import redirected_output
+from ..common.paths import REPO
 
-REPO = Path(__file__).resolve().parents[2]
 MANIFEST = REPO / "fmus" / "manifest.toml"
 RUMOCA_VERSION = "0.10.2"
 TOOL_NAME = "kaxan-build"

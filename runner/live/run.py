@@ -17,8 +17,8 @@ import time
 from pathlib import Path
 
 from ..common.osutil import display_available
+from ..common.paths import REPO, resolve_fmu
 
-REPO = Path(__file__).resolve().parents[2]
 DEFAULT_FMU = "fmus/KaxanROV.fmu"
 
 
@@ -61,14 +61,6 @@ def add_arguments(p) -> None:
     p.add_argument("--quiet", action="store_true", help="only the final summary")
     p.epilog += ("\n\nexit status: 0 done, 1 FMU failure, 2 bad arguments/files/FMU, "
                  "130 interrupted (Ctrl-C), 143 terminated (SIGTERM)")
-
-
-def resolve_fmu(path: str) -> Path:
-    p = Path(path)
-    if p.exists() or p.is_absolute():
-        return p
-    alt = REPO / p
-    return alt if alt.exists() else p
 
 
 def start_viewer(host: str, port: int, log=print, scenario: str | Path | None = None):

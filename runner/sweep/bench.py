@@ -99,6 +99,6 @@ def sweep_throughput(fmu: str | Path = "fmus/KaxanROV.fmu", runs: int = 40, stop
 def measure_sweep_throughput(ctx) -> dict:
     """`kaxan bench` entry point: ctx.fmu (looked up as bench does), ctx.step; 5 simulated
     seconds per run."""
-    from ..bench import fmu_path
+    from ..common.paths import existing_fmu
 
-    return sweep_throughput(fmu_path(ctx), runs=40, stop_time=5.0, step=ctx.step)
+    return sweep_throughput(existing_fmu(ctx.fmu), runs=40, stop_time=5.0, step=ctx.step)

@@ -26,11 +26,12 @@ import tempfile
 import tomllib
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[2]
+from ..common.paths import KAXAN_FMU, REPO
+
 SPECS = {"old": REPO / "sweeps" / "table_4_4_old.toml",
          "new": REPO / "sweeps" / "table_4_4_new.toml"}
 THESIS = "thesis_table_4_4.csv"      # in runner/thesis/data/
-FMU = REPO / "fmus" / "KaxanROV.fmu"
+FMU = KAXAN_FMU
 METRICS = ("rise_time", "settling_time", "overshoot")
 UNITS = {"rise_time": "s", "settling_time": "s", "overshoot": "%"}
 

@@ -18,10 +18,11 @@ from pathlib import Path
 
 import numpy as np
 
+from ..common.paths import FMUS
 from .tables import read_table
 
 DATA = Path(__file__).resolve().parent / "data" / "thesis_msd_tables.csv"
-FMU = Path(__file__).resolve().parents[2] / "fmus" / "MassSpringDamper.fmu"
+FMU = FMUS / "MassSpringDamper.fmu"
 
 M, C, K = 1.0, 10.0, 20.0            # kg, N.s/m, N/m
 F_OPEN, X_D = 50.0, 1.0              # N, m
