@@ -106,3 +106,29 @@ def test_source_hash_follows_every_modelica_file(tmp_path):
         assert build.source_hash(package) == after
     finally:
         build.REPO = monkey_repo
+
+
+def test_one_edit_of_the_vehicle_data_changes_the_fmu(tmp_path, rumoca, monkeypatch):
+    """Data.Kaxan is the one home of the vehicle's numbers: editing a value there (and nothing
+    else) changes the exported FMU's start value, and derived defaults (volume = m/rho) follow."""
+    import xml.etree.ElementTree as ET
+
+    library = tmp_path / "modelica" / "KaxanROV"
+    shutil.copytree(build.REPO / "modelica" / "KaxanROV", library)
+    data = library / "Data" / "Kaxan.mo"
+    text = data.read_text(encoding="utf-8")
+    for old, new in (("Types.Mass m = 108 ", "Types.Mass m = 120 "),
+                     ("Types.MomentOfInertia Iz = 14.69 ", "Types.MomentOfInertia Iz = 20.5 ")):
+        assert text.count(old) == 1, old
+        text = text.replace(old, new)
+    data.write_text(text, encoding="utf-8")
+    monkeypatch.setattr(build, "REPO", tmp_path)
+    spec = build.FmuSpec("KaxanROV", "KaxanROV.Export.KaxanROV", library / "package.mo")
+    fmu_dir = build.compile_sources(spec, tmp_path / "work", rumoca)
+    root = ET.parse(fmu_dir / "modelDescription.xml").getroot()
+    start = {sv.get("name"): sv.find("Real").get("start") for sv in root.iter("ScalarVariable")
+             if sv.get("causality") == "parameter" and sv.find("Real") is not None}
+    assert float(start["m"]) == 120.0
+    assert float(start["Iz"]) == 20.5
+    assert float(start["volume"]) == pytest.approx(120.0 / 1025.0, rel=1e-12)
+    assert float(start["Ix"]) == 6.05                      # the rest unchanged

@@ -1,8 +1,8 @@
 within KaxanROV.Control;
 block DepthHold "Depth hold: PID on the depth error drives the vertical thruster 4 (thesis ch. 4)"
-  parameter Real Kp = 65 "Proportional gain, V/m (thesis 'new' controller, table 4.4)";
-  parameter Real Ki = 0 "Integral gain, V/(m.s)";
-  parameter Real Kd = 30 "Derivative gain, V.s/m";
+  parameter Real Kp "Proportional gain, V/m (thesis 'new' controller, table 4.4)";
+  parameter Real Ki "Integral gain, V/(m.s)";
+  parameter Real Kd "Derivative gain, V.s/m";
   parameter Types.Time Tf = 0.05 "Time constant of the derivative filter";
   parameter Types.Time Ttrack = 0.5 "Time constant of the bumpless-transfer tracking";
   parameter Types.Voltage umax = 5 "Output voltage limit";
@@ -22,7 +22,7 @@ equation
   voltage = controller.u;
   annotation(Documentation(info="<html>
 <p>Thesis §3.6.4: &epsilon; = Z<sub>d</sub> - z, the output drives the vertical Tecnadyne 540
-(thruster 4; positive voltage pushes down, +z). Defaults are the thesis' 'new' gains
+(thruster 4; positive voltage pushes down, +z). The KAXAN's gains (<code>Data.Kaxan</code>) are the thesis' 'new' ones,
 K<sub>p</sub> = 65, K<sub>i</sub> = 0, K<sub>d</sub> = 30 (§4.4); the 'old' gains of [12] are
 100/0/10.</p>
 </html>"));

@@ -1,8 +1,8 @@
 within KaxanROV.Control;
 block HeadingHold "Heading hold: PID on the wrapped heading error drives the lateral thruster 3 (thesis ch. 5)"
-  parameter Real Kp = 250 "Proportional gain, V/rad (thesis §5.1)";
-  parameter Real Ki = 300 "Integral gain, V/(rad.s) (thesis §5.2)";
-  parameter Real Kd = 50 "Derivative gain, V.s/rad (thesis §5.3)";
+  parameter Real Kp "Proportional gain, V/rad (thesis §5.1)";
+  parameter Real Ki "Integral gain, V/(rad.s) (thesis §5.2)";
+  parameter Real Kd "Derivative gain, V.s/rad (thesis §5.3)";
   parameter Types.Time Tf = 0.05 "Time constant of the derivative filter";
   parameter Types.Time Ttrack = 0.5 "Time constant of the bumpless-transfer tracking";
   parameter Types.Voltage umax = 5 "Output voltage limit";

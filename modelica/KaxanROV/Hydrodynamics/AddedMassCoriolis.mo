@@ -1,11 +1,11 @@
 within KaxanROV.Hydrodynamics;
 block AddedMassCoriolis "Added-mass Coriolis-centripetal load -C_A(nu_r)*nu_r (thesis §2.3.2, §2.3.5)"
-  parameter Types.AddedMass X_udot = -72.8 "Added mass in surge, X_udot";
-  parameter Types.AddedMass Y_vdot = -72.8 "Added mass in sway, Y_vdot";
-  parameter Types.AddedMass Z_wdot = -79.6 "Added mass in heave, Z_wdot";
-  parameter Types.AddedMomentOfInertia K_pdot = -4.3 "Added inertia in roll, K_pdot";
-  parameter Types.AddedMomentOfInertia M_qdot = -9.5 "Added inertia in pitch, M_qdot";
-  parameter Types.AddedMomentOfInertia N_rdot = -9.9 "Added inertia in yaw, N_rdot";
+  parameter Types.AddedMass X_udot "Added mass in surge, X_udot";
+  parameter Types.AddedMass Y_vdot "Added mass in sway, Y_vdot";
+  parameter Types.AddedMass Z_wdot "Added mass in heave, Z_wdot";
+  parameter Types.AddedMomentOfInertia K_pdot "Added inertia in roll, K_pdot";
+  parameter Types.AddedMomentOfInertia M_qdot "Added inertia in pitch, M_qdot";
+  parameter Types.AddedMomentOfInertia N_rdot "Added inertia in yaw, N_rdot";
   final parameter Real M_A[6,6] = diagonal({-X_udot, -Y_vdot, -Z_wdot, -K_pdot, -M_qdot, -N_rdot}) "Added-mass matrix M_A (diagonal, §2.3.5)";
   Interfaces.RealInput nu_r[6] "Velocity relative to the water, nu - nu_c";
   Interfaces.RealOutput tau[6] "Load -C_A(nu_r)*nu_r on the vehicle";

@@ -1,17 +1,17 @@
 within KaxanROV.Hydrodynamics;
 block Damping "Linear plus quadratic diagonal damping load -D(nu_r)*nu_r (thesis §2.3.3, §2.3.5)"
-  parameter Types.TranslationalDampingConstant X_u = -16.7 "Linear surge damping, X_u";
-  parameter Types.TranslationalDampingConstant Y_v = -28.2 "Linear sway damping, Y_v";
-  parameter Types.TranslationalDampingConstant Z_w = -86.1 "Linear heave damping, Z_w";
-  parameter Types.RotationalDampingConstant K_p = -0.43 "Linear roll damping, K_p";
-  parameter Types.RotationalDampingConstant M_q = -1.6 "Linear pitch damping, M_q";
-  parameter Types.RotationalDampingConstant N_r = -1.3 "Linear yaw damping, N_r";
-  parameter Types.QuadraticTranslationalDamping X_uu = -166.6 "Quadratic surge damping, X_u|u|";
-  parameter Types.QuadraticTranslationalDamping Y_vv = -281.9 "Quadratic sway damping, Y_v|v|";
-  parameter Types.QuadraticTranslationalDamping Z_ww = -10.0 "Quadratic heave damping, Z_w|w|";
-  parameter Types.QuadraticRotationalDamping K_pp = -4.25 "Quadratic roll damping, K_p|p|";
-  parameter Types.QuadraticRotationalDamping M_qq = -15.9 "Quadratic pitch damping, M_q|q|";
-  parameter Types.QuadraticRotationalDamping N_rr = -13.2 "Quadratic yaw damping, N_r|r|";
+  parameter Types.TranslationalDampingConstant X_u "Linear surge damping, X_u";
+  parameter Types.TranslationalDampingConstant Y_v "Linear sway damping, Y_v";
+  parameter Types.TranslationalDampingConstant Z_w "Linear heave damping, Z_w";
+  parameter Types.RotationalDampingConstant K_p "Linear roll damping, K_p";
+  parameter Types.RotationalDampingConstant M_q "Linear pitch damping, M_q";
+  parameter Types.RotationalDampingConstant N_r "Linear yaw damping, N_r";
+  parameter Types.QuadraticTranslationalDamping X_uu "Quadratic surge damping, X_u|u|";
+  parameter Types.QuadraticTranslationalDamping Y_vv "Quadratic sway damping, Y_v|v|";
+  parameter Types.QuadraticTranslationalDamping Z_ww "Quadratic heave damping, Z_w|w|";
+  parameter Types.QuadraticRotationalDamping K_pp "Quadratic roll damping, K_p|p|";
+  parameter Types.QuadraticRotationalDamping M_qq "Quadratic pitch damping, M_q|q|";
+  parameter Types.QuadraticRotationalDamping N_rr "Quadratic yaw damping, N_r|r|";
   Interfaces.RealInput nu_r[6] "Velocity relative to the water, nu - nu_c";
   Interfaces.RealOutput tau[6] "Load -D(nu_r)*nu_r on the vehicle";
 protected

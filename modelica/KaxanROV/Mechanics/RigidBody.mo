@@ -1,16 +1,16 @@
 within KaxanROV.Mechanics;
 block RigidBody "6-DOF rigid body with added mass: M*der(nu) + C_RB(nu)*nu = sum of loads (thesis eq. 2.11-2.14, 2.18)"
-  parameter Types.Mass m = 108 "Mass of the vehicle";
-  parameter Types.MomentOfInertia Ix = 6.05 "Moment of inertia about the body x axis";
-  parameter Types.MomentOfInertia Iy = 13.14 "Moment of inertia about the body y axis";
-  parameter Types.MomentOfInertia Iz = 14.69 "Moment of inertia about the body z axis";
-  parameter Types.Position rG[3] = {0.0, 0.0, 0.0} "Centre of gravity {xG, yG, zG} in the body frame";
-  parameter Types.AddedMass X_udot = -72.8 "Added mass in surge, X_udot";
-  parameter Types.AddedMass Y_vdot = -72.8 "Added mass in sway, Y_vdot";
-  parameter Types.AddedMass Z_wdot = -79.6 "Added mass in heave, Z_wdot";
-  parameter Types.AddedMomentOfInertia K_pdot = -4.3 "Added inertia in roll, K_pdot";
-  parameter Types.AddedMomentOfInertia M_qdot = -9.5 "Added inertia in pitch, M_qdot";
-  parameter Types.AddedMomentOfInertia N_rdot = -9.9 "Added inertia in yaw, N_rdot";
+  parameter Types.Mass m "Mass of the vehicle";
+  parameter Types.MomentOfInertia Ix "Moment of inertia about the body x axis";
+  parameter Types.MomentOfInertia Iy "Moment of inertia about the body y axis";
+  parameter Types.MomentOfInertia Iz "Moment of inertia about the body z axis";
+  parameter Types.Position rG[3] "Centre of gravity {xG, yG, zG} in the body frame";
+  parameter Types.AddedMass X_udot "Added mass in surge, X_udot";
+  parameter Types.AddedMass Y_vdot "Added mass in sway, Y_vdot";
+  parameter Types.AddedMass Z_wdot "Added mass in heave, Z_wdot";
+  parameter Types.AddedMomentOfInertia K_pdot "Added inertia in roll, K_pdot";
+  parameter Types.AddedMomentOfInertia M_qdot "Added inertia in pitch, M_qdot";
+  parameter Types.AddedMomentOfInertia N_rdot "Added inertia in yaw, N_rdot";
   final parameter Real M_RB[6,6] = Functions.rigidBodyMass(m, {Ix, Iy, Iz}, rG) "Rigid-body inertia matrix, eq. 2.11";
   final parameter Real M_A[6,6] = diagonal({-X_udot, -Y_vdot, -Z_wdot, -K_pdot, -M_qdot, -N_rdot}) "Added-mass matrix, diagonal form of eq. 2.13 (thesis §2.3.5)";
   final parameter Real M[6,6] = M_RB + M_A "Total inertia matrix, eq. 2.14";

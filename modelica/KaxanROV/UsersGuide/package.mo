@@ -22,6 +22,9 @@ Tecnadyne 520/540 curves (§3.5).</li>
 <li><code>Thrusters</code>: <code>Tecnadyne520</code>, <code>Tecnadyne540</code>,
 <code>Allocation</code>; <code>Control</code>: <code>PID</code>, <code>DepthHold</code>,
 <code>HeadingHold</code>.</li>
+<li><code>Data.Kaxan</code>: the vehicle's numbers, each once, with its source in the description;
+<code>Vehicles.Kaxan</code> takes such a record and hands its fields to the components, and the
+defaults of <code>Export.KaxanROV</code> read <code>Data.kaxan</code> (so one edit changes the FMU).</li>
 <li><code>Vehicles.Kaxan</code> connects them (causal blocks with
 <code>Interfaces.RealInput/RealOutput</code>); <code>Examples</code> run it;
 <code>Export.KaxanROV</code> is the FMU top level.</li>
