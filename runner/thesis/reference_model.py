@@ -37,7 +37,9 @@ Model (thesis eq. 2.18, 2.9)::
   (thesis sec. 2.4, eq. 2.19), nu_r = nu - nu_c.
 * tau = B F (thesis eq. 2.17), column i = [d_i; r_i x d_i].
 * Thrusters: Tecnadyne 520 (1, 2) and 540 (3, 4), thesis eq. 3.13 and the sec. 3.5 Matlab
-  code, with saturation to +-5 V, dead band |V| < 0.75 V and an optional first-order lag.
+  code, with saturation to +-5 V, dead band |V| < 0.75 V and an optional first-order lag;
+  a thruster with a narrower dead band d (``thrusterN_deadband``) reads the curve at
+  V + sign(V)(0.75 - d), clamped to +-5 V (fmus/KaxanROV.md).
 * Two PIDs (depth -> thruster 4, heading -> thruster 3) exactly as fmus/KaxanROV.md: derivative on the
   filtered measurement, conditional-integration anti-windup (switched off by pid_antiwindup = 0,
   the thesis' plain integral), bumpless transfer, heading wrap.
@@ -96,6 +98,8 @@ DEFAULT_PARAMETERS: dict[str, float] = {
     "depth_Kp": 65.0, "depth_Ki": 0.0, "depth_Kd": 30.0,
     "heading_Kp": 250.0, "heading_Ki": 300.0, "heading_Kd": 50.0,
     "pid_Tf": 0.05, "pid_Ttrack": 0.5, "pid_umax": 5.0, "pid_antiwindup": 1.0, "thruster_T": 0.0,
+    "thruster1_deadband": 0.75, "thruster2_deadband": 0.75,
+    "thruster3_deadband": 0.75, "thruster4_deadband": 0.75,
     "x_start": 0.0, "y_start": 0.0, "z_start": 0.0,
     "phi_start": 0.0, "theta_start": 0.0, "psi_start": 0.0,
     "r1x": -0.45, "r1y": -0.175, "r1z": -0.1,
@@ -405,9 +409,19 @@ THRUSTER_CURVES: tuple[Callable[[float], float], ...] = (thrust_520, thrust_520,
                                                          thrust_540, thrust_540)
 
 
-def thrust_static(i: int, V_cmd: float) -> float:
-    """F_i = thrust_static(i, V_cmd): thruster i (0..3) thrust after +-5 V saturation."""
-    return THRUSTER_CURVES[i](sat(V_cmd, V_SATURATION))
+def curve_voltage(V: float, dead_band: float = V_DEADBAND) -> float:
+    """Voltage at which the datasheet curve is read for a thruster whose dead band is
+    ``dead_band`` (fmus/KaxanROV.md, ``thrusterN_deadband``): 0 inside the dead band, else the
+    curve shifted by V_DEADBAND - dead_band towards 0 V, clamped to the curve's +-5 V."""
+    if abs(V) < dead_band:
+        return 0.0
+    return sat(V + math.copysign(V_DEADBAND - dead_band, V), V_SATURATION)
+
+
+def thrust_static(i: int, V_cmd: float, dead_band: float = V_DEADBAND) -> float:
+    """F_i = thrust_static(i, V_cmd): thruster i (0..3) thrust after +-5 V saturation, for a
+    dead band ``dead_band`` (default: the datasheet's 0.75 V)."""
+    return THRUSTER_CURVES[i](curve_voltage(sat(V_cmd, V_SATURATION), dead_band))
 
 
 def thrust_curve(model: str, V) -> np.ndarray:
@@ -443,6 +457,10 @@ class KaxanReference:
         for name in ("pid_Tf", "pid_Ttrack"):
             if not p[name] > 0.0:
                 raise ValueError(f"KaxanReference: parameter {name} must be > 0, got {p[name]}")
+        for i in range(1, 5):
+            if not 0.0 <= p[f"thruster{i}_deadband"] <= V_DEADBAND:
+                raise ValueError(f"KaxanReference: thruster{i}_deadband must be in [0, "
+                                 f"{V_DEADBAND}], got {p[f'thruster{i}_deadband']}")
         if p["thruster_T"] < 0.0:
             raise ValueError(f"KaxanReference: thruster_T must be >= 0, got {p['thruster_T']}")
         self.params = p
@@ -562,7 +580,8 @@ class KaxanReference:
         V[2], dI_psi, dyf_psi = self._pid("heading", e_psi, psi, x[I_HEADING], x[YF_HEADING],
                                           _bool(inputs.get("heading_hold", False)), V_cmd[2])
         V = [sat(v, V_SATURATION) for v in V]
-        F_static = np.array([THRUSTER_CURVES[i](V[i]) for i in range(4)])
+        F_static = np.array([THRUSTER_CURVES[i](curve_voltage(V[i], p[f"thruster{i + 1}_deadband"]))
+                             for i in range(4)])
         T = p["thruster_T"]
         if T > 0.0:
             F = x[FORCES]

@@ -43,6 +43,10 @@ model KaxanROV "KAXAN ROV for FMI export: operator voltages, holds and sea curre
   parameter Types.Voltage pid_umax(min = 0, max = 5) = Data.kaxan.pidUmax "Output limit of both PIDs (thruster input range)";
   parameter Boolean pid_antiwindup = Data.kaxan.pidAntiWindup "= true, if both PIDs stop integrating while saturated (conditional integration); false = the thesis' plain integral";
   parameter Types.Time thruster_T(min = 0, max = 10) = Data.kaxan.thrusterT "First-order thruster time constant (0 = static thrusters)";
+  parameter Types.Voltage thruster1_deadband(min = 0, max = 0.75) = Data.kaxan.deadBand[1] "Dead band of thruster 1 (back left): no thrust for |V| < it (0.75 = datasheet; 0 = curve shifted to start at 0 V)";
+  parameter Types.Voltage thruster2_deadband(min = 0, max = 0.75) = Data.kaxan.deadBand[2] "Dead band of thruster 2 (back right): no thrust for |V| < it (0.75 = datasheet; 0 = curve shifted to start at 0 V)";
+  parameter Types.Voltage thruster3_deadband(min = 0, max = 0.75) = Data.kaxan.deadBand[3] "Dead band of thruster 3 (lateral): no thrust for |V| < it (0.75 = datasheet; 0 = curve shifted to start at 0 V)";
+  parameter Types.Voltage thruster4_deadband(min = 0, max = 0.75) = Data.kaxan.deadBand[4] "Dead band of thruster 4 (vertical): no thrust for |V| < it (0.75 = datasheet; 0 = curve shifted to start at 0 V)";
   parameter Types.Position r1x(min = -1, max = 1) = Data.kaxan.r[1,1] "Position of thruster 1 (back left), body x coordinate";
   parameter Types.Position r1y(min = -1, max = 1) = Data.kaxan.r[1,2] "Position of thruster 1 (back left), body y coordinate";
   parameter Types.Position r1z(min = -1, max = 1) = Data.kaxan.r[1,3] "Position of thruster 1 (back left), body z coordinate";
@@ -107,7 +111,7 @@ model KaxanROV "KAXAN ROV for FMI export: operator voltages, holds and sea curre
   output Types.Voltage V3 "Applied control voltage of thruster 3 (after control and saturation)";
   output Types.Voltage V4 "Applied control voltage of thruster 4 (after control and saturation)";
 
-  Vehicles.Kaxan vehicle(data(m = m, Ix = Ix, Iy = Iy, Iz = Iz, rG = {xG, yG, zG}, rB = {xB, yB, zB}, g = g, rho = rho, volume = volume, X_udot = X_udot, Y_vdot = Y_vdot, Z_wdot = Z_wdot, K_pdot = K_pdot, M_qdot = M_qdot, N_rdot = N_rdot, X_u = X_u, Y_v = Y_v, Z_w = Z_w, K_p = K_p, M_q = M_q, N_r = N_r, X_uu = X_uu, Y_vv = Y_vv, Z_ww = Z_ww, K_pp = K_pp, M_qq = M_qq, N_rr = N_rr, r = {{r1x, r1y, r1z}, {r2x, r2y, r2z}, {r3x, r3y, r3z}, {r4x, r4y, r4z}}, thrusterT = thruster_T, depthKp = depth_Kp, depthKi = depth_Ki, depthKd = depth_Kd, headingKp = heading_Kp, headingKi = heading_Ki, headingKd = heading_Kd, pidTf = pid_Tf, pidTtrack = pid_Ttrack, pidUmax = pid_umax, pidAntiWindup = pid_antiwindup), eta1_start = {x_start, y_start, z_start}, eta2_start = {phi_start, theta_start, psi_start}) "The KAXAN vehicle model";
+  Vehicles.Kaxan vehicle(data(m = m, Ix = Ix, Iy = Iy, Iz = Iz, rG = {xG, yG, zG}, rB = {xB, yB, zB}, g = g, rho = rho, volume = volume, X_udot = X_udot, Y_vdot = Y_vdot, Z_wdot = Z_wdot, K_pdot = K_pdot, M_qdot = M_qdot, N_rdot = N_rdot, X_u = X_u, Y_v = Y_v, Z_w = Z_w, K_p = K_p, M_q = M_q, N_r = N_r, X_uu = X_uu, Y_vv = Y_vv, Z_ww = Z_ww, K_pp = K_pp, M_qq = M_qq, N_rr = N_rr, r = {{r1x, r1y, r1z}, {r2x, r2y, r2z}, {r3x, r3y, r3z}, {r4x, r4y, r4z}}, thrusterT = thruster_T, deadBand = {thruster1_deadband, thruster2_deadband, thruster3_deadband, thruster4_deadband}, depthKp = depth_Kp, depthKi = depth_Ki, depthKd = depth_Kd, headingKp = heading_Kp, headingKi = heading_Ki, headingKd = heading_Kd, pidTf = pid_Tf, pidTtrack = pid_Ttrack, pidUmax = pid_umax, pidAntiWindup = pid_antiwindup), eta1_start = {x_start, y_start, z_start}, eta2_start = {phi_start, theta_start, psi_start}) "The KAXAN vehicle model";
 equation
   vehicle.voltageCommand = {V1_cmd, V2_cmd, V3_cmd, V4_cmd};
   vehicle.depthRef = depth_ref;

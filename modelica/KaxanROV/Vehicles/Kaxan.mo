@@ -26,10 +26,10 @@ model Kaxan "CIDESI's KAXAN ROV: 6-DOF dynamics (thesis eq. 2.18), four Tecnadyn
   Hydrodynamics.Damping damping(X_u = data.X_u, Y_v = data.Y_v, Z_w = data.Z_w, K_p = data.K_p, M_q = data.M_q, N_r = data.N_r, X_uu = data.X_uu, Y_vv = data.Y_vv, Z_ww = data.Z_ww, K_pp = data.K_pp, M_qq = data.M_qq, N_rr = data.N_rr) "-D(nu_r)*nu_r";
   Hydrodynamics.Restoring restoring(m = data.m, g = data.g, rho = data.rho, volume = data.volume, rG = data.rG, rB = data.rB) "-g(eta)";
   Environment.SeaCurrent seaCurrent "nu_c and nu_r = nu - nu_c";
-  Thrusters.Tecnadyne520 backLeftThruster(T = data.thrusterT) "Thruster 1, back left";
-  Thrusters.Tecnadyne520 backRightThruster(T = data.thrusterT) "Thruster 2, back right";
-  Thrusters.Tecnadyne540 lateralThruster(T = data.thrusterT) "Thruster 3, lateral";
-  Thrusters.Tecnadyne540 verticalThruster(T = data.thrusterT) "Thruster 4, vertical";
+  Thrusters.Tecnadyne520 backLeftThruster(T = data.thrusterT, deadBand = data.deadBand[1]) "Thruster 1, back left";
+  Thrusters.Tecnadyne520 backRightThruster(T = data.thrusterT, deadBand = data.deadBand[2]) "Thruster 2, back right";
+  Thrusters.Tecnadyne540 lateralThruster(T = data.thrusterT, deadBand = data.deadBand[3]) "Thruster 3, lateral";
+  Thrusters.Tecnadyne540 verticalThruster(T = data.thrusterT, deadBand = data.deadBand[4]) "Thruster 4, vertical";
   Thrusters.Allocation allocation(r = data.r) "tau = B*F";
   Control.DepthHold depthControl(Kp = data.depthKp, Ki = data.depthKi, Kd = data.depthKd, Tf = data.pidTf, Ttrack = data.pidTtrack, umax = data.pidUmax, antiWindup = if data.pidAntiWindup then 1.0 else 0.0, zStart = eta1_start[3]) "Depth hold on thruster 4";
   Control.HeadingHold headingControl(Kp = data.headingKp, Ki = data.headingKi, Kd = data.headingKd, Tf = data.pidTf, Ttrack = data.pidTtrack, umax = data.pidUmax, antiWindup = if data.pidAntiWindup then 1.0 else 0.0, psiStart = eta2_start[3]) "Heading hold on thruster 3";
