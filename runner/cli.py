@@ -22,6 +22,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "bench": ("kaxan.runner.bench", "steps/s of the FMU vs numpy eq. 2.18, real-time lateness p50/p99"),
     "view": ("kaxan.viewer.view", "3D view of the ROV: live stream, --replay RUN.csv, --screenshot(s) offscreen"),
     "table44": ("kaxan.runner.sweep.table44", "thesis table 4.4: depth-step rise/settling/overshoot of KaxanROV.fmu vs the thesis"),
+    "calibrate": ("kaxan.runner.sweep.calibrate", "fit the yaw, roll, pitch and heave coefficients to thesis tables 4.1-5.3 (scipy)"),
 }
 
 EPILOG = """examples:

@@ -43,7 +43,7 @@ from typing import Callable
 import numpy as np
 
 __all__ = [
-    "rise_time", "settling_time", "overshoot", "undershoot", "stationary_error",
+    "rise_time", "settling_time", "overshoot", "undershoot", "rebound", "stationary_error",
     "no_error_time", "last_value", "iae", "ise", "control_effort",
     "METRICS", "RISE_TIME_METHODS", "compute",
 ]
@@ -228,6 +228,27 @@ def undershoot(t, y, setpoint, y0=None, *, reference: str = "setpoint") -> float
     return _excursion(t, y, setpoint, y0, reference, np.min)
 
 
+def rebound(t, y, setpoint, y0=None, *, reference: str = "setpoint") -> float:
+    """Rebound [%]: 100 (y_dip - setpoint) / |setpoint|, where y_dip is the extreme of the
+    swing back after the (over)shoot peak, i.e. the extreme of the direction-reversed
+    response after the first maximum in the direction of the step.
+
+    Signed like :func:`undershoot` (normally negative: the response swings back below the
+    set-point).  Whether it passes -5 % decides whether the settling time is the entry into
+    the band after the peak or the return after the swing back (thesis Table 4.1: 9.59 s
+    for K_p >= 65, 11.0-11.4 s for K_p = 20-60).  NaN if nothing follows the peak.
+    """
+    t, y = _as_arrays(t, y)
+    sp = _scalar("setpoint", setpoint)
+    y0 = float(y[0]) if y0 is None else _scalar("y0", y0)
+    d = _direction(sp, y0)
+    s = d * y
+    peak = int(np.argmax(s))
+    if peak == s.size - 1:
+        return math.nan
+    return 100.0 * (float(np.min(s[peak:])) - d * sp) / _reference(sp, y0, reference)
+
+
 def _excursion(t, y, setpoint, y0, reference: str, extreme) -> float:
     """100 (extreme(d y) - d setpoint) / reference, d = +1 for an upward step, -1 downward."""
     t, y = _as_arrays(t, y)
@@ -321,6 +342,7 @@ METRICS: dict[str, Callable[..., float]] = {
     "settling_time": settling_time,
     "overshoot": overshoot,
     "undershoot": undershoot,
+    "rebound": rebound,
     "stationary_error": stationary_error,
     "no_error_time": no_error_time,
     "last_value": last_value,
