@@ -118,7 +118,7 @@ def test_one_edit_of_the_vehicle_data_changes_the_fmu(tmp_path, rumoca, monkeypa
     data = library / "Data" / "Kaxan.mo"
     text = data.read_text(encoding="utf-8")
     for old, new in (("Types.Mass m = 108 ", "Types.Mass m = 120 "),
-                     ("Types.MomentOfInertia Iz = 14.69 ", "Types.MomentOfInertia Iz = 20.5 ")):
+                     ("Types.MomentOfInertia Iy = 13.14 ", "Types.MomentOfInertia Iy = 20.5 ")):
         assert text.count(old) == 1, old
         text = text.replace(old, new)
     data.write_text(text, encoding="utf-8")
@@ -129,6 +129,6 @@ def test_one_edit_of_the_vehicle_data_changes_the_fmu(tmp_path, rumoca, monkeypa
     start = {sv.get("name"): sv.find("Real").get("start") for sv in root.iter("ScalarVariable")
              if sv.get("causality") == "parameter" and sv.find("Real") is not None}
     assert float(start["m"]) == 120.0
-    assert float(start["Iz"]) == 20.5
+    assert float(start["Iy"]) == 20.5
     assert float(start["volume"]) == pytest.approx(120.0 / 1025.0, rel=1e-12)
     assert float(start["Ix"]) == 6.05                      # the rest unchanged

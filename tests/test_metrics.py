@@ -212,3 +212,18 @@ def test_bad_input_is_named():
         metrics.compute("peak_time", t, y, 5.0)
     with pytest.raises(ValueError, match="empty"):
         metrics.iae([], [], 0.0)
+
+
+def test_rebound_is_the_swing_back_of_a_second_order_step():
+    """y = 1 - e^(-zeta w t)(cos(wd t) + zeta/sqrt(1-zeta^2) sin(wd t)): peak overshoot
+    M = exp(-pi zeta/sqrt(1-zeta^2)), the swing back after it reaches 1 - M^2 (analytic)."""
+    zeta, w = 0.3, 2.0
+    wd = w * math.sqrt(1 - zeta ** 2)
+    t = np.linspace(0.0, 20.0, 200001)
+    y = 1 - np.exp(-zeta * w * t) * (np.cos(wd * t) + zeta / math.sqrt(1 - zeta ** 2) * np.sin(wd * t))
+    M = math.exp(-math.pi * zeta / math.sqrt(1 - zeta ** 2))
+    assert metrics.rebound(t, y, 1.0) == pytest.approx(-100 * M ** 2, abs=1e-6)
+    assert metrics.overshoot(t, y, 1.0) == pytest.approx(100 * M, abs=1e-6)
+    # downward step: mirrored; a response that only rises has nothing after its peak
+    assert metrics.rebound(t, 2.0 - y, 1.0, y0=2.0) == pytest.approx(-100 * M ** 2, abs=1e-6)
+    assert math.isnan(metrics.rebound(t, 1 - np.exp(-t), 1.0))

@@ -4,35 +4,36 @@ record Kaxan "CIDESI's KAXAN ROV: mass, inertia, hydrodynamic derivatives, thrus
   parameter Types.Mass m = 108 "Mass (thesis §2.5)";
   parameter Types.MomentOfInertia Ix = 6.05 "Moment of inertia about x (solid box m(B^2+H^2)/12, ParameterEstimation §2)";
   parameter Types.MomentOfInertia Iy = 13.14 "Moment of inertia about y (solid box m(L^2+H^2)/12, ParameterEstimation §2)";
-  parameter Types.MomentOfInertia Iz = 14.69 "Moment of inertia about z (solid box m(L^2+B^2)/12, ParameterEstimation §2)";
+  parameter Types.MomentOfInertia Iz = 3.388 "Moment of inertia about z (calibrated to thesis tables 5.1-5.3 with N_rdot, kaxan calibrate, Calibration; solid box: 14.69)";
   parameter Types.Position rG[3] = {0.0, 0.0, 0.0} "Centre of gravity {xG, yG, zG} (body origin at the CG, thesis §2.3.5)";
-  parameter Types.Position rB[3] = {0.0, 0.0, -0.05} "Centre of buoyancy {xB, yB, zB} (BG = 5 cm above the CG, estimate, ParameterEstimation §1)";
+  parameter Types.Position rB[3] = {0.0, 0.0, -0.05} "Centre of buoyancy {xB, yB, zB} (BG = 5 cm above the CG, estimate, ParameterEstimation §1; not identified by the thesis tables, Calibration)";
   parameter Types.Acceleration_g g = 9.81 "Gravitational acceleration";
   parameter Types.Density rho = 1025 "Density of sea water";
   parameter Types.Volume volume = m/rho "Displaced volume (neutrally buoyant, thesis §2.3.4)";
   // Added mass (thesis §2.3.1, §2.3.5)
   parameter Types.AddedMass X_udot = -72.8 "Added mass in surge (ellipsoid mean of surge and sway, ParameterEstimation §3)";
   parameter Types.AddedMass Y_vdot = -72.8 "Added mass in sway (ellipsoid mean of surge and sway, ParameterEstimation §3)";
-  parameter Types.AddedMass Z_wdot = -79.6 "Added mass in heave (calibrated to thesis table 4.4, Calibration)";
+  parameter Types.AddedMass Z_wdot = -84.01 "Added mass in heave (calibrated to thesis tables 4.1-4.4, kaxan calibrate, Calibration)";
   parameter Types.AddedMomentOfInertia K_pdot = -4.3 "Added inertia in roll (strip theory, ParameterEstimation §3)";
   parameter Types.AddedMomentOfInertia M_qdot = -9.5 "Added inertia in pitch (strip theory, ParameterEstimation §3)";
-  parameter Types.AddedMomentOfInertia N_rdot = -9.9 "Added inertia in yaw (strip theory, ParameterEstimation §3)";
+  parameter Types.AddedMomentOfInertia N_rdot = -2.0 "Added inertia in yaw (potential-flow ellipsoid, the lower bound of ParameterEstimation §3; only I_z - N_rdot is identified by tables 5.1-5.3, Calibration)";
   // Damping (thesis §2.3.3, §2.3.5)
   parameter Types.TranslationalDampingConstant X_u = -16.7 "Linear surge damping (0.1 x quadratic, ParameterEstimation §4)";
   parameter Types.TranslationalDampingConstant Y_v = -28.2 "Linear sway damping (0.1 x quadratic, ParameterEstimation §4)";
-  parameter Types.TranslationalDampingConstant Z_w = -86.1 "Linear heave damping (calibrated to thesis table 4.4, Calibration)";
-  parameter Types.RotationalDampingConstant K_p = -0.43 "Linear roll damping (0.1 x quadratic, ParameterEstimation §4)";
-  parameter Types.RotationalDampingConstant M_q = -1.6 "Linear pitch damping (0.1 x quadratic, ParameterEstimation §4)";
-  parameter Types.RotationalDampingConstant N_r = -1.3 "Linear yaw damping (0.1 x quadratic, ParameterEstimation §4)";
+  parameter Types.TranslationalDampingConstant Z_w = -84.26 "Linear heave damping (calibrated to thesis tables 4.1-4.4, kaxan calibrate, Calibration)";
+  parameter Types.RotationalDampingConstant K_p = -46.83 "Linear roll damping (critical damping of roll, damping ratio 1: no ringing, thesis tables 5.2-5.3 and §2.2, kaxan calibrate, Calibration)";
+  parameter Types.RotationalDampingConstant M_q = -69.26 "Linear pitch damping (critical damping of pitch, damping ratio 1: no ringing, thesis tables 5.2-5.3 and §2.2, kaxan calibrate, Calibration)";
+  parameter Types.RotationalDampingConstant N_r = -28.81 "Linear yaw damping (calibrated to thesis tables 5.1-5.3, kaxan calibrate, Calibration)";
   parameter Types.QuadraticTranslationalDamping X_uu = -166.6 "Quadratic surge damping (-rho/2 C_D B H, C_D = 1, ParameterEstimation §4)";
   parameter Types.QuadraticTranslationalDamping Y_vv = -281.9 "Quadratic sway damping (-rho/2 C_D L H, C_D = 1, ParameterEstimation §4)";
-  parameter Types.QuadraticTranslationalDamping Z_ww = -10.0 "Quadratic heave damping (calibrated to thesis table 4.4, Calibration)";
+  parameter Types.QuadraticTranslationalDamping Z_ww = -10.0 "Quadratic heave damping (calibrated to thesis tables 4.1-4.4, kaxan calibrate, at its bound -10, Calibration)";
   parameter Types.QuadraticRotationalDamping K_pp = -4.25 "Quadratic roll damping (face strip drag, ParameterEstimation §4)";
   parameter Types.QuadraticRotationalDamping M_qq = -15.9 "Quadratic pitch damping (face strip drag, ParameterEstimation §4)";
   parameter Types.QuadraticRotationalDamping N_rr = -13.2 "Quadratic yaw damping (face strip drag, ParameterEstimation §4)";
   // Thrusters (thesis §2.3.6, §3.5, §3.6.3)
   parameter Types.Position r[4,3] = {{-0.45, -0.175, -0.1}, {-0.45, 0.215, -0.1}, {0.135, 0.0, 0.07}, {-0.022, 0.02, 0.0}} "Thruster positions r_i, row i = thruster i (reproduce the thesis' matrix_f_2_tau, §3.6.3)";
   parameter Types.Time thrusterT = 0 "Thruster time constant (0 = static thrusters, as the thesis)";
+  parameter Types.Voltage deadBand[4] = {0.75, 0.75, 0.0, 0.0} "Dead bands of thrusters 1..4, V (1, 2: the datasheet 0.75 V, thesis §3.5; 3, 4: 0 = the curve shifted to start at 0 V, as thesis tables 5.1 and 4.2 require, Calibration)";
   // Controllers (thesis ch. 4-5, UsersGuide.ThesisCorrections)
   parameter Types.DepthProportionalGain depthKp = 65 "Depth PID proportional gain (thesis 'new', §4.4)";
   parameter Types.DepthIntegralGain depthKi = 0 "Depth PID integral gain (thesis 'new', §4.4)";

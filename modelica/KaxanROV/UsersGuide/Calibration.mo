@@ -1,69 +1,145 @@
 within KaxanROV.UsersGuide;
-class Calibration "Calibration of the heave coefficients to thesis table 4.4"
+class Calibration "Calibration to the thesis' controller tables 4.1-4.4 and 5.1-5.3 (kaxan calibrate)"
   annotation(Documentation(info="<html>
-<p><b>Target.</b> Thesis table 4.4: depth steps Z<sub>d</sub> = 1, 3, 5, 10, 20 m from the surface with
-the 'old' (K<sub>p</sub> = 100, K<sub>i</sub> = 0, K<sub>d</sub> = 10) and 'new' (65/0/30) depth
-controllers; rise time, settling time (&plusmn;5 % of Z<sub>d</sub>) and overshoot (% of Z<sub>d</sub>).
-Test conditions (ch. 4 and the test mode of §3.6.5): thrusters 1 and 2 at 2.5 V, depth-controller
-output limited to &plusmn;5 V, 25 s record at 1 kHz; the heading hold is on with &psi;<sub>d</sub> = 0
-(the platform's default; switching it off changes the numbers by &lt; 0.02 s).</p>
-<p><b>Rise-time definition: 0&rarr;100 %</b> (time until z first reaches Z<sub>d</sub>). The table
-forces it: for the new controller the rise time exceeds the settling time (Z<sub>d</sub> = 5 m: 6.79 s
-vs 6.41 s; 1 m: 2.6 vs 2.4 s), which is only possible if the rise time waits for the set-point while
-the 95 % band is entered earlier; and the rise time grows with Z<sub>d</sub> by &asymp; 0.94 s/m
-between 10 and 20 m, i.e. the time to cover the distance at the terminal speed of the saturated
-thruster (1.07 m/s at 101.6 N).</p>
-<p><b>What the table says about heave.</b> (i) Terminal speed 1.07 m/s at the 540's 101.6 N
-(5 V); (ii) reaching 1 m in about 2.3 s at full thrust gives the inertia (m - Z<sub>w&#775;</sub> &asymp; 190 kg);
-(iii) the overshoot is nearly independent of K<sub>p</sub> (table 4.1, 13.3-14.5 %), so the vehicle
-stops mainly by damping, strongly also at low speed. A first-principles quadratic drag
-(C<sub>D</sub> = 1 on 0.715 m<sup>2</sup>: Z<sub>w|w|</sub> = -366 N&middot;s<sup>2</sup>/m<sup>2</sup>) with the
-ellipsoid added mass (-170 kg) gives a terminal speed of 0.5 m/s and rise times of 11.7 s (5 m) and
-&gt; 25 s (20 m) &mdash; incompatible with the table. The thesis' (unpublished) heave model was thus
-nearly linear in w.</p>
-<p><b>Method.</b> Nelder-Mead on (Z<sub>w&#775;</sub>, Z<sub>w</sub>, Z<sub>w|w|</sub>) minimising the sum of
-squared differences (s and %) over the 30 table entries, with a 1-DOF heave model (same thruster
-curve and PID as the library, RK4 at 5 ms), within the bounds added mass 30-300 kg
-(0.3-2.8 m; the open-frame range 0.47-1.39 m), -300 &le; Z<sub>w</sub> &le; 0,
--500 &le; Z<sub>w|w|</sub> &le; -10 N&middot;s<sup>2</sup>/m<sup>2</sup> (the quadratic term kept, C<sub>D</sub>A &ge; 0.02 m<sup>2</sup>).
-Result: <b>Z<sub>w&#775;</sub> = -79.6 kg, Z<sub>w</sub> = -86.1 N&middot;s/m, Z<sub>w|w|</sub> = -10.0 N&middot;s<sup>2</sup>/m<sup>2</sup></b>
-(cost 2.5). Forcing Z<sub>w|w|</sub> &le; -50 gives -64.9 / -50.7 / -50.0 with cost 19.8 (rise times
-up to 0.6 s off), confirming that the data want a nearly linear damping; the quadratic bound is
-active in both fits.</p>
-<p><b>Achieved</b> with the full 6-DOF FMU (<code>kaxan table44</code>, fmus/KaxanROV.fmu,
-CS at 1 ms, tolerance 1e-6):</p>
-<pre>ctrl  Zd |  rise thesis/FMU  | settling thesis/FMU | overshoot thesis/FMU
-old    1 |   2.32   2.28     |   5.60   5.53       |  29.34  29.84
-old    3 |   4.63   4.57     |   7.27   7.20       |  16.57  16.20
-old    5 |   6.63   6.59     |   9.27   9.17       |  11.27  10.77
-old   10 |  11.38  11.44     |  13.47  13.34       |   6.00   5.60
-old   20 |  20.74  21.08     |  19.80  20.11       |   3.02   2.81
-new    1 |   2.60   2.56     |   2.40   2.36       |   3.74   3.86
-new    3 |   4.81   4.76     |   5.71   4.47       |   5.16   4.77
-new    5 |   6.79   6.76     |   6.41   6.36       |   4.01   3.58
-new   10 |  11.53  11.61     |  10.90  10.95       |   2.27   1.93
-new   20 |  20.89  21.25     |  19.80  20.11       |   1.15   0.98</pre>
-<p>Mean |difference|: rise 0.11 s (max 0.36), settling 0.24 s (max 1.24 s: new/3 m, where the
-thesis' overshoot 5.16 % is just outside the 5 % band and the model's 4.77 % just inside, so the
-model settles at band entry), overshoot 0.34 %-points (max 0.50).</p>
-<p><b>Out-of-sample check</b> (tables 4.1 and 4.2, Z<sub>d</sub> = 5 m, not used in the fit),
-thesis (rise, settling, overshoot) | FMU:</p>
-<pre>Table 4.1, Kd = 0:  Kp   5: 6.74 10.87 14.52 | 6.78 12.58 15.24
-                    Kp  20: 6.63 11.37 13.24 | 6.59 11.37 12.77
-                    Kp  65: 6.62  9.59 13.31 | 6.58  9.49 12.78
-                    Kp 200: 6.62  9.59 13.35 | 6.58  9.50 12.82
-Table 4.2, Kp = 65: Kd  10: 6.64  9.09 10.17 | 6.59  8.98  9.69
-                    Kd  20: 6.68  8.50  7.07 | 6.64  8.35  6.62
-                    Kd  40: 7.05  6.47  1.00 | 7.09  6.43  0.64
-                    Kd  50: 8.30  6.60  0.18 | 8.12  6.58  0.44
-                    Kd  70: 10.59 7.01  0.02 | 9.51  7.00  0.35
-                    Kd 100: 25.1  7.78 -2e-5 | 11.86 7.75  0.32</pre>
-<p>The trends (overshoot independent of K<sub>p</sub>, overshoot falling and rise time growing with
-K<sub>d</sub>) are reproduced. For K<sub>d</sub> &ge; 70 the 0&rarr;100 % rise time is ill-conditioned:
-the model keeps a 0.3 % creep overshoot and so reaches Z<sub>d</sub>, whereas the thesis' response
-stays 2e-5 % below it and never 'rises' within 25 s.</p>
-<p>Not calibrated (no thesis numbers for them): surge, sway and the rotational degrees of freedom.
-For reference, the heading hold of <code>Examples.HeadingHold</code> (thesis ch. 5 conditions) shows an
-undershoot of -6.4 % (thesis table 5.3, K<sub>d</sub> = 50: -2.58 %) and settles within a few seconds.</p>
+<p>The thesis does not publish the hydrodynamic coefficients of its C# plant; what is left of
+them is its controller tables: depth steps (tables 4.1-4.4) and heading hold (tables 5.1-5.3).
+This chapter says what those tables tell about the plant, how the coefficients are fitted to
+them (<code>kaxan calibrate</code>, <code>runner/sweep/calibrate.py</code>), the result, and what
+they cannot tell. The achieved tables, beside the thesis, are in <code>sweeps/RESULTS.md</code>.</p>
+
+<h4>1. What the tables say about the plant</h4>
+<p><b>No dead band on thruster 3.</b> In table 5.1 (heading P controller, V1 = V2 = 2.5 V,
+&psi;<sub>d</sub> = &psi;(0) = 5&deg;) K<sub>p</sub>&middot;|stationary error| is the same for
+every K<sub>p</sub>: 100 &times; 0.4542&deg; = 1000 &times; 0.0454&deg; = 0.79 V, the voltage thruster 3
+holds against the yaw moment of thrusters 1 and 2, (0.215 - 0.175) m &times; 11.49 N = 0.46 N&middot;m
+(matrix_f_2_tau, eq. 3.13 at 2.5 V). Balancing it takes F<sub>3</sub> = 3.40 N: 1.53 V on the
+datasheet curve (dead band 0.75 V), 0.77 V on the curve shifted to start at 0 V. The thesis'
+loop responds from 0 V. With the shifted curve (<code>thruster3_deadband</code> = 0) the model's
+stationary errors are 0.4410&deg; ... 0.0441&deg;, 3 % below the thesis' (its F<sub>3</sub> is 5 %
+larger than what the printed curves give; the rest of the yaw loop does not change statics).
+Thrusters 1 and 2 keep the datasheet dead band: shifted, they would give 29.6 N at 2.5 V and
+twice the stationary error.</p>
+<p><b>No dead band on thruster 4.</b> Table 4.2's overshoot falls to 1.3e-5 % and -2.3e-5 % at
+K<sub>d</sub> = 80 and 100, with rise times of 16.2 s and &quot;never&quot;: an overdamped linear
+approach. With the datasheet dead band the PD output coasts through |V<sub>4</sub>| &lt; 0.75 V and the
+model creeps 0.23-0.35 % past Z<sub>d</sub> for every K<sub>d</sub> &ge; 70; with
+<code>thruster4_deadband</code> = 0 that creep is gone.</p>
+<p><b>Yaw: small inertia, large linear damping.</b> The undershoot/stationary-error ratio of
+table 5.1 (1.10 at K<sub>p</sub> = 250, 1.34 at 1000) is the peak of a second-order loop with
+damping ratio &asymp; 0.59 and 0.33, i.e. &zeta; &prop; K<sub>p</sub><sup>-1/2</sup> as for
+J r&#775; = -d r + b V<sub>3</sub>; with the thruster gain b fixed by the curve and lever
+(0.135 m &times; 4.35 N/V) this gives J = I<sub>z</sub> - N<sub>r&#775;</sub> &asymp; 5.5 kg&middot;m<sup>2</sup>
+and d = -N<sub>r</sub> &asymp; 30 N&middot;m&middot;s, not the 24.6 and 1.3 of the box estimate
+(<code>ParameterEstimation</code>), whose yaw rang with 2.5-3 times the thesis' undershoot.</p>
+<p><b>Roll and pitch do not ring.</b> The heading runs have only the coupling of roll and
+pitch into &psi; (C(&nu;)&nu; and J<sub>2</sub>, eq. 2.9), but table 5.2-5.3's &plusmn;0.005&deg;
+&quot;no error&quot; band is narrow enough for it: with the box estimates' light damping the pitch set
+off by thrusters 1 and 2 (r<sub>z</sub> = -0.1 m) rings for the whole 25 s, the heading keeps a
+0.05 % overshoot for every K<sub>i</sub> and the thesis' no-error times are missed by up to
+0.6 s. The tables bound the damping from below but do not pin it (a free fit of K<sub>p</sub>
+runs to its bound with a 1-&sigma; of 8 N&middot;m&middot;s); the thesis calls the KAXAN
+&quot;a very stable ROV&quot; (§2.2). Roll and pitch therefore get critical damping, damping ratio 1 of
+(I - K<sub>p&#775;</sub>)&phi;&#776; - K<sub>p</sub>&phi;&#775; + W&middot;BG<sub>z</sub>&phi; = 0:
+K<sub>p</sub> = -2&radic;((I<sub>x</sub> - K<sub>p&#775;</sub>) W BG<sub>z</sub>) = <b>-46.83</b>,
+M<sub>q</sub> = -2&radic;((I<sub>y</sub> - M<sub>q&#775;</sub>) W BG<sub>z</sub>) = <b>-69.26 N&middot;m&middot;s</b>.</p>
+<p><b>Table 4.1's settling step.</b> The P controller's settling time drops from 10.98 s
+(K<sub>p</sub> = 60) to 9.59 s (65) with rise time and overshoot unchanged: the swing back after
+the 13 % overshoot (<code>metrics.rebound</code>) passes the -5 % band edge for K<sub>p</sub>
+&le; 60 (the response leaves the band and settles on its return) and stays inside for
+K<sub>p</sub> &ge; 65. The rebound changes by only 0.01 % of Z<sub>d</sub> (0.5 mm) between the two
+gains, so this pins the heave damping to within about 0.1 N&middot;s/m, given the model.</p>
+
+<h4>2. Method (<code>kaxan calibrate</code>)</h4>
+<p>The fit runs the table sweeps themselves (<code>sweeps/table_4_*.toml</code>,
+<code>table_5_*.toml</code>: the conditions of <code>sweeps/RESULTS.md</code>, one extracted FMU
+reset between runs) at a 10 ms communication step (the FMU's error-controlled solver,
+tolerance 1e-6, integrates inside each step; the metrics interpolate crossing times and agree
+with the specs' 1 ms to about 0.001 s) and minimises the sum of squared weighted residuals
+(model - thesis)/&sigma; with <code>scipy.optimize.least_squares</code> (trf, bounds, fixed starting
+point, no randomness). &sigma; is the acceptance tolerance: heading undershoot 5 % of the thesis
+value, heading overshoot 0.05 %-points, no-error time 0.2 s; depth rise / settling / overshoot
+0.11 s / 0.24 s / 0.34 %-points (the mean misfit the previous heave calibration reached on table
+4.4). Two fits, run in this order:</p>
+<ul>
+<li><b>heading</b>: I<sub>z</sub> and N<sub>r</sub> to tables 5.1-5.3 (55 residuals: undershoots,
+overshoots, no-error times). N<sub>r&#775;</sub> only adds to I<sub>z</sub> in yaw; it takes the
+potential-flow ellipsoid value -2.0 kg&middot;m<sup>2</sup>, the lower bound of
+<code>ParameterEstimation</code> §3 (with the strip-theory -9.9 no I<sub>z</sub> &ge; 0 fits).
+K<sub>p</sub>, M<sub>q</sub> held at critical damping.</li>
+<li><b>depth</b>: Z<sub>w&#775;</sub>, Z<sub>w</sub>, Z<sub>w|w|</sub> to tables 4.1-4.4 (120
+residuals: rise, settling, overshoot; table 4.3 with <code>pid_antiwindup = false</code>, the
+thesis' plain integral), with the heading result held (the depth runs keep the heading hold
+on). Left out, with the reason: the rise times and overshoots of table 4.2 at K<sub>d</sub> &ge;
+70 (below). A settling time jumps by seconds when an extreme of the response crosses the band
+edge, which a least-squares fit cannot follow: where the thesis' value shows its peak (overshoot
+above or below 5 %) or, in table 4.1 for K<sub>p</sub> &ge; 20, its rebound on the other side of the
+edge than the model's, the residual is the distance of the model's extreme from the edge
+instead.</li>
+</ul>
+<p>Uncertainties are cov = s<sup>2</sup>(J<sup>T</sup>J)<sup>-1</sup> with the Jacobian J of the
+weighted residuals at the optimum and s<sup>2</sup> = &Sigma;r<sup>2</sup>/(n - p): the thesis values are
+deterministic outputs, so this is the scatter of the misfit, i.e. how well the tables pin each
+parameter given this model structure.</p>
+
+<h4>3. Result (<code>kaxan calibrate</code>, 5 min on one core)</h4>
+<pre>fit 'heading': 55 residuals, sum r^2 5.681 at the start -> 4.606
+  Iz      3.388  +- 0.087 kg.m2      (I_z - N_rdot = 5.39 kg.m2)
+  N_r   -28.81   +- 0.42  N.m.s/rad  correlation(Iz, N_r) = -0.868
+fit 'depth': 120 residuals, sum r^2 2.446e4 at the start (the previous defaults with the
+             new dead band: table 4.1's rebound on the wrong side) -> 48.75
+  Z_wdot -84.01  +- 0.47 kg
+  Z_w    -84.26  +- 0.42 N.s/m       correlation(Z_wdot, Z_w) = 0.464
+  Z_ww   -10.0   +- 0.57 N.s2/m2     at its bound; correlation(Z_w, Z_ww) = -0.997
+held: N_rdot = -2.0, K_p = -46.83, M_q = -69.26 (damping ratio 1 with z_B = -0.05 m)</pre>
+<p>I<sub>z</sub> and N<sub>r</sub> trade (-0.87): a heavier yaw is matched by more damping. The
+heave fit wants a nearly linear drag as before (the quadratic term sits at the bound that keeps
+C<sub>D</sub>A &ge; 0.02 m<sup>2</sup>, and trades almost one to one with the linear one).
+Achieved (sweeps at 1 ms, <code>sweeps/RESULTS.md</code>), |model - thesis|:</p>
+<ul>
+<li>table 5.1 undershoot within 0.6 % of the thesis for every K<sub>p</sub> (was 2.3-3&times;);</li>
+<li>tables 5.2-5.3 overshoot within 0.012 %-points; no-error time within 0.17 s in table 5.2
+(K<sub>i</sub> = 50: 17.72 vs 17.89 s) and 0.09 s in table 5.3 (K<sub>d</sub> = 80: 3.62 vs 3.539 s,
+its overshoot 0.112 % leaves the band as the thesis' does); undershoot within 0.9 % (5.2) and
+3.3 % (5.3: the model's undershoot falls a little faster with K<sub>d</sub>);</li>
+<li>table 4.1 settling within 0.07 s for every K<sub>p</sub> (was 1.7 s off for 30-60), rise within
+0.06 s, overshoot within 0.18 %-points;</li>
+<li>tables 4.2 and 4.3 (plain integral): mean |difference| rise 1.39 / 0.054 s, settling 0.049 /
+0.089 s, overshoot 0.079 / 0.21 %-points (was 1.72 / 0.037, 0.081 / 0.91, 0.41 / 0.55): better
+except table 4.3's rise time, 0.017 s worse (see §4);</li>
+<li>table 4.4 mean |difference| rise 0.08 s, settling 0.07 s, overshoot 0.27 %-points (was 0.11,
+0.24, 0.34; new/3 m settles at 5.70 s as the thesis' 5.71 s, its overshoot now above 5 % like the
+thesis'); largest: old/1 m overshoot +1.5 %-points, 20 m rise +0.22 s;</li>
+<li>test mode (§3.6.5): &psi; within &plusmn;0.012&deg; after 5 s (was &plusmn;0.27&deg;).</li>
+</ul>
+
+<h4>4. What is not reached, and why</h4>
+<ul>
+<li><b>Table 4.2, K<sub>d</sub> &ge; 70</b>: the model keeps a 0.08 % overshoot and rises in 10.4 /
+11.5 / 13.9 s where the thesis has 0.0178 / 1e-5 / -2e-5 % and 10.59 / 16.2 / &quot;never&quot;. With
+V1 = V2 = 2.5 V the vehicle moves ahead at 0.32 m/s pitched 2.5&deg; nose down (thrusters 1 and 2 are
+0.1 m above the CG) and so sinks; a PD (K<sub>i</sub> = 0) holds depth against that only with a
+steady offset. The thesis' responses have none (&quot;by special reasons of the system it does not
+present a steady error state&quot;, §4.3). With V1 = V2 = 0 the model reproduces those rows (rise
+16.19 s and never, overshoot 0.000 %); chapter 4 does not say at which voltage thrusters 1
+and 2 ran.</li>
+<li><b>Table 5.1 stationary error</b>: 3 % below the thesis' (above).</li>
+<li><b>Rise times at Z<sub>d</sub> = 5 m</b> (tables 4.1-4.3) are all about 0.05 s early while the
+20 m rows of table 4.4 are 0.22 s late: the model's descent at full thrust is a little slower at
+depth than the thesis', the compromise of one linear-plus-quadratic heave drag.</li>
+</ul>
+
+<h4>5. The centre of buoyancy</h4>
+<p>z<sub>B</sub> (BG = 5 cm, <code>ParameterEstimation</code> §1) is not identified by any table:
+the heading and depth runs pitch by 2.5&deg; at most. At full ahead (V1 = V2 = 5 V, 207 N) with depth
+hold on the model settles at 1.07 m/s pitched <b>37&deg; nose down</b> (the depth hold's thruster 4,
+pushing up 2.2 cm aft of the CG, adds to the thrusters' 20.7 N&middot;m); BG = 10 / 20 / 30 cm
+give 13&deg; / 6&deg; / 4&deg; (critical damping recomputed). The thesis' remark that the KAXAN is
+&quot;a very stable ROV&quot; that never nears &theta; = &plusmn;90&deg; (§2.2) holds for any BG above
+2 cm, so it does not pin z<sub>B</sub>; 37&deg; at full ahead is hardly &quot;very stable&quot;, and table 4.2's
+sinking-free responses (§4) also point to a larger BG. Pinning it takes a measurement: an
+inclining test (a known moment and the heel it gives), the roll or pitch period of a free
+decay (T = 2&pi;&radic;((I - K<sub>p&#775;</sub>)/(W BG))), or the CG/CB of the vehicle's CAD model.
+Changing z<sub>B</sub> changes the critical K<sub>p</sub>, M<sub>q</sub>; run <code>kaxan calibrate
+--write</code> and <code>kaxan build</code> after it.</p>
 </html>"));
 end Calibration;
