@@ -114,8 +114,10 @@ def test_heavier_fmu_gives_the_predicted_initial_acceleration(heavy_fmu, tmp_pat
     result = {}
     for name, fmu, p in (("base", base, pb), ("heavy", heavy, ph)):
         d = run_cli(fmu, tmp_path / f"{name}.csv", "--scenario", scenario,
-                    "--step", "0.0005", "--duration", "0.001")
-        k = 1   # t = 0.5 ms: nu still ~ 0, so C(nu) nu and D(nu) nu are negligible
+                    "--step", "0.0001", "--duration", "0.001")
+        # t = 0.1 ms: nu still ~ 0, so C(nu) nu and D(nu) nu are negligible (the calibrated
+        # yaw damping, N_r / (Iz - N_rdot) = 5.3 1/s, changes r_dot by 0.05 % by then)
+        k = 1
         F = [d[f"F{i}"][k] for i in range(1, 5)]
         assert F[0] > 0 and F[2] == 0.0 and F[3] == 0.0
         nu_dot = np.array([d[n][k] for n in ("u_dot", "v_dot", "w_dot", "p_dot", "q_dot", "r_dot")])
