@@ -132,3 +132,17 @@ def test_one_edit_of_the_vehicle_data_changes_the_fmu(tmp_path, rumoca, monkeypa
     assert float(start["Iz"]) == 20.5
     assert float(start["volume"]) == pytest.approx(120.0 / 1025.0, rel=1e-12)
     assert float(start["Ix"]) == 6.05                      # the rest unchanged
+
+
+def test_every_example_compiles(tmp_path, rumoca):
+    """The library's Examples are its documentation: each one must still translate."""
+    import subprocess
+
+    package = build.REPO / "modelica" / "KaxanROV"
+    examples = (package / "Examples" / "package.order").read_text().split()
+    assert examples
+    for name in examples:
+        proc = subprocess.run([str(rumoca), "compile", str(package / "package.mo"), "--model",
+                               f"KaxanROV.Examples.{name}", "--target", "fmi2", "--output",
+                               str(tmp_path / name)], capture_output=True, text=True)
+        assert proc.returncode == 0, f"KaxanROV.Examples.{name}:\n{proc.stdout}{proc.stderr}"

@@ -20,10 +20,9 @@ from kaxan.runner.thesis import reference_model as rm
 from kaxan.runner.fmi.session import FMUSession
 from kaxan.runner.thesis.reference_model import KaxanReference, simulate
 from kaxan.runner.formats.scenario import default_scenario
-from runner_helpers import ZERO_DAMPING, kaxan_fmu_path, load_table, neutral
+from runner_helpers import ZERO_DAMPING, FmuRunner, inputs_at, kaxan_fmu_path, load_table, neutral
 
 FMU_PATH = kaxan_fmu_path()     # $KAXAN_FMU or fmus/KaxanROV.fmu
-TOLERANCE = 1e-8
 
 STATE_OUTPUTS = rm.ETA_NAMES + rm.NU_NAMES
 ALGEBRAIC_OUTPUTS = rm.NU_DOT_NAMES + rm.TAU_NAMES + ("F1", "F2", "F3", "F4")
@@ -33,58 +32,6 @@ THESIS_GAINS = {"depth_Kp": 65.0, "depth_Ki": 0.0, "depth_Kd": 30.0,      # sec.
 # voltages where the sec. 3.5 Matlab code switches branch (+ dead band and saturation)
 BREAKPOINTS = (0.75, 1.5, 1.74, 1.77, 2.0, 2.13, 2.14, 2.39, 2.63, 2.87, 3.12, 3.14, 3.37,
                3.62, 3.75, 3.88, 3.89, 4.12, 4.13, 4.25, 4.36, 4.38, 4.64, 5.0)
-
-
-# ---------------------------------------------------------------------------------------------
-# FMU driver: kaxan.runner.fmi.session.FMUSession, one instance reused via reset(start_values)
-# ---------------------------------------------------------------------------------------------
-def inputs_at(inputs, k: int) -> dict:
-    """All inputs of step k, as reference_model.simulate() reads ``inputs``: one dict held for
-    the whole run, or a list (the last entry held); unnamed inputs are rm.DEFAULT_INPUTS."""
-    u = inputs[min(k, len(inputs) - 1)] if isinstance(inputs, (list, tuple)) else inputs
-    unknown = set(u) - set(rm.INPUT_NAMES)
-    if unknown:
-        raise KeyError(f"unknown KAXAN input(s) {sorted(unknown)}")
-    full = {**rm.DEFAULT_INPUTS, **u}
-    for name in rm.BOOLEAN_INPUTS:          # DEFAULT_INPUTS has 0.0: FMI Booleans are bool
-        full[name] = bool(full[name])
-    return full
-
-
-class FmuRunner:
-    def __init__(self, path: Path):
-        # required=KAXAN_INTERFACE (the default): every variable of fmus/KaxanROV.md, typed
-        self.session = FMUSession(path, tolerance=TOLERANCE, instance_name="kaxan_test")
-        self.md = self.session.model_description
-        self.vars = {v.name: v for v in self.md.modelVariables}
-        self.defaults = rm.parameters_from_fmu(str(path))
-        self.set_inputs = self.session.setter(rm.INPUT_NAMES)
-        self.read_outputs = self.session.reader(rm.OUTPUT_NAMES)
-
-    def run(self, params: dict, inputs, stop_time: float, step: float) -> dict:
-        """Same conventions as reference_model.simulate(): outputs at t_k+1 use the inputs of step k."""
-        n = int(round(stop_time / step))
-        start = {}
-        convert = {"Boolean": bool, "Integer": int, "Enumeration": int, "Real": float}
-        for name, value in params.items():
-            if name in self.vars and self.vars[name].causality == "parameter":
-                # rm parameter sets are all floats (a Boolean switch is 0.0/1.0): FMI type
-                start[name] = convert[self.vars[name].type](value)
-            elif name in self.vars:
-                raise RuntimeError(f"FMU variable {name} is not a parameter")
-        start.update(inputs_at(inputs, 0))     # inputs' start values, before initialisation
-        self.session.reset(start)               # fmi2Reset, setupExperiment(1e-8), init
-        rows = [self.read_outputs()]
-        for k in range(n):
-            u = inputs_at(inputs, k)
-            self.set_inputs([u[name] for name in rm.INPUT_NAMES])
-            # FMUStepError if fmi2DoStep does not return fmi2OK; communication point k*step
-            self.session.step(step)
-            rows.append(self.read_outputs())
-        data = np.array(rows)
-        res = {name: data[:, i] for i, name in enumerate(rm.OUTPUT_NAMES)}
-        res["time"] = np.arange(n + 1) * step
-        return res
 
 
 @pytest.fixture(scope="module")
@@ -182,7 +129,7 @@ def energy_case(defaults: dict, r_G=R_G_OFFSET, seed: int = 1) -> tuple[dict, li
     the Coriolis coupling), then cut thrust: 100 s of free, undamped, unrestored motion.
     Damping 0, W = B, r_B = r_G, so g(eta) = 0 and tau = 0 after the spin-up."""
     rng = np.random.default_rng(seed)
-    p = {**defaults, **ZERO_DAMPING, "thruster_T": 0.0}
+    p = {**defaults, **ZERO_DAMPING, "thruster_T": 0.0, "seabed_depth": 1e4}   # open water: no seabed within reach
     p.update(xG=r_G[0], yG=r_G[1], zG=r_G[2])
     p = neutral(p)
     spin = {f"V{i}_cmd": float(rng.choice([-1, 1]) * rng.uniform(3, 5)) for i in range(1, 5)}

@@ -74,6 +74,20 @@ KAXAN_INTERFACE: dict[str, tuple[str, str]] = {
     **{n: ("parameter", "Real") for n in PARAMETERS},
 }
 
+# Contact and fault injection (fmus/KaxanROV.md "Contact", "Faults"): used when an FMU has them,
+# so an FMU built before them still flies.
+CONTACT_OUTPUTS = ("altitude", "seabed_force", "seabed_contact",
+                   "structure_clearance", "structure_force", "structure_contact")
+FAULT_REAL_INPUTS = (tuple(f"thruster{i}_efficiency" for i in range(1, 5))
+                     + ("depth_bias", "heading_bias"))
+FAULT_BOOLEAN_INPUTS = (tuple(f"thruster{i}_stuck" for i in range(1, 5))
+                        + tuple(f"thruster{i}_reversed" for i in range(1, 5)))
+KAXAN_OPTIONAL: dict[str, tuple[str, str]] = {
+    **{n: ("output", "Real") for n in CONTACT_OUTPUTS},
+    **{n: ("input", "Real") for n in FAULT_REAL_INPUTS},
+    **{n: ("input", "Boolean") for n in FAULT_BOOLEAN_INPUTS},
+}
+
 # Variabilities whose start value may be set before initialisation (FMI 2.0 §2.2.7).
 SETTABLE_VARIABILITY = ("fixed", "tunable")
 

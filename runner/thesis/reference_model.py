@@ -41,6 +41,13 @@ Model (thesis eq. 2.18, 2.9)::
 * Two PIDs (depth -> thruster 4, heading -> thruster 3) exactly as fmus/KaxanROV.md: derivative on the
   filtered measurement, conditional-integration anti-windup (switched off by pid_antiwindup = 0,
   the thesis' plain integral), bumpless transfer, heading wrap.
+* Contact (the thesis' future work, sec. 6.3; fmus/KaxanROV.md "Contact"): penalty forces of the
+  bounding box's eight corners on an inclined seabed plane and of the box outline on vertical
+  cylinders (the platform's legs), f_n = max(0, k d + c min(1, d/d_r) d_dot) with regularised
+  Coulomb friction -mu f_n v_t / sqrt(|v_t|^2 + v_s^2).
+* Faults (fmus/KaxanROV.md "Faults"): per-thruster efficiency (thrust x 0..1), stuck (keeps the
+  command, a state following it with 20 ms while healthy), reversed (command x -1); depth and
+  heading sensor biases seen by the PIDs only.
 
 Readings of the thesis / fmus/KaxanROV.md where the text leaves room (the FMU agrees with all of them):
 
@@ -50,13 +57,14 @@ Readings of the thesis / fmus/KaxanROV.md where the text leaves room (the FMU ag
 * With a hold on and Ki == 0 the bleed -I/pid_Ttrack applies in both anti-windup branches; with
   the hold off the tracking target is the saturated operator voltage clamp(V_cmd, -5, 5).
 
-State vector layout (``KaxanReference.n_states`` = 20)::
+State vector layout (``KaxanReference.n_states`` = 24)::
 
     x[0:6]   eta = (x, y, z, phi, theta, psi)         NED position / Euler angles
     x[6:12]  nu  = (u, v, w, p, q, r)                 body velocities
     x[12:16] F1..F4  thruster forces (lag states; constant and unused when thruster_T == 0)
     x[16]    depth PID integrator I_z      x[17]  depth measurement filter  z_f
     x[18]    heading PID integrator I_psi  x[19]  heading measurement filter psi_f
+    x[20:24] commands held by thrusters 1..4 when they are stuck (fault)
 """
 from __future__ import annotations
 
@@ -68,15 +76,23 @@ import numpy as np
 # ---------------------------------------------------------------------------------------------
 # FMI names (fmus/KaxanROV.md, "Interface")
 # ---------------------------------------------------------------------------------------------
+FAULT_INPUTS = (tuple(f"thruster{i}_efficiency" for i in range(1, 5))
+                + tuple(f"thruster{i}_stuck" for i in range(1, 5))
+                + tuple(f"thruster{i}_reversed" for i in range(1, 5))
+                + ("depth_bias", "heading_bias"))
 INPUT_NAMES = ("V1_cmd", "V2_cmd", "V3_cmd", "V4_cmd", "depth_ref", "heading_ref",
-               "depth_hold", "heading_hold", "current_speed", "current_alpha", "current_beta")
-BOOLEAN_INPUTS = ("depth_hold", "heading_hold")
+               "depth_hold", "heading_hold", "current_speed", "current_alpha", "current_beta"
+               ) + FAULT_INPUTS
+BOOLEAN_INPUTS = (("depth_hold", "heading_hold") + tuple(f"thruster{i}_stuck" for i in range(1, 5))
+                  + tuple(f"thruster{i}_reversed" for i in range(1, 5)))
+CONTACT_NAMES = ("altitude", "seabed_force", "seabed_contact",
+                 "structure_clearance", "structure_force", "structure_contact")
 ETA_NAMES = ("x", "y", "z", "phi", "theta", "psi")
 NU_NAMES = ("u", "v", "w", "p", "q", "r")
 NU_DOT_NAMES = tuple(n + "_dot" for n in NU_NAMES)
 TAU_NAMES = ("tau_X", "tau_Y", "tau_Z", "tau_K", "tau_M", "tau_N")
 OUTPUT_NAMES = (ETA_NAMES + NU_NAMES + NU_DOT_NAMES + TAU_NAMES
-                + ("F1", "F2", "F3", "F4", "V1", "V2", "V3", "V4"))
+                + ("F1", "F2", "F3", "F4", "V1", "V2", "V3", "V4") + CONTACT_NAMES)
 
 # Default parameter values.  The thesis does not print KAXAN's numeric hydrodynamic
 # parameters (it only says they were "already calculated at the institute"), so the
@@ -102,10 +118,24 @@ DEFAULT_PARAMETERS: dict[str, float] = {
     "r2x": -0.45, "r2y": 0.215, "r2z": -0.1,
     "r3x": 0.135, "r3y": 0.0, "r3z": 0.07,
     "r4x": -0.022, "r4y": 0.02, "r4z": 0.0,
+    # contact: bounding box 1.1 x 0.65 x 0.5 m (thesis sec. 2.5) against the seabed and legs
+    "seabed_depth": 30.0, "seabed_slope": 0.0, "seabed_slope_direction": 0.0,
+    "platform": 0.0, "platform_x": 20.0, "platform_y": 8.0,
+    **{f"leg_x[{j}]": dx for j, dx in enumerate((-6.0, 6.0, 6.0, -6.0), start=1)},
+    **{f"leg_y[{j}]": dy for j, dy in enumerate((-6.0, -6.0, 6.0, 6.0), start=1)},
+    **{f"leg_radius[{j}]": 0.6 for j in range(1, 5)},
+    "contact_stiffness": 5e4, "seabed_damping": 6000.0, "structure_damping": 12000.0,
+    "seabed_friction": 0.5, "structure_friction": 0.3,
 }
+BOX = (1.1, 0.65, 0.5)          # [m] length, beam, height of the bounding box (thesis sec. 2.5)
+CONTACT_RAMP = 2e-4             # [m] penetration over which the contact damping engages
+SLIP_VELOCITY = 0.02            # [m/s] friction regularisation
+FAULT_HOLD_TIME = 0.02          # [s] a healthy thruster's held command follows the command
+NO_STRUCTURE = 1e6              # [m] structure_clearance without the platform
 PARAMETER_NAMES = tuple(DEFAULT_PARAMETERS)
 
 DEFAULT_INPUTS: dict[str, float] = {name: 0.0 for name in INPUT_NAMES}
+DEFAULT_INPUTS.update({f"thruster{i}_efficiency": 1.0 for i in range(1, 5)})
 
 # Thruster directions d_i (fixed), eq. 2.17.
 THRUSTER_DIRECTIONS = np.array([[1.0, 0.0, 0.0], [1.0, 0.0, 0.0],
@@ -114,11 +144,12 @@ V_SATURATION = 5.0   # [V] control voltage range of both Tecnadyne models (sec. 
 V_DEADBAND = 0.75    # [V] below this |V| the thrusters give no thrust (tables 3.16-3.20)
 
 # State indices
-N_STATES = 20
+N_STATES = 24
 ETA = slice(0, 6)
 NU = slice(6, 12)
 FORCES = slice(12, 16)
 I_DEPTH, YF_DEPTH, I_HEADING, YF_HEADING = 16, 17, 18, 19
+HELD = slice(20, 24)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -419,8 +450,79 @@ def thrust_curve(model: str, V) -> np.ndarray:
 
 
 # ---------------------------------------------------------------------------------------------
+# Contact (penalty forces, event-free)
+# ---------------------------------------------------------------------------------------------
+def box_corners(length: float, beam: float, height: float) -> np.ndarray:
+    """(8, 3) corners of a box centred on the body origin, body frame."""
+    return np.array([[sx * length / 2, sy * beam / 2, sz * height / 2]
+                     for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
+
+
+def penalty_force(penetration: float, rate: float, k: float, c: float) -> float:
+    """f_n = max(0, k d + c min(1, d/d_r) d_dot) for d > 0, else 0 (continuous at d = 0)."""
+    if penetration <= 0.0:
+        return 0.0
+    return max(0.0, k * penetration + c * min(1.0, penetration / CONTACT_RAMP) * rate)
+
+
+def friction_force(fn: float, v_t: np.ndarray, mu: float) -> np.ndarray:
+    """Regularised Coulomb friction -mu f_n v_t / sqrt(|v_t|^2 + v_s^2)."""
+    return -mu * fn * v_t / math.sqrt(float(v_t @ v_t) + SLIP_VELOCITY ** 2)
+
+
+def seabed_loads(eta, nu, R, corners, depth, normal, k, c, mu):
+    """(tau[6] body frame, altitude, sum of normal forces) of the box corners on the seabed plane
+    through (0, 0, depth) with unit normal ``normal`` pointing into the ground (NED)."""
+    points = np.asarray(eta[0:3]) + corners @ R.T                   # NED, one row per corner
+    penetration = (points - np.array([0.0, 0.0, depth])) @ normal
+    altitude = float(-penetration.max() / normal[2])
+    tau = np.zeros(6)
+    total = 0.0
+    for i in np.flatnonzero(penetration > 0.0):                     # only corners in the ground
+        r = corners[i]
+        v = R @ (nu[0:3] + np.cross(nu[3:6], r))
+        fn = penalty_force(float(penetration[i]), float(v @ normal), k, c)
+        if fn > 0.0:
+            v_t = v - (v @ normal) * normal
+            fb = R.T @ (-fn * normal + friction_force(fn, v_t, mu))
+            tau[0:3] += fb
+            tau[3:6] += np.cross(r, fb)
+            total += fn
+    return tau, altitude, total
+
+
+def cylinder_loads(eta, nu, R, half_length, half_beam, axes, radii, k, c, mu):
+    """(tau[6], clearance, sum of normal forces) of vertical cylinders (axes (n, 2) NED x, y)
+    against the outline of the box, taken in the body mid plane."""
+    tau = np.zeros(6)
+    total, clearance = 0.0, math.inf
+    vertical = R[2, :]                                  # NED z in the body frame
+    for (ax, ay), radius in zip(axes, radii):
+        a = R.T @ np.array([ax - eta[0], ay - eta[1], 0.0])
+        a = a - (a[2] / vertical[2]) * vertical         # along the axis to body z = 0
+        cpt = np.array([min(half_length, max(-half_length, a[0])),
+                        min(half_beam, max(-half_beam, a[1])), 0.0])
+        s = a[0:2] - cpt[0:2]
+        rho = math.sqrt(float(s @ s) + 1e-12)
+        clearance = min(clearance, rho - radius)
+        n = np.array([s[0] / rho, s[1] / rho, 0.0])
+        vb = nu[0:3] + np.cross(nu[3:6], cpt)
+        fn = penalty_force(radius - rho, float(vb @ n), k, c)
+        if fn > 0.0:
+            fb = -fn * n + friction_force(fn, vb - (vb @ n) * n, mu)
+            tau[0:3] += fb
+            tau[3:6] += np.cross(cpt, fb)
+            total += fn
+    return tau, clearance, total
+
+
+# ---------------------------------------------------------------------------------------------
 # The model
 # ---------------------------------------------------------------------------------------------
+_FAULT_NAMES = tuple((f"thruster{i}_stuck", f"thruster{i}_reversed", f"thruster{i}_efficiency")
+                     for i in range(1, 5))
+
+
 def _bool(value) -> bool:
     return bool(value > 0.5) if isinstance(value, (int, float, np.floating)) else bool(value)
 
@@ -470,6 +572,13 @@ class KaxanReference:
         self.B_buoy = p["rho"] * p["g"] * p["volume"]
         self.thruster_positions = np.array([[p[f"r{i}{c}"] for c in "xyz"] for i in range(1, 5)])
         self.B = allocation_matrix(self.thruster_positions)
+        self.corners = box_corners(*BOX)
+        s, d = p["seabed_slope"], p["seabed_slope_direction"]
+        self.seabed_normal = np.array([-math.sin(s) * math.cos(d), -math.sin(s) * math.sin(d), math.cos(s)])
+        self.platform = _bool(p["platform"])
+        self.leg_axes = np.array([[p["platform_x"] + p[f"leg_x[{j}]"], p["platform_y"] + p[f"leg_y[{j}]"]]
+                                  for j in range(1, 5)])
+        self.leg_radii = np.array([p[f"leg_radius[{j}]"] for j in range(1, 5)])
 
     @classmethod
     def from_fmu(cls, filename: str, overrides: Mapping[str, float] | None = None,
@@ -523,6 +632,24 @@ class KaxanReference:
         x0[YF_HEADING] = p["psi_start"]
         return x0
 
+    def contact(self, eta, nu, R) -> tuple[np.ndarray, dict[str, float]]:
+        """Seabed and platform-leg loads (body frame) and the contact outputs."""
+        p = self.params
+        k = p["contact_stiffness"]
+        tau, altitude, f_bed = seabed_loads(eta, nu, R, self.corners, p["seabed_depth"],
+                                            self.seabed_normal, k, p["seabed_damping"],
+                                            p["seabed_friction"])
+        out = {"altitude": altitude, "seabed_force": f_bed, "seabed_contact": float(f_bed > 0.0),
+               "structure_clearance": NO_STRUCTURE, "structure_force": 0.0, "structure_contact": 0.0}
+        if self.platform:
+            tau_legs, clearance, f_legs = cylinder_loads(
+                eta, nu, R, BOX[0] / 2, BOX[1] / 2, self.leg_axes, self.leg_radii, k,
+                p["structure_damping"], p["structure_friction"])
+            tau = tau + tau_legs
+            out.update(structure_clearance=clearance, structure_force=f_legs,
+                       structure_contact=float(f_legs > 0.0))
+        return tau, out
+
     def _pid(self, prefix: str, e: float, y: float, I: float, y_f: float, hold: bool,
              V_cmd: float) -> tuple[float, float, float]:
         """One PID of fmus/KaxanROV.md: returns (applied voltage, dI/dt, dy_f/dt)."""
@@ -552,16 +679,30 @@ class KaxanReference:
         x = np.asarray(x, float)
         eta, nu = x[ETA], x[NU]
         V_cmd = [float(inputs.get(f"V{i}_cmd", 0.0)) for i in range(1, 5)]
-        V = [sat(v, V_SATURATION) for v in V_cmd]
-        # PIDs: depth -> thruster 4, heading -> thruster 3
-        z, psi = eta[2], eta[5]
+        cmd = list(V_cmd)
+        # PIDs: depth -> thruster 4, heading -> thruster 3; they see the biased sensors
+        z = eta[2] + float(inputs.get("depth_bias", 0.0))
+        psi = eta[5] + float(inputs.get("heading_bias", 0.0))
         e_z = float(inputs.get("depth_ref", 0.0)) - z
         e_psi = ssa(float(inputs.get("heading_ref", 0.0)) - psi)
-        V[3], dI_z, dyf_z = self._pid("depth", e_z, z, x[I_DEPTH], x[YF_DEPTH],
-                                      _bool(inputs.get("depth_hold", False)), V_cmd[3])
-        V[2], dI_psi, dyf_psi = self._pid("heading", e_psi, psi, x[I_HEADING], x[YF_HEADING],
-                                          _bool(inputs.get("heading_hold", False)), V_cmd[2])
-        V = [sat(v, V_SATURATION) for v in V]
+        cmd[3], dI_z, dyf_z = self._pid("depth", e_z, z, x[I_DEPTH], x[YF_DEPTH],
+                                        _bool(inputs.get("depth_hold", False)), V_cmd[3])
+        cmd[2], dI_psi, dyf_psi = self._pid("heading", e_psi, psi, x[I_HEADING], x[YF_HEADING],
+                                            _bool(inputs.get("heading_hold", False)), V_cmd[2])
+        # faults on the command path: stuck keeps the held command, reversed flips the sign
+        held = x[HELD]
+        d_held = np.zeros(4)
+        V = [0.0] * 4
+        efficiency = np.ones(4)
+        for i, (stuck_name, reversed_name, efficiency_name) in enumerate(_FAULT_NAMES):
+            stuck = _bool(inputs.get(stuck_name, False))
+            if not stuck:
+                d_held[i] = (cmd[i] - held[i]) / FAULT_HOLD_TIME
+            v = held[i] if stuck else cmd[i]
+            if _bool(inputs.get(reversed_name, False)):
+                v = -v
+            V[i] = sat(v, V_SATURATION)
+            efficiency[i] = float(inputs.get(efficiency_name, 1.0))
         F_static = np.array([THRUSTER_CURVES[i](V[i]) for i in range(4)])
         T = p["thruster_T"]
         if T > 0.0:
@@ -570,14 +711,16 @@ class KaxanReference:
         else:
             F = F_static
             dF = np.zeros(4)
+        F = efficiency * F
         tau = self.B @ F
         R = Rzyx(eta[3], eta[4], eta[5])
+        tau_contact, contact = self.contact(eta, nu, R)
         nu_c_E = current_velocity_ned(float(inputs.get("current_speed", 0.0)),
                                       float(inputs.get("current_alpha", 0.0)),
                                       float(inputs.get("current_beta", 0.0)))
         nu_r = nu.copy()
         nu_r[0:3] -= R.T @ nu_c_E                                   # eq. 2.19
-        nu_dot = self.Minv @ (tau - self._coriolis_rb(nu) - _kirchhoff_times(self._MA, nu_r)
+        nu_dot = self.Minv @ (tau + tau_contact - self._coriolis_rb(nu) - _kirchhoff_times(self._MA, nu_r)
                               - (self.D_lin + self.D_quad * np.abs(nu_r)) * nu_r
                               - self.g(eta))                          # eq. 3.16
         eta_dot = np.concatenate([R @ nu[0:3], Tzyx(eta[3], eta[4]) @ nu[3:6]])   # eq. 2.9
@@ -587,7 +730,8 @@ class KaxanReference:
         dx[FORCES] = dF
         dx[I_DEPTH], dx[YF_DEPTH] = dI_z, dyf_z
         dx[I_HEADING], dx[YF_HEADING] = dI_psi, dyf_psi
-        return dx, nu_dot, tau, F, V
+        dx[HELD] = d_held
+        return dx, nu_dot, tau, F, V, contact
 
     def rhs(self, t: float, x, inputs: Mapping) -> np.ndarray:
         """dx = rhs(t, x, inputs): state derivative (eq. 3.16 for nu_dot, eq. 2.9 for eta_dot)."""
@@ -596,13 +740,14 @@ class KaxanReference:
     def outputs(self, t: float, x, inputs: Mapping) -> dict[str, float]:
         """y = outputs(t, x, inputs): dict with every FMI output name of KaxanROV.fmu."""
         x = np.asarray(x, float)
-        _, nu_dot, tau, F, V = self._evaluate(t, x, inputs)
+        _, nu_dot, tau, F, V, contact = self._evaluate(t, x, inputs)
         y = dict(zip(ETA_NAMES, x[ETA].tolist()))
         y.update(zip(NU_NAMES, x[NU].tolist()))
         y.update(zip(NU_DOT_NAMES, nu_dot.tolist()))
         y.update(zip(TAU_NAMES, tau.tolist()))
         y.update({f"F{i + 1}": float(F[i]) for i in range(4)})
         y.update({f"V{i + 1}": float(V[i]) for i in range(4)})
+        y.update(contact)
         return y
 
     def kinetic_energy(self, nu) -> float:
@@ -664,7 +809,7 @@ def simulate(model: KaxanReference, inputs: InputsLike, stop_time: float, step_s
     ``inputs`` is a dict (constant), a list of dicts (entry k used on [t_k, t_k+1), the last
     entry repeated) or a callable ``inputs(k, t_k) -> dict``.  Outputs at t_k+1 are evaluated
     with the inputs of step k (what fmi2GetReal returns after fmi2DoStep).
-    Returns {"time": (N+1,), <each FMI output name>: (N+1,), "states": (N+1, 20)}.
+    Returns {"time": (N+1,), <each FMI output name>: (N+1,), "states": (N+1, 24)}.
     """
     from scipy.integrate import solve_ivp
 

@@ -7,6 +7,9 @@ record Kaxan "CIDESI's KAXAN ROV: mass, inertia, hydrodynamic derivatives, thrus
   parameter Types.MomentOfInertia Iz = 14.69 "Moment of inertia about z (solid box m(L^2+B^2)/12, ParameterEstimation §2)";
   parameter Types.Position rG[3] = {0.0, 0.0, 0.0} "Centre of gravity {xG, yG, zG} (body origin at the CG, thesis §2.3.5)";
   parameter Types.Position rB[3] = {0.0, 0.0, -0.05} "Centre of buoyancy {xB, yB, zB} (BG = 5 cm above the CG, estimate, ParameterEstimation §1)";
+  parameter Types.Length length = 1.1 "Length of the bounding box, body x (thesis §2.5)";
+  parameter Types.Length beam = 0.65 "Beam of the bounding box, body y (thesis §2.5)";
+  parameter Types.Length height = 0.5 "Height of the bounding box, body z (thesis §2.5; centred on the CG, estimate)";
   parameter Types.Acceleration_g g = 9.81 "Gravitational acceleration";
   parameter Types.Density rho = 1025 "Density of sea water";
   parameter Types.Volume volume = m/rho "Displaced volume (neutrally buoyant, thesis §2.3.4)";

@@ -10,6 +10,11 @@ equation
   vehicle.currentSpeed = 0.0;
   vehicle.currentAlpha = 0.0;
   vehicle.currentBeta = 0.0;
+  vehicle.thrusterEfficiency = ones(4);
+  vehicle.thrusterStuck = zeros(4);
+  vehicle.thrusterReversed = zeros(4);
+  vehicle.depthBias = 0.0;
+  vehicle.headingBias = 0.0;
   annotation(experiment(StopTime = 25, Interval = 0.01, Tolerance = 1e-6),
     Documentation(info="<html>
 <p>Thesis §3.6.6 (figs. 3.48-3.50): thrusters 1 and 2 at 2.5 V give 2 &times; 11.49 N

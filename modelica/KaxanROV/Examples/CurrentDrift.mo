@@ -12,6 +12,11 @@ equation
   vehicle.currentSpeed = speed;
   vehicle.currentAlpha = 0.0;
   vehicle.currentBeta = pi/2*noEvent(min(1.0, max(0.0, (time - 30)/10)));
+  vehicle.thrusterEfficiency = ones(4);
+  vehicle.thrusterStuck = zeros(4);
+  vehicle.thrusterReversed = zeros(4);
+  vehicle.depthBias = 0.0;
+  vehicle.headingBias = 0.0;
   annotation(experiment(StopTime = 60, Interval = 0.01, Tolerance = 1e-6),
     Documentation(info="<html>
 <p>Thesis §6.1: \"if no external forces are applied to the ROV and the current is working then the

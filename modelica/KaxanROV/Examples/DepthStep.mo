@@ -11,6 +11,11 @@ equation
   vehicle.currentSpeed = 0.0;
   vehicle.currentAlpha = 0.0;
   vehicle.currentBeta = 0.0;
+  vehicle.thrusterEfficiency = ones(4);
+  vehicle.thrusterStuck = zeros(4);
+  vehicle.thrusterReversed = zeros(4);
+  vehicle.depthBias = 0.0;
+  vehicle.headingBias = 0.0;
   annotation(experiment(StopTime = 25, Interval = 0.01, Tolerance = 1e-6),
     Documentation(info="<html>
 <p>The thesis' test mode (§3.6.5): Z<sub>d</sub> = 5 m, &psi;<sub>d</sub> = 0, thrusters 1 and 2

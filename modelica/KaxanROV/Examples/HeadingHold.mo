@@ -11,6 +11,11 @@ equation
   vehicle.currentSpeed = 0.0;
   vehicle.currentAlpha = 0.0;
   vehicle.currentBeta = 0.0;
+  vehicle.thrusterEfficiency = ones(4);
+  vehicle.thrusterStuck = zeros(4);
+  vehicle.thrusterReversed = zeros(4);
+  vehicle.depthBias = 0.0;
+  vehicle.headingBias = 0.0;
   annotation(experiment(StopTime = 25, Interval = 0.01, Tolerance = 1e-6),
     Documentation(info="<html>
 <p>Thesis ch. 5 tuning conditions: &psi;(0) = &psi;<sub>d</sub> = 5&deg;, thrusters 1 and 2 at

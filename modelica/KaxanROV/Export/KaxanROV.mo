@@ -55,6 +55,20 @@ model KaxanROV "KAXAN ROV for FMI export: operator voltages, holds and sea curre
   parameter Types.Position r4x(min = -1, max = 1) = Data.kaxan.r[4,1] "Position of thruster 4 (vertical), body x coordinate";
   parameter Types.Position r4y(min = -1, max = 1) = Data.kaxan.r[4,2] "Position of thruster 4 (vertical), body y coordinate";
   parameter Types.Position r4z(min = -1, max = 1) = Data.kaxan.r[4,3] "Position of thruster 4 (vertical), body z coordinate";
+  parameter Types.Position seabed_depth(min = 0.5, max = 1e4) = Data.site.seabedDepth "Depth of the seabed below the NED origin";
+  parameter Types.Angle seabed_slope(min = -0.5, max = 0.5) = Data.site.seabedSlope "Inclination of the seabed (0 = level)";
+  parameter Types.Angle seabed_slope_direction(min = -7, max = 7) = Data.site.seabedSlopeDirection "Heading of the seabed's downhill direction";
+  parameter Boolean platform = Data.site.platform "= true, if the oil platform's four legs stand in the water";
+  parameter Types.Position platform_x(min = -1e4, max = 1e4) = Data.site.platformX "North position of the platform's centre";
+  parameter Types.Position platform_y(min = -1e4, max = 1e4) = Data.site.platformY "East position of the platform's centre";
+  parameter Types.Position leg_x[4](each min = -100, each max = 100) = Data.site.legX "North offsets of the platform's legs from its centre";
+  parameter Types.Position leg_y[4](each min = -100, each max = 100) = Data.site.legY "East offsets of the platform's legs from its centre";
+  parameter Types.Length leg_radius[4](each min = 0, each max = 20) = Data.site.legRadius "Radii of the platform's legs";
+  parameter Types.TranslationalSpringConstant contact_stiffness(min = 1e2, max = 1e6) = Data.site.contactStiffness "Normal contact stiffness per contact point";
+  parameter Types.TranslationalDampingConstant seabed_damping(min = 0, max = 1e5) = Data.site.seabedDamping "Normal contact damping per corner on the seabed";
+  parameter Types.TranslationalDampingConstant structure_damping(min = 0, max = 1e5) = Data.site.structureDamping "Normal contact damping of a platform-leg contact";
+  parameter Real seabed_friction(min = 0, max = 2) = Data.site.seabedFriction "Coulomb friction coefficient on the seabed";
+  parameter Real structure_friction(min = 0, max = 2) = Data.site.structureFriction "Coulomb friction coefficient on the platform's legs";
   parameter Types.Position x_start(min = -1e4, max = 1e4) = 0 "Initial NED x position";
   parameter Types.Position y_start(min = -1e4, max = 1e4) = 0 "Initial NED y position";
   parameter Types.Position z_start(min = -1e4, max = 1e4) = 0 "Initial NED z position (depth, positive down)";
@@ -73,6 +87,20 @@ model KaxanROV "KAXAN ROV for FMI export: operator voltages, holds and sea curre
   input Types.Velocity current_speed(start = 0) "Sea-current speed V_c";
   input Types.Angle current_alpha(start = 0) "Sea-current angle of attack alpha_c";
   input Types.Angle current_beta(start = 0) "Sea-current sideslip angle beta_c";
+  input Real thruster1_efficiency(start = 1, min = 0, max = 1) "Fault: fraction of its thrust thruster 1 delivers (1 = healthy, 0 = dead)";
+  input Real thruster2_efficiency(start = 1, min = 0, max = 1) "Fault: fraction of its thrust thruster 2 delivers (1 = healthy, 0 = dead)";
+  input Real thruster3_efficiency(start = 1, min = 0, max = 1) "Fault: fraction of its thrust thruster 3 delivers (1 = healthy, 0 = dead)";
+  input Real thruster4_efficiency(start = 1, min = 0, max = 1) "Fault: fraction of its thrust thruster 4 delivers (1 = healthy, 0 = dead)";
+  input Boolean thruster1_stuck(start = false) "Fault: = true, if thruster 1 keeps the command it had";
+  input Boolean thruster2_stuck(start = false) "Fault: = true, if thruster 2 keeps the command it had";
+  input Boolean thruster3_stuck(start = false) "Fault: = true, if thruster 3 keeps the command it had";
+  input Boolean thruster4_stuck(start = false) "Fault: = true, if thruster 4 keeps the command it had";
+  input Boolean thruster1_reversed(start = false) "Fault: = true, if thruster 1 receives its command with the opposite sign";
+  input Boolean thruster2_reversed(start = false) "Fault: = true, if thruster 2 receives its command with the opposite sign";
+  input Boolean thruster3_reversed(start = false) "Fault: = true, if thruster 3 receives its command with the opposite sign";
+  input Boolean thruster4_reversed(start = false) "Fault: = true, if thruster 4 receives its command with the opposite sign";
+  input Types.Position depth_bias(start = 0) "Fault: bias of the depth sensor seen by the depth PID (not by the plant)";
+  input Types.Angle heading_bias(start = 0) "Fault: bias of the heading sensor seen by the heading PID (not by the plant)";
   // outputs
   output Types.Position x "North position (eta)";
   output Types.Position y "East position (eta)";
@@ -106,8 +134,14 @@ model KaxanROV "KAXAN ROV for FMI export: operator voltages, holds and sea curre
   output Types.Voltage V2 "Applied control voltage of thruster 2 (after control and saturation)";
   output Types.Voltage V3 "Applied control voltage of thruster 3 (after control and saturation)";
   output Types.Voltage V4 "Applied control voltage of thruster 4 (after control and saturation)";
+  output Types.Position altitude "Height of the vehicle's lowest corner above the seabed (< 0: pressed into it)";
+  output Types.Force seabed_force "Normal force of the seabed on the vehicle";
+  output Real seabed_contact "1 while the vehicle touches the seabed, else 0";
+  output Types.Position structure_clearance "Distance from the vehicle to the nearest platform leg (1e6 without the platform)";
+  output Types.Force structure_force "Normal force of the platform's legs on the vehicle";
+  output Real structure_contact "1 while the vehicle touches a platform leg, else 0";
 
-  Vehicles.Kaxan vehicle(data(m = m, Ix = Ix, Iy = Iy, Iz = Iz, rG = {xG, yG, zG}, rB = {xB, yB, zB}, g = g, rho = rho, volume = volume, X_udot = X_udot, Y_vdot = Y_vdot, Z_wdot = Z_wdot, K_pdot = K_pdot, M_qdot = M_qdot, N_rdot = N_rdot, X_u = X_u, Y_v = Y_v, Z_w = Z_w, K_p = K_p, M_q = M_q, N_r = N_r, X_uu = X_uu, Y_vv = Y_vv, Z_ww = Z_ww, K_pp = K_pp, M_qq = M_qq, N_rr = N_rr, r = {{r1x, r1y, r1z}, {r2x, r2y, r2z}, {r3x, r3y, r3z}, {r4x, r4y, r4z}}, thrusterT = thruster_T, depthKp = depth_Kp, depthKi = depth_Ki, depthKd = depth_Kd, headingKp = heading_Kp, headingKi = heading_Ki, headingKd = heading_Kd, pidTf = pid_Tf, pidTtrack = pid_Ttrack, pidUmax = pid_umax, pidAntiWindup = pid_antiwindup), eta1_start = {x_start, y_start, z_start}, eta2_start = {phi_start, theta_start, psi_start}) "The KAXAN vehicle model";
+  Vehicles.Kaxan vehicle(data(m = m, Ix = Ix, Iy = Iy, Iz = Iz, rG = {xG, yG, zG}, rB = {xB, yB, zB}, g = g, rho = rho, volume = volume, X_udot = X_udot, Y_vdot = Y_vdot, Z_wdot = Z_wdot, K_pdot = K_pdot, M_qdot = M_qdot, N_rdot = N_rdot, X_u = X_u, Y_v = Y_v, Z_w = Z_w, K_p = K_p, M_q = M_q, N_r = N_r, X_uu = X_uu, Y_vv = Y_vv, Z_ww = Z_ww, K_pp = K_pp, M_qq = M_qq, N_rr = N_rr, r = {{r1x, r1y, r1z}, {r2x, r2y, r2z}, {r3x, r3y, r3z}, {r4x, r4y, r4z}}, thrusterT = thruster_T, depthKp = depth_Kp, depthKi = depth_Ki, depthKd = depth_Kd, headingKp = heading_Kp, headingKi = heading_Ki, headingKd = heading_Kd, pidTf = pid_Tf, pidTtrack = pid_Ttrack, pidUmax = pid_umax, pidAntiWindup = pid_antiwindup), site(seabedDepth = seabed_depth, seabedSlope = seabed_slope, seabedSlopeDirection = seabed_slope_direction, platform = platform, platformX = platform_x, platformY = platform_y, legX = leg_x, legY = leg_y, legRadius = leg_radius, contactStiffness = contact_stiffness, seabedDamping = seabed_damping, structureDamping = structure_damping, seabedFriction = seabed_friction, structureFriction = structure_friction), eta1_start = {x_start, y_start, z_start}, eta2_start = {phi_start, theta_start, psi_start}) "The KAXAN vehicle model";
 equation
   vehicle.voltageCommand = {V1_cmd, V2_cmd, V3_cmd, V4_cmd};
   vehicle.depthRef = depth_ref;
@@ -117,12 +151,23 @@ equation
   vehicle.currentSpeed = current_speed;
   vehicle.currentAlpha = current_alpha;
   vehicle.currentBeta = current_beta;
+  vehicle.thrusterEfficiency = {thruster1_efficiency, thruster2_efficiency, thruster3_efficiency, thruster4_efficiency};
+  vehicle.thrusterStuck = {if thruster1_stuck then 1.0 else 0.0, if thruster2_stuck then 1.0 else 0.0, if thruster3_stuck then 1.0 else 0.0, if thruster4_stuck then 1.0 else 0.0};
+  vehicle.thrusterReversed = {if thruster1_reversed then 1.0 else 0.0, if thruster2_reversed then 1.0 else 0.0, if thruster3_reversed then 1.0 else 0.0, if thruster4_reversed then 1.0 else 0.0};
+  vehicle.depthBias = depth_bias;
+  vehicle.headingBias = heading_bias;
   {x, y, z, phi, theta, psi} = vehicle.eta;
   {u, v, w, p, q, r} = vehicle.nu;
   {u_dot, v_dot, w_dot, p_dot, q_dot, r_dot} = vehicle.nuDot;
   {tau_X, tau_Y, tau_Z, tau_K, tau_M, tau_N} = vehicle.tau;
   {F1, F2, F3, F4} = vehicle.F;
   {V1, V2, V3, V4} = vehicle.V;
+  altitude = vehicle.altitude;
+  seabed_force = vehicle.seabedForce;
+  seabed_contact = vehicle.seabedContact;
+  structure_clearance = vehicle.structureClearance;
+  structure_force = vehicle.structureForce;
+  structure_contact = vehicle.structureContact;
   annotation(experiment(StopTime = 25, Interval = 0.01, Tolerance = 1e-6),
     Documentation(info="<html>
 <p>Signal-only top level of <code>Vehicles.Kaxan</code> (thesis eq. 2.18) with the exact FMI

@@ -18,12 +18,13 @@ block RigidBody "6-DOF rigid body with added mass: M*der(nu) + C_RB(nu)*nu = sum
   Interfaces.RealInput tauAddedMassCoriolis[6] "Added-mass Coriolis load -C_A(nu_r)*nu_r";
   Interfaces.RealInput tauDamping[6] "Damping load -D(nu_r)*nu_r";
   Interfaces.RealInput tauRestoring[6] "Restoring load -g(eta)";
+  Interfaces.RealInput tauExternal[6] "Contact and other external loads (seabed, structures, a tether)";
   Interfaces.RealOutput nu[6](each start = 0.0, each fixed = true) "Body-frame velocity {u, v, w, p, q, r}";
   Interfaces.RealOutput nuDot[6] "Body-frame acceleration der(nu)";
   Real C_RB[6,6] "Rigid-body Coriolis-centripetal matrix C_RB(nu) (Fossen's skew-symmetric form)";
 equation
   C_RB = Functions.coriolisMatrix(M_RB, nu);
-  M*nuDot + C_RB*nu = tau + tauAddedMassCoriolis + tauDamping + tauRestoring;
+  M*nuDot + C_RB*nu = tau + tauAddedMassCoriolis + tauDamping + tauRestoring + tauExternal;
   der(nu) = nuDot;
   annotation(Documentation(info="<html>
 <p>Thesis eq. 2.18 (Fossen 1994 eq. 3.48) solved for &nu;&#775;:</p>
