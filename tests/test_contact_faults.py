@@ -70,6 +70,8 @@ FAULT_CASES = {
     "depth_bias": ({}, [{"depth_hold": True, "depth_ref": 3.0, "depth_bias": 0.5}], 20.0),
     "heading_bias": ({}, [{"heading_hold": True, "heading_ref": 0.0,
                            "heading_bias": math.radians(10.0)}], 40.0),
+    "external_loads": ({}, [{"attach_Fx": -20.0, "attach_Fz": 15.0, "tau_ext_Y": 8.0,
+                             "tau_ext_N": -3.0, "depth_hold": True, "depth_ref": 2.0}], 6.0),
 }
 
 
@@ -90,7 +92,8 @@ def fault_runs(fmu):
 def test_fault_response_matches_the_reference(fault_runs, name):
     res, ref = fault_runs[name]
     n = len(ref["time"])
-    for out in rm.ETA_NAMES + rm.NU_NAMES + ("F1", "F2", "F3", "F4", "V1", "V2", "V3", "V4"):
+    for out in (rm.ETA_NAMES + rm.NU_NAMES + ("F1", "F2", "F3", "F4", "V1", "V2", "V3", "V4")
+                + rm.ATTACHMENT_NAMES):
         scale = max(np.abs(ref[out]).max(), 1e-2)
         assert np.abs(res[out][:n] - ref[out]).max() / scale < 2e-4, (name, out)
 
@@ -271,3 +274,14 @@ def test_without_the_platform_the_legs_are_not_there(fmu):
     res = fmu.run(p, {"V1_cmd": 4.0, "V2_cmd": 4.0, "heading_hold": True}, 10.0, 0.02)
     assert res["structure_force"].max() == 0.0 and res["structure_clearance"][-1] == 1e6
     assert res["x"][-1] > leg_x + 1.0                            # flew straight through
+
+
+def test_external_surge_force_gives_the_drag_limited_speed(fmu):
+    """A constant body-frame surge force X: the terminal speed solves X = -X_u u - X_uu u^2
+    (thesis §2.3.3 damping), independently of how the load enters eq. 2.18."""
+    p = fmu.defaults
+    X = 20.0
+    res = fmu.run(p, {"tau_ext_X": X, "depth_hold": True}, 60.0, 0.05)
+    a, b = -p["X_uu"], -p["X_u"]
+    u_terminal = (-b + math.sqrt(b * b + 4 * a * X)) / (2 * a)
+    assert res["u"][-1] == pytest.approx(u_terminal, rel=1e-3)

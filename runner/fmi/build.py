@@ -209,7 +209,8 @@ def normalise(fmu_dir: Path, spec: FmuSpec, digest: str, variables: dict[str, di
     units = set()
     for sv in root.iter("ScalarVariable"):
         real = sv.find("Real")
-        info = variables.get(sv.get("name"), {})
+        name = sv.get("name")     # an array element (node_x[3]) takes its array's attributes
+        info = variables.get(name) or variables.get(name.split("[", 1)[0], {})
         if real is not None and info.get("unit") and real.get("derivative") is None:
             real.set("unit", info["unit"])
             if info.get("quantity"):

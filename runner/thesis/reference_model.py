@@ -80,19 +80,22 @@ FAULT_INPUTS = (tuple(f"thruster{i}_efficiency" for i in range(1, 5))
                 + tuple(f"thruster{i}_stuck" for i in range(1, 5))
                 + tuple(f"thruster{i}_reversed" for i in range(1, 5))
                 + ("depth_bias", "heading_bias"))
+EXTERNAL_INPUTS = ("attach_Fx", "attach_Fy", "attach_Fz",
+                   "tau_ext_X", "tau_ext_Y", "tau_ext_Z", "tau_ext_K", "tau_ext_M", "tau_ext_N")
 INPUT_NAMES = ("V1_cmd", "V2_cmd", "V3_cmd", "V4_cmd", "depth_ref", "heading_ref",
                "depth_hold", "heading_hold", "current_speed", "current_alpha", "current_beta"
-               ) + FAULT_INPUTS
+               ) + FAULT_INPUTS + EXTERNAL_INPUTS
 BOOLEAN_INPUTS = (("depth_hold", "heading_hold") + tuple(f"thruster{i}_stuck" for i in range(1, 5))
                   + tuple(f"thruster{i}_reversed" for i in range(1, 5)))
 CONTACT_NAMES = ("altitude", "seabed_force", "seabed_contact",
                  "structure_clearance", "structure_force", "structure_contact")
+ATTACHMENT_NAMES = ("attach_x", "attach_y", "attach_z", "attach_vx", "attach_vy", "attach_vz")
 ETA_NAMES = ("x", "y", "z", "phi", "theta", "psi")
 NU_NAMES = ("u", "v", "w", "p", "q", "r")
 NU_DOT_NAMES = tuple(n + "_dot" for n in NU_NAMES)
 TAU_NAMES = ("tau_X", "tau_Y", "tau_Z", "tau_K", "tau_M", "tau_N")
 OUTPUT_NAMES = (ETA_NAMES + NU_NAMES + NU_DOT_NAMES + TAU_NAMES
-                + ("F1", "F2", "F3", "F4", "V1", "V2", "V3", "V4") + CONTACT_NAMES)
+                + ("F1", "F2", "F3", "F4", "V1", "V2", "V3", "V4") + CONTACT_NAMES + ATTACHMENT_NAMES)
 
 # Default parameter values.  The thesis does not print KAXAN's numeric hydrodynamic
 # parameters (it only says they were "already calculated at the institute"), so the
@@ -126,6 +129,8 @@ DEFAULT_PARAMETERS: dict[str, float] = {
     **{f"leg_radius[{j}]": 0.6 for j in range(1, 5)},
     "contact_stiffness": 5e4, "seabed_damping": 6000.0, "structure_damping": 12000.0,
     "seabed_friction": 0.5, "structure_friction": 0.3,
+    # external loads: an umbilical's attachment point, body frame (fmus/KaxanROV.md)
+    "attach_rx": -0.3, "attach_ry": 0.0, "attach_rz": -0.25,
 }
 BOX = (1.1, 0.65, 0.5)          # [m] length, beam, height of the bounding box (thesis sec. 2.5)
 CONTACT_RAMP = 2e-4             # [m] penetration over which the contact damping engages
@@ -579,6 +584,7 @@ class KaxanReference:
         self.leg_axes = np.array([[p["platform_x"] + p[f"leg_x[{j}]"], p["platform_y"] + p[f"leg_y[{j}]"]]
                                   for j in range(1, 5)])
         self.leg_radii = np.array([p[f"leg_radius[{j}]"] for j in range(1, 5)])
+        self.attachment = np.array([p["attach_rx"], p["attach_ry"], p["attach_rz"]])
 
     @classmethod
     def from_fmu(cls, filename: str, overrides: Mapping[str, float] | None = None,
@@ -715,6 +721,13 @@ class KaxanReference:
         tau = self.B @ F
         R = Rzyx(eta[3], eta[4], eta[5])
         tau_contact, contact = self.contact(eta, nu, R)
+        # external loads: a NED force at the attachment point, and body-frame loads
+        f_b = R.T @ np.array([float(inputs.get(n, 0.0)) for n in EXTERNAL_INPUTS[0:3]])
+        tau_contact = tau_contact + np.concatenate([f_b, np.cross(self.attachment, f_b)])
+        tau_contact = tau_contact + np.array([float(inputs.get(n, 0.0)) for n in EXTERNAL_INPUTS[3:]])
+        contact["attach_x"], contact["attach_y"], contact["attach_z"] = eta[0:3] + R @ self.attachment
+        (contact["attach_vx"], contact["attach_vy"],
+         contact["attach_vz"]) = R @ (nu[0:3] + np.cross(nu[3:6], self.attachment))
         nu_c_E = current_velocity_ned(float(inputs.get("current_speed", 0.0)),
                                       float(inputs.get("current_alpha", 0.0)),
                                       float(inputs.get("current_beta", 0.0)))

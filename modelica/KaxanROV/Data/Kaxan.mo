@@ -35,6 +35,7 @@ record Kaxan "CIDESI's KAXAN ROV: mass, inertia, hydrodynamic derivatives, thrus
   parameter Types.QuadraticRotationalDamping N_rr = -13.2 "Quadratic yaw damping (face strip drag, ParameterEstimation §4)";
   // Thrusters (thesis §2.3.6, §3.5, §3.6.3)
   parameter Types.Position r[4,3] = {{-0.45, -0.175, -0.1}, {-0.45, 0.215, -0.1}, {0.135, 0.0, 0.07}, {-0.022, 0.02, 0.0}} "Thruster positions r_i, row i = thruster i (reproduce the thesis' matrix_f_2_tau, §3.6.3)";
+  parameter Types.Position attachment[3] = {-0.3, 0.0, -0.25} "Where an umbilical is attached, body frame (top of the frame, aft of the CG; estimate)";
   parameter Types.Time thrusterT = 0 "Thruster time constant (0 = static thrusters, as the thesis)";
   // Controllers (thesis ch. 4-5, UsersGuide.ThesisCorrections)
   parameter Types.DepthProportionalGain depthKp = 65 "Depth PID proportional gain (thesis 'new', §4.4)";

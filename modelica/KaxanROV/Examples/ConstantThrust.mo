@@ -15,6 +15,8 @@ equation
   vehicle.thrusterReversed = zeros(4);
   vehicle.depthBias = 0.0;
   vehicle.headingBias = 0.0;
+  vehicle.attachmentForce = zeros(3);
+  vehicle.tauExternal = zeros(6);
   annotation(experiment(StopTime = 25, Interval = 0.01, Tolerance = 1e-6),
     Documentation(info="<html>
 <p>Thesis §3.6.6 (figs. 3.48-3.50): thrusters 1 and 2 at 2.5 V give 2 &times; 11.49 N

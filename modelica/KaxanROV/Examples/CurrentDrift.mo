@@ -17,6 +17,8 @@ equation
   vehicle.thrusterReversed = zeros(4);
   vehicle.depthBias = 0.0;
   vehicle.headingBias = 0.0;
+  vehicle.attachmentForce = zeros(3);
+  vehicle.tauExternal = zeros(6);
   annotation(experiment(StopTime = 60, Interval = 0.01, Tolerance = 1e-6),
     Documentation(info="<html>
 <p>Thesis §6.1: \"if no external forces are applied to the ROV and the current is working then the

@@ -16,6 +16,8 @@ equation
   vehicle.thrusterReversed = zeros(4);
   vehicle.depthBias = 0.0;
   vehicle.headingBias = 0.0;
+  vehicle.attachmentForce = zeros(3);
+  vehicle.tauExternal = zeros(6);
   annotation(experiment(StopTime = 25, Interval = 0.01, Tolerance = 1e-6),
     Documentation(info="<html>
 <p>The thesis' test mode (§3.6.5): Z<sub>d</sub> = 5 m, &psi;<sub>d</sub> = 0, thrusters 1 and 2

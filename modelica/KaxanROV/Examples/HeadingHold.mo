@@ -16,6 +16,8 @@ equation
   vehicle.thrusterReversed = zeros(4);
   vehicle.depthBias = 0.0;
   vehicle.headingBias = 0.0;
+  vehicle.attachmentForce = zeros(3);
+  vehicle.tauExternal = zeros(6);
   annotation(experiment(StopTime = 25, Interval = 0.01, Tolerance = 1e-6),
     Documentation(info="<html>
 <p>Thesis ch. 5 tuning conditions: &psi;(0) = &psi;<sub>d</sub> = 5&deg;, thrusters 1 and 2 at

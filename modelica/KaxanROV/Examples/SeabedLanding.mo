@@ -15,6 +15,8 @@ equation
   vehicle.thrusterReversed = zeros(4);
   vehicle.depthBias = 0.0;
   vehicle.headingBias = 0.0;
+  vehicle.attachmentForce = zeros(3);
+  vehicle.tauExternal = zeros(6);
   annotation(experiment(StopTime = 30, Interval = 0.016, Tolerance = 1e-6),
     Documentation(info="<html>
 <p>Contact with the seabed (<code>Contact.Seabed</code>, <code>UsersGuide.Contact</code>): the

@@ -69,6 +69,9 @@ model KaxanROV "KAXAN ROV for FMI export: operator voltages, holds and sea curre
   parameter Types.TranslationalDampingConstant structure_damping(min = 0, max = 1e5) = Data.site.structureDamping "Normal contact damping of a platform-leg contact";
   parameter Real seabed_friction(min = 0, max = 2) = Data.site.seabedFriction "Coulomb friction coefficient on the seabed";
   parameter Real structure_friction(min = 0, max = 2) = Data.site.structureFriction "Coulomb friction coefficient on the platform's legs";
+  parameter Types.Position attach_rx(min = -1, max = 1) = Data.kaxan.attachment[1] "Attachment point of an umbilical, body x coordinate";
+  parameter Types.Position attach_ry(min = -1, max = 1) = Data.kaxan.attachment[2] "Attachment point of an umbilical, body y coordinate";
+  parameter Types.Position attach_rz(min = -1, max = 1) = Data.kaxan.attachment[3] "Attachment point of an umbilical, body z coordinate";
   parameter Types.Position x_start(min = -1e4, max = 1e4) = 0 "Initial NED x position";
   parameter Types.Position y_start(min = -1e4, max = 1e4) = 0 "Initial NED y position";
   parameter Types.Position z_start(min = -1e4, max = 1e4) = 0 "Initial NED z position (depth, positive down)";
@@ -101,6 +104,15 @@ model KaxanROV "KAXAN ROV for FMI export: operator voltages, holds and sea curre
   input Boolean thruster4_reversed(start = false) "Fault: = true, if thruster 4 receives its command with the opposite sign";
   input Types.Position depth_bias(start = 0) "Fault: bias of the depth sensor seen by the depth PID (not by the plant)";
   input Types.Angle heading_bias(start = 0) "Fault: bias of the heading sensor seen by the heading PID (not by the plant)";
+  input Types.Force attach_Fx(start = 0) "External force at the attachment point (a tether), NED north component";
+  input Types.Force attach_Fy(start = 0) "External force at the attachment point (a tether), NED east component";
+  input Types.Force attach_Fz(start = 0) "External force at the attachment point (a tether), NED down component";
+  input Types.Force tau_ext_X(start = 0) "External surge force, body frame";
+  input Types.Force tau_ext_Y(start = 0) "External sway force, body frame";
+  input Types.Force tau_ext_Z(start = 0) "External heave force, body frame";
+  input Types.Torque tau_ext_K(start = 0) "External roll moment about the body origin";
+  input Types.Torque tau_ext_M(start = 0) "External pitch moment about the body origin";
+  input Types.Torque tau_ext_N(start = 0) "External yaw moment about the body origin";
   // outputs
   output Types.Position x "North position (eta)";
   output Types.Position y "East position (eta)";
@@ -140,8 +152,14 @@ model KaxanROV "KAXAN ROV for FMI export: operator voltages, holds and sea curre
   output Types.Position structure_clearance "Distance from the vehicle to the nearest platform leg (1e6 without the platform)";
   output Types.Force structure_force "Normal force of the platform's legs on the vehicle";
   output Real structure_contact "1 while the vehicle touches a platform leg, else 0";
+  output Types.Position attach_x "Attachment point, NED north position";
+  output Types.Position attach_y "Attachment point, NED east position";
+  output Types.Position attach_z "Attachment point, NED depth";
+  output Types.Velocity attach_vx "Attachment point, NED north velocity";
+  output Types.Velocity attach_vy "Attachment point, NED east velocity";
+  output Types.Velocity attach_vz "Attachment point, NED down velocity";
 
-  Vehicles.Kaxan vehicle(data(m = m, Ix = Ix, Iy = Iy, Iz = Iz, rG = {xG, yG, zG}, rB = {xB, yB, zB}, g = g, rho = rho, volume = volume, X_udot = X_udot, Y_vdot = Y_vdot, Z_wdot = Z_wdot, K_pdot = K_pdot, M_qdot = M_qdot, N_rdot = N_rdot, X_u = X_u, Y_v = Y_v, Z_w = Z_w, K_p = K_p, M_q = M_q, N_r = N_r, X_uu = X_uu, Y_vv = Y_vv, Z_ww = Z_ww, K_pp = K_pp, M_qq = M_qq, N_rr = N_rr, r = {{r1x, r1y, r1z}, {r2x, r2y, r2z}, {r3x, r3y, r3z}, {r4x, r4y, r4z}}, thrusterT = thruster_T, depthKp = depth_Kp, depthKi = depth_Ki, depthKd = depth_Kd, headingKp = heading_Kp, headingKi = heading_Ki, headingKd = heading_Kd, pidTf = pid_Tf, pidTtrack = pid_Ttrack, pidUmax = pid_umax, pidAntiWindup = pid_antiwindup), site(seabedDepth = seabed_depth, seabedSlope = seabed_slope, seabedSlopeDirection = seabed_slope_direction, platform = platform, platformX = platform_x, platformY = platform_y, legX = leg_x, legY = leg_y, legRadius = leg_radius, contactStiffness = contact_stiffness, seabedDamping = seabed_damping, structureDamping = structure_damping, seabedFriction = seabed_friction, structureFriction = structure_friction), eta1_start = {x_start, y_start, z_start}, eta2_start = {phi_start, theta_start, psi_start}) "The KAXAN vehicle model";
+  Vehicles.Kaxan vehicle(data(m = m, Ix = Ix, Iy = Iy, Iz = Iz, rG = {xG, yG, zG}, rB = {xB, yB, zB}, g = g, rho = rho, volume = volume, X_udot = X_udot, Y_vdot = Y_vdot, Z_wdot = Z_wdot, K_pdot = K_pdot, M_qdot = M_qdot, N_rdot = N_rdot, X_u = X_u, Y_v = Y_v, Z_w = Z_w, K_p = K_p, M_q = M_q, N_r = N_r, X_uu = X_uu, Y_vv = Y_vv, Z_ww = Z_ww, K_pp = K_pp, M_qq = M_qq, N_rr = N_rr, r = {{r1x, r1y, r1z}, {r2x, r2y, r2z}, {r3x, r3y, r3z}, {r4x, r4y, r4z}}, thrusterT = thruster_T, depthKp = depth_Kp, depthKi = depth_Ki, depthKd = depth_Kd, headingKp = heading_Kp, headingKi = heading_Ki, headingKd = heading_Kd, pidTf = pid_Tf, pidTtrack = pid_Ttrack, pidUmax = pid_umax, pidAntiWindup = pid_antiwindup, attachment = {attach_rx, attach_ry, attach_rz}), site(seabedDepth = seabed_depth, seabedSlope = seabed_slope, seabedSlopeDirection = seabed_slope_direction, platform = platform, platformX = platform_x, platformY = platform_y, legX = leg_x, legY = leg_y, legRadius = leg_radius, contactStiffness = contact_stiffness, seabedDamping = seabed_damping, structureDamping = structure_damping, seabedFriction = seabed_friction, structureFriction = structure_friction), eta1_start = {x_start, y_start, z_start}, eta2_start = {phi_start, theta_start, psi_start}) "The KAXAN vehicle model";
 equation
   vehicle.voltageCommand = {V1_cmd, V2_cmd, V3_cmd, V4_cmd};
   vehicle.depthRef = depth_ref;
@@ -156,6 +174,8 @@ equation
   vehicle.thrusterReversed = {if thruster1_reversed then 1.0 else 0.0, if thruster2_reversed then 1.0 else 0.0, if thruster3_reversed then 1.0 else 0.0, if thruster4_reversed then 1.0 else 0.0};
   vehicle.depthBias = depth_bias;
   vehicle.headingBias = heading_bias;
+  vehicle.attachmentForce = {attach_Fx, attach_Fy, attach_Fz};
+  vehicle.tauExternal = {tau_ext_X, tau_ext_Y, tau_ext_Z, tau_ext_K, tau_ext_M, tau_ext_N};
   {x, y, z, phi, theta, psi} = vehicle.eta;
   {u, v, w, p, q, r} = vehicle.nu;
   {u_dot, v_dot, w_dot, p_dot, q_dot, r_dot} = vehicle.nuDot;
@@ -168,6 +188,8 @@ equation
   structure_clearance = vehicle.structureClearance;
   structure_force = vehicle.structureForce;
   structure_contact = vehicle.structureContact;
+  {attach_x, attach_y, attach_z} = vehicle.attachmentPosition;
+  {attach_vx, attach_vy, attach_vz} = vehicle.attachmentVelocity;
   annotation(experiment(StopTime = 25, Interval = 0.01, Tolerance = 1e-6),
     Documentation(info="<html>
 <p>Signal-only top level of <code>Vehicles.Kaxan</code> (thesis eq. 2.18) with the exact FMI

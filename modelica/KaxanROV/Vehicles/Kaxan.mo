@@ -19,6 +19,8 @@ model Kaxan "CIDESI's KAXAN ROV: 6-DOF dynamics (thesis eq. 2.18), four Tecnadyn
   Interfaces.RealInput thrusterReversed[4] "Fault: > 0.5 = the thruster receives the command with the opposite sign";
   Interfaces.RealInput depthBias "Fault: bias of the depth sensor the depth PID sees, m";
   Interfaces.RealInput headingBias "Fault: bias of the heading sensor the heading PID sees, rad";
+  Interfaces.RealInput attachmentForce[3] "External force at the attachment point (e.g. a tether), NED, N";
+  Interfaces.RealInput tauExternal[6] "External loads in the body frame {X, Y, Z, K, M, N} (e.g. a manipulator)";
   Interfaces.RealOutput eta[6] "Position and attitude {x, y, z, phi, theta, psi} (NED)";
   Interfaces.RealOutput nu[6] "Body velocity {u, v, w, p, q, r}";
   Interfaces.RealOutput nuDot[6] "Body acceleration der(nu)";
@@ -31,6 +33,8 @@ model Kaxan "CIDESI's KAXAN ROV: 6-DOF dynamics (thesis eq. 2.18), four Tecnadyn
   Interfaces.RealOutput structureClearance "Distance to the nearest platform leg, m (1e6: no platform)";
   Interfaces.RealOutput structureForce "Normal force of the platform legs on the vehicle, N";
   Interfaces.RealOutput structureContact "1 while the vehicle touches a platform leg, else 0";
+  Interfaces.RealOutput attachmentPosition[3] "Position of the attachment point, NED, m";
+  Interfaces.RealOutput attachmentVelocity[3] "Velocity of the attachment point, NED, m/s";
 
   Mechanics.Kinematics kinematics(eta1_start = eta1_start, eta2_start = eta2_start) "der(eta) = J(eta)*nu";
   Mechanics.RigidBody rigidBody(m = data.m, Ix = data.Ix, Iy = data.Iy, Iz = data.Iz, rG = data.rG, X_udot = data.X_udot, Y_vdot = data.Y_vdot, Z_wdot = data.Z_wdot, K_pdot = data.K_pdot, M_qdot = data.M_qdot, N_rdot = data.N_rdot) "M*der(nu) + C_RB(nu)*nu = loads";
@@ -47,6 +51,7 @@ model Kaxan "CIDESI's KAXAN ROV: 6-DOF dynamics (thesis eq. 2.18), four Tecnadyn
   Thrusters.Fault lateralFault "Fault injection of thruster 3";
   Thrusters.Fault verticalFault "Fault injection of thruster 4";
   Thrusters.Allocation allocation(r = data.r) "tau = B*F";
+  Mechanics.AttachmentPoint attachment(r = data.attachment) "Where a tether pulls";
   Contact.Seabed seabed(length = data.length, beam = data.beam, height = data.height, depth = site.seabedDepth, slope = site.seabedSlope, slopeDirection = site.seabedSlopeDirection, stiffness = site.contactStiffness, damping = site.seabedDamping, rampDepth = site.contactRampDepth, friction = site.seabedFriction, slipVelocity = site.slipVelocity) "Seabed contact";
   Contact.VerticalCylinders platformLegs(n = 4, length = data.length, beam = data.beam, x = site.platformX*ones(4) + site.legX, y = site.platformY*ones(4) + site.legY, radius = site.legRadius, present = if site.platform then 1.0 else 0.0, stiffness = site.contactStiffness, damping = site.structureDamping, rampDepth = site.contactRampDepth, friction = site.structureFriction, slipVelocity = site.slipVelocity) "Contact with the oil platform's legs";
   Control.DepthHold depthControl(Kp = data.depthKp, Ki = data.depthKi, Kd = data.depthKd, Tf = data.pidTf, Ttrack = data.pidTtrack, umax = data.pidUmax, antiWindup = if data.pidAntiWindup then 1.0 else 0.0, zStart = eta1_start[3]) "Depth hold on thruster 4";
@@ -70,7 +75,10 @@ equation
   connect(seabed.nu, rigidBody.nu);
   connect(platformLegs.eta, kinematics.eta);
   connect(platformLegs.nu, rigidBody.nu);
-  rigidBody.tauExternal = seabed.tau + platformLegs.tau;
+  connect(attachment.eta, kinematics.eta);
+  connect(attachment.nu, rigidBody.nu);
+  connect(attachment.force, attachmentForce);
+  rigidBody.tauExternal = seabed.tau + platformLegs.tau + attachment.tau + tauExternal;
   // controllers
   connect(depthControl.depthRef, depthRef);
   connect(depthControl.enable, depthHoldOn);
@@ -108,6 +116,8 @@ equation
   structureClearance = platformLegs.clearance;
   structureForce = platformLegs.force;
   structureContact = platformLegs.inContact;
+  attachmentPosition = attachment.position;
+  attachmentVelocity = attachment.velocity;
   annotation(Documentation(info="<html>
 <p>The KAXAN ROV of thesis §2.5 (108 kg, 1.1 m &times; 0.65 m &times; 0.5 m, four Tecnadyne
 thrusters), solving thesis eq. 2.18 with Fossen's skew-symmetric Coriolis matrices:</p>

@@ -1,0 +1,355 @@
+"""Co-simulation of several FMUs described by an OSP-IS system structure file.
+
+Usage::
+
+    from kaxan.runner.fmi.system import load_system, CoSimulation
+    system = load_system("systems/kaxan-tether.xml")
+    with CoSimulation(system, coupling="jacobi") as sim:
+        read = sim.reader(["x", "z", "tether.tension_rov"])   # unqualified: the first simulator
+        for _ in range(1000):
+            sim.step()
+        read()
+
+The file format is the Open Simulation Platform's ``OspSystemStructure.xml`` (OSP-IS, the format
+libcosim reads, so ``kaxan validate --system`` can run the same file there): ``<Simulators>``
+with ``source`` (an FMU path relative to the file), optional ``stepSize`` and
+``<InitialValues>``, and ``<Connections>`` of ``<VariableConnection>`` pairs (output, input).
+
+The master steps every FMU with the same fixed communication step ``h`` and holds each
+connected input constant over a step (zero-order hold), so the coupling is first-order accurate
+in ``h``:
+
+* ``jacobi`` (libcosim's fixed-step algorithm): all FMUs step from t with the outputs of t;
+* ``gauss-seidel``: the FMUs step one after the other in the file's order, each with the
+  newest outputs of those before it (t + h) and of the others (t).
+
+:class:`CoSimulation` offers the calls of :class:`~kaxan.runner.fmi.session.FMUSession` that the
+runner and the sweeps use (``setter``, ``reader``, ``get``, ``step``, ``reset``, ``close``,
+``time``, ``model_description``), so a system flies where one FMU does: an unqualified variable
+name belongs to the first simulator of the file (the vehicle), ``"<simulator>.<name>"`` to another.
+"""
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .session import FMUSession
+
+NAMESPACE = "http://opensimulationplatform.com/MSMI/OSPSystemStructure"
+COUPLINGS = ("jacobi", "gauss-seidel")
+_TYPES = {"Real": float, "Integer": int, "Boolean": None, "String": str}
+
+
+class SystemStructureError(ValueError):
+    """The system structure file is malformed or names something that does not exist."""
+
+
+@dataclass
+class Simulator:
+    name: str
+    source: Path
+    step_size: float | None = None
+    initial_values: dict = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Connection:
+    source: tuple[str, str]      # (simulator, output)
+    target: tuple[str, str]      # (simulator, input)
+
+
+@dataclass
+class SystemStructure:
+    path: Path
+    start_time: float
+    step_size: float
+    simulators: list[Simulator]
+    connections: list[Connection]
+
+    def simulator(self, name: str) -> Simulator:
+        for s in self.simulators:
+            if s.name == name:
+                return s
+        raise KeyError(name)
+
+
+def _tag(element) -> str:
+    return element.tag.rsplit("}", 1)[-1]
+
+
+def _children(element, name: str):
+    return [c for c in element if _tag(c) == name]
+
+
+def _number(text, where: str, positive: bool = False) -> float:
+    try:
+        value = float(text)
+    except (TypeError, ValueError):
+        raise SystemStructureError(f"{where}: {text!r} is not a number") from None
+    if not math.isfinite(value) or (positive and value <= 0):
+        raise SystemStructureError(f"{where}: {text!r} must be a {'positive ' if positive else ''}finite number")
+    return value
+
+
+def _initial_value(element, where: str):
+    typed = list(element)
+    if len(typed) != 1 or _tag(typed[0]) not in _TYPES:
+        raise SystemStructureError(f"{where}: expected one <Real|Integer|Boolean|String value=...>")
+    kind, raw = _tag(typed[0]), typed[0].get("value")
+    if raw is None:
+        raise SystemStructureError(f"{where}: <{kind}> has no value attribute")
+    if kind == "Boolean":
+        if raw.strip().lower() not in ("true", "false", "1", "0"):
+            raise SystemStructureError(f"{where}: Boolean value {raw!r} is not true/false")
+        return raw.strip().lower() in ("true", "1")
+    if kind == "Real":
+        return _number(raw, where)
+    try:
+        return _TYPES[kind](raw)
+    except ValueError:
+        raise SystemStructureError(f"{where}: {kind} value {raw!r} is not valid") from None
+
+
+def load_system(path: str | Path) -> SystemStructure:
+    """Read and check an OSP-IS ``OspSystemStructure.xml``; SystemStructureError names the file
+    and the element of any mistake."""
+    path = Path(path)
+    try:
+        root = ET.parse(path).getroot()
+    except OSError as exc:
+        raise SystemStructureError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    except ET.ParseError as exc:
+        raise SystemStructureError(f"{path}: not valid XML: {exc}") from None
+    if _tag(root) != "OspSystemStructure":
+        raise SystemStructureError(f"{path}: the root element is <{_tag(root)}>, not <OspSystemStructure>")
+    start = _children(root, "StartTime")
+    start_time = _number(start[0].text, f"{path}: <StartTime>") if start else 0.0
+    algorithm = _children(root, "Algorithm")
+    if algorithm and (algorithm[0].text or "").strip() != "fixedStep":
+        raise SystemStructureError(f"{path}: <Algorithm>{algorithm[0].text}</Algorithm>: only fixedStep is supported")
+    base = _children(root, "BaseStepSize")
+    step_size = _number(base[0].text, f"{path}: <BaseStepSize>", positive=True) if base else None
+    simulators: list[Simulator] = []
+    for sims in _children(root, "Simulators"):
+        for el in _children(sims, "Simulator"):
+            name, source = el.get("name"), el.get("source")
+            where = f"{path}: <Simulator name={name!r}>"
+            if not name or not source:
+                raise SystemStructureError(f"{where}: needs name and source attributes")
+            if any(s.name == name for s in simulators):
+                raise SystemStructureError(f"{where}: the name is used twice")
+            fmu = (path.parent / source).resolve()
+            if not fmu.is_file():
+                raise SystemStructureError(f"{where}: source {source} does not exist ({fmu})")
+            sim_step = (_number(el.get("stepSize"), f"{where} stepSize", positive=True)
+                        if el.get("stepSize") is not None else None)
+            values = {}
+            for block in _children(el, "InitialValues"):
+                for iv in _children(block, "InitialValue"):
+                    var = iv.get("variable")
+                    if not var:
+                        raise SystemStructureError(f"{where}: an <InitialValue> has no variable")
+                    values[var] = _initial_value(iv, f"{where} <InitialValue variable={var!r}>")
+            simulators.append(Simulator(name, fmu, sim_step, values))
+    if not simulators:
+        raise SystemStructureError(f"{path}: no <Simulators><Simulator .../></Simulators>")
+    steps = {s.step_size for s in simulators if s.step_size is not None}
+    if step_size is None:
+        if len(steps) > 1:
+            raise SystemStructureError(f"{path}: simulators have different stepSize and there is no <BaseStepSize>")
+        step_size = steps.pop() if steps else 0.01
+    if any(abs(s - step_size) > 1e-12 * step_size for s in steps):
+        raise SystemStructureError(f"{path}: every simulator must step with the base step "
+                                   f"{step_size} s (multi-rate coupling is not supported)")
+    names = {s.name for s in simulators}
+    connections: list[Connection] = []
+    for block in _children(root, "Connections"):
+        for el in block:
+            if _tag(el) != "VariableConnection":
+                raise SystemStructureError(f"{path}: <{_tag(el)}> is not supported (use <VariableConnection>)")
+            ends = _children(el, "Variable")
+            if len(ends) != 2:
+                raise SystemStructureError(f"{path}: a <VariableConnection> needs two <Variable> elements")
+            pair = []
+            for v in ends:
+                sim, var = v.get("simulator"), v.get("name")
+                if sim not in names or not var:
+                    raise SystemStructureError(f"{path}: <Variable simulator={sim!r} name={var!r}> names no simulator of the file")
+                pair.append((sim, var))
+            connections.append(Connection(pair[0], pair[1]))
+    targets = [c.target for c in connections]
+    dupes = sorted({f"{s}.{v}" for s, v in targets if targets.count((s, v)) > 1})
+    if dupes:
+        raise SystemStructureError(f"{path}: inputs connected twice: {', '.join(dupes)}")
+    return SystemStructure(path, start_time, step_size, simulators, connections)
+
+
+class CoSimulation:
+    """Fixed-step master of a :class:`SystemStructure` (module docstring), FMUSession-like.
+
+    ``coupling``  ``"jacobi"`` or ``"gauss-seidel"``
+    ``start_values``  {name: value} on top of the file's initial values; unqualified names go
+                  to the first simulator
+    ``required``  interface the first simulator must have (as FMUSession's ``required``)
+    Other keyword arguments (``tolerance``, ``default_tolerance``, ``validate``) go to every
+    :class:`FMUSession`.
+    """
+
+    def __init__(self, system: SystemStructure, coupling: str = "jacobi",
+                 step_size: float | None = None, start_values: dict | None = None,
+                 required=None, **session_options):
+        if coupling not in COUPLINGS:
+            raise ValueError(f"coupling must be one of {', '.join(COUPLINGS)}, not {coupling!r}")
+        self.system = system
+        self.coupling = coupling
+        self.step_size = step_size or system.step_size
+        self.primary = system.simulators[0].name
+        self.sessions: dict[str, FMUSession] = {}
+        try:
+            for i, sim in enumerate(system.simulators):
+                values = {**sim.initial_values, **self._split(start_values or {}).get(sim.name, {})}
+                self.sessions[sim.name] = FMUSession(
+                    sim.source, step_size=self.step_size, start_values=values,
+                    required=required if i == 0 else None, instance_name=sim.name,
+                    start_time=system.start_time, **session_options)
+            self._wire()
+        except Exception:
+            self.close()
+            raise
+        self.model_description = self.sessions[self.primary].model_description
+        self.time = system.start_time
+        self._exchange_all()
+
+    # -- names -----------------------------------------------------------------------
+    def _locate(self, name: str) -> tuple[str, str]:
+        sim, dot, var = name.partition(".")
+        if dot and sim in self.sessions:
+            return sim, var
+        return self.primary, name
+
+    def _split(self, values: dict) -> dict[str, dict]:
+        out: dict[str, dict] = {}
+        for name, value in values.items():
+            sim, dot, var = name.partition(".")
+            if dot and any(s.name == sim for s in self.system.simulators):
+                out.setdefault(sim, {})[var] = value
+            else:
+                out.setdefault(self.primary, {})[name] = value
+        return out
+
+    def _wire(self) -> None:
+        """One reader per source simulator and one setter per target simulator, built once."""
+        by_target: dict[str, list[Connection]] = {}
+        for c in self.system.connections:
+            for sim, var in (c.source, c.target):
+                v = self.sessions[sim]._vars.get(var)      # the session's own name table
+                if v is None:
+                    raise SystemStructureError(f"{self.system.path}: {sim} has no variable {var!r}")
+            kind = self.sessions[c.source[0]]._vars[c.source[1]].type
+            if kind != "Real" or self.sessions[c.target[0]]._vars[c.target[1]].type != "Real":
+                raise SystemStructureError(f"{self.system.path}: {c.source[0]}.{c.source[1]} -> "
+                                           f"{c.target[0]}.{c.target[1]}: only Real connections are supported")
+            by_target.setdefault(c.target[0], []).append(c)
+        self._connected_inputs = {c.target for c in self.system.connections}
+        self._transfers = []      # (target simulator, read sources, set target inputs)
+        for target, conns in by_target.items():
+            readers = [(self.sessions[c.source[0]].reader([c.source[1]])) for c in conns]
+            setter = self.sessions[target].setter([c.target[1] for c in conns])
+            self._transfers.append((target, readers, setter))
+        self._order = [s.name for s in self.system.simulators]
+
+    def _exchange(self, target: str | None = None) -> None:
+        for sim, readers, setter in self._transfers:
+            if target is None or sim == target:
+                setter([read()[0] for read in readers])
+
+    def _exchange_all(self) -> None:
+        """Initial values of the connected inputs: one pass in the file's order (the outputs
+        right after initialisation, as libcosim's initialisation iteration gives them)."""
+        for sim in self._order:
+            self._exchange(sim)
+
+    # -- FMUSession-like API ---------------------------------------------------------
+    def setter(self, names, check_finite: bool = False):
+        names = tuple(names)
+        located = [self._locate(n) for n in names]
+        connected = [f"{s}.{v}" for s, v in located if (s, v) in self._connected_inputs]
+        if connected:
+            raise ValueError(f"{', '.join(connected)}: connected in {self.system.path.name}, not settable")
+        groups: dict[str, list[int]] = {}
+        for i, (sim, _) in enumerate(located):
+            groups.setdefault(sim, []).append(i)
+        parts = [(self.sessions[sim].setter([located[i][1] for i in idx], check_finite), idx)
+                 for sim, idx in groups.items()]
+
+        def set_values(values) -> None:
+            for set_part, idx in parts:
+                set_part([values[i] for i in idx])
+
+        set_values.names = names
+        return set_values
+
+    def set_inputs(self, values: dict) -> None:
+        self.setter(tuple(values), check_finite=True)(tuple(values.values()))
+
+    def reader(self, names, numpy: bool = False):
+        names = tuple(names)
+        located = [self._locate(n) for n in names]
+        groups: dict[str, list[int]] = {}
+        for i, (sim, _) in enumerate(located):
+            groups.setdefault(sim, []).append(i)
+        parts = [(self.sessions[sim].reader([located[i][1] for i in idx]), idx)
+                 for sim, idx in groups.items()]
+        n = len(names)
+
+        def read():
+            out = [0.0] * n
+            for read_part, idx in parts:
+                for i, value in zip(idx, read_part()):
+                    out[i] = value
+            return out
+
+        if numpy:
+            import numpy as np
+
+            return lambda: np.asarray(read())
+        return read
+
+    def get(self, name: str):
+        sim, var = self._locate(name)
+        return self.sessions[sim].get(var)
+
+    def step(self, h: float | None = None) -> float:
+        """One communication step of the whole system (Jacobi or Gauss-Seidel)."""
+        h = self.step_size if h is None else h
+        if self.coupling == "jacobi":
+            for sim in self._order:
+                self.sessions[sim].step(h)
+            self._exchange()
+        else:
+            for sim in self._order:
+                self._exchange(sim)
+                self.sessions[sim].step(h)
+        self.time = self.sessions[self.primary].time
+        return self.time
+
+    def reset(self, start_values: dict | None = None, **experiment) -> None:
+        split = self._split(start_values) if start_values is not None else {}
+        for sim in self.system.simulators:
+            values = None if start_values is None else {**sim.initial_values, **split.get(sim.name, {})}
+            self.sessions[sim.name].reset(values, **experiment)
+        self.time = self.sessions[self.primary].time
+        self._exchange_all()
+
+    def close(self) -> None:
+        for session in self.sessions.values():
+            session.close()
+        self.sessions = {}
+
+    def __enter__(self) -> "CoSimulation":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
