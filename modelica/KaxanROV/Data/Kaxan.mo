@@ -7,6 +7,9 @@ record Kaxan "CIDESI's KAXAN ROV: mass, inertia, hydrodynamic derivatives, thrus
   parameter Types.MomentOfInertia Iz = 3.388 "Moment of inertia about z (calibrated to thesis tables 5.1-5.3 with N_rdot, kaxan calibrate, Calibration; solid box: 14.69)";
   parameter Types.Position rG[3] = {0.0, 0.0, 0.0} "Centre of gravity {xG, yG, zG} (body origin at the CG, thesis §2.3.5)";
   parameter Types.Position rB[3] = {0.0, 0.0, -0.05} "Centre of buoyancy {xB, yB, zB} (BG = 5 cm above the CG, estimate, ParameterEstimation §1; not identified by the thesis tables, Calibration)";
+  parameter Types.Length length = 1.1 "Length of the bounding box, body x (thesis §2.5)";
+  parameter Types.Length beam = 0.65 "Beam of the bounding box, body y (thesis §2.5)";
+  parameter Types.Length height = 0.5 "Height of the bounding box, body z (thesis §2.5; centred on the CG, estimate)";
   parameter Types.Acceleration_g g = 9.81 "Gravitational acceleration";
   parameter Types.Density rho = 1025 "Density of sea water";
   parameter Types.Volume volume = m/rho "Displaced volume (neutrally buoyant, thesis §2.3.4)";
@@ -32,6 +35,7 @@ record Kaxan "CIDESI's KAXAN ROV: mass, inertia, hydrodynamic derivatives, thrus
   parameter Types.QuadraticRotationalDamping N_rr = -13.2 "Quadratic yaw damping (face strip drag, ParameterEstimation §4)";
   // Thrusters (thesis §2.3.6, §3.5, §3.6.3)
   parameter Types.Position r[4,3] = {{-0.45, -0.175, -0.1}, {-0.45, 0.215, -0.1}, {0.135, 0.0, 0.07}, {-0.022, 0.02, 0.0}} "Thruster positions r_i, row i = thruster i (reproduce the thesis' matrix_f_2_tau, §3.6.3)";
+  parameter Types.Position attachment[3] = {-0.3, 0.0, -0.25} "Where an umbilical is attached, body frame (top of the frame, aft of the CG; estimate)";
   parameter Types.Time thrusterT = 0 "Thruster time constant (0 = static thrusters, as the thesis)";
   parameter Types.Voltage deadBand[4] = {0.75, 0.75, 0.0, 0.0} "Dead bands of thrusters 1..4, V (1, 2: the datasheet 0.75 V, thesis §3.5; 3, 4: 0 = the curve shifted to start at 0 V, as thesis tables 5.1 and 4.2 require, Calibration)";
   // Controllers (thesis ch. 4-5, UsersGuide.ThesisCorrections)
