@@ -7,9 +7,31 @@ not break the others.
 """
 from __future__ import annotations
 
-import argparse
-import importlib
+import os
+import signal
 import sys
+
+
+def _interrupted_early(signum, frame):       # Ctrl-C before main() is listening: exit as it would
+    os.write(2, b"interrupted\n")
+    os._exit(130)
+
+
+def _is_entry_point() -> bool:
+    """True when this process is the `kaxan` command (console script, python -m ...)."""
+    program = os.path.abspath(sys.argv[0]) if sys.argv and sys.argv[0] else ""
+    return (os.path.basename(program) == "kaxan"
+            or program.startswith(os.path.dirname(os.path.abspath(__file__)) + os.sep))
+
+
+# Installed before the heavier imports below, in the `kaxan` process only (not in a program
+# importing this module): Python's own handler would print a traceback from whatever line a
+# Ctrl-C hits.  A SIGINT ignored by the parent shell stays ignored.
+if _is_entry_point() and signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+    signal.signal(signal.SIGINT, _interrupted_early)
+
+import argparse  # noqa: E402
+import importlib  # noqa: E402
 
 # verb -> (module, one-line help). Add a verb only when it works.
 COMMANDS: dict[str, tuple[str, str]] = {
@@ -28,18 +50,34 @@ EPILOG = """examples:
   kaxan build                         rebuild every FMU listed in fmus/manifest.toml
   kaxan validate fmus/KaxanROV.fmu    exit status = number of problems (at most 255)
   kaxan msd --plot msd.png            thesis tables 3.1-3.15 beside this FMU
+
+exit status: 0 done, 1 the model failed, 2 bad input (one line names the file, option or
+address), 70 internal error (a bug; --debug shows the traceback), 130 Ctrl-C, 143 SIGTERM
+(`kaxan validate` and `kaxan bench`: the number of problems found, at most 255)
 """
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with its errors as one line (the option and why), the usage left to --help."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="kaxan", description=__doc__.splitlines()[0],
+    from .common.cliargs import harden
+
+    parser = _Parser(prog="kaxan", description=__doc__.splitlines()[0],
                                      epilog=EPILOG,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--debug", action="store_true",
+                        help="show the Python traceback of an error (also $KAXAN_DEBUG=1)")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for verb, (module, help_text) in COMMANDS.items():
         p = sub.add_parser(verb, help=help_text, description=help_text)
         p.set_defaults(_module=module)
         _module(module).add_arguments(p)
+    harden(parser)      # no float option takes nan or inf, whatever its module declared
     return parser
 
 
@@ -47,17 +85,108 @@ def _module(name: str):
     return importlib.import_module(name)
 
 
+def _terminate(signum, frame):
+    from .common.errors import Terminated
+
+    raise Terminated()
+
+
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    if not getattr(args, "command", None):
-        parser.print_help()
-        return 2
+    """Run one verb; every error ends here as one line on stderr and an exit status
+    (kaxan.runner.common.errors: 1 model, 2 input, 70 internal, 130 Ctrl-C, 143 SIGTERM)."""
+    from .common import errors
+
+    argv = sys.argv[1:] if argv is None else list(argv)
+    debug = "--debug" in argv[:argv.index("--")] if "--" in argv else "--debug" in argv
+    debug = debug or os.environ.get("KAXAN_DEBUG", "") not in ("", "0")
+    verb = next((a for a in argv if a in COMMANDS), None)
+    prefix = f"kaxan {verb}" if verb else "kaxan"
+    handlers = {}
     try:
-        return int(_module(args._module).main(args) or 0)
+        if signal.getsignal(signal.SIGINT) is _interrupted_early:
+            handlers[signal.SIGINT] = signal.signal(signal.SIGINT, signal.default_int_handler)
+        if signal.getsignal(signal.SIGTERM) is signal.SIG_DFL:
+            handlers[signal.SIGTERM] = signal.signal(signal.SIGTERM, _terminate)
+    except ValueError:      # not the main thread (a test calling main in a thread)
+        pass
+    status = errors.EXIT_INTERNAL
+    try:
+        parser = build_parser()
+        args = parser.parse_args(argv)
+        if not getattr(args, "command", None):
+            parser.print_help()
+            status = errors.EXIT_INPUT
+        else:
+            status = int(_module(args._module).main(args) or 0)
+    except SystemExit as exc:             # argparse: --help (0) or a bad option (2, message printed)
+        status = exc.code if isinstance(exc.code, int) else errors.EXIT_INPUT
+    except errors.Terminated:
+        print("terminated", file=sys.stderr)
+        status = errors.EXIT_TERMINATED
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
-        return 130
+        status = errors.EXIT_INTERRUPTED
+    except BrokenPipeError:               # `kaxan ... | head`: the reader left; not an error of ours
+        _silence_stdout()
+        status = errors.EXIT_OK
+    except BaseException as exc:  # noqa: BLE001 - the one place errors become one line
+        status = _report(prefix, exc, debug)
+    finally:
+        for signum, handler in handlers.items():
+            signal.signal(signum, handler)
+    return _flush_stdout(prefix, status)
+
+
+def _report(prefix: str, exc: BaseException, debug: bool) -> int:
+    """Print ``exc`` as ``PREFIX: message`` (plus the traceback with --debug); its status."""
+    from .common import errors
+
+    if debug:
+        import traceback
+
+        traceback.print_exception(exc)
+    if isinstance(exc, errors.KaxanError):
+        status = exc.exit_status
+        message = str(exc)
+    elif isinstance(exc, OSError):
+        status = errors.EXIT_INPUT
+        message = errors.describe_os_error(exc)
+    elif isinstance(exc, MemoryError):
+        status = errors.EXIT_INPUT
+        message = "out of memory (an input asks for too much: a grid, a duration, a file?)"
+    elif isinstance(exc, Exception):
+        status = errors.EXIT_INTERNAL
+        message = (f"internal error: {type(exc).__name__}: {exc}"
+                   + ("" if debug else " (a bug; `kaxan --debug ...` shows where)"))
+    else:
+        raise exc
+    print(f"{prefix}: {message}", file=sys.stderr)
+    return status
+
+
+def _silence_stdout() -> None:
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError):
+        pass
+
+
+def _flush_stdout(prefix: str, status: int) -> int:
+    """Flush stdout now: a full disk or closed pipe behind it is an error of this command,
+    not an 'Exception ignored' at interpreter exit."""
+    try:
+        sys.stdout.flush()
+    except BrokenPipeError:
+        _silence_stdout()
+    except OSError as exc:
+        _silence_stdout()
+        from .common.errors import EXIT_INPUT, describe_os_error
+
+        print(f"{prefix}: standard output: {describe_os_error(exc, '<stdout>')}", file=sys.stderr)
+        return status or EXIT_INPUT
+    return status
 
 
 if __name__ == "__main__":

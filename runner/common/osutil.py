@@ -3,15 +3,16 @@
 * :func:`redirected_output` -- send the process' C-level stdout/stderr (file
   descriptors 1 and 2, e.g. a native library's log) to a file for a while;
 * :func:`display_available` -- can SDL probably open a window here?
-* :func:`read_toml` -- a TOML file as a dict, errors naming the file.
+* :func:`read_toml` -- a TOML file as a dict, errors naming the file
+  (:func:`kaxan.runner.common.config.read_toml`, the one config reader).
 """
 from __future__ import annotations
 
 import contextlib
 import os
 import sys
-import tomllib
-from pathlib import Path
+
+from .config import read_toml  # noqa: F401  (re-exported: the readers import it from here)
 
 
 @contextlib.contextmanager
@@ -41,14 +42,3 @@ def display_available() -> bool:
     if os.name != "posix" or sys.platform == "darwin":
         return True
     return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
-
-
-def read_toml(path: str | Path, error: type[Exception], missing: str = "no such file") -> dict:
-    """Parse a TOML file; a missing or malformed file raises ``error`` naming it."""
-    try:
-        with open(path, "rb") as f:
-            return tomllib.load(f)
-    except FileNotFoundError:
-        raise error(f"{path}: {missing}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise error(f"{path}: not valid TOML: {exc}") from None

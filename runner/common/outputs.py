@@ -1,0 +1,194 @@
+"""Output files that cannot clobber an input, cannot be written by two processes, and are
+either complete or absent.
+
+Usage::
+
+    from kaxan.runner.common.outputs import atomic_output, open_locked, refuse_inputs
+
+    refuse_inputs(csv_path, {"--fmu": fmu_path, "--scenario": scenario})  # OutputError if the same file
+    f = open_locked(csv_path)        # streamed output (telemetry): exclusive lock, then truncate
+    with atomic_output(png) as tmp:  # whole-file output: write tmp, renamed onto png on success
+        fig.savefig(tmp)
+    with exclusive(lock_path): ...   # a lock of its own for outputs made of several files
+
+* :func:`open_locked` takes an exclusive, non-blocking ``flock`` *before* truncating, so a
+  second writer is refused ("... is being written by another process") and the first
+  writer's file stays intact;
+* :func:`atomic_output` writes a temporary file beside the target and renames it into
+  place (``os.replace``) only when the block succeeds: a full disk, a kill or an exception
+  leaves the previous file (or none), never half a file, and no temporary file;
+* :func:`refuse_inputs` compares an output with the command's inputs by identity
+  (same inode, or the same path once resolved), so ``--telemetry X --fmu X`` is an error;
+* every ``OSError`` becomes :class:`OutputError` naming the file and the reason.
+"""
+from __future__ import annotations
+
+import contextlib
+import errno
+import fcntl
+import os
+import tempfile
+from pathlib import Path
+
+from .errors import InputError, describe_os_error
+
+
+class OutputError(InputError, OSError):
+    """An output file that cannot be written (full disk, read-only, taken, an input)."""
+
+
+def _same(a: Path, b: Path) -> bool:
+    try:
+        return os.path.samefile(a, b)
+    except (OSError, ValueError):
+        return os.path.abspath(a) == os.path.abspath(b)
+
+
+def refuse_inputs(output: str | Path, inputs: dict, what: str = "output") -> None:
+    """OutputError when ``output`` is the same file as one of ``inputs`` ({label: path})."""
+    out = Path(output)
+    for label, path in inputs.items():
+        if path is not None and _same(out, Path(path)):
+            raise OutputError(f"{output}: refusing to write the {what} over {label} {path}, an "
+                              "input of this command")
+
+
+def make_parent(path: str | Path) -> None:
+    """Create the directory of ``path`` (and its parents), or OutputError naming it."""
+    parent = Path(path).parent
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+    except FileExistsError:
+        raise OutputError(f"{path}: cannot create the folder {parent}: a file of that name "
+                          "is in the way") from None
+    except OSError as exc:
+        raise OutputError(f"{path}: cannot create its folder: {describe_os_error(exc)}") from None
+
+
+def writable_dir(path: str | Path) -> Path:
+    """Create the folder ``path`` when missing; OutputError if it cannot be or is a file."""
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise OutputError(f"{p}: not a folder (a file of that name exists)")
+    make_parent(p / "x")
+    return p
+
+
+def _lock(fd: int, path) -> None:
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError as exc:
+        if exc.errno in (errno.EWOULDBLOCK, errno.EAGAIN, errno.EACCES):
+            raise OutputError(f"{path}: is being written by another process (another kaxan "
+                              "command?); choose another output or wait for it to finish") from None
+        raise OutputError(describe_os_error(exc, path)) from None
+
+
+def open_locked(path: str | Path, inputs: dict | None = None):
+    """Open ``path`` for writing text (UTF-8, newline='') under an exclusive lock, truncated.
+
+    The lock lives as long as the returned file is open.  Refuses inputs (see
+    :func:`refuse_inputs`) and a file another process holds open this way."""
+    if inputs:
+        refuse_inputs(path, inputs)
+    make_parent(path)
+    try:
+        fd = os.open(path, os.O_WRONLY | os.O_CREAT | getattr(os, "O_CLOEXEC", 0), 0o666)
+    except IsADirectoryError:
+        raise OutputError(f"{path}: is a directory") from None
+    except OSError as exc:
+        raise OutputError(describe_os_error(exc, path)) from None
+    try:
+        _lock(fd, path)
+        os.ftruncate(fd, 0)
+        return os.fdopen(fd, "w", newline="", encoding="utf-8")
+    except OSError as exc:
+        os.close(fd)
+        if isinstance(exc, OutputError):
+            raise
+        raise OutputError(describe_os_error(exc, path)) from None
+    except BaseException:
+        os.close(fd)
+        raise
+
+
+@contextlib.contextmanager
+def exclusive(lock_path: str | Path):
+    """Hold an exclusive lock on ``lock_path`` (created, and removed at the end).
+
+    For outputs made of several files that are each replaced atomically (a lock on one of
+    them would not survive its replacement).  After locking, the file is checked to be
+    still the one at ``lock_path`` (a previous holder may have removed it meanwhile)."""
+    make_parent(lock_path)
+    while True:
+        try:
+            fd = os.open(lock_path, os.O_RDWR | os.O_CREAT | getattr(os, "O_CLOEXEC", 0), 0o666)
+        except OSError as exc:
+            raise OutputError(describe_os_error(exc, lock_path)) from None
+        try:
+            _lock(fd, lock_path)
+            try:
+                same = os.path.samestat(os.fstat(fd), os.stat(lock_path))
+            except FileNotFoundError:
+                same = False
+        except BaseException:
+            os.close(fd)
+            raise
+        if same:
+            break
+        os.close(fd)
+    try:
+        os.ftruncate(fd, 0)
+        os.write(fd, f"{os.getpid()}\n".encode())
+    except OSError:
+        pass   # the pid is a courtesy for a person looking; the lock is what matters
+    try:
+        yield
+    finally:
+        with contextlib.suppress(OSError):
+            os.unlink(lock_path)
+        os.close(fd)
+
+
+@contextlib.contextmanager
+def atomic_output(path: str | Path, inputs: dict | None = None):
+    """Yield a temporary path beside ``path`` (same suffix); rename it onto ``path`` on success.
+
+    On any exception the temporary file is removed and ``path`` is untouched; an
+    ``OSError`` (full disk, read-only folder ...) becomes :class:`OutputError` naming ``path``."""
+    path = Path(path)
+    if inputs:
+        refuse_inputs(path, inputs)
+    if path.is_dir():
+        raise OutputError(f"{path}: is a directory")
+    make_parent(path)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=f".tmp{path.suffix}",
+                                   dir=path.parent)
+        os.close(fd)
+    except OSError as exc:
+        raise OutputError(f"{path}: cannot write: {describe_os_error(exc, path.parent)}") from None
+    try:
+        yield Path(tmp)
+        os.replace(tmp, path)
+    except OSError as exc:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        if isinstance(exc, OutputError):
+            raise
+        raise OutputError(f"{path}: cannot write: {exc.strerror or exc}"
+                          + (" (the disk is full)" if exc.errno == errno.ENOSPC else "")) from None
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+
+
+def write_atomic(path: str | Path, data: str | bytes, inputs: dict | None = None) -> None:
+    """Write ``data`` to ``path`` via :func:`atomic_output` (text as UTF-8), flushed to disk."""
+    raw = data.encode("utf-8") if isinstance(data, str) else data
+    with atomic_output(path, inputs) as tmp:
+        with open(tmp, "wb") as f:
+            f.write(raw)
+            f.flush()
+            os.fsync(f.fileno())
