@@ -192,3 +192,17 @@ def write_atomic(path: str | Path, data: str | bytes, inputs: dict | None = None
             f.write(raw)
             f.flush()
             os.fsync(f.fileno())
+
+
+def save_figure(fig, path: str | Path, inputs: dict | None = None, **savefig_kw) -> Path:
+    """``fig.savefig`` through :func:`atomic_output`; the format follows the suffix (PNG when
+    there is none) and an unknown one is an OutputError naming the file."""
+    path = Path(path)
+    fmt = path.suffix.lstrip(".").lower() or "png"
+    supported = fig.canvas.get_supported_filetypes()
+    if fmt not in supported:
+        raise OutputError(f"{path}: unknown figure format {fmt!r} (use one of "
+                          f"{', '.join(sorted(supported))})")
+    with atomic_output(path, inputs) as tmp:
+        fig.savefig(tmp, format=fmt, **savefig_kw)
+    return path

@@ -22,7 +22,8 @@ Usage::
     Y = numpy.empty((n + 1, 2)); Y[0] = fmu.reader(("z", "V4"), numpy=True)()
     record(Y[1:])                     # t_k = t0 + k*h, outputs after step k in Y[k]
 
-The FMU is extracted once; names are mapped to value references from its
+The FMU is opened by :mod:`kaxan.runner.fmi.archive` (entries, model description and
+binary checked, the binary probed in a child process) and extracted once; names are mapped to value references from its
 ``modelDescription.xml``; :meth:`FMUSession.reset` re-initialises the same
 instance (FMPy's ``efficient_loops.py`` pattern) and :meth:`FMUSession.reinstantiate`
 frees and re-creates it (after an error, when the FMU need not accept a reset).
@@ -39,7 +40,10 @@ import ctypes
 import math
 import operator
 import shutil
+from collections import deque
 from pathlib import Path
+
+from ..common.errors import InputError, ModelError
 
 # --------------------------------------------------------------------------------------
 # The KaxanROV.fmu interface (fmus/KaxanROV.md): name -> (causality, type)
@@ -78,15 +82,15 @@ KAXAN_INTERFACE: dict[str, tuple[str, str]] = {
 SETTABLE_VARIABILITY = ("fixed", "tunable")
 
 
-class FMUInterfaceError(ValueError):
+class FMUInterfaceError(InputError, ValueError):
     """The FMU does not offer the variables the runner needs."""
 
 
-class FMUParameterError(ValueError):
+class FMUParameterError(InputError, ValueError):
     """A start-value override names an unknown, non-settable or out-of-range variable."""
 
 
-class FMUInitError(RuntimeError):
+class FMUInitError(ModelError, RuntimeError):
     """Instantiation or initialisation failed; ``stage`` names the FMI call
     (instantiate, setupExperiment, set start values, enterInitializationMode,
     exitInitializationMode).  The message reads "<stage> failed: <reason>"."""
@@ -96,7 +100,7 @@ class FMUInitError(RuntimeError):
         self.stage = stage
 
 
-class FMUStepError(RuntimeError):
+class FMUStepError(ModelError, RuntimeError):
     """``fmi2DoStep`` returned Discard, Error or Fatal."""
 
     def __init__(self, time: float, status: int, message: str):
@@ -222,8 +226,9 @@ class FMUSession:
                  model_description=None, unzipdir: str | Path | None = None,
                  default_tolerance: bool = True, validate: bool = True,
                  initialize: bool = True):
-        from fmpy import extract, read_model_description
         from fmpy.fmi1 import FMICallException
+
+        from .archive import extract, read_model
 
         self._fmu = None
         self._unzipdir = None
@@ -233,10 +238,11 @@ class FMUSession:
         self._validate = validate
         self._call_exception = FMICallException
         self.path = Path(path)
+        self.log_messages: deque = deque(maxlen=20)   # (status, category, message) from the FMU
         if not self.path.is_file():
             raise FileNotFoundError(f"FMU not found: {self.path}")
         md = self.model_description = (model_description if model_description is not None
-                                       else read_model_description(str(self.path)))
+                                       else read_model(self.path))
         if required:
             require_interface(md, str(self.path), required)
         elif md.coSimulation is None:
@@ -254,7 +260,7 @@ class FMUSession:
         self.time = self.start_time
         self._grid_t0, self._grid_h, self._grid_k = self.start_time, None, 0
         self._instance_name = instance_name
-        self._unzipdir = extract(str(self.path), unzipdir=None if unzipdir is None else str(unzipdir))
+        self._unzipdir = extract(self.path, unzipdir, md)
         try:
             self._instantiate(initialize)
         except Exception:
@@ -277,16 +283,55 @@ class FMUSession:
             fmu = FMU2Slave(guid=md.guid, unzipDirectory=self._unzipdir,
                             modelIdentifier=md.coSimulation.modelIdentifier,
                             instanceName=self._instance_name)
-            fmu.instantiate()   # raises if the component is NULL (nothing to free then)
+            fmu.instantiate(callbacks=self._callbacks())   # raises if NULL (nothing to free)
         except Exception as exc:
-            raise FMUInitError("instantiate", str(exc)) from exc
+            raise FMUInitError("instantiate", self._with_log(str(exc))) from exc
         self._fmu = fmu
         self._pristine = True
         if initialize:
             self._initialize()
 
+    def _callbacks(self):
+        """fmi2CallbackFunctions whose logger keeps the FMU's messages in ``log_messages``
+        (fmpy's default prints them to stdout, where they are lost for the error message)."""
+        from fmpy import calloc, free
+        from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                               fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+
+        log = self.log_messages
+
+        def logger(component, instance, status, category, message):
+            try:   # an exception must not cross back into the FMU's C code
+                log.append((int(status), (category or b"").decode("utf-8", "replace"),
+                            (message or b"").decode("utf-8", "replace").strip()))
+            except Exception:
+                pass
+
+        callbacks = fmi2CallbackFunctions()
+        callbacks.logger = fmi2CallbackLoggerTYPE(logger)
+        callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        try:
+            from fmpy.logging import addLoggerProxy
+
+            addLoggerProxy(ctypes.byref(callbacks))   # formats the variadic message in C
+        except Exception:
+            pass
+        self._callback_refs = (callbacks, logger)      # alive as long as the instance
+        return callbacks
+
+    def last_error(self) -> str:
+        """The FMU's most recent warning/error log messages (empty if it logged none)."""
+        worst = [m for st, _, m in self.log_messages if st >= 1 and m]
+        return "; ".join(dict.fromkeys(worst[-3:]))
+
+    def _with_log(self, text: str) -> str:
+        said = self.last_error()
+        return f"{text}; the FMU says: {said}" if said else text
+
     def _initialize(self) -> None:
         self._initialized = self._pristine = False
+        self.log_messages.clear()       # an error message names this run's messages only
         fmu = self._fmu
         stage = "setupExperiment"
         try:
@@ -300,7 +345,7 @@ class FMUSession:
             stage = "exitInitializationMode"
             fmu.exitInitializationMode()
         except Exception as exc:
-            raise FMUInitError(stage, str(exc)) from exc
+            raise FMUInitError(stage, self._with_log(str(exc))) from exc
         self._initialized = True
         self.time = self.start_time
         self._grid_t0, self._grid_h, self._grid_k = self.start_time, None, 0
@@ -538,9 +583,8 @@ class FMUSession:
                 if exc.function != "fmi2DoStep":
                     raise
                 label = _STATUS_LABEL.get(exc.status, str(exc.status))
-                raise FMUStepError(self.time, exc.status,
-                                   f"fmi2DoStep at t = {self.time:.6g} s (h = {h} s) returned "
-                                   f"{label}") from exc
+                raise FMUStepError(self.time, exc.status, self._with_log(
+                    f"fmi2DoStep at t = {self.time:.6g} s (h = {h} s) returned {label}")) from exc
             except BaseException:        # KeyboardInterrupt: at step j, done or not
                 self._grid_k = k0 + j
                 self.time = t0 + self._grid_k * h
@@ -566,9 +610,8 @@ class FMUSession:
             fmu.fmi2DoStep(fmu.component, self.time, h, 1)
         except self._call_exception as exc:
             label = _STATUS_LABEL.get(exc.status, str(exc.status))
-            raise FMUStepError(self.time, exc.status,
-                               f"fmi2DoStep at t = {self.time:.6g} s (h = {h} s) returned "
-                               f"{label}") from exc
+            raise FMUStepError(self.time, exc.status, self._with_log(
+                f"fmi2DoStep at t = {self.time:.6g} s (h = {h} s) returned {label}")) from exc
         if h != self._grid_h:
             self._grid_t0, self._grid_h, self._grid_k = self.time, h, 0
         self._grid_k += 1

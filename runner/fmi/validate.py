@@ -4,6 +4,11 @@
 2. fmpy FMU2Slave: instantiate, set up, initialise and step it as co-simulation;
 3. OSP libcosim (libcosimpy): load and step the same FMU, then compare its outputs with fmpy's.
 
+Before either importer sees the file, :func:`kaxan.runner.fmi.archive.check_fmu` checks the
+archive (no entry may unpack outside its folder: libcosim uses its own unzip), the model
+description and the binary (complete ELF, loaded first in a probe process); an FMU that
+fails there is one problem and neither importer runs.
+
 Every problem is printed as one plain sentence; the exit status is the number of
 problems, at most 255 (exit statuses are 8 bits: 256 problems would read as success).
 """
@@ -15,6 +20,7 @@ import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ..common.cliargs import integer, number
 from ..common.osutil import redirected_output
 
 DEFAULT_STEPS = 100
@@ -45,7 +51,11 @@ def _step_size(model_description, requested: float | None) -> float:
 def check_schema(path: Path, report: Report) -> None:
     from fmpy.validation import validate_fmu
 
-    for problem in validate_fmu(str(path)):
+    try:
+        problems = validate_fmu(str(path))
+    except Exception as exc:  # fmpy's validator itself gave up on this file
+        problems = [f"the validator failed: {type(exc).__name__}: {exc}"]
+    for problem in problems:
         report.problems.append(f"fmpy validation: {problem}")
 
 
@@ -185,18 +195,18 @@ def _run_libcosim(path: str, outputs: list[tuple[str, int]], step_size: float, s
 
 def validate(path: Path, steps: int = DEFAULT_STEPS, step_size: float | None = None) -> Report:
     """Run all three checks on one FMU and return what they found."""
-    from fmpy import read_model_description
+    from .archive import FMUError, check_fmu
 
     report = Report()
-    if not path.is_file():
+    if not path.is_file() and not path.exists():
         report.problems.append(f"{path}: no such file")
         return report
-    check_schema(path, report)
     try:
-        model_description = read_model_description(str(path), validate=False)
-    except Exception as exc:
-        report.problems.append(f"cannot read the modelDescription of {path}: {exc}")
+        model_description = check_fmu(path, validate=False)
+    except FMUError as exc:          # unsafe, corrupt or unloadable: no importer may see it
+        report.problems.append(f"cannot use {exc}")
         return report
+    check_schema(path, report)
     report.steps = steps
     report.step_size = _step_size(model_description, step_size)
     run_fmpy(path, model_description, report.step_size, steps, report)
@@ -210,9 +220,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.epilog = ("exit status: the number of problems found over all FMUs, capped at 255 "
                      "(0 = all clean)")
     parser.add_argument("fmus", nargs="+", type=Path, help="FMU files to check")
-    parser.add_argument("--steps", type=int, default=DEFAULT_STEPS,
+    parser.add_argument("--steps", type=integer(at_least=1, at_most=10_000_000), default=DEFAULT_STEPS,
                         help=f"co-simulation steps to take in each importer (default {DEFAULT_STEPS})")
-    parser.add_argument("--step-size", type=float, default=None,
+    parser.add_argument("--step-size", type=number(above=0, at_most=1e6), default=None,
                         help="communication step [s] (default: the FMU's DefaultExperiment stepSize, else 0.01)")
 
 

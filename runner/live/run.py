@@ -98,6 +98,7 @@ def main(args) -> int:
     from .app import RunConfig, Simulator
     from ..fmi.session import (FMUInterfaceError, FMUParameterError, FMUSession,
                                      require_interface)
+    from ..fmi.archive import FMUError
     from ..formats.scenario import ScenarioError, default_scenario, load_scenario
 
     def log(msg):
@@ -157,14 +158,14 @@ def main(args) -> int:
               file=sys.stderr)
         return 2
     try:
-        from fmpy import read_model_description
+        from ..fmi.archive import check_fmu
 
-        md = read_model_description(str(fmu_path))
+        md = check_fmu(fmu_path)     # archive, model description, binary (probed): FMUError
         require_interface(md, str(fmu_path))
         scenario.validate(md)
         session = FMUSession(fmu_path, step_size=scenario.step, start_values=scenario.start_values(),
                              required=None, model_description=md)   # checked just above
-    except (FMUInterfaceError, ScenarioError, FMUParameterError) as exc:
+    except (FMUInterfaceError, ScenarioError, FMUParameterError, FMUError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except Exception as exc:  # not a zip, broken modelDescription, missing binary ...

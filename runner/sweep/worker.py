@@ -67,7 +67,7 @@ class Diverged(RuntimeError):
 # ------------------------------------------------------------------------ parent side
 def make_job(spec: SweepSpec) -> Job:
     """Check every name of ``spec`` against the FMU and build the worker job."""
-    from fmpy import read_model_description
+    from ..fmi.archive import FMUError, check_fmu
 
     where = str(spec.path) if spec.path else "<spec>"
 
@@ -78,7 +78,11 @@ def make_job(spec: SweepSpec) -> Job:
         raise err("fmu", f"{spec.fmu} does not exist (run `kaxan build`?)")
     fmu_path, fmu_sha = _snapshot(spec.fmu)
     try:
-        return _check(spec, fmu_path, fmu_sha, read_model_description(fmu_path), err)
+        try:       # the one FMU opener: archive, model description, binary probed
+            md = check_fmu(fmu_path)
+        except FMUError as exc:
+            raise err("fmu", f"{spec.fmu}: {str(exc).split(': ', 1)[-1]}") from None
+        return _check(spec, fmu_path, fmu_sha, md, err)
     except BaseException:
         _drop_snapshot(fmu_path)  # a bad spec leaves no temp copy behind
         raise

@@ -167,9 +167,12 @@ def plot(fmu: Path, path: Path) -> None:
     axes[0, 0].legend()
     fig.suptitle("Thesis §3.4 mass-spring-damper: fmus/MassSpringDamper.fmu vs exact solution")
     fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    from ..common.outputs import save_figure
+
+    try:
+        save_figure(fig, path, {"--fmu": fmu}, dpi=100)
+    finally:
+        plt.close(fig)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -181,6 +184,15 @@ def main(args: argparse.Namespace) -> int:
     if not args.fmu.is_file():
         print(f"kaxan msd: {args.fmu}: no such FMU (build it with `kaxan build MassSpringDamper`)",
               file=sys.stderr)
+        return 2
+    from ..fmi.archive import check_fmu
+
+    md = check_fmu(args.fmu)          # FMUError (exit 2) before fmpy loads anything
+    names = {v.name for v in md.modelVariables}
+    missing = sorted({"x", "v", "a", "F", "controllerType"} - names)
+    if missing or md.coSimulation is None:
+        print(f"kaxan msd: {args.fmu}: not the mass-spring-damper FMU (no co-simulation, or no "
+              f"{', '.join(missing)})", file=sys.stderr)
         return 2
     comparisons = compare(args.fmu)
     print(format_tables(comparisons))

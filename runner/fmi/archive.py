@@ -1,0 +1,489 @@
+"""The one way an FMU file is opened: the archive, its model description and its binary are
+checked before any tool (fmpy, libcosim, a compiler) unpacks or loads it.
+
+Usage::
+
+    from kaxan.runner.fmi.archive import FMUError, check_fmu, extract, read_model
+
+    md = read_model("fmus/KaxanROV.fmu")            # archive + modelDescription, checked
+    md = check_fmu("other.fmu")                      # ... and this platform's binary (probed)
+    unzipdir = extract("other.fmu")                  # checked entries only, binary probed
+
+Every problem raises :class:`FMUError` (an input error: exit 2) whose message starts with the
+file name, e.g. ``bad.fmu: unsafe archive entry '../../etc/x' (a path outside the FMU)``.
+
+What is checked, and why:
+
+* the file: a regular file (not a directory, ``/dev/zero``, a FIFO), a zip archive;
+* every entry *before anything is unpacked* (libcosim unpacks with its own unzip, which
+  writes ``../`` and absolute entries outside its folder): no absolute path, drive letter,
+  ``..`` component, backslash, NUL or control character, symbolic link, encrypted or
+  duplicated entry; at most :data:`MAX_ENTRIES` entries and :data:`MAX_UNPACKED_BYTES` in
+  all (a zip bomb is refused from its directory, and extraction stops at the limit even
+  when the directory lies);
+* ``modelDescription.xml``: well-formed XML of at most :data:`MAX_DESCRIPTION_BYTES`, read by
+  fmpy, and consistent: every ModelStructure ``index``/``dependencies`` and every
+  ``derivative`` refers to an existing variable, unique variable names, start/min/max values
+  that parse as their type, min <= max, a DefaultExperiment with finite times and a step
+  and tolerance > 0, a modelIdentifier that is a plain file name;
+* the binary of this platform (``binaries/linux64/<modelIdentifier>.so``): a complete ELF
+  shared object for this machine (every segment and section inside the file: a truncated
+  binary would crash the importer with SIGBUS when its missing pages are touched), then
+  loaded in a *child process* (``dlopen`` + the FMI version functions), so a binary that
+  crashes or hangs on loading is a message here, not the death of the command.  The probe
+  runs once per binary content and process.
+"""
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import math
+import os
+import platform
+import re
+import shutil
+import signal
+import stat
+import subprocess
+import sys
+import tempfile
+import zipfile
+from pathlib import Path, PurePosixPath
+
+from ..common.config import regular_file
+from ..common.errors import InputError
+
+MAX_ENTRIES = 100_000
+MAX_UNPACKED_BYTES = 2 * 1024 ** 3          # 2 GiB: far above any real FMU
+MAX_DESCRIPTION_BYTES = 64 * 1024 ** 2
+PROBE_TIMEOUT = 60.0                        # s for dlopen + the version calls in the child
+DESCRIPTION = "modelDescription.xml"
+
+_CONTROL = re.compile(r"[\x00-\x1f\x7f]")
+_IDENTIFIER = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.\-]*")
+_MACHINES = {"x86_64": "EM_X86_64", "amd64": "EM_X86_64", "aarch64": "EM_AARCH64",
+             "arm64": "EM_AARCH64", "i686": "EM_386", "i386": "EM_386"}
+_FUNCTIONS = {
+    "2.0": ("fmi2GetVersion", "fmi2GetTypesPlatform", "fmi2Instantiate", "fmi2FreeInstance",
+            "fmi2SetupExperiment", "fmi2EnterInitializationMode", "fmi2ExitInitializationMode",
+            "fmi2Terminate", "fmi2Reset", "fmi2GetReal", "fmi2SetReal", "fmi2DoStep"),
+    "3": ("fmi3GetVersion", "fmi3FreeInstance", "fmi3EnterInitializationMode",
+          "fmi3ExitInitializationMode", "fmi3Terminate", "fmi3Reset"),
+}
+_probed: dict[str, str | None] = {}         # binary sha256 -> problem (None: it loads)
+
+
+class FMUError(InputError, ValueError):
+    """An FMU file that cannot be used; the message starts with the file name."""
+
+
+# ---------------------------------------------------------------------------------- archive
+def _zip(path) -> zipfile.ZipFile:
+    regular_file(path, FMUError, missing="no such FMU file", what="FMU file")
+    try:
+        return zipfile.ZipFile(path)
+    except (zipfile.BadZipFile, zipfile.LargeZipFile, EOFError, ValueError, OverflowError) as exc:
+        raise FMUError(f"{path}: not an FMU: not a zip archive ({exc})") from None
+    except OSError as exc:
+        raise FMUError(f"{path}: cannot read: {exc.strerror or exc}") from None
+
+
+def _entry_problem(info: zipfile.ZipInfo) -> str | None:
+    name = info.filename
+    if not name:
+        return "an entry without a name"
+    if _CONTROL.search(name):
+        return f"unsafe archive entry {name!r} (control character in the name)"
+    if name.startswith("/") or re.match(r"^[A-Za-z]:", name):
+        return f"unsafe archive entry {name!r} (an absolute path)"
+    if "\\" in name:
+        return f"unsafe archive entry {name!r} (a backslash; FMI paths use '/')"
+    if ".." in name.split("/"):
+        return f"unsafe archive entry {name!r} (a path outside the FMU)"
+    if stat.S_ISLNK(info.external_attr >> 16):
+        return f"unsafe archive entry {name!r} (a symbolic link)"
+    if info.flag_bits & 0x1:
+        return f"archive entry {name!r} is encrypted"
+    return None
+
+
+def check_archive(path) -> list[zipfile.ZipInfo]:
+    """The entries of the FMU at ``path`` after the checks of the module docstring."""
+    with _zip(path) as zf:
+        infos = zf.infolist()
+    if len(infos) > MAX_ENTRIES:
+        raise FMUError(f"{path}: {len(infos)} archive entries, more than {MAX_ENTRIES}: not an FMU")
+    seen, total = set(), 0
+    for info in infos:
+        problem = _entry_problem(info)
+        if problem:
+            raise FMUError(f"{path}: {problem}")
+        key = "/".join(p for p in info.filename.split("/") if p not in ("", "."))
+        if key in seen:
+            raise FMUError(f"{path}: archive entry {info.filename!r} appears twice")
+        seen.add(key)
+        total += info.file_size
+    if total > MAX_UNPACKED_BYTES:
+        raise FMUError(f"{path}: unpacks to {total / 1024 ** 3:.1f} GiB, more than "
+                       f"{MAX_UNPACKED_BYTES / 1024 ** 3:.0f} GiB (a zip bomb?)")
+    md = next((i for i in infos if i.filename == DESCRIPTION), None)
+    if md is None:
+        raise FMUError(f"{path}: not an FMU: no {DESCRIPTION} at the top of the archive")
+    if md.file_size > MAX_DESCRIPTION_BYTES:
+        raise FMUError(f"{path}: {DESCRIPTION} is {md.file_size / 1024 ** 2:.0f} MiB, more than "
+                       f"{MAX_DESCRIPTION_BYTES // 1024 ** 2} MiB")
+    return infos
+
+
+def _read_entry(zf: zipfile.ZipFile, info: zipfile.ZipInfo, path, limit: int) -> bytes:
+    try:
+        with zf.open(info) as f:
+            data = f.read(limit + 1)
+    except (zipfile.BadZipFile, EOFError, OSError, RuntimeError, NotImplementedError,
+            ValueError) as exc:       # CRC error, truncated data, unknown compression ...
+        raise FMUError(f"{path}: archive entry {info.filename} is damaged ({exc})") from None
+    except Exception as exc:  # zlib.error and the like: a damaged stream
+        raise FMUError(f"{path}: archive entry {info.filename} is damaged ({exc})") from None
+    if len(data) > limit:
+        raise FMUError(f"{path}: archive entry {info.filename} is larger than its directory says")
+    return data
+
+
+# ---------------------------------------------------------------------------- model description
+def _first(exc: BaseException) -> str:
+    problems = getattr(exc, "problems", None)
+    if problems:
+        more = f" (and {len(problems) - 1} more)" if len(problems) > 1 else ""
+        return str(problems[0]).strip().splitlines()[0] + more
+    text = str(exc).strip()
+    return (text.splitlines()[0] if text else type(exc).__name__)
+
+
+def _check_indices(root, path) -> None:
+    """FMI 2.0 refers to variables by 1-based index: every index must exist."""
+    variables = root.find("ModelVariables")
+    n = 0 if variables is None else len(variables.findall("ScalarVariable"))
+
+    def bad(text: str, where: str) -> None:
+        try:
+            i = int(text)
+        except (TypeError, ValueError):
+            raise FMUError(f"{path}: {DESCRIPTION} is inconsistent: {where} {text!r} is not a "
+                           "variable index") from None
+        if not 1 <= i <= n:
+            raise FMUError(f"{path}: {DESCRIPTION} is inconsistent: {where} {i} refers to no "
+                           f"variable (there are {n} ScalarVariables)")
+
+    if variables is not None:
+        for k, sv in enumerate(variables.findall("ScalarVariable"), start=1):
+            for child in sv:
+                if child.get("derivative") is not None:
+                    bad(child.get("derivative"), f"variable {k} ({sv.get('name')}) derivative")
+    structure = root.find("ModelStructure")
+    if structure is not None:
+        for unknown in structure.iter("Unknown"):
+            bad(unknown.get("index"), f"<ModelStructure> Unknown index")
+            for dep in (unknown.get("dependencies") or "").split():
+                bad(dep, f"<ModelStructure> dependency of index {unknown.get('index')}:")
+
+
+def _finite(text, what: str, path, positive: bool = False) -> float:
+    try:
+        value = float(text)
+    except (TypeError, ValueError):
+        raise FMUError(f"{path}: {DESCRIPTION}: {what} = {text!r} is not a number") from None
+    if not math.isfinite(value) or (positive and value <= 0):
+        raise FMUError(f"{path}: {DESCRIPTION}: {what} = {text!r} must be "
+                       + ("a finite number > 0" if positive else "finite"))
+    return value
+
+
+def check_model(md, path) -> None:
+    """The consistency checks fmpy does not make (see module docstring); FMUError if one fails."""
+    for kind in ("coSimulation", "modelExchange", "scheduledExecution"):
+        interface = getattr(md, kind, None)
+        if interface is None:
+            continue
+        ident = interface.modelIdentifier or ""
+        if not _IDENTIFIER.fullmatch(ident) or ".." in ident:
+            raise FMUError(f"{path}: {DESCRIPTION}: modelIdentifier {ident!r} is not a plain "
+                           "file name (it names the binary to load)")
+    ex = md.defaultExperiment
+    if ex is not None:
+        start = _finite(ex.startTime, "DefaultExperiment startTime", path) \
+            if ex.startTime is not None else 0.0
+        if ex.stopTime is not None:
+            stop = _finite(ex.stopTime, "DefaultExperiment stopTime", path)
+            if stop <= start:
+                raise FMUError(f"{path}: {DESCRIPTION}: DefaultExperiment stopTime {ex.stopTime} "
+                               f"is not after startTime {start:g}")
+        if ex.stepSize is not None:
+            _finite(ex.stepSize, "DefaultExperiment stepSize", path, positive=True)
+        if ex.tolerance is not None:
+            _finite(ex.tolerance, "DefaultExperiment tolerance", path, positive=True)
+    names = set()
+    for v in md.modelVariables:
+        if v.name in names:
+            raise FMUError(f"{path}: {DESCRIPTION} is inconsistent: two variables named {v.name!r}")
+        names.add(v.name)
+        where = f"variable {v.name}"
+        numeric = v.type in ("Real", "Float64", "Float32") or v.type.startswith(("Int", "UInt")) \
+            or v.type == "Enumeration"
+        if numeric:
+            bounds = {}
+            for attr in ("start", "min", "max", "nominal"):
+                text = getattr(v, attr, None)
+                if text is None or (attr == "start" and not isinstance(text, str)):
+                    continue
+                for item in str(text).split():        # FMI 3 arrays: space-separated
+                    try:
+                        value = float(item)
+                    except ValueError:
+                        raise FMUError(f"{path}: {DESCRIPTION}: {where}: {attr} = {item!r} is "
+                                       f"not a number") from None
+                    if math.isnan(value):
+                        raise FMUError(f"{path}: {DESCRIPTION}: {where}: {attr} is NaN")
+                    bounds.setdefault(attr, value)
+            if "min" in bounds and "max" in bounds and bounds["min"] > bounds["max"]:
+                raise FMUError(f"{path}: {DESCRIPTION}: {where}: min {v.min} > max {v.max}")
+        elif v.type == "Boolean" and isinstance(v.start, str) and v.start.strip() not in (
+                "true", "false", "1", "0"):
+            raise FMUError(f"{path}: {DESCRIPTION}: {where}: start = {v.start!r} is not a Boolean")
+
+
+def read_model(path, validate: bool = True):
+    """The checked fmpy ModelDescription of the FMU at ``path`` (see module docstring)."""
+    from fmpy import read_model_description
+    from lxml import etree
+
+    infos = check_archive(path)
+    with _zip(path) as zf:
+        info = next(i for i in infos if i.filename == DESCRIPTION)
+        data = _read_entry(zf, info, path, MAX_DESCRIPTION_BYTES)
+    try:
+        root = etree.fromstring(data, etree.XMLParser(resolve_entities=False, no_network=True))
+    except etree.XMLSyntaxError as exc:
+        raise FMUError(f"{path}: {DESCRIPTION} is not well-formed XML: {exc}") from None
+    except ValueError as exc:
+        raise FMUError(f"{path}: {DESCRIPTION} is not usable XML: {exc}") from None
+    if root.tag != "fmiModelDescription":
+        raise FMUError(f"{path}: {DESCRIPTION}: the root element is <{root.tag}>, not "
+                       "<fmiModelDescription>")
+    if root.get("fmiVersion") == "2.0":
+        _check_indices(root, path)
+    try:
+        md = read_model_description(io.BytesIO(_one_entry_zip(data)), validate=validate)
+    except Exception as exc:  # fmpy raises plain Exception, ValidationError, lxml's errors ...
+        raise FMUError(f"{path}: {DESCRIPTION} is not a valid FMI model description: "
+                       f"{_first(exc)}") from None
+    check_model(md, path)
+    return md
+
+
+def _one_entry_zip(data: bytes) -> bytes:
+    """An in-memory zip of just the (already read) model description, for fmpy's reader:
+    fmpy reads no other part of the archive, so nothing of it is read twice."""
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w", zipfile.ZIP_STORED) as zf:
+        zf.writestr(DESCRIPTION, data)
+    return buf.getvalue()
+
+
+# ------------------------------------------------------------------------------------ binary
+def binary_name(md) -> str | None:
+    """The archive path of this platform's binary, or None (no co-simulation interface)."""
+    import fmpy
+
+    interface = md.coSimulation or md.modelExchange
+    if interface is None:
+        return None
+    folder = fmpy.platform_tuple if str(md.fmiVersion).startswith("3") else fmpy.platform
+    return f"binaries/{folder}/{interface.modelIdentifier}{fmpy.sharedLibraryExtension}"
+
+
+def _check_elf(data: bytes, where: str) -> None:
+    """A complete ELF shared object for this machine, or FMUError."""
+    from elftools.common.exceptions import ELFError
+    from elftools.elf.elffile import ELFFile
+
+    if not data.startswith(b"\x7fELF"):
+        raise FMUError(f"{where}: not an ELF shared library (the binary is damaged or for "
+                       "another system)")
+    size = len(data)
+    try:
+        elf = ELFFile(io.BytesIO(data))
+        if elf["e_type"] != "ET_DYN":
+            raise FMUError(f"{where}: not a shared library (ELF type {elf['e_type']})")
+        want = _MACHINES.get(platform.machine().lower())
+        if want is not None and elf["e_machine"] != want:
+            raise FMUError(f"{where}: built for {elf['e_machine']}, this machine needs {want}")
+        for seg in elf.iter_segments():
+            if seg["p_offset"] + seg["p_filesz"] > size:
+                raise FMUError(f"{where}: truncated: a {seg['p_type']} segment ends at byte "
+                               f"{seg['p_offset'] + seg['p_filesz']}, the file has {size}")
+        if elf["e_shoff"] and elf["e_shoff"] + elf["e_shnum"] * elf["e_shentsize"] > size:
+            raise FMUError(f"{where}: truncated: the section table lies beyond the end of the file")
+        for sec in elf.iter_sections():
+            if sec["sh_type"] != "SHT_NOBITS" and sec["sh_offset"] + sec["sh_size"] > size:
+                raise FMUError(f"{where}: truncated: section {sec.name or '?'} lies beyond the "
+                               "end of the file")
+    except FMUError:
+        raise
+    except (ELFError, Exception) as exc:   # pyelftools raises assorted errors on garbage
+        raise FMUError(f"{where}: not a valid ELF shared library ({_first(exc)})") from None
+
+
+_PROBE = r"""
+import ctypes, json, sys
+path, names, version_fn, platform_fn = sys.argv[1], sys.argv[2].split(","), sys.argv[3], sys.argv[4]
+out = {}
+try:
+    lib = ctypes.CDLL(path)
+except OSError as exc:
+    out["error"] = str(exc)
+else:
+    out["missing"] = [n for n in names if n and not hasattr(lib, n)]
+    for key, fn in (("version", version_fn), ("platform", platform_fn)):
+        if fn and hasattr(lib, fn):
+            f = getattr(lib, fn)
+            f.restype, f.argtypes = ctypes.c_char_p, []
+            out[key] = (f() or b"").decode("utf-8", "replace")
+sys.stdout.write("\nKAXAN-PROBE " + json.dumps(out) + "\n")
+"""
+
+
+def probe_binary(binary: str | Path, fmi_version: str = "2.0", where: str | None = None) -> None:
+    """Load ``binary`` in a child process first; FMUError if it crashes, hangs or lacks the FMI
+    functions.  Once per binary content per process (the result is remembered)."""
+    where = where or str(binary)
+    try:
+        digest = hashlib.sha256(Path(binary).read_bytes()).hexdigest()
+    except OSError as exc:
+        raise FMUError(f"{where}: cannot read the binary: {exc.strerror or exc}") from None
+    if digest not in _probed:
+        _probed[digest] = _probe(str(binary), fmi_version)
+    if _probed[digest]:
+        raise FMUError(f"{where}: {_probed[digest]}")
+
+
+def _probe(binary: str, fmi_version: str) -> str | None:
+    fmi3 = str(fmi_version).startswith("3")
+    names = _FUNCTIONS["3" if fmi3 else "2.0"] if str(fmi_version) in ("2.0",) or fmi3 else ()
+    version_fn = "fmi3GetVersion" if fmi3 else ("fmi2GetVersion" if names else "")
+    platform_fn = "" if fmi3 or not names else "fmi2GetTypesPlatform"
+    cmd = [sys.executable, "-I", "-c", _PROBE, binary, ",".join(names), version_fn, platform_fn]
+    try:
+        proc = subprocess.run(cmd, capture_output=True, timeout=PROBE_TIMEOUT, stdin=subprocess.DEVNULL)
+    except subprocess.TimeoutExpired:
+        return f"the binary did not finish loading within {PROBE_TIMEOUT:g} s (probe process)"
+    except OSError as exc:
+        return f"cannot start the probe process: {exc.strerror or exc}"
+    if proc.returncode < 0:
+        try:
+            name = signal.Signals(-proc.returncode).name
+        except ValueError:
+            name = f"signal {-proc.returncode}"
+        return f"the binary crashed while loading ({name}); it is damaged or incompatible"
+    line = next((ln for ln in reversed(proc.stdout.decode("utf-8", "replace").splitlines())
+                 if ln.startswith("KAXAN-PROBE ")), None)
+    if proc.returncode != 0 or line is None:
+        return f"the binary could not be loaded (probe exit status {proc.returncode})"
+    result = json.loads(line[len("KAXAN-PROBE "):])
+    if "error" in result:
+        return f"the binary cannot be loaded: {result['error']}"
+    if result.get("missing"):
+        return f"the binary lacks FMI function(s) {', '.join(result['missing'])}"
+    if not fmi3 and names and result.get("version") != "2.0":
+        return f"the binary's fmi2GetVersion() says {result.get('version')!r}, not '2.0'"
+    if not fmi3 and names and result.get("platform") != "default":
+        return f"the binary's fmi2GetTypesPlatform() says {result.get('platform')!r}, not 'default'"
+    return None
+
+
+def check_binary(binary: str | Path, fmi_version: str = "2.0", where: str | None = None,
+                 probe: bool = True) -> None:
+    """:func:`_check_elf` on the file, then (``probe``) :func:`probe_binary`."""
+    where = where or str(binary)
+    try:
+        data = Path(binary).read_bytes()
+    except FileNotFoundError:
+        raise FMUError(f"{where}: missing (no binary for this platform, {platform.system()} "
+                       f"{platform.machine()})") from None
+    except OSError as exc:
+        raise FMUError(f"{where}: cannot read the binary: {exc.strerror or exc}") from None
+    if sys.platform.startswith("linux"):
+        _check_elf(data, where)
+    if probe:
+        probe_binary(binary, fmi_version, where)
+
+
+# ------------------------------------------------------------------------------ whole FMU
+def extract(path, unzipdir: str | Path | None = None, model_description=None, *,
+            probe: bool = True) -> str:
+    """Unpack the checked FMU into ``unzipdir`` (default: a new temporary folder, removed
+    again on failure) and check its binary; return the folder.  Nothing is written outside
+    it: entries are checked first and copied one by one, at most their stated size."""
+    infos = check_archive(path)
+    md = model_description if model_description is not None else read_model(path, validate=False)
+    own = unzipdir is None
+    try:
+        dest = Path(tempfile.mkdtemp(prefix="kaxan-fmu-") if own else unzipdir)
+    except OSError as exc:
+        raise FMUError(f"{path}: cannot create a folder to unpack it: {exc.strerror or exc}") from None
+    try:
+        dest.mkdir(parents=True, exist_ok=True)
+        budget = MAX_UNPACKED_BYTES
+        with _zip(path) as zf:
+            for info in infos:
+                target = dest.joinpath(*PurePosixPath(info.filename).parts)
+                if info.is_dir():
+                    target.mkdir(parents=True, exist_ok=True)
+                    continue
+                target.parent.mkdir(parents=True, exist_ok=True)
+                data = _read_entry(zf, info, path, min(info.file_size, budget))
+                budget -= len(data)
+                target.write_bytes(data)
+        name = binary_name(md)
+        if name is not None:
+            check_binary(dest / name, md.fmiVersion, where=f"{path}: {name}", probe=probe)
+        return str(dest)
+    except OSError as exc:
+        if own:
+            shutil.rmtree(dest, ignore_errors=True)
+        raise FMUError(f"{path}: cannot unpack: {exc.strerror or exc}"
+                       + (f" ({exc.filename})" if exc.filename else "")) from None
+    except BaseException:
+        if own:
+            shutil.rmtree(dest, ignore_errors=True)
+        raise
+
+
+def check_fmu(path, validate: bool = True, probe: bool = True):
+    """Everything short of instantiating: archive, model description and this platform's
+    binary (ELF checked, then loaded in a probe process); returns the ModelDescription."""
+    md = read_model(path, validate=validate)
+    name = binary_name(md)
+    if name is None:
+        return md
+    with _zip(path) as zf:
+        try:
+            info = zf.getinfo(name)
+        except KeyError:
+            raise FMUError(f"{path}: {name}: missing (no binary for this platform; a source-only "
+                           "FMU must be compiled first)") from None
+        data = _read_entry(zf, info, path, min(info.file_size, MAX_UNPACKED_BYTES))
+    where = f"{path}: {name}"
+    if sys.platform.startswith("linux"):
+        _check_elf(data, where)
+    if probe:
+        digest = hashlib.sha256(data).hexdigest()
+        if digest not in _probed:
+            with tempfile.TemporaryDirectory(prefix="kaxan-probe-") as tmp:
+                so = os.path.join(tmp, os.path.basename(name))
+                with open(so, "wb") as f:
+                    f.write(data)
+                _probed[digest] = _probe(so, md.fmiVersion)
+        if _probed[digest]:
+            raise FMUError(f"{where}: {_probed[digest]}")
+    return md
