@@ -270,7 +270,11 @@ def read_model(path, validate: bool = True):
     if root.tag != "fmiModelDescription":
         raise FMUError(f"{path}: {DESCRIPTION}: the root element is <{root.tag}>, not "
                        "<fmiModelDescription>")
-    if root.get("fmiVersion") == "2.0":
+    version = root.get("fmiVersion")
+    if version not in ("1.0", "2.0") and not str(version).startswith("3."):
+        raise FMUError(f"{path}: {DESCRIPTION}: fmiVersion {version!r} is not an FMI version "
+                       "this simulator reads (2.0)")
+    if version == "2.0":
         _check_indices(root, path)
     try:
         md = read_model_description(io.BytesIO(_one_entry_zip(data)), validate=validate)

@@ -204,7 +204,8 @@ def validate(path: Path, steps: int = DEFAULT_STEPS, step_size: float | None = N
     try:
         model_description = check_fmu(path, validate=False)
     except FMUError as exc:          # unsafe, corrupt or unloadable: no importer may see it
-        report.problems.append(f"cannot use {exc}")
+        text = str(exc)
+        report.problems.append(text[len(f"{path}: "):] if text.startswith(f"{path}: ") else text)
         return report
     check_schema(path, report)
     report.steps = steps

@@ -35,6 +35,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..fmi.session import check_start_values
+from ..common.errors import InputError
 from ..common.osutil import read_toml
 
 TEST_STEP = 0.01     # thesis §3.6.5: test mode at 100 Hz
@@ -54,7 +55,7 @@ CURRENT_KEYS = ("speed", "alpha", "beta")
 SECTIONS = ("scenario", "initial", "inputs", "current", "gains", "parameters", "viewer")
 
 
-class ScenarioError(ValueError):
+class ScenarioError(InputError, ValueError):
     """A scenario file that cannot be used; the message names file and key of each problem."""
 
 

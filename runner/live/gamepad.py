@@ -30,6 +30,8 @@ import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ..common.config import section, tables
+from ..common.errors import InputError
 from ..common.osutil import read_toml
 
 VOLT_MAX = 5.0          # thesis App. C.2: +-5 V on thrusters 1-3
@@ -52,7 +54,7 @@ KEY_HELP = """keyboard (when no gamepad is connected; the runner window must hav
   Esc          stop the run"""
 
 
-class MappingError(ValueError):
+class MappingError(InputError, ValueError):
     """A gamepad mapping file that cannot be used."""
 
 
@@ -122,7 +124,7 @@ def load_mapping(name_or_path: str | Path = DEFAULT_MAPPING) -> Mapping:
         problems.append(f"{src}: deadzone: expected a number in [0, 1), got {dz!r}")
         dz = 0.1
     mapping = Mapping(name=str(doc.get("name", path.stem)), deadzone=float(dz), source=src)
-    for action, spec in doc.get("axes", {}).items():
+    for action, spec in section(doc, "axes", src, MappingError).items():
         where = f"{src}: [axes] {action}"
         if action not in ACTIONS:
             problems.append(f"{where}: unknown action (known: {', '.join(ACTIONS)})")
@@ -147,7 +149,7 @@ def load_mapping(name_or_path: str | Path = DEFAULT_MAPPING) -> Mapping:
                 continue
             bindings.append(AxisBinding(s["axis"], float(scale), trig))
         mapping.axes[action] = bindings
-    for action, button in doc.get("buttons", {}).items():
+    for action, button in section(doc, "buttons", src, MappingError).items():
         where = f"{src}: [buttons] {action}"
         if action not in BUTTON_ACTIONS:
             problems.append(f"{where}: unknown action (known: {', '.join(BUTTON_ACTIONS)})")
@@ -415,7 +417,7 @@ def load_pad_script(path: str | Path) -> PadScript:
         if key not in ("name", "description", "event"):
             problems.append(f"{src}: unknown key {key!r}")
     last = -math.inf
-    for i, e in enumerate(doc.get("event", []), start=1):
+    for i, e in enumerate(tables(doc, "event", src, MappingError), start=1):
         where = f"{src}: [[event]] #{i}"
         t = e.get("t") if isinstance(e, dict) else None
         if isinstance(t, bool) or not isinstance(t, (int, float)) or not math.isfinite(t) or t < 0:
@@ -430,7 +432,8 @@ def load_pad_script(path: str | Path) -> PadScript:
         elif keys == {"disconnect"} and e["disconnect"] is True:
             events.append((float(t), "disconnect", {}))
         elif keys == {"axis", "value"} and isinstance(e["axis"], int) and not isinstance(e["axis"], bool) \
-                and e["axis"] >= 0 and isinstance(e["value"], (int, float)) and not isinstance(e["value"], bool):
+                and e["axis"] >= 0 and isinstance(e["value"], (int, float)) and not isinstance(e["value"], bool) \
+                and math.isfinite(e["value"]):
             events.append((float(t), "axis", {"axis": e["axis"], "value": float(e["value"])}))
         elif keys == {"button"} and isinstance(e["button"], int) and not isinstance(e["button"], bool) \
                 and e["button"] >= 0:

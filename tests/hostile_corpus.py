@@ -1,0 +1,200 @@
+"""Hostile inputs for tests/test_hostile.py, made on the fly from the committed FMUs and files.
+
+Each builder writes one file (or folder) into ``folder`` and returns its path.  The
+classes follow what the commands read: FMU archives, TOML files, CSV files, JSON, plus
+special files (a directory, /dev/zero, a FIFO).
+"""
+from __future__ import annotations
+
+import io
+import os
+import stat
+import zipfile
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parent.parent
+KAXAN_FMU = REPO / "fmus" / "KaxanROV.fmu"
+MSD_FMU = REPO / "fmus" / "MassSpringDamper.fmu"
+#: where a zip-slip entry would land if some unzip honoured it (checked absent after each case)
+ESCAPE_NAMES = ("kaxan-hostile-escape.txt",)
+
+
+# ------------------------------------------------------------------------------------ FMUs
+def _entries(fmu: Path) -> list[tuple[zipfile.ZipInfo, bytes]]:
+    with zipfile.ZipFile(fmu) as zf:
+        return [(i, zf.read(i)) for i in zf.infolist()]
+
+
+def rezip(src: Path, dst: Path, change=None, extra=()) -> Path:
+    """Copy the FMU ``src`` to ``dst``; ``change(name, data)`` -> new data, or None to drop
+    the entry; ``extra``: more (ZipInfo or name, data) entries appended."""
+    with zipfile.ZipFile(dst, "w", zipfile.ZIP_DEFLATED) as out:
+        for info, data in _entries(src):
+            new = change(info.filename, data) if change else data
+            if new is not None:
+                out.writestr(info.filename, new)
+        for name, data in extra:
+            out.writestr(name, data)
+    return dst
+
+
+def _md(text_change):
+    def change(name, data):
+        if name == "modelDescription.xml":
+            return text_change(data.decode()).encode()
+        return data
+    return change
+
+
+def _binary(change_bytes):
+    def change(name, data):
+        return change_bytes(data) if name.startswith("binaries/") else data
+    return change
+
+
+def zip_slip(folder: Path, src: Path = KAXAN_FMU) -> Path:
+    """An entry that climbs out of any extraction folder ('../' many times)."""
+    return rezip(src, folder / "slip.fmu",
+                 extra=[("../" * 12 + "tmp/" + ESCAPE_NAMES[0], b"escaped\n")])
+
+
+def absolute_entry(folder: Path, src: Path = KAXAN_FMU) -> Path:
+    return rezip(src, folder / "absolute.fmu", extra=[("/tmp/" + ESCAPE_NAMES[0], b"escaped\n")])
+
+
+def symlink_entry(folder: Path, src: Path = KAXAN_FMU) -> Path:
+    link = zipfile.ZipInfo("resources/passwd")
+    link.external_attr = (stat.S_IFLNK | 0o777) << 16
+    return rezip(src, folder / "symlink.fmu", extra=[(link, b"/etc/passwd")])
+
+
+def truncated_binary(folder: Path, src: Path = KAXAN_FMU) -> Path:
+    return rezip(src, folder / "truncated-so.fmu", _binary(lambda b: b[: len(b) // 2]))
+
+
+def garbage_binary(folder: Path, src: Path = KAXAN_FMU) -> Path:
+    return rezip(src, folder / "garbage-so.fmu", _binary(lambda b: b"\x7fELF" + os.urandom(4096)))
+
+
+def empty_binary(folder: Path, src: Path = KAXAN_FMU) -> Path:
+    return rezip(src, folder / "empty-so.fmu", _binary(lambda b: b""))
+
+
+def no_binary(folder: Path, src: Path = KAXAN_FMU) -> Path:
+    return rezip(src, folder / "no-so.fmu", lambda n, d: None if n.startswith("binaries/") else d)
+
+
+def not_a_zip(folder: Path) -> Path:
+    p = folder / "text.fmu"
+    p.write_text("this is not an FMU\n")
+    return p
+
+
+def empty_file(folder: Path, name: str = "empty.fmu") -> Path:
+    p = folder / name
+    p.write_bytes(b"")
+    return p
+
+
+def truncated_zip(folder: Path, src: Path = KAXAN_FMU) -> Path:
+    p = folder / "cut.fmu"
+    data = src.read_bytes()
+    p.write_bytes(data[: len(data) * 2 // 3])
+    return p
+
+
+def no_description(folder: Path, src: Path = KAXAN_FMU) -> Path:
+    return rezip(src, folder / "no-md.fmu", lambda n, d: None if n == "modelDescription.xml" else d)
+
+
+def malformed_xml(folder: Path, src: Path = KAXAN_FMU) -> Path:
+    return rezip(src, folder / "bad-xml.fmu", _md(lambda t: t[: len(t) // 2]))
+
+
+def bad_step_size(folder: Path, value: str = "0", src: Path = KAXAN_FMU) -> Path:
+    return rezip(src, folder / f"step-{value}.fmu",
+                 _md(lambda t: t.replace('stepSize="0.01"', f'stepSize="{value}"', 1)))
+
+
+def inconsistent_index(folder: Path, src: Path = KAXAN_FMU) -> Path:
+    return rezip(src, folder / "index.fmu",
+                 _md(lambda t: t.replace('<Unknown index="72" />', '<Unknown index="99999" />', 1)))
+
+
+def evil_identifier(folder: Path, src: Path = KAXAN_FMU) -> Path:
+    return rezip(src, folder / "ident.fmu",
+                 _md(lambda t: t.replace('modelIdentifier="KaxanROV"', 'modelIdentifier="../../x"')))
+
+
+def zip_bomb_directory(folder: Path) -> Path:
+    """A zip whose directory declares an absurd total size (entries are small)."""
+    p = folder / "bomb.fmu"
+    with zipfile.ZipFile(p, "w", zipfile.ZIP_DEFLATED) as zf:
+        zf.writestr("modelDescription.xml", b"<fmiModelDescription/>")
+        zf.writestr("resources/zeros.bin", b"\0" * (8 * 1024 * 1024))
+    return p
+
+
+# ------------------------------------------------------------------------------ text files
+DEEP_TOML = "a = " + "[" * 5000 + "]" * 5000 + "\n"
+BAD_UTF8 = b'name = "caf\xe9"\n'
+BINARY = bytes(range(256)) * 8
+
+
+def write(folder: Path, name: str, content: str | bytes) -> Path:
+    p = folder / name
+    p.parent.mkdir(parents=True, exist_ok=True)
+    if isinstance(content, bytes):
+        p.write_bytes(content)
+    else:
+        p.write_text(content)
+    return p
+
+
+def directory(folder: Path, name: str = "a-folder") -> Path:
+    p = folder / name
+    p.mkdir(exist_ok=True)
+    return p
+
+
+def fifo(folder: Path, name: str = "fifo") -> Path:
+    p = folder / name
+    if not p.exists():
+        os.mkfifo(p)
+    return p
+
+
+def text_file_classes(folder: Path, stem: str) -> dict[str, Path]:
+    """The same hostile classes for any text input: binary, bad UTF-8, NUL, deep nesting,
+    a directory, /dev/zero, a FIFO, a missing file, a file too large."""
+    return {
+        "binary": write(folder, f"{stem}-binary.toml", BINARY),
+        "bad-utf8": write(folder, f"{stem}-latin1.toml", BAD_UTF8),
+        "nul": write(folder, f"{stem}-nul.toml", b'name = "a"\n\0\0\0'),
+        "deep": write(folder, f"{stem}-deep.toml", DEEP_TOML),
+        "syntax": write(folder, f"{stem}-syntax.toml", "[scenario\nname = 'x'\n"),
+        "directory": directory(folder, f"{stem}-dir.toml"),
+        "dev-zero": Path("/dev/zero"),
+        "fifo": fifo(folder, f"{stem}-fifo.toml"),
+        "missing": folder / f"{stem}-missing.toml",
+        "huge": write(folder, f"{stem}-huge.toml", "# " + "x" * (5 * 1024 * 1024) + "\n"),
+    }
+
+
+def snapshot(folder: Path) -> dict[str, tuple]:
+    """{relative path: (size, sha-ish digest)} of every file below ``folder`` (no special files)."""
+    import hashlib
+
+    out = {}
+    for root, dirs, files in os.walk(folder):
+        for name in files:
+            p = Path(root) / name
+            rel = str(p.relative_to(folder))
+            st = p.lstat()
+            if stat.S_ISREG(st.st_mode):
+                out[rel] = (st.st_size, hashlib.sha256(p.read_bytes()).hexdigest())
+            else:
+                out[rel] = ("special",)
+        for name in dirs:
+            out[str((Path(root) / name).relative_to(folder)) + "/"] = ("dir",)
+    return out
