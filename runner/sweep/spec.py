@@ -42,13 +42,19 @@ Names in ``[vary]`` may also be run settings (``stop_time``, ``step``,
 ``tolerance``) or ``[scenario]`` fields.  Everything is checked against the
 FMU's modelDescription before a single run starts; bad input raises
 :class:`SpecError` naming the file and the key.
+
+Size limits are checked *before* anything is expanded, so an absurd spec is refused at once
+instead of running out of memory: at most :data:`MAX_RUNS` runs (grid product or samples),
+:data:`MAX_STEPS` communication steps per run; every number must be finite.
 """
 from __future__ import annotations
 
 import hashlib
+import inspect
 import itertools
 import json
 import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -57,7 +63,14 @@ import numpy as np
 
 from ..common import metrics as _metrics
 from ..thesis import tables as _thesis_data
+from ..common.errors import InputError
 from ..common.osutil import read_toml
+
+#: a sweep of more runs is refused up front (the runs and their rows are held in memory)
+MAX_RUNS = 1_000_000
+#: communication steps of one run: the run's recorded signals are held in memory
+MAX_STEPS = 10_000_000
+_SAFE_NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.\-]*")
 
 RUN_SETTINGS = ("start_time", "stop_time", "step", "tolerance")
 DISTRIBUTIONS = {
@@ -72,7 +85,7 @@ _TOP_KEYS = {"fmu", "name", "description", "scenario_file", "sampling", "samples
              "batch", "record", *RUN_SETTINGS}
 
 
-class SpecError(ValueError):
+class SpecError(InputError, ValueError):
     """A sweep specification is invalid; the message names the file and key.
 
     ``key`` (e.g. ``"start.Z_ww"``) and ``detail`` (the message without file and
@@ -183,6 +196,15 @@ def parse_spec(raw: dict, path: str | Path | None = None) -> SweepSpec:
         raise err(", ".join(sorted(unknown)), f"unknown key(s); known: {', '.join(sorted(_TOP_KEYS))}")
     if "fmu" not in raw:
         raise err("fmu", "missing (path of the FMU, relative to the spec file)")
+    if not isinstance(raw["fmu"], str) or not raw["fmu"] or "\0" in raw["fmu"]:
+        raise err("fmu", f"must be the path of an FMU file (a string), got {raw['fmu']!r}")
+    if "scenario_file" in raw and (not isinstance(raw["scenario_file"], str)
+                                   or "\0" in raw["scenario_file"]):
+        raise err("scenario_file", f"must be a path (a string), got {raw['scenario_file']!r}")
+    if "name" in raw and (not isinstance(raw["name"], str) or not _SAFE_NAME.fullmatch(raw["name"])
+                          or ".." in raw["name"]):
+        raise err("name", f"must be a plain file name (letters, digits, _ . -), got {raw['name']!r}:"
+                          " it names the result files")
     fmu = Path(raw["fmu"])
     if not fmu.is_absolute():
         fmu = (base / fmu).resolve()
@@ -209,18 +231,28 @@ def parse_spec(raw: dict, path: str | Path | None = None) -> SweepSpec:
     if sampling == "random":
         if not isinstance(samples, int) or isinstance(samples, bool) or samples < 1:
             raise err("samples", f"random sampling needs a positive integer, got {samples!r}")
-        if seed is not None and (not isinstance(seed, int) or isinstance(seed, bool)):
-            raise err("seed", f"must be an integer, got {seed!r}")
+        if samples > MAX_RUNS:
+            raise err("samples", f"{samples} runs is more than the {MAX_RUNS} a sweep may have")
+        if seed is not None and (not isinstance(seed, int) or isinstance(seed, bool)
+                                 or not 0 <= seed < 2 ** 128):
+            raise err("seed", f"must be an integer in 0 .. 2**128 - 1, got {seed!r}")
         if seed is None:
             raise err("seed", "random sampling needs a seed (runs must be reproducible for --resume)")
 
     start = {**base_start, **_table(raw, "start", err)}
     scenario = _table(raw, "scenario", err)
     for k, v in scenario.items():
-        if not isinstance(v, (int, float)) or isinstance(v, bool):
-            raise err(f"scenario.{k}", f"must be a number, got {v!r}")
+        _number(v, err, f"scenario.{k}")
+    for k, v in start.items():
+        _value(v, err, f"start.{k}")
     vary = _table(raw, "vary", err)
     axes = [_axis(name, value, sampling, err) for name, value in vary.items()]
+    if sampling == "grid":
+        total = math.prod(len(a.values) for a in axes if a.values is not None)
+        if total > MAX_RUNS:
+            raise err("vary", f"the grid has {' x '.join(str(len(a.values)) for a in axes)} = "
+                              f"{total:.3g} runs, more than the {MAX_RUNS} a sweep may have")
+    _check_steps(settings, axes, err)
     clash = set(raw.get("start", {})) & set(vary)
     if clash:
         raise err("start/vary", f"{', '.join(sorted(clash))} both fixed and swept")
@@ -228,9 +260,14 @@ def parse_spec(raw: dict, path: str | Path | None = None) -> SweepSpec:
         start.pop(name, None)
 
     events = list(base_events)
+    if not isinstance(raw.get("event", []), list):
+        raise err("event", "must be an array of tables [[event]]")
     for i, ev in enumerate(raw.get("event", [])):
         if not isinstance(ev, dict) or "time" not in ev or not isinstance(ev.get("set"), dict):
             raise err(f"event[{i}]", "needs time = number|name and set = {input = value, ...}")
+        _value(ev["time"], err, f"event[{i}].time", boolean=False)
+        for k, v in ev["set"].items():
+            _value(v, err, f"event[{i}].set.{k}")
         events.append(Event(ev["time"], dict(ev["set"])))
 
     metric_list = raw.get("metric", [])
@@ -253,6 +290,16 @@ def parse_spec(raw: dict, path: str | Path | None = None) -> SweepSpec:
         options = m.get("options", {})
         if not isinstance(options, dict):
             raise err(f"{key}.options", "must be a table")
+        accepted = set(inspect.signature(_metrics.METRICS[m["name"]]).parameters) - {"t", "y", "u",
+                                                                                   "setpoint", "y0"}
+        unknown = sorted(set(options) - accepted)
+        if unknown:
+            raise err(f"{key}.options", f"{', '.join(unknown)}: not an option of {m['name']} "
+                                        f"(it takes {', '.join(sorted(accepted)) or 'none'})")
+        if not isinstance(m["signal"], str):
+            raise err(f"{key}.signal", f"must be a variable name, got {m['signal']!r}")
+        if m.get("setpoint") is not None:
+            _value(m["setpoint"], err, f"{key}.setpoint", boolean=False)
         mspecs.append(MetricSpec(column, m["name"], str(m["signal"]), m.get("setpoint"),
                                  _number(m.get("scale", 1.0), err, f"{key}.scale"), dict(options)))
     reserved = {"run_id", "status", "error", "wall_time", "worker"}
@@ -279,16 +326,22 @@ def parse_spec(raw: dict, path: str | Path | None = None) -> SweepSpec:
                       "spec file, or the bare name of a table in runner/thesis/data/)")
 
     batch = raw.get("batch")
-    if batch is not None and (not isinstance(batch, int) or batch < 1):
-        raise err("batch", f"must be a positive integer, got {batch!r}")
+    if batch is not None and (not isinstance(batch, int) or isinstance(batch, bool)
+                              or not 1 <= batch <= 100_000):
+        raise err("batch", f"must be an integer in 1 .. 100000, got {batch!r}")
+    diverge_limit = _number(raw.get("diverge_limit", 1e6), err, "diverge_limit")
+    if not diverge_limit > 0:
+        raise err("diverge_limit", f"must be > 0, got {diverge_limit}")
+    run_timeout = _number(raw.get("run_timeout", 600.0), err, "run_timeout")
+    if not run_timeout > 0:
+        raise err("run_timeout", f"must be > 0 [s], got {run_timeout}")
 
     return SweepSpec(
         path=Path(path) if path is not None else None, fmu=fmu,
         name=str(raw.get("name", Path(path).stem if path else "sweep")),
         sampling=sampling, samples=samples, seed=seed, settings=settings, start=start,
         axes=axes, scenario=scenario, events=events, metrics=mspecs, record=list(record),
-        diverge_limit=_number(raw.get("diverge_limit", 1e6), err, "diverge_limit"),
-        run_timeout=_number(raw.get("run_timeout", 600.0), err, "run_timeout"),
+        diverge_limit=diverge_limit, run_timeout=run_timeout,
         batch=batch, reference=reference,
         raw=raw if scenario_digest is None else {**raw, "scenario_sha256": scenario_digest})
 
@@ -329,7 +382,58 @@ def _table(raw, key, err) -> dict:
 def _number(value, err, key) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise err(key, f"must be a number, got {value!r}")
-    return float(value)
+    try:
+        number = float(value)
+    except OverflowError:          # a TOML integer beyond the float range
+        raise err(key, f"must be a finite number, got {value!r}") from None
+    if not math.isfinite(number):
+        raise err(key, f"must be a finite number, got {value!r}")
+    return number
+
+
+def _value(value, err, key, boolean: bool = True):
+    """A start/event/setpoint value: a finite number, true/false, or the name of a variable."""
+    if isinstance(value, bool):
+        if not boolean:
+            raise err(key, f"must be a number or a name, got {value!r}")
+        return value
+    if isinstance(value, str):
+        if not value or len(value) > 200:
+            raise err(key, f"must be a number or the name of a variable, got {value!r}")
+        return value
+    return _number(value, err, key)
+
+
+def _check_steps(settings: dict, axes: list, err) -> None:
+    """Every combination of the (swept) run settings must give 1 .. MAX_STEPS steps."""
+    def extremes(name):
+        axis = next((a for a in axes if a.name == name), None)
+        if axis is None:
+            return [settings.get(name)]
+        if axis.values is None:
+            raise err(f"vary.{name}", "a run setting cannot follow a distribution (only lists "
+                                      "and ranges)")
+        values = []
+        for v in axis.values:
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                raise err(f"vary.{name}", f"values must be numbers, got {v!r}")
+            values.append(float(v))
+        return [min(values), max(values)]
+    steps = [h for h in extremes("step") if h is not None]
+    if any(not h > 0 for h in steps):
+        raise err("step", f"must be > 0, got {min(steps)}")
+    h_min = min(steps)
+    starts, stops = extremes("start_time"), extremes("stop_time")
+    longest = max(stops) - min(starts)
+    shortest = min(stops) - max(starts)
+    if not shortest > 0:
+        raise err("stop_time", f"must be > start_time in every run, got {min(stops)} vs "
+                               f"{max(starts)}")
+    if shortest < max(steps) * (1 - 1e-9):
+        raise err("step", f"{max(steps)} s is longer than the run ({shortest} s): not one step")
+    if longest / h_min > MAX_STEPS:
+        raise err("step", f"{longest:g} s at {h_min:g} s is {longest / h_min:.3g} steps per run, "
+                          f"more than {MAX_STEPS}")
 
 
 def _check_settings(s: dict, err) -> None:
@@ -346,6 +450,12 @@ def _axis(name: str, value, sampling: str, err) -> Axis:
     if isinstance(value, list):
         if not value:
             raise err(key, "empty list")
+        if len(value) > MAX_RUNS:
+            raise err(key, f"{len(value)} values, more than the {MAX_RUNS} runs a sweep may have")
+        for i, v in enumerate(value):
+            if not isinstance(v, bool):
+                _number(v, lambda k, m: err(key, f"value #{i + 1}: {m} (a list holds numbers "
+                                                 "or true/false)"), key)
         return Axis(name, values=tuple(value))
     if not isinstance(value, dict):
         raise err(key, f"must be a list, a range {{from, to, step|num}} or a distribution, got {value!r}")
@@ -368,6 +478,9 @@ def _axis(name: str, value, sampling: str, err) -> Axis:
             raise err(key, "loguniform needs low > 0")
         if dist == "normal" and args[1] < 0:
             raise err(key, "normal needs std >= 0")
+        if dist == "randint" and not (all(float(x).is_integer() for x in args)
+                                      and -2 ** 62 <= args[0] and args[1] < 2 ** 62):
+            raise err(key, f"randint needs integer low, high within +-2**62, got {args}")
         return Axis(name, distribution=dist, args=args)
     if "from" in value and "to" in value:
         a = _number(value["from"], err, f"{key}.from")
@@ -377,12 +490,18 @@ def _axis(name: str, value, sampling: str, err) -> Axis:
             h = _number(value["step"], err, f"{key}.step")
             if h <= 0 or b < a:
                 raise err(key, "needs step > 0 and from <= to")
+            count = (b - a) / h + 1
+            if not count <= MAX_RUNS:
+                raise err(key, f"from {a:g} to {b:g} in steps of {h:g} is {count:.3g} values, more "
+                               f"than the {MAX_RUNS} runs a sweep may have")
             n = int(math.floor((b - a) / h + 1e-9)) + 1
             vals = [a + i * h for i in range(n)]
         elif "num" in value:
             n = value["num"]
-            if not isinstance(n, int) or n < 1:
+            if not isinstance(n, int) or isinstance(n, bool) or n < 1:
                 raise err(f"{key}.num", f"must be a positive integer, got {n!r}")
+            if n > MAX_RUNS:
+                raise err(f"{key}.num", f"{n} values, more than the {MAX_RUNS} runs a sweep may have")
             if scale == "log":
                 if a <= 0 or b <= 0:
                     raise err(key, "scale = 'log' needs from, to > 0")

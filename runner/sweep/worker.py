@@ -34,6 +34,7 @@ from typing import Any
 import numpy as np
 
 from ..common import metrics as _metrics
+from ..common.errors import KaxanError, ModelError
 from ..fmi.session import FMUInitError, FMUSession, FMUStepError
 from .spec import RUN_SETTINGS, SpecError, SweepSpec
 
@@ -62,6 +63,11 @@ class Job:
 
 class Diverged(RuntimeError):
     """The simulation produced NaN/inf or left the diverge_limit bound."""
+
+
+class WorkerError(ModelError, RuntimeError):
+    """A worker could not open the job's FMU; carries the cause as text, so it always
+    pickles back to the parent (a third-party exception class need not)."""
 
 
 # ------------------------------------------------------------------------ parent side
@@ -129,6 +135,33 @@ def _check(spec: SweepSpec, fmu_path: str, fmu_sha: str, md, err) -> Job:
             return value
         return value
 
+    def typed(value, v, key):
+        """A literal given for the FMU variable v must be of its type (no silent int(2.5))."""
+        if isinstance(value, str):
+            ref(value, key)
+            target = spec.start.get(value, spec.scenario.get(value))
+            if isinstance(target, str):
+                raise err(key, f"{value!r} refers to {target!r}, itself a name: refer to a value")
+            return
+        kind = "Integer" if v.type in ("Integer", "Enumeration") else v.type
+        ok = {"Real": not isinstance(value, bool),
+              "Integer": not isinstance(value, bool) and float(value).is_integer(),
+              "Boolean": isinstance(value, bool)}.get(kind, True)
+        if not ok:
+            want = {"Real": "a number", "Integer": "an integer", "Boolean": "true or false"}[kind]
+            raise err(key, f"{v.name} is {v.type}: expected {want}, got {value!r}")
+
+    for name, value in spec.start.items():
+        typed(value, mvars[name], f"start.{name}")
+    for axis in spec.axes:
+        if axis.name in mvars and axis.name in fmu_names:
+            if axis.values is not None:
+                for value in axis.values:
+                    typed(value, mvars[axis.name], f"vary.{axis.name}")
+            elif mvars[axis.name].type == "Boolean":
+                raise err(f"vary.{axis.name}", f"{axis.name} is Boolean: a list [true, false], "
+                                               "not a distribution")
+
     events = []
     for i, ev in enumerate(spec.events):
         tref = ref(ev.time, f"event[{i}].time")
@@ -136,7 +169,8 @@ def _check(spec: SweepSpec, fmu_path: str, fmu_sha: str, md, err) -> Job:
         for name, value in ev.set.items():
             v = var(name, f"event[{i}].set.{name}", ("input",))
             variables[name] = (v.valueReference, v.type)
-            sets[name] = ref(value, f"event[{i}].set.{name}")
+            typed(value, v, f"event[{i}].set.{name}")
+            sets[name] = value
         events.append((tref, sets))
     signals = []
     for i, m in enumerate(spec.metrics):
@@ -215,7 +249,12 @@ def run_batch(job: Job, runs: list[dict]) -> list[dict]:
     for a failing run."""
     w = _SESSIONS.get(job.fmu_sha256)
     if w is None:
-        w = _SESSIONS[job.fmu_sha256] = _open(job)
+        try:
+            w = _SESSIONS[job.fmu_sha256] = _open(job)
+        except KaxanError:            # picklable by construction (kaxan.runner.common.errors)
+            raise
+        except Exception as exc:
+            raise WorkerError(f"{type(exc).__name__}: {exc}") from None
     return [_run(w, job, run) for run in runs]
 
 
