@@ -199,9 +199,11 @@ def add_arguments(p) -> None:
                 "(0 = all ran)")
     p.add_argument("--fmu", default=DEFAULT_FMU, help=f"FMU to step (default {DEFAULT_FMU})")
     p.add_argument("--only", nargs="+", metavar="NAME", help="run only these measurements")
-    p.add_argument("--seconds", type=float, default=10.0,
+    from .common.cliargs import number
+
+    p.add_argument("--seconds", type=number(above=0, at_most=1e6), default=10.0,
                    help="simulated seconds per stepping measurement (default 10)")
-    p.add_argument("--realtime-seconds", type=float, default=5.0,
+    p.add_argument("--realtime-seconds", type=number(above=0, at_most=1e6), default=5.0,
                    help="wall seconds of the 100 Hz real-time loop (default 5)")
     p.add_argument("--json", metavar="FILE", help="write the figures as JSON")
     p.add_argument("--list", action="store_true", help="list the registered measurements")
@@ -240,8 +242,10 @@ def main(args) -> int:
     ctx = BenchContext(fmu=args.fmu, seconds=args.seconds, realtime_seconds=args.realtime_seconds)
     figures, failures = run_measurements(ctx, args.only)
     if args.json:
-        Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.json).write_text(json.dumps({"figures": figures, "failures": failures}, indent=2))
+        from .common.outputs import write_atomic
+
+        write_atomic(args.json, json.dumps({"figures": figures, "failures": failures}, indent=2),
+                     {"--fmu": args.fmu})
         print(f"wrote {args.json}")
     return min(len(failures), 255)   # exit statuses are 8 bits
 

@@ -20,8 +20,14 @@ unusable result files.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
+
+from ..common.cliargs import integer, number
+
+#: --workers beyond this would start a process per worker for nothing (and exhaust the machine)
+MAX_WORKERS = max(64, 4 * (os.cpu_count() or 1))
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -30,7 +36,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("spec", help="sweep spec (TOML), e.g. sweeps/table_4_1.toml")
     p.add_argument("--out", metavar="STEM", help="result files STEM.csv/.parquet/.meta.json "
                    "(default sweep-results/<spec name>)")
-    p.add_argument("--workers", type=int, default=1, metavar="N",
+    p.add_argument("--workers", type=integer(at_least=0, at_most=MAX_WORKERS), default=1, metavar="N",
                    help="worker processes (default 1; 0 = run in this process)")
     p.add_argument("--dask", metavar="ADDRESS",
                    help="use Dask distributed: 'local' (LocalCluster of --workers processes on "
@@ -40,11 +46,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--overwrite", action="store_true", help="discard existing result files")
     p.add_argument("--retry-failed", action="store_true",
                    help="with --resume: run again the rows whose status is not ok")
-    p.add_argument("--batch", type=int, metavar="K", help="runs per task (default: automatic)")
-    p.add_argument("--samples", type=int, help="override the spec's samples (random sampling)")
-    p.add_argument("--seed", type=int, help="override the spec's seed")
-    p.add_argument("--stop-time", type=float, help="override the spec's stop_time [s]")
-    p.add_argument("--step", type=float, help="override the spec's communication step [s]")
+    p.add_argument("--batch", type=integer(at_least=1, at_most=100_000), metavar="K",
+                   help="runs per task (default: automatic)")
+    p.add_argument("--samples", type=integer(at_least=1), help="override the spec's samples (random sampling)")
+    p.add_argument("--seed", type=integer(at_least=0), help="override the spec's seed")
+    p.add_argument("--stop-time", type=number(above=0), help="override the spec's stop_time [s]")
+    p.add_argument("--step", type=number(above=0), help="override the spec's communication step [s]")
     p.add_argument("--plot", action="store_true",
                    help="draw metric-vs-parameter PNGs (thesis Figs 4.1/4.3/4.5/5.1/5.3/5.5 style)")
     p.add_argument("--plot-dir", metavar="DIR", help="where the PNGs go (default STEM-plots/)")
@@ -70,6 +77,12 @@ def main(args: argparse.Namespace) -> int:
         print("kaxan sweep: --retry-failed needs --resume", file=sys.stderr)
         return 2
     out = Path(args.out) if args.out else Path("sweep-results") / spec.name
+    from ..common.outputs import refuse_inputs
+
+    inputs = {"the spec": spec.path, "the FMU": spec.fmu,
+              "the reference table": (spec.reference or {}).get("file")}
+    for suffix in (".csv", ".parquet", ".meta.json", ".lock"):
+        refuse_inputs(out.with_name(out.name + suffix), inputs, what="sweep results")
     try:
         backend = make_backend(args.workers, args.dask)
     except (ValueError, OSError) as exc:

@@ -21,8 +21,9 @@ def plot_sweep(spec: SweepSpec, rows: list[dict], outdir: str | Path) -> list[Pa
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    outdir = Path(outdir)
-    outdir.mkdir(parents=True, exist_ok=True)
+    from ..common.outputs import save_figure, writable_dir
+
+    outdir = writable_dir(outdir)
     rows, ref_cols = pair_with_reference(spec, sorted(rows, key=lambda r: r["run_id"]))
     ref_label = (spec.reference or {}).get("label", "thesis")
     ok = [r for r in rows if r["status"] == "ok"]
@@ -72,8 +73,10 @@ def plot_sweep(spec: SweepSpec, rows: list[dict], outdir: str | Path) -> list[Pa
         fig.suptitle(title, fontsize=11)
         fig.tight_layout()
         path = outdir / f"{spec.name}_{_safe(var)}.png"
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
+        try:
+            save_figure(fig, path, dpi=110)
+        finally:
+            plt.close(fig)
         paths.append(path)
     return paths
 

@@ -12,21 +12,34 @@ For an output stem ``out/table_4_1`` the store writes
   a complete, readable file;
 * ``out/table_4_1.meta.json`` -- spec digest, FMU sha256, columns and run
   count; ``--resume`` refuses to continue a sweep of another spec or FMU.
+
+One sweep at a time writes a stem: ``out/table_4_1.lock`` is held (``flock``) while the
+store is open, and a second ``kaxan sweep`` on the same ``--out`` is refused.  A damaged
+journal line (binary garbage, a short row, a non-numeric cell, a run id that is not one of
+this sweep's) is dropped on ``--resume`` -- that run is simply run again -- and the
+journal as it was is kept beside it as ``out/table_4_1.csv.damaged`` first, so nothing is lost.
 """
 from __future__ import annotations
 
+import contextlib
 import csv
 import io
 import json
 import math
 import os
+import shutil
+import sys
 import time
 from pathlib import Path
+
+from ..common.config import read_bytes, regular_file
+from ..common.errors import InputError, describe_os_error
+from ..common.outputs import OutputError, exclusive
 
 BASE_COLUMNS = ("status", "error", "wall_time", "worker")
 
 
-class StoreError(RuntimeError):
+class StoreError(InputError, RuntimeError):
     """Result files exist and cannot be continued (or overwritten) as asked."""
 
 
@@ -63,53 +76,123 @@ class ResultStore:
         self.parquet_every = parquet_every
         self.rows: list[dict] = []
         self._last_parquet = 0.0
-        self.stem.parent.mkdir(parents=True, exist_ok=True)
-
-        if self.csv_path.exists() and resume:
-            self._load_existing(retry_failed)
-        elif self.csv_path.exists() and not overwrite:
-            raise StoreError(f"{self.csv_path} exists: pass --resume to continue that sweep "
-                             "or --overwrite to start again")
-        else:
-            self._write_file(self.csv_path, self._csv_text([], header=True))
-            self._write_file(self.meta_path, json.dumps(self.meta, indent=2) + "\n")
-            self.parquet_path.unlink(missing_ok=True)
-        self.done_ids = {r["run_id"] for r in self.rows}
-        self._fd = os.open(self.csv_path, os.O_WRONLY | os.O_APPEND)
+        self._fd = None
+        self.warnings: list[str] = []
+        for p in (self.csv_path, self.parquet_path, self.meta_path):
+            if p.is_dir():
+                raise StoreError(f"{p}: is a directory, not a result file; choose another --out")
+        self._lock = exclusive(self.stem.with_name(self.stem.name + ".lock"))
+        try:
+            self._lock.__enter__()        # OutputError: another sweep writes this stem
+        except OutputError as exc:
+            raise StoreError(f"{exc} (another `kaxan sweep` with this --out?)") from None
+        try:
+            if self.csv_path.exists() and resume:
+                self._load_existing(retry_failed)
+            elif self.csv_path.exists() and not overwrite:
+                raise StoreError(f"{self.csv_path} exists: pass --resume to continue that sweep "
+                                 "or --overwrite to start again")
+            else:
+                self._write_file(self.csv_path, self._csv_text([], header=True))
+                self._write_file(self.meta_path, json.dumps(self.meta, indent=2) + "\n")
+                self.parquet_path.unlink(missing_ok=True)
+            self.done_ids = {r["run_id"] for r in self.rows}
+            self._fd = os.open(self.csv_path, os.O_WRONLY | os.O_APPEND)
+        except OSError as exc:
+            self._lock.__exit__(None, None, None)
+            raise StoreError(describe_os_error(exc)) from None
+        except BaseException:
+            self._lock.__exit__(None, None, None)
+            raise
 
     # ------------------------------------------------------------------ resume
     def _load_existing(self, retry_failed: bool) -> None:
         try:
-            old = json.loads(self.meta_path.read_text())
-        except (FileNotFoundError, json.JSONDecodeError) as exc:
-            raise StoreError(f"cannot resume: {self.meta_path} missing or unreadable ({exc})") from None
+            old = json.loads(read_bytes(self.meta_path, StoreError, missing="missing",
+                                        what="sweep meta.json"))
+        except ValueError as exc:          # JSON or UTF-8 errors; StoreError passes through
+            if isinstance(exc, StoreError):
+                raise StoreError(f"cannot resume: {exc}") from None
+            raise StoreError(f"cannot resume: {self.meta_path} is not valid JSON ({exc}); "
+                             "use --overwrite or another --out") from None
+        if not isinstance(old, dict):
+            raise StoreError(f"cannot resume: {self.meta_path} holds a {type(old).__name__}, "
+                             "not the sweep's description; use --overwrite or another --out")
         for key in ("spec_digest", "fmu_sha256", "columns", "runs"):
             if old.get(key) != self.meta.get(key):
                 raise StoreError(f"cannot resume {self.csv_path}: its {key} differs from this sweep "
                                  f"({old.get(key)!r} vs {self.meta.get(key)!r}); "
                                  "use --overwrite or another --out")
-        text = self.csv_path.read_text()
-        if text and not text.endswith("\n"):
-            text = text[: text.rfind("\n") + 1]  # drop a line cut by a kill
-        reader = csv.DictReader(io.StringIO(text))
-        if reader.fieldnames is not None and list(reader.fieldnames) != self.columns:
-            raise StoreError(f"cannot resume {self.csv_path}: header {reader.fieldnames} "
-                             f"is not {self.columns}")
-        seen = set()
-        for line in reader:
-            row = self._parse(line)
+        regular_file(self.csv_path, StoreError, what="sweep journal")
+        try:
+            with open(self.csv_path, "rb") as f:
+                data = f.read()
+        except OSError as exc:
+            raise StoreError(f"cannot resume: {describe_os_error(exc, self.csv_path)}") from None
+        cut = bool(data) and not data.endswith(b"\n")
+        lines = data.split(b"\n")[: -1]        # after the last newline: "" or a line cut by a kill
+        header = None
+        if lines:
+            try:
+                header = next(csv.reader([lines[0].decode("utf-8")]))
+            except (UnicodeDecodeError, csv.Error):
+                header = None
+            if header != self.columns:
+                raise StoreError(f"cannot resume {self.csv_path}: its header is not "
+                                 f"{','.join(self.columns)}; use --overwrite or another --out")
+        seen, damaged = set(), []
+        runs = old.get("runs") if isinstance(old.get("runs"), int) else None
+        for number, raw in enumerate(lines[1:], start=2):
+            row = self._parse_line(raw, runs)
+            if row is None:
+                damaged.append(number)
+                continue
             if row["run_id"] in seen or (retry_failed and row["status"] != "ok"):
                 continue
             seen.add(row["run_id"])
             self.rows.append(row)
+        if damaged:
+            backup = self.csv_path.with_name(self.csv_path.name + ".damaged")
+            try:
+                shutil.copyfile(self.csv_path, backup)
+            except OSError as exc:
+                raise StoreError(f"cannot keep a copy of the damaged journal: "
+                                 f"{describe_os_error(exc, backup)}") from None
+            shown = ", ".join(map(str, damaged[:10])) + (" ..." if len(damaged) > 10 else "")
+            self.warnings.append(f"{self.csv_path}: dropped {len(damaged)} damaged line(s) "
+                                 f"({shown}); those runs run again; the journal as it was: "
+                                 f"{backup}")
+            print(f"kaxan sweep: warning: {self.warnings[-1]}", file=sys.stderr)
+        elif cut:
+            pass  # a line cut by a kill: its run simply runs again
         # rewrite the journal clean (no cut line, no dropped rows), atomically
         self._write_file(self.csv_path, self._csv_text(self.rows, header=True))
+
+    def _parse_line(self, raw: bytes, runs: int | None) -> dict | None:
+        """One journal line as a typed row, or None when it is damaged (see module docstring)."""
+        try:
+            fields = next(csv.reader([raw.decode("utf-8")]))
+        except (UnicodeDecodeError, csv.Error, StopIteration):
+            return None
+        if len(fields) != len(self.columns):
+            return None
+        try:
+            row = self._parse(dict(zip(self.columns, fields)))
+        except (ValueError, OverflowError):
+            return None
+        if runs is not None and not 0 <= row["run_id"] < runs:
+            return None
+        if row["status"] not in ("ok", "error", "diverged"):
+            return None
+        return row
 
     def _parse(self, line: dict) -> dict:
         row = {}
         for name, typ in self.types.items():
             text = line[name]
             if typ is bool:
+                if text not in ("True", "False"):
+                    raise ValueError(f"{name}: {text!r} is not True/False")
                 row[name] = text == "True"
             elif typ is int:
                 row[name] = int(text)
@@ -132,15 +215,28 @@ class ResultStore:
     @staticmethod
     def _write_file(path: Path, text: str) -> None:
         tmp = path.with_name(path.name + ".tmp")
-        tmp.write_text(text)
-        os.replace(tmp, path)
+        try:
+            tmp.write_text(text, encoding="utf-8")
+            os.replace(tmp, path)
+        except OSError as exc:
+            with contextlib.suppress(OSError):
+                tmp.unlink()
+            raise StoreError(f"cannot write {path}: {describe_os_error(exc, path)}") from None
 
     def append(self, rows: list[dict]) -> None:
         """Record finished runs (one write to the CSV journal)."""
         rows = [r for r in rows if r["run_id"] not in self.done_ids]
         if not rows:
             return
-        os.write(self._fd, self._csv_text(rows).encode())
+        data = self._csv_text(rows).encode()
+        try:
+            written = os.write(self._fd, data)
+            if written != len(data):       # a short write: the disk filled up mid-line
+                raise OSError(28, os.strerror(28))
+        except OSError as exc:
+            raise StoreError(f"cannot append to {self.csv_path}: "
+                             f"{describe_os_error(exc, self.csv_path).split(': ', 1)[-1]}; "
+                             "the runs so far are kept: free space and --resume") from None
         self.rows.extend(rows)
         self.done_ids.update(r["run_id"] for r in rows)
         if time.monotonic() - self._last_parquet >= self.parquet_every:
@@ -155,15 +251,25 @@ class ResultStore:
         rows = sorted(self.rows, key=lambda r: r["run_id"])
         table = pa.Table.from_pylist([{c: r.get(c) for c in self.columns} for r in rows], schema=schema)
         tmp = self.parquet_path.with_name(self.parquet_path.name + ".tmp")
-        pq.write_table(table, tmp)
-        os.replace(tmp, self.parquet_path)
+        try:
+            pq.write_table(table, tmp)
+            os.replace(tmp, self.parquet_path)
+        except (OSError, pa.ArrowException) as exc:
+            with contextlib.suppress(OSError):
+                tmp.unlink()
+            reason = describe_os_error(exc) if isinstance(exc, OSError) else str(exc)
+            raise StoreError(f"cannot write {self.parquet_path}: {reason}; the CSV journal "
+                             "holds every run") from None
         self._last_parquet = time.monotonic()
 
     def close(self) -> None:
         if self._fd is not None:
             os.close(self._fd)
             self._fd = None
-            self.write_parquet()
+            try:
+                self.write_parquet()
+            finally:
+                self._lock.__exit__(None, None, None)
 
     def __enter__(self):
         return self

@@ -20,11 +20,13 @@ from __future__ import annotations
 
 import argparse
 import csv
+import io
 import math
 import sys
 import tempfile
-import tomllib
 from pathlib import Path
+
+from ..common.cliargs import integer, number
 
 from ..common.paths import KAXAN_FMU, REPO
 
@@ -57,11 +59,9 @@ def load_specs(fmu: str | Path | None = None, sets: dict | None = None, *,
 
     specs = {}
     for label, path in SPECS.items():
-        try:
-            with open(path, "rb") as f:
-                raw = tomllib.load(f)
-        except FileNotFoundError:
-            raise SpecError(f"{path}: the table 4.4 sweep spec is missing", key="spec") from None
+        from ..common.osutil import read_toml
+
+        raw = read_toml(path, SpecError, missing="the table 4.4 sweep spec is missing")
         if fmu is not None:
             raw["fmu"] = str(Path(fmu).resolve())
         for key, value in (("stop_time", stop_time), ("step", step), ("tolerance", tolerance)):
@@ -139,15 +139,16 @@ def format_table(rows: list[dict]) -> str:
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--fmu", type=Path, default=None,
                         help=f"KaxanROV FMU (default: the specs', {FMU.relative_to(REPO)})")
-    parser.add_argument("--stop-time", type=float, help="record length [s] (spec/thesis: 25)")
-    parser.add_argument("--step", "--interval", dest="step", type=float,
+    parser.add_argument("--stop-time", type=number(above=0), help="record length [s] (spec/thesis: 25)")
+    parser.add_argument("--step", "--interval", dest="step", type=number(above=0),
                         help="communication/sampling step [s] (spec/thesis: 0.001)")
-    parser.add_argument("--tolerance", type=float, help="FMU integrator tolerance (spec: 1e-6)")
+    parser.add_argument("--tolerance", type=number(above=0, below=1),
+                        help="FMU integrator tolerance (spec: 1e-6)")
     parser.add_argument("--no-heading-hold", action="store_true",
                         help="heading hold off, V3 = 0 (same as --set heading_hold=false)")
     parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                         help="override an FMU parameter or input, e.g. --set Z_ww=-120 (repeatable)")
-    parser.add_argument("--workers", type=int, default=1, metavar="N",
+    parser.add_argument("--workers", type=integer(at_least=0, at_most=64), default=1, metavar="N",
                         help="worker processes (default 1; 0 = run in this process)")
     parser.add_argument("--csv", type=Path, help="also write the comparison to this CSV file")
 
@@ -166,6 +167,8 @@ def _parse_sets(items: list[str]) -> dict:
             values[name] = float(value)
         except ValueError:
             raise ValueError(f"--set {name}: {value!r} is not a number (or true/false)") from None
+        if not math.isfinite(values[name]):
+            raise ValueError(f"--set {name}: {value!r} is not a finite number")
     return values
 
 
@@ -203,8 +206,11 @@ def main(args: argparse.Namespace) -> int:
           f"{'on' if hold else 'off'}, rise time 0->100 %, settling +-5 % of Zd)")
     print(format_table(rows))
     if args.csv:
-        with open(args.csv, "w", newline="") as fh:
-            w = csv.DictWriter(fh, fieldnames=list(rows[0].keys()))
-            w.writeheader()
-            w.writerows(rows)
+        from ..common.outputs import write_atomic
+
+        text = io.StringIO(newline="")
+        w = csv.DictWriter(text, fieldnames=list(rows[0].keys()))
+        w.writeheader()
+        w.writerows(rows)
+        write_atomic(args.csv, text.getvalue(), {"--fmu": args.fmu or FMU})
     return 0 if all(r["status"] == "ok" for r in rows) else 1
