@@ -31,6 +31,11 @@ def read_rows(path):
         return list(csv.DictReader(f))
 
 
+def f32(text) -> float:
+    """A CSV value as the replay keeps it (signals as float32, see viewer/replay.py)."""
+    return float(np.float32(float(text)))
+
+
 def test_replay_rows_exact_and_interpolated(tmp_path):
     from kaxan.viewer.replay import Replay
     path = write_run(tmp_path / "run.csv")
@@ -40,15 +45,16 @@ def test_replay_rows_exact_and_interpolated(tmp_path):
     for i in (0, 17, 40, 69, 70, 100):
         row = rows[i]
         m = run.at(float(row["time"]))
-        assert m.eta == tuple(float(row[k]) for k in ("x", "y", "z", "phi", "theta", "psi"))
-        assert m.voltages == tuple(float(row[f"V{k}"]) for k in range(1, 5))
-        assert (m.depth_ref, m.heading_ref) == (float(row["depth_ref"]), float(row["heading_ref"]))
-        assert m.camera_angle == float(row["camera_angle"]) and m.camera_height == float(row["camera_height"])
+        assert m.t == float(row["time"])                       # time is kept exactly (float64)
+        assert m.eta == tuple(f32(row[k]) for k in ("x", "y", "z", "phi", "theta", "psi"))
+        assert m.voltages == tuple(f32(row[f"V{k}"]) for k in range(1, 5))
+        assert (m.depth_ref, m.heading_ref) == (f32(row["depth_ref"]), f32(row["heading_ref"]))
+        assert m.camera_angle == f32(row["camera_angle"]) and m.camera_height == f32(row["camera_height"])
         assert bool(m.flags & FLAG_DEPTH_HOLD) == (row["depth_hold"] == "1")
         assert bool(m.flags & FLAG_HEADING_HOLD) == (row["heading_hold"] == "1")
     # half-way between rows 10 and 11: the mean; the hold switch steps, it is not blended
     m = run.at(0.525)
-    assert m.eta[0] == pytest.approx(0.5 * (float(rows[10]["x"]) + float(rows[11]["x"])), abs=1e-12)
+    assert m.eta[0] == pytest.approx(0.5 * (f32(rows[10]["x"]) + f32(rows[11]["x"])), abs=1e-12)
     assert run.at(1.99).flags & FLAG_DEPTH_HOLD == 0 and run.at(2.0).flags & FLAG_DEPTH_HOLD
     assert run.at(-5.0).t == 0.0 and run.at(99.0).t == pytest.approx(5.0)   # clamped to the run
 
@@ -58,7 +64,8 @@ def test_replay_unwraps_heading(tmp_path):
     run = Replay.load(write_run(tmp_path / "wrap.csv", wrap=True))
     for t in np.arange(0.0, 5.0, 0.0371):
         expected = 3.0 + 0.5 * t         # the heading went through +-pi; never the long way round
-        assert math.remainder(run.at(t).eta[5] - expected, 2 * math.pi) == pytest.approx(0.0, abs=1e-9)
+        # float32 keeps ~7 digits: 1e-6 rad; the long way round would be off by ~pi
+        assert math.remainder(run.at(t).eta[5] - expected, 2 * math.pi) == pytest.approx(0.0, abs=1e-6)
 
 
 def test_replay_errors_name_the_problem(tmp_path):
@@ -153,11 +160,10 @@ def test_cli_bad_input_is_a_clear_error(tmp_path, capsys):
     assert "unknown key 'warp'" in capsys.readouterr().err
     assert main(["view", "--screenshot", str(tmp_path / "x.png"), "--replay", str(tmp_path / "no.csv")]) == 2
     assert "does not exist" in capsys.readouterr().err
-    with pytest.raises(SystemExit):
-        main(["view", "--listen", "nohost"])
+    assert main(["view", "--listen", "nohost"]) == 2       # argparse's error, as a status
     assert "expected HOST:PORT" in capsys.readouterr().err
-    with pytest.raises(SystemExit):              # kaxan.runner.formats.stream.parse_host_port: ports 1..65535
-        main(["view", "--listen", "127.0.0.1:0"])
+    # kaxan.runner.formats.stream.parse_host_port: ports 1..65535
+    assert main(["view", "--listen", "127.0.0.1:0"]) == 2
     assert "out of range 1..65535" in capsys.readouterr().err
     from kaxan.viewer.view import build_parser
     assert build_parser().parse_args(["--listen", "0.0.0.0:47801"]).listen == ("0.0.0.0", 47801)

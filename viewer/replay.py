@@ -14,7 +14,9 @@ Z_d and psi_d), ``depth_hold``, ``heading_hold``, ``camera_angle``,
 (files with the pre-FMI names ``t``, ``Z_d``, ``psi_d`` are not read).
 Between rows values are interpolated linearly (angles unwrapped first); the
 hold switches and other flags step (value of the last row at or before t).
-At a row's time the state is that row exactly.
+At a row's time the state is that row, as float32: the file is streamed and only the
+columns a frame uses are kept, time as float64 and the signals as float32 (what the
+renderer draws with), so a 10^6-row run needs about 100 MB, not the text's size many times.
 """
 from __future__ import annotations
 
@@ -25,9 +27,14 @@ import numpy as np
 
 from ..runner.formats.stream import (FLAG_DEPTH_HOLD, FLAG_FAILSAFE, FLAG_HEADING_HOLD, FLAG_PAD_CONNECTED,
                            StateMessage)
+from ..runner.common.errors import InputError
 from ..runner.formats.telemetry import TIME_COLUMN
 
 REQUIRED = ("x", "y", "z", "phi", "theta", "psi")
+#: every column a frame can use (the telemetry has more)
+COLUMNS = (TIME_COLUMN,) + REQUIRED + ("u", "v", "w", "p", "q", "r", "V1", "V2", "V3", "V4",
+                                       "depth_ref", "heading_ref", "camera_angle", "camera_height",
+                                       "depth_hold", "heading_hold", "pad_connected", "failsafe")
 FLAG_COLUMNS = (("depth_hold", FLAG_DEPTH_HOLD), ("heading_hold", FLAG_HEADING_HOLD),
                 ("pad_connected", FLAG_PAD_CONNECTED), ("failsafe", FLAG_FAILSAFE))
 ANGLES = {"phi": 2 * math.pi, "theta": 2 * math.pi, "psi": 2 * math.pi, "heading_ref": 2 * math.pi,
@@ -35,13 +42,13 @@ ANGLES = {"phi": 2 * math.pi, "theta": 2 * math.pi, "psi": 2 * math.pi, "heading
 DEFAULTS = {"camera_angle": StateMessage.camera_angle, "camera_height": StateMessage.camera_height}
 
 
-class ReplayError(ValueError):
+class ReplayError(InputError, ValueError):
     """A telemetry file the replay cannot use."""
 
 
 def _ffill(a: np.ndarray, default: float) -> np.ndarray:
-    """Replace NaN by the last valid value before it (or `default`)."""
-    a = np.array(a, dtype=float)
+    """Replace NaN by the last valid value before it (or `default`); same dtype, no copy
+    when there is nothing to replace."""
     bad = ~np.isfinite(a)
     if not bad.any():
         return a
@@ -64,16 +71,21 @@ class Replay:
         ok = np.isfinite(t)
         if ok.sum() == 0:
             raise ReplayError(f"{name}: no rows with a finite time")
-        order = np.argsort(t[ok], kind="stable")
-        self.t = t[ok][order]
+        pick = None                                   # rows to keep, in time order
+        if not ok.all() or not np.all(t[1:] >= t[:-1]):
+            pick = np.flatnonzero(ok)[np.argsort(t[ok], kind="stable")]
+        self.t = t if pick is None else t[pick]
         self.data: dict[str, np.ndarray] = {}
         for k, v in columns.items():
             if k == TIME_COLUMN:
                 continue
-            a = np.asarray(v, dtype=float)[ok][order]
+            a = np.asarray(v)
+            if a.dtype.kind != "f":
+                a = a.astype(float)
+            a = a if pick is None else a[pick]
             a = _ffill(a, DEFAULTS.get(k, 0.0))
             if k in ANGLES:
-                a = np.unwrap(a, period=ANGLES[k])
+                a = np.unwrap(a, period=ANGLES[k]).astype(a.dtype, copy=False)
             self.data[k] = a
         self.rows = len(self.t)
 
@@ -83,10 +95,14 @@ class Replay:
         path = Path(path)
         if not path.is_file():
             raise ReplayError(f"replay file {path} does not exist")
+        dtypes = {c: np.float32 for c in COLUMNS}
+        dtypes.update({c: np.float16 for c, _ in FLAG_COLUMNS})   # 0/1 (NaN: not written)
+        dtypes[TIME_COLUMN] = np.float64
         try:
-            columns = read_telemetry(path)
+            columns = read_telemetry(path, COLUMNS, dtypes)
         except (ValueError, UnicodeDecodeError) as exc:
-            raise ReplayError(f"{path}: {exc}") from None
+            text = str(exc)
+            raise ReplayError(text if text.startswith(str(path)) else f"{path}: {text}") from None
         return cls(columns, str(path))
 
     @property
@@ -101,7 +117,15 @@ class Replay:
         a = self.data.get(key)
         if a is None:
             return DEFAULTS.get(key, default)
-        return float(np.interp(t, self.t, a))  # angles stay unwrapped: a row reads back exactly
+        # linear between the two rows around t (np.interp would copy a float32 column to
+        # float64 on every call); angles stay unwrapped, and at a row's time the row itself
+        i = int(np.searchsorted(self.t, t, side="right")) - 1
+        if i < 0:
+            return float(a[0])
+        if i >= len(self.t) - 1 or self.t[i] == t:
+            return float(a[min(i, len(a) - 1)])
+        t0, t1 = self.t[i], self.t[i + 1]
+        return float(a[i] + (float(a[i + 1]) - float(a[i])) * (t - t0) / (t1 - t0))
 
     def _step(self, key: str, t: float) -> float:
         a = self.data.get(key)

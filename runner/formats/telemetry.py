@@ -14,6 +14,15 @@ voltages V and the operator's inputs, and flushed to the OS at least every
 that is killed (SIGKILL, power loss of the process) leaves a readable file up to
 the last flush.  :func:`read_telemetry` ignores a truncated last line.
 
+Reading is streamed (pyarrow's CSV reader, one block at a time, only the columns asked
+for), so memory is the arrays returned, not the text: :func:`iter_telemetry` yields blocks,
+:func:`read_telemetry` fills preallocated arrays (``dtype`` per column, e.g. float32 for
+display).  Anything that is not a telemetry CSV -- binary, bad UTF-8, a directory, a line
+too long, a non-numeric cell, a short row -- is a :class:`TelemetryError` naming the file.
+Writing goes through :func:`kaxan.runner.common.outputs.open_locked`: a second process
+writing the same file is refused, an input of the run (``--fmu``) is never overwritten, and
+a write error (full disk) is a :class:`TelemetryWriteError` saying what is on disk.
+
 Column names are the FMI variable names of fmus/KaxanROV.md: ``time`` for the
 simulated time, the outputs, and the inputs -- the set-points Z_d and psi_d are
 the FMU inputs ``depth_ref`` and ``heading_ref`` (Z_d/psi_d are only plot labels).
@@ -22,12 +31,20 @@ Booleans are written as 0/1; floats with ``repr`` (exact round trip).
 from __future__ import annotations
 
 import csv
+import io
 import math
 import os
 import time
 from pathlib import Path
 
+from ..common.config import regular_file
+from ..common.errors import InputError
+from ..common.outputs import OutputError, open_locked
 from ..fmi.session import BOOLEAN_INPUTS, OUTPUTS, REAL_INPUTS
+
+#: longest line (bytes) the reader accepts (a telemetry row is under 2 KiB); also the block
+#: pyarrow parses at a time, which bounds the reader's own memory
+MAX_LINE = 1 << 18
 
 TIME_COLUMN = "time"
 #: every FMU input, Reals first (V1_cmd..V4_cmd, depth_ref, heading_ref, current_*)
@@ -36,13 +53,24 @@ STATUS_COLUMNS = ("pad_connected", "failsafe", "camera_angle", "camera_height", 
 COLUMNS = (TIME_COLUMN,) + OUTPUTS + INPUT_COLUMNS + STATUS_COLUMNS
 
 
+class TelemetryError(InputError, ValueError):
+    """A file that cannot be read as telemetry; the message names it."""
+
+
+class TelemetryWriteError(OutputError):
+    """Telemetry could not be written (full disk, I/O error); rows flushed before are on disk."""
+
+
 class TelemetryWriter:
-    """Streaming CSV writer with periodic flushes (see module docstring)."""
+    """Streaming CSV writer with periodic flushes (see module docstring).
+
+    ``inputs`` ({label: path}): files the run reads, which the telemetry must not replace."""
 
     def __init__(self, path: str | Path, columns=COLUMNS, flush_interval: float = 0.2,
-                 flush_rows: int = 100, fsync: bool = False, clock=time.monotonic):
+                 flush_rows: int = 100, fsync: bool = False, clock=time.monotonic,
+                 inputs: dict | None = None):
         self.path = Path(path)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._failed = False
         self.columns = tuple(columns)
         self.flush_interval = flush_interval
         self.flush_rows = flush_rows
@@ -50,11 +78,23 @@ class TelemetryWriter:
         self.clock = clock
         self.rows = 0
         self._pending = 0
-        self._file = open(self.path, "w", newline="", encoding="utf-8")
+        self._file = open_locked(self.path, inputs)    # OutputError: taken, an input, unwritable
         self._writer = csv.writer(self._file)
-        self._writer.writerow(self.columns)
         self._last_flush = clock()
+        self._guarded(self._writer.writerow, self.columns)
         self.flush()
+
+    def _guarded(self, call, *args):
+        try:
+            return call(*args)
+        except OSError as exc:
+            self._failed = True
+            reason = exc.strerror or str(exc)
+            if exc.errno == 28:
+                reason += " (the disk is full)"
+            raise TelemetryWriteError(
+                f"{self.path}: cannot write telemetry: {reason}; the rows flushed before "
+                f"(about {max(0, self.rows - self._pending)} of {self.rows}) are on disk") from None
 
     def write(self, row: dict) -> None:
         """Write one row given by name (convenience; missing columns are left empty)."""
@@ -67,23 +107,35 @@ class TelemetryWriter:
         Floats are written by the csv module with ``repr`` (nan/inf as such); pass
         booleans as 0/1 ints -- ``True`` would be written as the word.
         """
-        self._writer.writerow(values)
+        self._guarded(self._writer.writerow, values)
         self.rows += 1
         self._pending += 1
         if self._pending >= self.flush_rows or self.clock() - self._last_flush >= self.flush_interval:
             self.flush()
 
     def flush(self) -> None:
-        self._file.flush()
+        self._guarded(self._file.flush)
         if self.fsync:
-            os.fsync(self._file.fileno())
+            self._guarded(os.fsync, self._file.fileno())
         self._pending = 0
         self._last_flush = self.clock()
 
     def close(self) -> None:
-        if not self._file.closed:
+        if self._file.closed:
+            return
+        if self._failed:       # the error was reported once; drop what cannot be written
+            try:
+                self._file.close()
+            except OSError:
+                pass
+            return
+        try:
             self.flush()
-            self._file.close()
+        finally:
+            try:
+                self._file.close()
+            except OSError:
+                pass
 
     def __enter__(self) -> "TelemetryWriter":
         return self
@@ -92,26 +144,165 @@ class TelemetryWriter:
         self.close()
 
 
-def read_telemetry(path: str | Path) -> dict:
-    """Read a telemetry CSV into {column: numpy float array}; drop an incomplete last row."""
+def _header(path: Path) -> tuple[list[str], int, int]:
+    """(column names, bytes of the header line, bytes up to the last complete line)."""
+    regular_file(path, TelemetryError, missing="no such telemetry file", what="telemetry CSV")
+    try:
+        with open(path, "rb") as f:
+            first = f.readline(MAX_LINE + 1)
+            size = f.seek(0, os.SEEK_END)
+            end = size
+            while end > len(first):          # the last newline: a row cut by a kill is dropped
+                chunk_start = max(len(first), end - 65536)
+                f.seek(chunk_start)
+                chunk = f.read(end - chunk_start)
+                nl = chunk.rfind(b"\n")
+                if nl >= 0:
+                    end = chunk_start + nl + 1
+                    break
+                end = chunk_start
+    except OSError as exc:
+        raise TelemetryError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    if not first:
+        raise TelemetryError(f"{path}: empty telemetry file (no header)")
+    if not first.endswith(b"\n"):
+        what = f"longer than {MAX_LINE // 1024} KiB" if len(first) > MAX_LINE else "not terminated"
+        raise TelemetryError(f"{path}: the header line is {what}: not a telemetry CSV")
+    try:
+        text = first.decode("utf-8-sig")
+    except UnicodeDecodeError:
+        raise TelemetryError(f"{path}: the header is not UTF-8 text: not a telemetry CSV") from None
+    try:
+        names = [n.strip() for n in next(csv.reader([text]))]
+    except (csv.Error, StopIteration) as exc:
+        raise TelemetryError(f"{path}: the header is not a CSV line ({exc})") from None
+    if not names or any(not n for n in names):
+        raise TelemetryError(f"{path}: the header has an empty column name: not a telemetry CSV")
+    dupes = sorted({n for n in names if names.count(n) > 1})
+    if dupes:
+        raise TelemetryError(f"{path}: column(s) {', '.join(dupes)} appear twice in the header")
+    return names, len(first), max(end, len(first))
+
+
+class _Window(io.RawIOBase):
+    """The bytes [start, end) of a file, as a stream (pyarrow reads blocks from it)."""
+
+    def __init__(self, path: Path, start: int, end: int):
+        self._f = open(path, "rb")
+        self._f.seek(start)
+        self._left = end - start
+
+    def readable(self) -> bool:
+        return True
+
+    def readinto(self, buffer) -> int:
+        n = min(len(buffer), self._left)
+        if n <= 0:
+            return 0
+        got = self._f.readinto(memoryview(buffer)[:n])
+        self._left -= got
+        return got
+
+    def close(self) -> None:
+        self._f.close()
+        super().close()
+
+
+def telemetry_columns(path: str | Path) -> list[str]:
+    """The column names of a telemetry CSV (its header), or TelemetryError."""
+    return _header(Path(path))[0]
+
+
+def count_rows(path: str | Path) -> int:
+    """Complete data lines of a telemetry CSV (fast: counts newlines, parses nothing)."""
+    path = Path(path)
+    _, start, end = _header(path)
+    rows = 0
+    with _Window(path, start, end) as w:
+        buf = bytearray(1 << 20)
+        while True:
+            n = w.readinto(buf)
+            if not n:
+                break
+            rows += buf.count(b"\n", 0, n)
+    return rows
+
+
+def iter_telemetry(path: str | Path, columns=None):
+    """Yield blocks ``{column: float64 array}`` of a telemetry CSV, in file order.
+
+    ``columns``: the names to read (default all; names the file lacks are left out).
+    Empty cells and ``nan`` read as NaN; a line cut by a kill at the end is dropped."""
+    import pyarrow as pa
+    import pyarrow.csv as pacsv
+
+    path = Path(path)
+    names, start, end = _header(path)
+    wanted = [n for n in names if columns is None or n in set(columns)]
+    if end <= start or not wanted:
+        return
+    window = _Window(path, start, end)
+    try:
+        reader = pacsv.open_csv(
+            window,
+            read_options=pacsv.ReadOptions(column_names=names, block_size=MAX_LINE,
+                                           use_threads=False),
+            parse_options=pacsv.ParseOptions(newlines_in_values=False),
+            convert_options=pacsv.ConvertOptions(
+                column_types={n: pa.float64() for n in names}, include_columns=wanted,
+                null_values=["", "nan", "NaN", "-nan"], strings_can_be_null=False),
+            memory_pool=pa.system_memory_pool())
+        while True:
+            try:
+                batch = reader.read_next_batch()
+            except StopIteration:
+                break
+            yield {n: batch.column(i).to_numpy(zero_copy_only=False)
+                   for i, n in enumerate(batch.schema.names)}
+    except (pa.ArrowInvalid, pa.ArrowException) as exc:
+        text = " ".join(str(exc).split())
+        raise TelemetryError(f"{path}: not a telemetry CSV: "
+                             f"{text[:200] + ('...' if len(text) > 200 else '')}") from None
+    finally:
+        window.close()
+
+
+def read_telemetry(path: str | Path, columns=None, dtype=None) -> dict:
+    """Read a telemetry CSV into {column: numpy array}; drop an incomplete last row.
+
+    ``columns``: names to read (default all the file has); ``dtype``: one numpy dtype for all,
+    or {name: dtype} (default float64).  Streamed into preallocated arrays (see module docstring)."""
     import numpy as np
 
     path = Path(path)
-    with open(path, newline="", encoding="utf-8") as f:
-        text = f.read()
-    lines = text.split("\n")
-    if not lines or not lines[0]:
-        raise ValueError(f"{path}: empty telemetry file (no header)")
-    header = next(csv.reader([lines[0]]))
-    rows = []
-    # After the last "\n" is either "" (complete file) or a row cut mid-write: skip it.
-    body = lines[1:-1]
-    for i, line in enumerate(body, start=2):
-        if not line:
-            continue
-        fields = next(csv.reader([line]))
-        if len(fields) != len(header):
-            raise ValueError(f"{path}:{i}: {len(fields)} fields, header has {len(header)}")
-        rows.append([float(x) if x != "" else math.nan for x in fields])
-    arr = np.array(rows, dtype=float).reshape(len(rows), len(header))
-    return {name: arr[:, j] for j, name in enumerate(header)}
+    names, _, _ = _header(path)
+    wanted = [n for n in names if columns is None or n in set(columns)]
+    n_rows = count_rows(path)
+
+    def kind(name):
+        if isinstance(dtype, dict):
+            return dtype.get(name, np.float64)
+        return dtype or np.float64
+
+    out = {n: np.empty(n_rows, dtype=kind(n)) for n in wanted}
+    at = 0
+    for block in iter_telemetry(path, wanted):
+        k = len(next(iter(block.values())))
+        if at + k > n_rows:      # the file grew while it was read (a run still writing it)
+            break
+        for n, a in block.items():
+            out[n][at:at + k] = a
+        at += k
+    _release_heap()
+    return {n: a[:at] for n, a in out.items()}
+
+
+def _release_heap() -> None:
+    """Give the parser's freed blocks back to the OS (glibc keeps them otherwise: ~30 MB
+    after a 10^6-row file, on top of whatever the caller allocates next)."""
+    try:
+        import ctypes
+
+        ctypes.CDLL("libc.so.6").malloc_trim(0)
+    except (OSError, AttributeError):
+        pass
