@@ -269,9 +269,6 @@ def window(args) -> int:
     from ..runner.common.osutil import display_available
 
     from .app import App, DemoSource
-    if not display_available():
-        raise RuntimeError("no display ($DISPLAY/$WAYLAND_DISPLAY unset, or SDL_VIDEODRIVER=dummy): "
-                           "use --screenshot/--screenshots, or run under xvfb-run")
     if args.replay is not None:
         from .replay import Replay, ReplaySource
         source = ReplaySource(Replay.load(args.replay), speed=args.speed, start=args.at, loop=args.loop)
@@ -281,7 +278,12 @@ def window(args) -> int:
         from ..runner.formats.stream import DEFAULT_HOST, DEFAULT_PORT
         from .live import LiveSource
         host, port = args.listen or (DEFAULT_HOST, DEFAULT_PORT)
-        source = LiveSource.listen(host, port, timeout=args.timeout)
+        source = LiveSource.listen(host, port, timeout=args.timeout)   # NetworkError names the address
+    if not display_available():        # after the source: a bad file or address is reported first
+        if hasattr(source, "close"):
+            source.close()
+        raise RuntimeError("no display ($DISPLAY/$WAYLAND_DISPLAY unset, or SDL_VIDEODRIVER=dummy): "
+                           "use --screenshot/--screenshots, or run under xvfb-run")
     app = App(source, args.size, scene_config(args), _settings(args), fullscreen=args.fullscreen,
               vsync=not args.no_vsync, fps_cap=args.fps_cap, render_scale=args.render_scale)
     app.show_hud = not args.no_hud

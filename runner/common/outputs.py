@@ -27,6 +27,7 @@ import contextlib
 import errno
 import fcntl
 import os
+import stat
 import tempfile
 from pathlib import Path
 
@@ -99,8 +100,9 @@ def open_locked(path: str | Path, inputs: dict | None = None):
     except OSError as exc:
         raise OutputError(describe_os_error(exc, path)) from None
     try:
-        _lock(fd, path)
-        os.ftruncate(fd, 0)
+        if stat.S_ISREG(os.fstat(fd).st_mode):     # a device (/dev/null) is neither locked nor cut
+            _lock(fd, path)
+            os.ftruncate(fd, 0)
         return os.fdopen(fd, "w", newline="", encoding="utf-8")
     except OSError as exc:
         os.close(fd)

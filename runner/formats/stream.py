@@ -24,13 +24,20 @@ Wire format, version 1 (all little-endian, 188 bytes, no padding)::
 Anything that is not exactly this size, or carries another magic or version,
 is rejected by :func:`decode` with :class:`StreamFormatError`; receivers count
 and drop such datagrams.
+
+Addresses are resolved once, up front, with a time limit (:func:`resolve_address`): an
+unknown host or an address this machine cannot listen on is a :class:`NetworkError`
+naming ``HOST:PORT`` and the reason, never a silent stall or a bare errno.
 """
 from __future__ import annotations
 
 import math
 import socket
 import struct
+import threading
 from dataclasses import dataclass, field
+
+from ..common.errors import InputError
 
 MAGIC = b"KXAN"
 VERSION = 1
@@ -69,6 +76,52 @@ def parse_host_port(text: str, allow_zero: bool = False) -> tuple[str, int]:
     if not lo <= p <= 65535:
         raise argparse.ArgumentTypeError(f"port {p} out of range {lo}..65535 (in {text!r})")
     return host, p
+
+
+class NetworkError(InputError, OSError):
+    """An address that cannot be resolved, or bound to; the message names HOST:PORT."""
+
+
+#: seconds a name lookup may take before the address counts as unresolvable
+RESOLVE_TIMEOUT = 3.0
+_resolved: dict[tuple[str, int, bool], tuple] = {}
+
+
+def _show(host: str, port: int) -> str:
+    return f"[{host}]:{port}" if ":" in host else f"{host}:{port}"
+
+
+def resolve_address(host: str, port: int, passive: bool = False,
+                    timeout: float = RESOLVE_TIMEOUT) -> tuple[int, tuple]:
+    """(address family, socket address) of HOST:PORT for UDP, resolved once per process.
+
+    The lookup runs in a helper thread so a resolver that hangs costs ``timeout`` seconds
+    at most; an unknown host raises :class:`NetworkError`."""
+    key = (host, int(port), passive)
+    if key in _resolved:
+        return _resolved[key]
+    box: dict = {}
+
+    def lookup():
+        try:
+            box["result"] = socket.getaddrinfo(host, port, type=socket.SOCK_DGRAM,
+                                               flags=socket.AI_PASSIVE if passive else 0)
+        except (OSError, UnicodeError) as exc:
+            box["error"] = exc
+
+    worker = threading.Thread(target=lookup, daemon=True, name="kaxan-resolve")
+    worker.start()
+    worker.join(timeout)
+    if worker.is_alive():
+        raise NetworkError(f"{_show(host, port)}: cannot resolve host {host!r} "
+                           f"(no answer within {timeout:g} s)")
+    if "error" in box:
+        exc = box["error"]
+        reason = getattr(exc, "strerror", None) or str(exc)
+        raise NetworkError(f"{_show(host, port)}: cannot resolve host {host!r} ({reason})")
+    family, _, _, _, sockaddr = box["result"][0]
+    _resolved[key] = (family, sockaddr)
+    return _resolved[key]
 
 
 class StreamFormatError(ValueError):
@@ -133,7 +186,8 @@ class StreamSender:
         self.sent = 0
         self.dropped = 0
         self._seq = 0
-        self._sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        family, self._sockaddr = resolve_address(host, port)   # once: sendto must not look up
+        self._sock = socket.socket(family, socket.SOCK_DGRAM)
         self._sock.setblocking(False)
 
     def send(self, msg: StateMessage) -> None:
@@ -141,7 +195,7 @@ class StreamSender:
         msg.seq = self._seq
         self._seq = (self._seq + 1) & 0xFFFFFFFF
         try:
-            self._sock.sendto(encode(msg), self.address)
+            self._sock.sendto(encode(msg), self._sockaddr)
             self.sent += 1
         except (BlockingIOError, ConnectionRefusedError, OSError):
             # Full socket buffer or ICMP port-unreachable: drop, never stall the loop.
@@ -155,8 +209,17 @@ class StreamReceiver:
     """Non-blocking UDP receiver that counts and drops malformed datagrams."""
 
     def __init__(self, host: str = DEFAULT_HOST, port: int = DEFAULT_PORT):
-        self._sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        self._sock.bind((host, port))
+        family, sockaddr = resolve_address(host, port, passive=True)
+        self._sock = socket.socket(family, socket.SOCK_DGRAM)
+        try:
+            self._sock.bind(sockaddr)
+        except OSError as exc:
+            self._sock.close()
+            hint = {98: " (another viewer or program listens there: choose another port)",
+                    99: " (not an address of this machine)",
+                    13: " (ports below 1024 need privileges)"}.get(exc.errno, "")
+            raise NetworkError(f"cannot listen on {_show(host, port)}: "
+                               f"{exc.strerror or exc}{hint}") from None
         self._sock.setblocking(False)
         self.address = self._sock.getsockname()
         self.received = 0

@@ -32,6 +32,7 @@ from pathlib import Path
 
 from ..fmi.session import (BOOLEAN_INPUTS, KAXAN_INTERFACE, OUTPUTS, REAL_INPUTS, VOLTAGES,
                                 FMUSession, FMUStepError)
+from ..fmi.guard import StateGuard
 from .realtime import Pacer, PacingStats
 from ..formats.scenario import Scenario
 from ..formats.stream import (FLAG_CAMERA_RESET, FLAG_DEPTH_HOLD, FLAG_FAILSAFE,
@@ -151,6 +152,7 @@ class Simulator:
         # fast path: value references resolved once, outputs as a list in OUTPUTS order
         self._set_inputs = self.session.setter(INPUT_NAMES)
         self.read_outputs = self.session.reader(OUTPUTS)
+        self.guard = StateGuard(OUTPUTS)      # a diverging model stops the run (exit 1)
         self.out: list[float] = self.read_outputs()
         self.telemetry = None
         if config.telemetry:
@@ -316,9 +318,12 @@ class Simulator:
         self._set_inputs(values)
         self.session.step(self.h)
         out = self.out = self.read_outputs()
-        if not all(map(_isfinite, out)):
-            bad = [n for n, v in zip(OUTPUTS, out) if not _isfinite(v)]
-            self.stop_reason = f"FMU produced non-finite outputs at t = {self.t:.3f} s: {', '.join(bad)}"
+        problem = self.guard.check(out)
+        if problem:
+            said = getattr(self.session, "last_error", lambda: "")()
+            self.stop_reason = (f"FMU produced a diverging state at t = {self.t:.3f} s: {problem}"
+                                " (the model blew up: check its parameters)"
+                                + (f"; the FMU says: {said}" if said else ""))
         self._record(values)
 
     def _record(self, values: list) -> None:

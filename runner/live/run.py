@@ -16,6 +16,7 @@ import sys
 import time
 from pathlib import Path
 
+from ..common.cliargs import number
 from ..common.osutil import display_available
 from ..common.paths import REPO, resolve_fmu
 
@@ -36,10 +37,11 @@ def add_arguments(p) -> None:
     p.add_argument("--scenario", help="scenario TOML (scenarios/*.toml); default: thesis mode defaults")
     p.add_argument("--test", action="store_true",
                    help="test mode (thesis §3.6.5): fixed commands, 10 ms steps, for --duration")
-    p.add_argument("--duration", type=float, help="simulated seconds (test mode default 25)")
-    p.add_argument("--step", type=float,
+    p.add_argument("--duration", type=number(above=0, at_most=1e9),
+                   help="simulated seconds (test mode default 25)")
+    p.add_argument("--step", type=number(at_least=1e-6, at_most=10.0),
                    help="communication step [s] (default: scenario, else 0.01 test / 0.016 normal)")
-    p.add_argument("--speed", type=float, default=1.0,
+    p.add_argument("--speed", type=number(at_least=0, at_most=1e6), default=1.0,
                    help="wall-clock pacing: 1 = real time, 2 = twice as fast, 0 = as fast as possible")
     p.add_argument("--headless", action="store_true",
                    help="no display: no viewer, no window (SDL dummy driver); pads still work")
@@ -47,7 +49,8 @@ def add_arguments(p) -> None:
     p.add_argument("--stream", type=parse_host_port, default=(DEFAULT_HOST, DEFAULT_PORT),
                    metavar="HOST:PORT", help=f"viewer address (default {DEFAULT_HOST}:{DEFAULT_PORT})")
     p.add_argument("--no-stream", action="store_true", help="send no UDP state messages")
-    p.add_argument("--stream-rate", type=float, metavar="HZ", help="stream rate (default: every step)")
+    p.add_argument("--stream-rate", type=number(above=0, at_most=1e6), metavar="HZ",
+                   help="stream rate (default: every step)")
     p.add_argument("--telemetry", metavar="CSV", help="telemetry file (default runs/<mode>-<time>.csv)")
     p.add_argument("--plots", metavar="DIR", help="write the thesis figure set here at the end "
                    "(default in test mode: next to the CSV)")
@@ -56,7 +59,8 @@ def add_arguments(p) -> None:
                    help="gamepad mapping: xbox360 (default), dualshock, thesis-directinput, or a file")
     p.add_argument("--pad-script", metavar="TOML",
                    help="replay timed pad events (scenarios/pad-scripts/*.toml) as if a pad were used")
-    p.add_argument("--deadzone", type=float, help="override the mapping's dead zone (0..1)")
+    p.add_argument("--deadzone", type=number(at_least=0, below=1),
+                   help="override the mapping's dead zone (0..1)")
     p.add_argument("--no-keyboard", action="store_true", help="no keyboard fallback window")
     p.add_argument("--quiet", action="store_true", help="only the final summary")
     p.epilog += ("\n\nexit status: 0 done, 1 FMU failure, 2 bad arguments/files/FMU, "
@@ -173,6 +177,19 @@ def main(args) -> int:
         return 2
 
     telemetry = args.telemetry or str(Path("runs") / f"{scenario.mode}-{time.strftime('%Y%m%d-%H%M%S')}.csv")
+    from ..common.outputs import refuse_inputs
+
+    try:    # never over an input of the run; an unresolvable --stream host fails now, not silently
+        refuse_inputs(telemetry, {"--fmu": fmu_path, "--scenario": args.scenario,
+                                  "--mapping": getattr(mapping, "source", None),
+                                  "--pad-script": args.pad_script}, what="telemetry")
+        if not args.no_stream:
+            from ..formats.stream import resolve_address
+
+            resolve_address(*args.stream)
+    except Exception:
+        session.close()
+        raise
     want_window = not headless and not args.no_keyboard
     if not test_mode or want_window:
         from .gamepad import init_pygame_input

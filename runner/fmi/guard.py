@@ -1,0 +1,57 @@
+"""A guard on the magnitudes of an FMU's outputs: a run that blows up stops with a message.
+
+Usage::
+
+    guard = StateGuard(OUTPUTS)                 # limits of KAXAN_LIMITS for these names
+    problem = guard.check(values)               # None, or "p = 1.2e+03 rad/s beyond +-100"
+
+The check is one pass over the values in C (``map``), about 1 us for the 32 KaxanROV outputs,
+so the runner makes it after every step.  NaN and infinity always fail it.
+
+The limits (:data:`KAXAN_LIMITS`) are two or more orders of magnitude beyond anything the
+KAXAN ROV can do (about 1 m/s, a few deg/s, thrusters of +-5 V and tens of N): a state past
+them is a model that diverged (e.g. a near-zero inertia with no damping), not a manoeuvre,
+and stepping on would only crawl (the FMU's error-controlled integrator takes ever smaller
+substeps) towards NaN.  Names without a limit are only checked to be finite.
+"""
+from __future__ import annotations
+
+import math
+import operator
+
+#: name -> (limit on |value|, unit)
+KAXAN_LIMITS: dict[str, tuple[float, str]] = {
+    **{n: (1e6, "m") for n in ("x", "y", "z")},
+    **{n: (1e3, "rad") for n in ("phi", "theta")},
+    "psi": (1e6, "rad"),                               # a long run may spin on and on
+    **{n: (1e2, "m/s") for n in ("u", "v", "w")},
+    **{n: (1e2, "rad/s") for n in ("p", "q", "r")},
+    **{n: (1e4, "m/s2") for n in ("u_dot", "v_dot", "w_dot")},
+    **{n: (1e4, "rad/s2") for n in ("p_dot", "q_dot", "r_dot")},
+    **{n: (1e6, "N") for n in ("tau_X", "tau_Y", "tau_Z", "F1", "F2", "F3", "F4")},
+    **{n: (1e6, "N.m") for n in ("tau_K", "tau_M", "tau_N")},
+    **{n: (1e3, "V") for n in ("V1", "V2", "V3", "V4")},
+}
+
+
+class StateGuard:
+    """Limits for ``names`` (from ``limits``, default :data:`KAXAN_LIMITS`); see module docstring."""
+
+    def __init__(self, names, limits: dict[str, tuple[float, str]] | None = None):
+        limits = KAXAN_LIMITS if limits is None else limits
+        self.names = tuple(names)
+        self.limits = tuple(limits.get(n, (math.inf, ""))[0] for n in self.names)
+        self.units = tuple(limits.get(n, (math.inf, ""))[1] for n in self.names)
+        self._le = operator.le
+
+    def check(self, values) -> str | None:
+        """None when every |value| <= its limit (and is finite); else what is wrong."""
+        if all(map(self._le, map(abs, values), self.limits)):
+            return None
+        bad = []
+        for name, v, lim, unit in zip(self.names, values, self.limits, self.units):
+            if not math.isfinite(v):
+                bad.append(f"{name} = {v}")
+            elif abs(v) > lim:
+                bad.append(f"{name} = {v:.3g} {unit} beyond +-{lim:g}".rstrip())
+        return ", ".join(bad[:4]) + (f" (and {len(bad) - 4} more)" if len(bad) > 4 else "")
