@@ -19,6 +19,7 @@ import os
 import sys
 from pathlib import Path
 
+from ..runner.common.cliargs import number
 from . import INTERRUPTED  # exit status after Ctrl-C (130)
 
 os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")  # also when `viewer` resolves as a namespace package
@@ -107,7 +108,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     src.add_argument("--listen", type=parse_host_port, default=None, metavar="HOST:PORT",
                      help="stream address to listen on (default 127.0.0.1:47800)")
     src.add_argument("--replay", type=Path, metavar="RUN.csv", help="play a recorded telemetry CSV")
-    src.add_argument("--speed", type=float, default=1.0, help="replay speed factor (default 1)")
+    src.add_argument("--speed", type=number(above=0, at_most=1e4), default=1.0,
+                     help="replay speed factor (default 1)")
     src.add_argument("--loop", action="store_true", help="replay: start over at the end")
     src.add_argument("--demo", action="store_true", help="a scripted run instead of the stream")
     out = parser.add_argument_group("headless output")
@@ -115,7 +117,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     out.add_argument("--state", default=None, metavar="K=V,...",
                      help="state for --screenshot: x,y,z,phi,theta,psi,V1..V4,depth_ref,heading_ref,"
                           "depth_hold,heading_hold,camera_angle,camera_height,t (SI; '30deg' for angles)")
-    out.add_argument("--at", type=float, default=None, metavar="T", help="replay time for --screenshot [s]")
+    out.add_argument("--at", type=number(), default=None, metavar="T", help="replay time for --screenshot [s]")
     out.add_argument("--screenshots", type=Path, metavar="DIR",
                      help="write orbit/front/split views, shallow and deep, into DIR")
     look = parser.add_argument_group("scene and view")
@@ -124,14 +126,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     look.add_argument("--scenario", type=Path, default=None, metavar="TOML",
                       help="read the scene from the scenario's [viewer] section "
                            "(platform = true, platform_x, platform_y [m], seabed_depth [m]); options below override")
-    look.add_argument("--seabed", type=float, default=None, metavar="M", help="sea-bottom depth [m] (default 20)")
+    look.add_argument("--seabed", type=number(above=0, at_most=1e5), default=None, metavar="M",
+                      help="sea-bottom depth [m] (default 20)")
     look.add_argument("--platform", action="store_true", default=None,
                       help="show the oil platform (thesis 'Buildings')")
-    look.add_argument("--platform-at", type=float, nargs=2, default=None, metavar=("X", "Y"),
+    look.add_argument("--platform-at", type=number(at_least=-1e5, at_most=1e5), nargs=2, default=None,
+                      metavar=("X", "Y"),
                       help="platform centre, NED [m] (default 20 8)")
     look.add_argument("--orbit-center", type=_triple, default=None, metavar="X,Y,Z",
                       help="orbit a fixed NED point instead of the ROV")
-    look.add_argument("--zoom", type=float, default=1.0, help="orthographic zoom (default 1)")
+    look.add_argument("--zoom", type=number(above=0, at_most=1e4), default=1.0,
+                      help="orthographic zoom (default 1)")
     look.add_argument("--no-hud", action="store_true", help="scene only")
     win = parser.add_argument_group("window")
     win.add_argument("--fullscreen", action="store_true")
@@ -139,9 +144,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                      help="draw the 3D view at S x the window size, stretched (default auto: "
                           "0.5 on a software rasterizer such as llvmpipe for windows above 640x360, else 1)")
     win.add_argument("--no-vsync", action="store_true", help="do not wait for the display's refresh")
-    win.add_argument("--fps-cap", type=float, default=0.0, help="limit the frame rate (0 = none)")
-    win.add_argument("--duration", type=float, default=None, help="close after this many seconds")
-    win.add_argument("--timeout", type=float, default=1.0, help="'no signal' after this many s without data")
+    win.add_argument("--fps-cap", type=number(at_least=0, at_most=1000), default=0.0,
+                     help="limit the frame rate (0 = none)")
+    win.add_argument("--duration", type=number(above=0, at_most=1e7), default=None,
+                     help="close after this many seconds")
+    win.add_argument("--timeout", type=number(above=0, at_most=1e6), default=1.0,
+                     help="'no signal' after this many s without data")
     win.add_argument("--save-on-exit", type=Path, default=None, metavar="PNG",
                      help="write the last frame shown to PNG (F12 saves one any time)")
 
@@ -210,8 +218,9 @@ def screenshot(args) -> int:
         img = off.render(msg, _settings(args), HudInfo(state=msg, link=link, link_ok=True), hud=not args.no_hud)
     finally:
         off.release()
-    args.screenshot.parent.mkdir(parents=True, exist_ok=True)
-    img.save(args.screenshot)
+    from ..runner.common.outputs import save_image
+
+    save_image(img, args.screenshot, {"--replay": args.replay, "--scenario": args.scenario})
     print(f"wrote {args.screenshot}")
     return 0
 
@@ -229,7 +238,9 @@ def screenshots(directory: Path, size=(1280, 720), platform: bool = True) -> lis
     from .offscreen import Offscreen
     from .render import ViewSettings
     from .scene import SceneConfig
-    directory.mkdir(parents=True, exist_ok=True)
+    from ..runner.common.outputs import save_image, writable_dir
+
+    writable_dir(directory)
     written = []
     for name, (state, seabed) in SHOTS.items():
         msg = parse_state(state)
@@ -237,8 +248,9 @@ def screenshots(directory: Path, size=(1280, 720), platform: bool = True) -> lis
         try:
             for mode in ("orbit", "front", "split"):
                 path = directory / f"{mode}_{name}.png"
-                off.render(msg, ViewSettings(mode=mode),
-                           HudInfo(state=msg, link=f"SCREENSHOT {name}", link_ok=True)).save(path)
+                save_image(off.render(msg, ViewSettings(mode=mode),
+                                      HudInfo(state=msg, link=f"SCREENSHOT {name}", link_ok=True)),
+                           path)
                 written.append(path)
         finally:
             off.release()

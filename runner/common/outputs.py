@@ -163,6 +163,13 @@ def atomic_output(path: str | Path, inputs: dict | None = None):
         refuse_inputs(path, inputs)
     if path.is_dir():
         raise OutputError(f"{path}: is a directory")
+    try:
+        special = path.exists() and not stat.S_ISREG(os.stat(path).st_mode)
+    except OSError:
+        special = False
+    if special:         # /dev/null, a FIFO: write into it; never rename a file over a device
+        yield path
+        return
     make_parent(path)
     try:
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=f".tmp{path.suffix}",
@@ -190,10 +197,16 @@ def write_atomic(path: str | Path, data: str | bytes, inputs: dict | None = None
     """Write ``data`` to ``path`` via :func:`atomic_output` (text as UTF-8), flushed to disk."""
     raw = data.encode("utf-8") if isinstance(data, str) else data
     with atomic_output(path, inputs) as tmp:
-        with open(tmp, "wb") as f:
-            f.write(raw)
-            f.flush()
-            os.fsync(f.fileno())
+        try:
+            with open(tmp, "wb") as f:
+                f.write(raw)
+                f.flush()
+                if stat.S_ISREG(os.fstat(f.fileno()).st_mode):
+                    os.fsync(f.fileno())
+        except OSError as exc:
+            if Path(tmp) == Path(path):     # a device written in place: name it here
+                raise OutputError(describe_os_error(exc, path)) from None
+            raise
 
 
 def save_figure(fig, path: str | Path, inputs: dict | None = None, **savefig_kw) -> Path:
@@ -206,5 +219,29 @@ def save_figure(fig, path: str | Path, inputs: dict | None = None, **savefig_kw)
         raise OutputError(f"{path}: unknown figure format {fmt!r} (use one of "
                           f"{', '.join(sorted(supported))})")
     with atomic_output(path, inputs) as tmp:
-        fig.savefig(tmp, format=fmt, **savefig_kw)
+        try:
+            fig.savefig(tmp, format=fmt, **savefig_kw)
+        except OSError as exc:
+            if Path(tmp) == path:           # a device written in place (see atomic_output)
+                raise OutputError(describe_os_error(exc, path)) from None
+            raise
+    return path
+
+
+def save_image(image, path: str | Path, inputs: dict | None = None) -> Path:
+    """A PIL image through :func:`atomic_output`; the format follows the suffix (PNG when
+    there is none) and an unknown one is an OutputError naming the file."""
+    from PIL import Image
+
+    path = Path(path)
+    fmt = Image.registered_extensions().get(path.suffix.lower(), None) if path.suffix else "PNG"
+    if fmt is None:
+        raise OutputError(f"{path}: unknown image format {path.suffix!r} (use .png)")
+    with atomic_output(path, inputs) as tmp:
+        try:
+            image.save(tmp, format=fmt)
+        except OSError as exc:
+            if Path(tmp) == path:
+                raise OutputError(describe_os_error(exc, path)) from None
+            raise
     return path
