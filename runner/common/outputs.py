@@ -213,6 +213,8 @@ def save_figure(fig, path: str | Path, inputs: dict | None = None, **savefig_kw)
     """``fig.savefig`` through :func:`atomic_output`; the format follows the suffix (PNG when
     there is none) and an unknown one is an OutputError naming the file."""
     path = Path(path)
+    if inputs:
+        refuse_inputs(path, inputs)
     fmt = path.suffix.lstrip(".").lower() or "png"
     supported = fig.canvas.get_supported_filetypes()
     if fmt not in supported:
@@ -234,6 +236,8 @@ def save_image(image, path: str | Path, inputs: dict | None = None) -> Path:
     from PIL import Image
 
     path = Path(path)
+    if inputs:
+        refuse_inputs(path, inputs)
     fmt = Image.registered_extensions().get(path.suffix.lower(), None) if path.suffix else "PNG"
     if fmt is None:
         raise OutputError(f"{path}: unknown image format {path.suffix!r} (use .png)")

@@ -123,8 +123,10 @@ def run_sweep(spec: SweepSpec, out: str | Path, backend, *, resume: bool = False
         elapsed = time.perf_counter() - t_start
         bar.close()
     finally:
-        store.close()
-        release_job(job)  # the workers hold their own extracted copies
+        try:
+            store.close()
+        finally:
+            release_job(job)  # the workers hold their own extracted copies
     rows = sorted(store.rows, key=lambda r: r["run_id"])
     counts: dict = {}
     for r in rows:
