@@ -746,3 +746,21 @@ def test_fmu_log_messages_reach_the_step_error():
             fmu.step()
     assert "returned Discard" in str(info.value)
     assert "the FMU says: Co-Simulation substep underflowed" in str(info.value)
+
+
+def test_folders_of_killed_runs_are_cleaned_up(corpus, sandbox, capfd):
+    """A SIGKILLed run cannot remove its temporary folders; the next command does."""
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    stale = [sandbox.tmp / f"kaxan-fmu-{dead.pid}-x1", sandbox.tmp / f"kaxan-sweep-fmu-{dead.pid}-x2"]
+    for p in stale:
+        p.mkdir()
+        (p / "left.txt").write_text("by a killed run")
+    alive = sandbox.tmp / f"kaxan-fmu-{os.getpid() + 0}-mine"     # a live process: kept
+    alive.mkdir()
+    assert cli.main([str(a) for a in RUN]) == 0
+    assert cli.main(["sweep", str(corpus["msd_spec"]), "--workers", "0", "--no-progress",
+                     "--out", "r/s"]) == 0
+    capfd.readouterr()
+    assert sorted(os.listdir(sandbox.tmp)) == [alive.name]
+    alive.rmdir()

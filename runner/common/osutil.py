@@ -3,6 +3,8 @@
 * :func:`redirected_output` -- send the process' C-level stdout/stderr (file
   descriptors 1 and 2, e.g. a native library's log) to a file for a while;
 * :func:`display_available` -- can SDL probably open a window here?
+* :func:`private_tempdir` -- a temporary folder named after this process, after removing
+  those left by killed processes (SIGKILL, a crash: no cleanup ran);
 * :func:`read_toml` -- a TOML file as a dict, errors naming the file
   (:func:`kaxan.runner.common.config.read_toml`, the one config reader).
 """
@@ -42,3 +44,34 @@ def display_available() -> bool:
     if os.name != "posix" or sys.platform == "darwin":
         return True
     return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
+def private_tempdir(prefix: str) -> str:
+    """``tempfile.mkdtemp`` named ``<prefix><pid>-XXXX``; first removes the folders of that
+    prefix whose process no longer exists, so a killed run leaves nothing behind for long."""
+    import shutil
+    import tempfile
+
+    base = tempfile.gettempdir()
+    try:
+        entries = list(os.scandir(base))
+    except OSError:
+        entries = []
+    for entry in entries:
+        rest = entry.name[len(prefix):] if entry.name.startswith(prefix) else ""
+        pid = rest.split("-", 1)[0]
+        if not pid.isdigit() or int(pid) == os.getpid():
+            continue
+        try:
+            os.kill(int(pid), 0)
+            continue                      # still running (or not ours to signal): leave it
+        except ProcessLookupError:
+            pass
+        except (PermissionError, OverflowError):
+            continue
+        try:
+            if entry.is_dir(follow_symlinks=False) and entry.stat(follow_symlinks=False).st_uid == os.getuid():
+                shutil.rmtree(entry.path, ignore_errors=True)
+        except OSError:
+            pass
+    return tempfile.mkdtemp(prefix=f"{prefix}{os.getpid()}-")

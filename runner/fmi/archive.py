@@ -52,6 +52,7 @@ import zipfile
 from pathlib import Path, PurePosixPath
 
 from ..common.config import regular_file
+from ..common.osutil import private_tempdir
 from ..common.errors import InputError
 
 MAX_ENTRIES = 100_000
@@ -432,7 +433,7 @@ def extract(path, unzipdir: str | Path | None = None, model_description=None, *,
     md = model_description if model_description is not None else read_model(path, validate=False)
     own = unzipdir is None
     try:
-        dest = Path(tempfile.mkdtemp(prefix="kaxan-fmu-") if own else unzipdir)
+        dest = Path(private_tempdir("kaxan-fmu-") if own else unzipdir)
     except OSError as exc:
         raise FMUError(f"{path}: cannot create a folder to unpack it: {exc.strerror or exc}") from None
     try:

@@ -25,7 +25,6 @@ import math
 import os
 import shutil
 import socket
-import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -35,6 +34,7 @@ import numpy as np
 
 from ..common import metrics as _metrics
 from ..common.errors import KaxanError, ModelError
+from ..common.osutil import private_tempdir
 from ..fmi.session import FMUInitError, FMUSession, FMUStepError
 from .spec import RUN_SETTINGS, SpecError, SweepSpec
 
@@ -202,7 +202,7 @@ def _snapshot(path: Path) -> tuple[str, str]:
     two models in one result table."""
     data = Path(path).read_bytes()
     digest = hashlib.sha256(data).hexdigest()
-    tmp = tempfile.mkdtemp(prefix="kaxan-sweep-fmu-")
+    tmp = private_tempdir("kaxan-sweep-fmu-")
     atexit.register(shutil.rmtree, tmp, True)
     copy = os.path.join(tmp, Path(path).name)
     with open(copy, "wb") as f:
@@ -261,7 +261,7 @@ def run_batch(job: Job, runs: list[dict]) -> list[dict]:
 def _open(job: Job) -> _Worker:
     """Extract the job's FMU once into a private temp dir and instantiate it (not yet
     initialised: each run's reset() sets its experiment and start values)."""
-    tmp = tempfile.mkdtemp(prefix="kaxan-sweep-")
+    tmp = private_tempdir("kaxan-sweep-")
     try:
         fmu_file = job.fmu_path
         if job.fmu_bytes is not None:  # shipped to a (possibly remote) Dask worker
