@@ -10,7 +10,9 @@ Examples::
 
 Adding a measurement is one line at the bottom of this file::
 
-    register("viewer_fps", "kaxan.viewer.bench:orbit_fps", "viewer frames/s, offscreen", unit="frames/s")
+    register("big_telemetry", "kaxan.runner.bench:measure_big_telemetry",
+         "peak memory of kaxan plot / view --replay on a 1e6-row telemetry CSV (vs 1000 rows)")
+register("viewer_fps", "kaxan.viewer.bench:orbit_fps", "viewer frames/s, offscreen", unit="frames/s")
 
 The target is ``"module:function"`` (imported only when it runs).  A function
 with a ``ctx`` parameter gets the :class:`BenchContext`, one without parameters is
@@ -45,6 +47,7 @@ class BenchContext:
     seconds: float = 10.0      # simulated seconds per stepping measurement
     realtime_seconds: float = 5.0
     step: float = 0.01         # thesis test mode: 10 ms communication steps
+    csv_rows: int = 1_000_000  # rows of the telemetry file of measure_big_telemetry
 
 
 # name -> (target "module:function", description, unit of a single-number result)
@@ -199,12 +202,14 @@ def add_arguments(p) -> None:
                 "(0 = all ran)")
     p.add_argument("--fmu", default=DEFAULT_FMU, help=f"FMU to step (default {DEFAULT_FMU})")
     p.add_argument("--only", nargs="+", metavar="NAME", help="run only these measurements")
-    from .common.cliargs import number
+    from .common.cliargs import integer, number
 
     p.add_argument("--seconds", type=number(above=0, at_most=1e6), default=10.0,
                    help="simulated seconds per stepping measurement (default 10)")
     p.add_argument("--realtime-seconds", type=number(above=0, at_most=1e6), default=5.0,
                    help="wall seconds of the 100 Hz real-time loop (default 5)")
+    p.add_argument("--csv-rows", type=integer(at_least=1000, at_most=100_000_000), default=1_000_000,
+                   help="rows of the telemetry CSV that big_telemetry plots and replays (default 1e6)")
     p.add_argument("--json", metavar="FILE", help="write the figures as JSON")
     p.add_argument("--list", action="store_true", help="list the registered measurements")
 
@@ -239,7 +244,8 @@ def main(args) -> int:
         for name, (target, desc, _) in MEASUREMENTS.items():
             print(f"{name:22s} {target:40s} {desc}")
         return 0
-    ctx = BenchContext(fmu=args.fmu, seconds=args.seconds, realtime_seconds=args.realtime_seconds)
+    ctx = BenchContext(fmu=args.fmu, seconds=args.seconds, realtime_seconds=args.realtime_seconds,
+                       csv_rows=args.csv_rows)
     figures, failures = run_measurements(ctx, args.only)
     if args.json:
         from .common.outputs import write_atomic
@@ -248,6 +254,47 @@ def main(args) -> int:
                      {"--fmu": args.fmu})
         print(f"wrote {args.json}")
     return min(len(failures), 255)   # exit statuses are 8 bits
+
+
+def _peak_rss(argv: list[str], cwd: str) -> tuple[float, float]:
+    """(peak resident memory [MB], wall time [s]) of one `kaxan` subprocess, from wait4."""
+    import os
+    import subprocess
+
+    t0 = time.perf_counter()
+    proc = subprocess.Popen([sys.executable, "-m", "kaxan.runner.cli", *argv], cwd=cwd,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    _, status, usage = os.wait4(proc.pid, 0)
+    proc.returncode = os.waitstatus_to_exitcode(status)
+    err = proc.stderr.read().decode(errors="replace").strip()
+    proc.stderr.close()
+    if proc.returncode != 0:
+        raise RuntimeError(f"kaxan {' '.join(argv[:1])} exited {proc.returncode}: {err[-300:]}")
+    return usage.ru_maxrss / 1024.0, time.perf_counter() - t0
+
+
+def measure_big_telemetry(ctx: BenchContext) -> dict:
+    """Peak memory and wall time of `kaxan plot` and `kaxan view --replay` (one offscreen
+    frame) on a telemetry CSV of ctx.csv_rows rows, beside the same commands on a 1000-row
+    file in the same run (the fixed cost of the interpreter, matplotlib, OpenGL)."""
+    import tempfile
+
+    from .formats.telemetry import write_synthetic
+
+    figures = {}
+    with tempfile.TemporaryDirectory(prefix="kaxan-bench-") as tmp:
+        for label, rows in (("small", 1000), ("big", ctx.csv_rows)):
+            csv_file = write_synthetic(Path(tmp) / f"{label}.csv", rows)
+            mb, wall = _peak_rss(["plot", str(csv_file), "--out", str(Path(tmp) / f"{label}-plots")], tmp)
+            figures[f"plot_{label}_peak_mb"] = (mb, "MB")
+            figures[f"plot_{label}_wall_s"] = (wall, "s")
+            mb, wall = _peak_rss(["view", "--screenshot", str(Path(tmp) / f"{label}.png"), "--replay",
+                                  str(csv_file), "--at", str(rows * 0.005), "--size", "320x240"], tmp)
+            figures[f"replay_{label}_peak_mb"] = (mb, "MB")
+            figures[f"replay_{label}_wall_s"] = (wall, "s")
+        figures["csv_rows"] = (float(ctx.csv_rows), "rows")
+        figures["csv_mb"] = ((Path(tmp) / "big.csv").stat().st_size / 1e6, "MB")
+    return figures
 
 
 # ---- the registry: one line per measurement ------------------------------------------
@@ -259,5 +306,7 @@ register("realtime_lateness", "kaxan.runner.bench:measure_realtime_lateness",
          "real-time loop at 100 Hz: late steps, wake-up lateness p50/p99")
 register("sweep_throughput", "kaxan.runner.sweep.bench:measure_sweep_throughput",
          "kaxan sweep runs/s, 1 and 2 workers, local process pool and Dask LocalCluster")
+register("big_telemetry", "kaxan.runner.bench:measure_big_telemetry",
+         "peak memory of kaxan plot / view --replay on a 1e6-row telemetry CSV (vs 1000 rows)")
 register("viewer_fps", "kaxan.viewer.bench:orbit_fps",
          "viewer frames/s, scripted orbit rendered offscreen at 1280x720", unit="frames/s")

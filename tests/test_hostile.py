@@ -764,3 +764,15 @@ def test_folders_of_killed_runs_are_cleaned_up(corpus, sandbox, capfd):
     capfd.readouterr()
     assert sorted(os.listdir(sandbox.tmp)) == [alive.name]
     alive.rmdir()
+
+
+def test_big_telemetry_memory_does_not_follow_the_file(tmp_path):
+    """`kaxan plot` and `kaxan view --replay` stream the CSV: 2e5 rows cost the plot almost
+    nothing over 1000 rows, and the replay about 110 bytes a row (float32 signals), where
+    reading the whole text took ~2.7 kB a row (issue 15: 2.7 GB for 1e6 rows)."""
+    from kaxan.runner.bench import BenchContext, measure_big_telemetry
+
+    rows = 200_000
+    f = {k: v for k, (v, _) in measure_big_telemetry(BenchContext(csv_rows=rows)).items()}
+    assert f["plot_big_peak_mb"] - f["plot_small_peak_mb"] < 40, f
+    assert f["replay_big_peak_mb"] - f["replay_small_peak_mb"] < rows * 160 / 1e6 + 15, f

@@ -208,6 +208,28 @@ class _Window(io.RawIOBase):
         super().close()
 
 
+def write_synthetic(path: str | Path, rows: int, step: float = 0.01) -> Path:
+    """A telemetry CSV of ``rows`` rows in :data:`COLUMNS`, written fast (for memory and
+    speed measurements of the readers): a slow depth oscillation, a drift in x, a heading
+    sine, the thesis' test-mode set-points; the other columns 0, as in a run at rest.
+    Values are printed short (about 118 bytes a row, the size of the issue-15 file)."""
+    index = {c: i for i, c in enumerate(COLUMNS)}
+    path = Path(path)
+    with open(path, "w", encoding="utf-8", newline="") as f:
+        f.write(",".join(COLUMNS) + "\n")
+        row = ["0"] * len(COLUMNS)
+        row[index["depth_ref"]] = "5"
+        row[index["depth_hold"]] = row[index["heading_hold"]] = "1"
+        for k in range(rows):
+            t = k * step
+            row[0] = f"{t:.2f}"
+            row[index["x"]] = f"{0.1 * t:.3f}"
+            row[index["z"]] = f"{5 + math.sin(t):.3f}"
+            row[index["psi"]] = f"{math.sin(0.1 * t):.3f}"
+            f.write(",".join(row) + "\n")
+    return path
+
+
 def telemetry_columns(path: str | Path) -> list[str]:
     """The column names of a telemetry CSV (its header), or TelemetryError."""
     return _header(Path(path))[0]
