@@ -776,3 +776,28 @@ def test_big_telemetry_memory_does_not_follow_the_file(tmp_path):
     f = {k: v for k, (v, _) in measure_big_telemetry(BenchContext(csv_rows=rows)).items()}
     assert f["plot_big_peak_mb"] - f["plot_small_peak_mb"] < 40, f
     assert f["replay_big_peak_mb"] - f["replay_small_peak_mb"] < rows * 160 / 1e6 + 15, f
+
+
+MISC = [  # other inputs of the commands: (argv, status, culprit)
+    (["build", "NoSuchModel"], 2, "NoSuchModel"),
+    (["msd", "--fmu", str(KAXAN)], 2, "not the mass-spring-damper FMU"),
+    (["view", "--screenshot", "x.png", "--orbit-center", "nan,0,0"], 2, "--orbit-center"),
+    (["view", "--screenshot", "x.png", "--state", "x=nan"], 2, "--state"),
+    (["view", "--screenshot", "x.png", "--state", "warp=1"], 2, "warp"),
+    (["sweep", "{spec}", "--dask", "bogus"], 2, "--dask"),
+    (["table44", "--set", "bogus=1", "--workers", "0"], 2, "--set bogus"),
+    (["sweep", "{refspec}", "--workers", "0", "--no-progress"], 2, "reference.file"),
+    (["run", "--test", "--pad-script", "{scenario}"], 2, "--pad-script"),
+]
+
+
+@pytest.mark.parametrize("argv,status,culprit", MISC, ids=[" ".join(a[:2]) for a, _, _ in MISC])
+def test_other_hostile_inputs(argv, status, culprit, corpus, sandbox, capfd):
+    ref = sandbox.work / "table.csv"
+    ref.write_bytes(b"\xff\xfe binary \x00")
+    refspec = sandbox.work / "ref.toml"
+    refspec.write_text(f'fmu = "{MSD}"\nstop_time = 0.05\nstep = 0.01\n[[metric]]\n'
+                       f'name = "last_value"\nsignal = "x"\n[reference]\nfile = "{ref}"\n')
+    argv = [a.format(spec=corpus["msd_spec"], refspec=refspec, scenario=corpus["scenario"])
+            for a in argv]
+    check(sandbox, corpus, argv, status, culprit, capfd)

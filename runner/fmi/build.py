@@ -341,7 +341,8 @@ def check(spec: FmuSpec, fmu_dir: Path, rumoca: Path | None) -> list[str]:
     """Problems of a committed FMU: stale source hash; with rumoca, any byte that differs."""
     fmu = fmu_dir / f"{spec.name}.fmu"
     if not fmu.is_file():
-        return [f"{fmu.relative_to(REPO)} is missing: run `kaxan build`"]
+        shown = fmu.relative_to(REPO) if fmu.is_relative_to(REPO) else fmu
+        return [f"{shown} is missing: run `kaxan build`"]
     problems = []
     current = source_hash(spec.package_dir)
     if recorded_hash(fmu) != current:
@@ -375,8 +376,11 @@ def main(args: argparse.Namespace) -> int:
     try:
         specs = read_manifest()
         unknown = set(args.names) - {s.name for s in specs}
-        if unknown:
-            raise BuildError(f"not in {MANIFEST.relative_to(REPO)}: {', '.join(sorted(unknown))}")
+        if unknown:        # bad input (exit 2), not a failed build
+            print(f"kaxan build: not in {MANIFEST.relative_to(REPO)}: {', '.join(sorted(unknown))}",
+                  file=sys.stderr)
+            return 2
+        args.out = Path(args.out).resolve()
         specs = [s for s in specs if not args.names or s.name in args.names]
         if args.check:
             rumoca = None if args.no_rumoca else find_rumoca()

@@ -324,6 +324,10 @@ def parse_spec(raw: dict, path: str | Path | None = None) -> SweepSpec:
         if not reference["file"].is_file():
             raise err("reference.file", f"{reference['file']} not found (a path relative to the "
                       "spec file, or the bare name of a table in runner/thesis/data/)")
+        try:                # read it now: a bad table is refused before any run, not after
+            _thesis_data.read_table(reference["file"])
+        except (OSError, ValueError) as exc:
+            raise err("reference.file", str(exc)) from None
 
     batch = raw.get("batch")
     if batch is not None and (not isinstance(batch, int) or isinstance(batch, bool)

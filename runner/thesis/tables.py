@@ -20,6 +20,13 @@ import csv
 import math
 from pathlib import Path
 
+from ..common.config import read_text
+from ..common.errors import InputError
+
+
+class TableError(InputError, ValueError):
+    """A reference table that cannot be read; the message names the file."""
+
 DATA_DIR = Path(__file__).resolve().parent / "data"
 
 
@@ -47,19 +54,28 @@ def read_table(name_or_path: str | Path, *, text: tuple[str, ...] = ()) -> list[
     numeric cells as float, empty cells as NaN, other cells (and ``text`` columns)
     as stripped strings.  Raises FileNotFoundError / ValueError (no header)."""
     path = resolve(name_or_path)
-    if not path.is_file():
+    if not path.exists():
         raise FileNotFoundError(f"thesis table {name_or_path!s} not found ({path})")
-    with open(path, newline="", encoding="utf-8") as f:
-        lines = [ln for ln in f if ln.strip() and not ln.lstrip().startswith("#")]
+    text = read_text(path, TableError, what="reference table (CSV)")
+    lines = [ln for ln in text.splitlines(keepends=True)
+             if ln.strip() and not ln.lstrip().startswith("#")]
     reader = csv.DictReader(lines)
-    if not reader.fieldnames:
-        raise ValueError(f"{path}: no header line")
+    try:
+        fieldnames = reader.fieldnames
+    except csv.Error as exc:
+        raise TableError(f"{path}: not a CSV table ({exc})") from None
+    if not fieldnames:
+        raise TableError(f"{path}: no header line")
     header = [h.strip() for h in reader.fieldnames]
     reader.fieldnames = header
     rows = []
-    for i, rec in enumerate(reader, start=1):
+    try:
+        records = list(reader)
+    except csv.Error as exc:
+        raise TableError(f"{path}: not a CSV table ({exc})") from None
+    for i, rec in enumerate(records, start=1):
         if None in rec:
-            raise ValueError(f"{path}: row {i}: more cells than header columns")
+            raise TableError(f"{path}: row {i}: more cells than header columns")
         rows.append({k: (v or "").strip() if k in text else _cell(v) for k, v in rec.items()})
     return rows
 
