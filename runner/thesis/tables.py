@@ -56,8 +56,8 @@ def read_table(name_or_path: str | Path, *, text: tuple[str, ...] = ()) -> list[
     path = resolve(name_or_path)
     if not path.exists():
         raise FileNotFoundError(f"thesis table {name_or_path!s} not found ({path})")
-    text = read_text(path, TableError, what="reference table (CSV)")
-    lines = [ln for ln in text.splitlines(keepends=True)
+    content = read_text(path, TableError, what="reference table (CSV)")
+    lines = [ln for ln in content.splitlines(keepends=True)
              if ln.strip() and not ln.lstrip().startswith("#")]
     reader = csv.DictReader(lines)
     try:
