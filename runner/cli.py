@@ -150,7 +150,8 @@ def _report(prefix: str, exc: BaseException, debug: bool) -> int:
         message = str(exc)
     elif isinstance(exc, OSError):
         status = errors.EXIT_INPUT
-        message = errors.describe_os_error(exc)
+        message = errors.describe_os_error(exc, "standard output" if exc.filename is None
+                                           and _stdout_broken() else None)
     elif isinstance(exc, MemoryError):
         status = errors.EXIT_INPUT
         message = "out of memory (an input asks for too much: a grid, a duration, a file?)"
@@ -162,6 +163,16 @@ def _report(prefix: str, exc: BaseException, debug: bool) -> int:
         raise exc
     print(f"{prefix}: {message}", file=sys.stderr)
     return status
+
+
+def _stdout_broken() -> bool:
+    """True when writing to stdout fails (so an OSError without a file name was about it)."""
+    try:
+        sys.stdout.flush()
+        return False
+    except (OSError, ValueError):
+        _silence_stdout()
+        return True
 
 
 def _silence_stdout() -> None:
