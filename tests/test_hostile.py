@@ -245,6 +245,8 @@ TYPED = [
     ("run --scenario", "[scenario]\nduration = inf\n", "duration"),
     ("run --scenario", "[scenario]\nstep = 1979-05-27\n", "step"),
     ("run --scenario", "[parameters]\nm = 1e300\n", "m = 1e+300"),
+    ("run --scenario", "[scenario]\nstep = 1e-300\n", "step"),
+    ("run --scenario", "[scenario]\nduration = 1e300\n", "duration"),
     ("run --mapping", "axes = 5\n", "axes"),
     ("run --mapping", "buttons = 'x'\n", "buttons"),
     ("run --mapping", "[axes]\nsurge = 5\n", "[axes] surge"),
@@ -638,7 +640,7 @@ def test_ctrl_c_early_is_a_clean_130(delay, sandbox):
     time.sleep(delay)
     proc.send_signal(signal.SIGINT)
     out, err = proc.communicate(timeout=60)
-    assert proc.returncode == 130, (proc.returncode, err)
+    assert proc.returncode == 130, (proc.returncode, err, out)
     assert "Traceback" not in err and "KeyboardInterrupt" not in err
 
 

@@ -41,6 +41,8 @@ from ..common.osutil import read_toml
 TEST_STEP = 0.01     # thesis §3.6.5: test mode at 100 Hz
 NORMAL_STEP = 0.016  # thesis §3.6.1/§3.6.6: normal mode updates every 16 ms
 TEST_DURATION = 25.0
+STEP_RANGE = (1e-6, 10.0)   # s: what `kaxan run --step` accepts too
+MAX_DURATION = 1e9          # s: `kaxan run --duration` likewise
 
 INITIAL_KEYS = {"x": "x_start", "y": "y_start", "z": "z_start",
                 "phi": "phi_start", "theta": "theta_start", "psi": "psi_start"}
@@ -233,6 +235,11 @@ def load_scenario(path: str | Path, mode: str | None = None) -> Scenario:
     sc.description = head.string("description", "")
     sc.duration = head.number("duration", sc.duration, positive=True)
     sc.step = head.number("step", sc.step, positive=True)
+    if sc.duration is not None and sc.duration > MAX_DURATION:
+        problems.append(f"{head.where('duration')}: at most {MAX_DURATION:g} s, got {sc.duration:g}")
+    if not STEP_RANGE[0] <= sc.step <= STEP_RANGE[1]:
+        problems.append(f"{head.where('step')}: must be within {STEP_RANGE[0]:g} .. "
+                        f"{STEP_RANGE[1]:g} s, got {sc.step:g}")
     head.finish()
 
     initial = _Section(source, "initial", doc.get("initial", {}), problems)

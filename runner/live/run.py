@@ -63,8 +63,10 @@ def add_arguments(p) -> None:
                    help="override the mapping's dead zone (0..1)")
     p.add_argument("--no-keyboard", action="store_true", help="no keyboard fallback window")
     p.add_argument("--quiet", action="store_true", help="only the final summary")
-    p.epilog += ("\n\nexit status: 0 done, 1 FMU failure, 2 bad arguments/files/FMU, "
-                 "130 interrupted (Ctrl-C), 143 terminated (SIGTERM)")
+    p.epilog += ("\n\nexit status: 0 done, 1 FMU failure (an FMU call failed or the state "
+                 "diverged), 2 bad input (arguments, files, FMU, an unwritable or taken telemetry "
+                 "file, a full disk, an unknown --stream host), 130 interrupted (Ctrl-C), "
+                 "143 terminated (SIGTERM)")
 
 
 def start_viewer(host: str, port: int, log=print, scenario: str | Path | None = None):
