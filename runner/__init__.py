@@ -2,7 +2,8 @@
 
 Sub-packages, lowest layer first; each imports only from the layers above it in this list:
 
-* ``common``  -- OS helpers, the TOML reader, the thesis' step-response metrics (no kaxan imports)
+* ``common``  -- OS helpers, the input-file reader, errors and exit statuses, CLI number types,
+                 locked/atomic outputs, the thesis' step-response metrics (no kaxan imports)
 * ``fmi``     -- the FMUs: one fmpy session, ``kaxan build`` (rumoca + post-processing), ``kaxan validate``
 * ``thesis``  -- what the thesis says: its transcribed tables, an independent numpy model, its MSD tables
 * ``formats`` -- what the parts exchange: scenario files, telemetry CSV, the viewer's UDP stream
