@@ -803,3 +803,14 @@ def test_other_hostile_inputs(argv, status, culprit, corpus, sandbox, capfd):
     argv = [a.format(spec=corpus["msd_spec"], refspec=refspec, scenario=corpus["scenario"])
             for a in argv]
     check(sandbox, corpus, argv, status, culprit, capfd)
+
+
+def test_zip_bomb_is_refused_from_its_directory(corpus, sandbox, capfd, monkeypatch):
+    """The unpacked size is summed from the zip directory before anything is unpacked
+    (the limit is lowered here so the test needs only an 8 MiB entry)."""
+    from kaxan.runner.fmi import archive
+
+    monkeypatch.setattr(archive, "MAX_UNPACKED_BYTES", 4 * 1024 * 1024)
+    bomb = hc.zip_bomb_directory(sandbox.work)
+    err = check(sandbox, corpus, RUN + ["--fmu", bomb], 2, "bomb.fmu", capfd)
+    assert "zip bomb" in err

@@ -137,6 +137,31 @@ def check_archive(path) -> list[zipfile.ZipInfo]:
     return infos
 
 
+def _copy_entry(zf: zipfile.ZipFile, info: zipfile.ZipInfo, path, target: Path, limit: int) -> int:
+    """Stream one entry into the file ``target``, at most ``limit`` bytes; the bytes written."""
+    done = 0
+    try:
+        with zf.open(info) as src, open(target, "wb") as dst:
+            while True:
+                chunk = src.read(min(1 << 20, limit + 1 - done))
+                if not chunk:
+                    break
+                done += len(chunk)
+                if done > limit:
+                    raise FMUError(f"{path}: archive entry {info.filename} is larger than its "
+                                   "directory says (or than the unpack limit)")
+                dst.write(chunk)
+    except FMUError:
+        raise
+    except OSError as exc:
+        if exc.filename is not None or isinstance(exc, PermissionError):   # writing the target
+            raise
+        raise FMUError(f"{path}: archive entry {info.filename} is damaged ({exc})") from None
+    except Exception as exc:  # CRC error, truncated data, zlib.error, unknown compression ...
+        raise FMUError(f"{path}: archive entry {info.filename} is damaged ({exc})") from None
+    return done
+
+
 def _read_entry(zf: zipfile.ZipFile, info: zipfile.ZipInfo, path, limit: int) -> bytes:
     try:
         with zf.open(info) as f:
@@ -307,17 +332,23 @@ def binary_name(md) -> str | None:
     return f"binaries/{folder}/{interface.modelIdentifier}{fmpy.sharedLibraryExtension}"
 
 
-def _check_elf(data: bytes, where: str) -> None:
+def _check_elf(binary: Path, where: str) -> None:
     """A complete ELF shared object for this machine, or FMUError."""
     from elftools.common.exceptions import ELFError
     from elftools.elf.elffile import ELFFile
 
-    if not data.startswith(b"\x7fELF"):
-        raise FMUError(f"{where}: not an ELF shared library (the binary is damaged or for "
-                       "another system)")
-    size = len(data)
+    with open(binary, "rb") as f:
+        if f.read(4) != b"\x7fELF":
+            raise FMUError(f"{where}: not an ELF shared library (the binary is damaged or for "
+                           "another system)")
+        size = f.seek(0, os.SEEK_END)
+        f.seek(0)
+        _check_elf_file(ELFFile, ELFError, f, size, where)
+
+
+def _check_elf_file(ELFFile, ELFError, f, size: int, where: str) -> None:
     try:
-        elf = ELFFile(io.BytesIO(data))
+        elf = ELFFile(f)
         if elf["e_type"] != "ET_DYN":
             raise FMUError(f"{where}: not a shared library (ELF type {elf['e_type']})")
         want = _MACHINES.get(platform.machine().lower())
@@ -363,7 +394,8 @@ def probe_binary(binary: str | Path, fmi_version: str = "2.0", where: str | None
     functions.  Once per binary content per process (the result is remembered)."""
     where = where or str(binary)
     try:
-        digest = hashlib.sha256(Path(binary).read_bytes()).hexdigest()
+        with open(binary, "rb") as f:
+            digest = hashlib.file_digest(f, "sha256").hexdigest()
     except OSError as exc:
         raise FMUError(f"{where}: cannot read the binary: {exc.strerror or exc}") from None
     if digest not in _probed:
@@ -410,15 +442,15 @@ def check_binary(binary: str | Path, fmi_version: str = "2.0", where: str | None
                  probe: bool = True) -> None:
     """:func:`_check_elf` on the file, then (``probe``) :func:`probe_binary`."""
     where = where or str(binary)
-    try:
-        data = Path(binary).read_bytes()
-    except FileNotFoundError:
+    binary = Path(binary)
+    if not binary.is_file():
         raise FMUError(f"{where}: missing (no binary for this platform, {platform.system()} "
-                       f"{platform.machine()})") from None
+                       f"{platform.machine()})")
+    try:
+        if sys.platform.startswith("linux"):
+            _check_elf(binary, where)
     except OSError as exc:
         raise FMUError(f"{where}: cannot read the binary: {exc.strerror or exc}") from None
-    if sys.platform.startswith("linux"):
-        _check_elf(data, where)
     if probe:
         probe_binary(binary, fmi_version, where)
 
@@ -446,9 +478,7 @@ def extract(path, unzipdir: str | Path | None = None, model_description=None, *,
                     target.mkdir(parents=True, exist_ok=True)
                     continue
                 target.parent.mkdir(parents=True, exist_ok=True)
-                data = _read_entry(zf, info, path, min(info.file_size, budget))
-                budget -= len(data)
-                target.write_bytes(data)
+                budget -= _copy_entry(zf, info, path, target, min(info.file_size, budget))
         name = binary_name(md)
         if name is not None:
             check_binary(dest / name, md.fmiVersion, where=f"{path}: {name}", probe=probe)
@@ -477,18 +507,9 @@ def check_fmu(path, validate: bool = True, probe: bool = True):
         except KeyError:
             raise FMUError(f"{path}: {name}: missing (no binary for this platform; a source-only "
                            "FMU must be compiled first)") from None
-        data = _read_entry(zf, info, path, min(info.file_size, MAX_UNPACKED_BYTES))
-    where = f"{path}: {name}"
-    if sys.platform.startswith("linux"):
-        _check_elf(data, where)
-    if probe:
-        digest = hashlib.sha256(data).hexdigest()
-        if digest not in _probed:
-            with tempfile.TemporaryDirectory(prefix="kaxan-probe-") as tmp:
-                so = os.path.join(tmp, os.path.basename(name))
-                with open(so, "wb") as f:
-                    f.write(data)
-                _probed[digest] = _probe(so, md.fmiVersion)
-        if _probed[digest]:
-            raise FMUError(f"{where}: {_probed[digest]}")
+        where = f"{path}: {name}"
+        with tempfile.TemporaryDirectory(prefix="kaxan-probe-") as tmp:
+            so = Path(tmp) / os.path.basename(name)
+            _copy_entry(zf, info, path, so, min(info.file_size, MAX_UNPACKED_BYTES))
+            check_binary(so, md.fmiVersion, where=where, probe=probe)
     return md
