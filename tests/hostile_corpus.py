@@ -84,6 +84,45 @@ def no_binary(folder: Path, src: Path = KAXAN_FMU) -> Path:
     return rezip(src, folder / "no-so.fmu", lambda n, d: None if n.startswith("binaries/") else d)
 
 
+CRASHING_FMI2 = r"""
+/* A complete-looking FMI 2.0 binary whose fmi2Instantiate dereferences NULL. */
+#include <signal.h>
+#include <stddef.h>
+const char* fmi2GetVersion(void) { return "2.0"; }
+const char* fmi2GetTypesPlatform(void) { return "default"; }
+void* fmi2Instantiate(const char* n, int k, const char* g, const char* r, const void* c, int v, int l)
+{ volatile int* p = NULL; *p = 1; return NULL; }
+#define STUB(name) int name(void) { return 0; }
+STUB(fmi2FreeInstance) STUB(fmi2SetupExperiment) STUB(fmi2EnterInitializationMode)
+STUB(fmi2ExitInitializationMode) STUB(fmi2Terminate) STUB(fmi2Reset) STUB(fmi2GetReal)
+STUB(fmi2SetReal) STUB(fmi2DoStep) STUB(fmi2GetInteger) STUB(fmi2SetInteger) STUB(fmi2GetBoolean)
+STUB(fmi2SetBoolean) STUB(fmi2GetString) STUB(fmi2SetString) STUB(fmi2SetDebugLogging)
+STUB(fmi2GetFMUstate) STUB(fmi2SetFMUstate) STUB(fmi2FreeFMUstate) STUB(fmi2SerializedFMUstateSize)
+STUB(fmi2SerializeFMUstate) STUB(fmi2DeSerializeFMUstate) STUB(fmi2GetDirectionalDerivative)
+STUB(fmi2SetRealInputDerivatives) STUB(fmi2GetRealOutputDerivatives) STUB(fmi2CancelStep)
+STUB(fmi2GetStatus) STUB(fmi2GetRealStatus) STUB(fmi2GetIntegerStatus) STUB(fmi2GetBooleanStatus)
+STUB(fmi2GetStringStatus)
+"""
+
+
+def crashing_binary(folder: Path, src: Path = MSD_FMU) -> Path | None:
+    """``src`` with a binary that loads fine and crashes (SIGSEGV) in fmi2Instantiate;
+    None when there is no C compiler."""
+    import shutil
+    import subprocess
+
+    cc = shutil.which("cc") or shutil.which("gcc")
+    if cc is None:
+        return None
+    c_file, so = folder / "crash.c", folder / "crash.so"
+    c_file.write_text(CRASHING_FMI2)
+    subprocess.run([cc, "-shared", "-fPIC", "-O0", "-o", str(so), str(c_file)], check=True)
+    data = so.read_bytes()
+    c_file.unlink()
+    so.unlink()
+    return rezip(src, folder / "crashing-so.fmu", _binary(lambda b: data))
+
+
 def not_a_zip(folder: Path) -> Path:
     p = folder / "text.fmu"
     p.write_text("this is not an FMU\n")

@@ -207,6 +207,24 @@ def test_bad_binary_is_a_message_not_a_crash(command, kind, corpus, sandbox):
     assert os.listdir(sandbox.tmp) == []
 
 
+@pytest.mark.parametrize("command", ["run", "validate", "sweep"])
+def test_binary_that_crashes_on_instantiate_is_a_message(command, tmp_path):
+    """A binary that loads but segfaults in fmi2Instantiate: the probe process takes the hit."""
+    fmu = hc.crashing_binary(tmp_path)
+    if fmu is None:
+        pytest.skip("no C compiler")
+    spec = hc.write(tmp_path, "crash.toml", f'fmu = "{fmu}"\nstop_time = 0.1\nstep = 0.01\n'
+                    '[[metric]]\nname = "last_value"\nsignal = "x"\n')
+    argv = {"run": RUN + ["--fmu", fmu], "validate": ["validate", fmu],
+            "sweep": ["sweep", spec, "--workers", "0", "--no-progress", "--out", "r/x"]}[command]
+    proc = subprocess.run([sys.executable, "-m", "kaxan.runner.cli", *map(str, argv)],
+                          capture_output=True, text=True, timeout=120, cwd=tmp_path)
+    assert proc.returncode == (1 if command == "validate" else 2), (proc.returncode, proc.stderr)
+    text = proc.stdout if command == "validate" else proc.stderr
+    assert "crashed" in text and "SIGSEGV" in text and "crashing-so.fmu" in text, text
+    assert "Traceback" not in proc.stderr
+
+
 # ------------------------------------------------------------------------- TOML x reader
 TOML_CLASSES = ["binary", "bad-utf8", "nul", "deep", "syntax", "directory", "dev-zero", "fifo",
                 "missing", "huge"]

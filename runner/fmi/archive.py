@@ -385,31 +385,88 @@ else:
             f = getattr(lib, fn)
             f.restype, f.argtypes = ctypes.c_char_p, []
             out[key] = (f() or b"").decode("utf-8", "replace")
+    smoke = json.loads(sys.argv[5]) if len(sys.argv) > 5 else None
+    if smoke and not out["missing"]:
+        # FMI 2.0 co-simulation, default start values: instantiate, initialise, one step, free.
+        # Only a crash or a hang matters here; the statuses are for the real session to report.
+        c_void, c_int, c_double, c_char = ctypes.c_void_p, ctypes.c_int, ctypes.c_double, ctypes.c_char_p
+        LOGGER = ctypes.CFUNCTYPE(None, c_void, c_char, c_int, c_char, c_char)
+        ALLOC = ctypes.CFUNCTYPE(c_void, ctypes.c_size_t, ctypes.c_size_t)
+        FREE = ctypes.CFUNCTYPE(None, c_void)
+
+        class Callbacks(ctypes.Structure):
+            _fields_ = [("logger", LOGGER), ("allocateMemory", ALLOC), ("freeMemory", FREE),
+                        ("stepFinished", c_void), ("componentEnvironment", c_void)]
+
+        libc = ctypes.CDLL(None)
+        callbacks = Callbacks(LOGGER(lambda *args: None), ctypes.cast(libc.calloc, ALLOC),
+                              ctypes.cast(libc.free, FREE), None, None)
+        def fn(name, *argtypes, restype=c_int):
+            f = getattr(lib, name)
+            f.argtypes, f.restype = list(argtypes), restype
+            return f
+        instantiate = fn("fmi2Instantiate", c_char, c_int, c_char, c_char, ctypes.POINTER(Callbacks),
+                         c_int, c_int, restype=c_void)
+        comp = instantiate(b"probe", 1, smoke["guid"].encode(), smoke["resources"].encode(),
+                           ctypes.byref(callbacks), 0, 0)
+        out["smoke"] = ["instantiate" if comp else "instantiate returned NULL"]
+        if comp:
+            calls = [("fmi2SetupExperiment", (c_void, c_int, c_double, c_double, c_int, c_double),
+                      (comp, 0, 0.0, 0.0, 0, 0.0)),
+                     ("fmi2EnterInitializationMode", (c_void,), (comp,)),
+                     ("fmi2ExitInitializationMode", (c_void,), (comp,)),
+                     ("fmi2DoStep", (c_void, c_double, c_double, c_int), (comp, 0.0, smoke["step"], 1)),
+                     ("fmi2Terminate", (c_void,), (comp,))]
+            for name, types, args in calls:
+                status = fn(name, *types)(*args)
+                out["smoke"].append(f"{name}={status}")
+                if status > 1:
+                    break
+            fn("fmi2FreeInstance", c_void, restype=None)(comp)
 sys.stdout.write("\nKAXAN-PROBE " + json.dumps(out) + "\n")
 """
 
 
-def probe_binary(binary: str | Path, fmi_version: str = "2.0", where: str | None = None) -> None:
+def probe_binary(binary: str | Path, fmi_version: str = "2.0", where: str | None = None,
+                 model_description=None) -> None:
     """Load ``binary`` in a child process first; FMUError if it crashes, hangs or lacks the FMI
-    functions.  Once per binary content per process (the result is remembered)."""
+    functions.  With the ``model_description`` of an FMI 2.0 co-simulation FMU, the child also
+    instantiates it, initialises it and takes one step (crashes and hangs only are errors).
+    Once per binary content (and GUID) per process: the result is remembered."""
     where = where or str(binary)
     try:
         with open(binary, "rb") as f:
             digest = hashlib.file_digest(f, "sha256").hexdigest()
     except OSError as exc:
         raise FMUError(f"{where}: cannot read the binary: {exc.strerror or exc}") from None
-    if digest not in _probed:
-        _probed[digest] = _probe(str(binary), fmi_version)
-    if _probed[digest]:
-        raise FMUError(f"{where}: {_probed[digest]}")
+    smoke = _smoke(model_description, Path(binary))
+    key = digest + (smoke["guid"] if smoke else "")
+    if key not in _probed:
+        _probed[key] = _probe(str(binary), fmi_version, smoke)
+    if _probed[key]:
+        raise FMUError(f"{where}: {_probed[key]}")
 
 
-def _probe(binary: str, fmi_version: str) -> str | None:
+def _smoke(md, binary: Path) -> dict | None:
+    """What the probe needs to take a first step of an FMI 2.0 co-simulation FMU, or None."""
+    if md is None or md.fmiVersion != "2.0" or md.coSimulation is None or not md.guid:
+        return None
+    step = 0.001
+    ex = md.defaultExperiment
+    if ex is not None and ex.stepSize is not None:
+        step = min(float(ex.stepSize), 1.0)
+    resources = binary.parent.parent.parent / "resources"      # binaries/<platform>/x.so
+    return {"guid": md.guid, "step": step, "resources": resources.resolve().as_uri()}
+
+
+def _probe(binary: str, fmi_version: str, smoke: dict | None = None) -> str | None:
     fmi3 = str(fmi_version).startswith("3")
     names = _FUNCTIONS["3" if fmi3 else "2.0"] if str(fmi_version) in ("2.0",) or fmi3 else ()
     version_fn = "fmi3GetVersion" if fmi3 else ("fmi2GetVersion" if names else "")
     platform_fn = "" if fmi3 or not names else "fmi2GetTypesPlatform"
     cmd = [sys.executable, "-I", "-c", _PROBE, binary, ",".join(names), version_fn, platform_fn]
+    if smoke and names and not fmi3:
+        cmd.append(json.dumps(smoke))
     try:
         proc = subprocess.run(cmd, capture_output=True, timeout=PROBE_TIMEOUT, stdin=subprocess.DEVNULL)
     except subprocess.TimeoutExpired:
@@ -421,7 +478,8 @@ def _probe(binary: str, fmi_version: str) -> str | None:
             name = signal.Signals(-proc.returncode).name
         except ValueError:
             name = f"signal {-proc.returncode}"
-        return f"the binary crashed while loading ({name}); it is damaged or incompatible"
+        return (f"the binary crashed while loading{' or taking a first step' if smoke else ''} "
+                f"({name}, in a probe process); it is damaged or incompatible")
     line = next((ln for ln in reversed(proc.stdout.decode("utf-8", "replace").splitlines())
                  if ln.startswith("KAXAN-PROBE ")), None)
     if proc.returncode != 0 or line is None:
@@ -439,7 +497,7 @@ def _probe(binary: str, fmi_version: str) -> str | None:
 
 
 def check_binary(binary: str | Path, fmi_version: str = "2.0", where: str | None = None,
-                 probe: bool = True) -> None:
+                 probe: bool = True, model_description=None) -> None:
     """:func:`_check_elf` on the file, then (``probe``) :func:`probe_binary`."""
     where = where or str(binary)
     binary = Path(binary)
@@ -452,7 +510,7 @@ def check_binary(binary: str | Path, fmi_version: str = "2.0", where: str | None
     except OSError as exc:
         raise FMUError(f"{where}: cannot read the binary: {exc.strerror or exc}") from None
     if probe:
-        probe_binary(binary, fmi_version, where)
+        probe_binary(binary, fmi_version, where, model_description)
 
 
 # ------------------------------------------------------------------------------ whole FMU
@@ -481,7 +539,8 @@ def extract(path, unzipdir: str | Path | None = None, model_description=None, *,
                 budget -= _copy_entry(zf, info, path, target, min(info.file_size, budget))
         name = binary_name(md)
         if name is not None:
-            check_binary(dest / name, md.fmiVersion, where=f"{path}: {name}", probe=probe)
+            check_binary(dest / name, md.fmiVersion, where=f"{path}: {name}", probe=probe,
+                         model_description=md)
         return str(dest)
     except OSError as exc:
         if own:
@@ -509,7 +568,8 @@ def check_fmu(path, validate: bool = True, probe: bool = True):
                            "FMU must be compiled first)") from None
         where = f"{path}: {name}"
         with tempfile.TemporaryDirectory(prefix="kaxan-probe-") as tmp:
-            so = Path(tmp) / os.path.basename(name)
+            so = Path(tmp).joinpath(*PurePosixPath(name).parts)     # as laid out in the FMU
+            so.parent.mkdir(parents=True)
             _copy_entry(zf, info, path, so, min(info.file_size, MAX_UNPACKED_BYTES))
-            check_binary(so, md.fmiVersion, where=where, probe=probe)
+            check_binary(so, md.fmiVersion, where=where, probe=probe, model_description=md)
     return md
