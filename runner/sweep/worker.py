@@ -97,6 +97,9 @@ def make_job(spec: SweepSpec) -> Job:
 def _check(spec: SweepSpec, fmu_path: str, fmu_sha: str, md, err) -> Job:
     if md.coSimulation is None:
         raise err("fmu", f"{spec.fmu} has no co-simulation interface")
+    if md.fmiVersion != "2.0":       # what kaxan.runner.fmi.session steps
+        raise err("fmu", f"{spec.fmu} is an FMI {md.fmiVersion} FMU; sweeps step FMI 2.0 "
+                         "co-simulation FMUs")
     mvars = {v.name: v for v in md.modelVariables}
 
     def var(name: str, key: str, causalities=None):
