@@ -268,7 +268,10 @@ def main(args) -> int:
             return screenshot(args)
         return window(args)
     except (ValueError, OSError) as exc:
-        print(f"kaxan view: {exc}", file=sys.stderr)
+        from ..runner.common.errors import KaxanError, describe_os_error
+
+        plain_os = isinstance(exc, OSError) and not isinstance(exc, KaxanError)
+        print(f"kaxan view: {describe_os_error(exc) if plain_os else exc}", file=sys.stderr)
         return 2
     except RuntimeError as exc:  # e.g. no OpenGL context
         print(f"kaxan view: {exc}", file=sys.stderr)
