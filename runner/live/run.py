@@ -189,7 +189,7 @@ def main(args) -> int:
             from ..formats.stream import resolve_address
 
             resolve_address(*args.stream)
-    except Exception:
+    except BaseException:          # also Ctrl-C / SIGTERM: the extracted FMU goes with it
         session.close()
         raise
     want_window = not headless and not args.no_keyboard
