@@ -429,10 +429,13 @@ def _outputs(corpus, box):
         (["view", "--screenshot", tel, "--replay", tel, "--size", "64x64"], "--replay"),
         (["bench", "--only", "nothing", "--json", "/dev/full"], "/dev/full"),
         (["view", "--screenshots", afile], "afile"),
+        (RUN[:-1] + [hc.fifo(box.work, "pipe.csv")], "pipe.csv"),
+        (["view", "--screenshot", hc.fifo(box.work, "pipe.png"), "--state", "x=1",
+          "--size", "64x64"], "pipe.png"),
     ]
 
 
-@pytest.mark.parametrize("index", range(14))
+@pytest.mark.parametrize("index", range(16))
 def test_unwritable_outputs(index, corpus, sandbox, capfd):
     argv, culprit = _outputs(corpus, sandbox)[index]
     check(sandbox, corpus, argv, 2, culprit, capfd)

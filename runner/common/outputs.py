@@ -85,6 +85,25 @@ def _lock(fd: int, path) -> None:
         raise OutputError(describe_os_error(exc, path)) from None
 
 
+def _open_for_writing(path) -> int:
+    """os.open for writing; a FIFO without a reader is an error, not a hang."""
+    flags = os.O_WRONLY | os.O_CREAT | getattr(os, "O_CLOEXEC", 0)
+    try:
+        fifo = stat.S_ISFIFO(os.stat(path).st_mode)
+    except OSError:
+        fifo = False
+    if not fifo:
+        return os.open(path, flags, 0o666)
+    try:
+        fd = os.open(path, flags | os.O_NONBLOCK)
+    except OSError as exc:
+        if exc.errno == errno.ENXIO:
+            raise OutputError(f"{path}: a FIFO that no process reads") from None
+        raise
+    os.set_blocking(fd, True)
+    return fd
+
+
 def open_locked(path: str | Path, inputs: dict | None = None):
     """Open ``path`` for writing text (UTF-8, newline='') under an exclusive lock, truncated.
 
@@ -94,7 +113,9 @@ def open_locked(path: str | Path, inputs: dict | None = None):
         refuse_inputs(path, inputs)
     make_parent(path)
     try:
-        fd = os.open(path, os.O_WRONLY | os.O_CREAT | getattr(os, "O_CLOEXEC", 0), 0o666)
+        fd = _open_for_writing(path)
+    except OutputError:
+        raise
     except IsADirectoryError:
         raise OutputError(f"{path}: is a directory") from None
     except OSError as exc:
@@ -168,6 +189,12 @@ def atomic_output(path: str | Path, inputs: dict | None = None):
     except OSError:
         special = False
     if special:         # /dev/null, a FIFO: write into it; never rename a file over a device
+        try:
+            os.close(_open_for_writing(path))     # refuses a FIFO nobody reads (no hang)
+        except OutputError:
+            raise
+        except OSError as exc:
+            raise OutputError(describe_os_error(exc, path)) from None
         yield path
         return
     make_parent(path)
