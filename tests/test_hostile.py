@@ -650,19 +650,35 @@ def test_sigterm_mid_sweep_then_resume(sandbox, corpus, capfd):
 
 
 # -------------------------------------------------------------------------------- signals
-@pytest.mark.parametrize("delay", [0.1, 0.2, 0.4, 0.8])
+def _wait_until_loaded(pid: int, marker: str = "_multiarray_umath", timeout: float = 60) -> None:
+    """Until the process has mapped ``marker`` (numpy's core: imported by the command modules
+    once `kaxan` is running its main(), not by Python's own start-up)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        with contextlib.suppress(OSError):
+            if marker in Path(f"/proc/{pid}/maps").read_text():
+                return
+        time.sleep(0.002)
+    raise AssertionError(f"{marker} never loaded")
+
+
+@pytest.mark.parametrize("delay", [0.0, 0.05, 0.2, 0.5])
 def test_ctrl_c_early_is_a_clean_130(delay, sandbox):
-    """While the command imports its modules and opens the FMU (issue 15: 'the first 0.1 s').
-    Python's own start-up, before any kaxan code runs (~20 ms idle, longer under load), is
-    Python's: a SIGINT there gets its default treatment."""
+    """Ctrl-C while the command still imports its modules and opens the FMU (issue 15: 'the
+    first 0.1 s'), timed from the moment the command's modules load, so machine load does
+    not move it into Python's own start-up (before any kaxan code runs; Python's to handle)."""
     proc = subprocess.Popen(_kaxan() + RUN + ["--duration", "5", "--speed", "1"],
                             cwd=sandbox.work, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             text=True, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
-    time.sleep(delay)
-    proc.send_signal(signal.SIGINT)
-    out, err = proc.communicate(timeout=60)
+    try:
+        _wait_until_loaded(proc.pid)
+        time.sleep(delay)
+    finally:
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, (proc.returncode, err, out)
     assert "Traceback" not in err and "KeyboardInterrupt" not in err
+    assert "interrupted" in err or "stopped: interrupted" in out
 
 
 # -------------------------------------------------------------------------------- network
