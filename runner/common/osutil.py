@@ -3,15 +3,18 @@
 * :func:`redirected_output` -- send the process' C-level stdout/stderr (file
   descriptors 1 and 2, e.g. a native library's log) to a file for a while;
 * :func:`display_available` -- can SDL probably open a window here?
-* :func:`read_toml` -- a TOML file as a dict, errors naming the file.
+* :func:`private_tempdir` -- a temporary folder named after this process, after removing
+  those left by killed processes (SIGKILL, a crash: no cleanup ran);
+* :func:`read_toml` -- a TOML file as a dict, errors naming the file
+  (:func:`kaxan.runner.common.config.read_toml`, the one config reader).
 """
 from __future__ import annotations
 
 import contextlib
 import os
 import sys
-import tomllib
-from pathlib import Path
+
+from .config import read_toml  # noqa: F401  (re-exported: the readers import it from here)
 
 
 @contextlib.contextmanager
@@ -43,12 +46,32 @@ def display_available() -> bool:
     return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
 
 
-def read_toml(path: str | Path, error: type[Exception], missing: str = "no such file") -> dict:
-    """Parse a TOML file; a missing or malformed file raises ``error`` naming it."""
+def private_tempdir(prefix: str) -> str:
+    """``tempfile.mkdtemp`` named ``<prefix><pid>-XXXX``; first removes the folders of that
+    prefix whose process no longer exists, so a killed run leaves nothing behind for long."""
+    import shutil
+    import tempfile
+
+    base = tempfile.gettempdir()
     try:
-        with open(path, "rb") as f:
-            return tomllib.load(f)
-    except FileNotFoundError:
-        raise error(f"{path}: {missing}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise error(f"{path}: not valid TOML: {exc}") from None
+        entries = list(os.scandir(base))
+    except OSError:
+        entries = []
+    for entry in entries:
+        rest = entry.name[len(prefix):] if entry.name.startswith(prefix) else ""
+        pid = rest.split("-", 1)[0]
+        if not pid.isdigit() or int(pid) == os.getpid():
+            continue
+        try:
+            os.kill(int(pid), 0)
+            continue                      # still running (or not ours to signal): leave it
+        except ProcessLookupError:
+            pass
+        except (PermissionError, OverflowError):
+            continue
+        try:
+            if entry.is_dir(follow_symlinks=False) and entry.stat(follow_symlinks=False).st_uid == os.getuid():
+                shutil.rmtree(entry.path, ignore_errors=True)
+        except OSError:
+            pass
+    return tempfile.mkdtemp(prefix=f"{prefix}{os.getpid()}-")

@@ -25,7 +25,6 @@ import math
 import os
 import shutil
 import socket
-import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -34,6 +33,8 @@ from typing import Any
 import numpy as np
 
 from ..common import metrics as _metrics
+from ..common.errors import KaxanError, ModelError
+from ..common.osutil import private_tempdir
 from ..fmi.session import FMUInitError, FMUSession, FMUStepError
 from .spec import RUN_SETTINGS, SpecError, SweepSpec
 
@@ -64,10 +65,15 @@ class Diverged(RuntimeError):
     """The simulation produced NaN/inf or left the diverge_limit bound."""
 
 
+class WorkerError(ModelError, RuntimeError):
+    """A worker could not open the job's FMU; carries the cause as text, so it always
+    pickles back to the parent (a third-party exception class need not)."""
+
+
 # ------------------------------------------------------------------------ parent side
 def make_job(spec: SweepSpec) -> Job:
     """Check every name of ``spec`` against the FMU and build the worker job."""
-    from fmpy import read_model_description
+    from ..fmi.archive import FMUError, check_fmu
 
     where = str(spec.path) if spec.path else "<spec>"
 
@@ -78,7 +84,11 @@ def make_job(spec: SweepSpec) -> Job:
         raise err("fmu", f"{spec.fmu} does not exist (run `kaxan build`?)")
     fmu_path, fmu_sha = _snapshot(spec.fmu)
     try:
-        return _check(spec, fmu_path, fmu_sha, read_model_description(fmu_path), err)
+        try:       # the one FMU opener: archive, model description, binary probed
+            md = check_fmu(fmu_path)
+        except FMUError as exc:
+            raise err("fmu", f"{spec.fmu}: {str(exc).split(': ', 1)[-1]}") from None
+        return _check(spec, fmu_path, fmu_sha, md, err)
     except BaseException:
         _drop_snapshot(fmu_path)  # a bad spec leaves no temp copy behind
         raise
@@ -87,6 +97,9 @@ def make_job(spec: SweepSpec) -> Job:
 def _check(spec: SweepSpec, fmu_path: str, fmu_sha: str, md, err) -> Job:
     if md.coSimulation is None:
         raise err("fmu", f"{spec.fmu} has no co-simulation interface")
+    if md.fmiVersion != "2.0":       # what kaxan.runner.fmi.session steps
+        raise err("fmu", f"{spec.fmu} is an FMI {md.fmiVersion} FMU; sweeps step FMI 2.0 "
+                         "co-simulation FMUs")
     mvars = {v.name: v for v in md.modelVariables}
 
     def var(name: str, key: str, causalities=None):
@@ -125,6 +138,33 @@ def _check(spec: SweepSpec, fmu_path: str, fmu_sha: str, md, err) -> Job:
             return value
         return value
 
+    def typed(value, v, key):
+        """A literal given for the FMU variable v must be of its type (no silent int(2.5))."""
+        if isinstance(value, str):
+            ref(value, key)
+            target = spec.start.get(value, spec.scenario.get(value))
+            if isinstance(target, str):
+                raise err(key, f"{value!r} refers to {target!r}, itself a name: refer to a value")
+            return
+        kind = "Integer" if v.type in ("Integer", "Enumeration") else v.type
+        ok = {"Real": not isinstance(value, bool),
+              "Integer": not isinstance(value, bool) and float(value).is_integer(),
+              "Boolean": isinstance(value, bool)}.get(kind, True)
+        if not ok:
+            want = {"Real": "a number", "Integer": "an integer", "Boolean": "true or false"}[kind]
+            raise err(key, f"{v.name} is {v.type}: expected {want}, got {value!r}")
+
+    for name, value in spec.start.items():
+        typed(value, mvars[name], f"start.{name}")
+    for axis in spec.axes:
+        if axis.name in mvars and axis.name in fmu_names:
+            if axis.values is not None:
+                for value in axis.values:
+                    typed(value, mvars[axis.name], f"vary.{axis.name}")
+            elif mvars[axis.name].type == "Boolean":
+                raise err(f"vary.{axis.name}", f"{axis.name} is Boolean: a list [true, false], "
+                                               "not a distribution")
+
     events = []
     for i, ev in enumerate(spec.events):
         tref = ref(ev.time, f"event[{i}].time")
@@ -132,7 +172,8 @@ def _check(spec: SweepSpec, fmu_path: str, fmu_sha: str, md, err) -> Job:
         for name, value in ev.set.items():
             v = var(name, f"event[{i}].set.{name}", ("input",))
             variables[name] = (v.valueReference, v.type)
-            sets[name] = ref(value, f"event[{i}].set.{name}")
+            typed(value, v, f"event[{i}].set.{name}")
+            sets[name] = value
         events.append((tref, sets))
     signals = []
     for i, m in enumerate(spec.metrics):
@@ -164,7 +205,7 @@ def _snapshot(path: Path) -> tuple[str, str]:
     two models in one result table."""
     data = Path(path).read_bytes()
     digest = hashlib.sha256(data).hexdigest()
-    tmp = tempfile.mkdtemp(prefix="kaxan-sweep-fmu-")
+    tmp = private_tempdir("kaxan-sweep-fmu-")
     atexit.register(shutil.rmtree, tmp, True)
     copy = os.path.join(tmp, Path(path).name)
     with open(copy, "wb") as f:
@@ -211,14 +252,19 @@ def run_batch(job: Job, runs: list[dict]) -> list[dict]:
     for a failing run."""
     w = _SESSIONS.get(job.fmu_sha256)
     if w is None:
-        w = _SESSIONS[job.fmu_sha256] = _open(job)
+        try:
+            w = _SESSIONS[job.fmu_sha256] = _open(job)
+        except KaxanError:            # picklable by construction (kaxan.runner.common.errors)
+            raise
+        except Exception as exc:
+            raise WorkerError(f"{type(exc).__name__}: {exc}") from None
     return [_run(w, job, run) for run in runs]
 
 
 def _open(job: Job) -> _Worker:
     """Extract the job's FMU once into a private temp dir and instantiate it (not yet
     initialised: each run's reset() sets its experiment and start values)."""
-    tmp = tempfile.mkdtemp(prefix="kaxan-sweep-")
+    tmp = private_tempdir("kaxan-sweep-")
     try:
         fmu_file = job.fmu_path
         if job.fmu_bytes is not None:  # shipped to a (possibly remote) Dask worker
