@@ -140,8 +140,9 @@ def test_write_record_changes_only_the_numbers(tmp_path):
 
 
 @pytest.mark.parametrize("argv,message", [
-    (["--workers", "-1"], "--workers must be >= 0"),
-    (["--step", "0"], "--step must be > 0"),
+    (["--workers", "-1"], "argument --workers: expected an integer >= 0"),
+    (["--step", "0"], "argument --step: expected a finite number > 0"),
+    (["--max-evaluations", "0"], "argument --max-evaluations: expected an integer >= 1"),
     (["--fmu", "no/such.fmu"], "FMU not found"),
 ])
 def test_bad_options_are_one_line_and_exit_2(argv, message):

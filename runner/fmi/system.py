@@ -35,6 +35,7 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ..common.errors import InputError
 from .session import FMUSession
 
 NAMESPACE = "http://opensimulationplatform.com/MSMI/OSPSystemStructure"
@@ -42,7 +43,7 @@ COUPLINGS = ("jacobi", "gauss-seidel")
 _TYPES = {"Real": float, "Integer": int, "Boolean": None, "String": str}
 
 
-class SystemStructureError(ValueError):
+class SystemStructureError(InputError, ValueError):
     """The system structure file is malformed or names something that does not exist."""
 
 

@@ -51,6 +51,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..common.cliargs import integer, number
 from ..common.paths import KAXAN_FMU, REPO
 
 SPEC_DIR = REPO / "sweeps"
@@ -492,11 +493,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="which fit to run (default: all)")
     parser.add_argument("--fmu", type=Path, default=None,
                         help=f"KaxanROV FMU (default {KAXAN_FMU.relative_to(REPO)})")
-    parser.add_argument("--step", type=float, default=STEP,
+    parser.add_argument("--step", type=number(above=0, at_most=0.1), default=STEP,
                         help=f"communication step of the runs [s] (default {STEP})")
-    parser.add_argument("--workers", type=int, default=0, metavar="N",
+    parser.add_argument("--workers", type=integer(at_least=0, at_most=64), default=0, metavar="N",
                         help="worker processes (default 0: in this process)")
-    parser.add_argument("--max-evaluations", type=int, default=60, metavar="N",
+    parser.add_argument("--max-evaluations", type=integer(at_least=1, at_most=10000), default=60, metavar="N",
                         help="least_squares max_nfev per fit (default 60)")
     parser.add_argument("--write", action="store_true",
                         help="write the fitted values into modelica/KaxanROV/Data/Kaxan.mo "
@@ -509,13 +510,7 @@ def main(args: argparse.Namespace) -> int:
     from .spec import SpecError
 
     try:
-        fmu = existing_fmu(args.fmu or KAXAN_FMU)
-        if args.workers < 0:
-            raise ValueError(f"--workers must be >= 0, got {args.workers}")
-        if not args.step > 0:
-            raise ValueError(f"--step must be > 0, got {args.step}")
-        if args.max_evaluations < 1:
-            raise ValueError(f"--max-evaluations must be >= 1, got {args.max_evaluations}")
+        fmu = existing_fmu(args.fmu or KAXAN_FMU)       # the numbers: bounded by their types
     except (FileNotFoundError, ValueError) as exc:
         print(f"kaxan calibrate: {exc}", file=sys.stderr)
         return 2
