@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import io
 import os
+import re
 import stat
 import zipfile
 from pathlib import Path
@@ -41,7 +42,9 @@ def rezip(src: Path, dst: Path, change=None, extra=()) -> Path:
 def _md(text_change):
     def change(name, data):
         if name == "modelDescription.xml":
-            return text_change(data.decode()).encode()
+            new = text_change(data.decode())
+            assert new != data.decode(), "the corpus change did not apply: the FMU changed shape"
+            return new.encode()
         return data
     return change
 
@@ -157,7 +160,7 @@ def bad_step_size(folder: Path, value: str = "0", src: Path = KAXAN_FMU) -> Path
 
 def inconsistent_index(folder: Path, src: Path = KAXAN_FMU) -> Path:
     return rezip(src, folder / "index.fmu",
-                 _md(lambda t: t.replace('<Unknown index="72" />', '<Unknown index="99999" />', 1)))
+                 _md(lambda t: re.sub(r'<Unknown index="\d+"', '<Unknown index="99999"', t, count=1)))
 
 
 def evil_identifier(folder: Path, src: Path = KAXAN_FMU) -> Path:
