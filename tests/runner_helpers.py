@@ -61,8 +61,8 @@ class FakeSession:
 
 
 def fake_joystick(instance_id: int = 0, name: str = "Scripted pad"):
-    """What GamepadInput needs from pygame.joystick.Joystick: kaxan.runner.live.gamepad's scripted pad."""
-    from kaxan.runner.live.gamepad import ScriptedJoystick
+    """What GamepadInput needs from pygame.joystick.Joystick: kaxan.runner.controls.gamepad's scripted pad."""
+    from kaxan.runner.controls.gamepad import ScriptedJoystick
 
     return ScriptedJoystick(name, instance_id=instance_id)
 

@@ -14,7 +14,7 @@ os.environ["SDL_VIDEODRIVER"] = "dummy"
 pygame = pytest.importorskip("pygame")
 
 from kaxan.runner.live.app import RunConfig, Simulator  # noqa: E402
-from kaxan.runner.live.gamepad import (GamepadInput, MappingError, apply_deadzone,  # noqa: E402
+from kaxan.runner.controls.gamepad import (GamepadInput, MappingError, apply_deadzone,  # noqa: E402
                             available_mappings, load_mapping)
 from kaxan.runner.formats.scenario import default_scenario  # noqa: E402
 from kaxan.runner.formats.stream import FLAG_FAILSAFE, FLAG_HEADING_HOLD, FLAG_PAD_CONNECTED, decode, encode  # noqa: E402
@@ -83,7 +83,9 @@ def test_deadzone_definition():
 
 
 def test_thesis_mapping_full_deflection(pg):
+    """App. C.2 with heading hold off: y -> V1 = V2 = +-5 V, x -> V3 = +-5 V."""
     sim, session = make_sim()
+    sim.heading_hold = False
     plug()
     axis(-1.0, 1)     # left stick fully forward
     axis(1.0, 0)      # left stick fully right
@@ -97,6 +99,28 @@ def test_thesis_mapping_full_deflection(pg):
     tick(sim)
     last = session.inputs_log[-1]
     assert last["V1_cmd"] == pytest.approx(-5.0) and last["V3_cmd"] == pytest.approx(-5.0)
+
+
+def test_heading_hold_on_the_lateral_stick_turns_psi_d_at_20_deg_per_s(pg):
+    """With heading hold on thruster 3 is the PID's; the stick turns psi_d at the stated 20 deg/s
+    (README, keymap docstring), half deflection half as fast, wrapped through +-180 deg."""
+    sim, session = make_sim(outputs={"psi": math.radians(170.0)})
+    assert sim.heading_hold
+    sim.heading_ref = math.radians(170.0)
+    plug()
+    axis(1.0, 0)                              # full right
+    n = 125                                   # 2 s at 16 ms
+    tick(sim, n)
+    last = session.inputs_log[-1]
+    assert last["V3_cmd"] == 0.0 and last["heading_hold"] is True
+    expected = 170.0 + 20.0 * n * H          # 210 deg = -150 deg wrapped
+    assert math.degrees(last["heading_ref"]) == pytest.approx(expected - 360.0, abs=1e-9)
+    axis(-0.55, 0)                            # (0.55 - 0.1) / 0.9 = half deflection to the left
+    tick(sim, n)
+    assert math.degrees(session.inputs_log[-1]["heading_ref"]) == pytest.approx(expected - 360.0 - 10.0 * n * H,
+                                                                              abs=1e-9)
+    for i in session.inputs_log:
+        assert -math.pi < i["heading_ref"] <= math.pi
 
 
 def test_deadzone_on_the_stick_and_rescaling(pg):
@@ -212,9 +236,15 @@ def test_keyboard_fallback_without_pad(pg):
     sim, session = make_sim()
     assert sim.input_source == "keyboard"
     post((pygame.KEYDOWN, {"key": pygame.K_w, "mod": 0}), (pygame.KEYDOWN, {"key": pygame.K_a, "mod": 0}))
+    psi_d0 = sim.heading_ref
     tick(sim)
     last = session.inputs_log[-1]
-    assert last["V1_cmd"] == 5.0 and last["V2_cmd"] == 5.0 and last["V3_cmd"] == -5.0
+    # heading hold on (default): A turns psi_d left at 20 deg/s, thruster 3 stays the PID's
+    assert last["V1_cmd"] == 5.0 and last["V2_cmd"] == 5.0 and last["V3_cmd"] == 0.0
+    assert math.degrees(last["heading_ref"] - psi_d0) == pytest.approx(-20.0 * H)
+    post((pygame.KEYDOWN, {"key": pygame.K_h, "mod": 0}))     # heading hold off: A is V3 = -5 V
+    tick(sim)
+    assert session.inputs_log[-1]["heading_hold"] is False and session.inputs_log[-1]["V3_cmd"] == -5.0
     post((pygame.KEYUP, {"key": pygame.K_w, "mod": 0}), (pygame.KEYUP, {"key": pygame.K_a, "mod": 0}),
          (pygame.KEYDOWN, {"key": pygame.K_f, "mod": 0}))
     z0 = sim.depth_ref
@@ -281,23 +311,8 @@ def test_mapping_errors_name_file_and_key(tmp_path):
         load_mapping("no-such-pad")
 
 
-def test_status_window_draws_under_the_dummy_driver(pg):
-    pad = GamepadInput(load_mapping("xbox360"), open_joystick=lambda i: fake_joystick(10 + i),
-                       keyboard=True, log=lambda m: None)
-    sim = Simulator(RunConfig(fmu="fake.fmu", scenario=default_scenario("normal"), speed=0.0,
-                              duration=0.08, keyboard=True, status_window=True),
-                    session=FakeSession(), gamepad=pad, log=lambda m: None)
-    res = sim.run()
-    assert res.steps == 5 and sim._screen is not None
-    lines = sim.status_lines()
-    assert "input: keyboard" in lines[0] and any("W / Up" in line for line in lines)
-    sim.enter_failsafe("test")
-    assert any(line.startswith("FAILSAFE") for line in sim.status_lines())
-    sim._draw_window()
-
-
 def test_pad_script_errors_name_file_and_event(tmp_path):
-    from kaxan.runner.live.gamepad import load_pad_script
+    from kaxan.runner.controls.gamepad import load_pad_script
 
     p = tmp_path / "script.toml"
     p.write_text("[[event]]\nt = 1.0\naxis = 1\n[[event]]\nt = 0.5\nbutton = 0\n[[event]]\nt = -1\nconnect = true\n")

@@ -15,8 +15,10 @@ ALLOWED = {
     "thesis": {"common", "fmi"},
     "formats": {"common", "fmi"},
     "sweep": {"common", "fmi", "thesis", "formats"},
-    "live": {"common", "fmi", "formats"},
-    "viewer": {"common", "formats", "thesis"},
+    "controls": {"common"},
+    "training": {"common", "formats"},
+    "live": {"common", "fmi", "formats", "controls", "training"},
+    "viewer": {"common", "formats", "thesis", "controls"},
 }
 TOP_LEVEL_TOOLS = {"cli", "bench", "__main__"}   # runner/cli.py, bench.py, __main__.py: anything
 

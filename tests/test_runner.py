@@ -352,7 +352,7 @@ def test_scripted_pad_drives_the_rov():
     os.environ["SDL_VIDEODRIVER"] = "dummy"
     import pygame
 
-    from kaxan.runner.live.gamepad import GamepadInput, load_mapping
+    from kaxan.runner.controls.gamepad import GamepadInput, load_mapping
     from runner_helpers import fake_joystick
 
     pygame.display.init()

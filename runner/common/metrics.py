@@ -45,6 +45,7 @@ import numpy as np
 __all__ = [
     "rise_time", "settling_time", "overshoot", "undershoot", "stationary_error",
     "no_error_time", "last_value", "iae", "ise", "control_effort",
+    "distance_to_path", "path_deviation",
     "METRICS", "RISE_TIME_METHODS", "compute",
 ]
 
@@ -313,6 +314,37 @@ def control_effort(t, u, setpoint=None, y0=None, *, norm: str = "abs") -> float:
     if norm == "square":
         return _trapezoid(t, u * u)
     raise ValueError(f"norm must be 'abs' or 'square', got {norm!r}")
+
+
+def distance_to_path(x, y, path) -> np.ndarray:
+    """Horizontal distance [m] of each point (x[k], y[k]) from the polyline ``path``
+    (a sequence of (x, y) vertices; a single vertex is a point)."""
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    p = np.asarray(path, dtype=float).reshape(-1, 2)
+    if p.shape[0] == 0:
+        raise ValueError("path has no vertices")
+    if p.shape[0] == 1:
+        return np.hypot(x - p[0, 0], y - p[0, 1])
+    best = np.full(x.shape, np.inf)
+    for (ax, ay), (bx, by) in zip(p[:-1], p[1:]):
+        dx, dy = bx - ax, by - ay
+        length2 = dx * dx + dy * dy
+        s = np.zeros_like(x) if length2 == 0.0 else np.clip(((x - ax) * dx + (y - ay) * dy) / length2, 0.0, 1.0)
+        best = np.minimum(best, np.hypot(x - (ax + s * dx), y - (ay + s * dy)))
+    return best
+
+
+def path_deviation(t, x, y, path) -> float:
+    """Path deviation [m]: the time average of the horizontal distance from the polyline
+    ``path`` over the record, (1 / T) ∫ d(t) dt (trapezoidal rule); d(t[0]) for one sample."""
+    t, x = _as_arrays(t, x)
+    _, y = _as_arrays(t, y)
+    d = distance_to_path(x, y, path)
+    span = float(t[-1] - t[0])
+    if span <= 0.0:
+        return float(d[0])
+    return _trapezoid(t, d) / span
 
 
 #: name -> function; every function accepts (t, y, setpoint, y0, **options)

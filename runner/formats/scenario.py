@@ -22,7 +22,10 @@ File layout (every section optional; angles in rad, or with a ``_deg`` suffix in
     [viewer]     what the 3D viewer shows (not FMU values; ``kaxan run`` passes the
                  file to the viewer): platform = true|false (thesis §3.6.1 oil
                  platform), platform_x, platform_y [m] (NED position of its centre),
-                 seabed_depth [m] > 0 (NED z of the sea bottom)
+                 seabed_depth [m] > 0 (NED z of the sea bottom; also the runner's
+                 altitude and touch-down, default 20 m)
+    [exercise]   a training exercise: briefing, time limit, objectives, score, faults
+                 (:mod:`kaxan.runner.formats.exercise`)
 
 Defaults are the thesis' test mode (§3.6.5: 100 Hz, Z_d = 5 m, psi_d = 0, V1 = V2 =
 2.5 V) or normal mode (§3.6.5: 16 ms step, 2.5 V on thrusters 1-3 with no joystick).
@@ -36,6 +39,7 @@ from pathlib import Path
 
 from ..fmi.session import check_start_values
 from ..common.osutil import read_toml
+from .exercise import Exercise, parse_exercise
 
 TEST_STEP = 0.01     # thesis §3.6.5: test mode at 100 Hz
 NORMAL_STEP = 0.016  # thesis §3.6.1/§3.6.6: normal mode updates every 16 ms
@@ -51,7 +55,13 @@ BOOL_INPUTS = {"depth_hold", "heading_hold"}
 GAIN_LOOPS = ("depth", "heading")
 GAIN_TERMS = ("Kp", "Ki", "Kd")
 CURRENT_KEYS = ("speed", "alpha", "beta")
-SECTIONS = ("scenario", "initial", "inputs", "current", "gains", "parameters", "viewer")
+SECTIONS = ("scenario", "initial", "inputs", "current", "gains", "parameters", "viewer", "exercise")
+DEFAULT_SEABED_DEPTH = 20.0   # m, when [viewer] seabed_depth is not given
+DEFAULT_PLATFORM_POSITION = (20.0, 8.0)   # m (NED x, y of the platform centre)
+#: the oil platform's legs (viewer/assets/make_models.py draws the same jacket): vertical
+#: cylinders at these offsets [m] from the platform centre, radius PLATFORM_LEG_RADIUS
+PLATFORM_LEG_OFFSETS = ((-6.0, -6.0), (6.0, -6.0), (6.0, 6.0), (-6.0, 6.0))
+PLATFORM_LEG_RADIUS = 0.6
 
 
 class ScenarioError(ValueError):
@@ -82,6 +92,21 @@ class Scenario:
     gains: dict = field(default_factory=dict)             # FMU names depth_Kp ...
     parameters: dict = field(default_factory=dict)        # FMU names as written
     viewer: dict = field(default_factory=dict)            # [viewer] keys given in the file
+    exercise: Exercise | None = None                      # [exercise]: a training exercise
+
+    @property
+    def seabed_depth(self) -> float:
+        """NED z of the sea bottom [m] ([viewer] seabed_depth, default 20 m)."""
+        return float(self.viewer.get("seabed_depth", DEFAULT_SEABED_DEPTH))
+
+    @property
+    def platform_legs(self) -> list[tuple[float, float]]:
+        """NED (x, y) of the oil platform's legs [m]; empty without the platform."""
+        if not self.viewer.get("platform"):
+            return []
+        px = self.viewer.get("platform_x", DEFAULT_PLATFORM_POSITION[0])
+        py = self.viewer.get("platform_y", DEFAULT_PLATFORM_POSITION[1])
+        return [(px + dx, py + dy) for dx, dy in PLATFORM_LEG_OFFSETS]
 
     def all_inputs(self, t: float = 0.0) -> dict:
         """Every FMU input at time t: :attr:`inputs` plus the current of the schedule."""
@@ -331,6 +356,11 @@ def load_scenario(path: str | Path, mode: str | None = None) -> Scenario:
     if v is not None:
         sc.viewer["seabed_depth"] = v
     view.finish()
+
+    if "exercise" in doc:
+        sc.exercise = parse_exercise(doc["exercise"], source, problems)
+        if sc.exercise is not None and sc.mode != "normal":
+            problems.append(f"{source}: [exercise] needs mode = \"normal\" (the trainee flies it)")
 
     if problems:
         raise ScenarioError("\n".join(problems))

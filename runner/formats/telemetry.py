@@ -18,6 +18,12 @@ Column names are the FMI variable names of fmus/KaxanROV.md: ``time`` for the
 simulated time, the outputs, and the inputs -- the set-points Z_d and psi_d are
 the FMU inputs ``depth_ref`` and ``heading_ref`` (Z_d/psi_d are only plot labels).
 Booleans are written as 0/1; floats with ``repr`` (exact round trip).
+
+Two columns serve the training exercises: ``altitude`` (height of the skids above the
+seabed [m]; NaN when unknown) and ``event`` -- empty on most rows, else the events of that
+step as ``kind: text`` entries joined by `` | `` (objective reached, gate passed, current
+change, heading hold toggled, failsafe, contact, pause, ...).  :func:`read_telemetry`
+returns the numeric columns only; :func:`read_events` the events as (time, kind, text).
 """
 from __future__ import annotations
 
@@ -33,7 +39,25 @@ TIME_COLUMN = "time"
 #: every FMU input, Reals first (V1_cmd..V4_cmd, depth_ref, heading_ref, current_*)
 INPUT_COLUMNS = REAL_INPUTS + BOOLEAN_INPUTS
 STATUS_COLUMNS = ("pad_connected", "failsafe", "camera_angle", "camera_height", "wall_time")
-COLUMNS = (TIME_COLUMN,) + OUTPUTS + INPUT_COLUMNS + STATUS_COLUMNS
+EXERCISE_COLUMNS = ("altitude", "event")
+COLUMNS = (TIME_COLUMN,) + OUTPUTS + INPUT_COLUMNS + STATUS_COLUMNS + EXERCISE_COLUMNS
+#: columns holding text, left out of read_telemetry's numeric arrays
+TEXT_COLUMNS = ("event",)
+EVENT_SEPARATOR = " | "
+
+
+def format_events(events) -> str:
+    """``[(kind, text), ...]`` -> the ``event`` cell (empty string for none)."""
+    return EVENT_SEPARATOR.join(f"{kind}: {text}" for kind, text in events)
+
+
+def parse_events(cell: str) -> list[tuple[str, str]]:
+    """The ``event`` cell -> ``[(kind, text), ...]`` (inverse of :func:`format_events`)."""
+    out = []
+    for item in filter(None, (part.strip() for part in cell.split(EVENT_SEPARATOR))):
+        kind, sep, text = item.partition(": ")
+        out.append((kind, text) if sep else ("note", item))
+    return out
 
 
 class TelemetryWriter:
@@ -92,11 +116,8 @@ class TelemetryWriter:
         self.close()
 
 
-def read_telemetry(path: str | Path) -> dict:
-    """Read a telemetry CSV into {column: numpy float array}; drop an incomplete last row."""
-    import numpy as np
-
-    path = Path(path)
+def _rows(path: Path):
+    """(header, [(line number, fields), ...]) of a telemetry CSV, an incomplete last row dropped."""
     with open(path, newline="", encoding="utf-8") as f:
         text = f.read()
     lines = text.split("\n")
@@ -105,13 +126,50 @@ def read_telemetry(path: str | Path) -> dict:
     header = next(csv.reader([lines[0]]))
     rows = []
     # After the last "\n" is either "" (complete file) or a row cut mid-write: skip it.
-    body = lines[1:-1]
-    for i, line in enumerate(body, start=2):
+    # A quoted event text never holds a newline (format_events), so lines are rows.
+    for i, line in enumerate(lines[1:-1], start=2):
         if not line:
             continue
         fields = next(csv.reader([line]))
         if len(fields) != len(header):
             raise ValueError(f"{path}:{i}: {len(fields)} fields, header has {len(header)}")
-        rows.append([float(x) if x != "" else math.nan for x in fields])
-    arr = np.array(rows, dtype=float).reshape(len(rows), len(header))
-    return {name: arr[:, j] for j, name in enumerate(header)}
+        rows.append((i, fields))
+    return header, rows
+
+
+def read_telemetry(path: str | Path) -> dict:
+    """Read a telemetry CSV into {column: numpy float array} (numeric columns; the text
+    columns :data:`TEXT_COLUMNS` are left out, see :func:`read_events`); drop an
+    incomplete last row."""
+    import numpy as np
+
+    path = Path(path)
+    header, rows = _rows(path)
+    keep = [j for j, name in enumerate(header) if name not in TEXT_COLUMNS]
+    values = []
+    for i, fields in rows:
+        try:
+            values.append([float(fields[j]) if fields[j] != "" else math.nan for j in keep])
+        except ValueError as exc:
+            raise ValueError(f"{path}:{i}: {exc}") from None
+    arr = np.array(values, dtype=float).reshape(len(values), len(keep))
+    return {header[j]: arr[:, k] for k, j in enumerate(keep)}
+
+
+def read_events(path: str | Path) -> list[tuple[float, str, str]]:
+    """The events of a telemetry CSV as [(time, kind, text), ...] in file order (none
+    if the file has no ``event`` column)."""
+    path = Path(path)
+    header, rows = _rows(path)
+    if "event" not in header:
+        return []
+    j, jt = header.index("event"), header.index(TIME_COLUMN)
+    out = []
+    for i, fields in rows:
+        if fields[j]:
+            try:
+                t = float(fields[jt])
+            except ValueError:
+                raise ValueError(f"{path}:{i}: time {fields[jt]!r} is not a number") from None
+            out += [(t, kind, text) for kind, text in parse_events(fields[j])]
+    return out

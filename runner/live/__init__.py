@@ -1,6 +1,8 @@
 """The trainee's simulator (``kaxan run``, ``kaxan plot``): the real-time loop that steps the
-FMU (``app``), its pacing (``realtime``), pads and keyboard (``gamepad``, ``mappings/``), the
-verb (``run``) and the figures of a run (``plot``).
+FMU and judges the exercise each step (``app``), its pacing (``realtime``), the application
+window's input over the control channel (``remote``), the verb with the exercise picker,
+restarts and the report card (``run``) and the figures of a run (``plot``).
 
-May import ``common``, ``fmi`` and ``formats``; only ``cli`` and ``bench`` import it.
+May import ``common``, ``fmi``, ``formats``, ``controls`` and ``training``; only ``cli`` and
+``bench`` import it.
 """

@@ -7,19 +7,25 @@ Usage::
 
 One iteration, split into three methods (input / model / output):
 
-* ``_process_events()`` -- pygame events: pad hot-plug, buttons, keys (thesis §3.3)
+* ``_process_events()`` -- operator input: the application window's pad and keyboard over
+  the control channel (:mod:`.remote`), or pygame events read here (pads, scripted pads)
 * ``_update()``         -- operator command -> set-points and voltages (thesis App. C.2),
-  NaN/Inf guard, ``fmi2DoStep`` of one communication step, outputs, telemetry row
-* ``_draw()``           -- state datagram to the viewer (runner/formats/stream.py), status window
+  faults, NaN/Inf guard, ``fmi2DoStep`` of one communication step, outputs, the exercise
+  judged on the new sample (:mod:`kaxan.runner.training`), telemetry row with its events
+* ``_draw()``           -- state datagram to the viewer (runner/formats/stream.py), exercise
+  status to the window (about 10 Hz)
 
 Modes (thesis §3.6.5): *test* holds the scenario's commands (default Z_d = 5 m,
-psi_d = 0, V1 = V2 = 2.5 V at 100 Hz) for ``duration``; *normal* runs until stopped
-and takes commands from the pad, the keyboard (runner window focused) or, with no
-input device at all, from the scenario (thesis: 2.5 V on thrusters 1-3).  Depth hold
-is on in both modes; heading hold is on by default (§3.6.4) and toggled by button 1,
-psi_d becoming the current heading at switch-on.  Unplugging the driving pad is a
-*failsafe*: operator voltages 0 and depth hold at the depth of that instant, until a
-pad is plugged in again (or Enter is pressed to drive with the keyboard).
+psi_d = 0, V1 = V2 = 2.5 V at 100 Hz) for ``duration``; *normal* runs until stopped (or
+the exercise ends) and takes commands from the pad, the keyboard or, with no input device
+at all, from the scenario (thesis: 2.5 V on thrusters 1-3).  Depth hold is on in both
+modes; heading hold is on by default (§3.6.4) and toggled by button 1, psi_d becoming the
+current heading at switch-on.  With heading hold on the lateral stick / A-D turn psi_d at
+:data:`kaxan.runner.controls.keymap.YAW_RATE` deg/s; with it off they are V3 (App. C.2).
+Unplugging the driving pad is a *failsafe*: operator voltages 0 and depth hold at the
+depth of that instant, until a pad is plugged in again (or Enter is pressed to drive with
+the keyboard).  *Pause* stops simulated time; on resume the pacer re-anchors its deadlines,
+so there is no burst of catch-up steps.
 """
 from __future__ import annotations
 
@@ -30,10 +36,15 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ..common.angles import compass_deg, wrap_pi
+from ..controls.keymap import VOLT_MAX, YAW_RATE
 from ..fmi.session import (BOOLEAN_INPUTS, KAXAN_INTERFACE, OUTPUTS, REAL_INPUTS, VOLTAGES,
                                 FMUSession, FMUStepError)
 from .realtime import Pacer, PacingStats
+from ..formats.exercise import ROV_HALF_HEIGHT
 from ..formats.scenario import Scenario
+from ..formats.telemetry import format_events
+from ..training.exercise import ExerciseRun, describe_current
 from ..formats.stream import (FLAG_CAMERA_RESET, FLAG_DEPTH_HOLD, FLAG_FAILSAFE,
                            FLAG_HEADING_HOLD, FLAG_PAD_CONNECTED, FLAG_TEST_MODE,
                            StateMessage, StreamSender)
@@ -47,6 +58,9 @@ _V0 = OUTPUTS.index(VOLTAGES[0])
 _Z = OUTPUTS.index("z")
 _PSI = OUTPUTS.index("psi")
 _isfinite = math.isfinite
+#: Z_d may go this far below the touch-down depth, so that a landing touches down [m]
+SEABED_SETPOINT_MARGIN = 0.05
+STATUS_PERIOD = 0.1      # s of wall time between exercise status messages to the window
 
 
 @dataclass
@@ -60,9 +74,9 @@ class RunConfig:
     stream_rate: float | None = None      # Hz; None = every step
     use_input: bool = True                # normal mode: read pads/keyboard
     keyboard: bool = False                # keyboard fallback (needs a focused window)
-    status_window: bool = False
     mapping: object = None                # gamepad.Mapping
     pad_script: object = None             # gamepad.PadScript: timed pad events to replay
+    remote: object = None                 # remote.RemoteInput: the application window's input
     quiet: bool = False
 
 
@@ -77,6 +91,8 @@ class RunResult:
     rejected_inputs: int = 0
     telemetry: str | None = None
     stream_sent: int = 0
+    exercise_state: str = "running"       # running | passed | failed (ExerciseRun.state)
+    next: str = ""                        # what the operator asked for: restart, menu_list
 
     def summary(self) -> str:
         o = self.outputs
@@ -117,15 +133,15 @@ class Simulator:
         self.pacer = pacer or Pacer(self.h, config.speed)
         self.wall_clock = wall_clock
         self.gamepad = gamepad
+        self.remote = config.remote
         self._pygame = None
-        self._screen = None
-        self._font = None
-        self._last_draw = -1.0
+        if self.remote is not None and self.gamepad is None and config.pad_script is None:
+            self.gamepad = self.remote           # the window's pad and keyboard
         if not self.test_mode and config.use_input and self.gamepad is None:
-            from .gamepad import GamepadInput
+            from ..controls.gamepad import GamepadInput
 
             self.gamepad = GamepadInput(config.mapping, keyboard=config.keyboard, log=self.log)
-        if self.gamepad is not None or config.status_window:
+        if self.gamepad is not None and self.gamepad is not self.remote:
             import pygame
 
             self._pygame = pygame
@@ -143,8 +159,18 @@ class Simulator:
         self.camera_height = CAMERA_HEIGHT0
         self.camera_reset = False
         self.failsafe = False
+        self.failsafe_reason = ""
         self.keyboard_takeover = False
+        self.paused = False
         self.stop_reason: str | None = None
+        self.next = ""
+        self.notice = ""                   # a line for the window's HUD (rewind, ...)
+        self.exercise = ExerciseRun(sc)
+        self.max_depth_ref = self.exercise.env.touchdown_depth + SEABED_SETPOINT_MARGIN
+        self._faults = sc.exercise.faults if sc.exercise is not None else []
+        self._session_events: list = []
+        self._recent: list = []            # the last events (t, kind, text) for the HUD
+        self._last_status = -1.0
         self.rejected = 0
         self._rejected_names: set[str] = set()
         self._last_reals = [0.0] * len(REAL_INPUTS)
@@ -161,8 +187,10 @@ class Simulator:
         self.sender = StreamSender(*config.stream) if config.stream else None
         self._stream_period = (1.0 / config.stream_rate) if config.stream_rate else 0.0
         self._next_stream = 0.0
-        if config.status_window:
-            self._open_window()
+        if sc.source != "<defaults>":
+            from ..training.report import start_event_text
+
+            self._session_events.append(("start", start_event_text(sc)))
 
     # -- state helpers -------------------------------------------------------------------
     @property
@@ -197,9 +225,10 @@ class Simulator:
     def enter_failsafe(self, why: str) -> None:
         """Operator voltages 0, depth hold at the current depth (thesis: Z_d >= 0)."""
         self.failsafe = True
+        self.failsafe_reason = why
         self.V_cmd = [0.0, 0.0, 0.0, 0.0]
         self.depth_hold = True
-        self.depth_ref = max(0.0, self.out[_Z])
+        self.depth_ref = min(max(0.0, self.out[_Z]), self.max_depth_ref)
         self.log(f"FAILSAFE at t = {self.t:.2f} s: {why}; operator voltages 0 V, holding depth "
                  f"Z_d = {self.depth_ref:.2f} m" + (", heading hold on" if self.heading_hold else ""))
 
@@ -211,8 +240,35 @@ class Simulator:
     def toggle_heading_hold(self) -> None:
         self.heading_hold = not self.heading_hold
         if self.heading_hold:
-            self.heading_ref = self.out[_PSI]   # thesis §3.6.4: psi_d := current heading
-        self.say(f"heading hold {'ON, psi_d = %.1f deg' % math.degrees(self.heading_ref) if self.heading_hold else 'OFF'}")
+            self.heading_ref = wrap_pi(self.out[_PSI])   # thesis §3.6.4: psi_d := current heading
+        self.say(f"heading hold {'ON, psi_d = %03.0f deg' % compass_deg(self.heading_ref) if self.heading_hold else 'OFF'}")
+
+    def start_paused(self) -> None:
+        """Begin paused on the briefing (the window shows it); the first resume starts the clock."""
+        self.paused = True
+        self._briefing = True
+        self._paused_at = self.wall_clock()
+
+    def pause(self, on: bool) -> None:
+        if on == self.paused or self.test_mode:
+            return
+        self.paused = on
+        if getattr(self, "_briefing", False):        # the start after the briefing: no event
+            self._briefing = False
+            self.pacer.resume()
+            return
+        if on:
+            self._paused_at = self.wall_clock()
+            self._session_events.append(("pause", f"paused at t = {self.t:.2f} s"))
+        else:
+            self._session_events.append(("resume", f"resumed after {self.wall_clock() - self._paused_at:.1f} s"))
+            self.pacer.resume()
+        self.say("paused" if on else "resumed")
+
+    def rewind(self) -> None:
+        """Back to the last checkpoint: a slot for the runner's checkpoints (not wired yet)."""
+        self.notice = "rewind: no checkpoints in this runner yet"
+        self.say(self.notice)
 
     def reset_camera(self) -> None:
         self.camera_angle, self.camera_height = CAMERA_ANGLE0, CAMERA_HEIGHT0
@@ -220,23 +276,40 @@ class Simulator:
 
     # -- loop parts ----------------------------------------------------------------------
     def _process_events(self) -> None:
+        if self.remote is not None:
+            for action in self.remote.poll():
+                if self.gamepad is self.remote or action not in ("pad_added", "pad_removed"):
+                    self._act(action)
         if self._pygame is None:
             return
         if self.config.pad_script is not None:
             self.config.pad_script.due(self.t)
         for event in self._pygame.event.get():
-            if self.gamepad is not None:
-                actions = self.gamepad.handle(event)
-            else:
-                pg = self._pygame
-                quit_key = event.type == pg.KEYDOWN and event.key == pg.K_ESCAPE
-                actions = ["quit"] if event.type == pg.QUIT or quit_key else []
-            for action in actions:
+            for action in self.gamepad.handle(event):
                 self._act(action)
 
     def _act(self, action: str) -> None:
-        if action == "quit":
+        if action == "quit" or (action == "menu" and self.remote is None):
+            # without a window there is no menu: the pad's Start button stops the run
             self.stop_reason = self.stop_reason or "stopped by the operator"
+        elif action == "window_closed":
+            self.stop_reason = self.stop_reason or "window closed"
+        elif action in ("restart", "menu_list"):
+            self.next = action
+            self.stop_reason = self.stop_reason or ("restart requested" if action == "restart"
+                                                    else "back to the exercise list")
+        elif action == "pause":
+            self.pause(True)
+        elif action == "unpause":
+            self.pause(False)
+        elif action == "rewind":
+            self.rewind()
+        elif action == "input_lost":
+            if not self.test_mode and not self.failsafe:
+                self.enter_failsafe("no input from the application window")
+        elif action == "input_back":
+            if self.failsafe and self.failsafe_reason.startswith("no input"):
+                self.leave_failsafe("the window's input is back")
         elif action == "pad_removed":
             if not self.test_mode:
                 self.enter_failsafe("gamepad disconnected")
@@ -265,8 +338,15 @@ class Simulator:
         if not all(math.isfinite(v) for v in values):
             self._reject("operator command", values)
             return
-        self.V_cmd = [cmd.surge, cmd.surge, cmd.sway, 0.0]
-        self.depth_ref = max(0.0, self.depth_ref + cmd.depth_rate * self.h)   # Z_d >= 0
+        if self.heading_hold:
+            # lateral stick turns psi_d (module docstring); thruster 3 belongs to the PID
+            rate = math.radians(YAW_RATE) * max(-1.0, min(1.0, cmd.sway / VOLT_MAX))
+            self.heading_ref = wrap_pi(self.heading_ref + rate * self.h)
+            self.V_cmd = [cmd.surge, cmd.surge, 0.0, 0.0]
+        else:
+            self.V_cmd = [cmd.surge, cmd.surge, cmd.sway, 0.0]
+        # Z_d between the surface (thesis: Z_d >= 0) and just below touch-down on the seabed
+        self.depth_ref = min(max(0.0, self.depth_ref + cmd.depth_rate * self.h), self.max_depth_ref)
         self.camera_angle = (self.camera_angle + cmd.orbit_rate * self.h) % 360.0
         self.camera_height += cmd.height_rate * self.h
 
@@ -282,6 +362,11 @@ class Simulator:
         (a non-finite one is replaced by its last good value and counted)."""
         speed, alpha, beta = self.scenario.current_at(self.t)
         V = self.V_cmd
+        if self._faults:
+            V = list(V)
+            for fault in self._faults:          # a failed thruster gets 0 V whatever is asked
+                if self.t >= fault.t - 1e-9:
+                    V[fault.thruster - 1] = 0.0
         reals = [V[0], V[1], V[2], V[3], self.depth_ref, self.heading_ref, speed, alpha, beta]
         try:
             ok = all(map(_isfinite, reals))           # the one finiteness check per step
@@ -319,10 +404,39 @@ class Simulator:
         if not all(map(_isfinite, out)):
             bad = [n for n, v in zip(OUTPUTS, out) if not _isfinite(v)]
             self.stop_reason = f"FMU produced non-finite outputs at t = {self.t:.3f} s: {', '.join(bad)}"
-        self._record(values)
+            self._record(values, [])
+            return
+        self._record(values, self._judge(values))
 
-    def _record(self, values: list) -> None:
-        """One telemetry row in kaxan.runner.formats.telemetry.COLUMNS order: time, outputs, inputs, status."""
+    def sample(self, values: list) -> dict:
+        """The state the exercise is judged on: outputs, FMU inputs, status (as in the telemetry)."""
+        s = dict(zip(OUTPUTS, self.out))
+        s.update(zip(INPUT_NAMES, values))
+        s["t"] = self.t
+        s["failsafe"] = int(self.failsafe)
+        s["pad_connected"] = int(self.pad_connected)
+        return s
+
+    def _judge(self, values: list) -> list:
+        """Feed the exercise this step's sample; returns its events (plus pending session events)."""
+        s = self._sample = self.sample(values)
+        self._altitude = self.exercise.env.altitude(s)
+        events = self._session_events + self.exercise.update(s)
+        self._session_events = []
+        if events:
+            for kind, text in events:
+                if kind not in ("start",):
+                    self._recent.append((self.t, kind, text))
+                    if kind in ("objective", "pass", "fail", "gate", "touchdown", "contact", "fault", "look"):
+                        self.say(f"t = {self.t:7.2f} s  {kind}: {text}")
+            del self._recent[:-6]
+        if self.exercise.finished and self.stop_reason is None:
+            self.stop_reason = f"exercise {self.exercise.state}: {self.exercise.reason}"
+        return events
+
+    def _record(self, values: list, events: list) -> None:
+        """One telemetry row in kaxan.runner.formats.telemetry.COLUMNS order: time, outputs,
+        inputs, status, altitude, events."""
         if self.telemetry is None:
             return
         row = [self.t]
@@ -330,7 +444,8 @@ class Simulator:
         row += values
         row[-2:] = (int(values[-2]), int(values[-1]))     # booleans as 0/1
         row += (int(self.pad_connected), int(self.failsafe), self.camera_angle,
-                self.camera_height, self.wall_clock())
+                self.camera_height, self.wall_clock(), getattr(self, "_altitude", math.nan),
+                format_events(events))
         self.telemetry.write_row(row)
 
     def flags(self) -> int:
@@ -342,6 +457,16 @@ class Simulator:
         f |= FLAG_FAILSAFE if self.failsafe else 0
         f |= FLAG_TEST_MODE if self.test_mode else 0
         return f
+
+    def _keep_alive(self) -> None:
+        """While paused: the same state at 10 Hz, so the viewer's link stays up, and the status."""
+        now = self.wall_clock()
+        if self.sender is not None and now - getattr(self, "_last_alive", -1.0) >= 0.1:
+            self._last_alive = now
+            self.sender.send(self.message())
+        if self.remote is not None and now - self._last_status >= STATUS_PERIOD:
+            self._last_status = now
+            self.remote.send(self.status())
 
     def message(self) -> StateMessage:
         o = self.out       # OUTPUTS order: eta, nu, ..., voltages
@@ -357,47 +482,38 @@ class Simulator:
             self.camera_reset = False
             self._next_stream = (self._next_stream + self._stream_period
                                  if self._stream_period else self.t)
-        if self._screen is not None:
+        if self.remote is not None:
             now = self.wall_clock()
-            if now - self._last_draw >= 0.05:   # 20 Hz is plenty for a status panel
-                self._last_draw = now
-                self._draw_window()
+            if now - self._last_status >= STATUS_PERIOD:
+                self._last_status = now
+                self.remote.send(self.status())
 
-    # -- status window -------------------------------------------------------------------
-    def _open_window(self) -> None:
-        pg = self._pygame
-        pg.font.init()
-        self._screen = pg.display.set_mode((640, 330))
-        pg.display.set_caption("KAXAN runner")
-        self._font = pg.font.Font(None, 20)
+    def status(self) -> dict:
+        """The exercise status for the window's HUD (formats/control.py ``status``)."""
+        s = getattr(self, "_sample", None)
+        speed, alpha, beta = self.scenario.current_at(self.t)
+        ex = self.exercise.status(s)
+        if self.scenario.exercise is not None and not self.exercise.finished:
+            from ..training.scoring import score
 
-    def status_lines(self) -> list[str]:
-        o = self.outputs
-        st = self.pacer
-        lines = [
-            f"t = {self.t:8.2f} s   mode {'TEST' if self.test_mode else 'NORMAL'}   input: {self.input_source}"
-            + (f" ({self.gamepad.pad_name})" if self.pad_connected else ""),
-            f"x {o['x']:7.2f}  y {o['y']:7.2f}  z {o['z']:6.2f} m   psi {math.degrees(o['psi']):7.1f} deg",
-            f"Z_d {self.depth_ref:6.2f} m (depth hold {'ON' if self.depth_hold else 'off'})   "
-            f"psi_d {math.degrees(self.heading_ref):6.1f} deg (heading hold {'ON' if self.heading_hold else 'off'})",
-            f"V applied  {o['V1']:5.2f} {o['V2']:5.2f} {o['V3']:5.2f} {o['V4']:5.2f} V",
-            f"camera {self.camera_angle:5.1f} deg, height {self.camera_height:5.2f} m   late steps {st.late}",
-        ]
-        if self.failsafe:
-            lines.append("FAILSAFE: pad unplugged - plug it in again, or Enter for keyboard")
-        if self.input_source == "keyboard":
-            from .gamepad import KEY_HELP
-
-            lines += KEY_HELP.splitlines()[1:]
-        return lines
-
-    def _draw_window(self) -> None:
-        pg = self._pygame
-        self._screen.fill((10, 30, 50))
-        for i, line in enumerate(self.status_lines()):
-            color = (255, 90, 90) if line.startswith("FAILSAFE") else (220, 230, 240)
-            self._screen.blit(self._font.render(line, True, color), (10, 8 + 20 * i))
-        pg.display.flip()
+            if self.wall_clock() - getattr(self, "_score_at", -10.0) >= 2.0:
+                self._score_at = self.wall_clock()
+                values = self.exercise.metric_values()
+                est = score(self.scenario.exercise, values, True)
+                self._score_estimate = (est.total, est.max_points)
+            ex["score_estimate"] = getattr(self, "_score_estimate", None)
+        return {"type": "status", "t": self.t, "name": self.scenario.name,
+                "state": "paused" if self.paused else ("running" if not self.exercise.finished
+                                                       else self.exercise.state),
+                "input": self.input_source, "pad": self.gamepad.pad_name if self.pad_connected else "",
+                "failsafe": self.failsafe, "failsafe_reason": self.failsafe_reason,
+                "heading_hold": self.heading_hold, "yaw_rate": YAW_RATE,
+                "altitude": getattr(self, "_altitude", None), "seabed": self.exercise.env.seabed_depth,
+                "current": {"speed": speed, "text": describe_current(speed, alpha, beta),
+                            "towards": compass_deg(math.atan2(math.sin(beta), math.cos(alpha) * math.cos(beta)))},
+                "exercise": ex if self.scenario.exercise is not None else None,
+                "events": [list(e) for e in self._recent], "message": self.notice,
+                "thruster_failed": [f.thruster for f in self._faults if self.t >= f.t - 1e-9]}
 
     # -- run ------------------------------------------------------------------------------
     def _install_signals(self):
@@ -422,7 +538,8 @@ class Simulator:
                                                        ", until stopped")
                      + f", input: {self.input_source}")
             self._process_events()
-            self._record(self.input_values())    # the initial state, t = 0
+            values = self.input_values()
+            self._record(values, self._judge(values))    # the initial state, t = 0
             self._draw()
             self.pacer.restart()
             while self.stop_reason is None:
@@ -432,6 +549,10 @@ class Simulator:
                 self._process_events()
                 if self.stop_reason is not None:
                     break
+                if self.paused:                  # simulated time stands still
+                    self._keep_alive()
+                    self.pacer.sleep(0.01)
+                    continue
                 try:
                     self._update()
                 except FMUStepError as exc:
@@ -453,7 +574,8 @@ class Simulator:
         return RunResult(reason=self.stop_reason, ok=ok, time=self.t, steps=steps,
                          pacing=self.pacer.stats(), outputs=outputs, rejected_inputs=self.rejected,
                          telemetry=str(self.config.telemetry) if self.config.telemetry else None,
-                         stream_sent=self.sender.sent if self.sender else 0)
+                         stream_sent=self.sender.sent if self.sender else 0,
+                         exercise_state=self.exercise.state, next=self.next)
 
     def close(self) -> None:
         if self.sender is not None:

@@ -83,6 +83,12 @@ class Pacer:
         self._t0 = self._start = self.clock()
         self._k = 0
 
+    def resume(self) -> None:
+        """After a pause: the next step is due one period from now (no catch-up burst, no
+        late steps counted for the pause); the statistics carry on."""
+        self._t0 = self.clock()
+        self._k = 0
+
     def wait(self) -> float:
         """Mark one step done and wait for the next deadline; return the lateness [s]."""
         self.steps += 1

@@ -1,13 +1,27 @@
-"""`kaxan run`: the trainee's application (FMU + pad + telemetry + stream + viewer).
+"""`kaxan run`: the trainee's application (FMU + pad + exercises + telemetry + one window).
 
 Examples::
 
-    kaxan run                                   # normal mode, pad or keyboard, viewer window
+    kaxan run                                   # with a display: pick an exercise in the window
+    kaxan run --scenario scenarios/exercises/01-descend-hold.toml
     kaxan run --test --duration 25 --headless   # thesis test mode, no display: CSV + plots
-    kaxan run --scenario scenarios/strong-current.toml
     kaxan run --fmu other/KaxanROV.fmu          # any FMU with the fmus/KaxanROV.md interface
-    kaxan run --scenario scenarios/normal-mode.toml --headless --duration 20 \\
-              --pad-script scenarios/pad-scripts/drive-demo.toml   # a scripted pad
+    kaxan run --scenario scenarios/exercises/05-soft-landing.toml --headless --speed 0 \\
+              --pad-script scenarios/pad-scripts/exercises/05-soft-landing-good.toml
+
+One window.  This process steps the FMU against the wall clock; the viewer window it starts
+(``python -m kaxan.viewer --control HOST:PORT``) is the application: it reads the pad and
+the keyboard and sends the commands here over a local TCP control channel
+(:mod:`kaxan.runner.formats.control`), and shows the exercise status this process sends back.
+Two processes, not one, so that rendering (tens of ms per frame on a software rasterizer)
+never delays a 16 ms FMU step, and so that the same control port can later take other local
+clients (an instructor console).  Closing the window ends the run (telemetry complete).
+
+Exercises: with a display and no ``--scenario`` the window opens the exercise picker
+(``scenarios/exercises``).  An exercise starts paused on its briefing; at its end (pass or
+fail) the report card is printed, written beside the telemetry (``<run>_report.html/png``,
+the same as `kaxan report RUN.csv`) and shown in the window, which offers restart, the
+exercise list or quit.  Every attempt has its own telemetry file.
 """
 from __future__ import annotations
 
@@ -20,20 +34,23 @@ from ..common.osutil import display_available
 from ..common.paths import REPO, resolve_fmu
 
 DEFAULT_FMU = "fmus/KaxanROV.fmu"
+WINDOW_TIMEOUT = 60.0     # s for the window to open (shader compilation on llvmpipe is slow)
 
 
 def add_arguments(p) -> None:
+    from ..formats.control import DEFAULT_HOST as CONTROL_HOST, DEFAULT_PORT as CONTROL_PORT
     from ..formats.stream import DEFAULT_HOST, DEFAULT_PORT, parse_host_port
 
     import argparse
 
     p.description = (__doc__ or "").split("\n\n")[0]
     p.epilog = "examples:\n" + "\n".join(
-        line[4:] for line in (__doc__ or "").split("::", 1)[1].strip("\n").splitlines()) + \
-        "\n\nkeys and gamepad mapping: runner/README.md"
+        line[4:] for line in (__doc__ or "").split("::", 1)[1].split("\n\n")[1].strip("\n").splitlines()) + \
+        "\n\nkeys and gamepad mapping: README.md (key map), runner/README.md"
     p.formatter_class = argparse.RawDescriptionHelpFormatter
     p.add_argument("--fmu", default=DEFAULT_FMU, help=f"FMU with the interface of fmus/KaxanROV.md (default {DEFAULT_FMU})")
-    p.add_argument("--scenario", help="scenario TOML (scenarios/*.toml); default: thesis mode defaults")
+    p.add_argument("--scenario", help="scenario or exercise TOML (scenarios/, scenarios/exercises/); "
+                   "default with a display: the exercise picker, else thesis mode defaults")
     p.add_argument("--test", action="store_true",
                    help="test mode (thesis §3.6.5): fixed commands, 10 ms steps, for --duration")
     p.add_argument("--duration", type=float, help="simulated seconds (test mode default 25)")
@@ -42,29 +59,36 @@ def add_arguments(p) -> None:
     p.add_argument("--speed", type=float, default=1.0,
                    help="wall-clock pacing: 1 = real time, 2 = twice as fast, 0 = as fast as possible")
     p.add_argument("--headless", action="store_true",
-                   help="no display: no viewer, no window (SDL dummy driver); pads still work")
-    p.add_argument("--no-viewer", action="store_true", help="do not start `kaxan view`")
+                   help="no display: no window (SDL dummy driver); pads still work")
+    p.add_argument("--no-viewer", action="store_true",
+                   help="no window here (e.g. `kaxan view` on another machine); pads are read by the runner")
     p.add_argument("--stream", type=parse_host_port, default=(DEFAULT_HOST, DEFAULT_PORT),
                    metavar="HOST:PORT", help=f"viewer address (default {DEFAULT_HOST}:{DEFAULT_PORT})")
-    p.add_argument("--no-stream", action="store_true", help="send no UDP state messages")
+    p.add_argument("--control", type=lambda v: parse_host_port(v, allow_zero=True),
+                   default=(CONTROL_HOST, CONTROL_PORT), metavar="HOST:PORT",
+                   help=f"control channel of the window (TCP, default {CONTROL_HOST}:{CONTROL_PORT}; "
+                        "port 0 = any free port)")
+    p.add_argument("--no-stream", action="store_true", help="send no UDP state messages (no window)")
     p.add_argument("--stream-rate", type=float, metavar="HZ", help="stream rate (default: every step)")
-    p.add_argument("--telemetry", metavar="CSV", help="telemetry file (default runs/<mode>-<time>.csv)")
+    p.add_argument("--telemetry", metavar="CSV", help="telemetry file (default runs/<scenario>-<time>.csv)")
     p.add_argument("--plots", metavar="DIR", help="write the thesis figure set here at the end "
                    "(default in test mode: next to the CSV)")
     p.add_argument("--no-plots", action="store_true", help="no plots at the end")
+    p.add_argument("--no-card", action="store_true", help="no report card files (it is still printed)")
     p.add_argument("--mapping", default=None, metavar="NAME|TOML",
                    help="gamepad mapping: xbox360 (default), dualshock, thesis-directinput, or a file")
     p.add_argument("--pad-script", metavar="TOML",
                    help="replay timed pad events (scenarios/pad-scripts/*.toml) as if a pad were used")
     p.add_argument("--deadzone", type=float, help="override the mapping's dead zone (0..1)")
-    p.add_argument("--no-keyboard", action="store_true", help="no keyboard fallback window")
     p.add_argument("--quiet", action="store_true", help="only the final summary")
-    p.epilog += ("\n\nexit status: 0 done, 1 FMU failure, 2 bad arguments/files/FMU, "
+    p.epilog += ("\n\nexit status: 0 done, 1 FMU failure or no window, 2 bad arguments/files/FMU, "
                  "130 interrupted (Ctrl-C), 143 terminated (SIGTERM)")
 
 
-def start_viewer(host: str, port: int, log=print, scenario: str | Path | None = None):
-    """Start `python -m kaxan.viewer --listen HOST:PORT [--scenario PATH]`; None if it cannot.
+def start_viewer(host: str, port: int, log=print, scenario: str | Path | None = None,
+                 control: tuple[str, int] | None = None, mapping: str | None = None):
+    """Start `python -m kaxan.viewer --listen HOST:PORT [--control H:P] [--scenario PATH]`;
+    None if it cannot.
 
     The viewer runs in its own session (process group), so a Ctrl-C in the terminal
     reaches only the runner, which then stops the viewer with :func:`stop_viewer`.
@@ -75,6 +99,10 @@ def start_viewer(host: str, port: int, log=print, scenario: str | Path | None = 
         log("viewer not available (no viewer/__main__.py); running without it")
         return None
     cmd = [sys.executable, "-m", "kaxan.viewer", "--listen", f"{host}:{port}"]
+    if control is not None:
+        cmd += ["--control", f"{control[0]}:{control[1]}"]
+    if mapping is not None:
+        cmd += ["--mapping", str(mapping)]
     if scenario is not None:
         cmd += ["--scenario", str(Path(scenario).resolve())]
     try:
@@ -94,43 +122,89 @@ def stop_viewer(proc) -> None:
         proc.kill()
 
 
+def _attempt_telemetry(args, scenario, attempt: int) -> str:
+    if args.telemetry:
+        p = Path(args.telemetry)
+        return str(p if attempt == 1 else p.with_name(f"{p.stem}-{attempt}{p.suffix}"))
+    stem = Path(scenario.source).stem if scenario.source != "<defaults>" else scenario.mode
+    path = Path("runs") / f"{stem}-{time.strftime('%Y%m%d-%H%M%S')}.csv"
+    k = 2
+    while path.exists():
+        path = path.with_name(f"{stem}-{time.strftime('%Y%m%d-%H%M%S')}-{k}.csv")
+        k += 1
+    return str(path)
+
+
+class _Window:
+    """The application window seen from here: the viewer process and its control peer."""
+
+    def __init__(self, proc, remote, log):
+        self.proc, self.remote, self.log = proc, remote, log
+
+    @property
+    def alive(self) -> bool:
+        return not self.remote.closed and (self.proc is None or self.proc.poll() is None)
+
+    def wait(self, want, timeout: float, keep_alive=None):
+        """Poll until ``want(actions)`` is true; returns the actions, or None (window gone/timeout)."""
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < timeout:
+            actions = self.remote.poll()
+            if "window_closed" in actions or "quit" in actions or not self.alive:
+                return None
+            if want(actions):
+                return actions
+            if keep_alive is not None:
+                keep_alive()
+            time.sleep(0.02)
+        return None
+
+
 def main(args) -> int:
     from .app import RunConfig, Simulator
     from ..fmi.session import (FMUInterfaceError, FMUParameterError, FMUSession,
-                                     require_interface)
+                               require_interface)
     from ..formats.scenario import ScenarioError, default_scenario, load_scenario
 
     def log(msg):
         if not args.quiet:
             print(msg, file=sys.stderr)
 
-    mode = "test" if args.test else None
-    try:
-        scenario = load_scenario(args.scenario, mode=mode) if args.scenario else \
-            default_scenario(mode or "normal")
-    except ScenarioError as exc:
-        print(f"error: {exc}", file=sys.stderr)
+    if args.step is not None and args.step <= 0:
+        print("error: --step must be > 0", file=sys.stderr)
         return 2
-    if args.step is not None:
-        if args.step <= 0:
-            print("error: --step must be > 0", file=sys.stderr)
-            return 2
-        scenario.step = args.step
     if args.duration is not None and args.duration <= 0:
         print("error: --duration must be > 0", file=sys.stderr)
         return 2
     if args.speed < 0:
         print("error: --speed must be >= 0", file=sys.stderr)
         return 2
+    mode = "test" if args.test else None
     headless = args.headless or not display_available()
-    test_mode = scenario.mode == "test"
+    with_window = not headless and not args.no_viewer and not args.no_stream
+    picker = with_window and not args.scenario and not args.test
+
+    def load(path):
+        sc = load_scenario(path, mode=mode) if path else default_scenario(mode or "normal")
+        if args.step is not None:
+            sc.step = args.step
+        return sc
+
+    scenario = None
+    if not picker:
+        try:
+            scenario = load(args.scenario)
+        except ScenarioError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
+    test_mode = scenario is not None and scenario.mode == "test"
 
     mapping = pad_script = None
     if args.pad_script and test_mode:
         print("error: --pad-script needs normal mode (test mode ignores the pad)", file=sys.stderr)
         return 2
     if not test_mode:
-        from .gamepad import MappingError, load_mapping
+        from ..controls.gamepad import MappingError, load_mapping
 
         try:
             mapping = load_mapping(args.mapping) if args.mapping else load_mapping()
@@ -138,7 +212,7 @@ def main(args) -> int:
             print(f"error: {exc}", file=sys.stderr)
             return 2
         if args.pad_script:
-            from .gamepad import load_pad_script
+            from ..controls.gamepad import load_pad_script
 
             try:
                 pad_script = load_pad_script(args.pad_script)
@@ -161,47 +235,163 @@ def main(args) -> int:
 
         md = read_model_description(str(fmu_path))
         require_interface(md, str(fmu_path))
-        scenario.validate(md)
-        session = FMUSession(fmu_path, step_size=scenario.step, start_values=scenario.start_values(),
-                             required=None, model_description=md)   # checked just above
-    except (FMUInterfaceError, ScenarioError, FMUParameterError) as exc:
+        if scenario is not None:
+            scenario.validate(md)
+    except (FMUInterfaceError, ScenarioError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except Exception as exc:  # not a zip, broken modelDescription, missing binary ...
         print(f"error: cannot load {fmu_path}: {exc}", file=sys.stderr)
         return 2
 
-    telemetry = args.telemetry or str(Path("runs") / f"{scenario.mode}-{time.strftime('%Y%m%d-%H%M%S')}.csv")
-    want_window = not headless and not args.no_keyboard
-    if not test_mode or want_window:
-        from .gamepad import init_pygame_input
+    window = remote = server = None
+    if with_window:
+        from ..formats.control import ControlServer
+        from .remote import RemoteInput
 
-        init_pygame_input(headless)
+        try:
+            server = ControlServer(*args.control)
+        except OSError as exc:
+            if args.control[1] == 0:
+                print(f"error: cannot open the control channel {args.control[0]}: {exc}", file=sys.stderr)
+                return 2
+            server = ControlServer(args.control[0], 0)
+            log(f"control port {args.control[1]} busy ({exc.strerror}); using {server.address[1]}")
+        remote = RemoteInput(server, log=log)
+        proc = start_viewer(*args.stream, log=log, scenario=args.scenario, control=server.address,
+                            mapping=args.mapping)
+        window = _Window(proc, remote, log)
+        if proc is None or window.wait(lambda a: remote.ready, WINDOW_TIMEOUT) is None:
+            stop_viewer(proc)
+            server.close()
+            print("error: the application window did not open (see its messages above); "
+                  "`--headless` runs without one", file=sys.stderr)
+            return 1
+        log(f"window open; control channel {server.address[0]}:{server.address[1]}")
+    elif not test_mode or pad_script is not None:
+        from ..controls.gamepad import init_pygame_input
+
+        init_pygame_input(True)          # pads (or a scripted pad) read here; no window
+
+    status = 0
+    attempt = 0
+    try:
+        while True:
+            if scenario is None:                       # the picker in the window
+                scenario = _pick(window, md, load, log)
+                if scenario is None:
+                    break
+                attempt = 0
+            attempt += 1
+            result, card, status = _attempt(args, scenario, attempt, fmu_path, md, mapping, pad_script,
+                                            remote, window, log, RunConfig, Simulator, FMUSession,
+                                            FMUParameterError)
+            if result is None or window is None or not window.alive:
+                break
+            nxt = result.next
+            if not nxt and card is not None and result.exercise_state != "running":
+                nxt = _after_debrief(window)           # restart, exercise list or quit
+            if nxt == "restart":
+                scenario = load(scenario.source) if scenario.source != "<defaults>" else scenario
+                pad_script = _rewound(pad_script)
+                continue
+            if nxt == "menu_list":
+                scenario = None
+                continue
+            break
+    finally:
+        if window is not None:
+            stop_viewer(window.proc)
+            server.close()
+    return status
+
+
+def _rewound(pad_script):
+    if pad_script is not None:
+        pad_script._next = 0
+    return pad_script
+
+
+def _pick(window, md, load, log):
+    """Show the exercise list in the window until one is chosen that loads; None: quit."""
+    from ..formats.scenario import ScenarioError
+    from ..training.catalog import exercises
+
+    entries = exercises(log=log)
+    window.remote.send({"type": "catalog", "entries": entries})
+    while True:
+        window.remote.picked = None
+        if window.wait(lambda a: "pick" in a, timeout=24 * 3600.0) is None:
+            return None
+        try:
+            sc = load(window.remote.picked)
+            sc.validate(md)
+            return sc
+        except ScenarioError as exc:
+            window.remote.send({"type": "error", "text": str(exc).splitlines()[0]})
+            window.remote.send({"type": "catalog", "entries": entries})
+
+
+def _after_debrief(window) -> str:
+    actions = window.wait(lambda a: any(x in a for x in ("restart", "menu_list")), timeout=24 * 3600.0)
+    if actions is None:
+        return ""
+    return "restart" if "restart" in actions else "menu_list"
+
+
+def _attempt(args, scenario, attempt, fmu_path, md, mapping, pad_script, remote, window, log,
+             RunConfig, Simulator, FMUSession, FMUParameterError):
+    """One run of a scenario: (RunResult or None, report card or None, exit status)."""
+    test_mode = scenario.mode == "test"
+    try:
+        session = FMUSession(fmu_path, step_size=scenario.step, start_values=scenario.start_values(),
+                             required=None, model_description=md)   # interface checked in main
+    except FMUParameterError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return None, None, 2
+    except Exception as exc:
+        print(f"error: cannot load {fmu_path}: {exc}", file=sys.stderr)
+        return None, None, 2
+    telemetry = _attempt_telemetry(args, scenario, attempt)
     config = RunConfig(fmu=fmu_path, scenario=scenario, speed=args.speed, duration=args.duration,
                        telemetry=telemetry, stream=None if args.no_stream else args.stream,
                        stream_rate=args.stream_rate, use_input=not test_mode,
-                       keyboard=want_window, status_window=want_window, mapping=mapping,
-                       pad_script=pad_script, quiet=args.quiet)
-    viewer = None
-    if not headless and not args.no_viewer and not args.no_stream:
-        viewer = start_viewer(*args.stream, log=log, scenario=args.scenario)
+                       keyboard=False, mapping=mapping, pad_script=pad_script, remote=remote,
+                       quiet=args.quiet)
     sim = None
     try:
         sim = Simulator(config, session=session, log=log)
-        if not test_mode and not headless and not sim.pad_connected:
-            from .gamepad import KEY_HELP
-            log("no gamepad yet (plug one in any time); " + KEY_HELP)
+        if window is not None:
+            remote.send({"type": "started", "scenario": scenario.source, "name": scenario.name,
+                         "attempt": attempt})
+            # the window loads this scenario's scene and says ready; the exercise starts
+            # paused on its briefing there
+            remote.ready = False
+            if window.wait(lambda a: remote.ready, WINDOW_TIMEOUT) is None:
+                sim.stop_reason = "window closed"
+            if scenario.exercise is not None:
+                sim.start_paused()
         result = sim.run()
     finally:
         if sim is not None:
             sim.close()
         else:
             session.close()
-        stop_viewer(viewer)
     print(f"{scenario.name} ({fmu_path}):")
     print(result.summary())
     if result.stream_sent:
         print(f"stream: {result.stream_sent} messages to {args.stream[0]}:{args.stream[1]}")
+    card = None
+    if scenario.exercise is not None and result.steps > 0:
+        from ..training.report import ReportError, build_card
+
+        try:
+            card = build_card(telemetry, files=not args.no_card)
+            print(card.text())
+        except ReportError as exc:
+            print(f"report card: {exc}", file=sys.stderr)
+        if card is not None and remote is not None and window.alive:
+            remote.send({"type": "debrief", "card": _card_message(card)})
     plots_dir = args.plots
     if plots_dir is None and test_mode and not args.no_plots:
         plots_dir = str(Path(telemetry).with_suffix("")) + "_plots"
@@ -211,9 +401,19 @@ def main(args) -> int:
         files = plot_run(telemetry, plots_dir, title=scenario.name)
         print(f"plots: {len(files)} PNG in {plots_dir}/")
     if not result.ok:
-        return 1
+        return result, card, 1
     if result.reason.startswith("interrupted"):
-        return 130
+        return None, card, 130
     if result.reason.startswith("terminated"):
-        return 143     # 128 + SIGTERM, as a shell reports a process killed by it
-    return 0
+        return None, card, 143     # 128 + SIGTERM, as a shell reports a process killed by it
+    return result, card, 0
+
+
+def _card_message(card) -> dict:
+    score = card.score
+    return {"name": card.name, "result": card.result, "reason": card.reason, "duration": card.duration,
+            "score": score.text() if score else None, "counted": bool(score and score.counted),
+            "terms": [[t.name, t.value_text(), round(t.points, 1), t.max_points] for t in score.terms]
+            if score else [],
+            "events": [[round(t, 2), k, x] for t, k, x in card.events if k not in ("start",)][-12:],
+            "files": card.files, "telemetry": card.telemetry}

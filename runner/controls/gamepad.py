@@ -5,23 +5,27 @@ Usage::
     pad = GamepadInput(load_mapping("xbox360"))
     for event in pygame.event.get():
         for action in pad.handle(event):     # "pad_added", "pad_removed", "reset_camera",
-            ...                              # "toggle_heading_hold", "quit"
+            ...                              # "toggle_heading_hold", "menu", "help", ...
     cmd = pad.command()                      # OperatorCommand: volts and rates
 
-Thesis mapping (§3.3, Appendix C.2), scaled to the full stick deflection:
+The same class reads the pad and keyboard in the application window (the viewer, which
+forwards the command over the control channel) and in a runner without a window
+(``--headless``/``--no-viewer``, scripted pads).  Thesis mapping (§3.3, Appendix C.2),
+scaled to the full stick deflection:
 
 * left stick Y  -> V1 = V2 (thrusters 1 and 2, surge), +-5 V, stick forward = ahead
-* left stick X  -> V3 (thruster 3, sway/yaw), +-5 V, stick right = +5 V
+* left stick X  -> ``sway`` +-5 V: V3 (thruster 3) with heading hold off; with it on the
+  runner turns psi_d instead (:data:`kaxan.runner.controls.keymap.YAW_RATE`)
 * Z axis (or the two triggers) -> rate of the depth set-point Z_d, 0.6 m/s at full
   deflection (the caller integrates it and keeps Z_d >= 0)
 * right stick X -> camera orbit angle, 90 deg/s;  right stick Y -> camera height, 3 m/s
-* button 0 (cross / A) -> reset the camera;  button 1 (circle / B) -> toggle heading hold
+* buttons (mapping file): reset the camera, heading hold, rewind, next view, help, menu
 
 Axis state is kept from ``JOYAXISMOTION`` events (so scripted pads in tests are just
 posted events).  Pads are kept in a dict keyed by ``instance_id`` (pygame's
 ``examples/joystick.py``); the first pad added drives.  Removing it produces
-``"pad_removed"`` and the caller goes failsafe.  Without a pad the keyboard drives
-(:data:`KEY_HELP`); keyboard events need the runner's own window to have focus.
+``"pad_removed"`` and the runner goes failsafe.  Without a pad the keyboard drives; its keys
+are those of :mod:`kaxan.runner.controls.keymap`.
 """
 from __future__ import annotations
 
@@ -31,25 +35,28 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..common.osutil import read_toml
-
-VOLT_MAX = 5.0          # thesis App. C.2: +-5 V on thrusters 1-3
-DEPTH_RATE = 0.6        # m/s of Z_d at full Z deflection (App. C.2: 0.6 * sample time)
-ORBIT_RATE = 90.0       # deg/s camera orbit (App. C.2: 90 * sample time)
-HEIGHT_RATE = 3.0       # m/s camera height (App. C.2: 3 * sample time)
+from . import keymap
+from .keymap import DEPTH_RATE, HEIGHT_RATE, ORBIT_RATE, VOLT_MAX
 
 MAPPINGS_DIR = Path(__file__).with_name("mappings")
 DEFAULT_MAPPING = "xbox360"
 ACTIONS = ("surge", "sway", "depth", "camera_orbit", "camera_height")
-BUTTON_ACTIONS = ("reset_camera", "heading_hold", "quit")
+#: what a pad button may do ("quit" ends a run without a window at once; with the window
+#: the Start button is bound to "menu", which offers quit)
+BUTTON_ACTIONS = ("reset_camera", "heading_hold", "rewind", "next_view", "help", "menu", "quit")
+#: keyboard actions GamepadInput reports (flight and camera); the window handles the rest
+KEY_ACTIONS = ("toggle_heading_hold", "reset_camera", "resume", "rewind")
 
-KEY_HELP = """keyboard (when no gamepad is connected; the runner window must have focus):
-  W / Up       ahead:   V1 = V2 = +5 V        S / Down    astern: V1 = V2 = -5 V
-  D / Right    thruster 3 +5 V (starboard)    A / Left    thruster 3 -5 V (port)
-  F / PageDown deeper:  Z_d + 0.6 m/s         R / PageUp  shallower: Z_d - 0.6 m/s
-  E / Q        camera orbit +/- 90 deg/s      G / T       camera down / up 3 m/s
-  C            reset camera                   H           toggle heading hold
-  Enter        leave failsafe and drive with the keyboard after a pad was unplugged
-  Esc          stop the run"""
+
+def key_help() -> str:
+    """The flight and camera keys as text (runner messages, --help)."""
+    rows = [r for r in keymap.help_rows(keymap.LIVE) if r[0] in ("Flight", "Camera")]
+    width = max(len(keys) for _, keys, _, _ in rows)
+    return "keyboard (application window focused, no pad driving):\n" + "\n".join(
+        f"  {keys:<{width}}  {label}" for _, keys, _, label in rows)
+
+
+KEY_HELP = key_help()
 
 
 class MappingError(ValueError):
@@ -201,16 +208,14 @@ class GamepadInput:
         self.active: int | None = None
         self.keys_down: set[int] = set()
         self.rejected = 0           # non-finite axis values dropped
-        K = pygame
-        self._key_axes = {
-            "surge": ((K.K_w, K.K_UP), (K.K_s, K.K_DOWN)),
-            "sway": ((K.K_d, K.K_RIGHT), (K.K_a, K.K_LEFT)),
-            "depth": ((K.K_f, K.K_PAGEDOWN), (K.K_r, K.K_PAGEUP)),
-            "camera_orbit": ((K.K_e,), (K.K_q,)),
-            "camera_height": ((K.K_g,), (K.K_t,)),
-        }
-        self._key_actions = {K.K_c: "reset_camera", K.K_h: "toggle_heading_hold",
-                             K.K_ESCAPE: "quit", K.K_RETURN: "resume"}
+        codes = keymap.key_codes(keymap.LIVE)           # key code -> action
+        by_action: dict[str, tuple] = {}
+        for code, action in codes.items():
+            by_action[action] = by_action.get(action, ()) + (code,)
+        self._key_axes = {axis: (by_action[plus], by_action[minus])
+                          for axis, (plus, minus) in keymap.KEY_AXES.items()}
+        self._key_actions = {code: action for code, action in codes.items() if action in KEY_ACTIONS}
+        self._key_menu = {code for code, action in codes.items() if action == "menu"}
 
     @property
     def connected(self) -> bool:
@@ -247,6 +252,8 @@ class GamepadInput:
         if t == pg.KEYDOWN and self.keyboard:
             self.keys_down.add(event.key)
             action = self._key_actions.get(event.key)
+            if event.key in self._key_menu:
+                action = "menu"
             return [action] if action else []
         if t == pg.KEYUP and self.keyboard:
             self.keys_down.discard(event.key)

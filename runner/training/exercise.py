@@ -1,0 +1,187 @@
+"""One attempt at an exercise (or a free flight), judged sample by sample.
+
+Usage::
+
+    run = ExerciseRun(scenario)                   # scenario.exercise may be None: free flight
+    for s in samples:                             # mappings: t, x, y, z, psi, u, v, w, V1..V4,
+        events = run.update(s)                    #   depth_ref, heading_ref, heading_hold, failsafe,
+        ...                                       #   current_speed/alpha/beta [, altitude]
+    run.state, run.reason                         # "running" | "passed" | "failed"
+    values = run.metric_values()                  # time, iae_depth, ... (kaxan.runner.training.scoring)
+
+Events ``(kind, text)`` come from the samples alone (so a recording gives the same ones):
+``start``, ``hold`` (heading hold on/off), ``failsafe``, ``current`` (a change of the sea
+current), ``contact``, ``fault``, the objectives' own (``gate``, ``look``, ``touchdown``,
+``band``, ``station``, ``circle``), ``objective`` (one reached) and ``pass`` / ``fail``.
+The runner adds session events (``pause``, ``resume``, ``restart``, ``rewind``, ``quit``) that
+no sample shows; :data:`SESSION_KINDS`.
+"""
+from __future__ import annotations
+
+import math
+
+from ..common.angles import bearing, compass_deg, wrap_pi
+from .environment import ContactTracker, Environment
+from .objectives import make_objective
+
+SESSION_KINDS = ("start", "pause", "resume", "restart", "rewind", "quit", "note")
+VOLTAGES = ("V1", "V2", "V3", "V4")
+
+
+def describe_current(speed: float, alpha: float, beta: float) -> str:
+    """The sea current as a pilot reads it (thesis eq. 2.19: nu_c^E = V_c [cos a cos b, sin b, sin a cos b])."""
+    if speed <= 0.0:
+        return "no current"
+    towards = compass_deg(math.atan2(math.sin(beta), math.cos(alpha) * math.cos(beta)))
+    down = math.sin(alpha) * math.cos(beta)
+    vertical = f", {abs(down) * speed:.2f} m/s {'down' if down > 0 else 'up'}" if abs(down) > 0.01 else ""
+    return f"current {speed:.2f} m/s towards {towards:03.0f}°{vertical}"
+
+
+class ExerciseRun:
+    def __init__(self, scenario):
+        self.scenario = scenario
+        self.exercise = scenario.exercise
+        self.env = Environment.of(scenario)
+        self.contacts = ContactTracker(self.env)
+        self.state = "running"
+        self.reason = ""
+        self.t = 0.0
+        self.t_end: float | None = None
+        self.objectives = []
+        self.index = 0
+        self.start = None
+        self.path = None
+        self._prev = None
+        self._faults_done: set[int] = set()
+        self.penalty_contacts = 0
+        # per-sample records for the score (kaxan.runner.training.scoring)
+        self.rec = {k: [] for k in ("t", "x", "y", "z", "depth_ref", "heading_error_deg", "effort")}
+
+    # -- the samples ------------------------------------------------------------------------
+    @property
+    def current(self):
+        return self.objectives[self.index] if self.index < len(self.objectives) else None
+
+    @property
+    def finished(self) -> bool:
+        return self.state != "running"
+
+    def _begin(self, s) -> list:
+        self.start = (s["x"], s["y"], s["z"])
+        ex = self.exercise
+        if ex is not None:
+            self.objectives = [make_objective(spec, self.start, self.env) for spec in ex.objectives]
+            self.path = [p for o in self.objectives for p in o.path()]
+        else:
+            self.path = [self.start[:2]]
+        return [("current", describe_current(s["current_speed"], s["current_alpha"], s["current_beta"]))] \
+            if s.get("current_speed", 0.0) > 0.0 else []
+
+    def update(self, s) -> list[tuple[str, str]]:
+        """Judge one sample; returns its events.  Samples after the end are ignored."""
+        if self.finished:
+            return []
+        events = self._begin(s) if self.start is None else []
+        self.t = t = s["t"]
+        events += self._operator_events(s)
+        for _, obstacle, text in self.contacts.update(s):
+            land = self.current is not None and self.current.kind == "land"
+            if obstacle == "seabed" and land:
+                continue                 # a touch-down: the landing objective judges it
+            self.penalty_contacts += 1
+            events.append(("contact", text))
+        ex = self.exercise
+        if ex is not None:
+            for i, fault in enumerate(ex.faults):
+                if i not in self._faults_done and t >= fault.t - 1e-9:
+                    self._faults_done.add(i)
+                    events.append(("fault", f"thruster {fault.thruster} failed (0 V)"))
+            obj = self.current
+            if obj is not None:
+                events += obj.update(s, self)
+                if obj.failed:
+                    self._finish("failed", obj.failed, events)
+                elif obj.done:
+                    events.append(("objective", f"done: {obj.label}"))
+                    self.index += 1
+                    if self.current is None:
+                        self._finish("passed", f"all objectives done in {t:.1f} s", events)
+            if not self.finished:
+                if ex.max_contacts is not None and self.penalty_contacts > ex.max_contacts:
+                    self._finish("failed", f"{self.penalty_contacts} contacts (at most {ex.max_contacts})", events)
+                elif ex.area_radius is not None and \
+                        math.hypot(s["x"] - self.start[0], s["y"] - self.start[1]) > ex.area_radius:
+                    self._finish("failed", f"left the exercise area ({ex.area_radius:.0f} m around the start)",
+                                 events)
+                elif t >= ex.time_limit - 1e-9:
+                    self._finish("failed", f"time limit {ex.time_limit:.0f} s reached", events)
+        self._record(s)
+        self._prev = s
+        return events
+
+    def _operator_events(self, s) -> list:
+        p = self._prev
+        if p is None:
+            return []
+        events = []
+        if bool(s["heading_hold"]) != bool(p["heading_hold"]):
+            events.append(("hold", f"heading hold on, psi_d {compass_deg(s['heading_ref']):03.0f}°"
+                           if s["heading_hold"] else "heading hold off"))
+        if bool(s.get("failsafe", 0)) != bool(p.get("failsafe", 0)):
+            events.append(("failsafe", "FAILSAFE: operator voltages 0 V, depth held" if s.get("failsafe")
+                           else "failsafe cleared"))
+        cur = (s["current_speed"], s["current_alpha"], s["current_beta"])
+        if cur != (p["current_speed"], p["current_alpha"], p["current_beta"]):
+            events.append(("current", describe_current(*cur)))
+        return events
+
+    def _finish(self, state: str, reason: str, events: list) -> None:
+        self.state, self.reason, self.t_end = state, reason, self.t
+        events.append(("pass" if state == "passed" else "fail", reason))
+
+    def _record(self, s) -> None:
+        r = self.rec
+        r["t"].append(s["t"])
+        r["x"].append(s["x"])
+        r["y"].append(s["y"])
+        r["z"].append(s["z"])
+        r["depth_ref"].append(s["depth_ref"])
+        r["heading_error_deg"].append(abs(math.degrees(wrap_pi(s["heading_ref"] - s["psi"])))
+                                      if s["heading_hold"] else 0.0)
+        r["effort"].append(sum(abs(s[v]) for v in VOLTAGES))
+
+    # -- what the HUD and the card show -----------------------------------------------------
+    def objective_metrics(self) -> dict:
+        out = {}
+        for o in self.objectives:
+            out.update({k: v for k, v in o.metrics.items() if not (k in out and math.isnan(v))})
+        return out
+
+    def metric_values(self) -> dict:
+        from .scoring import metric_values
+        return metric_values(self)
+
+    def status(self, s=None) -> dict:
+        """What the HUD needs: objective, progress, target distance and bearing, timer."""
+        ex = self.exercise
+        out = {"state": self.state, "reason": self.reason, "t": self.t, "contacts": self.penalty_contacts}
+        if ex is None:
+            return out
+        out["time_limit"] = ex.time_limit
+        out["step"] = f"{min(self.index + 1, len(self.objectives))}/{len(self.objectives)}"
+        obj = self.current
+        if obj is None:
+            return out
+        out["objective"] = obj.label
+        out["progress"] = obj.progress()
+        target = obj.target()
+        if target is not None and s is not None:
+            tx, ty, tz = target
+            if tx is not None:
+                out["distance"] = math.hypot(tx - s["x"], ty - s["y"])
+                out["bearing"] = compass_deg(bearing(s["x"], s["y"], tx, ty))
+                out["target_xy"] = (tx, ty)
+            if tz is not None:
+                out["depth_to_go"] = tz - s["z"]
+        return out
