@@ -55,6 +55,11 @@ class Environment:
         return out
 
 
+def sink_rate(s) -> float:
+    from .objectives import sink_rate as rate
+    return rate(s) if "theta" in s else s.get("w", 0.0)
+
+
 class ContactTracker:
     """Turns gaps into contact events: one per touch (rising edge, with hysteresis)."""
 
@@ -74,6 +79,6 @@ class ContactTracker:
             if gap <= 0.0:
                 self.touching.add(name)
                 self.count += 1
-                speed = abs(s.get("w", 0.0)) if name == "seabed" else math.hypot(s.get("u", 0.0), s.get("v", 0.0))
+                speed = abs(sink_rate(s)) if name == "seabed" else math.hypot(s.get("u", 0.0), s.get("v", 0.0))
                 events.append(("contact", name, f"{name} at {speed:.2f} m/s"))
         return events

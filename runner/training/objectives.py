@@ -298,11 +298,11 @@ class Land(Objective):
         if alt > 0.0:
             return []
         self.armed = False
-        speed = abs(s["w"])
+        speed = abs(sink_rate(s))
         d = math.hypot(s["x"] - self.x, s["y"] - self.y)
         self.metrics["touchdown_speed"] = speed
         if speed >= self.max_speed:
-            self.failed = f"hard landing: |w| = {speed:.2f} m/s at touch-down (limit {self.max_speed:.2f})"
+            self.failed = f"hard landing: sinking at {speed:.2f} m/s at touch-down (limit {self.max_speed:.2f})"
             return [("touchdown", f"hard touch-down at {speed:.2f} m/s, {d:.1f} m from the target")]
         if d > self.radius:
             return [("touchdown", f"touched down {d:.1f} m from the target at {speed:.2f} m/s: "
@@ -351,6 +351,14 @@ class Reach(Objective):
 
     def path(self):
         return [self.start[:2], (self.x, self.y)]
+
+
+def sink_rate(s) -> float:
+    """Vertical speed z_dot [m/s] (NED, + down) from the body velocities: the third row of
+    J1(eta2) (thesis eq. 2.4), z_dot = -u sin(theta) + v cos(theta) sin(phi) + w cos(theta) cos(phi).
+    For a level ROV this is w; at full ahead the KAXAN pitches some 25 deg, so w alone would not do."""
+    st, ct = math.sin(s["theta"]), math.cos(s["theta"])
+    return -s["u"] * st + s["v"] * ct * math.sin(s["phi"]) + s["w"] * ct * math.cos(s["phi"])
 
 
 def make_objective(spec, start, env) -> Objective:
