@@ -146,7 +146,7 @@ def default_label(spec: ObjectiveSpec) -> str:
     if spec.type == "station_keep":
         return f"Stay within {v['radius']:.1f} m of the marker for {v['duration']:.0f} s"
     if spec.type == "circle":
-        return (f"Circle the leg at {v['standoff_min']:.0f}-{v['standoff_max']:.0f} m, "
+        return (f"Circle the leg at {v['standoff_min']:g}-{v['standoff_max']:g} m, "
                 f"look at it {int(v.get('looks', 4))} times")
     if spec.type == "land":
         return f"Land within {v['radius']:.1f} m of the target, |w| < {v['max_speed']:.2f} m/s"

@@ -109,7 +109,8 @@ class ExerciseRun:
                         self._finish("passed", f"all objectives done in {t:.1f} s", events)
             if not self.finished:
                 if ex.max_contacts is not None and self.penalty_contacts > ex.max_contacts:
-                    self._finish("failed", f"{self.penalty_contacts} contacts (at most {ex.max_contacts})", events)
+                    n = self.penalty_contacts
+                    self._finish("failed", f"{n} contact{"s" if n != 1 else ""} (at most {ex.max_contacts})", events)
                 elif ex.area_radius is not None and \
                         math.hypot(s["x"] - self.start[0], s["y"] - self.start[1]) > ex.area_radius:
                     self._finish("failed", f"left the exercise area ({ex.area_radius:.0f} m around the start)",
