@@ -110,7 +110,7 @@ class ExerciseRun:
             if not self.finished:
                 if ex.max_contacts is not None and self.penalty_contacts > ex.max_contacts:
                     n = self.penalty_contacts
-                    self._finish("failed", f"{n} contact{"s" if n != 1 else ""} (at most {ex.max_contacts})", events)
+                    self._finish("failed", f"{n} contact{'s' if n != 1 else ''} (at most {ex.max_contacts})", events)
                 elif ex.area_radius is not None and \
                         math.hypot(s["x"] - self.start[0], s["y"] - self.start[1]) > ex.area_radius:
                     self._finish("failed", f"left the exercise area ({ex.area_radius:.0f} m around the start)",
