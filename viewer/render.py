@@ -67,9 +67,10 @@ def cameras(msg, settings: ViewSettings, size: tuple[int, int]):
         vp_o = vp_f = (0, 0, w, h)
     if settings.mode in ("orbit", "split"):
         c = cam.orbit_camera(center, angle, height, vp_o[2] / vp_o[3], settings.zoom)
-        out.append((c, vp_o, f"ORBIT (orthographic)  angle {angle:.0f}°  height {height:+.1f} m"))
+        out.append((c, vp_o, f"ORBIT {angle:.0f}° {height:+.1f} m" if settings.mode == "orbit" else "ORBIT (left)"))
     if settings.mode in ("front", "split"):
-        out.append((cam.front_camera(eta, vp_f[2] / vp_f[3]), vp_f, "FRONT CAMERA (perspective)"))
+        out.append((cam.front_camera(eta, vp_f[2] / vp_f[3]), vp_f,
+                    "FRONT CAMERA" if settings.mode == "front" else "FRONT CAMERA (right)"))
     return out
 
 
@@ -137,17 +138,9 @@ class FrameRenderer:
         views = cameras(msg, settings, size)
         eta = drawable_eta(msg)
         labels = list(info.labels)
-        sc = self.size[1] / 720.0
-        k = self.size[0] / size[0]
         for camera, vp, label in views:
             self.scene.draw(camera, eta, target, vp)
-            if settings.mode != "split":
-                pos = (self.size[0] // 2 - int(150 * sc), int(10 * sc))
-            elif camera.orthographic:
-                pos = (int(10 * sc), int(170 * sc))
-            else:
-                pos = (int(vp[0] * k) + int(10 * sc), int(10 * sc))
-            labels.append((label, pos))
+            labels.append(label)
         if self._low is not None:
             import moderngl
             fbo.use()

@@ -16,7 +16,13 @@ Thesis mapping:
   depth (exp(-z / 40 m), an assumption of this viewer).
 * §3.2.3: a sand texture tiled over the seabed plane at ``seabed_depth``.
 * §3.2.4: the sea surface at z = 0, drawn from both sides (the thesis' second,
-  opposite polygon) and blended with alpha 0.9 (SrcAlpha, OneMinusSrcAlpha).
+  opposite polygon) and blended with alpha 0.9 (SrcAlpha, OneMinusSrcAlpha).  The
+  orthographic orbit view of a submerged ROV is an underwater view even when its eye
+  (3 m above the ROV) is above the surface: the surface is then not drawn and the fog is
+  that of the water.  (Drawn, it covered the ROV with 0.9 alpha, and the image plane of the
+  orthographic camera cut the surface: a hard seam across the picture, sky above it.)
+* A red arrow on the foam and a red front edge mark the bow (``rov_bow.obj``); exercise
+  markers (gates, buoys, the landing pad, the stand-off ring: :mod:`kaxan.viewer.markers`).
 * §3.2.5: linear fog, colour (0, 0, 0.3), start 25 m, end 50 m.  The thesis'
   fog is fixed; here it thickens with the camera's depth d:
   start, end = (25, 50) / (1 + d / 25 m) and the colour darkens as
@@ -49,6 +55,12 @@ FOG_DARKEN_SCALE = 80.0                  # m: fog colour e-folding depth
 LIGHT_DEPTH_SCALE = 40.0                 # m: light e-folding depth
 LIGHT_DIRECTION_NED = (1.0, 1.0, -1.0)   # thesis §3.2.2 Light0 position (w = 0)
 SURFACE_ALPHA = 0.9                      # thesis §3.2.4
+BOW_RED = (0.9, 0.08, 0.05)
+#: the ROV counts as submerged (underwater orbit view) below this depth of its CG [m]
+SUBMERGED_DEPTH = 0.3
+#: the orbit camera's image plane reaches this far from its eye (ORTHO_HALF_HEIGHT at zoom 1,
+#: wider windows more): closer to the surface it is not drawn in an underwater orbit view [m]
+SURFACE_CLEARANCE = 3.0
 
 
 def fog_params(depth: float) -> tuple[float, float, tuple[float, float, float]]:
@@ -69,6 +81,7 @@ class SceneConfig:
     sand_tile: float = 2.0           # m per repetition of the sand texture
     sea_tile: float = 8.0            # m per repetition of the sea texture
     plane_extent: float = 200.0      # half-size of the seabed / surface planes [m]
+    markers: tuple = ()              # exercise markers (kaxan.viewer.markers)
 
     def __post_init__(self):
         if not (math.isfinite(self.seabed_depth) and self.seabed_depth > 0):
@@ -176,7 +189,10 @@ class Scene:
         self._lit = ctx.program(vertex_shader=LIT_VS, fragment_shader=LIT_FS)
         self._plane = ctx.program(vertex_shader=PLANE_VS, fragment_shader=PLANE_FS)
         self.rov_parts = [(self._mesh_vao(ASSETS / "rov_frame.obj"), YELLOW),
-                          (self._mesh_vao(ASSETS / "rov_thrusters.obj"), BLACK)]
+                          (self._mesh_vao(ASSETS / "rov_thrusters.obj"), BLACK),
+                          (self._mesh_vao(ASSETS / "rov_bow.obj"), BOW_RED)]
+        self._markers = []
+        self.set_config(self.config)
         self._platform = self._mesh_vao(ASSETS / "platform.obj")
         quad = np.array([-1, -1, 1, -1, 1, 1, -1, -1, 1, 1, -1, 1], dtype="f4")
         self._quad = ctx.vertex_array(self._plane, [(ctx.buffer(quad.tobytes()), "2f", "in_pos")])
@@ -184,10 +200,22 @@ class Scene:
         self._sea = self._texture(textures.sea(256))
         self._moderngl = moderngl
 
-    def _mesh_vao(self, path):
-        mesh = load_obj(path)
+    def _mesh_vao(self, path_or_mesh):
+        mesh = load_obj(path_or_mesh) if not hasattr(path_or_mesh, "interleaved") else path_or_mesh
         vbo = self.ctx.buffer(mesh.interleaved().tobytes())
-        return self.ctx.vertex_array(self._lit, [(vbo, "3f 3f", "in_pos", "in_normal")])
+        vao = self.ctx.vertex_array(self._lit, [(vbo, "3f 3f", "in_pos", "in_normal")])
+        vao._kaxan_vbo = vbo
+        return vao
+
+    def set_config(self, config: SceneConfig) -> None:
+        """Show another scene (another exercise): seabed, platform, markers."""
+        from .markers import marker_meshes
+        for vao, _ in self._markers:
+            vao._kaxan_vbo.release()
+            vao.release()
+        self.config = config
+        self._markers = [(self._mesh_vao(mesh), colour)
+                         for mesh, colour in marker_meshes(config.markers, config.seabed_depth)]
 
     def _texture(self, rgb: np.ndarray):
         import moderngl
@@ -216,11 +244,18 @@ class Scene:
         self._plane["u_brightness"].value = 0.3 + 0.7 * math.exp(-max(z, 0.0) / LIGHT_DEPTH_SCALE)
         self._quad.render()
 
-    def clear_color(self, camera: cam.Camera) -> tuple[float, float, float]:
+    @staticmethod
+    def underwater_view(camera: cam.Camera, eta) -> bool:
+        """True when the picture is an underwater one: the eye is under the surface, or the
+        orthographic orbit camera looks at a submerged ROV (module docstring)."""
+        return camera.eye[2] >= 0.0 or (camera.orthographic and eta[2] > SUBMERGED_DEPTH)
+
+    def clear_color(self, camera: cam.Camera, eta=None) -> tuple[float, float, float]:
         """Background: sky above the surface, otherwise the fog colour at the camera's depth."""
-        if camera.eye[2] < 0.0:
+        above = camera.eye[2] < 0.0 if eta is None else not self.underwater_view(camera, eta)
+        if above:
             return SKY
-        return fog_params(camera.eye[2])[2]
+        return fog_params(max(camera.eye[2], 0.0))[2]
 
     def draw(self, camera: cam.Camera, eta, fbo, viewport: tuple[int, int, int, int]) -> None:
         """Draw the scene for `camera` with the ROV at `eta` into `viewport` of `fbo`."""
@@ -228,9 +263,10 @@ class Scene:
         ctx = self.ctx
         fbo.use()
         fbo.viewport = viewport
-        fbo.clear(*self.clear_color(camera), 1.0, depth=1.0, viewport=viewport)
-        start, end, color = fog_params(camera.eye[2])
-        if camera.eye[2] < 0.0:  # above water: no underwater fog in the air
+        under = self.underwater_view(camera, eta)
+        fbo.clear(*self.clear_color(camera, eta), 1.0, depth=1.0, viewport=viewport)
+        start, end, color = fog_params(max(camera.eye[2], 0.0))
+        if not under:  # above water: no underwater fog in the air
             start, end = 1e4, 2e4
         for prog in (self._lit, self._plane):
             prog["u_view"].write(cam.gl_bytes(camera.view))
@@ -254,12 +290,23 @@ class Scene:
             self._lit["u_model"].write(cam.gl_bytes(cam.model_matrix((px, py, 0, 0, 0, 0))))
             self._lit["u_color"].value = PLATFORM_GREY
             self._platform.render()
+        if self._markers:
+            self._lit["u_model"].write(cam.gl_bytes(np.eye(4)))
+            ctx.disable(mgl.CULL_FACE)
+            for vao, rgb in self._markers:
+                self._lit["u_color"].value = rgb
+                vao.render()
 
         ctx.disable(mgl.CULL_FACE)
         cx, cy, cz = (float(v) for v in camera.eye)
         self._sand.use(0)
         self._plane["u_texture"].value = 0
         self._draw_plane(cx, cy, self.config.seabed_depth, cz, end, self.config.sand_tile, 1.0)
+        if under and camera.orthographic and cz < SURFACE_CLEARANCE:
+            # the orbit camera near or above the surface looking at a submerged ROV: its image
+            # plane would cut the surface (the seam); underwater, the surface is not in view
+            ctx.disable(mgl.DEPTH_TEST)
+            return
         self._sea.use(0)
         ctx.enable(mgl.BLEND)
         ctx.blend_func = mgl.SRC_ALPHA, mgl.ONE_MINUS_SRC_ALPHA

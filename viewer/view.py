@@ -155,9 +155,11 @@ def scenario_scene(path: Path) -> dict:
     """
     from ..runner.formats.scenario import load_scenario
 
+    from .markers import markers_of
     from .scene import SceneConfig
-    section = load_scenario(path).viewer         # only the keys the file gives
-    scene = {}
+    sc = load_scenario(path)
+    section = sc.viewer                          # only the keys the file gives
+    scene = {"markers": tuple(markers_of(sc))}
     if "platform" in section:
         scene["platform"] = section["platform"]
     if "platform_x" in section or "platform_y" in section:
@@ -180,7 +182,8 @@ def scene_config(args):
         kw["platform"] = True
     if args.platform_at is not None:
         kw["platform_position"] = tuple(args.platform_at)
-    kw.setdefault("seabed_depth", 20.0)
+    from ..runner.formats.scenario import DEFAULT_SEABED_DEPTH
+    kw.setdefault("seabed_depth", DEFAULT_SEABED_DEPTH)
     return SceneConfig(**kw)
 
 

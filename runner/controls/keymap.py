@@ -46,17 +46,16 @@ BINDINGS: tuple[Binding, ...] = (
     # flight (the runner acts on these)
     Binding("surge+", ("w", "up"), "ahead: V1 = V2 = +5 V", "Flight", "left stick up"),
     Binding("surge-", ("s", "down"), "astern: V1 = V2 = -5 V", "Flight", "left stick down"),
-    Binding("sway-", ("a", "left"), f"heading hold on: turn psi_d left {YAW_RATE:g}°/s; "
-            "off: V3 = -5 V", "Flight", "left stick left"),
-    Binding("sway+", ("d", "right"), f"heading hold on: turn psi_d right {YAW_RATE:g}°/s; "
-            "off: V3 = +5 V", "Flight", "left stick right"),
+    Binding("sway-", ("a", "left"), f"left: psi_d -{YAW_RATE:g}°/s (hold on), V3 -5 V (off)", "Flight",
+            "left stick left"),
+    Binding("sway+", ("d", "right"), f"right: psi_d +{YAW_RATE:g}°/s (hold on), V3 +5 V (off)", "Flight",
+            "left stick right"),
     Binding("depth+", ("f", "page down"), "deeper: Z_d + 0.6 m/s", "Flight", "right trigger"),
-    Binding("depth-", ("r", "page up"), "shallower: Z_d - 0.6 m/s (not above the surface)",
+    Binding("depth-", ("r", "page up"), "shallower: Z_d - 0.6 m/s",
             "Flight", "left trigger"),
-    Binding("toggle_heading_hold", ("h",), "heading hold on/off (on: psi_d := heading)", "Flight",
+    Binding("toggle_heading_hold", ("h",), "heading hold on/off (on: psi_d := psi)", "Flight",
             "B / circle"),
-    Binding("resume", ("return",), "after a FAILSAFE: drive on with the keyboard", "Flight",
-            "plug the pad in again"),
+    Binding("resume", ("return",), "after FAILSAFE: drive by keyboard", "Flight", "plug in again"),
     Binding("rewind", ("backspace",), "rewind to the last checkpoint", "Flight", "X / square"),
     # camera (orbit view; the runner integrates the thesis' rates and streams them back)
     Binding("orbit-", ("q",), "orbit camera left 90°/s", "Camera", "right stick left", (LIVE, REPLAY)),
@@ -66,7 +65,7 @@ BINDINGS: tuple[Binding, ...] = (
     Binding("reset_camera", ("c",), "reset the camera (45°, 3 m above)", "Camera", "A / cross",
             (LIVE, REPLAY)),
     # the window
-    Binding("next_view", ("v", "tab"), "next view: orbit / front camera / split", "View", "Y / triangle",
+    Binding("next_view", ("v", "tab"), "next view: orbit, front camera, split", "View", "Y / triangle",
             (LIVE, REPLAY)),
     Binding("view_orbit", ("1",), "orbit view", "View", "", (LIVE, REPLAY)),
     Binding("view_front", ("2",), "front-camera view", "View", "", (LIVE, REPLAY)),
@@ -75,7 +74,7 @@ BINDINGS: tuple[Binding, ...] = (
     Binding("toggle_hud", ("f2",), "HUD on/off", "View", "", (LIVE, REPLAY)),
     Binding("screenshot", ("f12",), "save a screenshot (PNG)", "View", "", (LIVE, REPLAY)),
     Binding("pause", ("p", "break"), "pause / resume (simulated time stops)", "Session", ""),
-    Binding("menu", ("escape",), "menu: resume, restart exercise, exercise list, quit", "Session",
+    Binding("menu", ("escape",), "menu: resume, restart, exercise list, quit", "Session",
             "Start / options", (LIVE, REPLAY)),
     # replay
     Binding("replay_pause", ("space", "p", "break"), "pause / play", "Replay", "", (REPLAY,)),
@@ -132,7 +131,7 @@ def key_codes(mode: str = LIVE) -> dict[int, str]:
 
 
 def pretty_key(name: str) -> str:
-    special = {"up": "↑", "down": "↓", "left": "←", "right": "→", "page up": "PgUp", "page down": "PgDn",
+    special = {"up": "Up", "down": "Down", "left": "Left", "right": "Right", "page up": "PgUp", "page down": "PgDn",
                "return": "Enter", "escape": "Esc", "backspace": "Backspace", "break": "Pause",
                "space": "Space", "tab": "Tab", "home": "Home", "[+]": "keypad +", "[-]": "keypad -"}
     if name in special:

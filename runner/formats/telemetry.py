@@ -44,6 +44,12 @@ COLUMNS = (TIME_COLUMN,) + OUTPUTS + INPUT_COLUMNS + STATUS_COLUMNS + EXERCISE_C
 #: columns holding text, left out of read_telemetry's numeric arrays
 TEXT_COLUMNS = ("event",)
 EVENT_SEPARATOR = " | "
+#: colours of the event kinds (report card plots, the replay timeline)
+EVENT_COLORS = {"objective": "#1a9850", "pass": "#1a9850", "fail": "#d73027", "gate": "#4575b4",
+                "look": "#4575b4", "touchdown": "#762a83", "current": "#35978f", "hold": "#fdae61",
+                "failsafe": "#d73027", "contact": "#f46d43", "fault": "#a50026", "pause": "#999999",
+                "resume": "#999999", "start": "#555555", "band": "#fee08b", "station": "#fee08b",
+                "circle": "#4575b4", "rewind": "#999999"}
 
 
 def format_events(events) -> str:

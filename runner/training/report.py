@@ -27,16 +27,9 @@ from pathlib import Path
 from ..common.angles import compass_deg
 from ..common.paths import REPO
 from ..formats.scenario import ScenarioError, load_scenario
-from ..formats.telemetry import TIME_COLUMN, read_events, read_telemetry
+from ..formats.telemetry import EVENT_COLORS, TIME_COLUMN, read_events, read_telemetry
 from .exercise import SESSION_KINDS, ExerciseRun
 from .scoring import score
-
-#: colours of the event markers by kind (plots and the replay timeline use the same)
-EVENT_COLORS = {"objective": "#1a9850", "pass": "#1a9850", "fail": "#d73027", "gate": "#4575b4",
-                "look": "#4575b4", "touchdown": "#762a83", "current": "#35978f", "hold": "#fdae61",
-                "failsafe": "#d73027", "contact": "#f46d43", "fault": "#a50026", "pause": "#999999",
-                "resume": "#999999", "start": "#555555"}
-
 
 class ReportError(ValueError):
     """A recording or scenario the report cannot use (one line naming the file)."""

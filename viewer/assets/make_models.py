@@ -16,6 +16,8 @@ Like the thesis' two-part KAXAN (``rov_p1.obj`` yellow, ``rov_p2.obj`` black,
   thrusters, along x), r3 = (0.135, 0, 0.07) (lateral, along y),
   r4 = (-0.022, 0.02, 0) (vertical, along z), the front camera housing and
   two lamps.
+* ``rov_bow.obj`` (red): the bow marker, an arrow on the foam pointing forward and the
+  front edge of the foam, so that bow and stern differ at a glance.
 * ``platform.obj``: a simple oil-platform jacket (§3.2.1, Fig. 3.3): four
   legs from above the surface down to 200 m (the seabed hides what is below
   it), horizontal braces and a deck, in NED metres around its own origin.
@@ -143,6 +145,27 @@ def rov_thrusters() -> Part:
     return p
 
 
+def rov_bow() -> Part:
+    """Red part: an arrow on top of the foam pointing to the bow, and the foam's front edge."""
+    p = Part("KAXAN bow marker (red)")
+    hx, hy, hz = LENGTH / 2, WIDTH / 2, HEIGHT / 2
+    top = -hz
+    lift = 0.025                                   # the arrow stands this far above the foam
+    tip, base, half = hx - 0.04, 0.2, 0.17         # the head, ahead of the opening over thruster 4
+    shaft, tail = 0.05, 0.1
+    outline = [(tip, 0.0), (base, -half), (base, -shaft), (tail, -shaft), (tail, shaft), (base, shaft), (base, half)]
+    up, down = top - lift, top
+    # the fan from the tip covers the arrow; the tip is a convex corner, so polygon()'s
+    # winding test (on the first three corners) is right
+    p.polygon([(x, y, up) for x, y in outline], [(0, 0, -1)] * len(outline), (0, 0, -1))
+    for (x0, y0), (x1, y1) in zip(outline, outline[1:] + outline[:1]):
+        n = np.array([y1 - y0, -(x1 - x0), 0.0])
+        n = -n / np.linalg.norm(n)
+        p.polygon([(x0, y0, down), (x1, y1, down), (x1, y1, up), (x0, y0, up)], [n] * 4, n)
+    p.box((hx - 0.01, -hy, top), (hx + 0.005, hy, -0.18))   # front edge of the foam
+    return p
+
+
 def platform() -> Part:
     """Oil-platform jacket: legs at (+-6, +-6) m, braces at 4/12/20/28 m, deck above water."""
     p = Part("oil platform")
@@ -159,7 +182,8 @@ def platform() -> Part:
     return p
 
 
-MODELS = {"rov_frame.obj": rov_frame, "rov_thrusters.obj": rov_thrusters, "platform.obj": platform}
+MODELS = {"rov_frame.obj": rov_frame, "rov_thrusters.obj": rov_thrusters, "rov_bow.obj": rov_bow,
+          "platform.obj": platform}
 
 
 def main(directory: Path = HERE) -> list[Path]:
