@@ -11,27 +11,40 @@ for this frame's time, local camera controls), ``_draw()`` (views + HUD),
 then ``pygame.display.flip()`` (vsync where the driver offers it).  Frames
 are not tied to the stream: the state is interpolated for every frame.
 
-Keys: V or Tab next view (orbit / front / split), 1 2 3 choose it;
-arrows orbit angle and height (90 deg/s, 3 m/s as App. C.2's joystick),
-mouse drag the same, wheel zoom, R reset the camera (the runner's
-camera-reset flag does too), H hide the HUD, Esc/Q quit; replay: Space
-pause, + / - speed, , / . seek -5 / +5 s, Home restart.  Ctrl-C closes
-like Esc and :meth:`App.run` returns 130 (:data:`INTERRUPTED`).
+Keys: the one key map of :mod:`kaxan.runner.controls.keymap` (F1 shows it): V/Tab or 1 2 3
+the view, Q/E and T/G the orbit camera (90 deg/s, 3 m/s as App. C.2's joystick), mouse drag
+the same, wheel zoom, C reset the camera (the runner's camera-reset flag does too), F2 the
+HUD, F12 a screenshot, Esc the menu (resume / quit; with the runner also restart and the
+exercise list); replay: Space or P pause, + / - speed, , / . seek -5 / +5 s, N / B next /
+previous event, Home restart.
+
+With ``link`` (a :class:`kaxan.viewer.trainee.TraineeLink`, ``--control``) the window is
+the trainee's application: the pad and the flight keys are read here and sent to the runner,
+which steps the FMU; P pauses the simulation, Esc pauses and opens the menu, the exercise
+picker, the briefing and the debrief card are shown here.  Closing the window ends the run.
+Ctrl-C closes like the window's close button and :meth:`App.run` returns 130
+(:data:`INTERRUPTED`).
 """
 from __future__ import annotations
 
 import math
 import time
 
+from ..runner.controls import keymap
 from ..runner.formats.stream import StateMessage
 
 from . import INTERRUPTED
-from .hud import HudInfo
+from .hud import HudInfo, Overlay
 from .render import MODES, ViewSettings
 from .scene import SceneConfig
 
-HELP = "V view  arrows/drag camera  wheel zoom  R reset  H hud  Esc quit"
-REPLAY_HELP = "Space pause  +/- speed  ,/. seek  " + HELP
+HELP = "F1 help   Esc menu   V view"
+LIVE_HELP = "F1 help   Esc menu   P pause   V view"
+REPLAY_HELP = "F1 help   Space pause   +/- speed   ,/. seek   N/B events   Esc menu"
+#: window actions of the key map that this class handles itself
+WINDOW_ACTIONS = ("help", "toggle_hud", "screenshot", "next_view", "view_orbit", "view_front", "view_split",
+                  "pause", "menu", "replay_pause", "faster", "slower", "seek+", "seek-", "next_event",
+                  "previous_event", "replay_start", "reset_camera")
 
 
 class DemoSource:
@@ -74,15 +87,25 @@ class App:
 
     def __init__(self, source, size=(1280, 720), config: SceneConfig | None = None,
                  settings: ViewSettings | None = None, fullscreen: bool = False, vsync: bool = True,
-                 fps_cap: float = 0.0, title: str = "KAXAN ROV viewer", render_scale: float | None = None):
+                 fps_cap: float = 0.0, title: str = "KAXAN ROV viewer", render_scale: float | None = None,
+                 link=None):
         self.source = source
+        self.link = link                      # TraineeLink: the window is the trainee's application
+        self.mode = keymap.REPLAY if hasattr(source, "toggle_pause") else keymap.LIVE
+        self.overlay: Overlay | None = None
+        self.notice = ""
+        self._notice_until = 0.0
+        self._menu_axis = 0.0
+        self._briefed: object = None
+        if link is not None:
+            self.title = "KAXAN ROV trainer"
         self.size = (int(size[0]), int(size[1]))
         self.config = config or SceneConfig()
         self.settings = settings or ViewSettings()
         self.fullscreen = fullscreen
         self.vsync = vsync
         self.fps_cap = fps_cap
-        self.title = title
+        self.title = title if link is None else "KAXAN ROV trainer"
         self.render_scale = render_scale     # None: auto (0.5 on a software rasterizer, else 1)
         self.running = False
         self.renderer = "?"
@@ -130,6 +153,14 @@ class App:
             self.render_scale = SOFTWARE_RENDER_SCALE if big and is_software(self.ctx) else 1.0
         self.frame = FrameRenderer(self.ctx, self.size, self.config, self.render_scale)
         self._pg = pygame
+        self._keys = keymap.key_codes(self.mode)
+        codes = {}
+        for code, action in self._keys.items():
+            codes.setdefault(action, []).append(code)
+        self._codes = codes
+        self._menu_keys = {name: [pygame.key.key_code(k) for k in keys] for name, keys in keymap.MENU_KEYS.items()}
+        if self.link is not None:
+            self.link.open_pads()
 
     # -- loop ------------------------------------------------------------------------------
     def run(self, duration: float | None = None, frames: int | None = None, save_on_exit=None) -> int:
@@ -153,6 +184,8 @@ class App:
                 now = time.monotonic()
                 dt, last = now - last, now
                 self._process_events()
+                if self.link is not None:
+                    self._serve_link(now)
                 self._update(now, dt)
                 self._draw(now)
                 if save_on_exit is not None and (not self.running or (duration is not None and now - t_start >= duration)
@@ -160,6 +193,8 @@ class App:
                     self.save_screenshot(save_on_exit)
                 pg.display.flip()
                 self.frames += 1
+                if self.link is not None:
+                    self.link.ready()            # the first frame of this scene is on screen
                 if self.frames == 1:          # the first frame pays for shaders and textures
                     t_first, frames_first = now, 1
                 elif dt > 0:
@@ -186,6 +221,8 @@ class App:
     def close(self) -> None:
         """Close the source, release the GL context and close the window (safe to call twice)."""
         import sys
+        if self.link is not None:
+            self.link.close()
         close = getattr(self.source, "close", None)
         if close:
             close()
@@ -201,37 +238,28 @@ class App:
         s = self.settings
         for ev in pg.event.get():
             if ev.type == pg.QUIT:
-                self.running = False
-            elif ev.type == pg.VIDEORESIZE or ev.type == getattr(pg, "WINDOWSIZECHANGED", -1):
+                self.quit()
+                continue
+            if ev.type == pg.VIDEORESIZE or ev.type == getattr(pg, "WINDOWSIZECHANGED", -1):
                 self.size = pg.display.get_window_size()
                 self.frame.resize(self.size)
-            elif ev.type == pg.KEYDOWN:
-                k = ev.key
-                if k in (pg.K_ESCAPE, pg.K_q):
-                    self.running = False
-                elif k in (pg.K_v, pg.K_TAB):
-                    s.next_mode()
-                elif k in (pg.K_1, pg.K_2, pg.K_3):
-                    s.mode = MODES[k - pg.K_1]
-                elif k == pg.K_r:
-                    self.reset_camera()
-                elif k == pg.K_h:
-                    self.show_hud = not self.show_hud
-                elif k == pg.K_F12:
-                    print(f"wrote {self.save_screenshot(time.strftime('kaxan-view-%Y%m%d-%H%M%S.png'))}")
-                elif hasattr(self.source, "toggle_pause"):
-                    if k == pg.K_SPACE:
-                        self.source.toggle_pause()
-                    elif k in (pg.K_PLUS, pg.K_EQUALS, pg.K_KP_PLUS, pg.K_RIGHTBRACKET):
-                        self.source.faster(1)
-                    elif k in (pg.K_MINUS, pg.K_KP_MINUS, pg.K_LEFTBRACKET):
-                        self.source.faster(-1)
-                    elif k == pg.K_PERIOD:
-                        self.source.seek(5.0)
-                    elif k == pg.K_COMMA:
-                        self.source.seek(-5.0)
-                    elif k == pg.K_HOME:
-                        self.source.seek(-math.inf)
+                continue
+            modal = self.overlay is not None and self.overlay.kind != "help"
+            if self.link is not None:
+                for action in self.link.handle(ev, modal):
+                    self.act(action)
+            if modal:
+                self._menu_event(ev)
+                continue
+            if ev.type == pg.KEYDOWN:
+                action = self._keys.get(ev.key)
+                if action is None:
+                    continue
+                if self.link is not None and (action in keymap.KEY_AXES or action in _PAD_KEY_ACTIONS):
+                    continue                  # the pad/keyboard reader has it (flight, camera)
+                self.act(action)
+            elif ev.type == pg.JOYBUTTONDOWN and self.link is None:
+                pass                          # a plain viewer reads no pad
             elif ev.type == pg.MOUSEBUTTONDOWN and ev.button == 1:
                 self._drag = ev.pos
             elif ev.type == pg.MOUSEBUTTONUP and ev.button == 1:
@@ -243,6 +271,203 @@ class App:
                 s.height_offset += 0.02 * dy
             elif ev.type == pg.MOUSEWHEEL:
                 s.zoom = min(max(s.zoom * (1.1 ** ev.y), 0.1), 20.0)
+
+    # -- actions -----------------------------------------------------------------------------------
+    def act(self, action: str) -> None:
+        """One action of the key map (from a key, a pad button or a menu)."""
+        s = self.settings
+        link = self.link
+        src = self.source
+        if action == "help":
+            self.overlay = None if self.overlay is not None and self.overlay.kind == "help" else \
+                Overlay("help", mode=self.mode)
+        elif action == "menu":
+            self.open_menu()
+        elif action == "toggle_hud":
+            self.show_hud = not self.show_hud
+        elif action == "screenshot":
+            path = self.save_screenshot(time.strftime("kaxan-view-%Y%m%d-%H%M%S.png"))
+            print(f"wrote {path}")
+            self.say(f"screenshot {path}")
+        elif action == "next_view":
+            s.next_mode()
+        elif action in ("view_orbit", "view_front", "view_split"):
+            s.mode = action.split("_")[1]
+        elif action == "reset_camera":
+            self.reset_camera()
+            if link is not None:
+                link.action("reset_camera")
+        elif action == "pause":
+            if link is not None:
+                paused = (link.status or {}).get("state") == "paused"
+                link.action("unpause" if paused else "pause")
+        elif action in FORWARD_TO_RUNNER and link is not None:
+            link.action(action)
+        elif hasattr(src, "toggle_pause"):
+            if action == "replay_pause":
+                src.toggle_pause()
+            elif action == "faster":
+                src.faster(1)
+            elif action == "slower":
+                src.faster(-1)
+            elif action == "seek+":
+                src.seek(5.0)
+            elif action == "seek-":
+                src.seek(-5.0)
+            elif action == "replay_start":
+                src.seek(-math.inf)
+            elif action in ("next_event", "previous_event") and hasattr(src, "jump_event"):
+                src.jump_event(1 if action == "next_event" else -1)
+
+    def say(self, text: str, seconds: float = 3.0) -> None:
+        self.notice, self._notice_until = text, time.monotonic() + seconds
+
+    def quit(self) -> None:
+        if self.link is not None:
+            self.link.action("quit")
+        self.running = False
+
+    def open_menu(self) -> None:
+        items = ["Resume"]
+        if self.link is not None:
+            status = self.link.status or {}
+            if status.get("exercise") is not None:
+                items.append("Restart exercise")
+            if self.link.catalog is not None:
+                items.append("Exercise list")
+            if status.get("state") == "running":
+                self.link.action("pause")
+        items.append("Quit")
+        self.overlay = Overlay("menu", items=items, data={"title": "PAUSED" if self.link else "MENU"})
+
+    def _choose(self, item: str) -> None:
+        link = self.link
+        kind = self.overlay.kind if self.overlay else ""
+        if kind == "picker":
+            entry = self.overlay.data["entries"][self.overlay.selected]
+            self.overlay = None
+            link.action("pick", scenario=entry["path"])
+            return
+        if kind == "briefing":
+            self.overlay = None
+            link.action("unpause")
+            return
+        self.overlay = None
+        if item == "Resume":
+            if link is not None and (link.status or {}).get("state") == "paused":
+                link.action("unpause")
+        elif item == "Restart exercise":
+            link.action("restart")
+        elif item == "Exercise list":
+            link.action("menu_list")
+        elif item == "Quit":
+            self.quit()
+
+    def _back(self) -> None:
+        kind = self.overlay.kind
+        if kind == "menu":
+            self._choose("Resume")
+        elif kind == "picker":
+            self.quit()
+        elif kind == "briefing":
+            self.overlay = None
+            self.open_menu()
+        elif kind == "debrief":
+            self._choose("Quit")
+
+    def _menu_event(self, ev) -> None:
+        """A modal overlay's input: keys, d-pad / left stick, A chooses, B or Start goes back."""
+        pg = self._pg
+        ov = self.overlay
+        n = len(ov.items) if ov.kind != "picker" else len(ov.data.get("entries", []))
+        move = 0
+        if ev.type == pg.KEYDOWN:
+            k = ev.key
+            if k in self._menu_keys["up"]:
+                move = -1
+            elif k in self._menu_keys["down"]:
+                move = 1
+            elif k in self._menu_keys["choose"] or (ov.kind == "briefing" and k in self._codes.get("pause", [])):
+                self._choose(ov.items[ov.selected] if ov.items else "")
+                return
+            elif k in self._menu_keys["back"]:
+                self._back()
+                return
+            elif k in self._codes.get("help", []):
+                self.overlay = Overlay("help", mode=self.mode)
+                self._after_help = ov
+                return
+            elif ov.kind == "picker" and pg.K_1 <= k <= pg.K_9 and k - pg.K_1 < n:
+                ov.selected = k - pg.K_1
+        elif ev.type == pg.JOYHATMOTION:
+            move = -int(ev.value[1])
+        elif ev.type == pg.JOYAXISMOTION and self.link is not None and ev.axis == 1:
+            v = float(ev.value)
+            if abs(v) > 0.6 and abs(self._menu_axis) <= 0.6:
+                move = 1 if v > 0 else -1
+            self._menu_axis = v
+        elif ev.type == pg.JOYBUTTONDOWN and self.link is not None:
+            role = self.link.mapping.buttons.get(ev.button)
+            if role == "reset_camera":            # A / cross
+                self._choose(ov.items[ov.selected] if ov.items else "")
+                return
+            if role in ("heading_hold", "menu"):  # B / circle, Start
+                self._back()
+                return
+        if move and n:
+            ov.selected = (ov.selected + move) % n
+
+    # -- the control channel --------------------------------------------------------------------
+    def _serve_link(self, now: float) -> None:
+        link = self.link
+        for msg in link.poll():
+            kind = msg["type"]
+            if kind == "catalog":
+                self.overlay = Overlay("picker", data={"entries": link.catalog})
+            elif kind == "error" and self.overlay is not None and self.overlay.kind == "picker":
+                self.overlay.data["error"] = link.errors[-1]
+            elif kind == "started":
+                self._load_scene(msg.get("scenario"))
+                self.overlay = None
+                self._briefed = None
+            elif kind == "debrief":
+                self.overlay = Overlay("debrief", items=["Restart exercise", "Exercise list", "Quit"]
+                                       if link.catalog is not None else ["Restart exercise", "Quit"],
+                                       data={"card": link.debrief})
+        status = link.status or {}
+        attempt = (link.started or {}).get("attempt")
+        if status.get("state") == "paused" and status.get("t", 1.0) == 0.0 and status.get("exercise") \
+                and self._briefed != attempt and self.overlay is None:
+            self._briefed = attempt
+            self.overlay = Overlay("briefing", items=["Start"], data=self._briefing_of(link.started))
+        if link.closed:
+            self.running = False
+        modal = self.overlay is not None and self.overlay.kind != "help"
+        link.send_input(active=not modal)
+
+    def _briefing_of(self, started) -> dict:
+        from ..runner.formats.scenario import ScenarioError, load_scenario
+        path = (started or {}).get("scenario")
+        try:
+            sc = load_scenario(path)
+        except (ScenarioError, TypeError):
+            return {"name": (started or {}).get("name", ""), "briefing": "", "objectives": []}
+        ex = sc.exercise
+        return {"name": sc.name, "briefing": ex.briefing if ex else sc.description,
+                "objectives": [o.label for o in ex.objectives] if ex else []}
+
+    def _load_scene(self, path) -> None:
+        """The scene of the scenario the runner started (seabed, platform, exercise markers)."""
+        if not path:
+            return
+        from .view import scene_config_of
+        try:
+            config = scene_config_of(path)
+        except ValueError as exc:
+            print(f"kaxan view: {exc}")
+            return
+        self.config = config
+        self.frame.scene.set_config(config)
 
     def save_screenshot(self, path) -> str:
         """Write what the window shows now as a PNG."""
@@ -265,11 +490,17 @@ class App:
         if resets != self._resets_seen:
             self._resets_seen = resets
             self.reset_camera()
-        keys = pg.key.get_pressed()
-        dt = min(dt, 0.1)
-        s = self.settings
-        s.angle_offset += 90.0 * dt * (keys[pg.K_RIGHT] - keys[pg.K_LEFT])
-        s.height_offset += 3.0 * dt * (keys[pg.K_DOWN] - keys[pg.K_UP])
+        if self.link is None:                  # a plain viewer moves its own camera
+            keys = pg.key.get_pressed()
+            dt = min(dt, 0.1)
+            s = self.settings
+            held = lambda action: any(keys[c] for c in self._codes.get(action, ()))  # noqa: E731
+            s.angle_offset += keymap.ORBIT_RATE * dt * (held("orbit+") - held("orbit-"))
+            s.height_offset += keymap.HEIGHT_RATE * dt * (held("height+") - held("height-"))
+        if self.notice and now > self._notice_until:
+            self.notice = ""
+        if getattr(self, "_after_help", None) is not None and self.overlay is None:
+            self.overlay, self._after_help = self._after_help, None
         self.state = self.source.state(now)
 
     def hud_info(self, now: float) -> HudInfo:
@@ -281,15 +512,24 @@ class App:
         else:
             link, ok = f"NO SIGNAL  {src.address}", False
         rtf = src.real_time_factor() if ok else None
+        timeline = src.timeline() if hasattr(src, "timeline") else None
+        current = src.current() if hasattr(src, "current") else None
+        session = self.link.status if self.link is not None else None
+        footer = REPLAY_HELP if self.mode == keymap.REPLAY else (LIVE_HELP if self.link is not None else HELP)
         return HudInfo(state=self.state, link=link, link_ok=ok, fps=self.fps, rtf=rtf,
-                       rejected=getattr(src, "rejected", 0),
-                       help=REPLAY_HELP if hasattr(src, "toggle_pause") else HELP)
+                       rejected=getattr(src, "rejected", 0), help=footer, session=session,
+                       seabed=self.config.seabed_depth, current=current, overlay=self.overlay,
+                       timeline=timeline, notice=self.notice)
 
     def _draw(self, now: float) -> None:
         self.frame.render(self.ctx.screen, self.state, self.settings, self.hud_info(now), hud=self.show_hud)
 
 
 SOFTWARE_RENDER_SCALE = 0.5
+#: key map actions the pad/keyboard reader reports itself (see kaxan.runner.controls.gamepad)
+_PAD_KEY_ACTIONS = ("toggle_heading_hold", "reset_camera", "resume", "rewind", "menu")
+#: actions the window sends to the runner unchanged
+FORWARD_TO_RUNNER = ("toggle_heading_hold", "resume", "rewind", "pad_added", "pad_removed")
 
 
 def is_software(ctx) -> bool:

@@ -364,21 +364,21 @@ class Hud:
             self._pg.draw.rect(self._surface, (120, 0, 0, 230),
                                self._pg.Rect(r.x + 2, y - 2, r.w - 4, int(line * 1.25)))
         self._text(src.strip(), (x, y), TEXT if failsafe else color, self._big, panel="link", width=width)
-        self._text(info.link, (x, y + int(1.3 * line)), GOOD if info.link_ok else BAD, self._font,
+        self._text(info.link, (x, y + int(1.25 * line)), GOOD if info.link_ok else BAD, self._big,
                    panel="link", width=width)
         t = f"t {_f(st.t, '8.2f')} s" if st is not None else "t  --"
         rtf = "RTF --" if info.rtf is None else f"RTF {_f(info.rtf, '4.2f')}"
         fps = "fps --" if info.fps is None else f"fps {info.fps:4.0f}"
-        self._text(f"{t}   {rtf}   {fps}", (x, y + int(2.3 * line)), DIM, self._small, panel="link", width=width)
+        self._text(f"{t}   {rtf}   {fps}", (x, y + int(2.5 * line)), TEXT, self._small, panel="link", width=width)
         state = ses.get("state")
         extra = {"paused": ("PAUSED", WARN), "passed": ("PASSED", GOOD), "failed": ("FAILED", BAD)}.get(state)
         if extra is None and state == "running":
             extra = ("RUNNING", GOOD)
         if info.rejected:
-            self._text(f"rejected {info.rejected}", (x + width // 2, y + int(3.2 * line)), DIM, self._small,
+            self._text(f"rejected {info.rejected}", (x + width // 2, y + int(3.4 * line)), DIM, self._small,
                        panel="link", width=width // 2, align="right")
         if extra:
-            self._text(extra[0], (x, y + int(3.2 * line)), extra[1], self._font, panel="link", width=width // 2)
+            self._text(extra[0], (x, y + int(3.4 * line)), extra[1], self._font, panel="link", width=width // 2)
 
     def _exercise(self, rect, ses):
         ex = ses["exercise"]

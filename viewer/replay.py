@@ -14,7 +14,9 @@ Z_d and psi_d), ``depth_hold``, ``heading_hold``, ``camera_angle``,
 (files with the pre-FMI names ``t``, ``Z_d``, ``psi_d`` are not read).
 Between rows values are interpolated linearly (angles unwrapped first); the
 hold switches and other flags step (value of the last row at or before t).
-At a row's time the state is that row exactly.
+At a row's time the state is that row exactly.  The recording's events (objective reached,
+gates, current changes, hold toggles, failsafe, contacts, ...: the ``event`` column) are on
+the timeline of the HUD; N / B jump to the next / previous one.
 """
 from __future__ import annotations
 
@@ -76,18 +78,30 @@ class Replay:
                 a = np.unwrap(a, period=ANGLES[k])
             self.data[k] = a
         self.rows = len(self.t)
+        self.events: list = []            # (time, kind, text) from the event column
 
     @classmethod
     def load(cls, path) -> "Replay":
-        from ..runner.formats.telemetry import read_telemetry
+        from ..runner.formats.telemetry import read_events, read_telemetry
         path = Path(path)
         if not path.is_file():
             raise ReplayError(f"replay file {path} does not exist")
         try:
             columns = read_telemetry(path)
+            events = read_events(path)
         except (ValueError, UnicodeDecodeError) as exc:
             raise ReplayError(f"{path}: {exc}") from None
-        return cls(columns, str(path))
+        run = cls(columns, str(path))
+        run.events = [e for e in events if e[1] != "start"]
+        return run
+
+    def current_at(self, t: float):
+        """(speed [m/s], towards [deg]) of the recorded sea current at t, or None."""
+        if "current_speed" not in self.data:
+            return None
+        from ..runner.common.angles import compass_deg
+        speed, alpha, beta = (self._step(k, t) for k in ("current_speed", "current_alpha", "current_beta"))
+        return speed, compass_deg(math.atan2(math.sin(beta), math.cos(alpha) * math.cos(beta)))
 
     @property
     def start(self) -> float:
@@ -175,9 +189,26 @@ class ReplaySource:
     def link_ok(self, now: float) -> bool:
         return True
 
+    def timeline(self) -> dict:
+        return {"start": self.replay.start, "end": self.replay.end, "t": self.sim_time, "events": self.replay.events}
+
+    def current(self):
+        return self.replay.current_at(self.sim_time)
+
+    def jump_event(self, direction: int) -> None:
+        """To the next (+1) or previous (-1) event's time."""
+        times = sorted({e[0] for e in self.replay.events})
+        if direction > 0:
+            later = [t for t in times if t > self.sim_time + 1e-6]
+            if later:
+                self.sim_time = later[0]
+        else:
+            earlier = [t for t in times if t < self.sim_time - 0.5]   # twice back steps past one
+            self.sim_time = earlier[-1] if earlier else self.replay.start
+
     def real_time_factor(self) -> float | None:
         return 0.0 if self.paused else self.speed
 
     def label(self) -> str:
         state = "PAUSED" if self.paused else f"x{self.speed:g}"
-        return f"REPLAY {state}  {self.sim_time - self.replay.start:.1f}/{self.replay.end - self.replay.start:.1f} s"
+        return f"REPLAY {state} {self.sim_time - self.replay.start:.1f}/{self.replay.end - self.replay.start:.1f} s"

@@ -9,7 +9,7 @@ Examples::
     kaxan view --screenshot out.png --state x=1,y=2,z=5,psi=30deg,depth_hold=1 --view front
     kaxan view --screenshot out.png --replay runs/test.csv --at 12.5
     kaxan view --screenshots shots/              # orbit/front/split, shallow and deep
-    python -m kaxan.viewer ...                         # the same, for the runner to spawn
+    python -m kaxan.viewer --control 127.0.0.1:47801 ...   # the trainee window `kaxan run` opens
 """
 from __future__ import annotations
 
@@ -110,6 +110,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     src.add_argument("--speed", type=float, default=1.0, help="replay speed factor (default 1)")
     src.add_argument("--loop", action="store_true", help="replay: start over at the end")
     src.add_argument("--demo", action="store_true", help="a scripted run instead of the stream")
+    src.add_argument("--control", type=parse_host_port, default=None, metavar="HOST:PORT",
+                     help="be the trainee's application of `kaxan run` (which passes this): read the pad "
+                          "and keyboard here and send them to the runner's control channel")
+    src.add_argument("--mapping", default=None, metavar="NAME|TOML",
+                     help="gamepad mapping with --control (xbox360, dualshock, thesis-directinput, a file)")
     out = parser.add_argument_group("headless output")
     out.add_argument("--screenshot", type=Path, metavar="OUT.png", help="render one frame offscreen, write PNG")
     out.add_argument("--state", default=None, metavar="K=V,...",
@@ -169,6 +174,17 @@ def scenario_scene(path: Path) -> dict:
     if "seabed_depth" in section:
         scene["seabed_depth"] = section["seabed_depth"]
     return scene
+
+
+def scene_config_of(path, seabed=None) -> "SceneConfig":
+    """The scene of one scenario file (its [viewer] section and exercise markers)."""
+    from ..runner.formats.scenario import DEFAULT_SEABED_DEPTH
+    from .scene import SceneConfig
+    kw = scenario_scene(Path(path))
+    if seabed is not None:
+        kw["seabed_depth"] = seabed
+    kw.setdefault("seabed_depth", DEFAULT_SEABED_DEPTH)
+    return SceneConfig(**kw)
 
 
 def scene_config(args):
@@ -275,6 +291,7 @@ def window(args) -> int:
     if not display_available():
         raise RuntimeError("no display ($DISPLAY/$WAYLAND_DISPLAY unset, or SDL_VIDEODRIVER=dummy): "
                            "use --screenshot/--screenshots, or run under xvfb-run")
+    link = None
     if args.replay is not None:
         from .replay import Replay, ReplaySource
         source = ReplaySource(Replay.load(args.replay), speed=args.speed, start=args.at, loop=args.loop)
@@ -285,8 +302,18 @@ def window(args) -> int:
         from .live import LiveSource
         host, port = args.listen or (DEFAULT_HOST, DEFAULT_PORT)
         source = LiveSource.listen(host, port, timeout=args.timeout)
+    if args.control is not None:
+        from ..runner.controls.gamepad import MappingError
+        from .trainee import TraineeLink
+        try:
+            link = TraineeLink(*args.control, mapping=args.mapping)
+        except MappingError as exc:
+            raise ValueError(str(exc)) from None
+        except OSError as exc:
+            raise OSError(f"cannot reach the runner's control channel {args.control[0]}:{args.control[1]}: "
+                          f"{exc.strerror or exc}") from None
     app = App(source, args.size, scene_config(args), _settings(args), fullscreen=args.fullscreen,
-              vsync=not args.no_vsync, fps_cap=args.fps_cap, render_scale=args.render_scale)
+              vsync=not args.no_vsync, fps_cap=args.fps_cap, render_scale=args.render_scale, link=link)
     app.show_hud = not args.no_hud
     try:
         status = app.run(duration=args.duration, save_on_exit=args.save_on_exit)
