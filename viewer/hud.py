@@ -160,6 +160,7 @@ class Hud:
         self._tex = None
         self.rects = []
         self.text_rects: list = []          # (panel, pygame.Rect) of every text drawn
+        self.last_texts: list = []          # (panel, text) of every text drawn
         self.resize(size)
 
     def resize(self, size: tuple[int, int]) -> None:
@@ -203,6 +204,7 @@ class Hud:
             x += (width - surf.get_width()) // 2
         rect = self._surface.blit(surf, (x, y))
         self.text_rects.append((panel, rect))
+        self.last_texts.append((panel, text))
         return surf.get_width()
 
     def _panel(self, rect, fill=PANEL):
@@ -235,7 +237,7 @@ class Hud:
         """Draw the HUD for `info` into the (transparent) pygame surface and return it."""
         surf = self._surface
         surf.fill((0, 0, 0, 0))
-        self.rects, self.text_rects = [], []
+        self.rects, self.text_rects, self.last_texts = [], [], []
         w, h = self.size
         lay = layout(w, h)
         st = info.state

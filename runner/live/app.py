@@ -101,14 +101,15 @@ class RunResult:
         if o:
             lines.append("final eta: x {x:.3f} m, y {y:.3f} m, z {z:.3f} m, phi {phi_d:.2f} deg, "
                          "theta {theta_d:.2f} deg, psi {psi_d_:.2f} deg".format(
-                             phi_d=math.degrees(o["phi"]), theta_d=math.degrees(o["theta"]),
-                             psi_d_=math.degrees(o["psi"]), **o))
+                             phi_d=math.degrees(wrap_pi(o["phi"])), theta_d=math.degrees(wrap_pi(o["theta"])),
+                             psi_d_=math.degrees(wrap_pi(o["psi"])), **o))
+            volts = " ".join(f"{v + 0.0:.2f}" if round(v, 2) != 0 else "0.00" for v in (o[k] for k in VOLTAGES))
             lines.append(f"final nu: u {o['u']:.3f} m/s, v {o['v']:.3f} m/s, w {o['w']:.3f} m/s; "
-                         f"V = {o['V1']:.2f} {o['V2']:.2f} {o['V3']:.2f} {o['V4']:.2f} V")
+                         f"V = {volts} V")
             if "depth_ref" in o:
                 lines.append(f"depth {o['z']:.3f} m vs Z_d {o['depth_ref']:.3f} m; heading "
-                             f"{math.degrees(o['psi']):.2f} deg vs psi_d "
-                             f"{math.degrees(o['heading_ref']):.2f} deg")
+                             f"{math.degrees(wrap_pi(o['psi'])):.2f} deg vs psi_d "
+                             f"{math.degrees(wrap_pi(o['heading_ref'])):.2f} deg")
         if self.rejected_inputs:
             lines.append(f"rejected {self.rejected_inputs} non-finite input value(s)")
         if self.telemetry:

@@ -37,13 +37,18 @@ class RemoteInput:
         self.ready = False
         self.closed = False
         self.picked: str | None = None
-        self.rejected = 0
+        self._rejected = 0
         self.last_input: float | None = None
         self.stale = False
         self._said: set[str] = set()
 
+    @property
+    def rejected(self) -> int:
+        """Messages dropped: unreadable lines (the server's count) and unusable messages."""
+        return self._rejected + self.server.rejected
+
     def _bad(self, what: str) -> None:
-        self.rejected += 1
+        self._rejected += 1
         if what not in self._said:
             self._said.add(what)
             self.log(f"control: dropped {what} (further ones counted silently)")

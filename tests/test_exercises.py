@@ -1,0 +1,98 @@
+"""The six shipped exercises flown by scripted pads through the real FMU: a good pilot passes
+each, a bad one fails it; the card rebuilt from the recording is the live one, every time.
+
+The pad scripts (scenarios/pad-scripts/exercises/) are timed pad events replayed through
+pygame's event queue and the xbox360 mapping, as a real pad would be; what passes or fails
+is judged by the exercise's own criteria (objectives, time limit, contacts, area).
+"""
+from __future__ import annotations
+
+import re
+
+import pytest
+
+from kaxan.runner import cli
+from kaxan.runner.formats.scenario import load_scenario
+from kaxan.runner.formats.telemetry import read_events, read_telemetry
+from runner_helpers import REPO, require_kaxan_fmu
+
+EXERCISES = REPO / "scenarios" / "exercises"
+SCRIPTS = REPO / "scenarios" / "pad-scripts" / "exercises"
+NAMES = sorted(p.stem for p in EXERCISES.glob("*.toml"))
+
+
+def fly(name, quality, tmp_path, capsys):
+    fmu = require_kaxan_fmu()
+    csv = tmp_path / f"{name}-{quality}.csv"
+    rc = cli.main(["run", "--fmu", str(fmu), "--scenario", str(EXERCISES / f"{name}.toml"), "--headless",
+                   "--speed", "0", "--no-stream", "--no-card", "--quiet", "--telemetry", str(csv),
+                   "--pad-script", str(SCRIPTS / f"{name}-{quality}.toml")])
+    out = capsys.readouterr().out
+    assert rc == 0, out
+    card = out[out.index("REPORT CARD"):]
+    result = re.search(r"^result: (\w+)", card, re.M).group(1)
+    score = float(re.search(r"^score:\s+([\d.]+) /", card, re.M).group(1))
+    return result, score, card, csv
+
+
+def test_six_exercises_are_shipped_with_briefings_and_both_scripts():
+    kinds = set()
+    assert len(NAMES) >= 6
+    for name in NAMES:
+        sc = load_scenario(EXERCISES / f"{name}.toml")
+        assert sc.exercise is not None and len(sc.exercise.briefing) > 100
+        assert sc.exercise.time_limit > 0 and sc.exercise.score
+        kinds |= {o.type for o in sc.exercise.objectives}
+        assert (SCRIPTS / f"{name}-good.toml").is_file() and (SCRIPTS / f"{name}-bad.toml").is_file()
+    assert kinds >= {"hold_depth", "gates", "station_keep", "circle", "land", "reach"}
+    station = load_scenario(EXERCISES / "03-station-keeping.toml")
+    assert max(change.get("speed", 0.0) for _, change in station.schedule) == pytest.approx(0.3)
+    home = load_scenario(EXERCISES / "06-return-home-thruster-failed.toml")
+    assert [f.thruster for f in home.exercise.faults] == [1]
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_good_pilot_passes_and_bad_pilot_fails(name, tmp_path, capsys):
+    result, score, card, csv = fly(name, "good", tmp_path, capsys)
+    assert result == "PASS", card
+    assert score > 50.0, card
+    events = read_events(csv)
+    kinds = [k for _, k, _ in events]
+    assert kinds[0] == "start" and "objective" in kinds and kinds[-1] == "pass"
+    result, score, card, _ = fly(name, "bad", tmp_path, capsys)
+    assert result == "FAIL", card
+    assert score == 0.0
+
+
+def test_the_card_is_rebuilt_from_the_recording_exactly(tmp_path, capsys):
+    """Live card == `kaxan report RUN.csv` (twice); the events in the telemetry are the judged ones."""
+    _, _, live, csv = fly("02-gates", "good", tmp_path, capsys)
+    outs = []
+    for _ in range(2):
+        assert cli.main(["report", str(csv), "--no-files"]) == 0
+        outs.append(capsys.readouterr().out)
+    assert outs[0] == outs[1]
+    strip = lambda text: [ln for ln in text[text.index("REPORT CARD"):].splitlines()  # noqa: E731
+                          if not ln.startswith(("telemetry:", "card:"))]
+    assert strip(outs[0]) == strip(live)
+    assert "gate 4 passed" in outs[0]
+    from kaxan.runner.training.report import judge
+    card, data, run = judge(csv)
+    judged = [(round(t, 9), k, x) for t, k, x in card.events if k != "start"]
+    recorded = [(round(t, 9), k, x) for t, k, x in read_events(csv) if k != "start"]
+    assert judged == recorded
+    # the fault exercise: the failed thruster gets 0 V whatever the stick says
+    _, _, _, csv6 = fly("06-return-home-thruster-failed", "bad", tmp_path, capsys)
+    d = read_telemetry(csv6)
+    assert set(d["V1_cmd"]) == {0.0} and set(d["V1"]) == {0.0} and d["V2"].max() == pytest.approx(5.0)
+
+
+def test_report_of_a_bad_file_is_one_line_and_exit_2(tmp_path, capsys):
+    assert cli.main(["report", str(tmp_path / "none.csv")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "none.csv" in err
+    bad = tmp_path / "bad.csv"
+    bad.write_text("time,x\n0,1\n")
+    assert cli.main(["report", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "lacks column" in err
