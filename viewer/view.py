@@ -219,14 +219,20 @@ def screenshot(args) -> int:
         t = run.start if args.at is None else args.at
         msg = run.at(t)
         link = f"REPLAY {args.replay.name}  t={t:g} s"
+        timeline = {"start": run.start, "end": run.end, "t": t, "events": run.events}
+        current = run.current_at(t)
     else:
         if args.at is not None:
             raise ValueError("--at needs --replay")
         msg = parse_state(args.state or "")
         link = "STATE"
-    off = Offscreen(args.size, scene_config(args))
+        timeline = current = None
+    config = scene_config(args)
+    off = Offscreen(args.size, config)
     try:
-        img = off.render(msg, _settings(args), HudInfo(state=msg, link=link, link_ok=True), hud=not args.no_hud)
+        img = off.render(msg, _settings(args), HudInfo(state=msg, link=link, link_ok=True, timeline=timeline,
+                                                       current=current, seabed=config.seabed_depth),
+                         hud=not args.no_hud)
     finally:
         off.release()
     args.screenshot.parent.mkdir(parents=True, exist_ok=True)
