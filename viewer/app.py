@@ -152,6 +152,7 @@ class App:
             big = self.size[0] * self.size[1] > 640 * 360
             self.render_scale = SOFTWARE_RENDER_SCALE if big and is_software(self.ctx) else 1.0
         self.frame = FrameRenderer(self.ctx, self.size, self.config, self.render_scale)
+        self.frame.hud.min_interval = HUD_INTERVAL
         self._pg = pygame
         self._keys = keymap.key_codes(self.mode)
         codes = {}
@@ -333,8 +334,7 @@ class App:
             status = self.link.status or {}
             if status.get("exercise") is not None:
                 items.append("Restart exercise")
-            if self.link.catalog is not None:
-                items.append("Exercise list")
+            items.append("Exercise list")       # the runner sends the list when asked
             if status.get("state") == "running":
                 self.link.action("pause")
         items.append("Quit")
@@ -431,8 +431,7 @@ class App:
                 self.overlay = None
                 self._briefed = None
             elif kind == "debrief":
-                self.overlay = Overlay("debrief", items=["Restart exercise", "Exercise list", "Quit"]
-                                       if link.catalog is not None else ["Restart exercise", "Quit"],
+                self.overlay = Overlay("debrief", items=["Restart exercise", "Exercise list", "Quit"],
                                        data={"card": link.debrief})
         status = link.status or {}
         attempt = (link.started or {}).get("attempt")
@@ -507,6 +506,8 @@ class App:
         src = self.source
         if hasattr(src, "label"):
             link, ok = src.label(), True
+        elif self.link is not None and self.overlay is not None and self.overlay.kind in ("picker", "debrief"):
+            link, ok = "between runs", True
         elif src.link_ok(now):
             link, ok = f"LIVE {src.address}", True
         else:
@@ -526,6 +527,7 @@ class App:
 
 
 SOFTWARE_RENDER_SCALE = 0.5
+HUD_INTERVAL = 0.05          # s: the window redraws its HUD at 20 Hz (hud.Hud.min_interval)
 #: key map actions the pad/keyboard reader reports itself (see kaxan.runner.controls.gamepad)
 _PAD_KEY_ACTIONS = ("toggle_heading_hold", "reset_camera", "resume", "rewind", "menu")
 #: actions the window sends to the runner unchanged

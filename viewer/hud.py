@@ -175,6 +175,7 @@ class Hud:
         if self._tex is not None:
             self._tex.release()
         self._tex = self.ctx.texture(self.size, 4)
+        self._quads = 0                     # new size: draw again at once
 
     def px(self, v: float) -> int:
         return int(round(v * self.s))
@@ -715,9 +716,36 @@ class Hud:
     # -- upload --------------------------------------------------------------------------------
     _psi = None
 
+    #: seconds between two renders of the HUD surface; 0 = every frame (screenshots).  The
+    #: window sets 1/20 s: the texture is still blended over every frame, and a pilot reads
+    #: numbers no faster (drawing and uploading it costs a software rasterizer ~10 ms).
+    min_interval = 0.0
+    _last_refresh = -1e9
+    _quads = 0
+
     def draw(self, fbo, info: HudInfo) -> None:
         """Render the HUD and blend it over `fbo`; only the drawn rectangles are uploaded and blended."""
+        import time
+
         import moderngl
+        now = time.monotonic()
+        if self.min_interval <= 0 or now - self._last_refresh >= self.min_interval or not self._quads:
+            self._last_refresh = now
+            self._refresh(info)
+        if not self._quads:
+            return
+        fbo.use()
+        fbo.viewport = (0, 0) + self.size
+        self.ctx.enable(moderngl.BLEND)
+        self.ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
+        self.ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
+        self._tex.use(0)
+        self._prog["u_hud"].value = 0
+        self._vao.render(vertices=self._quads)
+        self.ctx.disable(moderngl.BLEND)
+
+    def _refresh(self, info: HudInfo) -> None:
+        """Draw the surface and upload the rectangles drawn to the texture."""
         self._psi = compass_deg(info.state.eta[5]) if info.state is not None else None
         surf = self.render_surface(info)
         w, h = self.size
@@ -736,18 +764,10 @@ class Hud:
             x0, x1 = 2 * r.x / w - 1, 2 * r.right / w - 1
             y0, y1 = 2 * gl_y / h - 1, 2 * (gl_y + r.h) / h - 1
             quads += [x0, y0, x1, y0, x1, y1, x0, y0, x1, y1, x0, y1]
+        self._quads = len(quads) // 2
         if not quads:
             return
         data = np.array(quads, dtype="f4").tobytes()
         if self._vbo.size < len(data):
             self._vbo.orphan(len(data) * 2)
         self._vbo.write(data)
-        fbo.use()
-        fbo.viewport = (0, 0) + self.size
-        self.ctx.enable(moderngl.BLEND)
-        self.ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
-        self.ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
-        self._tex.use(0)
-        self._prog["u_hud"].value = 0
-        self._vao.render(vertices=len(quads) // 2)
-        self.ctx.disable(moderngl.BLEND)

@@ -149,7 +149,7 @@ def default_label(spec: ObjectiveSpec) -> str:
         return (f"Circle the leg at {v['standoff_min']:g}-{v['standoff_max']:g} m, "
                 f"look at it {int(v.get('looks', 4))} times")
     if spec.type == "land":
-        return f"Land within {v['radius']:.1f} m of the target, |w| < {v['max_speed']:.2f} m/s"
+        return f"Land within {v['radius']:.1f} m of the target, sinking < {v['max_speed']:.2f} m/s"
     return f"Reach the marker (within {v['radius']:.1f} m) and stop"
 
 

@@ -32,10 +32,10 @@ from ..common import metrics
 
 UNITS = {"time": "s", "iae_depth": "m·s", "iae_heading": "°·s", "path_deviation": "m", "effort": "V·s",
          "contacts": "", "touchdown_speed": "m/s", "in_view": ""}
-NAMES = {"time": "time to complete", "iae_depth": "depth IAE ∫|Z_d - z| dt",
-         "iae_heading": "heading IAE ∫|psi_d - psi| dt", "path_deviation": "mean path deviation",
-         "effort": "thruster effort ∫Σ|V| dt", "contacts": "contacts",
-         "touchdown_speed": "touch-down speed |w|", "in_view": "leg in front camera (fraction)"}
+NAMES = {"time": "time to complete", "iae_depth": "depth IAE (|Z_d - z| dt)",
+         "iae_heading": "heading IAE (|psi_d - psi| dt)", "path_deviation": "mean path deviation",
+         "effort": "thruster effort (sum |V| dt)", "contacts": "contacts",
+         "touchdown_speed": "sink rate at touch-down", "in_view": "leg in front camera (time)"}
 
 
 def metric_values(run) -> dict:
