@@ -267,8 +267,11 @@ class Simulator:
         self.say("paused" if on else "resumed")
 
     def rewind(self) -> None:
-        """Back to the last checkpoint: a slot for the runner's checkpoints (not wired yet)."""
+        """Back to the last checkpoint (key Backspace, pad X): the slot for the runner's
+        checkpoints, which this runner does not have yet; it says so in the HUD and the log.
+        The telemetry would then need a new attempt file (time goes back), as a restart does."""
         self.notice = "rewind: no checkpoints in this runner yet"
+        self._notice_until = self.wall_clock() + 3.0
         self.say(self.notice)
 
     def reset_camera(self) -> None:
@@ -304,6 +307,7 @@ class Simulator:
         elif action == "unpause":
             self.pause(False)
         elif action == "rewind":
+            self._session_events.append(("rewind", f"rewind asked at t = {self.t:.2f} s"))
             self.rewind()
         elif action == "input_lost":
             if not self.test_mode and not self.failsafe:
@@ -513,7 +517,8 @@ class Simulator:
                 "current": {"speed": speed, "text": describe_current(speed, alpha, beta),
                             "towards": compass_deg(math.atan2(math.sin(beta), math.cos(alpha) * math.cos(beta)))},
                 "exercise": ex if self.scenario.exercise is not None else None,
-                "events": [list(e) for e in self._recent], "message": self.notice,
+                "events": [list(e) for e in self._recent],
+                "message": self.notice if self.wall_clock() < getattr(self, "_notice_until", 0.0) else "",
                 "thruster_failed": [f.thruster for f in self._faults if self.t >= f.t - 1e-9]}
 
     # -- run ------------------------------------------------------------------------------

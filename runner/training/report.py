@@ -203,13 +203,17 @@ def plot_card(card, data, run, path) -> None:
     ax.legend(fontsize=7, loc="lower right")
     _mark_events(ax, ev)
     ax = fig.add_subplot(gs[1, 0], sharex=fig.axes[0])
-    deg = lambda a: np.array([compass_deg(v) for v in a])  # noqa: E731
+    # wrapped headings, on the branch (0..360 or -180..180) that the run crosses least often
+    compass = np.degrees(np.mod(data["psi"], 2 * np.pi))
+    signed = (compass + 180.0) % 360.0 - 180.0
+    crossings = lambda y: int((np.abs(np.diff(y)) > 180).sum())  # noqa: E731
+    low = 0.0 if crossings(compass) <= crossings(signed) else -180.0
     for name, label, style in (("psi", "heading psi", "-"), ("heading_ref", "set-point psi_d", "--")):
-        y = deg(data[name])
-        y[1:][np.abs(np.diff(y)) > 180] = np.nan        # no line across 359 -> 0
+        y = (np.degrees(np.asarray(data[name], float)) - low) % 360.0 + low
+        y[1:][np.abs(np.diff(y)) > 180] = np.nan        # no line across the wrap
         ax.plot(t, y, ls=style, label=label)
-    ax.set_ylim(0, 360)
-    ax.set_yticks([0, 90, 180, 270, 360])
+    ax.set_ylim(low, low + 360)
+    ax.set_yticks(np.arange(low, low + 361, 90))
     ax.set_ylabel("heading [°]")
     ax.legend(fontsize=7, loc="lower right")
     _mark_events(ax, ev, labels=False)
