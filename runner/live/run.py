@@ -268,6 +268,10 @@ def main(args) -> int:
                   "`--headless` runs without one", file=sys.stderr)
             return 1
         log(f"window open; control channel {server.address[0]}:{server.address[1]}")
+        if pad_script is not None:       # a scripted pad is replayed here, through pygame's queue
+            from ..controls.gamepad import init_pygame_input
+
+            init_pygame_input(True)
     elif not test_mode or pad_script is not None:
         from ..controls.gamepad import init_pygame_input
 
