@@ -1,7 +1,8 @@
 """Building blocks shared by every part of the simulator: OS helpers (``osutil``), the one
 reader of input files (``config``), the error types and exit statuses every command uses
 (``errors``), finite-number CLI argument types (``cliargs``), locked and atomic output
-files (``outputs``), the thesis' step-response metrics (``metrics``).
+files (``outputs``), repository paths (``paths``), the thesis' step-response metrics and
+the path deviation (``metrics``), wrapped angles (``angles``).
 
 Imports nothing else of kaxan.
 """

@@ -27,6 +27,12 @@ Column names are the FMI variable names of fmus/KaxanROV.md: ``time`` for the
 simulated time, the outputs, and the inputs -- the set-points Z_d and psi_d are
 the FMU inputs ``depth_ref`` and ``heading_ref`` (Z_d/psi_d are only plot labels).
 Booleans are written as 0/1; floats with ``repr`` (exact round trip).
+
+Two columns serve the training exercises: ``altitude`` (height of the skids above the
+seabed [m]; NaN when unknown) and ``event`` -- empty on most rows, else the events of that
+step as ``kind: text`` entries joined by `` | `` (objective reached, gate passed, current
+change, heading hold toggled, failsafe, contact, pause, ...).  :func:`read_telemetry`
+returns the numeric columns only; :func:`read_events` the events as (time, kind, text).
 """
 from __future__ import annotations
 
@@ -50,7 +56,31 @@ TIME_COLUMN = "time"
 #: every FMU input, Reals first (V1_cmd..V4_cmd, depth_ref, heading_ref, current_*)
 INPUT_COLUMNS = REAL_INPUTS + BOOLEAN_INPUTS
 STATUS_COLUMNS = ("pad_connected", "failsafe", "camera_angle", "camera_height", "wall_time")
-COLUMNS = (TIME_COLUMN,) + OUTPUTS + INPUT_COLUMNS + STATUS_COLUMNS
+EXERCISE_COLUMNS = ("altitude", "event")
+COLUMNS = (TIME_COLUMN,) + OUTPUTS + INPUT_COLUMNS + STATUS_COLUMNS + EXERCISE_COLUMNS
+#: columns holding text, left out of read_telemetry's numeric arrays
+TEXT_COLUMNS = ("event",)
+EVENT_SEPARATOR = " | "
+#: colours of the event kinds (report card plots, the replay timeline)
+EVENT_COLORS = {"objective": "#1a9850", "pass": "#1a9850", "fail": "#d73027", "gate": "#4575b4",
+                "look": "#4575b4", "touchdown": "#762a83", "current": "#35978f", "hold": "#fdae61",
+                "failsafe": "#d73027", "contact": "#f46d43", "fault": "#a50026", "pause": "#999999",
+                "resume": "#999999", "start": "#555555", "band": "#fee08b", "station": "#fee08b",
+                "circle": "#4575b4", "rewind": "#999999"}
+
+
+def format_events(events) -> str:
+    """``[(kind, text), ...]`` -> the ``event`` cell (empty string for none)."""
+    return EVENT_SEPARATOR.join(f"{kind}: {text}" for kind, text in events)
+
+
+def parse_events(cell: str) -> list[tuple[str, str]]:
+    """The ``event`` cell -> ``[(kind, text), ...]`` (inverse of :func:`format_events`)."""
+    out = []
+    for item in filter(None, (part.strip() for part in cell.split(EVENT_SEPARATOR))):
+        kind, sep, text = item.partition(": ")
+        out.append((kind, text) if sep else ("note", item))
+    return out
 
 
 class TelemetryError(InputError, ValueError):
@@ -260,7 +290,7 @@ def iter_telemetry(path: str | Path, columns=None):
 
     path = Path(path)
     names, start, end = _header(path)
-    wanted = [n for n in names if columns is None or n in set(columns)]
+    wanted = [n for n in names if n not in TEXT_COLUMNS and (columns is None or n in set(columns))]
     if end <= start or not wanted:
         return
     window = _Window(path, start, end)
@@ -271,7 +301,7 @@ def iter_telemetry(path: str | Path, columns=None):
                                            use_threads=False),
             parse_options=pacsv.ParseOptions(newlines_in_values=False),
             convert_options=pacsv.ConvertOptions(
-                column_types={n: pa.float64() for n in names}, include_columns=wanted,
+                column_types={n: pa.float64() for n in wanted}, include_columns=wanted,
                 null_values=["", "nan", "NaN", "-nan"], strings_can_be_null=False),
             memory_pool=pa.system_memory_pool())
         while True:
@@ -292,13 +322,14 @@ def iter_telemetry(path: str | Path, columns=None):
 def read_telemetry(path: str | Path, columns=None, dtype=None) -> dict:
     """Read a telemetry CSV into {column: numpy array}; drop an incomplete last row.
 
-    ``columns``: names to read (default all the file has); ``dtype``: one numpy dtype for all,
+    ``columns``: names to read (default all the numeric columns the file has: the text columns
+    :data:`TEXT_COLUMNS` are read by :func:`read_events`); ``dtype``: one numpy dtype for all,
     or {name: dtype} (default float64).  Streamed into preallocated arrays (see module docstring)."""
     import numpy as np
 
     path = Path(path)
     names, _, _ = _header(path)
-    wanted = [n for n in names if columns is None or n in set(columns)]
+    wanted = [n for n in names if n not in TEXT_COLUMNS and (columns is None or n in set(columns))]
     n_rows = count_rows(path)
 
     def kind(name):
@@ -328,3 +359,45 @@ def _release_heap() -> None:
         ctypes.CDLL("libc.so.6").malloc_trim(0)
     except (OSError, AttributeError):
         pass
+
+
+def read_events(path: str | Path) -> list[tuple[float, str, str]]:
+    """The events of a telemetry CSV as [(time, kind, text), ...] in file order (none if the
+    file has no ``event`` column); streamed like :func:`iter_telemetry`."""
+    import pyarrow as pa
+    import pyarrow.csv as pacsv
+
+    path = Path(path)
+    names, start, end = _header(path)
+    if "event" not in names or TIME_COLUMN not in names or end <= start:
+        return []
+    window = _Window(path, start, end)
+    out = []
+    try:
+        reader = pacsv.open_csv(
+            window,
+            read_options=pacsv.ReadOptions(column_names=names, block_size=MAX_LINE,
+                                           use_threads=False),
+            parse_options=pacsv.ParseOptions(newlines_in_values=False),
+            convert_options=pacsv.ConvertOptions(
+                column_types={TIME_COLUMN: pa.float64(), "event": pa.string()},
+                include_columns=[TIME_COLUMN, "event"], null_values=[""],
+                strings_can_be_null=True),
+            memory_pool=pa.system_memory_pool())
+        while True:
+            try:
+                batch = reader.read_next_batch()
+            except StopIteration:
+                break
+            times = batch.column(batch.schema.get_field_index(TIME_COLUMN)).to_pylist()
+            cells = batch.column(batch.schema.get_field_index("event")).to_pylist()
+            for t, cell in zip(times, cells):
+                if cell:
+                    out += [(t, kind, text) for kind, text in parse_events(cell)]
+    except (pa.ArrowInvalid, pa.ArrowException) as exc:
+        text = " ".join(str(exc).split())
+        raise TelemetryError(f"{path}: not a telemetry CSV: "
+                             f"{text[:200] + ('...' if len(text) > 200 else '')}") from None
+    finally:
+        window.close()
+    return out
