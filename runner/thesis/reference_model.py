@@ -39,8 +39,8 @@ Model (thesis eq. 2.18, 2.9)::
 * Thrusters: Tecnadyne 520 (1, 2) and 540 (3, 4), thesis eq. 3.13 and the sec. 3.5 Matlab
   code, with saturation to +-5 V, dead band |V| < 0.75 V and an optional first-order lag.
 * Two PIDs (depth -> thruster 4, heading -> thruster 3) exactly as fmus/KaxanROV.md: derivative on the
-  filtered measurement, conditional-integration anti-windup (switched off by pid_antiwindup = 0,
-  the thesis' plain integral), bumpless transfer, heading wrap.
+  filtered measurement, conditional-integration anti-windup with its smooth switch (switched off
+  by pid_antiwindup = 0, the thesis' plain integral), bumpless transfer, heading wrap.
 
 Readings of the thesis / fmus/KaxanROV.md where the text leaves room (the FMU agrees with all of them):
 
@@ -111,6 +111,7 @@ DEFAULT_INPUTS: dict[str, float] = {name: 0.0 for name in INPUT_NAMES}
 THRUSTER_DIRECTIONS = np.array([[1.0, 0.0, 0.0], [1.0, 0.0, 0.0],
                                 [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
 V_SATURATION = 5.0   # [V] control voltage range of both Tecnadyne models (sec. 3.5.1)
+WINDUP_BAND = 0.05   # [V] past the PID limit over which the anti-windup hold fades in (fmus/KaxanROV.md)
 V_DEADBAND = 0.75    # [V] below this |V| the thrusters give no thrust (tables 3.16-3.20)
 
 # State indices
@@ -213,6 +214,15 @@ def ssa(angle):
 def sat(x: float, x_max: float) -> float:
     """sat(x, x_max): clamp x to [-x_max, x_max]."""
     return -x_max if x < -x_max else (x_max if x > x_max else x)
+
+
+def smooth_step(x: float) -> float:
+    """0 for x <= 0, 1 for x >= 1, the C1 cubic 3x^2 - 2x^3 in between."""
+    if x <= 0.0:
+        return 0.0
+    if x >= 1.0:
+        return 1.0
+    return x * x * (3.0 - 2.0 * x)
 
 
 def m2c(M: np.ndarray, nu) -> np.ndarray:
@@ -534,11 +544,12 @@ class KaxanReference:
         u_pid = Kp * e + I + D_term
         if hold:
             V = sat(u_pid, umax)
-            saturating = (u_pid > umax and e > 0.0) or (u_pid < -umax and e < 0.0)
-            if p["pid_antiwindup"] and saturating:
-                dI = 0.0                                  # conditional integration
-            else:
-                dI = Ki * e
+            hold_weight = 0.0                             # conditional integration, smooth:
+            if p["pid_antiwindup"] and e > 0.0:           # fades out over WINDUP_BAND past the limit
+                hold_weight = smooth_step((u_pid - umax) / WINDUP_BAND)
+            elif p["pid_antiwindup"] and e < 0.0:
+                hold_weight = smooth_step((-u_pid - umax) / WINDUP_BAND)
+            dI = Ki * e * (1.0 - hold_weight)
             if Ki == 0.0:
                 dI -= I / Ttrack                          # transfer bias bleeds off
         else:

@@ -8,6 +8,7 @@ block PID "PID with output limit, conditional-integration anti-windup, filtered 
   parameter Real umax(min = 0) = 5 "Output limit, the output stays in [-umax, umax]";
   parameter Real antiWindup(min = 0, max = 1) = 1 "1 = conditional-integration anti-windup, 0 = plain integral as in the thesis";
   parameter Real manualLimit(min = 0) = 5 "Limit of the manual value (the thrusters' +-5 V input range)";
+  parameter Real windupBand(min = 1e-9) = 0.05 "Width of the band above umax over which the anti-windup fades the integration out (output units)";
   parameter Real yStart = 0 "Measurement at t = 0 (start value of the derivative filter)";
   Interfaces.RealInput e "Control error (reference - measurement, possibly wrapped)";
   Interfaces.RealInput y "Measurement (for the derivative term)";
@@ -19,6 +20,7 @@ block PID "PID with output limit, conditional-integration anti-windup, filtered 
   Real D "Derivative term -Kd*der(y_f)";
   Real u_pid "Unlimited PID output Kp*e + I + D";
   Real uManualLimited "Manual value limited to [-manualLimit, manualLimit]";
+  Real windupHold "Anti-windup weight: 0 = integrate, 1 = hold the integral (smooth in u_pid)";
 protected
   final parameter Real bleed = if Ki == 0 then 1.0 else 0.0 "1 if Ki = 0 (the transfer bias then bleeds off), else 0";
 equation
@@ -27,8 +29,9 @@ equation
   u_pid = Kp*e + I + D;
   uManualLimited = Functions.saturation(uManual, manualLimit);
   u = noEvent(if enable > 0.5 then Functions.saturation(u_pid, umax) else uManualLimited);
-  der(I) = noEvent(if enable > 0.5 then
-      (if antiWindup > 0.5 and ((u_pid > umax and e > 0) or (u_pid < -umax and e < 0)) then 0.0 else Ki*e) - bleed*I/Ttrack
+  windupHold = noEvent(if antiWindup > 0.5 and e > 0 then Functions.smoothStep((u_pid - umax)/windupBand)
+    elseif antiWindup > 0.5 and e < 0 then Functions.smoothStep((-u_pid - umax)/windupBand) else 0.0);
+  der(I) = noEvent(if enable > 0.5 then Ki*e*(1 - windupHold) - bleed*I/Ttrack
     else (uManualLimited - u_pid)/Ttrack);
   annotation(Documentation(info="<html>
 <p>The controller of thesis §3.6.4 / ch. 4-5, u = K<sub>p</sub>&epsilon; + K<sub>i</sub>&int;&epsilon;
@@ -40,9 +43,16 @@ dy<sub>f</sub>/dt = (y - y<sub>f</sub>)/T<sub>f</sub>, D = -K<sub>d</sub>(y - y<
 &asymp; -K<sub>d</sub>&nbsp;dy/dt (no derivative kick on reference steps; for a constant
 reference equal to K<sub>d</sub>&epsilon;&#775; of the thesis); y<sub>f</sub>(0) = y(0).</li>
 <li><b>Limit</b>: u = clamp(u<sub>pid</sub>, -u<sub>max</sub>, u<sub>max</sub>).</li>
-<li><b>Conditional-integration anti-windup</b>: while enabled, dI/dt = 0 if the output is saturated
-and the error would drive it further into saturation (u<sub>pid</sub> &gt; u<sub>max</sub> and &epsilon; &gt; 0,
-or u<sub>pid</sub> &lt; -u<sub>max</sub> and &epsilon; &lt; 0), else K<sub>i</sub>&epsilon;.
+<li><b>Conditional-integration anti-windup</b>: while enabled, the integration stops when the
+output is saturated and the error would drive it further into saturation (u<sub>pid</sub> &gt; u<sub>max</sub> and &epsilon; &gt; 0,
+or u<sub>pid</sub> &lt; -u<sub>max</sub> and &epsilon; &lt; 0). The switch is smooth:
+dI/dt = K<sub>i</sub>&epsilon;(1 - h), where the hold weight h = smoothStep((|u<sub>pid</sub>| - u<sub>max</sub>)/<code>windupBand</code>)
+rises from 0 at the limit to 1 at <code>windupBand</code> (0.05 V) beyond it, so the integral winds up by at most
+that band. A hard switch (dI/dt jumping between K<sub>i</sub>&epsilon; and 0) has no
+solution an error-controlled integrator can follow while u<sub>pid</sub> slides along the limit
+(heading hold with the lateral thruster saturated): without events its substeps shrink to
+10<sup>-7</sup> s and it gives up (issue 12); the smooth switch is an ordinary, mildly stiff
+equilibrium there (eigenvalue about -1.5K<sub>i</sub>|&epsilon;|/<code>windupBand</code>).
 With <code>antiWindup</code> = 0 the integral always grows with K<sub>i</sub>&epsilon;, as in the
 thesis' controller, whose wind-up during the saturated descent explains the large overshoots of
 its table 4.3 (K<sub>i</sub> = 1: 10 %, K<sub>i</sub> = 5: 34 %).
