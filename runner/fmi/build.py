@@ -1,12 +1,16 @@
-"""`kaxan build`: compile modelica/ into FMI 2.0 co-simulation FMUs in fmus/.
+"""`kaxan build`: compile modelica/ into FMI 2.0 and FMI 3.0 FMUs in fmus/.
 
-For every model in ``fmus/manifest.toml``::
+For every model in ``fmus/manifest.toml`` and every FMI version it lists::
 
-    rumoca compile <source> --model <model> --target fmi2     (source FMU, C only)
-    normalise  -> reproducible GUID, modelIdentifier = name, units, DefaultExperiment,
-                  source hash recorded in VendorAnnotations
-    cmake      -> binaries/linux64/<name>.so  (fmpy.build.build_platform_binary)
-    zip        -> fmus/<name>.fmu  (sorted entries, fixed timestamps)
+    rumoca compile <source> --model <model> --target fmi2|fmi3   (source FMU, C only)
+    normalise  -> reproducible GUID / instantiationToken, modelIdentifier = name, units,
+                  DefaultExperiment, source hash recorded in VendorAnnotations / Annotations
+    patch      -> runner/fmi/patches.py: logging, init-only parameters, substep budget,
+                  API guard, FMU state (each checks its anchor in rumoca's output)
+    compile    -> binaries/linux64 + win64 (FMI 2.0), x86_64-linux + x86_64-windows (3.0),
+                  libm linked, exports checked (runner/fmi/binaries.py)
+    zip        -> fmus/<name>.fmu (FMI 2.0), fmus/<name>-fmi3.fmu (FMI 3.0);
+                  sorted entries, fixed timestamps
 
 rumoca mints a random GUID and a ``Rumoca_<guid>`` modelIdentifier on every compile; replacing
 both with values derived from the Modelica sources makes two builds of the same sources give
@@ -29,8 +33,8 @@ import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..common.osutil import redirected_output
 from ..common.paths import REPO
+from . import binaries, patches
 
 MANIFEST = REPO / "fmus" / "manifest.toml"
 RUMOCA_VERSION = "0.10.2"
@@ -38,6 +42,8 @@ TOOL_NAME = "kaxan-build"
 # Fixed namespace so the GUID is a pure function of (model name, source hash).
 GUID_NAMESPACE = uuid.UUID("6f6b0b59-2f7e-4d0e-9a55-4b4158414e31")
 ZIP_DATE = (2020, 1, 1, 0, 0, 0)
+FMI2, FMI3 = patches.FMI2, patches.FMI3
+FMI_VERSIONS = (FMI2, FMI3)
 
 
 class BuildError(RuntimeError):
@@ -51,10 +57,16 @@ class FmuSpec:
     name: str
     model: str
     source: Path
+    fmi: tuple[str, ...] = (FMI2,)
 
     @property
     def package_dir(self) -> Path:
         return self.source.parent
+
+
+def fmu_filename(name: str, fmi: str) -> str:
+    """fmus/<name>.fmu is the FMI 2.0 FMU, fmus/<name>-fmi3.fmu the FMI 3.0 one."""
+    return f"{name}.fmu" if fmi == FMI2 else f"{name}-fmi3.fmu"
 
 
 def read_manifest(path: Path = MANIFEST) -> list[FmuSpec]:
@@ -73,7 +85,12 @@ def read_manifest(path: Path = MANIFEST) -> list[FmuSpec]:
         source = REPO / table["source"]
         if not source.is_file():
             raise BuildError(f"{path}: [[fmu]] {table['name']}: source {table['source']} does not exist")
-        specs.append(FmuSpec(table["name"], table["model"], source))
+        versions = table.get("fmi", [FMI2])
+        if (not isinstance(versions, list) or not versions
+                or any(v not in FMI_VERSIONS for v in versions)):
+            raise BuildError(f"{path}: [[fmu]] {table['name']}: fmi must be a list of "
+                             f"{', '.join(repr(v) for v in FMI_VERSIONS)}")
+        specs.append(FmuSpec(table["name"], table["model"], source, tuple(versions)))
     if not specs:
         raise BuildError(f"{path}: no [[fmu]] tables")
     return specs
@@ -135,10 +152,10 @@ def _summarise_rumoca_error(output: str) -> str:
     return "\n".join(lines)
 
 
-def run_rumoca(rumoca: Path, spec: FmuSpec, out_dir: Path) -> Path:
-    """Compile one model to an unpacked source FMU; return its directory."""
+def run_rumoca(rumoca: Path, spec: FmuSpec, out_dir: Path, fmi: str = FMI2) -> Path:
+    """Compile one model to an unpacked source FMU of that FMI version; return its directory."""
     command = [str(rumoca), "compile", str(spec.source), "--model", spec.model,
-               "--target", "fmi2", "--output", str(out_dir)]
+               "--target", "fmi2" if fmi == FMI2 else "fmi3", "--output", str(out_dir)]
     result = subprocess.run(command, capture_output=True, text=True,
                             env={**os.environ, "NO_COLOR": "1"})
     if result.returncode != 0:
@@ -150,8 +167,8 @@ def run_rumoca(rumoca: Path, spec: FmuSpec, out_dir: Path) -> Path:
     return unpacked[0]
 
 
-def flat_variables(rumoca: Path, spec: FmuSpec) -> dict[str, dict]:
-    """Variable attributes (unit, quantity, ...) from rumoca's flattened model."""
+def flat_model(rumoca: Path, spec: FmuSpec) -> dict:
+    """rumoca's flattened model (--emit flat-json): variables with their attributes, equations."""
     import json
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -163,7 +180,12 @@ def flat_variables(rumoca: Path, spec: FmuSpec) -> dict[str, dict]:
         if result.returncode != 0:
             raise BuildError(f"rumoca --emit flat-json failed on {spec.model}:\n"
                              + _summarise_rumoca_error(result.stdout + result.stderr))
-        return json.loads(out.read_text())["variables"]
+        return json.loads(out.read_text())
+
+
+def flat_variables(rumoca: Path, spec: FmuSpec) -> dict[str, dict]:
+    """Variable attributes (unit, quantity, ...) from rumoca's flattened model."""
+    return flat_model(rumoca, spec)["variables"]
 
 
 # Modelica experiment(...) key -> FMI 2.0 DefaultExperiment attribute
@@ -235,10 +257,55 @@ def normalise(fmu_dir: Path, spec: FmuSpec, digest: str, variables: dict[str, di
     ET.SubElement(tool, "Sources", model=spec.model, package=spec.package_dir.relative_to(REPO).as_posix(),
                   sha256=digest, files=str(len(source_files(spec.package_dir))))
     root.insert(at + 1, vendor)
-    ET.indent(tree, space="  ")
-    tree.write(md_path, encoding="UTF-8", xml_declaration=True)
-    with open(md_path, "a") as f:
-        f.write("\n")
+    patches.write_model_description(root, md_path)
+
+
+def normalise_fmi3(fmu_dir: Path, spec: FmuSpec, digest: str, variables: dict[str, dict],
+                   experiment: dict[str, str]) -> None:
+    """The FMI 3.0 counterpart of :func:`normalise` (the independent time variable stays: FMI
+    3.0 requires it; the source hash goes into a top-level Annotation)."""
+    md_path = fmu_dir / "modelDescription.xml"
+    text = md_path.read_text()
+    old_token = re.search(r'instantiationToken="([0-9a-f-]+)"', text).group(1)
+    old_identifier = "Rumoca_" + old_token.replace("-", "_")
+    new_token = str(uuid.uuid5(GUID_NAMESPACE, f"{spec.name}:fmi3:{digest}"))
+    sources = sorted(p for p in (fmu_dir / "sources").iterdir() if p.is_file())
+    for path in [md_path, *sources]:
+        content = path.read_text()
+        content = content.replace(old_identifier, spec.name).replace(old_token, new_token)
+        path.write_text(content)
+
+    root = ET.parse(md_path).getroot()
+    root.set("modelName", spec.model)
+    root.set("generationTool", f"Rumoca {RUMOCA_VERSION} + {TOOL_NAME}")
+    units = set()
+    for node in root.find("ModelVariables"):
+        info = variables.get(node.get("name"), {})
+        if node.tag == "Float64" and info.get("unit") and node.get("derivative") is None:
+            node.set("unit", info["unit"])
+            if info.get("quantity"):
+                node.set("quantity", info["quantity"])
+        if node.get("unit"):
+            units.add(node.get("unit"))
+    unit_defs = root.find("UnitDefinitions")
+    if unit_defs is None:
+        unit_defs = ET.Element("UnitDefinitions")
+        root.insert(_child_index(root, ("ModelExchange", "CoSimulation")) + 1, unit_defs)
+    known = {u.get("name") for u in unit_defs.findall("Unit")}
+    for name in sorted(units - known):
+        ET.SubElement(unit_defs, "Unit", name=name)
+    unit_defs[:] = sorted(unit_defs, key=lambda u: u.get("name"))
+    for old in root.findall("DefaultExperiment") + root.findall("Annotations"):
+        root.remove(old)
+    at = _child_index(root, ("ModelExchange", "CoSimulation", "UnitDefinitions",
+                             "TypeDefinitions", "LogCategories")) + 1
+    root.insert(at, ET.Element("DefaultExperiment", experiment))
+    annotations = ET.SubElement(root, "Annotations")
+    annotation = ET.SubElement(annotations, "Annotation", type=TOOL_NAME)
+    ET.SubElement(annotation, "Sources", model=spec.model,
+                  package=spec.package_dir.relative_to(REPO).as_posix(), sha256=digest,
+                  files=str(len(source_files(spec.package_dir))))
+    patches.write_model_description(root, md_path)
 
 
 def _drop_independent_time(root: ET.Element) -> None:
@@ -279,20 +346,24 @@ def _child_index(root: ET.Element, tags: tuple[str, ...]) -> int:
     return index
 
 
-def build_binary(fmu_dir: Path) -> None:
-    """Compile binaries/linux64 from the FMU's own sources with cmake (via fmpy)."""
-    from fmpy.build import build_platform_binary
+def model_identifier(fmu_dir: Path) -> str:
+    """The modelIdentifier of an unpacked FMU (its binaries' base name)."""
+    root = ET.parse(fmu_dir / "modelDescription.xml").getroot()
+    for interface in ("CoSimulation", "ModelExchange"):
+        node = root.find(interface)
+        if node is not None:
+            return node.get("modelIdentifier")
+    raise BuildError(f"{fmu_dir}: modelDescription.xml has no interface")
 
-    if not shutil.which("cmake"):
-        raise BuildError("cmake not found: install it (apt-get install cmake) to build FMU binaries")
-    with tempfile.TemporaryDirectory() as build_dir:
-        log = Path(build_dir) / "build.log"
-        try:
-            with open(log, "w") as out:
-                with redirected_output(out):   # cmake's chatter goes to the log
-                    build_platform_binary(str(fmu_dir.resolve()), build_dir=build_dir)
-        except subprocess.CalledProcessError as exc:
-            raise BuildError(f"C build of {fmu_dir.name} failed ({exc}):\n{log.read_text()[-4000:]}") from exc
+
+def build_binary(fmu_dir: Path, platforms: tuple[str, ...] = binaries.DEFAULT_PLATFORMS) -> list[Path]:
+    """Compile the FMU's platform binaries from its own sources (runner/fmi/binaries.py)."""
+    fmi = ET.parse(fmu_dir / "modelDescription.xml").getroot().get("fmiVersion")
+    try:
+        return binaries.build_binaries(fmu_dir, model_identifier(fmu_dir), FMI2 if fmi == FMI2 else FMI3,
+                                       platforms)
+    except binaries.BinaryError as exc:
+        raise BuildError(str(exc)) from exc
 
 
 def write_fmu(fmu_dir: Path, target: Path) -> None:
@@ -307,24 +378,32 @@ def write_fmu(fmu_dir: Path, target: Path) -> None:
     tmp.replace(target)
 
 
-def compile_sources(spec: FmuSpec, work: Path, rumoca: Path | None = None) -> Path:
-    """rumoca + normalisation: the reproducible unpacked source FMU under work/."""
+def compile_sources(spec: FmuSpec, work: Path, rumoca: Path | None = None, fmi: str = FMI2,
+                    flat: dict | None = None) -> Path:
+    """rumoca + normalisation + patches: the reproducible unpacked source FMU under work/."""
     rumoca = rumoca or find_rumoca()
     digest = source_hash(spec.package_dir)
-    fmu_dir = run_rumoca(rumoca, spec, work / "rumoca")
-    normalise(fmu_dir, spec, digest, flat_variables(rumoca, spec), experiment_annotation(spec))
-    final = work / spec.name
+    flat = flat if flat is not None else flat_model(rumoca, spec)
+    fmu_dir = run_rumoca(rumoca, spec, work / f"rumoca-fmi{fmi[0]}", fmi)
+    (normalise if fmi == FMI2 else normalise_fmi3)(fmu_dir, spec, digest, flat["variables"],
+                                                    experiment_annotation(spec))
+    try:
+        patches.apply_patches(fmu_dir, fmi, flat)
+    except patches.PatchError as exc:
+        raise BuildError(f"{spec.name} (FMI {fmi}): {exc}") from exc
+    final = work / f"{spec.name}-fmi{fmi[0]}"
     fmu_dir.rename(final)
     return final
 
 
-def build(spec: FmuSpec, out_dir: Path, rumoca: Path | None = None) -> Path:
-    """Build fmus/<name>.fmu (sources + linux64 binary) for one manifest entry."""
+def build(spec: FmuSpec, out_dir: Path, rumoca: Path | None = None, fmi: str = FMI2,
+          platforms: tuple[str, ...] = binaries.DEFAULT_PLATFORMS, flat: dict | None = None) -> Path:
+    """Build fmus/<name>.fmu (FMI 2.0) or fmus/<name>-fmi3.fmu (sources + binaries)."""
     with tempfile.TemporaryDirectory() as tmp:
-        fmu_dir = compile_sources(spec, Path(tmp), rumoca)
-        build_binary(fmu_dir)
+        fmu_dir = compile_sources(spec, Path(tmp), rumoca, fmi, flat)
+        build_binary(fmu_dir, platforms)
         out_dir.mkdir(parents=True, exist_ok=True)
-        target = out_dir / f"{spec.name}.fmu"
+        target = out_dir / fmu_filename(spec.name, fmi)
         write_fmu(fmu_dir, target)
         return target
 
@@ -334,15 +413,34 @@ def recorded_hash(fmu: Path) -> str | None:
     with zipfile.ZipFile(fmu) as zf:
         root = ET.fromstring(zf.read("modelDescription.xml"))
     node = root.find(f"VendorAnnotations/Tool[@name='{TOOL_NAME}']/Sources")
+    if node is None:
+        node = root.find(f"Annotations/Annotation[@type='{TOOL_NAME}']/Sources")
     return None if node is None else node.get("sha256")
 
 
-def check(spec: FmuSpec, fmu_dir: Path, rumoca: Path | None) -> list[str]:
-    """Problems of a committed FMU: stale source hash; with rumoca, any byte that differs."""
-    fmu = fmu_dir / f"{spec.name}.fmu"
+def check(spec: FmuSpec, fmu_dir: Path, rumoca: Path | None,
+          platforms: tuple[str, ...] = binaries.DEFAULT_PLATFORMS) -> list[str]:
+    """Problems of the committed FMUs of one manifest entry (every FMI version it lists)."""
+    flat = flat_model(rumoca, spec) if rumoca is not None else None
+    return [p for fmi in spec.fmi for p in check_one(spec, fmu_dir, rumoca, fmi, platforms, flat)]
+
+
+def check_one(spec: FmuSpec, fmu_dir: Path, rumoca: Path | None, fmi: str = FMI2,
+              platforms: tuple[str, ...] = binaries.DEFAULT_PLATFORMS,
+              flat: dict | None = None) -> list[str]:
+    """Problems of one committed FMU: missing binaries, stale source hash; with rumoca, any
+    byte of modelDescription.xml or sources/ that differs from a fresh build."""
+    fmu = fmu_dir / fmu_filename(spec.name, fmi)
     if not fmu.is_file():
-        return [f"{fmu.relative_to(REPO)} is missing: run `kaxan build`"]
+        return [f"{fmu.name} is missing: run `kaxan build`"]
     problems = []
+    with zipfile.ZipFile(fmu) as zf:
+        names = set(zf.namelist())
+    for name in platforms:
+        platform = binaries.PLATFORMS[name]
+        binary = f"binaries/{platform.folder(fmi)}/{spec.name}{platform.suffix}"
+        if binary not in names:
+            problems.append(f"{fmu.name} has no {binary}: run `kaxan build`")
     current = source_hash(spec.package_dir)
     if recorded_hash(fmu) != current:
         problems.append(f"{fmu.name} was built from other sources than the current "
@@ -350,7 +448,7 @@ def check(spec: FmuSpec, fmu_dir: Path, rumoca: Path | None) -> list[str]:
                         f"now {current}): run `kaxan build`")
     if rumoca is not None:
         with tempfile.TemporaryDirectory() as tmp:
-            fresh = compile_sources(spec, Path(tmp), rumoca)
+            fresh = compile_sources(spec, Path(tmp), rumoca, fmi, flat)
             with zipfile.ZipFile(fmu) as zf:
                 committed = {n: zf.read(n) for n in zf.namelist()
                              if n == "modelDescription.xml" or n.startswith("sources/")}
@@ -369,6 +467,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="build nothing; report FMUs that are stale or differ from a rebuild")
     parser.add_argument("--no-rumoca", action="store_true",
                         help="with --check: only compare source hashes (no compiler needed)")
+    parser.add_argument("--fmi", choices=FMI_VERSIONS, action="append",
+                        help="build only this FMI version (repeatable; default: the manifest's)")
+    parser.add_argument("--platforms", default=",".join(binaries.DEFAULT_PLATFORMS),
+                        help="comma-separated binary platforms (default "
+                             f"{','.join(binaries.DEFAULT_PLATFORMS)}; win64 needs mingw-w64)")
 
 
 def main(args: argparse.Namespace) -> int:
@@ -378,18 +481,31 @@ def main(args: argparse.Namespace) -> int:
         if unknown:
             raise BuildError(f"not in {MANIFEST.relative_to(REPO)}: {', '.join(sorted(unknown))}")
         specs = [s for s in specs if not args.names or s.name in args.names]
+        platforms = tuple(p for p in args.platforms.split(",") if p)
+        unknown = set(platforms) - set(binaries.PLATFORMS)
+        if unknown:
+            raise BuildError(f"unknown platform(s) {', '.join(sorted(unknown))} "
+                             f"(known: {', '.join(binaries.PLATFORMS)})")
+        versions = {s.name: [v for v in s.fmi if not args.fmi or v in args.fmi] for s in specs}
         if args.check:
             rumoca = None if args.no_rumoca else find_rumoca()
-            problems = [p for s in specs for p in check(s, args.out, rumoca)]
+            problems, checked = [], 0
+            for spec in specs:
+                flat = flat_model(rumoca, spec) if rumoca is not None else None
+                for fmi in versions[spec.name]:
+                    checked += 1
+                    problems += check_one(spec, args.out, rumoca, fmi, platforms, flat)
             for p in problems:
                 print(p)
-            print(f"{len(specs)} FMU(s) checked, {len(problems)} problem(s)")
+            print(f"{checked} FMU(s) checked, {len(problems)} problem(s)")
             return min(len(problems), 255)   # an exit status wraps at 256
         rumoca = find_rumoca()
         for spec in specs:
-            print(f"[{spec.name}] rumoca compile {spec.model} ...", flush=True)
-            target = build(spec, args.out, rumoca)
-            print(f"[{spec.name}] wrote {target}", flush=True)
+            flat = flat_model(rumoca, spec)
+            for fmi in versions[spec.name]:
+                print(f"[{spec.name}] rumoca compile {spec.model} (FMI {fmi}) ...", flush=True)
+                target = build(spec, args.out, rumoca, fmi, platforms, flat)
+                print(f"[{spec.name}] wrote {target}", flush=True)
         return 0
     except BuildError as exc:
         print(f"kaxan build: {exc}", file=sys.stderr)

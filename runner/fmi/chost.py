@@ -1,0 +1,195 @@
+"""Run an FMU's binary in the plain-C host (csrc/host/fmu_host.c): the importer with nothing in it.
+
+fmpy and libcosimpy run inside Python, whose process already has libm and much else loaded,
+so an FMU binary that forgets a library still works there. The host is compiled here with the
+system C compiler (no libm), loads the binary with dlopen(RTLD_NOW) and steps it through the
+plain FMI C API; for the win64 binary the same host is cross-compiled with mingw-w64 and run
+under wine64 (when both are installed)::
+
+    result = run_host(Path("fmus/KaxanROV.fmu"), steps=100, outputs=["z", "psi"],
+                      start_values={"depth_hold": True, "depth_ref": 5.0})
+    result.ok, result.outputs["z"], result.logs, result.libm_before_load
+
+``state=True`` adds the host's FMU-state check (save, step, restore, step again; serialize
+into a second instance), reported as ``result.state_identical`` / ``serialized_identical``.
+"""
+from __future__ import annotations
+
+import functools
+import hashlib
+import os
+import re
+import shutil
+import subprocess
+import tempfile
+import xml.etree.ElementTree as ET
+import zipfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from . import binaries
+
+HOST_SOURCE = Path(__file__).parent / "csrc" / "host" / "fmu_host.c"
+
+
+class HostError(RuntimeError):
+    """The host cannot be built or run here (compiler or wine missing), or the FMU is unusable."""
+
+
+@dataclass
+class HostResult:
+    """What the host printed: outputs by name, log messages, the state checks, failures."""
+
+    returncode: int
+    lines: list[str]
+    outputs: dict[str, float] = field(default_factory=dict)
+    logs: list[tuple[str, str, str, str]] = field(default_factory=list)   # instance, status, category, text
+    failed_calls: list[str] = field(default_factory=list)
+    libm_before_load: str = "?"
+    load_error: str | None = None
+    state_identical: bool | None = None
+    serialized_identical: bool | None = None
+
+    @property
+    def ok(self) -> bool:
+        return self.returncode == 0 and not self.failed_calls and self.load_error is None
+
+    def summary(self) -> str:
+        if self.load_error:
+            return f"could not load the binary: {self.load_error}"
+        if self.failed_calls:
+            errors = [text for _, status, _, text in self.logs if status in ("Error", "Fatal")]
+            return ("failed: " + ", ".join(self.failed_calls)
+                    + (f" ({errors[-1]})" if errors else ""))
+        return "ok" if self.returncode == 0 else f"exit status {self.returncode}"
+
+
+def wine_command() -> str | None:
+    """wine64 (Debian's package puts it in /usr/lib/wine), or None when it is not installed."""
+    for candidate in ("wine64", "wine", "/usr/lib/wine/wine64"):
+        found = shutil.which(candidate) or (candidate if os.access(candidate, os.X_OK) else None)
+        if found:
+            return found
+    return None
+
+
+@functools.lru_cache(maxsize=None)
+def compile_host(platform: str = "linux64") -> Path:
+    """Build fmu_host (fmu_host.exe for win64) once per process, in a cache folder."""
+    target = binaries.PLATFORMS[platform]
+    try:
+        compiler = binaries.compiler_for(target)
+    except binaries.BinaryError as exc:
+        raise HostError(str(exc)) from exc
+    digest = hashlib.sha256(HOST_SOURCE.read_bytes() + platform.encode()).hexdigest()[:16]
+    folder = Path(tempfile.gettempdir()) / f"kaxan-fmu-host-{os.getuid() if hasattr(os, 'getuid') else 0}-{digest}"
+    folder.mkdir(parents=True, exist_ok=True)
+    exe = folder / ("fmu_host.exe" if platform == "win64" else "fmu_host")
+    if exe.is_file():
+        return exe
+    partial = exe.with_suffix(".partial")
+    command = [compiler, "-std=c99", "-O1", "-Wall", f"-I{binaries.fmi_headers()}", str(HOST_SOURCE),
+               "-o", str(partial)] + ([] if platform == "win64" else ["-ldl"])
+    result = subprocess.run(command, capture_output=True, text=True)
+    if result.returncode != 0:
+        raise HostError(f"compiling the C host failed:\n{result.stdout}{result.stderr}")
+    partial.replace(exe)
+    return exe
+
+
+def _parse(returncode: int, text: str, names_by_vr: dict[int, str]) -> HostResult:
+    result = HostResult(returncode, text.splitlines())
+    for line in result.lines:
+        if line.startswith("out "):
+            _, vr, value = line.split(maxsplit=2)
+            result.outputs[names_by_vr.get(int(vr), vr)] = float(value)
+        elif line.startswith("log "):
+            match = re.match(r"log (\S*) (\S+) (\S+): (.*)$", line)
+            if match:
+                result.logs.append(match.groups())
+        elif line.startswith("fail "):
+            result.failed_calls.append(line.split()[1])
+        elif line.startswith("libm-before-load "):
+            result.libm_before_load = line.split()[1]
+        elif line.startswith("load-failed ") or line.startswith("missing-symbol "):
+            result.load_error = line.split(maxsplit=1)[1]
+        elif line.startswith("state "):
+            result.state_identical = line.split()[1] == "identical"
+        elif line.startswith("serialized "):
+            result.serialized_identical = line.split()[1] == "identical"
+    return result
+
+
+def run_host(fmu: Path, *, steps: int = 100, step_size: float | None = None,
+             start_values: dict | None = None, outputs: list[str] | None = None,
+             platform: str = "linux64", state: bool = False, logging: bool = False,
+             instance_name: str = "host", tolerance: float | None = None,
+             timeout: float = 300.0) -> HostResult:
+    """Extract ``fmu``, run its ``platform`` binary in the host and return what it reported.
+
+    ``outputs`` default: every Real output. Start values are set by name before
+    initialisation (Reals and Booleans). win64 runs under wine64 (HostError if absent).
+    """
+    with zipfile.ZipFile(fmu) as zf:
+        root = ET.fromstring(zf.read("modelDescription.xml"))
+        fmi = "2" if root.get("fmiVersion", "").startswith("2") else "3"
+        guid = root.get("guid") if fmi == "2" else root.get("instantiationToken")
+        identifier = root.find("CoSimulation").get("modelIdentifier")
+        target = binaries.PLATFORMS[platform]
+        member = f"binaries/{target.folder('2.0' if fmi == '2' else '3.0')}/{identifier}{target.suffix}"
+        if member not in zf.namelist():
+            raise HostError(f"{fmu.name} has no {member}")
+        variables = (list(root.iter("ScalarVariable")) if fmi == "2"
+                     else list(root.find("ModelVariables")))
+        info = {}
+        for v in variables:
+            if fmi == "2":
+                kind = next((c.tag for c in v if c.tag in ("Real", "Integer", "Boolean", "String", "Enumeration")), "?")
+            else:
+                kind = {"Float64": "Real"}.get(v.tag, v.tag)
+            info[v.get("name")] = (int(v.get("valueReference")), kind, v.get("causality"))
+        experiment = root.find("DefaultExperiment")
+        if step_size is None:
+            step_size = float(experiment.get("stepSize")) if experiment is not None and experiment.get("stepSize") else 0.01
+        with tempfile.TemporaryDirectory() as tmp:
+            binary = Path(tmp) / Path(member).name
+            binary.write_bytes(zf.read(member))
+            args = [str(binary), fmi, guid, repr(step_size), str(steps), "--name", instance_name]
+            for name, value in (start_values or {}).items():
+                if name not in info:
+                    raise HostError(f"{fmu.name} has no variable {name!r}")
+                vr, kind, _ = info[name]
+                if kind == "Boolean":
+                    args += ["--bool", f"{vr}={int(bool(value))}"]
+                elif kind == "Real":
+                    args += ["--real", f"{vr}={float(value)!r}"]
+                else:
+                    raise HostError(f"the C host sets only Real and Boolean start values, not {name} ({kind})")
+            if outputs is None:
+                outputs = [n for n, (_, kind, causality) in info.items() if causality == "output" and kind == "Real"]
+            for name in outputs:
+                args += ["--out", str(info[name][0])]
+            if tolerance is not None:
+                args += ["--tolerance", repr(tolerance)]
+            if logging:
+                args.append("--log")
+            if state:
+                args.append("--state")
+            exe = compile_host(platform)
+            env = dict(os.environ)
+            if platform == "win64":
+                wine = wine_command()
+                if wine is None:
+                    raise HostError("wine64 is not installed (Debian package wine64): the win64 binary cannot run here")
+                args[0] = "Z:" + str(binary).replace("/", "\\")
+                command = [wine, str(exe), *args]
+                env.update(WINEDEBUG="-all", WINEDLLOVERRIDES="mscoree,mshtml=",
+                           WINEPREFIX=str(Path(tempfile.gettempdir()) / f"kaxan-wine-{os.getuid()}"))
+            else:
+                command = [str(exe), *args]
+            try:
+                done = subprocess.run(command, capture_output=True, text=True, timeout=timeout, env=env)
+            except subprocess.TimeoutExpired as exc:
+                raise HostError(f"the C host did not finish within {timeout:g} s") from exc
+            names_by_vr = {vr: name for name, (vr, _, _) in info.items()}
+            return _parse(done.returncode, done.stdout, names_by_vr)

@@ -1,0 +1,579 @@
+"""Post-processing patches of rumoca's generated C sources and modelDescription.xml.
+
+``kaxan build`` applies :data:`PATCHES`, in order, to every FMU after its normalisation
+(runner/fmi/build.py). A patch edits rumoca's output only at *anchors*: exact texts (or
+patterns) that must occur exactly as often as the patch expects. If rumoca's code changes
+shape, the anchor is not found and the build stops with :class:`PatchError` naming the patch,
+the file and the anchor, instead of shipping a half-patched FMU. What a patch adds beyond a
+few lines lives in a C fragment under runner/fmi/csrc/fmi2 or csrc/fmi3, appended to model.c.
+
+Each patch has a note for upstreaming to rumoca; runner/fmi/PATCHES.md collects them (and
+KaxanROV.UsersGuide.RumocaNotes summarises them for the model's users).
+
+To add a patch: write ``def _my_patch(target: Target) -> None`` using :meth:`Target.replace`,
+:meth:`Target.sub`, :meth:`Target.edit_function`, :meth:`Target.append_fragment` (each checks
+its anchor), and register it in :data:`PATCHES` with the FMI versions it applies to, a
+one-line summary and the upstream note. Conventions that keep FMU states correct:
+
+* the instance struct stays plain data: a new field of ModelInstance is part of the FMU state
+  (saved, restored and serialized by the "fmu-state" patch as bytes); what belongs to the
+  instance and not to its state goes into ``KxEnvironment`` (model.h);
+* names the patches add to the C code start with ``kx_`` (rumoca's start with ``rmc_``);
+* a fragment that can fail logs through ``kx_log`` (the "api-guard" wrappers explain any
+  fmi*Error that was not logged).
+"""
+from __future__ import annotations
+
+import re
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+CSRC = Path(__file__).parent / "csrc"
+MODEL_C = "sources/model.c"
+MODEL_H = "sources/model.h"
+FMI2, FMI3 = "2.0", "3.0"
+
+# Log categories of every patched FMU: rumoca's two and the one the patches add.
+CATEGORIES = (
+    ("error", "Failures of the generated kernel and calls the FMU refuses (always logged)"),
+    ("projection", "Algebraic projection sites whose fallback rate exceeds the reporting threshold"),
+    ("step", "Co-simulation steps that needed more than 100 substeps (with loggingOn)"),
+)
+
+
+class PatchError(RuntimeError):
+    """A patch's anchor is not in rumoca's output as expected (rumoca's code changed shape)."""
+
+
+@dataclass
+class Target:
+    """One unpacked FMU being patched: its texts, modelDescription tree and facts the patches need.
+
+    ``variables``: modelDescription name -> value reference; ``guid``: the GUID (FMI 2.0) or
+    instantiationToken (FMI 3.0) the binary checks; ``flat``: rumoca's flat model (JSON).
+    """
+
+    fmu_dir: Path
+    fmi: str
+    flat: dict
+    patch: str = ""
+    texts: dict[str, str] = field(default_factory=dict)
+    root: ET.Element | None = None
+
+    def __post_init__(self) -> None:
+        self.root = ET.parse(self.fmu_dir / "modelDescription.xml").getroot()
+
+    # -- facts ----------------------------------------------------------------------------
+    @property
+    def major(self) -> str:
+        return "2" if self.fmi == FMI2 else "3"
+
+    @property
+    def guid(self) -> str:
+        return self.root.get("guid") if self.fmi == FMI2 else self.root.get("instantiationToken")
+
+    def variables(self) -> dict[str, int]:
+        """name -> value reference of every variable in modelDescription.xml."""
+        nodes = self.root.iter("ScalarVariable") if self.fmi == FMI2 else self.root.find("ModelVariables")
+        return {v.get("name"): int(v.get("valueReference")) for v in nodes}
+
+    # -- texts ----------------------------------------------------------------------------
+    def text(self, rel: str) -> str:
+        if rel not in self.texts:
+            self.texts[rel] = (self.fmu_dir / rel).read_text()
+        return self.texts[rel]
+
+    def _fail(self, rel: str, what: str) -> PatchError:
+        return PatchError(f"patch '{self.patch}' (FMI {self.fmi}): {what} in {rel}. rumoca's generated "
+                          "code changed shape: review the patch in runner/fmi/patches.py and its note "
+                          "in runner/fmi/PATCHES.md before building with this rumoca.")
+
+    def replace(self, rel: str, anchor: str, new: str, count: int = 1) -> None:
+        """Replace the exact text ``anchor``, which must occur ``count`` times."""
+        text = self.text(rel)
+        found = text.count(anchor)
+        if found != count:
+            raise self._fail(rel, f"anchor {_short(anchor)!r} found {found} time(s), expected {count}")
+        self.texts[rel] = text.replace(anchor, new)
+
+    def require(self, rel: str, anchor: str, count: int = 1) -> None:
+        """Check that rumoca's output still has ``anchor`` (a fact a fragment relies on)."""
+        self.replace(rel, anchor, anchor, count)
+
+    def sub(self, rel: str, pattern: str, repl, count: int | None = 1, flags: int = re.M) -> int:
+        """re.sub with a check: exactly ``count`` matches (None: at least one); returns the number."""
+        text = self.text(rel)
+        new, found = re.subn(pattern, repl, text, flags=flags)
+        if (count is not None and found != count) or found == 0:
+            raise self._fail(rel, f"pattern {_short(pattern)!r} matched {found} time(s), "
+                                  f"expected {count if count is not None else 'at least 1'}")
+        self.texts[rel] = new
+        return found
+
+    def edit_function(self, rel: str, signature: str, edits: list[tuple[str, str, int]]) -> None:
+        """Apply (anchor, new, count) edits inside the one function that starts with ``signature``."""
+        text = self.text(rel)
+        if text.count(signature) != 1:
+            raise self._fail(rel, f"function {_short(signature)!r} found {text.count(signature)} time(s)")
+        start = text.index(signature)
+        end = _body_end(text, text.index("{", start))
+        body = text[start:end]
+        for anchor, new, count in edits:
+            found = body.count(anchor)
+            if found != count:
+                raise self._fail(rel, f"anchor {_short(anchor)!r} found {found} time(s) in "
+                                      f"{_short(signature)}, expected {count}")
+            body = body.replace(anchor, new)
+        self.texts[rel] = text[:start] + body + text[end:]
+
+    def fragment(self, name: str, **values: str) -> str:
+        """A C fragment of csrc/fmi<major>/ with @KEY@ placeholders filled in."""
+        text = (CSRC / f"fmi{self.major}" / name).read_text()
+        for key, value in values.items():
+            text = text.replace(f"@{key}@", value)
+        left = re.findall(r"@[A-Z_]+@", text)
+        if left:
+            raise PatchError(f"patch '{self.patch}': fragment {name} has unfilled {', '.join(left)}")
+        return text
+
+    def append_fragment(self, name: str, **values: str) -> None:
+        self.texts[MODEL_C] = self.text(MODEL_C).rstrip("\n") + "\n\n" + self.fragment(name, **values)
+
+    def write(self) -> None:
+        for rel, text in self.texts.items():
+            (self.fmu_dir / rel).write_text(text)
+        write_model_description(self.root, self.fmu_dir / "modelDescription.xml")
+
+
+def write_model_description(root: ET.Element, path: Path) -> None:
+    """Write modelDescription.xml the one way every build step does (reproducible bytes)."""
+    tree = ET.ElementTree(root)
+    ET.indent(tree, space="  ")
+    tree.write(path, encoding="UTF-8", xml_declaration=True)
+    with open(path, "a") as f:
+        f.write("\n")
+
+
+def _short(text: str, limit: int = 90) -> str:
+    text = " ".join(text.split())
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def _body_end(text: str, brace: int) -> int:
+    """Index just past the '}' that closes the '{' at ``brace``."""
+    depth = 0
+    for i in range(brace, len(text)):
+        if text[i] == "{":
+            depth += 1
+        elif text[i] == "}":
+            depth -= 1
+            if depth == 0:
+                return i + 1
+    raise PatchError("unbalanced braces in generated C")
+
+
+def _c_string(text: str) -> str:
+    return '"' + text.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+# ---------------------------------------------------------------------------------------------
+# instance-environment: KxEnvironment in ModelInstance (model.h)
+# ---------------------------------------------------------------------------------------------
+def _instance_environment(t: Target) -> None:
+    names = ", ".join(_c_string(n) for n, _ in CATEGORIES)
+    environment = f"""
+/* kaxan-build patch "instance-environment": what belongs to this instance, not to its FMU
+   state. Everything else in ModelInstance is the FMU state (plain data). */
+#define KX_CATEGORY_COUNT {len(CATEGORIES)}
+#define KX_CATEGORY_NAMES {{{names}}}
+#define KX_CATEGORY_LIST {_c_string(", ".join(n for n, _ in CATEGORIES))}
+typedef struct {{
+    char instance_name[256];          /* fmi2Instantiate's instanceName (FMI 2.0 log messages) */
+    bool category_on[KX_CATEGORY_COUNT];   /* loggingOn per log category */
+    uint64_t messages;                /* messages logged: a failing call that logged none gets one */
+}} KxEnvironment;
+"""
+    t.replace(MODEL_H, f"#define FMI_EXPORT FMI{t.major}_Export\n",
+              f"#define FMI_EXPORT FMI{t.major}_Export\n{environment}")
+    t.replace(MODEL_H, "} ModelInstance;", "KxEnvironment kx; } ModelInstance;")
+    # the lifecycle states the fragments name (kx_mode_name) must be rumoca's
+    t.require(MODEL_H, "enum ModelState { MODEL_INSTANTIATED, MODEL_INITIALIZATION, MODEL_EVENT, "
+                       "MODEL_CONTINUOUS, MODEL_STEP, MODEL_TERMINATED };")
+
+
+# ---------------------------------------------------------------------------------------------
+# logging: instance name, categories, loggingOn (RMC_LOG / RMC_LOG_AT -> kx_log)
+# ---------------------------------------------------------------------------------------------
+_RUMOCA_LOG = {
+    FMI2: ('#define RMC_LOG(m, message) do { if ((m)->callbacks.logger) (m)->callbacks.logger('
+           '(m)->callbacks.componentEnvironment, "Rumoca", fmi2Error, "error", "%s", (message)); } while (0)\n'
+           '#define RMC_LOG_AT(m, category, message) do { if ((m)->callbacks.logger) (m)->callbacks.logger('
+           '(m)->callbacks.componentEnvironment, "Rumoca", fmi2Warning, (category), "%s", (message)); } while (0)\n'),
+    FMI3: ('#define RMC_LOG(m, message) do { if ((m)->logger) (m)->logger((m)->environment, fmi3Error, '
+           '"error", (message)); } while (0)\n'
+           '#define RMC_LOG_AT(m, category, message) do { if ((m)->logger) (m)->logger((m)->environment, '
+           'fmi3Warning, (category), (message)); } while (0)\n'),
+}
+
+
+def _variable_names(t: Target) -> str:
+    """C initializer: value reference -> name (NULL where no variable has that reference)."""
+    by_vr = {vr: name for name, vr in t.variables().items()}
+    size = max(by_vr) + 1 if by_vr else 1
+    items = [_c_string(by_vr[i]) if i in by_vr else "NULL" for i in range(size)]
+    lines = [", ".join(items[i:i + 8]) for i in range(0, len(items), 8)]
+    return "{ \\\n    " + ", \\\n    ".join(lines) + " }"
+
+
+def _logging(t: Target) -> None:
+    s = f"fmi{t.major}"
+    declarations = f"""/* kaxan-build patch "logging": rumoca's messages go through kx_log (csrc/{s}/logging.c). */
+#define KX_GUID {_c_string(t.guid)}
+#define KX_VARIABLE_NAMES {_variable_names(t)}
+static void kx_log(ModelInstance* m, {s}Status status, const char* category, const char* format, ...);
+#define RMC_LOG(m, message) kx_log((m), {s}Error, "error", "%s", (message))
+#define RMC_LOG_AT(m, category, message) kx_log((m), {s}Warning, (category), "%s", (message))
+"""
+    t.replace(MODEL_C, _RUMOCA_LOG[t.fmi], declarations)
+    t.append_fragment("logging.c")
+    categories = t.root.find("LogCategories")
+    if categories is None:
+        raise PatchError(f"patch '{t.patch}': modelDescription.xml has no LogCategories")
+    categories[:] = [ET.Element("Category", name=n, description=d) for n, d in CATEGORIES]
+
+
+# ---------------------------------------------------------------------------------------------
+# init-only-parameters: parameters that only set start values are fixed, not tunable
+# ---------------------------------------------------------------------------------------------
+def _references(node, found: set[str]) -> set[str]:
+    """Every variable name a flat-model expression tree refers to."""
+    if isinstance(node, dict):
+        ref = node.get("VarRef")
+        if isinstance(ref, dict) and isinstance(ref.get("name"), dict):
+            found.add(ref["name"].get("name"))
+        for value in node.values():
+            _references(value, found)
+    elif isinstance(node, list):
+        for value in node:
+            _references(value, found)
+    return found
+
+
+def init_only_parameters(flat: dict) -> set[str]:
+    """Parameters whose only use is a start value or an initial equation (directly or through
+    other parameters' bindings): changing them after initialisation changes nothing."""
+    variables = flat["variables"]
+    is_parameter = {n for n, v in variables.items()
+                    if isinstance(v.get("variability"), dict) and "Parameter" in v["variability"]}
+
+    def closure(roots: set[str]) -> set[str]:
+        seen, todo = set(), [n for n in roots if n in is_parameter]
+        while todo:
+            name = todo.pop()
+            if name in seen:
+                continue
+            seen.add(name)
+            todo += [n for n in _references(variables[name].get("binding"), set()) if n in is_parameter]
+        return seen
+
+    dynamic = set()
+    for key in ("equations", "structured_equations", "algorithms", "when_chains", "assert_equations"):
+        _references(flat.get(key), dynamic)
+    for name, v in variables.items():
+        if name not in is_parameter:
+            _references(v.get("binding"), dynamic)
+    initial = set()
+    for key in ("initial_equations", "initial_structured_equations", "initial_algorithms"):
+        _references(flat.get(key), initial)
+    for v in variables.values():
+        _references(v.get("start"), initial)
+    return closure(initial) - closure(dynamic)
+
+
+_TABLE_ENTRY = r"\{RMC_COLUMN_\w+, RMC_KIND_\w+, RMC_ACCESS_\w+, [01], \d+(?:, \d+)?\}"
+
+
+def _init_only_parameters(t: Target) -> None:
+    base = {re.sub(r"\[.*$", "", n) for n in init_only_parameters(t.flat)}
+    nodes = list(t.root.iter("ScalarVariable") if t.fmi == FMI2 else t.root.find("ModelVariables"))
+    fixed = [v for v in nodes if v.get("causality") == "parameter" and v.get("variability") == "tunable"
+             and re.sub(r"\[.*$", "", v.get("name")) in base]
+    text = t.text(MODEL_C)
+    head = "static const RmcValueReference rmc_value_references[] = {"
+    if text.count(head) != 1:
+        raise t._fail(MODEL_C, f"value-reference table {head!r} not found once")
+    start = text.index(head) + len(head)
+    end = text.index("\n};", start)
+    entries = re.findall(_TABLE_ENTRY, text[start:end])
+    if len(entries) != max(t.variables().values()) + 1:
+        raise t._fail(MODEL_C, f"value-reference table has {len(entries)} entries for "
+                               f"{max(t.variables().values()) + 1} value references")
+    for v in fixed:
+        vr = int(v.get("valueReference"))
+        if ", RMC_ACCESS_TUNABLE_PARAMETER, " not in entries[vr]:
+            raise t._fail(MODEL_C, f"table entry {vr} ({v.get('name')}) is {entries[vr]}, "
+                                   "not a tunable parameter")
+        entries[vr] = entries[vr].replace("RMC_ACCESS_TUNABLE_PARAMETER", "RMC_ACCESS_PARAMETER")
+        v.set("variability", "fixed")
+    rows = [", ".join(entries[i:i + 6]) for i in range(0, len(entries), 6)]
+    table = "\n    " + ",\n    ".join(rows) + ","
+    t.texts[MODEL_C] = text[:start] + table + text[end:]
+    t.fixed_parameters = [v.get("name") for v in fixed]
+
+
+# ---------------------------------------------------------------------------------------------
+# substep-budget: no endless Discard (csrc/fmi*/substeps.c)
+# ---------------------------------------------------------------------------------------------
+def _substep_budget(t: Target) -> None:
+    s = f"fmi{t.major}"
+    signature = f"static {s}Status integrate_dopri5(ModelInstance* m, double start, double step) {{"
+    evaluate_failed = (f"{{ kx_step_failed(m, start, step, m->time, h, STATE_LEN, attempt, "
+                       f"\"the model equations could not be evaluated\"); return {s}Error; }}")
+    t.edit_function(MODEL_C, signature, [
+        ("    bool start_derivative = false;\n",
+         "    bool start_derivative = false;\n"
+         "    const unsigned long budget = kx_substep_budget(step); /* kaxan-build patch substep-budget */\n"
+         "    unsigned long rejected = 0, attempt = 0; size_t worst = STATE_LEN;\n", 1),
+        ("    for (unsigned long attempt = 0; t < end; ++attempt) {", "    for (; t < end; ++attempt) {", 1),
+        (f'if (attempt >= 100000UL) {{ RMC_LOG(m, "Co-Simulation step exceeded its substep budget"); '
+         f'return {s}Discard; }}',
+         f'if (attempt >= budget) {{ kx_step_failed(m, start, step, t, h, worst, attempt, "the '
+         f'error-controlled substeps did not reach the end of the step"); return {s}Error; }}', 1),
+        (f'if (!(h > 0.0) || t + h == t) {{ RMC_LOG(m, "Co-Simulation substep underflowed"); '
+         f'return {s}Discard; }}',
+         f'if (!(h > 0.0) || t + h == t) {{ kx_step_failed(m, start, step, t, h, worst, attempt, '
+         f'"the substep size underflowed"); return {s}Error; }}', 1),
+        (f"if (evaluate_derivatives(m) != {s}OK) return {s}Error;",
+         f"if (evaluate_derivatives(m) != {s}OK) {evaluate_failed}", 2),
+        ("        double error = 0.0;\n", "        double error = 0.0; worst = STATE_LEN;\n", 1),
+        ("error = isfinite(ratio) ? fmax(error, ratio) : INFINITY;",
+         "const double largest = error; error = isfinite(ratio) ? fmax(error, ratio) : INFINITY; "
+         "if (error > largest) worst = i;", 1),
+        ("            for (size_t i = 0; i < n; ++i) m->y[i] = y0[i];\n            m->time = t;\n",
+         "            for (size_t i = 0; i < n; ++i) m->y[i] = y0[i];\n            m->time = t;\n"
+         "            ++rejected;\n", 1),
+        ("    m->time = end;\n    return settle_assertion_event(m);",
+         "    m->time = end;\n    kx_step_done(m, start, step, attempt, rejected);\n"
+         "    return settle_assertion_event(m);", 1),
+    ])
+    declarations = (
+        "/* kaxan-build patch \"substep-budget\" (csrc/" + s + "/substeps.c) */\n"
+        "static unsigned long kx_substep_budget(double step);\n"
+        "static void kx_step_failed(ModelInstance* m, double start, double step, double t, double h, "
+        "size_t worst, unsigned long attempts, const char* reason);\n"
+        "static void kx_step_done(ModelInstance* m, double start, double step, unsigned long attempts, "
+        "unsigned long rejected);\n")
+    t.replace(MODEL_C, signature, declarations + signature)
+    t.replace(MODEL_C, "A communication step whose substep underflows or which attempts more\n"
+                       "     than 100000 substeps returns Discard;",
+              "A communication step whose substep underflows or which exhausts its\n"
+              "     substep budget returns Error (kaxan-build patch substep-budget);")
+    t.append_fragment("substeps.c")
+
+
+# ---------------------------------------------------------------------------------------------
+# api-guard: every exported function wrapped, every fmi*Error explained (csrc/fmi*/guard.c)
+# ---------------------------------------------------------------------------------------------
+@dataclass
+class _Function:
+    name: str
+    returns: str
+    params: str
+    unsupported: bool      # rumoca's body never touches the instance: a stub
+
+
+_DEFINITION = re.compile(r"^FMI_EXPORT (fmi[23]Status|fmi2Component|fmi3Instance) (fmi[23]\w+)\(([^)]*)\)\s*\{", re.M)
+_MACRO = re.compile(r"^#define (\w+)\(([^)]*)\) \\\n((?:.*\\\n)*.*\n)", re.M)
+_MACRO_DEFINITION = re.compile(r"FMI_EXPORT (fmi[23]Status) (fmi[23]\w+)##(\w+)\(([^)]*)\)")
+
+# Functions whose wrapper is written by hand in the fragments, or which the fragments replace.
+_HANDWRITTEN = {FMI2: {"fmi2Instantiate"},
+                FMI3: {"fmi3InstantiateModelExchange", "fmi3InstantiateCoSimulation"}}
+_REPLACED = {
+    FMI2: {"fmi2SetDebugLogging", "fmi2GetFMUstate", "fmi2SetFMUstate", "fmi2FreeFMUstate",
+           "fmi2SerializedFMUstateSize", "fmi2SerializeFMUstate", "fmi2DeSerializeFMUstate"},
+    FMI3: {"fmi3SetDebugLogging", "fmi3GetFMUState", "fmi3SetFMUState", "fmi3FreeFMUState",
+           "fmi3SerializedFMUStateSize", "fmi3SerializeFMUState", "fmi3DeserializeFMUState"},
+}
+
+
+def _parameter_names(params: str) -> list[str]:
+    names = []
+    for part in params.split(","):
+        match = re.search(r"(\w+)\s*(?:\[\s*\])?\s*$", part.strip())
+        if not match:
+            raise PatchError(f"cannot read the parameter {part!r}")
+        names.append(match.group(1))
+    return names
+
+
+def _exported(t: Target) -> list[_Function]:
+    """rumoca's exported functions (plain and macro-generated) that return a status/instance."""
+    text = t.text(MODEL_C)
+    functions = []
+    for match in _DEFINITION.finditer(text):
+        body = text[match.end() - 1:_body_end(text, match.end() - 1)]
+        functions.append(_Function(match.group(2), match.group(1), match.group(3),
+                                   "ModelInstance" not in body))
+    for macro in _MACRO.finditer(text):
+        params = [p.strip() for p in macro.group(2).split(",")]
+        defined = list(_MACRO_DEFINITION.finditer(macro.group(3)))
+        if not defined:
+            continue
+        for invocation in re.finditer(rf"^{macro.group(1)}\((.*)\)\s*$", text, re.M):
+            args = dict(zip(params, _split_arguments(invocation.group(1))))
+            for d in defined:
+                segment = macro.group(3)[d.start():]
+                stop = segment.find("FMI_EXPORT", 1)
+                body = segment[: stop if stop > 0 else len(segment)]
+                signature = re.sub(r"\b(\w+)\b", lambda w: args.get(w.group(1), w.group(1)), d.group(4))
+                functions.append(_Function(d.group(2) + args[d.group(3)], d.group(1), signature,
+                                           "ModelInstance" not in body))
+    return functions
+
+
+def _split_arguments(text: str) -> list[str]:
+    """Macro arguments split at the commas outside parentheses."""
+    args, depth, current = [], 0, ""
+    for ch in text:
+        if ch == "," and depth == 0:
+            args.append(current.strip())
+            current = ""
+            continue
+        depth += {"(": 1, ")": -1}.get(ch, 0)
+        current += ch
+    return args + [current.strip()]
+
+
+def _wrapper(t: Target, f: _Function, explainers: set[str]) -> str:
+    names = _parameter_names(f.params)
+    s = f"fmi{t.major}"
+    if f.unsupported:
+        explain = f'kx_unsupported(kx_m, "{f.name}");'
+    elif f"kx_explain_{f.name}" in explainers:
+        explain = f"kx_explain_{f.name}(kx_m{''.join(', ' + n for n in names[1:])});"
+    else:
+        explain = f'kx_explain(kx_m, "{f.name}");'
+    return (f"FMI_EXPORT {f.returns} {f.name}({f.params}) {{\n"
+            f"    ModelInstance* kx_m = (ModelInstance*){names[0]};\n"
+            f"    const uint64_t kx_before = kx_m ? kx_m->kx.messages : 0;\n"
+            f"    const {s}Status kx_status = kx_rumoca_{f.name}({', '.join(names)});\n"
+            f"    if ((kx_status == {s}Error || kx_status == {s}Fatal) && kx_m && kx_m->kx.messages == kx_before) {explain}\n"
+            f"    return kx_status;\n"
+            f"}}\n")
+
+
+def _remove_function(t: Target, name: str) -> None:
+    text = t.text(MODEL_C)
+    matches = list(re.finditer(rf"^FMI_EXPORT \w+ {name}\(", text, re.M))
+    if len(matches) != 1:
+        raise t._fail(MODEL_C, f"definition of {name} found {len(matches)} time(s)")
+    start = matches[0].start()
+    end = _body_end(text, text.index("{", start))
+    if text[end:end + 1] == "\n":
+        end += 1
+    t.texts[MODEL_C] = text[:start] + text[end:]
+
+
+def _api_guard(t: Target) -> None:
+    functions = {f.name: f for f in _exported(t)}
+    for name in _HANDWRITTEN[t.fmi] | _REPLACED[t.fmi]:
+        if name not in functions:
+            raise t._fail(MODEL_C, f"exported function {name} not found")
+    for name in sorted(_REPLACED[t.fmi]):
+        _remove_function(t, name)
+    # Wrapped: every function answering a status, and the instantiate functions written by hand
+    # (fmi3InstantiateScheduledExecution, a stub returning NULL, stays rumoca's).
+    wrapped = {f.name for f in functions.values() if f.name not in _REPLACED[t.fmi]
+               and (f.returns.endswith("Status") or f.name in _HANDWRITTEN[t.fmi])}
+    t.sub(MODEL_C, r"^FMI_EXPORT (fmi[23]Status|fmi2Component|fmi3Instance) (fmi[23]\w+)\(",
+          lambda m: (f"static {m.group(1)} kx_rumoca_{m.group(2)}(" if m.group(2) in wrapped
+                     else m.group(0)), count=None)
+    t.sub(MODEL_C, r"FMI_EXPORT (fmi[23]Status) (fmi[23]\w+)##", r"static \1 kx_rumoca_\2##", count=None)
+    leftover = re.findall(r"^FMI_EXPORT fmi[23]Status (fmi[23]\w+)\(", t.text(MODEL_C), re.M)
+    if leftover:
+        raise t._fail(MODEL_C, f"exported functions left unwrapped: {', '.join(leftover)}")
+    guard = t.fragment("guard.c")
+    explainers = set(re.findall(r"static void (kx_explain_fmi[23]\w+)\(", guard))
+    explainers |= {f"kx_explain_fmi{t.major}Get{n}" for n in re.findall(r"^KX_EXPLAIN_GET\((\w+),", guard, re.M)}
+    explainers |= {f"kx_explain_fmi{t.major}Set{n}" for n in re.findall(r"^KX_EXPLAIN_SET\((\w+),", guard, re.M)}
+    unknown = {e.removeprefix("kx_explain_") for e in explainers} - set(functions)
+    if unknown:
+        raise PatchError(f"patch '{t.patch}': guard.c explains functions rumoca does not export: "
+                         f"{', '.join(sorted(unknown))}")
+    t.append_fragment("guard.c")
+    generated = [_wrapper(t, functions[name], explainers) for name in
+                 sorted(wrapped - _HANDWRITTEN[t.fmi], key=list(functions).index)]
+    t.texts[MODEL_C] += ("\n/* ---- kaxan-build patch \"api-guard\": generated wrappers (runner/fmi/patches.py) ---- */\n"
+                         + "".join(generated))
+
+
+# ---------------------------------------------------------------------------------------------
+# fmu-state: Get/Set/Free and (De)Serialize of the plain-data instance (csrc/fmi*/state.c)
+# ---------------------------------------------------------------------------------------------
+_NO_TEXTS = ("static inline bool rmc_own_text(ModelInstance* dst, const ModelInstance* src) "
+             "{ (void)dst; (void)src; return true; }")
+
+
+def _fmu_state(t: Target) -> None:
+    # Serializing bytes is only right while the instance owns no texts (no String variables).
+    t.require(MODEL_C, _NO_TEXTS)
+    t.append_fragment("state.c")
+    for interface in ("ModelExchange", "CoSimulation"):
+        node = t.root.find(interface)
+        if node is None:
+            continue
+        if t.fmi == FMI2:
+            node.set("canGetAndSetFMUstate", "true")
+            node.set("canSerializeFMUstate", "true")
+        else:
+            node.set("canGetAndSetFMUState", "true")
+            node.set("canSerializeFMUState", "true")
+
+
+@dataclass(frozen=True)
+class Patch:
+    """One post-processing patch: name, FMI versions, what it does, and its note for rumoca."""
+
+    name: str
+    fmi: tuple[str, ...]
+    summary: str
+    apply: Callable[[Target], None]
+
+
+PATCHES: list[Patch] = [
+    Patch("instance-environment", (FMI2, FMI3),
+          "ModelInstance gets KxEnvironment: instance name, loggingOn per category, message count",
+          _instance_environment),
+    Patch("logging", (FMI2, FMI3),
+          "messages carry the instance name and a declared category; loggingOn is honoured",
+          _logging),
+    Patch("init-only-parameters", (FMI2, FMI3),
+          "parameters that only set start values are variability=\"fixed\", not falsely tunable",
+          _init_only_parameters),
+    Patch("substep-budget", (FMI2, FMI3),
+          "doStep's substep budget scales with the step; failure is Error with time, step and reason",
+          _substep_budget),
+    Patch("api-guard", (FMI2, FMI3),
+          "every exported function is wrapped; an Error without a message gets one",
+          _api_guard),
+    Patch("fmu-state", (FMI2, FMI3),
+          "Get/Set/FreeFMUstate and (De)Serialize of the plain-data instance; capability flags",
+          _fmu_state),
+]
+
+
+def apply_patches(fmu_dir: Path, fmi: str, flat: dict) -> list[str]:
+    """Apply every patch for this FMI version to the unpacked FMU; returns their names."""
+    target = Target(fmu_dir, fmi, flat)
+    target.fixed_parameters = []
+    applied = []
+    for patch in PATCHES:
+        if fmi in patch.fmi:
+            target.patch = patch.name
+            patch.apply(target)
+            applied.append(patch.name)
+    target.write()
+    return applied
