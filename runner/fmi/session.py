@@ -1,4 +1,4 @@
-"""One FMI 2.0 co-simulation FMU stepped from Python (fmpy ``FMU2Slave``).
+"""One FMI 2.0 or 3.0 co-simulation FMU stepped from Python (fmpy ``FMU2Slave`` / ``FMU3Slave``).
 
 Usage::
 
@@ -17,6 +17,12 @@ Usage::
 
     fmu.reset({"depth_Kp": 80.0})     # fmi2Reset + new start values, same instance
 
+    # FMU state (canGetAndSetFMUstate): a checkpoint to go back to, bit-identically
+    state = fmu.save_state()          # FMUState: the FMU's own state + the session's clock
+    fmu.step(); fmu.restore_state(state)
+    blob = fmu.serialize_state(state) # bytes; fmu2.restore_state(fmu2.deserialize_state(blob))
+    fmu.free_state(state)
+
     # batch runs (kaxan sweep): n steps recorded into a numpy array in one call
     record = fmu.recorder(("z", "V4"))
     Y = numpy.empty((n + 1, 2)); Y[0] = fmu.reader(("z", "V4"), numpy=True)()
@@ -26,7 +32,9 @@ The FMU is extracted once; names are mapped to value references from its
 ``modelDescription.xml``; :meth:`FMUSession.reset` re-initialises the same
 instance (FMPy's ``efficient_loops.py`` pattern) and :meth:`FMUSession.reinstantiate`
 frees and re-creates it (after an error, when the FMU need not accept a reset).
-The session is generic: with ``required=None`` it runs any co-simulation FMU.
+The session is generic: with ``required=None`` it runs any co-simulation FMU, FMI 2.0 or
+3.0 (the FMI 3.0 types Float64, Int32, ... count as Real, Integer, ... in the interface
+checks, so ``kaxan run --fmu fmus/KaxanROV-fmi3.fmu`` works like the FMI 2.0 FMU).
 With ``required=KAXAN_INTERFACE`` (the default) :func:`require_interface`
 first compares the model description with the interface the runner needs
 (the variables of fmus/KaxanROV.md), so swapping in another FMU
@@ -39,6 +47,7 @@ import ctypes
 import math
 import operator
 import shutil
+from dataclasses import dataclass
 from pathlib import Path
 
 # --------------------------------------------------------------------------------------
@@ -77,6 +86,20 @@ KAXAN_INTERFACE: dict[str, tuple[str, str]] = {
 # Variabilities whose start value may be set before initialisation (FMI 2.0 §2.2.7).
 SETTABLE_VARIABILITY = ("fixed", "tunable")
 
+# FMI 3.0 variable types -> the FMI 2.0 type names the interface and the setters use.
+_FMI2_TYPE = {"Float64": "Real", "Float32": "Real", "Int8": "Integer", "UInt8": "Integer",
+              "Int16": "Integer", "UInt16": "Integer", "Int32": "Integer", "UInt32": "Integer",
+              "Int64": "Integer", "UInt64": "Integer"}
+
+
+def fmi2_type(vtype: str) -> str:
+    """An FMI 3.0 type as its FMI 2.0 name (Float64 -> Real, Int32 -> Integer); others as is."""
+    return _FMI2_TYPE.get(vtype, vtype)
+
+
+def is_fmi3(model_description) -> bool:
+    return str(model_description.fmiVersion).startswith("3")
+
 
 class FMUInterfaceError(ValueError):
     """The FMU does not offer the variables the runner needs."""
@@ -96,6 +119,10 @@ class FMUInitError(RuntimeError):
         self.stage = stage
 
 
+class FMUStateError(RuntimeError):
+    """Saving, restoring or (de)serializing the FMU state failed or is not supported."""
+
+
 class FMUStepError(RuntimeError):
     """``fmi2DoStep`` returned Discard, Error or Fatal."""
 
@@ -113,7 +140,7 @@ def check_interface(model_description, required: dict[str, tuple[str, str]] = KA
     """
     problems = []
     if model_description.coSimulation is None:
-        problems.append(f"{source}: no CoSimulation interface (FMI 2.0 co-simulation needed)")
+        problems.append(f"{source}: no CoSimulation interface (FMI 2.0 or 3.0 co-simulation needed)")
     variables = {v.name: v for v in model_description.modelVariables}
     missing = [n for n in required if n not in variables]
     if missing:
@@ -122,7 +149,7 @@ def check_interface(model_description, required: dict[str, tuple[str, str]] = KA
         v = variables.get(name)
         if v is None:
             continue
-        if v.type != vtype:
+        if fmi2_type(v.type) != vtype:
             problems.append(f"{source}: {name} is {v.type}, expected {vtype}")
         if v.causality != causality:
             problems.append(f"{source}: {name} has causality {v.causality}, expected {causality}")
@@ -159,8 +186,9 @@ def check_start_values(model_description, values: dict[str, float],
                             + (" or input" if inputs else "")
                             + f" (causality={v.causality}, variability={v.variability})")
             continue
-        if v.type in ("Real", "Integer", "Enumeration"):
-            integer = v.type != "Real"
+        vtype = fmi2_type(v.type)
+        if vtype in ("Real", "Integer", "Enumeration"):
+            integer = vtype != "Real"
             if isinstance(value, bool) or not isinstance(value, int if integer else (int, float)):
                 want = "an integer" if integer else "a number"
                 problems.append(f"{where}: {name}: expected {want}, got {value!r}")
@@ -172,7 +200,7 @@ def check_start_values(model_description, values: dict[str, float],
             hi = float(v.max) if v.max is not None else math.inf
             if not lo <= value <= hi:
                 problems.append(f"{where}: {name} = {value} outside [{v.min}, {v.max}]")
-        elif v.type == "Boolean" and not isinstance(value, bool):
+        elif vtype == "Boolean" and not isinstance(value, bool):
             problems.append(f"{where}: {name}: expected true/false, got {value!r}")
     return problems
 
@@ -184,7 +212,25 @@ _STATUS_LABEL = {2: "Discard", 3: "Error", 4: "Fatal"}
 
 def _kind(vtype: str) -> str:
     """FMI setter family of a variable type: Real, Integer (incl. Enumeration), Boolean, String."""
+    vtype = fmi2_type(vtype)
     return "Integer" if vtype in _INTEGER_TYPES else vtype
+
+
+# The fmpy function behind each setter/getter family, per FMI version. FMI 3.0 calls take the
+# number of values after the values (scalars here: the same count).
+_SET_FUNCTION = {2: {"Real": "fmi2SetReal", "Integer": "fmi2SetInteger", "Boolean": "fmi2SetBoolean",
+                     "String": "fmi2SetString"},
+                 3: {"Real": "fmi3SetFloat64", "Integer": "fmi3SetInt32", "Boolean": "fmi3SetBoolean",
+                     "String": "fmi3SetString"}}
+
+
+@dataclass
+class FMUState:
+    """A saved FMU state (fmi2GetFMUstate / fmi3GetFMUState) with the session's clock."""
+
+    handle: object
+    time: float
+    grid: tuple
 
 
 class FMUSession:
@@ -241,7 +287,8 @@ class FMUSession:
             require_interface(md, str(self.path), required)
         elif md.coSimulation is None:
             raise FMUInterfaceError(f"{self.path}: no CoSimulation interface "
-                                    "(FMI 2.0 co-simulation needed)")
+                                    "(FMI 2.0 or 3.0 co-simulation needed)")
+        self.fmi = 3 if is_fmi3(md) else 2
         self._vars = {v.name: v for v in md.modelVariables}
         self.start_values = self._checked(start_values or {})
         self.step_size = step_size
@@ -270,13 +317,23 @@ class FMUSession:
         return dict(values)
 
     def _instantiate(self, initialize: bool = True) -> None:
-        from fmpy.fmi2 import FMU2Slave
-
         md = self.model_description
         try:
-            fmu = FMU2Slave(guid=md.guid, unzipDirectory=self._unzipdir,
-                            modelIdentifier=md.coSimulation.modelIdentifier,
-                            instanceName=self._instance_name)
+            if self.fmi == 3:
+                from fmpy.fmi3 import FMU3Slave, fmi3Boolean, fmi3Float64
+
+                fmu = FMU3Slave(guid=md.guid, unzipDirectory=self._unzipdir,
+                                modelIdentifier=md.coSimulation.modelIdentifier,
+                                instanceName=self._instance_name)
+                # fmi3DoStep's four output arguments, made once
+                self._step_outputs = (fmi3Boolean(), fmi3Boolean(), fmi3Boolean(), fmi3Float64())
+                self._step_refs = tuple(ctypes.byref(x) for x in self._step_outputs)
+            else:
+                from fmpy.fmi2 import FMU2Slave
+
+                fmu = FMU2Slave(guid=md.guid, unzipDirectory=self._unzipdir,
+                                modelIdentifier=md.coSimulation.modelIdentifier,
+                                instanceName=self._instance_name)
             fmu.instantiate()   # raises if the component is NULL (nothing to free then)
         except Exception as exc:
             raise FMUInitError("instantiate", str(exc)) from exc
@@ -290,13 +347,18 @@ class FMUSession:
         fmu = self._fmu
         stage = "setupExperiment"
         try:
-            fmu.setupExperiment(tolerance=self.tolerance, startTime=self.start_time,
-                                stopTime=self.stop_time)
+            if self.fmi == 2:
+                fmu.setupExperiment(tolerance=self.tolerance, startTime=self.start_time,
+                                    stopTime=self.stop_time)
             stage = "set start values"
             if self.start_values:
                 self.set_values(self.start_values)
             stage = "enterInitializationMode"
-            fmu.enterInitializationMode()
+            if self.fmi == 3:   # FMI 3.0: the experiment comes with enterInitializationMode
+                fmu.enterInitializationMode(tolerance=self.tolerance, startTime=self.start_time,
+                                            stopTime=self.stop_time)
+            else:
+                fmu.enterInitializationMode()
             stage = "exitInitializationMode"
             fmu.exitInitializationMode()
         except Exception as exc:
@@ -403,13 +465,19 @@ class FMUSession:
     def get(self, name: str):
         v = self._var(name)
         kind = _kind(v.type)
+        fmu = self._fmu
+        if self.fmi == 3:
+            get = {"Boolean": fmu.getBoolean, "Integer": fmu.getInt32, "String": fmu.getString,
+                   "Real": fmu.getFloat64}[kind]
+            value = get([v.valueReference])[0]
+            return bool(value) if kind == "Boolean" else value
         if kind == "Boolean":
-            return bool(self._fmu.getBoolean([v.valueReference])[0])
+            return bool(fmu.getBoolean([v.valueReference])[0])
         if kind == "Integer":
-            return self._fmu.getInteger([v.valueReference])[0]
+            return fmu.getInteger([v.valueReference])[0]
         if kind == "String":
-            return self._fmu.getString([v.valueReference])[0]
-        return self._fmu.getReal([v.valueReference])[0]
+            return fmu.getString([v.valueReference])[0]
+        return fmu.getReal([v.valueReference])[0]
 
     # -- fast path: value references resolved once -----------------------------------
     def setter(self, names, check_finite: bool = False):
@@ -419,8 +487,16 @@ class FMUSession:
         per variable type present.  With ``check_finite`` a non-finite Real raises
         ValueError before anything is set (one check over all Reals).
         """
-        from fmpy.fmi2 import fmi2Boolean, fmi2Integer, fmi2Real, fmi2String
+        if self.fmi == 3:
+            from fmpy.fmi3 import fmi3Boolean, fmi3Float64, fmi3Int32, fmi3String
 
+            ctype = {"Real": fmi3Float64, "Integer": fmi3Int32, "Boolean": fmi3Boolean,
+                     "String": fmi3String}
+        else:
+            from fmpy.fmi2 import fmi2Boolean, fmi2Integer, fmi2Real, fmi2String
+
+            ctype = {"Real": fmi2Real, "Integer": fmi2Integer, "Boolean": fmi2Boolean,
+                     "String": fmi2String}
         names = tuple(names)
         groups: dict[str, tuple[list[int], list[int]]] = {}
         for i, n in enumerate(names):
@@ -428,12 +504,10 @@ class FMUSession:
             pos, vrs = groups.setdefault(_kind(v.type), ([], []))
             pos.append(i)
             vrs.append(v.valueReference)
-        ctype = {"Real": fmi2Real, "Integer": fmi2Integer, "Boolean": fmi2Boolean,
-                 "String": fmi2String}
         convert = {"Real": float, "Integer": int, "Boolean": bool,
                    "String": lambda s: str(s).encode("utf-8")}
-        fname = {"Real": "fmi2SetReal", "Integer": "fmi2SetInteger",
-                 "Boolean": "fmi2SetBoolean", "String": "fmi2SetString"}
+        fname = _SET_FUNCTION[self.fmi]
+        fmi3 = self.fmi == 3
         parts = []
         for kind, (pos, vrs) in groups.items():
             n = len(vrs)
@@ -446,7 +520,7 @@ class FMUSession:
                 pick = getter if n > 1 else (lambda g: lambda values: (g(values),))(getter)
             parts.append((fname[kind], vr_array, n, array_type, pick,
                           None if kind == "Real" else convert[kind]))
-        real_pick = next((p[4] for p in parts if p[0] == "fmi2SetReal"), None)
+        real_pick = next((p[4] for p in parts if p[0] == fname["Real"]), None)
         isfinite = math.isfinite
 
         def set_values(values) -> None:
@@ -460,8 +534,11 @@ class FMUSession:
             comp = fmu.component
             for func, vr_array, n, array_type, pick, conv in parts:
                 vals = pick(values)
-                getattr(fmu, func)(comp, vr_array, n,
-                                   array_type(*(vals if conv is None else map(conv, vals))))
+                array = array_type(*(vals if conv is None else map(conv, vals)))
+                if fmi3:
+                    getattr(fmu, func)(comp, vr_array, n, array, n)
+                else:
+                    getattr(fmu, func)(comp, vr_array, n, array)
 
         set_values.names = names
         return set_values
@@ -474,6 +551,7 @@ class FMUSession:
         ``Y[i] = read()``).  References are resolved and the buffer allocated once.
         """
         vr_array, buf, k = self._real_buffer(names, "reader")
+        fmi3 = self.fmi == 3
         if numpy:
             import numpy as np
 
@@ -481,13 +559,19 @@ class FMUSession:
 
             def read_array():
                 fmu = self._fmu
-                fmu.fmi2GetReal(fmu.component, vr_array, k, buf)
+                if fmi3:
+                    fmu.fmi3GetFloat64(fmu.component, vr_array, k, buf, k)
+                else:
+                    fmu.fmi2GetReal(fmu.component, vr_array, k, buf)
                 return view
             return read_array
 
         def read():
             fmu = self._fmu
-            fmu.fmi2GetReal(fmu.component, vr_array, k, buf)
+            if fmi3:
+                fmu.fmi3GetFloat64(fmu.component, vr_array, k, buf, k)
+            else:
+                fmu.fmi2GetReal(fmu.component, vr_array, k, buf)
             return buf[:]
         return read
 
@@ -495,7 +579,7 @@ class FMUSession:
         """(value-reference array, read buffer, count) for Real variables ``names``."""
         names = tuple(names)
         for n in names:
-            if self._var(n).type != "Real":
+            if fmi2_type(self._var(n).type) != "Real":
                 raise TypeError(f"{caller}: {n} is {self._var(n).type}, not Real")
         k = len(names)
         return (ctypes.c_uint * k)(*self.refs(names)), (ctypes.c_double * k)(), k
@@ -524,7 +608,17 @@ class FMUSession:
                 self._grid_t0, self._grid_h, self._grid_k = self.time, h, 0
             t0, k0 = self._grid_t0, self._grid_k
             fmu = self._fmu
-            do_step, get_real, comp = fmu.fmi2DoStep, fmu.fmi2GetReal, fmu.component
+            comp = fmu.component
+            if self.fmi == 3:
+                step3, get3, refs = fmu.fmi3DoStep, fmu.fmi3GetFloat64, self._step_refs
+
+                def do_step(c, t, dt, no_set):
+                    step3(c, t, dt, True, *refs)
+
+                def get_real(c, vrs, n, values):
+                    get3(c, vrs, n, values, n)
+            else:
+                do_step, get_real = fmu.fmi2DoStep, fmu.fmi2GetReal
             j = 0
             try:
                 for j in range(len(out)):
@@ -532,14 +626,15 @@ class FMUSession:
                     get_real(comp, vr_array, k, buf)
                     out[j] = view
             except call_exception as exc:
-                done = j if exc.function == "fmi2DoStep" else j + 1
+                stepping = exc.function in ("fmi2DoStep", "fmi3DoStep")
+                done = j if stepping else j + 1
                 self._grid_k = k0 + done
                 self.time = t0 + self._grid_k * h
-                if exc.function != "fmi2DoStep":
+                if not stepping:
                     raise
                 label = _STATUS_LABEL.get(exc.status, str(exc.status))
                 raise FMUStepError(self.time, exc.status,
-                                   f"fmi2DoStep at t = {self.time:.6g} s (h = {h} s) returned "
+                                   f"{exc.function} at t = {self.time:.6g} s (h = {h} s) returned "
                                    f"{label}") from exc
             except BaseException:        # KeyboardInterrupt: at step j, done or not
                 self._grid_k = k0 + j
@@ -563,14 +658,85 @@ class FMUSession:
         h = self.step_size if h is None else h
         fmu = self._fmu
         try:
-            fmu.fmi2DoStep(fmu.component, self.time, h, 1)
+            if self.fmi == 3:
+                fmu.fmi3DoStep(fmu.component, self.time, h, True, *self._step_refs)
+            else:
+                fmu.fmi2DoStep(fmu.component, self.time, h, 1)
         except self._call_exception as exc:
             label = _STATUS_LABEL.get(exc.status, str(exc.status))
             raise FMUStepError(self.time, exc.status,
-                               f"fmi2DoStep at t = {self.time:.6g} s (h = {h} s) returned "
+                               f"fmi{self.fmi}DoStep at t = {self.time:.6g} s (h = {h} s) returned "
                                f"{label}") from exc
         if h != self._grid_h:
             self._grid_t0, self._grid_h, self._grid_k = self.time, h, 0
         self._grid_k += 1
         self.time = self._grid_t0 + self._grid_k * h
         return self.time
+
+    # -- FMU state -------------------------------------------------------------------
+    @property
+    def can_save_state(self) -> bool:
+        """The FMU declares canGetAndSetFMUstate (FMI 3.0: canGetAndSetFMUState)."""
+        cs = self.model_description.coSimulation
+        return bool(getattr(cs, "canGetAndSetFMUstate", False) or getattr(cs, "canGetAndSetFMUState", False))
+
+    @property
+    def can_serialize_state(self) -> bool:
+        cs = self.model_description.coSimulation
+        return bool(getattr(cs, "canSerializeFMUstate", False) or getattr(cs, "canSerializeFMUState", False))
+
+    def _require_state(self, what: str, serialize: bool = False) -> None:
+        if not (self.can_serialize_state if serialize else self.can_save_state):
+            flag = "canSerializeFMUstate" if serialize else "canGetAndSetFMUstate"
+            raise FMUStateError(f"{self.path.name} cannot {what} its state ({flag} is false)")
+
+    def save_state(self) -> FMUState:
+        """The FMU's state now (fmi2GetFMUstate), with the session's time and step grid."""
+        self._require_state("save")
+        fmu = self._fmu
+        try:
+            handle = fmu.getFMUState() if self.fmi == 3 else fmu.getFMUstate()
+        except self._call_exception as exc:
+            raise FMUStateError(f"saving the FMU state failed: {exc}") from exc
+        return FMUState(handle, self.time, (self._grid_t0, self._grid_h, self._grid_k))
+
+    def restore_state(self, state: FMUState) -> None:
+        """Go back to a saved state (fmi2SetFMUstate): outputs, time and step grid as then."""
+        self._require_state("restore")
+        fmu = self._fmu
+        try:
+            fmu.setFMUState(state.handle) if self.fmi == 3 else fmu.setFMUstate(state.handle)
+        except self._call_exception as exc:
+            raise FMUStateError(f"restoring the FMU state failed: {exc}") from exc
+        self.time = state.time
+        self._grid_t0, self._grid_h, self._grid_k = state.grid
+
+    def free_state(self, state: FMUState) -> None:
+        """Release a saved state (fmi2FreeFMUstate); ignored once the instance is gone."""
+        if self._fmu is None or state.handle is None:
+            return
+        fmu, handle, state.handle = self._fmu, state.handle, None
+        fmu.freeFMUState(handle) if self.fmi == 3 else fmu.freeFMUstate(handle)
+
+    def serialize_state(self, state: FMUState) -> bytes:
+        """The FMU's bytes for a saved state (fmi2SerializeFMUstate)."""
+        self._require_state("serialize", serialize=True)
+        fmu = self._fmu
+        try:
+            data = (fmu.serializeFMUState(state.handle) if self.fmi == 3
+                    else fmu.serializeFMUstate(state.handle))
+        except self._call_exception as exc:
+            raise FMUStateError(f"serializing the FMU state failed: {exc}") from exc
+        return bytes(data)
+
+    def deserialize_state(self, data: bytes, time: float) -> FMUState:
+        """A saved state from serialized bytes (fmi2DeSerializeFMUstate), e.g. of another
+        instance or run; ``time`` is the time it was saved at (the session's clock)."""
+        self._require_state("deserialize", serialize=True)
+        fmu = self._fmu
+        try:
+            handle = (fmu.deserializeFMUState(bytes(data)) if self.fmi == 3
+                      else fmu.deSerializeFMUstate(bytes(data)))
+        except self._call_exception as exc:
+            raise FMUStateError(f"the serialized FMU state was refused: {exc}") from exc
+        return FMUState(handle, float(time), (float(time), None, 0))

@@ -45,6 +45,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, help="override the spec's seed")
     p.add_argument("--stop-time", type=float, help="override the spec's stop_time [s]")
     p.add_argument("--step", type=float, help="override the spec's communication step [s]")
+    p.add_argument("--fmu", metavar="PATH", help="run this FMU instead of the spec's (FMI 2.0 "
+                   "or 3.0, e.g. fmus/KaxanROV-fmi3.fmu)")
     p.add_argument("--plot", action="store_true",
                    help="draw metric-vs-parameter PNGs (thesis Figs 4.1/4.3/4.5/5.1/5.3/5.5 style)")
     p.add_argument("--plot-dir", metavar="DIR", help="where the PNGs go (default STEM-plots/)")
@@ -66,6 +68,14 @@ def main(args: argparse.Namespace) -> int:
     except SpecError as exc:
         print(f"kaxan sweep: {exc}", file=sys.stderr)
         return 2
+    if args.fmu:
+        import dataclasses
+
+        fmu = Path(args.fmu).resolve()
+        if not fmu.is_file():
+            print(f"kaxan sweep: --fmu {args.fmu}: no such file", file=sys.stderr)
+            return 2
+        spec = dataclasses.replace(spec, fmu=fmu)
     if args.retry_failed and not args.resume:
         print("kaxan sweep: --retry-failed needs --resume", file=sys.stderr)
         return 2

@@ -34,7 +34,7 @@ from typing import Any
 import numpy as np
 
 from ..common import metrics as _metrics
-from ..fmi.session import FMUInitError, FMUSession, FMUStepError
+from ..fmi.session import FMUInitError, FMUSession, FMUStepError, fmi2_type
 from .spec import RUN_SETTINGS, SpecError, SweepSpec
 
 
@@ -102,13 +102,13 @@ def _check(spec: SweepSpec, fmu_path: str, fmu_sha: str, md, err) -> Job:
     variables: dict[str, tuple[int, str]] = {}
     for name in spec.start:
         v = var(name, f"start.{name}", settable)
-        variables[name] = (v.valueReference, v.type)
+        variables[name] = (v.valueReference, fmi2_type(v.type))
     fmu_names = []
     for name in spec.swept_names:
         if name in RUN_SETTINGS or name in spec.scenario:
             continue
         v = var(name, f"vary.{name}", settable)
-        variables[name] = (v.valueReference, v.type)
+        variables[name] = (v.valueReference, fmi2_type(v.type))
         fmu_names.append(name)
     known = set(variables) | set(spec.scenario) | set(RUN_SETTINGS)
     defaults = {}
@@ -121,7 +121,7 @@ def _check(spec: SweepSpec, fmu_path: str, fmu_sha: str, md, err) -> Job:
                 if v.start is None:
                     raise err(key, f"{value!r} has no start value to refer to; "
                                    "fix it in [start] or [vary]")
-                defaults[value] = _parse_start(v.start, v.type)
+                defaults[value] = _parse_start(v.start, fmi2_type(v.type))
             return value
         return value
 
@@ -131,14 +131,14 @@ def _check(spec: SweepSpec, fmu_path: str, fmu_sha: str, md, err) -> Job:
         sets = {}
         for name, value in ev.set.items():
             v = var(name, f"event[{i}].set.{name}", ("input",))
-            variables[name] = (v.valueReference, v.type)
+            variables[name] = (v.valueReference, fmi2_type(v.type))
             sets[name] = ref(value, f"event[{i}].set.{name}")
         events.append((tref, sets))
     signals = []
     for i, m in enumerate(spec.metrics):
         v = var(m.signal, f"metric[{i}].signal")
-        if v.type != "Real":
-            raise err(f"metric[{i}].signal", f"{m.signal!r} is {v.type}, not Real")
+        if fmi2_type(v.type) != "Real":
+            raise err(f"metric[{i}].signal", f"{m.signal!r} is {fmi2_type(v.type)}, not Real")
         if m.signal not in signals:
             signals.append(m.signal)
         if m.setpoint is not None:
@@ -148,7 +148,7 @@ def _check(spec: SweepSpec, fmu_path: str, fmu_sha: str, md, err) -> Job:
         if name not in signals:
             signals.append(name)
     for name in signals:
-        variables[name] = (mvars[name].valueReference, mvars[name].type)
+        variables[name] = (mvars[name].valueReference, fmi2_type(mvars[name].type))
     return Job(
         fmu_path=fmu_path, fmu_sha256=fmu_sha,
         model_identifier=md.coSimulation.modelIdentifier, guid=md.guid,

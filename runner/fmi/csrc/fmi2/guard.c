@@ -168,8 +168,9 @@ FMI_EXPORT fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2Str
                 : !guid || strcmp(guid, KX_GUID) != 0 ? "the GUID does not match this FMU's (" KX_GUID "): the modelDescription.xml and the binary come from different builds"
                 : !callbacks->allocateMemory || !callbacks->freeMemory ? "the callbacks lack allocateMemory or freeMemory"
                 : "out of memory";
-            callbacks->logger(callbacks->componentEnvironment, name ? name : "", fmi2Error, "error",
-                              "fmi2Instantiate: %s", reason);
+            char text[512];
+            snprintf(text, sizeof text, "fmi2Instantiate: %s", reason);   /* no '%' in the reasons */
+            callbacks->logger(callbacks->componentEnvironment, name ? name : "", fmi2Error, "error", text);
         }
         return NULL;
     }

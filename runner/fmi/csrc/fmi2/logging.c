@@ -19,13 +19,22 @@ static void kx_log(ModelInstance* m, fmi2Status status, const char* category, co
     if (status < fmi2Error && (index < 0 || !m->kx.category_on[index])) return;
     m->kx.messages++;
     if (!m->callbacks.logger) return;
-    char text[1024];
+    char text[1024], escaped[2048];
     va_list args;
     va_start(args, format);
     vsnprintf(text, sizeof text, format, args);
     va_end(args);
+    /* The text is the logger's message format itself, '%' doubled: importers that format it
+       (printf-style, as the standard asks) and importers that print it as is (ctypes
+       callbacks cannot take the variadic arguments) both show the text. */
+    size_t j = 0;
+    for (size_t i = 0; text[i] && j + 2 < sizeof escaped; ++i) {
+        if (text[i] == '%') escaped[j++] = '%';
+        escaped[j++] = text[i];
+    }
+    escaped[j] = '\0';
     m->callbacks.logger(m->callbacks.componentEnvironment, m->kx.instance_name, status,
-                        index < 0 ? "error" : kx_category_names[index], "%s", text);
+                        index < 0 ? "error" : kx_category_names[index], escaped);
 }
 
 /* Names for messages: value reference -> variable name (from modelDescription.xml), state
