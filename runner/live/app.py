@@ -20,6 +20,14 @@ is on in both modes; heading hold is on by default (§3.6.4) and toggled by butt
 psi_d becoming the current heading at switch-on.  Unplugging the driving pad is a
 *failsafe*: operator voltages 0 and depth hold at the depth of that instant, until a
 pad is plugged in again (or Enter is pressed to drive with the keyboard).
+
+Checkpoints (FMUs with canGetAndSetFMUstate): the loop saves the FMU state and the
+operator's set-points at t = 0 and every ``checkpoint_every`` seconds of simulated time;
+the *rewind* action (Backspace, or the pad's rewind button: Back/Share in the shipped
+mappings) restores the newest checkpoint at least :data:`REWIND_MIN_AGE` old, so pressing
+it again goes further back. The run continues from there bit-identically to how it went
+the first time under the same commands; telemetry rows and stream messages follow the
+restored time (the CSV's time then steps back).
 """
 from __future__ import annotations
 
@@ -40,6 +48,9 @@ from ..formats.stream import (FLAG_CAMERA_RESET, FLAG_DEPTH_HOLD, FLAG_FAILSAFE,
 
 CAMERA_ANGLE0 = 45.0    # deg, thesis App. C.2 reset: eye_angle = 45
 CAMERA_HEIGHT0 = -3.0   # m (NED z of the camera relative to the ROV), App. C.2 eye_z = -3
+CHECKPOINT_EVERY = 10.0  # s of simulated time between checkpoints
+MAX_CHECKPOINTS = 30    # kept (5 min at 10 s); the oldest is dropped, t = 0 is kept
+REWIND_MIN_AGE = 2.0    # s: a rewind goes to a checkpoint at least this old
 
 #: the FMU inputs in the order the loop sets them (= telemetry's INPUT_COLUMNS)
 INPUT_NAMES = REAL_INPUTS + BOOLEAN_INPUTS
@@ -64,6 +75,7 @@ class RunConfig:
     mapping: object = None                # gamepad.Mapping
     pad_script: object = None             # gamepad.PadScript: timed pad events to replay
     quiet: bool = False
+    checkpoint_every: float | None = CHECKPOINT_EVERY   # None: no checkpoints, no rewind
 
 
 @dataclass
@@ -77,6 +89,7 @@ class RunResult:
     rejected_inputs: int = 0
     telemetry: str | None = None
     stream_sent: int = 0
+    rewinds: int = 0
 
     def summary(self) -> str:
         o = self.outputs
@@ -95,6 +108,8 @@ class RunResult:
                              f"{math.degrees(o['heading_ref']):.2f} deg")
         if self.rejected_inputs:
             lines.append(f"rejected {self.rejected_inputs} non-finite input value(s)")
+        if self.rewinds:
+            lines.append(f"rewound to a checkpoint {self.rewinds} time(s)")
         if self.telemetry:
             lines.append(f"telemetry: {self.telemetry}")
         return "\n".join(lines)
@@ -158,6 +173,11 @@ class Simulator:
 
             assert COLUMNS[1:1 + len(OUTPUTS) + len(INPUT_NAMES)] == OUTPUTS + INPUT_NAMES
             self.telemetry = TelemetryWriter(config.telemetry, columns=COLUMNS)
+        # checkpoints: (FMU state, operator set-points), oldest first
+        self.checkpoints: list[tuple] = []
+        self.rewinds = 0
+        self._checkpointing = bool(config.checkpoint_every) and getattr(self.session, "can_save_state", False)
+        self._next_checkpoint = 0.0
         self.sender = StreamSender(*config.stream) if config.stream else None
         self._stream_period = (1.0 / config.stream_rate) if config.stream_rate else 0.0
         self._next_stream = 0.0
@@ -218,6 +238,41 @@ class Simulator:
         self.camera_angle, self.camera_height = CAMERA_ANGLE0, CAMERA_HEIGHT0
         self.camera_reset = True
 
+    # -- checkpoints ---------------------------------------------------------------------
+    def _setpoints(self) -> tuple:
+        return (list(self.V_cmd), self.depth_ref, self.heading_ref, self.depth_hold,
+                self.heading_hold, list(self._last_reals))
+
+    def checkpoint(self) -> None:
+        """Save the FMU state and the set-points now (kept: the last MAX_CHECKPOINTS and t = 0)."""
+        self.checkpoints.append((self.session.save_state(), self._setpoints()))
+        if len(self.checkpoints) > MAX_CHECKPOINTS:
+            state, _ = self.checkpoints.pop(1)
+            self.session.free_state(state)
+        self._next_checkpoint = self.t + self.config.checkpoint_every
+
+    def rewind(self) -> None:
+        """Back to the newest checkpoint at least REWIND_MIN_AGE old (else the first one)."""
+        if not self.checkpoints:
+            self.say("rewind: no checkpoint (this FMU cannot save its state)"
+                     if not self._checkpointing else "rewind: no checkpoint yet")
+            return
+        now = self.t
+        keep = max([i for i, (state, _) in enumerate(self.checkpoints)
+                    if state.time <= now - REWIND_MIN_AGE + 1e-9] or [0])
+        for state, _ in self.checkpoints[keep + 1:]:
+            self.session.free_state(state)
+        del self.checkpoints[keep + 1:]
+        state, setpoints = self.checkpoints[keep]
+        self.session.restore_state(state)
+        V, self.depth_ref, self.heading_ref, self.depth_hold, self.heading_hold, last = setpoints
+        self.V_cmd, self._last_reals = list(V), list(last)
+        self.out = self.read_outputs()
+        self._next_checkpoint = self.t + self.config.checkpoint_every
+        self.rewinds += 1
+        self.say(f"rewound from t = {now:.2f} s to the checkpoint at t = {self.t:.2f} s "
+                 f"({len(self.checkpoints) - 1} earlier checkpoint(s) left)")
+
     # -- loop parts ----------------------------------------------------------------------
     def _process_events(self) -> None:
         if self._pygame is None:
@@ -251,6 +306,8 @@ class Simulator:
             self.reset_camera()
         elif action == "toggle_heading_hold" and not self.test_mode:
             self.toggle_heading_hold()
+        elif action == "rewind" and not self.test_mode:
+            self.rewind()
 
     def _operator(self) -> None:
         """Normal mode: turn the operator's command into voltages and set-points (App. C.2)."""
@@ -383,6 +440,9 @@ class Simulator:
             f"V applied  {o['V1']:5.2f} {o['V2']:5.2f} {o['V3']:5.2f} {o['V4']:5.2f} V",
             f"camera {self.camera_angle:5.1f} deg, height {self.camera_height:5.2f} m   late steps {st.late}",
         ]
+        if self.checkpoints:
+            lines.append(f"checkpoints {len(self.checkpoints)}, last at t = {self.checkpoints[-1][0].time:.1f} s "
+                         "(Backspace / pad Back: rewind)")
         if self.failsafe:
             lines.append("FAILSAFE: pad unplugged - plug it in again, or Enter for keyboard")
         if self.input_source == "keyboard":
@@ -422,6 +482,8 @@ class Simulator:
                                                        ", until stopped")
                      + f", input: {self.input_source}")
             self._process_events()
+            if self._checkpointing:
+                self.checkpoint()                # t = 0: the first place to rewind to
             self._record(self.input_values())    # the initial state, t = 0
             self._draw()
             self.pacer.restart()
@@ -439,6 +501,8 @@ class Simulator:
                     ok = False
                     break
                 steps += 1
+                if self._checkpointing and self.t >= self._next_checkpoint - 1e-9:
+                    self.checkpoint()
                 self._draw()
                 self.pacer.wait()
             if self.stop_reason and self.stop_reason.startswith("FMU produced"):
@@ -453,9 +517,12 @@ class Simulator:
         return RunResult(reason=self.stop_reason, ok=ok, time=self.t, steps=steps,
                          pacing=self.pacer.stats(), outputs=outputs, rejected_inputs=self.rejected,
                          telemetry=str(self.config.telemetry) if self.config.telemetry else None,
-                         stream_sent=self.sender.sent if self.sender else 0)
+                         stream_sent=self.sender.sent if self.sender else 0, rewinds=self.rewinds)
 
     def close(self) -> None:
+        for state, _ in self.checkpoints:
+            self.session.free_state(state)
+        self.checkpoints.clear()
         if self.sender is not None:
             self.sender.close()
         if self.telemetry is not None:

@@ -5,7 +5,7 @@ Usage::
     pad = GamepadInput(load_mapping("xbox360"))
     for event in pygame.event.get():
         for action in pad.handle(event):     # "pad_added", "pad_removed", "reset_camera",
-            ...                              # "toggle_heading_hold", "quit"
+            ...                              # "toggle_heading_hold", "rewind", "quit"
     cmd = pad.command()                      # OperatorCommand: volts and rates
 
 Thesis mapping (§3.3, Appendix C.2), scaled to the full stick deflection:
@@ -16,6 +16,7 @@ Thesis mapping (§3.3, Appendix C.2), scaled to the full stick deflection:
   deflection (the caller integrates it and keeps Z_d >= 0)
 * right stick X -> camera orbit angle, 90 deg/s;  right stick Y -> camera height, 3 m/s
 * button 0 (cross / A) -> reset the camera;  button 1 (circle / B) -> toggle heading hold
+* rewind button (Back / Share in the shipped mappings) -> rewind to the last checkpoint
 
 Axis state is kept from ``JOYAXISMOTION`` events (so scripted pads in tests are just
 posted events).  Pads are kept in a dict keyed by ``instance_id`` (pygame's
@@ -40,7 +41,7 @@ HEIGHT_RATE = 3.0       # m/s camera height (App. C.2: 3 * sample time)
 MAPPINGS_DIR = Path(__file__).with_name("mappings")
 DEFAULT_MAPPING = "xbox360"
 ACTIONS = ("surge", "sway", "depth", "camera_orbit", "camera_height")
-BUTTON_ACTIONS = ("reset_camera", "heading_hold", "quit")
+BUTTON_ACTIONS = ("reset_camera", "heading_hold", "rewind", "quit")
 
 KEY_HELP = """keyboard (when no gamepad is connected; the runner window must have focus):
   W / Up       ahead:   V1 = V2 = +5 V        S / Down    astern: V1 = V2 = -5 V
@@ -48,6 +49,7 @@ KEY_HELP = """keyboard (when no gamepad is connected; the runner window must hav
   F / PageDown deeper:  Z_d + 0.6 m/s         R / PageUp  shallower: Z_d - 0.6 m/s
   E / Q        camera orbit +/- 90 deg/s      G / T       camera down / up 3 m/s
   C            reset camera                   H           toggle heading hold
+  Backspace    rewind to the last checkpoint (again: further back)
   Enter        leave failsafe and drive with the keyboard after a pad was unplugged
   Esc          stop the run"""
 
@@ -210,7 +212,7 @@ class GamepadInput:
             "camera_height": ((K.K_g,), (K.K_t,)),
         }
         self._key_actions = {K.K_c: "reset_camera", K.K_h: "toggle_heading_hold",
-                             K.K_ESCAPE: "quit", K.K_RETURN: "resume"}
+                             K.K_BACKSPACE: "rewind", K.K_ESCAPE: "quit", K.K_RETURN: "resume"}
 
     @property
     def connected(self) -> bool:

@@ -1,11 +1,36 @@
 /* ---- kaxan-build patch "fmu-state" (runner/fmi/csrc/fmi3/state.c) ---------------------
    An FMU state is a copy of the ModelInstance, which is plain data (numbers, flags, fixed
    arrays; the patch checks that the model has no String variables, whose owned texts would
-   need more). What stays the instance's own and is never saved or restored: the logger and
-   its environment, the lifecycle state, the interface type and KxEnvironment (logging). So a field added
-   to ModelInstance later is saved and restored without touching this file.
+   need more), in a KxSavedState tagged with KX_SAVED_MAGIC so that a handle which is not one
+   of ours is refused with a message instead of being copied from. Restoring takes the saved
+   lifecycle state too (as the Modelica Association's Reference FMUs do, and fmusim relies on:
+   it restores a serialized state right after fmi3InstantiateCoSimulation and steps on); what stays the
+   instance's own: the logger and its environment, the interface type and KxEnvironment. So a
+   field added to ModelInstance later is saved and restored without touching this file.
    The serialized form is a KxStateHeader (magic, format, GUID, size of the instance) followed by
    the instance's bytes with the logger and the environment zeroed. */
+#define KX_SAVED_MAGIC 0x4B58535441544531ULL   /* "KXSTATE1": never a valid user-space pointer */
+
+typedef struct {
+    uint64_t magic;
+    ModelInstance instance;
+} KxSavedState;
+
+static KxSavedState* kx_saved(const void* handle) {
+    const KxSavedState* saved = handle;
+    return saved && saved->magic == KX_SAVED_MAGIC ? (KxSavedState*)saved : NULL;
+}
+
+/* Copy a saved instance into dst, keeping dst's logger, interface type and environment. */
+static void kx_copy_state(ModelInstance* dst, const ModelInstance* src) {
+    const fmi3InstanceEnvironment environment = dst->environment;
+    const fmi3LogMessageCallback logger = dst->logger;
+    const enum InterfaceType type = dst->type;
+    const KxEnvironment kx = dst->kx;
+    memmove(dst, src, sizeof(ModelInstance));
+    dst->environment = environment; dst->logger = logger; dst->type = type; dst->kx = kx;
+}
+
 #define KX_STATE_MAGIC "KAXAN-FMU-STATE"
 #define KX_STATE_FORMAT 1u
 
@@ -17,27 +42,18 @@ typedef struct {
     uint64_t instance_size;
 } KxStateHeader;
 
-/* Copy src's FMU state into dst, keeping what is dst's own (see above). */
-static void kx_copy_state(ModelInstance* dst, const ModelInstance* src) {
-    const fmi3InstanceEnvironment environment = dst->environment;
-    const fmi3LogMessageCallback logger = dst->logger;
-    const enum ModelState state = dst->state;
-    const enum InterfaceType type = dst->type;
-    const KxEnvironment kx = dst->kx;
-    memmove(dst, src, sizeof(ModelInstance));
-    dst->environment = environment; dst->logger = logger; dst->state = state; dst->type = type; dst->kx = kx;
-}
-
 FMI_EXPORT fmi3Status fmi3GetFMUState(fmi3Instance c, fmi3FMUState* FMUstate) {
     ModelInstance* m = c;
     if (!m) return fmi3Error;
     if (!FMUstate) { kx_log(m, fmi3Error, "error", "fmi3GetFMUState: NULL FMUstate pointer"); return fmi3Error; }
-    ModelInstance* saved = *FMUstate;
+    KxSavedState* saved = kx_saved(*FMUstate);
+    if (*FMUstate && !saved) { kx_log(m, fmi3Error, "error", "fmi3GetFMUState: *FMUstate is neither NULL nor an FMU state of this FMU"); return fmi3Error; }
     if (!saved) {
-        saved = calloc(1, sizeof(ModelInstance));
-        if (!saved) { kx_log(m, fmi3Error, "error", "fmi3GetFMUState: out of memory (%lu bytes)", (unsigned long)sizeof(ModelInstance)); return fmi3Error; }
+        saved = calloc(1, sizeof(KxSavedState));
+        if (!saved) { kx_log(m, fmi3Error, "error", "fmi3GetFMUState: out of memory (%lu bytes)", (unsigned long)sizeof(KxSavedState)); return fmi3Error; }
+        saved->magic = KX_SAVED_MAGIC;
     }
-    memcpy(saved, m, sizeof(ModelInstance));
+    memcpy(&saved->instance, m, sizeof(ModelInstance));
     *FMUstate = saved;
     return fmi3OK;
 }
@@ -45,13 +61,15 @@ FMI_EXPORT fmi3Status fmi3GetFMUState(fmi3Instance c, fmi3FMUState* FMUstate) {
 FMI_EXPORT fmi3Status fmi3SetFMUState(fmi3Instance c, fmi3FMUState FMUstate) {
     ModelInstance* m = c;
     if (!m) return fmi3Error;
-    if (!FMUstate) { kx_log(m, fmi3Error, "error", "fmi3SetFMUState: NULL FMUstate"); return fmi3Error; }
-    if (m->state == MODEL_INSTANTIATED || m->state == MODEL_INITIALIZATION) {
-        kx_log(m, fmi3Error, "error", "fmi3SetFMUState: restore a state after fmi3ExitInitializationMode (in state %s, "
-               "the initialisation would overwrite the restored values)", kx_mode_name(m));
+    const KxSavedState* saved = kx_saved(FMUstate);
+    if (!saved) { kx_log(m, fmi3Error, "error", "fmi3SetFMUState: %s", FMUstate ? "not an FMU state of this FMU" : "NULL FMUstate"); return fmi3Error; }
+    if (saved->instance.type != m->type) {
+        kx_log(m, fmi3Error, "error", "fmi3SetFMUState: the state was saved by a %s instance, this one is %s",
+               saved->instance.type == INTERFACE_CS ? "Co-Simulation" : "Model Exchange",
+               m->type == INTERFACE_CS ? "Co-Simulation" : "Model Exchange");
         return fmi3Error;
     }
-    kx_copy_state(m, FMUstate);
+    kx_copy_state(m, &saved->instance);
     return fmi3OK;
 }
 
@@ -59,7 +77,18 @@ FMI_EXPORT fmi3Status fmi3FreeFMUState(fmi3Instance c, fmi3FMUState* FMUstate) {
     ModelInstance* m = c;
     if (!m) return fmi3Error;
     if (!FMUstate) { kx_log(m, fmi3Error, "error", "fmi3FreeFMUState: NULL FMUstate pointer"); return fmi3Error; }
-    if (*FMUstate) free(*FMUstate);
+    KxSavedState* direct = kx_saved(FMUstate);
+    if (direct) {   /* given the state instead of a pointer to it (fmusim 0.0.39 does this) */
+        kx_log(m, fmi3Warning, "error", "fmi3FreeFMUState was given the FMU state itself instead of a pointer to it; freed it");
+        direct->magic = 0;
+        free(direct);
+        return fmi3OK;
+    }
+    if (!*FMUstate) return fmi3OK;
+    KxSavedState* saved = kx_saved(*FMUstate);
+    if (!saved) { kx_log(m, fmi3Error, "error", "fmi3FreeFMUState: *FMUstate is not an FMU state of this FMU"); return fmi3Error; }
+    saved->magic = 0;
+    free(saved);
     *FMUstate = NULL;
     return fmi3OK;
 }
@@ -69,7 +98,7 @@ FMI_EXPORT fmi3Status fmi3FreeFMUState(fmi3Instance c, fmi3FMUState* FMUstate) {
 FMI_EXPORT fmi3Status fmi3SerializedFMUStateSize(fmi3Instance c, fmi3FMUState FMUstate, size_t* size) {
     ModelInstance* m = c;
     if (!m) return fmi3Error;
-    if (!FMUstate || !size) { kx_log(m, fmi3Error, "error", "fmi3SerializedFMUStateSize: NULL FMUstate or size"); return fmi3Error; }
+    if (!kx_saved(FMUstate) || !size) { kx_log(m, fmi3Error, "error", "fmi3SerializedFMUStateSize: %s", size ? "not an FMU state of this FMU" : "NULL size"); return fmi3Error; }
     *size = KX_STATE_SIZE;
     return fmi3OK;
 }
@@ -77,7 +106,8 @@ FMI_EXPORT fmi3Status fmi3SerializedFMUStateSize(fmi3Instance c, fmi3FMUState FM
 FMI_EXPORT fmi3Status fmi3SerializeFMUState(fmi3Instance c, fmi3FMUState FMUstate, fmi3Byte serializedState[], size_t size) {
     ModelInstance* m = c;
     if (!m) return fmi3Error;
-    if (!FMUstate || !serializedState) { kx_log(m, fmi3Error, "error", "fmi3SerializeFMUState: NULL FMUstate or buffer"); return fmi3Error; }
+    const KxSavedState* saved = kx_saved(FMUstate);
+    if (!saved || !serializedState) { kx_log(m, fmi3Error, "error", "fmi3SerializeFMUState: %s", saved ? "NULL buffer" : "not an FMU state of this FMU"); return fmi3Error; }
     if (size != KX_STATE_SIZE) {
         kx_log(m, fmi3Error, "error", "fmi3SerializeFMUState: buffer of %lu bytes, the state needs %lu (fmi3SerializedFMUStateSize)",
                (unsigned long)size, (unsigned long)KX_STATE_SIZE);
@@ -88,11 +118,12 @@ FMI_EXPORT fmi3Status fmi3SerializeFMUState(fmi3Instance c, fmi3FMUState FMUstat
     memcpy(header.magic, KX_STATE_MAGIC, sizeof KX_STATE_MAGIC);
     snprintf(header.guid, sizeof header.guid, "%s", KX_GUID);
     header.format = KX_STATE_FORMAT; header.fmi_major = 3; header.instance_size = sizeof(ModelInstance);
-    ModelInstance* body = (ModelInstance*)(void*)(serializedState + sizeof header);
+    fmi3Byte* body = serializedState + sizeof header;   /* not necessarily aligned: bytes only */
     memcpy(serializedState, &header, sizeof header);
-    memcpy(body, FMUstate, sizeof(ModelInstance));
-    body->environment = NULL; body->logger = NULL;
-    memset(&body->kx, 0, sizeof body->kx);
+    memcpy(body, &saved->instance, sizeof(ModelInstance));
+    memset(body + offsetof(ModelInstance, environment), 0, sizeof(fmi3InstanceEnvironment));
+    memset(body + offsetof(ModelInstance, logger), 0, sizeof(fmi3LogMessageCallback));
+    memset(body + offsetof(ModelInstance, kx), 0, sizeof(KxEnvironment));
     return fmi3OK;
 }
 
@@ -117,13 +148,15 @@ FMI_EXPORT fmi3Status fmi3DeserializeFMUState(fmi3Instance c, const fmi3Byte ser
                (unsigned long)size, (unsigned long)header.instance_size, (unsigned long)sizeof(ModelInstance));
         return fmi3Error;
     }
-    ModelInstance* state = *FMUstate;
+    KxSavedState* state = kx_saved(*FMUstate);
+    if (*FMUstate && !state) { kx_log(m, fmi3Error, "error", "fmi3DeserializeFMUState: *FMUstate is neither NULL nor an FMU state of this FMU"); return fmi3Error; }
     if (!state) {
-        state = calloc(1, sizeof(ModelInstance));
+        state = calloc(1, sizeof(KxSavedState));
         if (!state) { kx_log(m, fmi3Error, "error", "fmi3DeserializeFMUState: out of memory"); return fmi3Error; }
+        state->magic = KX_SAVED_MAGIC;
     }
-    memcpy(state, serializedState + sizeof header, sizeof(ModelInstance));
-    state->environment = m->environment; state->logger = m->logger; state->kx = m->kx;
+    memcpy(&state->instance, serializedState + sizeof header, sizeof(ModelInstance));
+    state->instance.environment = m->environment; state->instance.logger = m->logger; state->instance.kx = m->kx;
     *FMUstate = state;
     return fmi3OK;
 }
