@@ -59,7 +59,7 @@ def test_missing_file_counts_as_problem(tmp_path, capsys):
 def test_exit_status_is_the_problem_count_capped_at_255(monkeypatch, capsys):
     import argparse
 
-    def many_problems(path, steps, step_size):
+    def many_problems(path, steps, step_size, start_values=None):
         return validate.Report(problems=[f"problem {i}" for i in range(300)])
 
     monkeypatch.setattr(validate, "validate", many_problems)

@@ -1,25 +1,47 @@
-"""`kaxan validate FMU`: check any FMI 2.0 co-simulation FMU in two independent importers.
+"""`kaxan validate FMU`: check any FMI 2.0 or 3.0 co-simulation FMU in independent importers.
 
 1. fmpy.validation.validate_fmu: the modelDescription against the FMI schema and rules;
-2. fmpy FMU2Slave: instantiate, set up, initialise and step it as co-simulation;
-3. OSP libcosim (libcosimpy): load and step the same FMU, then compare its outputs with fmpy's.
+2. fmpy FMU2Slave / FMU3Slave: instantiate, set up, initialise and step it as co-simulation;
+3. OSP libcosim (libcosimpy, FMI 2.0): load and step the same FMU, compare outputs with fmpy's;
+4. the plain-C host (runner/fmi/chost.py): every binary the FMU carries, loaded with
+   dlopen(RTLD_NOW) by a process without libm (win64: cross-compiled, under wine64), stepped
+   through the FMI C API, outputs compared with fmpy's; with canGetAndSetFMUstate also its
+   save/step/restore/step and serialize-into-a-new-instance round trips (bit-identical);
+5. the FMU Compliance Checker (../shared/bin/fmuCheck.linux64, FMI 2.0): its warnings and
+   errors, co-simulation and model exchange, its trajectory against fmpy's;
+6. the Reference-FMUs' fmusim (../shared/bin/fmusim): co-simulation against fmpy, model
+   exchange with CVODE against fmpy's co-simulation (loosely: another integrator), and its
+   serialized-state round trip (stop half-way with --final-fmu-state-file, go on from it).
 
-Every problem is printed as one plain sentence; the exit status is the number of
-problems, at most 255 (exit statuses are 8 bits: 256 problems would read as success).
+An importer that is not installed here is skipped with a line saying so. Every problem is
+printed as one plain sentence; the exit status is the number of problems, at most 255
+(exit statuses are 8 bits: 256 problems would read as success).
 """
 from __future__ import annotations
 
 import argparse
+import csv
 import math
+import os
+import re
+import shutil
+import subprocess
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..common.osutil import redirected_output
+from ..common.paths import REPO
 
 DEFAULT_STEPS = 100
 # Same FMU, same steps, same (default) tolerance in both importers: outputs should agree closely.
 AGREEMENT_RTOL = 1e-9
+# fmusim's model exchange integrates with CVODE (tolerance ME_TOLERANCE), not the FMU's own
+# Dormand-Prince: it is compared with fmpy's co-simulation at REFERENCE_TOLERANCE, loosely.
+ME_TOLERANCE = 1e-8
+REFERENCE_TOLERANCE = 1e-10
+ME_AGREEMENT = 1e-4
+SHARED_BIN = REPO.parent / "shared" / "bin"
 
 
 @dataclass
@@ -31,6 +53,45 @@ class Report:
     cosim_outputs: dict[str, float] = field(default_factory=dict)
     steps: int = 0
     step_size: float = 0.0
+    start_values: dict = field(default_factory=dict)        # set before initialisation everywhere
+    importers: list[str] = field(default_factory=list)      # what stepped the FMU
+    skipped: list[str] = field(default_factory=list)        # "<importer>: skipped (<why>)"
+    compared: dict[str, int] = field(default_factory=dict)  # importer -> outputs compared with fmpy
+
+
+def _real_outputs(model_description) -> list:
+    from .session import fmi2_type
+
+    return [v for v in model_description.modelVariables
+            if v.causality == "output" and fmi2_type(v.type) == "Real"]
+
+
+def _is_fmi3(model_description) -> bool:
+    return str(model_description.fmiVersion).startswith("3")
+
+
+def shared_tool(name: str) -> Path | None:
+    """../shared/bin/<name> beside the repository, else <name> on PATH, else None."""
+    candidate = SHARED_BIN / name
+    if candidate.is_file() and os.access(candidate, os.X_OK):
+        return candidate
+    found = shutil.which(name)
+    return Path(found) if found else None
+
+
+def _compare(report: Report, importer: str, values: dict[str, float], rtol: float = AGREEMENT_RTOL,
+             atol: float = 1e-12) -> None:
+    """Problems for every output ``importer`` ended with that differs from fmpy's."""
+    n = 0
+    for name, fmpy_value in report.fmpy_outputs.items():
+        value = values.get(name)
+        if value is None or not math.isfinite(fmpy_value):
+            continue
+        n += 1
+        if not math.isclose(fmpy_value, value, rel_tol=rtol, abs_tol=atol):
+            report.problems.append(f"fmpy and {importer} disagree on output {name} after "
+                                   f"{report.steps} steps: {fmpy_value!r} vs {value!r}")
+    report.compared[importer] = n
 
 
 def _step_size(model_description, requested: float | None) -> float:
@@ -60,12 +121,15 @@ def run_fmpy(path: Path, model_description, step_size: float, steps: int, report
     if model_description.coSimulation is None:
         report.problems.append("fmpy: the FMU offers no co-simulation interface")
         return
-    outputs = [v.name for v in model_description.modelVariables
-               if v.causality == "output" and v.type == "Real"]
+    outputs = [v.name for v in _real_outputs(model_description)]
     try:
         session = FMUSession(path, step_size=step_size, required=None, instance_name="validate",
-                             model_description=model_description, default_tolerance=False)
+                             model_description=model_description, default_tolerance=False,
+                             start_values=report.start_values)
     except FMUInitError as exc:      # "instantiate failed: ...", "setupExperiment failed: ..."
+        report.problems.append(f"fmpy: {exc}")
+        return
+    except ValueError as exc:        # a --start name or value the model description refuses
         report.problems.append(f"fmpy: {exc}")
         return
     except Exception as exc:         # cannot extract or load the binary
@@ -89,6 +153,7 @@ def run_fmpy(path: Path, model_description, step_size: float, steps: int, report
             report.problems.append(f"fmpy: getReal failed: {exc}")
             return
         report.fmpy_outputs = dict(zip(outputs, values))
+        report.importers.append("fmpy")
         bad = [n for n, x in report.fmpy_outputs.items() if not math.isfinite(x)]
         if bad:
             report.problems.append(f"fmpy: outputs not finite after {steps} steps: {', '.join(bad)}")
@@ -106,11 +171,16 @@ def run_libcosim(path: Path, model_description, step_size: float, steps: int,
     """
     import multiprocessing
 
+    if _is_fmi3(model_description):
+        report.skipped.append("libcosim: skipped (FMI 3.0; libcosim loads FMI 1.0 and 2.0 FMUs)")
+        return
     context = multiprocessing.get_context("spawn")
     queue = context.Queue()
-    outputs = [(v.name, v.valueReference) for v in model_description.modelVariables
-               if v.causality == "output" and v.type == "Real"]
-    child = context.Process(target=_libcosim_child, args=(str(path), outputs, step_size, steps, queue))
+    outputs = [(v.name, v.valueReference) for v in _real_outputs(model_description)]
+    variables = {v.name: v for v in model_description.modelVariables}
+    starts = [(variables[n].valueReference, variables[n].type, value)
+              for n, value in report.start_values.items() if n in variables]
+    child = context.Process(target=_libcosim_child, args=(str(path), outputs, step_size, steps, queue, starts))
     child.start()
     child.join(timeout=600)
     if child.is_alive():
@@ -124,21 +194,17 @@ def run_libcosim(path: Path, model_description, step_size: float, steps: int,
     problems, outputs = queue.get()
     report.problems.extend(problems)
     report.cosim_outputs = outputs
-    for name, fmpy_value in report.fmpy_outputs.items():
-        cosim_value = outputs.get(name)
-        if cosim_value is None or not math.isfinite(fmpy_value):
-            continue
-        if not math.isclose(fmpy_value, cosim_value, rel_tol=AGREEMENT_RTOL, abs_tol=1e-12):
-            report.problems.append(f"fmpy and libcosim disagree on output {name} after {steps} "
-                                   f"steps: {fmpy_value!r} vs {cosim_value!r}")
+    if outputs:
+        report.importers.append("libcosim")
+    _compare(report, "libcosim", outputs)
 
 
 def _libcosim_child(path: str, outputs: list[tuple[str, int]], step_size: float, steps: int,
-                    queue) -> None:
+                    queue, starts: list = ()) -> None:
     child_report = Report()
     with tempfile.TemporaryFile(mode="w+") as log:
         with redirected_output(log):
-            _run_libcosim(path, outputs, step_size, steps, child_report)
+            _run_libcosim(path, outputs, step_size, steps, child_report, starts)
         log.seek(0)
         for line in log:
             if "[error]" in line or "[fatal]" in line:
@@ -147,7 +213,7 @@ def _libcosim_child(path: str, outputs: list[tuple[str, int]], step_size: float,
 
 
 def _run_libcosim(path: str, outputs: list[tuple[str, int]], step_size: float, steps: int,
-                  report: Report) -> None:
+                  report: Report, starts: list = ()) -> None:
     """Load and step the FMU in OSP libcosim and read the given Real outputs."""
     try:
         from libcosimpy.CosimExecution import CosimExecution
@@ -169,6 +235,13 @@ def _run_libcosim(path: str, outputs: list[tuple[str, int]], step_size: float, s
     if index is None or index < 0:
         report.problems.append("libcosim: could not add the FMU to an execution")
         return
+    for vr, vtype, value in starts:
+        if vtype == "Boolean":
+            execution.boolean_initial_value(slave_index=index, variable_reference=vr, value=bool(value))
+        elif vtype == "Integer":
+            execution.integer_initial_value(slave_index=index, variable_reference=vr, value=int(value))
+        else:
+            execution.real_initial_value(slave_index=index, variable_reference=vr, value=float(value))
     observer = CosimObserver.create_last_value()
     execution.add_observer(observer=observer)
     if not execution.step(step_count=steps):
@@ -183,11 +256,213 @@ def _run_libcosim(path: str, outputs: list[tuple[str, int]], step_size: float, s
         report.problems.append(f"libcosim: outputs not finite after {steps} steps: {', '.join(bad)}")
 
 
-def validate(path: Path, steps: int = DEFAULT_STEPS, step_size: float | None = None) -> Report:
-    """Run all three checks on one FMU and return what they found."""
+def run_c_host(path: Path, model_description, step_size: float, steps: int, report: Report) -> None:
+    """Every binary of the FMU in the plain-C host (win64 under wine64 when installed)."""
+    import zipfile
+
+    from . import binaries, chost
+
+    if model_description.coSimulation is None:
+        return
+    fmi = "3.0" if _is_fmi3(model_description) else "2.0"
+    identifier = model_description.coSimulation.modelIdentifier
+    with zipfile.ZipFile(path) as zf:
+        members = set(zf.namelist())
+    state = bool(getattr(model_description.coSimulation, "canGetAndSetFMUstate", False))
+    outputs = [v.name for v in _real_outputs(model_description)]
+    for name, platform in binaries.PLATFORMS.items():
+        label = f"C host ({name})"
+        if f"binaries/{platform.folder(fmi)}/{identifier}{platform.suffix}" not in members:
+            report.skipped.append(f"{label}: skipped (the FMU has no {platform.folder(fmi)} binary)")
+            continue
+        if name == "win64" and chost.wine_command() is None:
+            report.skipped.append(f"{label}: skipped (wine64 is not installed; Debian package wine64)")
+            continue
+        try:
+            result = chost.run_host(path, steps=2 * (steps // 2) if state else steps, step_size=step_size,
+                                    outputs=outputs, platform=name, state=state and steps >= 2,
+                                    start_values=report.start_values)
+        except chost.HostError as exc:
+            if "not found" in str(exc):
+                report.skipped.append(f"{label}: skipped ({exc})")
+            else:
+                report.problems.append(f"{label}: {exc}")
+            continue
+        if result.libm_before_load == "yes":
+            report.problems.append(f"{label}: the host process had libm loaded before the FMU (the check proves nothing)")
+        if not result.ok:
+            report.problems.append(f"{label}: {result.summary()}")
+            continue
+        report.importers.append(label)
+        if state and steps >= 2:
+            if not result.state_identical:
+                report.problems.append(f"{label}: save, step, restore, step again did not give bit-identical outputs")
+            if not result.serialized_identical:
+                report.problems.append(f"{label}: a serialized state restored in a new instance did not continue "
+                                       "bit-identically")
+        if state and steps % 2:
+            continue    # the host stepped an even number of steps: nothing to compare at `steps`
+        _compare(report, label, result.outputs)
+
+
+def _read_csv(path: Path) -> tuple[list[str], list[list[float]]]:
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    header = [h.strip() for h in rows[0]]
+    return header, [[float(x) for x in row] for row in rows[1:] if row]
+
+
+def _final_values(path: Path) -> dict[str, float]:
+    header, rows = _read_csv(path)
+    return dict(zip(header, rows[-1])) if rows else {}
+
+
+def run_fmucheck(path: Path, model_description, step_size: float, steps: int, report: Report) -> None:
+    """The FMU Compliance Checker (FMI Library): warnings and errors in CS and ME, CS trajectory."""
+    tool = shared_tool("fmuCheck.linux64")
+    if tool is None:
+        report.skipped.append(f"fmuCheck: skipped (not found at {SHARED_BIN / 'fmuCheck.linux64'} or on PATH)")
+        return
+    if _is_fmi3(model_description):
+        report.skipped.append("fmuCheck: skipped (FMI 3.0; the FMU Compliance Checker reads FMI 1.0 and 2.0)")
+        return
+    stop = steps * step_size
+    kinds = [k for k, node in (("cs", model_description.coSimulation), ("me", model_description.modelExchange))
+             if node is not None]
+    causality = {v.name: v.causality for v in model_description.modelVariables}
+    inputs = {n: v for n, v in report.start_values.items() if causality.get(n) == "input"}
+    comparable = len(inputs) == len(report.start_values)   # fmuCheck sets inputs only (-i CSV)
+    if not comparable:
+        report.skipped.append("fmuCheck: trajectory not compared (it cannot set the parameter start "
+                              "values given; it sets inputs only)")
+    for kind in kinds:
+        with tempfile.TemporaryDirectory() as tmp:
+            out = Path(tmp) / "out.csv"
+            command = [str(tool), "-k", kind, "-l", "3", "-h", repr(step_size), "-s", repr(stop), "-n", "0",
+                       "-o", str(out), "-t", tmp]
+            if inputs:
+                table = Path(tmp) / "inputs.csv"
+                names = list(inputs)
+                values = [str(int(inputs[n])) if isinstance(inputs[n], bool) else repr(float(inputs[n])) for n in names]
+                table.write_text(",".join(["time", *names]) + "\n" + ",".join(["0", *values]) + "\n"
+                                 + ",".join([repr(stop), *values]) + "\n")
+                command += ["-i", str(table)]
+            command.append(str(path))
+            try:
+                done = subprocess.run(command, capture_output=True, text=True, timeout=300)
+            except subprocess.TimeoutExpired:
+                report.problems.append(f"fmuCheck ({kind}): did not finish within 300 s")
+                continue
+            text = done.stdout + done.stderr
+            summary = re.search(r"Checker reported:\s*(\d+) Warning\(s\)\s*(\d+) Error\(s\)", text)
+            if summary is None:
+                report.problems.append(f"fmuCheck ({kind}): no summary (exit status {done.returncode}): "
+                                       + " | ".join(text.strip().splitlines()[-3:]))
+                continue
+            warnings, errors = int(summary.group(1)), int(summary.group(2))
+            if warnings or errors or done.returncode:
+                lines = [ln.strip() for ln in text.splitlines() if "[WARNING]" in ln or "[ERROR]" in ln or "[FATAL]" in ln]
+                report.problems.append(f"fmuCheck ({kind}): {warnings} warning(s), {errors} error(s)"
+                                       + (f": {lines[0]}" if lines else ""))
+                continue
+            report.importers.append(f"fmuCheck ({kind})")
+            if kind == "cs" and out.is_file() and comparable:
+                _compare(report, "fmuCheck", _final_values(out))
+
+
+def _fmpy_reference(path: Path, model_description, step_size: float, steps: int, report: Report,
+                    tolerance: float) -> dict[str, float]:
+    """fmpy's co-simulation outputs after ``steps`` at a tight tolerance ({} if it fails)."""
+    from .session import FMUSession
+
+    names = [v.name for v in _real_outputs(model_description)]
+    try:
+        with FMUSession(path, step_size=step_size, required=None, instance_name="reference",
+                        model_description=model_description, tolerance=tolerance,
+                        start_values=report.start_values) as session:
+            for _ in range(steps):
+                session.step()
+            return dict(zip(names, session.reader(names)()))
+    except Exception:
+        return {}
+
+
+def _fmusim(tool: Path, path: Path, out: Path, *args: str) -> tuple[int, str]:
+    command = [str(tool), *args, "--output-file", str(out), str(path)]
+    try:
+        done = subprocess.run(command, capture_output=True, text=True, timeout=300)
+    except subprocess.TimeoutExpired:
+        return -1, "did not finish within 300 s"
+    return done.returncode, (done.stdout + done.stderr).strip()
+
+
+def run_fmusim(path: Path, model_description, step_size: float, steps: int, report: Report) -> None:
+    """Reference-FMUs' fmusim: CS against fmpy, ME with CVODE (loosely), serialized-state round trip."""
+    tool = shared_tool("fmusim")
+    if tool is None:
+        report.skipped.append(f"fmusim: skipped (not found at {SHARED_BIN / 'fmusim'} or on PATH)")
+        return
+    stop = steps * step_size
+    starts = [a for n, v in report.start_values.items()
+              for a in ("--start-value", n, str(int(v)) if isinstance(v, bool) else repr(float(v)))]
+    grid = ["--output-interval", repr(step_size), "--stop-time", repr(stop), *starts]
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        if model_description.coSimulation is not None:
+            status, text = _fmusim(tool, path, tmp / "cs.csv", "--interface-type", "cs", *grid)
+            if status != 0:
+                report.problems.append(f"fmusim (cs): exit status {status}: {text.splitlines()[-1] if text else ''}")
+            else:
+                report.importers.append("fmusim (cs)")
+                _compare(report, "fmusim", _final_values(tmp / "cs.csv"))
+                serializable = getattr(model_description.coSimulation, "canSerializeFMUstate", False)
+                if serializable and steps >= 2:
+                    half = repr((steps // 2) * step_size)
+                    first = _fmusim(tool, path, tmp / "first.csv", "--interface-type", "cs", "--output-interval",
+                                    repr(step_size), "--stop-time", half, *starts,
+                                    "--final-fmu-state-file", str(tmp / "state.bin"))
+                    second = _fmusim(tool, path, tmp / "second.csv", "--interface-type", "cs", "--output-interval",
+                                     repr(step_size), "--start-time", half, "--stop-time", repr(stop),
+                                     "--initial-fmu-state-file", str(tmp / "state.bin"))
+                    if first[0] != 0 or second[0] != 0:
+                        report.problems.append(f"fmusim: the serialized-state run failed: {(first if first[0] else second)[1]}")
+                    else:
+                        whole, resumed = _final_values(tmp / "cs.csv"), _final_values(tmp / "second.csv")
+                        # fmusim's second run counts its steps from the restored time: the same
+                        # points up to rounding of t, hence 1e-9 rather than bit-identical
+                        bad = [n for n in whole if n != "time" and not math.isclose(
+                            whole[n], resumed.get(n, math.nan), rel_tol=AGREEMENT_RTOL, abs_tol=1e-12)]
+                        if bad:
+                            report.problems.append(f"fmusim: continuing from the serialized state half-way "
+                                                   f"differs from the uninterrupted run in {', '.join(bad)}")
+                        else:
+                            report.importers.append("fmusim (state file)")
+        if model_description.modelExchange is not None:
+            status, text = _fmusim(tool, path, tmp / "me.csv", "--interface-type", "me", "--solver", "cvode",
+                                   "--tolerance", repr(ME_TOLERANCE), *grid)
+            if status != 0:
+                report.problems.append(f"fmusim (me, cvode): exit status {status}: "
+                                       f"{text.splitlines()[-1] if text else ''}")
+            else:
+                report.importers.append("fmusim (me, cvode)")
+                values = _final_values(tmp / "me.csv")
+                reference = _fmpy_reference(path, model_description, step_size, steps, report,
+                                            REFERENCE_TOLERANCE)
+                bad = [f"{n} ({values[n]:.9g} vs {v:.9g})" for n, v in reference.items() if n in values
+                       and abs(values[n] - v) > ME_AGREEMENT * (1.0 + abs(v))]
+                if bad:
+                    report.problems.append(f"fmusim model exchange (CVODE, tolerance {ME_TOLERANCE:g}) ends far "
+                                           f"from fmpy's co-simulation at tolerance {REFERENCE_TOLERANCE:g} in "
+                                           f"{', '.join(bad)} (more than {ME_AGREEMENT:g} x (1 + |value|))")
+
+
+def validate(path: Path, steps: int = DEFAULT_STEPS, step_size: float | None = None,
+             start_values: dict | None = None) -> Report:
+    """Run every check on one FMU and return what they found (``start_values``: name -> value
+    set before initialisation in every importer)."""
     from fmpy import read_model_description
 
-    report = Report()
+    report = Report(start_values=dict(start_values or {}))
     if not path.is_file():
         report.problems.append(f"{path}: no such file")
         return report
@@ -201,12 +476,18 @@ def validate(path: Path, steps: int = DEFAULT_STEPS, step_size: float | None = N
     report.step_size = _step_size(model_description, step_size)
     run_fmpy(path, model_description, report.step_size, steps, report)
     run_libcosim(path, model_description, report.step_size, steps, report)
+    run_c_host(path, model_description, report.step_size, steps, report)
+    run_fmucheck(path, model_description, report.step_size, steps, report)
+    run_fmusim(path, model_description, report.step_size, steps, report)
     return report
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.description = ("Check FMI 2.0 co-simulation FMUs: the FMI schema (fmpy), then "
-                          "stepping in fmpy and in OSP libcosim, whose outputs must agree.")
+    parser.description = ("Check FMI 2.0 / 3.0 co-simulation FMUs: the FMI schema (fmpy), then "
+                          "stepping in fmpy, OSP libcosim, the plain-C host (every binary; win64 "
+                          "under wine64), the FMU Compliance Checker and fmusim "
+                          "(../shared/bin), whose outputs must agree with fmpy's; importers not "
+                          "installed are skipped with a line saying so.")
     parser.epilog = ("exit status: the number of problems found over all FMUs, capped at 255 "
                      "(0 = all clean)")
     parser.add_argument("fmus", nargs="+", type=Path, help="FMU files to check")
@@ -214,16 +495,37 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help=f"co-simulation steps to take in each importer (default {DEFAULT_STEPS})")
     parser.add_argument("--step-size", type=float, default=None,
                         help="communication step [s] (default: the FMU's DefaultExperiment stepSize, else 0.01)")
+    parser.add_argument("--start", action="append", default=[], metavar="NAME=VALUE", type=_start_value,
+                        help="start value set in every importer before initialisation (repeatable; "
+                             "true/false for Booleans), e.g. --start depth_hold=true --start depth_ref=2")
+
+
+def _start_value(text: str) -> tuple[str, object]:
+    name, sep, value = text.partition("=")
+    if not sep or not name:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected NAME=VALUE")
+    if value.lower() in ("true", "false"):
+        return name, value.lower() == "true"
+    try:
+        number = float(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: the value must be a number, true or false") from None
+    if not math.isfinite(number):
+        raise argparse.ArgumentTypeError(f"{text!r}: the value must be finite")
+    return name, number
 
 
 def main(args: argparse.Namespace) -> int:
     total = 0
     for path in args.fmus:
-        report = validate(path, args.steps, args.step_size)
+        report = validate(path, args.steps, args.step_size, dict(args.start))
+        for line in report.skipped:
+            print(f"{path}: {line}")
         for problem in report.problems:
             print(f"{path}: {problem}")
-        compared = len(set(report.fmpy_outputs) & set(report.cosim_outputs))
+        compared = max(report.compared.values(), default=0)
         print(f"{path}: {len(report.problems)} problem(s); stepped {report.steps} x "
-              f"{report.step_size:g} s in fmpy and libcosim, {compared} output(s) compared")
+              f"{report.step_size:g} s in {', '.join(report.importers) or 'no importer'}; "
+              f"{compared} output(s) compared with fmpy's")
         total += len(report.problems)
     return min(total, 255)   # exit statuses are 8 bits: 256 problems must not read as 0
