@@ -249,7 +249,11 @@ class Simulator:
         if len(self.checkpoints) > MAX_CHECKPOINTS:
             state, _ = self.checkpoints.pop(1)
             self.session.free_state(state)
-        self._next_checkpoint = self.t + self.config.checkpoint_every
+        self._schedule_checkpoint()
+
+    def _schedule_checkpoint(self) -> None:
+        every = self.config.checkpoint_every    # on the grid k * every, not drifting by steps
+        self._next_checkpoint = (math.floor(self.t / every + 1e-9) + 1) * every
 
     def rewind(self) -> None:
         """Back to the newest checkpoint at least REWIND_MIN_AGE old (else the first one)."""
@@ -268,7 +272,7 @@ class Simulator:
         V, self.depth_ref, self.heading_ref, self.depth_hold, self.heading_hold, last = setpoints
         self.V_cmd, self._last_reals = list(V), list(last)
         self.out = self.read_outputs()
-        self._next_checkpoint = self.t + self.config.checkpoint_every
+        self._schedule_checkpoint()
         self.rewinds += 1
         self.say(f"rewound from t = {now:.2f} s to the checkpoint at t = {self.t:.2f} s "
                  f"({len(self.checkpoints) - 1} earlier checkpoint(s) left)")
