@@ -11,11 +11,13 @@ from kaxan.runner.fmi import build
 from kaxan.runner.fmi.build import BuildError
 
 SPECS = build.read_manifest()
+VARIANTS = [(s, fmi) for s in SPECS for fmi in s.fmi]
+VARIANT_IDS = [build.fmu_filename(s.name, fmi) for s, fmi in VARIANTS]
 
 
-@pytest.mark.parametrize("spec", SPECS, ids=lambda s: s.name)
-def test_committed_fmu_records_current_sources(spec):
-    fmu = build.REPO / "fmus" / f"{spec.name}.fmu"
+@pytest.mark.parametrize("spec,fmi", VARIANTS, ids=VARIANT_IDS)
+def test_committed_fmu_records_current_sources(spec, fmi):
+    fmu = build.REPO / "fmus" / build.fmu_filename(spec.name, fmi)
     assert fmu.is_file(), f"{fmu} missing: run `kaxan build`"
     assert build.recorded_hash(fmu) == build.source_hash(spec.package_dir), \
         f"{fmu.name} is stale: modelica/ changed since it was built; run `kaxan build`"
@@ -26,18 +28,28 @@ def test_rebuild_is_byte_identical(spec, rumoca):
     assert build.check(spec, build.REPO / "fmus", rumoca) == []
 
 
-@pytest.mark.parametrize("spec", SPECS, ids=lambda s: s.name)
-def test_fmu_identity_is_normalised(spec):
-    with zipfile.ZipFile(build.REPO / "fmus" / f"{spec.name}.fmu") as zf:
+def test_every_manifest_entry_ships_fmi2_and_fmi3():
+    assert all(spec.fmi == ("2.0", "3.0") for spec in SPECS)
+
+
+@pytest.mark.parametrize("spec,fmi", VARIANTS, ids=VARIANT_IDS)
+def test_fmu_identity_is_normalised(spec, fmi):
+    with zipfile.ZipFile(build.REPO / "fmus" / build.fmu_filename(spec.name, fmi)) as zf:
         names = zf.namelist()
         description = zf.read("modelDescription.xml").decode()
         sources = "".join(zf.read(n).decode() for n in names if n.startswith("sources/"))
     assert f'modelIdentifier="{spec.name}"' in description
     assert "Rumoca_" not in description + sources
     assert "<DefaultExperiment" in description
-    assert f"binaries/linux64/{spec.name}.so" in names
-    guid = description.split('guid="{')[1].split("}")[0]
-    assert guid in sources, "the GUID checked by fmi2Instantiate must be the one in modelDescription.xml"
+    if fmi == "2.0":
+        assert {f"binaries/linux64/{spec.name}.so", f"binaries/win64/{spec.name}.dll"} <= set(names)
+        guid = description.split('guid="{')[1].split("}")[0]
+    else:
+        assert {f"binaries/x86_64-linux/{spec.name}.so", f"binaries/x86_64-windows/{spec.name}.dll"} <= set(names)
+        guid = description.split('instantiationToken="')[1].split('"')[0]
+    assert guid in sources, "the GUID checked by the instantiate function must be the one in modelDescription.xml"
+    for patch in ("instance-environment", "logging", "substep-budget", "api-guard", "fmu-state"):
+        assert f'kaxan-build patch "{patch}"' in sources, patch
 
 
 def test_binary_rebuilt_from_fmu_sources_gives_same_trajectory(tmp_path):
@@ -48,7 +60,7 @@ def test_binary_rebuilt_from_fmu_sources_gives_same_trajectory(tmp_path):
     with zipfile.ZipFile(original) as zf:
         zf.extractall(unpacked)
     shutil.rmtree(unpacked / "binaries")
-    build.build_binary(unpacked)
+    build.build_binary(unpacked, ("linux64",))
     rebuilt = tmp_path / "MassSpringDamper.fmu"
     build.write_fmu(unpacked, rebuilt)
     runs = [simulate_fmu(str(f), fmi_type="CoSimulation", stop_time=2.0, output_interval=0.01,

@@ -8,15 +8,65 @@ import pytest
 
 from kaxan.runner.fmi import build, validate
 
-FMUS = [build.REPO / "fmus" / f"{s.name}.fmu" for s in build.read_manifest()]
+FMUS = [build.REPO / "fmus" / build.fmu_filename(s.name, fmi) for s in build.read_manifest() for fmi in s.fmi]
 
 
 @pytest.mark.parametrize("fmu", FMUS, ids=lambda p: p.name)
-def test_committed_fmu_validates_in_fmpy_and_libcosim(fmu):
-    report = validate.validate(fmu, steps=50)
+def test_committed_fmu_validates_in_every_importer(fmu):
+    start = ({"depth_hold": True, "depth_ref": 2.0, "V1_cmd": 2.5, "V2_cmd": 2.5, "heading_ref": 0.3,
+              "heading_hold": True, "current_speed": 0.4} if "Kaxan" in fmu.name else {})
+    report = validate.validate(fmu, steps=50, start_values=start)
     assert report.problems == []
-    assert report.fmpy_outputs and report.cosim_outputs
-    assert set(report.fmpy_outputs) == set(report.cosim_outputs)
+    assert report.fmpy_outputs
+    assert "C host (linux64)" in report.importers
+    if fmu.name.endswith("-fmi3.fmu"):
+        assert any(line.startswith("libcosim: skipped (FMI 3.0") for line in report.skipped)
+    else:
+        assert report.cosim_outputs and set(report.fmpy_outputs) == set(report.cosim_outputs)
+        if validate.shared_tool("fmuCheck.linux64"):
+            assert {"fmuCheck (cs)", "fmuCheck (me)"} <= set(report.importers)
+            assert report.compared["fmuCheck"] == len(report.fmpy_outputs)
+    if validate.shared_tool("fmusim"):
+        assert {"fmusim (cs)", "fmusim (state file)", "fmusim (me, cvode)"} <= set(report.importers)
+        assert report.compared["fmusim"] == len(report.fmpy_outputs)
+    assert report.compared["C host (linux64)"] == len(report.fmpy_outputs)
+
+
+def test_absent_importers_are_skipped_with_a_line(monkeypatch, tmp_path, capsys):
+    import argparse
+
+    monkeypatch.setattr(validate, "SHARED_BIN", tmp_path)            # nothing there
+    monkeypatch.setenv("PATH", "/usr/bin:/bin")
+    monkeypatch.setattr("kaxan.runner.fmi.chost.wine_command", lambda: None)
+    parser = argparse.ArgumentParser()
+    validate.add_arguments(parser)
+    status = validate.main(parser.parse_args([str(build.REPO / "fmus" / "MassSpringDamper.fmu"), "--steps", "10"]))
+    out = capsys.readouterr().out
+    assert status == 0, out
+    assert f"fmuCheck: skipped (not found at {tmp_path / 'fmuCheck.linux64'}" in out
+    assert f"fmusim: skipped (not found at {tmp_path / 'fmusim'}" in out
+    assert "C host (win64): skipped (wine64 is not installed" in out
+
+
+def test_a_binary_without_libm_is_a_problem_in_the_c_host_and_fmucheck(tmp_path):
+    import shutil
+
+    from kaxan.runner.fmi import binaries
+
+    unpacked = tmp_path / "msd"
+    with zipfile.ZipFile(build.REPO / "fmus" / "MassSpringDamper.fmu") as zf:
+        zf.extractall(unpacked)
+    shutil.rmtree(unpacked / "binaries")
+    no_libm = binaries.Platform("linux64", "x86_64-linux", "cc", ".so", ("-std=c99", "-O0", "-fPIC", "-shared"),
+                                (), "gcc")
+    binaries.compile_binary(unpacked, "MassSpringDamper", "2.0", no_libm)
+    broken = tmp_path / "MassSpringDamper.fmu"
+    build.write_fmu(unpacked, broken)
+    report = validate.validate(broken, steps=5)
+    assert any(p.startswith("C host (linux64): could not load the binary") and "undefined symbol" in p
+               for p in report.problems), report.problems
+    if validate.shared_tool("fmuCheck.linux64"):
+        assert any(p.startswith("fmuCheck (cs)") for p in report.problems), report.problems
 
 
 def _copy_with(fmu: Path, target: Path, edit) -> Path:
