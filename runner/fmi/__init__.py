@@ -1,6 +1,8 @@
-"""The FMUs and the tools around them: ``session`` (the one fmpy FMU2Slave driver every
-command steps FMUs through, and the KaxanROV interface), ``build`` (``kaxan build``: rumoca,
-post-processing, binary, zip) and ``validate`` (``kaxan validate``: fmpy and libcosim).
+"""The FMUs and the tools around them: ``session`` (the one fmpy driver every command steps
+FMUs through, FMI 2.0 or 3.0, and the KaxanROV interface), ``build`` (``kaxan build``: rumoca,
+normalisation, ``patches`` of the generated C with their anchors, ``binaries`` for linux64 and
+win64, zip), ``chost`` (the plain-C host, csrc/host) and ``validate`` (``kaxan validate``: fmpy,
+libcosim, the C host, fmuCheck, fmusim).
 
 May import ``common``.
 """

@@ -22,6 +22,22 @@ tunable FMU parameters.</li>
 <li><b>No initial equations:</b> initial states are set with <code>start</code> + <code>fixed = true</code>
 (e.g. the derivative filter starts at the measured value through a <code>yStart</code> parameter
 bound to <code>z_start</code>/<code>psi_start</code>).</li>
+<li><b>No jumps on a sliding surface:</b> without events, a right-hand side that jumps where
+the solution slides along the switching surface cannot be integrated: rumoca's error-controlled
+co-simulation step shrinks its substeps to 10<sup>-7</sup> s and gives up, CVODE stops with
+"mxstep steps taken". The PID's conditional-integration anti-windup did this (heading hold
+with the lateral thruster saturated, tolerance &le; 10<sup>-8</sup>); its switch is now
+<code>Functions.smoothStep</code> over 0.05 V past the limit (<code>Control.PID</code>).</li>
 </ul>
+<p><b>Post-processing.</b> <code>kaxan build</code> patches the generated C and
+modelDescription.xml where rumoca 0.10.2's output falls short of the FMI standard or of
+importers (each patch checks its anchor in rumoca's output and stops the build if it moved):
+messages with the instance name and declared categories, loggingOn honoured, a message for every
+fmi2Error; <code>x_start .. psi_start</code> fixed instead of falsely tunable; a substep budget
+that scales with the step and fails with fmi2Error and a message instead of an endless
+fmi2Discard; FMU state get/set/free and serialization with the capability flags. It links the
+binaries against libm (linux64) and cross-compiles win64 ones with mingw-w64, and emits FMI 3.0
+FMUs beside the FMI 2.0 ones. The notes for upstreaming each change are in
+<code>runner/fmi/PATCHES.md</code>.</p>
 </html>"));
 end RumocaNotes;
