@@ -375,3 +375,18 @@ def test_init_only_parameters_come_from_the_flat_model(rumoca):
     spec = next(s for s in build.read_manifest() if s.name == "KaxanROV")
     found = {n for n in patches.init_only_parameters(build.flat_model(rumoca, spec)) if "." not in n}
     assert found == {"x_start", "y_start", "z_start", "phi_start", "theta_start", "psi_start"}
+
+
+def test_a_missing_cross_compiler_names_the_debian_package_and_the_way_around(monkeypatch):
+    missing = binaries.Platform("win64", "x86_64-windows", "no-such-mingw-gcc", ".dll", (), (),
+                                "gcc-mingw-w64-x86-64-win32")
+    with pytest.raises(binaries.BinaryError) as info:
+        binaries.compiler_for(missing)
+    assert "gcc-mingw-w64-x86-64-win32" in str(info.value) and "--platforms linux64" in str(info.value)
+
+
+def test_kaxan_build_refuses_an_unknown_platform(capsys):
+    from kaxan.runner.cli import main
+
+    assert main(["build", "--check", "--no-rumoca", "--platforms", "linux64,amiga"]) == 1
+    assert "unknown platform(s) amiga" in capsys.readouterr().err
