@@ -11,7 +11,10 @@ whose process happens to have libm loaded (Python: fmpy, libcosimpy) can open th
 Compliance Checker or any plain C host fails with "undefined symbol: sincos". The include path
 is fmpy's copy of the FMI headers (fmpy/c-code, both versions). ISO C99 mode keeps GCC from
 contracting a*b+c into fused multiply-adds, which rumoca's generated code asks for
-(model.h), and no CPU-specific flags are used.
+(model.h), and no CPU-specific flags are used. The binaries are stripped, without build id or
+PE timestamp, with a fixed image base (ld would hash the temporary output path into it), so a
+rebuild of the same sources gives the same bytes (no temporary paths in
+symbol tables).
 
 :func:`check_binary` reads the export table (ELF dynamic symbols with ``nm -D``, PE exports
 with ``objdump -p``) and the libraries a binary needs: every function of the FMI version's
@@ -49,10 +52,11 @@ class Platform:
 
 LINUX64 = Platform("linux64", "x86_64-linux", "cc", ".so",
                    ("-std=c99", "-O2", "-fPIC", "-shared", "-fvisibility=hidden",
-                    "-Wl,--build-id=none", "-Wl,-z,defs"),
+                    "-s", "-Wl,--build-id=none", "-Wl,-z,defs"),
                    ("-lm",), "gcc")
 WIN64 = Platform("win64", "x86_64-windows", "x86_64-w64-mingw32-gcc", ".dll",
-                 ("-std=c99", "-O2", "-shared", "-static-libgcc", "-Wl,--no-insert-timestamp"),
+                 ("-std=c99", "-O2", "-shared", "-static-libgcc", "-s", "-Wl,--no-insert-timestamp",
+                  "-Wl,--disable-auto-image-base"),
                  (), "gcc-mingw-w64-x86-64-win32")
 PLATFORMS = {p.name: p for p in (LINUX64, WIN64)}
 DEFAULT_PLATFORMS = ("linux64", "win64")
