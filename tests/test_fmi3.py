@@ -19,10 +19,15 @@ def test_same_interface_as_the_fmi2_fmu(fmi2, fmi3):
     from fmpy import read_model_description
 
     def interface(path):
+        """Top-level scalars by name; arrays (FMI 3.0 keeps them whole) by base name."""
         md = read_model_description(str(path))
-        return {v.name: (v.causality, v.variability, fmi2_type(v.type), v.start, v.unit if hasattr(v, "unit") else None)
-                for v in md.modelVariables if v.causality in ("input", "output", "parameter")
-                and "." not in v.name}     # the top level; FMI 3.0 keeps internal arrays as arrays
+        top = [v for v in md.modelVariables if v.causality in ("input", "output", "parameter")
+               and "." not in v.name]
+        scalars = {v.name: (v.causality, v.variability, fmi2_type(v.type), v.start,
+                            getattr(v, "unit", None)) for v in top
+                   if "[" not in v.name and not getattr(v, "dimensions", None)}
+        arrays = {v.name.split("[")[0] for v in top if "[" in v.name or getattr(v, "dimensions", None)}
+        return scalars, arrays
 
     assert interface(fmi3) == interface(fmi2)
     md3 = read_model_description(str(fmi3))

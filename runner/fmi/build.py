@@ -57,7 +57,7 @@ class FmuSpec:
     name: str
     model: str
     source: Path
-    fmi: tuple[str, ...] = (FMI2,)
+    fmi: tuple[str, ...] = FMI_VERSIONS
 
     @property
     def package_dir(self) -> Path:
@@ -85,7 +85,7 @@ def read_manifest(path: Path = MANIFEST) -> list[FmuSpec]:
         source = REPO / table["source"]
         if not source.is_file():
             raise BuildError(f"{path}: [[fmu]] {table['name']}: source {table['source']} does not exist")
-        versions = table.get("fmi", [FMI2])
+        versions = table.get("fmi", list(FMI_VERSIONS))
         if (not isinstance(versions, list) or not versions
                 or any(v not in FMI_VERSIONS for v in versions)):
             raise BuildError(f"{path}: [[fmu]] {table['name']}: fmi must be a list of "

@@ -147,6 +147,8 @@ def run_host(fmu: Path, *, steps: int = 100, step_size: float | None = None,
                 kind = next((c.tag for c in v if c.tag in ("Real", "Integer", "Boolean", "String", "Enumeration")), "?")
             else:
                 kind = {"Float64": "Real"}.get(v.tag, v.tag)
+                if v.find("Dimension") is not None:
+                    kind = f"{kind} array"      # the host reads and sets scalars only
             info[v.get("name")] = (int(v.get("valueReference")), kind, v.get("causality"))
         experiment = root.find("DefaultExperiment")
         if step_size is None:

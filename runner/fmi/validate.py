@@ -60,10 +60,11 @@ class Report:
 
 
 def _real_outputs(model_description) -> list:
+    """The scalar Real outputs (FMI 3.0 array outputs are not compared)."""
     from .session import fmi2_type
 
     return [v for v in model_description.modelVariables
-            if v.causality == "output" and fmi2_type(v.type) == "Real"]
+            if v.causality == "output" and fmi2_type(v.type) == "Real" and not getattr(v, "dimensions", None)]
 
 
 def _is_fmi3(model_description) -> bool:
@@ -305,16 +306,21 @@ def run_c_host(path: Path, model_description, step_size: float, steps: int, repo
         _compare(report, label, result.outputs)
 
 
-def _read_csv(path: Path) -> tuple[list[str], list[list[float]]]:
-    with open(path, newline="") as f:
-        rows = list(csv.reader(f))
-    header = [h.strip() for h in rows[0]]
-    return header, [[float(x) for x in row] for row in rows[1:] if row]
+def _number(cell: str) -> float | None:
+    try:
+        return float(cell)
+    except ValueError:      # an array variable: fmusim writes its elements space-separated
+        return None
 
 
 def _final_values(path: Path) -> dict[str, float]:
-    header, rows = _read_csv(path)
-    return dict(zip(header, rows[-1])) if rows else {}
+    """The last row of an importer's CSV by column name (scalar columns only)."""
+    with open(path, newline="") as f:
+        rows = [row for row in csv.reader(f) if row]
+    if len(rows) < 2:
+        return {}
+    values = {h.strip(): _number(cell) for h, cell in zip(rows[0], rows[-1])}
+    return {name: value for name, value in values.items() if value is not None}
 
 
 def run_fmucheck(path: Path, model_description, step_size: float, steps: int, report: Report) -> None:
