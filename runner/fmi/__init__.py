@@ -1,8 +1,10 @@
-"""The FMUs and the tools around them: ``session`` (the one fmpy driver every command steps
-FMUs through, FMI 2.0 or 3.0, and the KaxanROV interface), ``build`` (``kaxan build``: rumoca,
-normalisation, ``patches`` of the generated C with their anchors, ``binaries`` for linux64 and
-win64, zip), ``chost`` (the plain-C host, csrc/host) and ``validate`` (``kaxan validate``: fmpy,
-libcosim, the C host, fmuCheck, fmusim).
+"""The FMUs and the tools around them: ``archive`` (the one safe way to open an FMU file:
+entries, model description and binary checked before anything unpacks or loads it),
+``session`` (the one fmpy driver every command steps FMUs through, FMI 2.0 or 3.0, and the
+KaxanROV interface), ``guard`` (plausible magnitudes of the outputs: a diverging run stops),
+``build`` (``kaxan build``: rumoca, normalisation, ``patches`` of the generated C with their
+anchors, ``binaries`` for linux64 and win64, zip), ``chost`` (the plain-C host, csrc/host) and
+``validate`` (``kaxan validate``: fmpy, libcosim, the C host, fmuCheck, fmusim).
 
 May import ``common``.
 """

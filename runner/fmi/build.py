@@ -231,7 +231,8 @@ def normalise(fmu_dir: Path, spec: FmuSpec, digest: str, variables: dict[str, di
     units = set()
     for sv in root.iter("ScalarVariable"):
         real = sv.find("Real")
-        info = variables.get(sv.get("name"), {})
+        name = sv.get("name")     # an array element (node_x[3]) takes its array's attributes
+        info = variables.get(name) or variables.get(name.split("[", 1)[0], {})
         if real is not None and info.get("unit") and real.get("derivative") is None:
             real.set("unit", info["unit"])
             if info.get("quantity"):
@@ -432,7 +433,8 @@ def check_one(spec: FmuSpec, fmu_dir: Path, rumoca: Path | None, fmi: str = FMI2
     byte of modelDescription.xml or sources/ that differs from a fresh build."""
     fmu = fmu_dir / fmu_filename(spec.name, fmi)
     if not fmu.is_file():
-        return [f"{fmu.name} is missing: run `kaxan build`"]
+        shown = fmu.relative_to(REPO) if fmu.is_relative_to(REPO) else fmu
+        return [f"{shown} is missing: run `kaxan build`"]
     problems = []
     with zipfile.ZipFile(fmu) as zf:
         names = set(zf.namelist())
@@ -478,8 +480,11 @@ def main(args: argparse.Namespace) -> int:
     try:
         specs = read_manifest()
         unknown = set(args.names) - {s.name for s in specs}
-        if unknown:
-            raise BuildError(f"not in {MANIFEST.relative_to(REPO)}: {', '.join(sorted(unknown))}")
+        if unknown:        # bad input (exit 2), not a failed build
+            print(f"kaxan build: not in {MANIFEST.relative_to(REPO)}: {', '.join(sorted(unknown))}",
+                  file=sys.stderr)
+            return 2
+        args.out = Path(args.out).resolve()
         specs = [s for s in specs if not args.names or s.name in args.names]
         platforms = tuple(p for p in args.platforms.split(",") if p)
         unknown = set(platforms) - set(binaries.PLATFORMS)
