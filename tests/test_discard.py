@@ -136,7 +136,8 @@ def test_a_step_beyond_the_substep_budget_is_an_error_with_a_message(sliding_fmu
     outcome, t, wall = _sliding_run(sliding_fmu, 1e-10)
     assert isinstance(outcome, Exception) and outcome.status == 3       # Error, not Discard
     assert 0.9 <= t <= 1.1 and wall < TIME_LIMIT                          # where the sliding starts
-    log = capfd.readouterr().out                                          # fmpy prints the FMU's log
+    # the FMU's message: printed by fmpy's default logger, or carried by the error itself
+    log = capfd.readouterr().out + "\n" + str(outcome)
     line = next(ln for ln in log.splitlines() if "fmi2DoStep(currentCommunicationPoint" in ln)
     assert "communicationStepSize = 0.01 s" in line and "did not reach the end of the step" in line
     assert "budget 11000" in line and "largest local error in x" in line and "rolled back" in line

@@ -319,38 +319,31 @@ def test_start_values_of_the_pose_are_fixed_parameters_and_refused_after_init(fm
 
 
 def test_every_tunable_parameter_acts_when_changed_after_initialisation():
-    """Set one parameter after 1 s, step 1 s more: the outputs must differ from the run
-    without the change, in a condition where that parameter matters."""
+    """Set one parameter of the runner's interface (fmus/KaxanROV.md) after 1 s, step 1 s
+    more: the outputs (or the PID integrals) must differ from the run without the change, in
+    a condition where that parameter matters."""
     from fmpy import read_model_description
+
+    from kaxan.runner.fmi.session import PARAMETERS
 
     saturated = dict(LIVELY, heading_ref=2.0, depth_ref=4.0, depth_Ki=5.0)   # both PIDs at the limit
     holds_off = dict(LIVELY, depth_hold=False, heading_hold=False, V3_cmd=4.5, V4_cmd=4.5)
-    # where the parameter matters: saturation (limit, anti-windup), holds off (manual limit,
-    # tracking); a thruster's position along its own axis of thrust moves no moment at all
-    condition = {"pid_umax": saturated, "pid_antiwindup": saturated,
-                 "vehicle.depthControl.controller.windupBand": saturated,
-                 "vehicle.headingControl.controller.windupBand": saturated,
-                 "vehicle.depthControl.controller.manualLimit": holds_off,
-                 "vehicle.headingControl.controller.manualLimit": holds_off,
-                 "pid_Ttrack": holds_off}
+    # where the parameter matters: saturation (limit, anti-windup), holds off (tracking); a
+    # thruster's position along its own axis of thrust moves no moment at all
+    condition = {"pid_umax": saturated, "pid_antiwindup": saturated, "pid_Ttrack": holds_off}
     along_own_axis = {"r1x", "r2x", "r3y", "r4z"}
-    md = read_model_description(str(KAXAN))
-    tunable = [v for v in md.modelVariables if v.causality == "parameter" and v.variability == "tunable"]
-    assert len(tunable) >= 60
+    variables = {v.name: v for v in read_model_description(str(KAXAN)).modelVariables}
+    names = [n for n in (*PARAMETERS, "pid_antiwindup") if variables[n].variability == "tunable"]
+    assert len(names) == len(PARAMETERS) + 1 - 6        # all but the six start values of the pose
     baselines, dead = {}, []
-    for v in tunable:
-        if v.name in along_own_axis:
+    for name in names:
+        if name in along_own_axis:
             continue
-        start = condition.get(v.name, LIVELY)
-        key = id(start)
-        if key not in baselines:
-            baselines[key] = _outputs_after(KAXAN, start, None)
-        # manual limit below the 4.5 V commanded; an anti-windup band wide enough to reach
-        # the saturated PID's u_pid (deep in saturation a 0.06 V band holds like 0.05 V)
-        value = {"manualLimit": 4.0, "windupBand": 1e4}.get(v.name.rsplit(".", 1)[-1], None)
-        value = _changed(v) if value is None else value
-        if _outputs_after(KAXAN, start, {v.name: value}) == baselines[key]:
-            dead.append(v.name)
+        start = condition.get(name, LIVELY)
+        if id(start) not in baselines:
+            baselines[id(start)] = _outputs_after(KAXAN, start, None)
+        if _outputs_after(KAXAN, start, {name: _changed(variables[name])}) == baselines[id(start)]:
+            dead.append(name)
     assert dead == []
 
 

@@ -32,8 +32,8 @@ def _record(session: FMUSession, steps: int, names) -> np.ndarray:
 def _names(session: FMUSession) -> list[str]:
     from kaxan.runner.fmi.session import fmi2_type
 
-    return [v.name for v in session.model_description.modelVariables
-            if v.causality == "output" and fmi2_type(v.type) == "Real"]
+    return [v.name for v in session.model_description.modelVariables     # scalar Real outputs
+            if v.causality == "output" and fmi2_type(v.type) == "Real" and not getattr(v, "dimensions", None)]
 
 
 @pytest.mark.parametrize("fmu", ALL, ids=lambda p: p.name)
