@@ -118,3 +118,19 @@ def test_exit_status_is_the_problem_count_capped_at_255(monkeypatch, capsys):
     assert validate.main(parser.parse_args(["a.fmu"])) == 255     # 300 % 256 would be 44
     assert "300 problem(s)" in capsys.readouterr().out
     assert "255" in parser.format_help()                          # documented in --help
+
+
+def test_an_importer_trajectory_is_compared_at_every_step(tmp_path):
+    """A CSV that agrees at the end but not half-way is a problem naming the output and time."""
+    report = validate.Report(steps=4, step_size=0.5)
+    report.fmpy_outputs = {"x": 4.0, "v": 1.0}
+    report.trajectory = [[0.0, 1.0], [1.0, 1.0], [2.0, 1.0], [3.0, 1.0], [4.0, 1.0]]
+    good = tmp_path / "good.csv"
+    good.write_text('"time","x","v"\n0,0,1\n0.5,1,1\n1,2,1\n1.5,3,1\n2,4,1\n')
+    validate._compare_trajectory(report, "other", good, 0.5)
+    assert report.problems == [] and report.compared["other steps"] == 5
+    bad = tmp_path / "bad.csv"
+    bad.write_text('"time","x","v"\n0,0,1\n0.5,1,1\n1,2.001,1\n1.5,3,1\n2,4,1\n')
+    validate._compare_trajectory(report, "other", bad, 0.5)
+    assert report.problems == ["fmpy and other disagree on output x at t = 1 s: 2.0 vs 2.001 "
+                               "(largest disagreement over 5 compared steps)"]

@@ -57,6 +57,7 @@ class Report:
     importers: list[str] = field(default_factory=list)      # what stepped the FMU
     skipped: list[str] = field(default_factory=list)        # "<importer>: skipped (<why>)"
     compared: dict[str, int] = field(default_factory=dict)  # importer -> outputs compared with fmpy
+    trajectory: list = field(default_factory=list)          # fmpy's outputs after each step k (t = k h)
 
 
 def _real_outputs(model_description) -> list:
@@ -138,9 +139,11 @@ def run_fmpy(path: Path, model_description, step_size: float, steps: int, report
         return
     with session:
         read = session.reader(outputs)
+        report.trajectory = [read() if outputs else []]
         for i in range(steps):
             try:
                 session.step()
+                report.trajectory.append(read() if outputs else [])
             except FMUStepError as exc:
                 report.problems.append(f"fmpy: doStep {i + 1} at t = {exc.time:g} s failed: {exc}")
                 return
@@ -306,6 +309,40 @@ def run_c_host(path: Path, model_description, step_size: float, steps: int, repo
         _compare(report, label, result.outputs)
 
 
+def _compare_trajectory(report: Report, importer: str, path: Path, step_size: float,
+                        rtol: float = AGREEMENT_RTOL, atol: float = 1e-12) -> None:
+    """Every row of an importer's CSV (time, outputs) against fmpy's output at that step;
+    the worst disagreement, if any, is one problem."""
+    names = list(report.fmpy_outputs)
+    with open(path, newline="") as f:
+        rows = [row for row in csv.reader(f) if row]
+    if len(rows) < 2 or not report.trajectory:
+        return
+    header = [h.strip() for h in rows[0]]
+    columns = {n: header.index(n) for n in names if n in header}
+    worst, rows_compared = None, 0
+    for row in rows[1:]:
+        t = _number(row[0])
+        k = round(t / step_size) if t is not None else -1
+        if not 0 <= k < len(report.trajectory) or abs(k * step_size - t) > 1e-6 * step_size:
+            continue
+        rows_compared += 1
+        for j, name in enumerate(names):
+            value = _number(row[columns[name]]) if name in columns else None
+            expected = report.trajectory[k][j]
+            if value is None or not math.isfinite(expected):
+                continue
+            excess = abs(value - expected) - (atol + rtol * abs(expected))
+            if excess > 0 and (worst is None or excess > worst[0]):
+                worst = (excess, name, t, expected, value)
+    if worst is not None:
+        _, name, t, expected, value = worst
+        report.problems.append(f"fmpy and {importer} disagree on output {name} at t = {t:g} s: "
+                               f"{expected!r} vs {value!r} (largest disagreement over {rows_compared} "
+                               "compared steps)")
+    report.compared[f"{importer} steps"] = rows_compared
+
+
 def _number(cell: str) -> float | None:
     try:
         return float(cell)
@@ -374,6 +411,7 @@ def run_fmucheck(path: Path, model_description, step_size: float, steps: int, re
             report.importers.append(f"fmuCheck ({kind})")
             if kind == "cs" and out.is_file() and comparable:
                 _compare(report, "fmuCheck", _final_values(out))
+                _compare_trajectory(report, "fmuCheck", out, step_size)
 
 
 def _fmpy_reference(path: Path, model_description, step_size: float, steps: int, report: Report,
@@ -421,6 +459,7 @@ def run_fmusim(path: Path, model_description, step_size: float, steps: int, repo
             else:
                 report.importers.append("fmusim (cs)")
                 _compare(report, "fmusim", _final_values(tmp / "cs.csv"))
+                _compare_trajectory(report, "fmusim", tmp / "cs.csv", step_size)
                 serializable = getattr(model_description.coSimulation, "canSerializeFMUstate", False)
                 if serializable and steps >= 2:
                     half = repr((steps // 2) * step_size)
@@ -529,9 +568,11 @@ def main(args: argparse.Namespace) -> int:
             print(f"{path}: {line}")
         for problem in report.problems:
             print(f"{path}: {problem}")
-        compared = max(report.compared.values(), default=0)
+        compared = max((n for k, n in report.compared.items() if not k.endswith(" steps")), default=0)
+        trajectories = [k.removesuffix(" steps") for k, n in report.compared.items() if k.endswith(" steps") and n]
         print(f"{path}: {len(report.problems)} problem(s); stepped {report.steps} x "
               f"{report.step_size:g} s in {', '.join(report.importers) or 'no importer'}; "
-              f"{compared} output(s) compared with fmpy's")
+              f"{compared} output(s) compared with fmpy's"
+              + (f", at every step in {' and '.join(trajectories)}" if trajectories else ""))
         total += len(report.problems)
     return min(total, 255)   # exit statuses are 8 bits: 256 problems must not read as 0
