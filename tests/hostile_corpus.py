@@ -6,6 +6,8 @@ special files (a directory, /dev/zero, a FIFO).
 """
 from __future__ import annotations
 
+import re
+
 import io
 import os
 import re

@@ -95,12 +95,7 @@ def random_case(defaults: dict, seed: int, holds: bool) -> tuple[dict, list]:
 
 
 @pytest.mark.parametrize("seed,holds", [(1, False), (2, False), (3, False), (11, True), (13, True),
-                                        (14, True), pytest.param(12, True, marks=pytest.mark.xfail(
-    strict=True, raises=FMUStepError,
-    reason="with the calibrated light yaw (Iz - N_rdot = 5.4 kg m2, here x0.8) and these gains the "
-           "saturated PIDs chatter between +-5 V; at tolerance 1e-8 fmi2DoStep runs out of its "
-           "100000-substep budget (Discard) at t = 8.5 s (at 1e-6 it passes); a kink-free "
-           "saturation would fix it"))])
+                                        (14, True), (12, True)])
 def test_trajectory_matches_reference(fmu, seed, holds, record_property):
     p, inputs = random_case(fmu.defaults, seed, holds)
     step, stop = 0.1, 10.0
