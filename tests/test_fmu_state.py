@@ -175,3 +175,53 @@ def test_the_keyboard_and_every_shipped_mapping_can_rewind(monkeypatch):
     event = pygame.event.Event(pygame.KEYDOWN, key=pygame.K_BACKSPACE, mod=0, unicode="")
     assert pad.handle(event) == ["rewind"]
     assert "Backspace" in KEY_HELP and "rewind" in KEY_HELP
+
+
+def test_a_rewound_exercise_is_judged_as_flown_and_its_card_rebuilt_the_same(tmp_path):
+    """Rewind in an exercise: the judge goes back with the FMU (the hold timer of 'hold 8 m for
+    30 s' restarts from the checkpoint's), and `kaxan report` rebuilds the same card from the
+    telemetry, whose time steps back there."""
+    from kaxan.runner.formats.scenario import load_scenario
+    from kaxan.runner.formats.telemetry import read_events, read_telemetry
+    from kaxan.runner.live.app import RunConfig, Simulator
+    from kaxan.runner.training.report import build_card
+    from kaxan.runner.training.scoring import score
+
+    scenario = load_scenario(REPO / "scenarios" / "exercises" / "01-descend-hold.toml")
+    csv = tmp_path / "rewound.csv"
+    sim = Simulator(RunConfig(fmu=KAXAN[0], scenario=scenario, speed=0.0, use_input=False,
+                              telemetry=csv, checkpoint_every=5.0), log=lambda m: None)
+    h = scenario.step
+    try:
+        sim.depth_ref = 8.0                      # the pilot's set-point (no pad in this test)
+        values = sim.input_values()
+        sim._record(values, sim._judge(values))  # as run() does at t = 0, then the checkpoint
+        sim.checkpoint()
+
+        def fly(seconds):
+            for _ in range(round(seconds / h)):
+                sim._update()
+                if sim.t >= sim._next_checkpoint - 1e-9:
+                    sim.checkpoint()
+                if sim.exercise.finished:
+                    break
+
+        fly(33.0)
+        held_before = sim.exercise.current.hold.held(sim.t)
+        sim._act("rewind")                       # 33 s -> the 30 s checkpoint
+        assert sim.t == pytest.approx(30.0, abs=h) and sim.exercise.state == "running"
+        # the judge went back too: 3 s less of the hold
+        assert sim.exercise.current.hold.held(sim.t) == pytest.approx(held_before - 3.0, abs=2 * h)
+        fly(60.0)                                # on to the end of the hold
+        live_state, live_values = sim.exercise.state, sim.exercise.metric_values()
+    finally:
+        sim.close()
+    assert held_before > 3.0 and live_state == "passed"
+    t = read_telemetry(csv, ["time"])["time"]
+    assert (t[1:] < t[:-1]).sum() == 1                             # the time steps back once
+    assert [k for _, k, _ in read_events(csv)].count("rewind") == 1
+    card = build_card(csv, files=False)
+    assert card.result == "PASS"
+    expected = score(scenario.exercise, live_values, True)
+    assert card.score.total == pytest.approx(expected.total, abs=1e-9)
+    assert any("rewound to a checkpoint 1 time" in w for w in card.warnings)

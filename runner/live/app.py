@@ -53,7 +53,7 @@ from .realtime import Pacer, PacingStats
 from ..formats.exercise import ROV_HALF_HEIGHT
 from ..formats.scenario import Scenario
 from ..formats.telemetry import format_events
-from ..training.exercise import ExerciseRun, describe_current
+from ..training.exercise import REWIND_EVENT_PREFIX, ExerciseRun, describe_current
 from ..formats.stream import (FLAG_CAMERA_RESET, FLAG_DEPTH_HOLD, FLAG_FAILSAFE,
                            FLAG_HEADING_HOLD, FLAG_PAD_CONNECTED, FLAG_TEST_MODE,
                            StateMessage, StreamSender)
@@ -294,8 +294,10 @@ class Simulator:
 
     # -- checkpoints ---------------------------------------------------------------------
     def _setpoints(self) -> tuple:
+        """What goes back with the FMU state: the operator's set-points and the exercise judge
+        (objectives reached, timers, score records), so a rewound exercise is judged as flown."""
         return (list(self.V_cmd), self.depth_ref, self.heading_ref, self.depth_hold,
-                self.heading_hold, list(self._last_reals))
+                self.heading_hold, list(self._last_reals), self.exercise.snapshot())
 
     def checkpoint(self) -> None:
         """Save the FMU state and the set-points now (kept: the last MAX_CHECKPOINTS and t = 0)."""
@@ -323,11 +325,14 @@ class Simulator:
         del self.checkpoints[keep + 1:]
         state, setpoints = self.checkpoints[keep]
         self.session.restore_state(state)
-        V, self.depth_ref, self.heading_ref, self.depth_hold, self.heading_hold, last = setpoints
+        V, self.depth_ref, self.heading_ref, self.depth_hold, self.heading_hold, last, judge = setpoints
         self.V_cmd, self._last_reals = list(V), list(last)
+        self.exercise = judge.snapshot()         # a copy: the checkpoint can be returned to again
         self.out = self.read_outputs()
         self._schedule_checkpoint()
         self.rewinds += 1
+        # in the next telemetry row; kaxan report reads the target time from it
+        self._session_events.append(("rewind", f"{REWIND_EVENT_PREFIX}{self.t:.9g} s from t = {now:.2f} s"))
         self.say(f"rewound from t = {now:.2f} s to the checkpoint at t = {self.t:.2f} s "
                  f"({len(self.checkpoints) - 1} earlier checkpoint(s) left)")
 
@@ -359,8 +364,7 @@ class Simulator:
             self.pause(True)
         elif action == "unpause":
             self.pause(False)
-        elif action == "rewind":
-            self._session_events.append(("rewind", f"rewind asked at t = {self.t:.2f} s"))
+        elif action == "rewind" and not self.test_mode:
             self.rewind()
         elif action == "input_lost":
             if not self.test_mode and not self.failsafe:
@@ -600,10 +604,10 @@ class Simulator:
                                                        ", until stopped")
                      + f", input: {self.input_source}")
             self._process_events()
-            if self._checkpointing:
-                self.checkpoint()                # t = 0: the first place to rewind to
             values = self.input_values()
             self._record(values, self._judge(values))    # the initial state, t = 0
+            if self._checkpointing:
+                self.checkpoint()                # t = 0 (judged): the first place to rewind to
             self._draw()
             self.pacer.restart()
             while self.stop_reason is None:

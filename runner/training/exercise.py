@@ -18,6 +18,7 @@ no sample shows; :data:`SESSION_KINDS`.
 """
 from __future__ import annotations
 
+import copy
 import math
 
 from ..common.angles import bearing, compass_deg, wrap_pi
@@ -25,6 +26,8 @@ from .environment import ContactTracker, Environment
 from .objectives import make_objective
 
 SESSION_KINDS = ("start", "pause", "resume", "restart", "rewind", "quit", "note")
+#: a "rewind" event's text starts with this and the time of the checkpoint the run went back to
+REWIND_EVENT_PREFIX = "back to t = "
 VOLTAGES = ("V1", "V2", "V3", "V4")
 
 
@@ -57,6 +60,13 @@ class ExerciseRun:
         self.penalty_contacts = 0
         # per-sample records for the score (kaxan.runner.training.scoring)
         self.rec = {k: [] for k in ("t", "x", "y", "z", "depth_ref", "heading_error_deg", "effort")}
+
+    def snapshot(self) -> "ExerciseRun":
+        """An independent copy of the judge as it is now (a rewind checkpoint); the scenario,
+        the exercise and the environment are shared, they do not change."""
+        shared = {id(self.scenario): self.scenario, id(self.exercise): self.exercise,
+                  id(self.env): self.env}
+        return copy.deepcopy(self, shared)
 
     # -- the samples ------------------------------------------------------------------------
     @property

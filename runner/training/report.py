@@ -28,7 +28,7 @@ from ..common.angles import compass_deg
 from ..common.paths import REPO
 from ..formats.scenario import ScenarioError, load_scenario
 from ..formats.telemetry import EVENT_COLORS, TIME_COLUMN, read_events, read_telemetry
-from .exercise import SESSION_KINDS, ExerciseRun
+from .exercise import REWIND_EVENT_PREFIX, SESSION_KINDS, ExerciseRun
 from .scoring import score
 
 class ReportError(ValueError):
@@ -97,6 +97,16 @@ def _resolve(path: str) -> Path:
     return alt if alt.is_file() else p
 
 
+def _rewind_target(text: str):
+    """The checkpoint time of a rewind event's text, or None."""
+    if not text.startswith(REWIND_EVENT_PREFIX):
+        return None
+    try:
+        return float(text[len(REWIND_EVENT_PREFIX):].split()[0])
+    except (IndexError, ValueError):
+        return None
+
+
 def judge(csv_path, scenario_path=None):
     """(Card, telemetry columns, ExerciseRun) for a recording."""
     csv_path = Path(csv_path)
@@ -133,8 +143,28 @@ def judge(csv_path, scenario_path=None):
         warnings.append(f"{path} changed since the recording (sha256 {digest}...): judged by the file as it is now")
     run = ExerciseRun(sc)
     judged = []
+    # a rewind sent the run back to a checkpoint: from there the recording goes on with the
+    # judge as it was at that time (the runner restores it with the FMU state)
+    checkpoints = {_rewind_target(text) for _, kind, text in events if kind == "rewind"} - {None}
+    saved: dict[float, ExerciseRun] = {}
+    previous = None
     for s in samples(data):
-        judged += [(s[TIME_COLUMN], kind, text) for kind, text in run.update(dict(s, t=s[TIME_COLUMN]))]
+        t = s[TIME_COLUMN]
+        if previous is not None and t < previous - 1e-9:
+            back = max((c for c in saved if c <= t + 1e-9), default=None)
+            if back is None:
+                raise ReportError(f"{csv_path}: the time steps back to t = {t:g} s, "
+                                  "but no rewind event names a checkpoint before it")
+            run = saved[back].snapshot()
+            judged = [e for e in judged if e[0] <= back + 1e-9]
+        judged += [(t, kind, text) for kind, text in run.update(dict(s, t=t))]
+        hit = next((c for c in checkpoints if abs(c - t) < 1e-6), None)
+        if hit is not None:
+            saved[hit] = run.snapshot()
+        previous = t
+    rewinds = sum(1 for _, kind, _ in events if kind == "rewind")
+    if rewinds:
+        warnings.append(f"rewound to a checkpoint {rewinds} time(s): judged as flown after the last rewind")
     session = [e for e in events if e[1] in SESSION_KINDS]
     merged = sorted(session + judged, key=lambda e: e[0])
     duration = float(data[TIME_COLUMN][-1] - data[TIME_COLUMN][0])
