@@ -4,9 +4,9 @@ record Kaxan "CIDESI's KAXAN ROV: mass, inertia, hydrodynamic derivatives, thrus
   parameter Types.Mass m = 108 "Mass (thesis §2.5)";
   parameter Types.MomentOfInertia Ix = 6.05 "Moment of inertia about x (solid box m(B^2+H^2)/12, ParameterEstimation §2)";
   parameter Types.MomentOfInertia Iy = 13.14 "Moment of inertia about y (solid box m(L^2+H^2)/12, ParameterEstimation §2)";
-  parameter Types.MomentOfInertia Iz = 3.388 "Moment of inertia about z (calibrated to thesis tables 5.1-5.3 with N_rdot, kaxan calibrate, Calibration; solid box: 14.69)";
+  parameter Types.MomentOfInertia Iz = 3.391 "Moment of inertia about z (calibrated to thesis tables 5.1-5.3 with N_rdot, kaxan calibrate, Calibration; solid box: 14.69)";
   parameter Types.Position rG[3] = {0.0, 0.0, 0.0} "Centre of gravity {xG, yG, zG} (body origin at the CG, thesis §2.3.5)";
-  parameter Types.Position rB[3] = {0.0, 0.0, -0.05} "Centre of buoyancy {xB, yB, zB} (BG = 5 cm above the CG, estimate, ParameterEstimation §1; not identified by the thesis tables, Calibration)";
+  parameter Types.Position rB[3] = {0.0, 0.0, -0.1} "Centre of buoyancy {xB, yB, zB} (BG = 10 cm above the CG, estimate: the thesis calls the KAXAN very stable; not identified by its tables, Calibration)";
   parameter Types.Length length = 1.1 "Length of the bounding box, body x (thesis §2.5)";
   parameter Types.Length beam = 0.65 "Beam of the bounding box, body y (thesis §2.5)";
   parameter Types.Length height = 0.5 "Height of the bounding box, body z (thesis §2.5; centred on the CG, estimate)";
@@ -16,17 +16,17 @@ record Kaxan "CIDESI's KAXAN ROV: mass, inertia, hydrodynamic derivatives, thrus
   // Added mass (thesis §2.3.1, §2.3.5)
   parameter Types.AddedMass X_udot = -72.8 "Added mass in surge (ellipsoid mean of surge and sway, ParameterEstimation §3)";
   parameter Types.AddedMass Y_vdot = -72.8 "Added mass in sway (ellipsoid mean of surge and sway, ParameterEstimation §3)";
-  parameter Types.AddedMass Z_wdot = -84.01 "Added mass in heave (calibrated to thesis tables 4.1-4.4, kaxan calibrate, Calibration)";
+  parameter Types.AddedMass Z_wdot = -83.58 "Added mass in heave (calibrated to thesis tables 4.1-4.4, kaxan calibrate, Calibration)";
   parameter Types.AddedMomentOfInertia K_pdot = -4.3 "Added inertia in roll (strip theory, ParameterEstimation §3)";
   parameter Types.AddedMomentOfInertia M_qdot = -9.5 "Added inertia in pitch (strip theory, ParameterEstimation §3)";
   parameter Types.AddedMomentOfInertia N_rdot = -2.0 "Added inertia in yaw (potential-flow ellipsoid, the lower bound of ParameterEstimation §3; only I_z - N_rdot is identified by tables 5.1-5.3, Calibration)";
   // Damping (thesis §2.3.3, §2.3.5)
   parameter Types.TranslationalDampingConstant X_u = -16.7 "Linear surge damping (0.1 x quadratic, ParameterEstimation §4)";
   parameter Types.TranslationalDampingConstant Y_v = -28.2 "Linear sway damping (0.1 x quadratic, ParameterEstimation §4)";
-  parameter Types.TranslationalDampingConstant Z_w = -84.26 "Linear heave damping (calibrated to thesis tables 4.1-4.4, kaxan calibrate, Calibration)";
-  parameter Types.RotationalDampingConstant K_p = -46.83 "Linear roll damping (critical damping of roll, damping ratio 1: no ringing, thesis tables 5.2-5.3 and §2.2, kaxan calibrate, Calibration)";
-  parameter Types.RotationalDampingConstant M_q = -69.26 "Linear pitch damping (critical damping of pitch, damping ratio 1: no ringing, thesis tables 5.2-5.3 and §2.2, kaxan calibrate, Calibration)";
-  parameter Types.RotationalDampingConstant N_r = -28.81 "Linear yaw damping (calibrated to thesis tables 5.1-5.3, kaxan calibrate, Calibration)";
+  parameter Types.TranslationalDampingConstant Z_w = -85.65 "Linear heave damping (calibrated to thesis tables 4.1-4.4, kaxan calibrate, Calibration)";
+  parameter Types.RotationalDampingConstant K_p = -66.23 "Linear roll damping (critical damping of roll, damping ratio 1: no ringing, thesis tables 5.2-5.3 and §2.2, kaxan calibrate, Calibration)";
+  parameter Types.RotationalDampingConstant M_q = -97.95 "Linear pitch damping (critical damping of pitch, damping ratio 1: no ringing, thesis tables 5.2-5.3 and §2.2, kaxan calibrate, Calibration)";
+  parameter Types.RotationalDampingConstant N_r = -28.75 "Linear yaw damping (calibrated to thesis tables 5.1-5.3, kaxan calibrate, Calibration)";
   parameter Types.QuadraticTranslationalDamping X_uu = -166.6 "Quadratic surge damping (-rho/2 C_D B H, C_D = 1, ParameterEstimation §4)";
   parameter Types.QuadraticTranslationalDamping Y_vv = -281.9 "Quadratic sway damping (-rho/2 C_D L H, C_D = 1, ParameterEstimation §4)";
   parameter Types.QuadraticTranslationalDamping Z_ww = -10.0 "Quadratic heave damping (calibrated to thesis tables 4.1-4.4, kaxan calibrate, at its bound -10, Calibration)";

@@ -15,8 +15,8 @@ equation
   annotation(Documentation(info="<html>
 <p>General eq. 2.16 (see <code>Functions.restoringForces</code>), W = m g, B = &rho; g &nabla;.
 With the KAXAN's data (<code>Data.Kaxan</code>) the vehicle is neutrally buoyant (&nabla; = m/&rho;) and the centre of buoyancy
-is 5 cm above the centre of gravity, which gives roll and pitch a restoring moment
-W&middot;BG&middot;sin(angle) &asymp; 53 N&middot;m&middot;sin(angle). The surface is not modelled:
+is 10 cm above the centre of gravity, which gives roll and pitch a restoring moment
+W&middot;BG&middot;sin(angle) &asymp; 106 N&middot;m&middot;sin(angle). The surface is not modelled:
 buoyancy stays B also for z &lt; 0.</p>
 </html>"));
 end Restoring;

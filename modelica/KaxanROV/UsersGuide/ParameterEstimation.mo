@@ -10,16 +10,17 @@ were computed at CIDESI but are not published; the defaults below are estimates.
 <h4>1. Hydrostatics</h4>
 <p>Neutrally buoyant (thesis §2.3.4, \"like the KAXAN, W = B\"): &nabla; = m/&rho; =
 0.10537 m<sup>3</sup>, W = B = 1059.5 N. r<sub>G</sub> = 0 (body origin at the centre of gravity,
-thesis §2.3.5). Centre of buoyancy above it: <b>z<sub>B</sub> = -0.05 m</b> (10 % of the height;
-the foam block of an open-frame ROV is on top, the thesis calls the KAXAN \"very stable\").
-Righting moment W&middot;BG = 53 N&middot;m/rad; with the inertias below the undamped roll and pitch periods are
-2&pi;&radic;((I<sub>x</sub>-K<sub>p&#775;</sub>)/(W BG)) = 2.8 s and 4.1 s. No thesis table identifies
+thesis §2.3.5). Centre of buoyancy above it: <b>z<sub>B</sub> = -0.1 m</b> (20 % of the height;
+the foam block of an open-frame ROV is on top, the thesis calls the KAXAN \"very stable\"; the
+first estimate, 10 %, pitched the vehicle 37&deg; at full ahead, <code>Calibration</code> §5).
+Righting moment W&middot;BG = 106 N&middot;m/rad; with the inertias below the undamped roll and pitch periods are
+2&pi;&radic;((I<sub>x</sub>-K<sub>p&#775;</sub>)/(W BG)) = 2.0 s and 2.9 s. No thesis table identifies
 z<sub>B</sub> (<code>Calibration</code> §5: what it gives at full ahead, what would pin it).</p>
 
 <h4>2. Rigid-body inertia (uniform solid box)</h4>
 <p>I<sub>x</sub> = m(B<sup>2</sup>+H<sup>2</sup>)/12 = 108&middot;(0.4225+0.25)/12 = <b>6.05 kg&middot;m<sup>2</sup></b>,
 I<sub>y</sub> = m(L<sup>2</sup>+H<sup>2</sup>)/12 = <b>13.14</b>, I<sub>z</sub> = m(L<sup>2</sup>+B<sup>2</sup>)/12 =
-14.69 (replaced: <code>Calibration</code> fits I<sub>z</sub> = <b>3.388</b> to tables 5.1-5.3);
+14.69 (replaced: <code>Calibration</code> fits I<sub>z</sub> = <b>3.391</b> to tables 5.1-5.3);
 products of inertia 0 (three planes of symmetry, §2.3.5). A frame with all mass on
 its edges would give about 2-3 times more; the payload (electronics housing, thrusters, foam) is
 spread through the envelope, so the solid box is used.</p>
@@ -39,7 +40,7 @@ with the lateral thruster's 0.135 m lever, makes the heading hold unstable at 2.
 Surge and sway therefore take the mean of the two ellipsoid values:
 <b>X<sub>u&#775;</sub> = Y<sub>v&#775;</sub> = -72.8 kg</b> (0.67 m, as Minerva).
 Heave: ellipsoid value 170.2 kg as the starting point, calibrated to
-<b>Z<sub>w&#775;</sub> = -84.01 kg</b> (0.78 m; Minerva 0.71 m; see <code>Calibration</code>).</p>
+<b>Z<sub>w&#775;</sub> = -83.58 kg</b> (0.78 m; Minerva 0.71 m; see <code>Calibration</code>).</p>
 <p><i>Rotation (strip theory).</i> The translational added mass distributed uniformly over the
 box: K<sub>p&#775;</sub> = -(A<sub>33</sub>B<sup>2</sup> + A<sub>22</sub>H<sup>2</sup>)/12 = <b>-4.3 kg&middot;m<sup>2</sup></b>,
 M<sub>q&#775;</sub> = -(A<sub>33</sub>L<sup>2</sup> + A<sub>11</sub>H<sup>2</sup>)/12 = <b>-9.5</b>,
@@ -64,8 +65,8 @@ Sanity: Minerva 292 / 584 / 635 / 84 / 148 / 100, BlueROV2 Heavy 141 / 217 / 190
 <p><i>Linear</i> (skin friction, small): the linear term equals the quadratic one at 0.1 m/s
 (0.1 rad/s): X<sub>u</sub> = <b>-16.7 N&middot;s/m</b>, Y<sub>v</sub> = <b>-28.2</b> (and K<sub>p</sub> =
 -0.43, M<sub>q</sub> = -1.6, N<sub>r</sub> = -1.3 N&middot;m&middot;s, replaced by <code>Calibration</code>:
-roll and pitch critically damped, <b>K<sub>p</sub> = -46.83</b>, <b>M<sub>q</sub> = -69.26</b>, yaw
-fitted, <b>N<sub>r</sub> = -28.81</b>); heave calibrated: <b>Z<sub>w</sub> = -84.26 N&middot;s/m</b>,
+roll and pitch critically damped, <b>K<sub>p</sub> = -66.23</b>, <b>M<sub>q</sub> = -97.95</b>, yaw
+fitted, <b>N<sub>r</sub> = -28.75</b>); heave calibrated: <b>Z<sub>w</sub> = -85.65 N&middot;s/m</b>,
 <b>Z<sub>w|w|</sub> = -10.0 N&middot;s<sup>2</sup>/m<sup>2</sup></b>.</p>
 
 <h4>5. Thrusters and controllers</h4>
