@@ -258,7 +258,7 @@ dwell = 2.0""")
     ('[exercise]\nbriefing = "b"\ntime_limit = 10.0\n[[exercise.objective]]\ntype = "orbit"\n'
      '[[exercise.score]]\nmetric = "time"\npoints = 1\ngood = 1\nbad = 2', "[[exercise.objective]] #1 type"),
     ('[exercise]\nbriefing = "b"\ntime_limit = 10.0\n[[exercise.objective]]\ntype = "reach"\nx = 0\ny = 0\nradius = 1\n'
-     '[[exercise.score]]\nmetric = "time"\npoints = 1\ngood = 1\nbad = 2\n[[exercise.fault]]\nt = 0\nthruster = 3',
+     '[[exercise.score]]\nmetric = "time"\npoints = 1\ngood = 1\nbad = 2\n[[exercise.fault]]\nt = 0\nthruster = 5',
      "[[exercise.fault]] #1 thruster"),
     ('[exercise]\nbriefing = "b"\ntime_limit = 10.0\n[[exercise.objective]]\ntype = "gates"\n'
      'gates = [{ x = 1.0 }]\n[[exercise.score]]\nmetric = "speed"\npoints = 1\ngood = 1\nbad = 2',

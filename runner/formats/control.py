@@ -38,6 +38,9 @@ DEFAULT_HOST = "127.0.0.1"
 DEFAULT_PORT = 47801
 MAX_LINE = 1 << 16
 MAX_BACKLOG = 1 << 20      # bytes queued for a peer that does not read; beyond: dropped
+MAX_READ = 1 << 18         # bytes read from one peer per poll (a flood waits for the next one)
+#: the ``type`` of the message a server with ``report_invalid`` makes of an unreadable line
+INVALID = "_invalid"
 
 
 def encode(msg: dict) -> bytes:
@@ -45,24 +48,35 @@ def encode(msg: dict) -> bytes:
 
 
 class _Peer:
-    """One connection: non-blocking socket, input line buffer, output backlog."""
+    """One connection: non-blocking socket, input line buffer, output backlog.
 
-    def __init__(self, sock: socket.socket, address):
+    A read takes at most ``max_read`` bytes (a peer that floods cannot hold the runner's loop);
+    a line longer than ``max_line`` is dropped whole (also the rest of it still to come).
+    Unreadable lines are counted in ``rejected``; with ``report`` they also come back from
+    :meth:`read` as ``{"type": INVALID, "error": why}``, so the server can answer them."""
+
+    def __init__(self, sock: socket.socket, address, max_line: int = MAX_LINE,
+                 max_read: int = MAX_READ, report: bool = False):
         sock.setblocking(False)
         sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
         self.sock = sock
         self.address = address
+        self.max_line = max_line
+        self.max_read = max_read
+        self.report = report
         self.inbuf = b""
         self.outbuf = b""
         self.closed = False
         self.rejected = 0
         self.dropped = 0
+        self._discarding = False          # inside a line that was too long
 
     def read(self) -> list[dict]:
-        msgs = []
-        while not self.closed:
+        msgs: list[dict] = []
+        got = 0
+        while not self.closed and got < self.max_read:
             try:
-                data = self.sock.recv(65536)
+                data = self.sock.recv(min(65536, self.max_read - got))
             except (BlockingIOError, InterruptedError):
                 break
             except OSError:
@@ -71,27 +85,46 @@ class _Peer:
             if not data:
                 self.closed = True
                 break
-            self.inbuf += data
-        while b"\n" in self.inbuf:
-            line, self.inbuf = self.inbuf.split(b"\n", 1)
-            msg = self._decode(line)
-            if msg is not None:
-                msgs.append(msg)
-        if len(self.inbuf) > MAX_LINE:
-            self.inbuf = b""
-            self.rejected += 1
+            got += len(data)
+            self._feed(data, msgs)
         return msgs
 
-    def _decode(self, line: bytes):
+    def _feed(self, data: bytes, msgs: list) -> None:
+        if self._discarding:
+            nl = data.find(b"\n")
+            if nl < 0:
+                return
+            data, self._discarding = data[nl + 1:], False
+        *lines, self.inbuf = (self.inbuf + data).split(b"\n")
+        for line in lines:
+            if len(line) > self.max_line:
+                self._invalid(msgs, f"line longer than {self.max_line} bytes")
+                continue
+            msg = self._decode(line, msgs)
+            if msg is not None:
+                msgs.append(msg)
+        if len(self.inbuf) > self.max_line:
+            self.inbuf, self._discarding = b"", True
+            self._invalid(msgs, f"line longer than {self.max_line} bytes")
+
+    def _invalid(self, msgs: list, why: str) -> None:
+        self.rejected += 1
+        if self.report:
+            msgs.append({"type": INVALID, "error": why})
+
+    def _decode(self, line: bytes, msgs: list):
         if not line.strip():
             return None
         try:
             msg = json.loads(line.decode("utf-8"))
         except (UnicodeDecodeError, ValueError):
-            self.rejected += 1
+            self._invalid(msgs, "not a JSON line (one JSON object per line, UTF-8)")
+            return None
+        except RecursionError:
+            self._invalid(msgs, "JSON nested too deeply")
             return None
         if not isinstance(msg, dict) or not isinstance(msg.get("type"), str):
-            self.rejected += 1
+            self._invalid(msgs, "not a JSON object with a \"type\" string")
             return None
         return msg
 
@@ -130,15 +163,25 @@ class ControlServer:
     a peer whose connection ended yields ``{"type": "closed"}`` once.
     """
 
-    def __init__(self, host: str = DEFAULT_HOST, port: int = DEFAULT_PORT):
+    def __init__(self, host: str = DEFAULT_HOST, port: int = DEFAULT_PORT, *,
+                 max_line: int = MAX_LINE, max_peers: int | None = None,
+                 report_invalid: bool = False):
         self._sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
         self._sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-        self._sock.bind((host, port))
-        self._sock.listen(4)
+        try:
+            self._sock.bind((host, port))
+            self._sock.listen(4)
+        except OSError:
+            self._sock.close()
+            raise
         self._sock.setblocking(False)
         self.address = self._sock.getsockname()[:2]
         self.peers: dict[int, _Peer] = {}
         self._next_id = 1
+        self.max_line = max_line
+        self.max_peers = max_peers          # more connections at once are closed at accept
+        self.report_invalid = report_invalid
+        self.turned_away = 0
 
     @property
     def rejected(self) -> int:
@@ -152,7 +195,11 @@ class ControlServer:
                 break
             except OSError:
                 break
-            self.peers[self._next_id] = _Peer(sock, addr)
+            if self.max_peers is not None and len(self.peers) >= self.max_peers:
+                self.turned_away += 1
+                sock.close()
+                continue
+            self.peers[self._next_id] = _Peer(sock, addr, self.max_line, report=self.report_invalid)
             self._next_id += 1
         out = []
         for pid, peer in list(self.peers.items()):
@@ -163,6 +210,13 @@ class ControlServer:
                 peer.close()
                 del self.peers[pid]
         return out
+
+    def disconnect(self, pid: int) -> None:
+        """Flush what is queued for a peer (as far as it goes now) and close its connection."""
+        peer = self.peers.pop(pid, None)
+        if peer is not None:
+            peer.flush()
+            peer.close()
 
     def send(self, msg: dict, to: int | None = None) -> None:
         """Send to one peer, or to every connected peer."""

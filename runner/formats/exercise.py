@@ -31,9 +31,17 @@ File layout (lengths in m, times in s of simulated time, angles in degrees)::
     good = 45.0
     bad = 120.0
 
-    [[exercise.fault]]          # a thruster that stops at time t (commanded voltage forced to 0 V)
+    [[exercise.fault]]          # a thruster fault from time t on, briefed (the HUD shows it)
     t = 0.0
-    thruster = 1                # 1 or 2 (3 and 4 are driven by the PIDs inside the FMU)
+    thruster = 1                # 1..4
+    efficiency = 0.0            # optional, 0..1: fraction of its thrust (default 0: failed)
+    stuck = false               # optional: it keeps the command it had at t
+    reversed = false            # optional: it gets its command with the opposite sign
+
+With an FMU that has the fault inputs (fmus/KaxanROV.md "Faults") these are its inputs
+thrusterN_efficiency / _stuck / _reversed.  An FMU without them can only have a failed
+thruster 1 or 2 (efficiency 0, not stuck, not reversed): its commanded voltage is forced to
+0 V (3 and 4 are driven by the PIDs inside the FMU); ``Scenario.validate`` says so otherwise.
 """
 from __future__ import annotations
 
@@ -94,6 +102,24 @@ class ScoreTerm:
 class Fault:
     t: float
     thruster: int
+    efficiency: float = 0.0
+    stuck: bool = False
+    reversed: bool = False
+
+    @property
+    def emulated_by_zero_volts(self) -> bool:
+        """A failed thruster 1 or 2: what an FMU without fault inputs can do (0 V)."""
+        return self.thruster in (1, 2) and self.efficiency == 0.0 and not self.stuck and not self.reversed
+
+    def text(self) -> str:
+        if self.stuck or self.reversed:
+            parts = [w for w, on in (("stuck", self.stuck), ("reversed", self.reversed)) if on]
+            if self.efficiency < 1.0:
+                parts.append(f"efficiency {self.efficiency:.2f}")
+            return f"thruster {self.thruster} " + ", ".join(parts)
+        if self.efficiency == 0.0:
+            return f"thruster {self.thruster} failed (no thrust)"
+        return f"thruster {self.thruster} weak (efficiency {self.efficiency:.2f})"
 
 
 @dataclass
@@ -225,18 +251,29 @@ def parse_exercise(table, source: str, problems: list) -> Exercise | None:
     for i, entry in enumerate(table.get("fault", []) if isinstance(table.get("fault", []), list) else [],
                               start=1):
         w = f"{source}: [[exercise.fault]] #{i}"
-        if not isinstance(entry, dict) or set(entry) - {"t", "thruster"}:
-            problems.append(f"{w}: expected t and thruster")
+        keys = {"t", "thruster", "efficiency", "stuck", "reversed"}
+        if not isinstance(entry, dict) or set(entry) - keys or "thruster" not in entry:
+            problems.append(f"{w}: expected thruster and optionally t, efficiency, stuck, reversed")
             continue
         t, thruster = entry.get("t", 0.0), entry.get("thruster")
         if not _number(t) or t < 0:
             problems.append(f"{w} t: expected a time >= 0, got {t!r}")
             continue
-        if thruster not in (1, 2) or isinstance(thruster, bool):
-            problems.append(f"{w} thruster: 1 or 2 (thrusters 3 and 4 are driven by the FMU's PIDs; "
-                            f"their faults need the FMU's fault inputs), got {thruster!r}")
+        if thruster not in (1, 2, 3, 4) or isinstance(thruster, bool):
+            problems.append(f"{w} thruster: 1, 2, 3 or 4, got {thruster!r}")
             continue
-        faults.append(Fault(float(t), int(thruster)))
+        efficiency = entry.get("efficiency", 0.0)
+        if not _number(efficiency) or not 0.0 <= efficiency <= 1.0:
+            problems.append(f"{w} efficiency: expected a number 0..1, got {efficiency!r}")
+            continue
+        flags = [entry.get(k, False) for k in ("stuck", "reversed")]
+        if not all(isinstance(f, bool) for f in flags):
+            problems.append(f"{w}: stuck and reversed must be true or false")
+            continue
+        if efficiency == 1.0 and not any(flags):
+            problems.append(f"{w}: efficiency 1 and neither stuck nor reversed is no fault")
+            continue
+        faults.append(Fault(float(t), int(thruster), float(efficiency), *flags))
     return Exercise(briefing=briefing.strip(), time_limit=float(time_limit), objectives=objectives,
                     score=score, faults=faults, order=order, area_radius=area,
                     max_contacts=max_contacts)

@@ -19,13 +19,20 @@ File layout (every section optional; angles in rad, or with a ``_deg`` suffix in
     [gains]      depth = {Kp, Ki, Kd}, heading = {Kp, Ki, Kd}  -> depth_Kp ... heading_Kd
     [parameters] any FMU parameter by name (checked against the modelDescription:
                  unknown name, non-tunable or outside [min, max] is an error)
-    [viewer]     what the 3D viewer shows (not FMU values; ``kaxan run`` passes the
-                 file to the viewer): platform = true|false (thesis §3.6.1 oil
-                 platform), platform_x, platform_y [m] (NED position of its centre),
-                 seabed_depth [m] > 0 (NED z of the sea bottom; also the runner's
-                 altitude and touch-down, default 20 m)
+    [viewer]     the site the 3D viewer draws and the FMU's contact model feels:
+                 platform = true|false (thesis §3.6.1 oil platform), platform_x,
+                 platform_y [m] (NED position of its centre), seabed_depth [m] > 0 (NED
+                 z of the sea bottom, default 20 m).  With an FMU that has the contact
+                 model (fmus/KaxanROV.md "Contact") these become its parameters
+                 seabed_depth, platform, platform_x/y, leg_x/leg_y/leg_radius[1..4]
+                 (:meth:`Scenario.site_values`), so the physics and the picture agree;
+                 [parameters] may not set them too
     [exercise]   a training exercise: briefing, time limit, objectives, score, faults
                  (:mod:`kaxan.runner.formats.exercise`)
+    [[inject]]   the instructor's commands at set times: t [s] plus the fields of a
+                 command of :mod:`kaxan.runner.formats.instructor` (current, fault, bias,
+                 pad_loss, teleport, fog, mark), e.g. ``t = 30.0, command = "fault",
+                 thruster = 3, mode = "efficiency", value = 0.2``
 
 Defaults are the thesis' test mode (§3.6.5: 100 Hz, Z_d = 5 m, psi_d = 0, V1 = V2 =
 2.5 V) or normal mode (§3.6.5: 16 ms step, 2.5 V on thrusters 1-3 with no joystick).
@@ -37,10 +44,11 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..fmi.session import check_start_values
+from ..fmi.session import FAULT_BOOLEAN_INPUTS, FAULT_REAL_INPUTS, check_start_values
 from ..common.errors import InputError
 from ..common.osutil import read_toml
 from .exercise import Exercise, parse_exercise
+from .instructor import parse_schedule
 
 TEST_STEP = 0.01     # thesis §3.6.5: test mode at 100 Hz
 NORMAL_STEP = 0.016  # thesis §3.6.1/§3.6.6: normal mode updates every 16 ms
@@ -58,13 +66,17 @@ BOOL_INPUTS = {"depth_hold", "heading_hold"}
 GAIN_LOOPS = ("depth", "heading")
 GAIN_TERMS = ("Kp", "Ki", "Kd")
 CURRENT_KEYS = ("speed", "alpha", "beta")
-SECTIONS = ("scenario", "initial", "inputs", "current", "gains", "parameters", "viewer", "exercise")
+SECTIONS = ("scenario", "initial", "inputs", "current", "gains", "parameters", "viewer", "exercise",
+            "inject")
 DEFAULT_SEABED_DEPTH = 20.0   # m, when [viewer] seabed_depth is not given
 DEFAULT_PLATFORM_POSITION = (20.0, 8.0)   # m (NED x, y of the platform centre)
 #: the oil platform's legs (viewer/assets/make_models.py draws the same jacket): vertical
 #: cylinders at these offsets [m] from the platform centre, radius PLATFORM_LEG_RADIUS
 PLATFORM_LEG_OFFSETS = ((-6.0, -6.0), (6.0, -6.0), (6.0, 6.0), (-6.0, 6.0))
 PLATFORM_LEG_RADIUS = 0.6
+#: the FMU parameters of the site (fmus/KaxanROV.md "Contact"); :meth:`Scenario.site_values`
+SITE_PARAMETERS = ("seabed_depth", "platform", "platform_x", "platform_y",
+                   *(f"leg_{c}[{i}]" for c in ("x", "y", "radius") for i in range(1, 5)))
 
 
 class ScenarioError(InputError, ValueError):
@@ -96,6 +108,7 @@ class Scenario:
     parameters: dict = field(default_factory=dict)        # FMU names as written
     viewer: dict = field(default_factory=dict)            # [viewer] keys given in the file
     exercise: Exercise | None = None                      # [exercise]: a training exercise
+    injects: list = field(default_factory=list)           # [[inject]]: ScheduledInject, by time
 
     @property
     def seabed_depth(self) -> float:
@@ -111,6 +124,18 @@ class Scenario:
         py = self.viewer.get("platform_y", DEFAULT_PLATFORM_POSITION[1])
         return [(px + dx, py + dy) for dx, dy in PLATFORM_LEG_OFFSETS]
 
+    def site_values(self) -> dict:
+        """The FMU parameters of the site this scenario shows (:data:`SITE_PARAMETERS`):
+        seabed depth, platform on/off, its centre and the legs the viewer draws."""
+        px = float(self.viewer.get("platform_x", DEFAULT_PLATFORM_POSITION[0]))
+        py = float(self.viewer.get("platform_y", DEFAULT_PLATFORM_POSITION[1]))
+        out = {"seabed_depth": self.seabed_depth, "platform": bool(self.viewer.get("platform", False)),
+               "platform_x": px, "platform_y": py}
+        for i, (dx, dy) in enumerate(PLATFORM_LEG_OFFSETS, start=1):
+            out[f"leg_x[{i}]"], out[f"leg_y[{i}]"] = float(dx), float(dy)
+            out[f"leg_radius[{i}]"] = PLATFORM_LEG_RADIUS
+        return out
+
     def all_inputs(self, t: float = 0.0) -> dict:
         """Every FMU input at time t: :attr:`inputs` plus the current of the schedule."""
         speed, alpha, beta = self.current_at(t)
@@ -122,12 +147,33 @@ class Scenario:
         return {**self.parameters, **self.gains, **self.initial}
 
     def validate(self, model_description) -> None:
-        """Check every FMU parameter override against the model description."""
+        """Check every FMU parameter override against the model description, and that the
+        faults and injects it asks for can be done by this FMU (its fault inputs)."""
         problems = []
         for section, values in (("[parameters]", self.parameters), ("[gains]", self.gains),
                                 ("[initial]", self.initial)):
             problems += check_start_values(model_description, values,
                                            where=f"{self.source}: {section}")
+        names = {v.name for v in model_description.modelVariables}
+        if all(n in names for n in SITE_PARAMETERS):
+            problems += check_start_values(model_description, self.site_values(),
+                                           where=f"{self.source}: [viewer]")
+            for name in SITE_PARAMETERS:
+                if name in self.parameters:
+                    problems.append(f"{self.source}: [parameters] {name}: the site is set by [viewer] "
+                                    "(the picture and the physics must agree)")
+        if not all(n in names for n in FAULT_REAL_INPUTS + FAULT_BOOLEAN_INPUTS):
+            why = (f"{model_description.modelName} has no fault inputs (thrusterN_efficiency ...; "
+                   "fmus/KaxanROV.md \"Faults\"): only a dead thruster 1 or 2 can be emulated (0 V)")
+            for i, fault in enumerate(self.exercise.faults if self.exercise else [], start=1):
+                if not fault.emulated_by_zero_volts:
+                    problems.append(f"{self.source}: [[exercise.fault]] #{i}: {why}")
+            for i, inject in enumerate(self.injects, start=1):
+                c = inject.command
+                if c.name == "bias" or (c.name == "fault" and not (
+                        c.values["thruster"] in (1, 2) and c.values["mode"] == "efficiency"
+                        and c.values["value"] == 0.0)):
+                    problems.append(f"{self.source}: [[inject]] at t = {inject.t:g} s: {why}")
         if problems:
             raise ScenarioError("\n".join(problems))
 
@@ -364,6 +410,16 @@ def load_scenario(path: str | Path, mode: str | None = None) -> Scenario:
     if v is not None:
         sc.viewer["seabed_depth"] = v
     view.finish()
+
+    entries = doc.get("inject", [])
+    if not isinstance(entries, list):
+        problems.append(f"{source}: inject must be an array of tables [[inject]]")
+    else:
+        sc.injects = parse_schedule(entries, source, problems)
+        for i, inject in enumerate(sc.injects, start=1):
+            if sc.duration is not None and inject.t > sc.duration:
+                problems.append(f"{source}: [[inject]] at t = {inject.t:g} s: after the end "
+                                f"of the scenario ({sc.duration:g} s)")
 
     if "exercise" in doc:
         sc.exercise = parse_exercise(doc["exercise"], source, problems)

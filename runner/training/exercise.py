@@ -13,8 +13,8 @@ Events ``(kind, text)`` come from the samples alone (so a recording gives the sa
 ``start``, ``hold`` (heading hold on/off), ``failsafe``, ``current`` (a change of the sea
 current), ``contact``, ``fault``, the objectives' own (``gate``, ``look``, ``touchdown``,
 ``band``, ``station``, ``circle``), ``objective`` (one reached) and ``pass`` / ``fail``.
-The runner adds session events (``pause``, ``resume``, ``restart``, ``rewind``, ``quit``) that
-no sample shows; :data:`SESSION_KINDS`.
+The runner adds session events (``pause``, ``resume``, ``restart``, ``rewind``, ``quit``, and
+the instructor's ``inject`` and ``mark``) that no sample shows; :data:`SESSION_KINDS`.
 """
 from __future__ import annotations
 
@@ -25,7 +25,10 @@ from ..common.angles import bearing, compass_deg, wrap_pi
 from .environment import ContactTracker, Environment
 from .objectives import make_objective
 
-SESSION_KINDS = ("start", "pause", "resume", "restart", "rewind", "quit", "note")
+SESSION_KINDS = ("start", "pause", "resume", "restart", "rewind", "quit", "note", "inject", "mark")
+#: an "inject" event whose text starts with this moved the vehicle (the judge forgets the
+#: sample before it: :meth:`ExerciseRun.jump`)
+TELEPORT_EVENT_PREFIX = "teleport to "
 #: a "rewind" event's text starts with this and the time of the checkpoint the run went back to
 REWIND_EVENT_PREFIX = "back to t = "
 VOLTAGES = ("V1", "V2", "V3", "V4")
@@ -68,6 +71,12 @@ class ExerciseRun:
                   id(self.env): self.env}
         return copy.deepcopy(self, shared)
 
+    def jump(self) -> None:
+        """The vehicle was teleported: the next sample does not continue from the last one."""
+        self.contacts.jump()
+        for o in self.objectives:
+            o.jump()
+
     # -- the samples ------------------------------------------------------------------------
     @property
     def current(self):
@@ -106,7 +115,7 @@ class ExerciseRun:
             for i, fault in enumerate(ex.faults):
                 if i not in self._faults_done and t >= fault.t - 1e-9:
                     self._faults_done.add(i)
-                    events.append(("fault", f"thruster {fault.thruster} failed (0 V)"))
+                    events.append(("fault", fault.text()))
             obj = self.current
             if obj is not None:
                 events += obj.update(s, self)

@@ -44,6 +44,10 @@ class Objective:
     def path(self) -> list[tuple[float, float]]:
         return [self.start[:2]]
 
+    def jump(self) -> None:
+        """The vehicle was moved (an instructor's teleport): forget the previous sample, so
+        nothing is made of the jump (a gate crossed, a sweep round a leg)."""
+
 
 class _Held:
     """A condition that must hold continuously for `duration` seconds."""
@@ -138,6 +142,9 @@ class Gates(Objective):
                 f"{abs(dz) - g.height / 2:.1f} m too {'deep' if dz > 0 else 'shallow'}"
             return [("gate", f"gate {k} missed ({where}); turn back and pass it")]
         return []
+
+    def jump(self):
+        self._prev = None
 
     def target(self):
         if self.next >= len(self.gates):
@@ -260,6 +267,10 @@ class Circle(Objective):
             self.done = True
         return events
 
+    def jump(self):
+        self._theta = None
+        self._t_prev = None
+
     def target(self):
         return (self.cx, self.cy, None)
 
@@ -288,9 +299,14 @@ class Land(Objective):
         self.armed = True
         self.metrics["touchdown_speed"] = math.nan
         self._alt = math.nan
+        self._prev = None
+
+    def jump(self):
+        self._prev = None
 
     def update(self, s, ctx):
         self._alt = alt = self.env.altitude(s)
+        prev, self._prev = self._prev, s
         if not self.armed:
             if alt > self.REARM:
                 self.armed = True
@@ -298,7 +314,9 @@ class Land(Objective):
         if alt > 0.0:
             return []
         self.armed = False
-        speed = abs(sink_rate(s))
+        # how fast it came down: the sample before the touch (an FMU's contact has already
+        # stopped the ROV on the touching one; environment module docstring)
+        speed = abs(sink_rate(prev if prev is not None else s))
         d = math.hypot(s["x"] - self.x, s["y"] - self.y)
         self.metrics["touchdown_speed"] = speed
         if speed >= self.max_speed:
