@@ -7,14 +7,16 @@ Sub-packages, lowest layer first; each imports only from the layers above it in 
 * ``fmi``     -- the FMUs: one fmpy session, ``kaxan build`` (rumoca + post-processing), ``kaxan validate``
 * ``thesis``  -- what the thesis says: its transcribed tables, an independent numpy model, its MSD tables
 * ``formats`` -- what the parts exchange: scenario and exercise files, telemetry CSV, the
-  viewer's UDP stream, the window's control channel
+  viewer's UDP stream, the window's control channel, the instructor's commands
 * ``controls`` -- the key map, pad mappings and the pad/keyboard reader (common only; the viewer
   window uses it too)
 * ``training`` -- exercises judged step by step: altitude and contacts, objectives, events, the
   score from the metrics, the report card and ``kaxan report`` (common, formats)
+* ``instructor`` -- ``kaxan instructor``: the instructor's console (terminal UI and one-shot
+  commands) for a running simulation (common, formats)
 * ``sweep``   -- ``kaxan sweep`` and ``kaxan table44``: batch runs, metrics, results, reports
 * ``live``    -- ``kaxan run`` and ``kaxan plot``: the trainee's real-time loop, the exercise
-  picker, restarts and the report card at the end
+  picker, restarts and the report card at the end, the instructor port and its injects
 
 ``cli`` maps each ``kaxan`` verb to the module that implements it; ``bench`` measures all of
 them and may import anything. Nothing imports ``live`` but ``cli`` and ``bench``.

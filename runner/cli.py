@@ -40,6 +40,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "msd": ("kaxan.runner.thesis.msd", "thesis tables 3.1-3.15: mass-spring-damper FMU vs exact"),
     "sweep": ("kaxan.runner.sweep.command", "batch runs from a TOML spec: metrics per run -> CSV/Parquet, plots"),
     "run": ("kaxan.runner.live.run", "the trainee's simulator: FMU + gamepad + telemetry + viewer stream"),
+    "instructor": ("kaxan.runner.instructor.command", "the instructor's console for a running simulation: "
+                   "live state, faults, current, freeze ... (or one command)"),
     "report": ("kaxan.runner.training.report", "report card of an exercise attempt from its telemetry CSV (score, events, plots)"),
     "plot": ("kaxan.runner.live.plot", "thesis figure set (PNG) from a `kaxan run` telemetry CSV"),
     "bench": ("kaxan.runner.bench", "steps/s of the FMU vs numpy eq. 2.18, real-time lateness p50/p99"),

@@ -17,6 +17,7 @@ ALLOWED = {
     "sweep": {"common", "fmi", "thesis", "formats"},
     "controls": {"common"},
     "training": {"common", "formats"},
+    "instructor": {"common", "formats"},
     "live": {"common", "fmi", "formats", "controls", "training"},
     "viewer": {"common", "formats", "thesis", "controls"},
 }

@@ -146,6 +146,13 @@ class Scenario:
         """All FMU parameter overrides of this scenario."""
         return {**self.parameters, **self.gains, **self.initial}
 
+    def fmu_start_values(self, model_description) -> dict:
+        """:meth:`start_values` plus the site (:meth:`site_values`) when the FMU has the contact
+        model's parameters; what ``kaxan run`` starts an FMU with."""
+        names = {v.name for v in model_description.modelVariables}
+        site = self.site_values() if all(n in names for n in SITE_PARAMETERS) else {}
+        return {**site, **self.start_values()}
+
     def validate(self, model_description) -> None:
         """Check every FMU parameter override against the model description, and that the
         faults and injects it asks for can be done by this FMU (its fault inputs)."""

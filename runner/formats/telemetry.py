@@ -28,11 +28,16 @@ simulated time, the outputs, and the inputs -- the set-points Z_d and psi_d are
 the FMU inputs ``depth_ref`` and ``heading_ref`` (Z_d/psi_d are only plot labels).
 Booleans are written as 0/1; floats with ``repr`` (exact round trip).
 
-Two columns serve the training exercises: ``altitude`` (height of the skids above the
-seabed [m]; NaN when unknown) and ``event`` -- empty on most rows, else the events of that
+The FMU's contact outputs (``seabed_force``, ``seabed_contact``, ``structure_clearance``,
+``structure_force``, ``structure_contact``: NaN from an FMU without them) and its fault inputs
+(``thruster1_efficiency`` .. ``heading_bias``, ``thruster1_stuck`` .. ``thruster4_reversed``,
+as the runner set them) follow the status columns.  Two columns serve the training
+exercises: ``altitude`` (height of the skids above the seabed [m], the FMU's own where it has
+one; NaN when unknown) and ``event`` -- empty on most rows, else the events of that
 step as ``kind: text`` entries joined by `` | `` (objective reached, gate passed, current
-change, heading hold toggled, failsafe, contact, pause, ...).  :func:`read_telemetry`
-returns the numeric columns only; :func:`read_events` the events as (time, kind, text).
+change, heading hold toggled, failsafe, contact, pause, an instructor's ``inject`` or
+``mark``, ...).  :func:`read_telemetry` returns the numeric columns only; :func:`read_events`
+the events as (time, kind, text).
 """
 from __future__ import annotations
 
@@ -46,7 +51,8 @@ from pathlib import Path
 from ..common.config import regular_file
 from ..common.errors import InputError
 from ..common.outputs import OutputError, open_locked
-from ..fmi.session import BOOLEAN_INPUTS, OUTPUTS, REAL_INPUTS
+from ..fmi.session import (BOOLEAN_INPUTS, CONTACT_OUTPUTS, FAULT_BOOLEAN_INPUTS, FAULT_REAL_INPUTS,
+                           OUTPUTS, REAL_INPUTS)
 
 #: longest line (bytes) the reader accepts (a telemetry row is under 2 KiB); also the block
 #: pyarrow parses at a time, which bounds the reader's own memory
@@ -56,8 +62,14 @@ TIME_COLUMN = "time"
 #: every FMU input, Reals first (V1_cmd..V4_cmd, depth_ref, heading_ref, current_*)
 INPUT_COLUMNS = REAL_INPUTS + BOOLEAN_INPUTS
 STATUS_COLUMNS = ("pad_connected", "failsafe", "camera_angle", "camera_height", "wall_time")
+#: the FMU's contact outputs but its altitude (the exercise column below); NaN from an FMU
+#: without the contact model
+CONTACT_COLUMNS = tuple(n for n in CONTACT_OUTPUTS if n != "altitude")
+#: the fault inputs as the runner set them (exercise faults and instructor injects)
+FAULT_COLUMNS = FAULT_REAL_INPUTS + FAULT_BOOLEAN_INPUTS
 EXERCISE_COLUMNS = ("altitude", "event")
-COLUMNS = (TIME_COLUMN,) + OUTPUTS + INPUT_COLUMNS + STATUS_COLUMNS + EXERCISE_COLUMNS
+COLUMNS = (TIME_COLUMN,) + OUTPUTS + INPUT_COLUMNS + STATUS_COLUMNS + CONTACT_COLUMNS + FAULT_COLUMNS \
+    + EXERCISE_COLUMNS
 #: columns holding text, left out of read_telemetry's numeric arrays
 TEXT_COLUMNS = ("event",)
 EVENT_SEPARATOR = " | "
@@ -66,7 +78,7 @@ EVENT_COLORS = {"objective": "#1a9850", "pass": "#1a9850", "fail": "#d73027", "g
                 "look": "#4575b4", "touchdown": "#762a83", "current": "#35978f", "hold": "#fdae61",
                 "failsafe": "#d73027", "contact": "#f46d43", "fault": "#a50026", "pause": "#999999",
                 "resume": "#999999", "start": "#555555", "band": "#fee08b", "station": "#fee08b",
-                "circle": "#4575b4", "rewind": "#999999"}
+                "circle": "#4575b4", "rewind": "#999999", "inject": "#e7298a", "mark": "#7570b3"}
 
 
 def format_events(events) -> str:

@@ -46,13 +46,15 @@ from pathlib import Path
 
 from ..common.angles import compass_deg, wrap_pi
 from ..controls.keymap import VOLT_MAX, YAW_RATE
-from ..fmi.session import (BOOLEAN_INPUTS, KAXAN_INTERFACE, OUTPUTS, REAL_INPUTS, VOLTAGES,
-                                FMUSession, FMUStepError)
+from ..fmi.session import (BOOLEAN_INPUTS, CONTACT_OUTPUTS, FAULT_BOOLEAN_INPUTS, FAULT_REAL_INPUTS,
+                           KAXAN_INTERFACE, OUTPUTS, REAL_INPUTS, VOLTAGES, FMUSession, FMUStepError)
 from ..fmi.guard import StateGuard
 from .realtime import Pacer, PacingStats
 from ..formats.exercise import ROV_HALF_HEIGHT
+from ..formats.instructor import CommandError
 from ..formats.scenario import Scenario
-from ..formats.telemetry import format_events
+from ..formats.telemetry import CONTACT_COLUMNS, format_events
+from .injects import Injects, apply as apply_inject
 from ..training.exercise import REWIND_EVENT_PREFIX, ExerciseRun, describe_current
 from ..formats.stream import (FLAG_CAMERA_RESET, FLAG_DEPTH_HOLD, FLAG_FAILSAFE,
                            FLAG_HEADING_HOLD, FLAG_PAD_CONNECTED, FLAG_TEST_MODE,
@@ -64,8 +66,13 @@ CHECKPOINT_EVERY = 10.0  # s of simulated time between checkpoints
 MAX_CHECKPOINTS = 30    # kept (5 min at 10 s); the oldest is dropped, t = 0 is kept
 REWIND_MIN_AGE = 2.0    # s: a rewind goes to a checkpoint at least this old
 
-#: the FMU inputs in the order the loop sets them (= telemetry's INPUT_COLUMNS)
+#: the FMU inputs in the order the loop sets them (= telemetry's INPUT_COLUMNS); an FMU with
+#: the fault inputs gets FAULT_INPUTS after them
 INPUT_NAMES = REAL_INPUTS + BOOLEAN_INPUTS
+FAULT_INPUTS = FAULT_REAL_INPUTS + FAULT_BOOLEAN_INPUTS
+_NAN = math.nan
+#: contact marks kept for the window (where the ROV touched)
+MAX_MARKS = 20
 _V0 = OUTPUTS.index(VOLTAGES[0])
 _Z = OUTPUTS.index("z")
 _PSI = OUTPUTS.index("psi")
@@ -89,6 +96,7 @@ class RunConfig:
     mapping: object = None                # gamepad.Mapping
     pad_script: object = None             # gamepad.PadScript: timed pad events to replay
     remote: object = None                 # remote.RemoteInput: the application window's input
+    instructor: object = None             # instructor.InstructorPort: the instructor's consoles
     quiet: bool = False
     checkpoint_every: float | None = CHECKPOINT_EVERY   # None: no checkpoints, no rewind
 
@@ -144,9 +152,13 @@ class Simulator:
         self.test_mode = sc.mode == "test"
         self.duration = config.duration if config.duration is not None else sc.duration
         self.log = log or (lambda msg: print(msg, file=sys.stderr))
-        self.session = session or FMUSession(config.fmu, step_size=self.h,
-                                             start_values=sc.start_values(),
-                                             required=KAXAN_INTERFACE)
+        if session is None:
+            from ..fmi.archive import read_model
+
+            session = FMUSession(config.fmu, step_size=self.h,
+                                 start_values=sc.fmu_start_values(read_model(config.fmu)),
+                                 required=KAXAN_INTERFACE)
+        self.session = session
         self.pacer = pacer or Pacer(self.h, config.speed)
         self.wall_clock = wall_clock
         self.gamepad = gamepad
@@ -185,16 +197,28 @@ class Simulator:
         self.exercise = ExerciseRun(sc)
         self.max_depth_ref = self.exercise.env.touchdown_depth + SEABED_SETPOINT_MARGIN
         self._faults = sc.exercise.faults if sc.exercise is not None else []
+        # the optional interface (fmus/KaxanROV.md "Contact", "Faults"): used when the FMU has it
+        md = getattr(self.session, "model_description", None)
+        names = {v.name for v in md.modelVariables} if md is not None else set()
+        self.contact_outputs = CONTACT_OUTPUTS if all(n in names for n in CONTACT_OUTPUTS) else ()
+        self.fault_inputs = all(n in names for n in FAULT_INPUTS)
+        self.output_names = OUTPUTS + self.contact_outputs
+        self.input_names = INPUT_NAMES + (FAULT_INPUTS if self.fault_inputs else ())
+        self.injects = Injects(sc, self.fault_inputs)
+        self.instructor = config.instructor
+        self.marks: list = []              # (t, obstacle, x, y, z) of the touches, for the window
+        self._touches_seen = 0
         self._session_events: list = []
         self._recent: list = []            # the last events (t, kind, text) for the HUD
         self._last_status = -1.0
         self.rejected = 0
         self._rejected_names: set[str] = set()
         self._last_reals = [0.0] * len(REAL_INPUTS)
-        # fast path: value references resolved once, outputs as a list in OUTPUTS order
-        self._set_inputs = self.session.setter(INPUT_NAMES)
-        self.read_outputs = self.session.reader(OUTPUTS)
-        self.guard = StateGuard(OUTPUTS)      # a diverging model stops the run (exit 1)
+        # fast path: value references resolved once, outputs as a list in output_names order
+        # (OUTPUTS first, the contact outputs after them)
+        self._set_inputs = self.session.setter(self.input_names)
+        self.read_outputs = self.session.reader(self.output_names)
+        self.guard = StateGuard(self.output_names)      # a diverging model stops the run (exit 1)
         self.out: list[float] = self.read_outputs()
         self.telemetry = None
         if config.telemetry:
@@ -223,7 +247,16 @@ class Simulator:
     @property
     def outputs(self) -> dict:
         """The last outputs by name (built on demand; the loop works on ``self.out``)."""
-        return dict(zip(OUTPUTS, self.out))
+        return dict(zip(self.output_names, self.out))
+
+    @property
+    def exercise_faults(self) -> list:
+        return self._faults
+
+    @property
+    def recent_events(self) -> list:
+        """The last events (t, kind, text) of the run."""
+        return self._recent
 
     @property
     def pad_connected(self) -> bool:
@@ -256,6 +289,9 @@ class Simulator:
                  f"Z_d = {self.depth_ref:.2f} m" + (", heading hold on" if self.heading_hold else ""))
 
     def leave_failsafe(self, why: str) -> None:
+        if self.failsafe and self.injects.pad_loss:
+            self.say(f"failsafe stays: the instructor took the pad link away ({why})")
+            return
         if self.failsafe:
             self.failsafe = False
             self.log(f"failsafe cleared at t = {self.t:.2f} s: {why}")
@@ -272,8 +308,13 @@ class Simulator:
         self._briefing = True
         self._paused_at = self.wall_clock()
 
-    def pause(self, on: bool) -> None:
+    def pause(self, on: bool, event: bool = True) -> None:
+        """Stop or restart simulated time; ``event``: a pause/resume event in the telemetry
+        (an instructor's freeze has its own)."""
         if on == self.paused or self.test_mode:
+            return
+        if not on and self.injects.frozen:
+            self.notice, self._notice_until = "frozen by the instructor", self.wall_clock() + 3.0
             return
         self.paused = on
         if getattr(self, "_briefing", False):        # the start after the briefing: no event
@@ -282,9 +323,11 @@ class Simulator:
             return
         if on:
             self._paused_at = self.wall_clock()
-            self._session_events.append(("pause", f"paused at t = {self.t:.2f} s"))
+            if event:
+                self._session_events.append(("pause", f"paused at t = {self.t:.2f} s"))
         else:
-            self._session_events.append(("resume", f"resumed after {self.wall_clock() - self._paused_at:.1f} s"))
+            if event:
+                self._session_events.append(("resume", f"resumed after {self.wall_clock() - self._paused_at:.1f} s"))
             self.pacer.resume()
         self.say("paused" if on else "resumed")
 
@@ -317,9 +360,20 @@ class Simulator:
             self.say("rewind: no checkpoint (this FMU cannot save its state)"
                      if not self._checkpointing else "rewind: no checkpoint yet")
             return
-        now = self.t
         keep = max([i for i, (state, _) in enumerate(self.checkpoints)
-                    if state.time <= now - REWIND_MIN_AGE + 1e-9] or [0])
+                    if state.time <= self.t - REWIND_MIN_AGE + 1e-9] or [0])
+        self._go_back(keep)
+
+    def reset_to_start(self) -> None:
+        """Back to the t = 0 checkpoint (the instructor's reset); CommandError without one."""
+        if not self.checkpoints:
+            raise CommandError("reset: no checkpoint to go back to (this FMU cannot save its state: "
+                               "canGetAndSetFMUstate is false)" if not self._checkpointing else
+                               "reset: no checkpoint yet")
+        self._go_back(0)
+
+    def _go_back(self, keep: int) -> None:
+        now = self.t
         for state, _ in self.checkpoints[keep + 1:]:
             self.session.free_state(state)
         del self.checkpoints[keep + 1:]
@@ -330,14 +384,70 @@ class Simulator:
         self.exercise = judge.snapshot()         # a copy: the checkpoint can be returned to again
         self.out = self.read_outputs()
         self._schedule_checkpoint()
+        self.injects.rewound(self.t)
+        self._touches_seen = self.exercise.contacts.count
         self.rewinds += 1
         # in the next telemetry row; kaxan report reads the target time from it
         self._session_events.append(("rewind", f"{REWIND_EVENT_PREFIX}{self.t:.9g} s from t = {now:.2f} s"))
         self.say(f"rewound from t = {now:.2f} s to the checkpoint at t = {self.t:.2f} s "
                  f"({len(self.checkpoints) - 1} earlier checkpoint(s) left)")
 
+    # -- the instructor ------------------------------------------------------------------
+    def inject(self, cmd, source: str = "console") -> str:
+        """Carry out an instructor's command now (:mod:`.injects`); the event text, or CommandError."""
+        return apply_inject(self, cmd, source)
+
+    def note_inject(self, kind: str, text: str) -> None:
+        """An inject's event: on the next telemetry row (the first step that runs with it)."""
+        self._session_events.append((kind, text))
+        self.say(f"t = {self.t:7.2f} s  {kind}: {text}")
+
+    def contact_state(self) -> dict:
+        """Altitude and contact now, from the FMU's contact outputs (else as the exercise computes them)."""
+        s = self.outputs
+        env = self.exercise.env
+        alt = getattr(self, "_altitude", None)
+        out = {"altitude": alt if alt is not None and math.isfinite(alt) else None, "fmu": bool(self.contact_outputs)}
+        if self.contact_outputs:
+            out.update(seabed=s["seabed_contact"] > 0.5, structure=s["structure_contact"] > 0.5,
+                       seabed_force=s["seabed_force"], structure_force=s["structure_force"],
+                       clearance=s["structure_clearance"] if s["structure_clearance"] < 1e5 else None)
+        else:
+            out.update(seabed=alt is not None and alt <= 0.0, structure=False,
+                       seabed_force=None, structure_force=None, clearance=None)
+            gaps = [g for name, g in env.gaps(s)[1:]]
+            if gaps:
+                out["clearance"] = min(gaps)
+                out["structure"] = out["clearance"] <= 0.0
+        return out
+
+    def _mark_touches(self) -> None:
+        """New touches of the judge's contact tracker become marks: where the ROV touched."""
+        tracker = self.exercise.contacts
+        if tracker.count < self._touches_seen:          # a rewound judge
+            self._touches_seen = tracker.count
+        if tracker.count == self._touches_seen:
+            return
+        self._touches_seen = tracker.count
+        s = self.outputs
+        env = self.exercise.env
+        for name in sorted(tracker.touching):
+            if any(m[1] == name and self.t - m[0] < 0.5 for m in self.marks):
+                continue
+            if name == "seabed":
+                point = (s["x"], s["y"], env.seabed_depth)
+            else:
+                lx, ly = env.legs[env.nearest_leg(s) - 1]
+                d = math.hypot(s["x"] - lx, s["y"] - ly) or 1.0
+                r = env.leg_radius
+                point = (lx + (s["x"] - lx) * r / d, ly + (s["y"] - ly) * r / d, s["z"])
+            self.marks.append((self.t, name, *point))
+        del self.marks[:-MAX_MARKS]
+
     # -- loop parts ----------------------------------------------------------------------
     def _process_events(self) -> None:
+        if self.instructor is not None:
+            self.instructor.poll(self)
         if self.remote is not None:
             for action in self.remote.poll():
                 if self.gamepad is self.remote or action not in ("pad_added", "pad_removed"):
@@ -363,7 +473,7 @@ class Simulator:
         elif action == "pause":
             self.pause(True)
         elif action == "unpause":
-            self.pause(False)
+            self.pause(False)            # not while the instructor has frozen the run
         elif action == "rewind" and not self.test_mode:
             self.rewind()
         elif action == "input_lost":
@@ -420,15 +530,22 @@ class Simulator:
                      "(previous value kept; further rejections counted silently)")
 
     def input_values(self) -> list:
-        """The FMU inputs for the next step in :data:`INPUT_NAMES` order, every Real finite
-        (a non-finite one is replaced by its last good value and counted)."""
-        speed, alpha, beta = self.scenario.current_at(self.t)
+        """The FMU inputs for the next step in :attr:`input_names` order (:data:`INPUT_NAMES`,
+        then with an FMU that has them the fault inputs), every Real finite (a non-finite one is
+        replaced by its last good value and counted)."""
+        t = self.t
+        speed, alpha, beta = self.injects.current_at(t, self.h)
         V = self.V_cmd
-        if self._faults:
-            V = list(V)
-            for fault in self._faults:          # a failed thruster gets 0 V whatever is asked
-                if self.t >= fault.t - 1e-9:
-                    V[fault.thruster - 1] = 0.0
+        if self.fault_inputs:
+            faults = self.injects.fault_values(t, self._faults)
+        else:
+            faults = None
+            if self._faults or self.injects.count:
+                dead = self.injects.dead(t, self._faults)
+                if dead:            # an FMU without fault inputs: a failed thruster gets 0 V
+                    V = list(V)
+                    for k in dead:
+                        V[k - 1] = 0.0
         reals = [V[0], V[1], V[2], V[3], self.depth_ref, self.heading_ref, speed, alpha, beta]
         try:
             ok = all(map(_isfinite, reals))           # the one finiteness check per step
@@ -437,7 +554,8 @@ class Simulator:
         if not ok:
             reals = self._repair(reals)
         self._last_reals = reals
-        return reals + [bool(self.depth_hold), bool(self.heading_hold)]
+        values = reals + [bool(self.depth_hold), bool(self.heading_hold)]
+        return values + faults if faults is not None else values
 
     def _repair(self, reals: list) -> list:
         fixed = []
@@ -454,9 +572,15 @@ class Simulator:
 
     def fmu_inputs(self) -> dict:
         """:meth:`input_values` by name (for inspection; the loop uses the list)."""
-        return dict(zip(INPUT_NAMES, self.input_values()))
+        return dict(zip(self.input_names, self.input_values()))
 
     def _update(self) -> None:
+        if self.injects.schedule:
+            for cmd in self.injects.due(self.t):          # the scenario's [[inject]] schedule
+                try:
+                    self.inject(cmd, "schedule")
+                except CommandError as exc:
+                    self.log(f"scheduled inject at t = {self.t:.2f} s not done: {exc}")
         if not self.test_mode:
             self._operator()
         values = self.input_values()
@@ -475,7 +599,7 @@ class Simulator:
 
     def sample(self, values: list) -> dict:
         """The state the exercise is judged on: outputs, FMU inputs, status (as in the telemetry)."""
-        s = dict(zip(OUTPUTS, self.out))
+        s = dict(zip(self.output_names, self.out))
         s.update(zip(INPUT_NAMES, values))
         s["t"] = self.t
         s["failsafe"] = int(self.failsafe)
@@ -486,8 +610,12 @@ class Simulator:
         """Feed the exercise this step's sample; returns its events (plus pending session events)."""
         s = self._sample = self.sample(values)
         self._altitude = self.exercise.env.altitude(s)
-        events = self._session_events + self.exercise.update(s)
+        events = self._session_events
+        if any(k == "inject" and x.startswith("teleport to ") for k, x in events):
+            self.exercise.jump()        # (again: kaxan report does it on this row too)
+        events = events + self.exercise.update(s)
         self._session_events = []
+        self._mark_touches()
         if events:
             for kind, text in events:
                 if kind not in ("start",):
@@ -504,13 +632,21 @@ class Simulator:
         inputs, status, altitude, events."""
         if self.telemetry is None:
             return
+        n_in = len(INPUT_NAMES)
         row = [self.t]
-        row += self.out
-        row += values
-        row[-2:] = (int(values[-2]), int(values[-1]))     # booleans as 0/1
+        row += self.out[:len(OUTPUTS)]
+        row += values[:n_in]
+        row[-2:] = (int(values[n_in - 2]), int(values[n_in - 1]))     # booleans as 0/1
         row += (int(self.pad_connected), int(self.failsafe), self.camera_angle,
-                self.camera_height, self.wall_clock(), getattr(self, "_altitude", math.nan),
-                format_events(events))
+                self.camera_height, self.wall_clock())
+        if self.contact_outputs:
+            row += self.out[len(OUTPUTS) + 1:]           # CONTACT_COLUMNS: the outputs after altitude
+        else:
+            row += [_NAN] * len(CONTACT_COLUMNS)
+        faults = values[n_in:] if self.fault_inputs else self.injects.fault_values(self.t, self._faults)
+        row += faults[:6]
+        row += [int(b) for b in faults[6:]]
+        row += (getattr(self, "_altitude", math.nan), format_events(events))
         self.telemetry.write_row(row)
 
     def flags(self) -> int:
@@ -526,6 +662,8 @@ class Simulator:
     def _keep_alive(self) -> None:
         """While paused: the same state at 10 Hz, so the viewer's link stays up, and the status."""
         now = self.wall_clock()
+        if self.instructor is not None:
+            self.instructor.publish(self)
         if self.sender is not None and now - getattr(self, "_last_alive", -1.0) >= 0.1:
             self._last_alive = now
             self.sender.send(self.message())
@@ -552,11 +690,13 @@ class Simulator:
             if now - self._last_status >= STATUS_PERIOD:
                 self._last_status = now
                 self.remote.send(self.status())
+        if self.instructor is not None:
+            self.instructor.publish(self)
 
     def status(self) -> dict:
         """The exercise status for the window's HUD (formats/control.py ``status``)."""
         s = getattr(self, "_sample", None)
-        speed, alpha, beta = self.scenario.current_at(self.t)
+        speed, alpha, beta = self._last_reals[6:9]          # the current the FMU got last
         ex = self.exercise.status(s)
         if self.scenario.exercise is not None and not self.exercise.finished:
             from ..training.scoring import score
@@ -579,7 +719,13 @@ class Simulator:
                 "exercise": ex if self.scenario.exercise is not None else None,
                 "events": [list(e) for e in self._recent],
                 "message": self.notice if self.wall_clock() < getattr(self, "_notice_until", 0.0) else "",
-                "thruster_failed": [f.thruster for f in self._faults if self.t >= f.t - 1e-9]}
+                "thruster_failed": [f.thruster for f in self._faults if self.t >= f.t - 1e-9
+                                    and f.efficiency == 0.0 and not (f.stuck or f.reversed)],
+                # the briefed faults by thruster (the instructor's injects are not the trainee's to see)
+                "thruster_faults": {str(f.thruster): _fault_label(f) for f in self._faults if self.t >= f.t - 1e-9},
+                "contact": self.contact_state(), "marks": [list(m) for m in self.marks],
+                "fog": self.injects.fog,
+                "sensor_bias": {"depth": self.injects.depth_bias, "heading": self.injects.heading_bias}}
 
     # -- run ------------------------------------------------------------------------------
     def _install_signals(self):
@@ -656,3 +802,12 @@ class Simulator:
         if self.telemetry is not None:
             self.telemetry.close()
         self.session.close()
+
+
+def _fault_label(fault) -> str:
+    """A briefed exercise fault as the HUD's thruster bar says it."""
+    if fault.reversed:
+        return "REVERSED"
+    if fault.stuck:
+        return "STUCK"
+    return "FAILED" if fault.efficiency == 0.0 else f"WEAK {fault.efficiency * 100:.0f}%"

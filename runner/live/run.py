@@ -22,6 +22,15 @@ Exercises: with a display and no ``--scenario`` the window opens the exercise pi
 fail) the report card is printed, written beside the telemetry (``<run>_report.html/png``,
 the same as `kaxan report RUN.csv`) and shown in the window, which offers restart, the
 exercise list or quit.  Every attempt has its own telemetry file.
+
+Instructor: every run (with a window or headless) listens for instructor consoles on
+127.0.0.1:47802 (``--instructor``; :mod:`kaxan.runner.formats.instructor`) and prints the
+token a console needs; ``kaxan instructor`` is the console (``kaxan instructor current 0.4 90``
+for one command).  A second port, not the window's control channel: it is there without a
+window too, at an address a console can find (the window's channel moves to any free port
+when 47801 is taken, and exists only while a window is open), and it takes only the
+instructor's commands, behind a token, each connection limited, so nothing a console sends
+can pass for the trainee's input.
 """
 from __future__ import annotations
 
@@ -70,6 +79,13 @@ def add_arguments(p) -> None:
                    default=(CONTROL_HOST, CONTROL_PORT), metavar="HOST:PORT",
                    help=f"control channel of the window (TCP, default {CONTROL_HOST}:{CONTROL_PORT}; "
                         "port 0 = any free port)")
+    from ..formats.instructor import DEFAULT_HOST as INSTRUCTOR_HOST, DEFAULT_PORT as INSTRUCTOR_PORT
+
+    p.add_argument("--instructor", type=lambda v: parse_host_port(v, allow_zero=True),
+                   default=(INSTRUCTOR_HOST, INSTRUCTOR_PORT), metavar="HOST:PORT",
+                   help=f"instructor port (TCP, default {INSTRUCTOR_HOST}:{INSTRUCTOR_PORT}; port 0 = any "
+                        "free port); its token is printed at start (or $KAXAN_INSTRUCTOR_TOKEN)")
+    p.add_argument("--no-instructor", action="store_true", help="no instructor port")
     p.add_argument("--no-stream", action="store_true", help="send no UDP state messages (no window)")
     p.add_argument("--stream-rate", type=number(above=0, at_most=1e6), metavar="HZ",
                    help="stream rate (default: every step)")
@@ -142,10 +158,12 @@ def _attempt_telemetry(args, scenario, attempt: int) -> str:
 
 
 class _Window:
-    """The application window seen from here: the viewer process and its control peer."""
+    """The application window seen from here: the viewer process and its control peer (and the
+    instructor port, answered while the window shows a menu)."""
 
-    def __init__(self, proc, remote, log):
+    def __init__(self, proc, remote, log, instructor=None):
         self.proc, self.remote, self.log = proc, remote, log
+        self.instructor = instructor
 
     @property
     def alive(self) -> bool:
@@ -162,15 +180,15 @@ class _Window:
                 return actions
             if keep_alive is not None:
                 keep_alive()
+            if self.instructor is not None:
+                self.instructor.idle()
             time.sleep(0.02)
         return None
 
 
 def main(args) -> int:
-    from .app import RunConfig, Simulator
     from ..fmi.archive import FMUError
-    from ..fmi.session import (FMUInterfaceError, FMUParameterError, FMUSession,
-                               require_interface)
+    from ..fmi.session import FMUInterfaceError, require_interface
     from ..formats.scenario import ScenarioError, default_scenario, load_scenario
 
     def log(msg):
@@ -243,6 +261,59 @@ def main(args) -> int:
         print(f"error: cannot load {fmu_path}: {exc}", file=sys.stderr)
         return 2
 
+    instructor = None
+    if not args.no_instructor:
+        instructor = _open_instructor(args, log)
+        if instructor is None:
+            return 2
+    try:
+        return _run(args, scenario, md, mapping, pad_script, fmu_path, with_window, picker, load, log,
+                    instructor)
+    finally:
+        if instructor is not None:
+            instructor.close("the run ended")
+
+
+def _open_instructor(args, log):
+    """The instructor port (a free one if the default is taken); None after an error message."""
+    from .instructor import InstructorPort
+
+    host, port = args.instructor
+    try:
+        instructor = InstructorPort(host, port, log=log)
+    except OSError as exc:
+        if port == 0 or (host, port) != _default_instructor():
+            print(f"error: cannot open the instructor port {host}:{port}: {exc.strerror or exc}",
+                  file=sys.stderr)
+            return None
+        try:
+            instructor = InstructorPort(host, 0, log=log)
+        except OSError as exc2:
+            print(f"error: cannot open the instructor port {host}: {exc2.strerror or exc2}", file=sys.stderr)
+            return None
+        log(f"instructor port {port} busy ({exc.strerror}); using {instructor.address[1]}")
+    h, p = instructor.address
+    where = "" if (h, p) == _default_instructor() else f" --connect {h}:{p}"
+    # printed even with --quiet: without it no console can connect
+    print(f"instructor console: kaxan instructor{where} (port {h}:{p}, token {instructor.token})",
+          file=sys.stderr)
+    if h not in ("127.0.0.1", "localhost", "::1"):
+        print(f"warning: the instructor port listens on {h}, not only on this machine; the token "
+              "is its only protection and travels unencrypted", file=sys.stderr)
+    return instructor
+
+
+def _default_instructor():
+    from ..formats.instructor import DEFAULT_HOST, DEFAULT_PORT
+
+    return (DEFAULT_HOST, DEFAULT_PORT)
+
+
+def _run(args, scenario, md, mapping, pad_script, fmu_path, with_window, picker, load, log, instructor):
+    from .app import RunConfig, Simulator
+    from ..fmi.session import FMUParameterError, FMUSession
+
+    test_mode = scenario is not None and scenario.mode == "test"
     window = remote = server = None
     if with_window:
         from ..formats.control import ControlServer
@@ -259,7 +330,7 @@ def main(args) -> int:
         remote = RemoteInput(server, log=log)
         proc = start_viewer(*args.stream, log=log, scenario=args.scenario, control=server.address,
                             mapping=args.mapping)
-        window = _Window(proc, remote, log)
+        window = _Window(proc, remote, log, instructor)
         if proc is None or window.wait(lambda a: remote.ready, WINDOW_TIMEOUT) is None:
             stop_viewer(proc)
             server.close()
@@ -288,7 +359,7 @@ def main(args) -> int:
             attempt += 1
             result, card, status = _attempt(args, scenario, attempt, fmu_path, md, mapping, pad_script,
                                             remote, window, log, RunConfig, Simulator, FMUSession,
-                                            FMUParameterError)
+                                            FMUParameterError, instructor)
             if result is None or window is None or not window.alive:
                 break
             nxt = result.next
@@ -343,11 +414,11 @@ def _after_debrief(window) -> str:
 
 
 def _attempt(args, scenario, attempt, fmu_path, md, mapping, pad_script, remote, window, log,
-             RunConfig, Simulator, FMUSession, FMUParameterError):
+             RunConfig, Simulator, FMUSession, FMUParameterError, instructor=None):
     """One run of a scenario: (RunResult or None, report card or None, exit status)."""
     test_mode = scenario.mode == "test"
-    try:
-        session = FMUSession(fmu_path, step_size=scenario.step, start_values=scenario.start_values(),
+    try:   # the site of the scenario becomes the FMU's contact parameters (when it has them)
+        session = FMUSession(fmu_path, step_size=scenario.step, start_values=scenario.fmu_start_values(md),
                              required=None, model_description=md)   # interface checked in main
     except FMUParameterError as exc:
         print(f"error: {exc}", file=sys.stderr)
@@ -369,7 +440,7 @@ def _attempt(args, scenario, attempt, fmu_path, md, mapping, pad_script, remote,
                        telemetry=telemetry, stream=None if args.no_stream else args.stream,
                        stream_rate=args.stream_rate, use_input=not test_mode,
                        keyboard=False, mapping=mapping, pad_script=pad_script, remote=remote,
-                       quiet=args.quiet)
+                       quiet=args.quiet, instructor=instructor)
     sim = None
     try:
         sim = Simulator(config, session=session, log=log)

@@ -60,6 +60,7 @@ class ExerciseRun:
         self.path = None
         self._prev = None
         self._faults_done: set[int] = set()
+        self._told_current = None
         self.penalty_contacts = 0
         # per-sample records for the score (kaxan.runner.training.scoring)
         self.rec = {k: [] for k in ("t", "x", "y", "z", "depth_ref", "heading_error_deg", "effort")}
@@ -88,6 +89,7 @@ class ExerciseRun:
 
     def _begin(self, s) -> list:
         self.start = (s["x"], s["y"], s["z"])
+        self._told_current = (s["current_speed"], s["current_alpha"], s["current_beta"])
         ex = self.exercise
         if ex is not None:
             self.objectives = [make_objective(spec, self.start, self.env) for spec in ex.objectives]
@@ -151,8 +153,11 @@ class ExerciseRun:
         if bool(s.get("failsafe", 0)) != bool(p.get("failsafe", 0)):
             events.append(("failsafe", "FAILSAFE: operator voltages 0 V, depth held" if s.get("failsafe")
                            else "failsafe cleared"))
+        # a change of the current is told once it is steady again (two samples alike): a step
+        # change one sample late, a ramp (an instructor's inject) once, at its end
         cur = (s["current_speed"], s["current_alpha"], s["current_beta"])
-        if cur != (p["current_speed"], p["current_alpha"], p["current_beta"]):
+        if cur == (p["current_speed"], p["current_alpha"], p["current_beta"]) and cur != self._told_current:
+            self._told_current = cur
             events.append(("current", describe_current(*cur)))
         return events
 
