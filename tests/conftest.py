@@ -10,6 +10,14 @@ import pytest
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
 os.environ.setdefault("MPLBACKEND", "Agg")
+# the runs of the tests leave their instructor-port files here, not in the user's runtime dir
+if "KAXAN_RUNTIME_DIR" not in os.environ:
+    import atexit
+    import shutil
+    import tempfile
+
+    os.environ["KAXAN_RUNTIME_DIR"] = tempfile.mkdtemp(prefix="kaxan-test-runtime-")
+    atexit.register(shutil.rmtree, os.environ["KAXAN_RUNTIME_DIR"], True)
 
 REPO = Path(__file__).resolve().parent.parent
 FMUS = REPO / "fmus"

@@ -21,7 +21,9 @@ previous event, Home restart.
 With ``link`` (a :class:`kaxan.viewer.trainee.TraineeLink`, ``--control``) the window is
 the trainee's application: the pad and the flight keys are read here and sent to the runner,
 which steps the FMU; P pauses the simulation, Esc pauses and opens the menu, the exercise
-picker, the briefing and the debrief card are shown here.  Closing the window ends the run.
+picker, the briefing and the debrief card are shown here.  The runner's status also brings the
+contacts (a red flash round the window when the ROV touches, a mark where it touched) and an
+instructor's fog.  Closing the window ends the run.
 Ctrl-C closes like the window's close button and :meth:`App.run` returns 130
 (:data:`INTERRUPTED`).
 """
@@ -97,6 +99,9 @@ class App:
         self._notice_until = 0.0
         self._menu_axis = 0.0
         self._briefed: object = None
+        self._marks_seen: set = set()
+        self._flash_at = -1e9
+        self._flash_text = ""
         if link is not None:
             self.title = "KAXAN ROV trainer"
         self.size = (int(size[0]), int(size[1]))
@@ -430,10 +435,13 @@ class App:
                 self._load_scene(msg.get("scenario"))
                 self.overlay = None
                 self._briefed = None
+                self._marks_seen.clear()
+                self.frame.scene.set_contacts([])
             elif kind == "debrief":
                 self.overlay = Overlay("debrief", items=["Restart exercise", "Exercise list", "Quit"],
                                        data={"card": link.debrief})
         status = link.status or {}
+        self._contacts(status, now)
         attempt = (link.started or {}).get("attempt")
         if status.get("state") == "paused" and status.get("t", 1.0) == 0.0 and status.get("exercise") \
                 and self._briefed != attempt and self.overlay is None:
@@ -443,6 +451,20 @@ class App:
             self.running = False
         modal = self.overlay is not None and self.overlay.kind != "help"
         link.send_input(active=not modal)
+
+    def _contacts(self, status: dict, now: float) -> None:
+        """Marks where the ROV touched, a flash for a new touch, the instructor's fog."""
+        marks = status.get("marks")
+        if isinstance(marks, list):
+            self.frame.scene.set_contacts(marks)
+            for m in marks:
+                key = tuple(m[:2]) if isinstance(m, list) and len(m) == 5 else None
+                if key is not None and key not in self._marks_seen:
+                    self._marks_seen.add(key)
+                    self._flash_at, self._flash_text = now, str(m[1])
+        fog = status.get("fog")
+        self.frame.scene.fog_distance = fog if isinstance(fog, (int, float)) and math.isfinite(fog) \
+            and not isinstance(fog, bool) and fog > 0 else None
 
     def _briefing_of(self, started) -> dict:
         from ..runner.formats.scenario import ScenarioError, load_scenario
@@ -517,10 +539,12 @@ class App:
         current = src.current() if hasattr(src, "current") else None
         session = self.link.status if self.link is not None else None
         footer = REPLAY_HELP if self.mode == keymap.REPLAY else (LIVE_HELP if self.link is not None else HELP)
+        from .hud import FLASH_TIME
+        flash = max(0.0, 1.0 - (now - self._flash_at) / FLASH_TIME)
         return HudInfo(state=self.state, link=link, link_ok=ok, fps=self.fps, rtf=rtf,
                        rejected=getattr(src, "rejected", 0), help=footer, session=session,
                        seabed=self.config.seabed_depth, current=current, overlay=self.overlay,
-                       timeline=timeline, notice=self.notice)
+                       timeline=timeline, notice=self.notice, flash=flash, flash_text=self._flash_text)
 
     def _draw(self, now: float) -> None:
         self.frame.render(self.ctx.screen, self.state, self.settings, self.hud_info(now), hud=self.show_hud)

@@ -8,9 +8,11 @@ Usage::
 Drawn with pygame into a transparent surface, uploaded and blended over the frame.  Panels
 (:func:`layout`; a test checks that none overlaps another from 640x480 to 2560x1440):
 
-* ``status`` (top left, "nav"): depth z and Z_d, altitude above the seabed, heading psi and
+* ``status`` (top left, "nav"): depth z and Z_d, altitude above the seabed (the FMU's, with
+  CONTACT and the contact force in red while it touches the seabed or a leg), heading psi and
   psi_d as compass readings (always 000-359°), roll/pitch, x/y, the hold LEDs (green on, red
-  off; Fig. 3.43b) and what the lateral stick does now;
+  off; Fig. 3.43b) and what the lateral stick does now.  Depth and heading are what the
+  sensors say: with an instructor's sensor bias they read off by it, as a real gauge would;
 * ``tape`` (top centre): heading tape with the set-point psi_d (orange) and the bearing to the
   exercise target (cyan);
 * ``link`` (top right): input source (PAD / KEYBOARD / FAILSAFE in red), link status, time,
@@ -22,6 +24,9 @@ Drawn with pygame into a transparent surface, uploaded and blended over the fram
 * ``current`` (bottom right): north-up compass with the ROV's heading and the sea current;
 * ``footer`` (bottom centre): the view shown and the keys for help and the menu;
 * ``timeline`` (above the footer, replays): the run with its events.
+
+A contact flashes a red frame round the window (:attr:`HudInfo.flash`, fading over
+:data:`FLASH_TIME`) with the obstacle in the banner.
 
 Overlays (:class:`Overlay`) cover the window: the F1 help, the Esc menu, the exercise picker,
 the briefing before the start and the debrief card at the end.
@@ -51,6 +56,8 @@ V_MAX = 5.0
 #: the reference layout is drawn for 1280x720 and scaled by min(w / 1280, h / 720)
 REF_W, REF_H = 1280, 720
 PANELS = ("status", "tape", "link", "exercise", "banner", "bars", "current", "footer", "timeline")
+FLASH = (255, 40, 30)
+FLASH_TIME = 0.8         # s a contact's red frame takes to fade
 
 
 @dataclass
@@ -83,6 +90,8 @@ class HudInfo:
     overlay: Overlay | None = None
     timeline: dict | None = None         # replays: {start, end, t, events: [(t, kind, text)]}
     notice: str = ""                     # a line for the banner (screenshot saved, ...)
+    flash: float = 0.0                   # 0..1: a contact's red frame (1 just touched)
+    flash_text: str = ""                 # what was touched, for the banner while it flashes
 
 
 def layout(width: int, height: int) -> dict[str, tuple[int, int, int, int]]:
@@ -129,6 +138,16 @@ def _f(v: float, spec: str) -> str:
 
 def _hdg(a: float) -> str:
     return f"{compass_deg(a):03.0f}°"
+
+
+def contact_text(contact: dict) -> str:
+    """"CONTACT seabed 88 N" while the runner's contact status says the ROV touches, else ""."""
+    parts = []
+    for key, name, force in (("seabed", "seabed", "seabed_force"), ("structure", "leg", "structure_force")):
+        if contact.get(key):
+            f = contact.get(force)
+            parts.append(f"{name} {f:.0f} N" if isinstance(f, (int, float)) and math.isfinite(f) else name)
+    return ("CONTACT " + ", ".join(parts)) if parts else ""
 
 
 class Hud:
@@ -252,6 +271,8 @@ class Hud:
         self._bars(lay["bars"], st, ses)
         self._current(lay["current"], st, ses, info)
         self._footer(lay["footer"], info)
+        if info.flash > 0.0:
+            self._flash(info.flash)
         if info.timeline:
             self._timeline(lay["timeline"], info.timeline)
         if info.overlay is not None:
@@ -267,18 +288,23 @@ class Hud:
         rect = self._panel(lay["status"])
         x, y, width, line = self._lines(rect, "status")
         half = width // 2
+        touching = ""
         if st is not None:
-            z = st.eta[2]
+            bias = ses.get("sensor_bias") or {}
+            z = st.eta[2] + (bias.get("depth") or 0.0)          # what the depth sensor says
             depth_on = bool(st.flags & self._flags[0])
             heading_on = bool(st.flags & self._flags[1])
             seabed = ses.get("seabed", info.seabed)
-            alt = ses.get("altitude")
+            contact = ses.get("contact") or {}
+            alt = contact.get("altitude", ses.get("altitude"))
             if alt is None and seabed is not None:
-                alt = seabed - (z + 0.25)
+                alt = seabed - (st.eta[2] + 0.25)
+            touching = contact_text(contact)
             rows = [(f"DEPTH {_f(z, '6.2f')} m", f"Z_d {_f(st.depth_ref, '6.2f')} m"),
                     (f"ALT   {_f(alt, '6.2f')} m" if alt is not None else "ALT     --",
-                     f"seabed {seabed:g} m" if seabed is not None else ""),
-                    (f"HDG   {_hdg(st.eta[5])}", f"psi_d {_hdg(st.heading_ref)}" if heading_on else "psi_d  off"),
+                     touching or (f"seabed {seabed:g} m" if seabed is not None else "")),
+                    (f"HDG   {_hdg(self._heading(st, ses))}",
+                     f"psi_d {_hdg(st.heading_ref)}" if heading_on else "psi_d  off"),
                     (f"ROLL {_deg(st.eta[3]):+5.1f}°", f"PITCH {_deg(st.eta[4]):+5.1f}°"),
                     (f"x {_f(st.eta[0], '7.2f')} m", f"y {_f(st.eta[1], '7.2f')} m")]
         else:
@@ -286,8 +312,10 @@ class Hud:
                     ("ROLL  --", "PITCH  --"), ("x  --", "y  --")]
             depth_on = heading_on = False
         for i, (left, right) in enumerate(rows):
-            self._text(left, (x, y + i * line), panel="status", width=half - self.px(4))
-            self._text(right, (x + half, y + i * line), DIM if i == 1 else TEXT, panel="status", width=half)
+            self._text(left, (x, y + i * line), BAD if i == 1 and touching else TEXT, panel="status",
+                       width=half - self.px(4))
+            self._text(right, (x + half, y + i * line), (BAD if touching else DIM) if i == 1 else TEXT,
+                       panel="status", width=half)
         pg = self._pg
         for key, on, label in (("led_depth", depth_on, "depth hold"), ("led_heading", heading_on, "heading hold")):
             cx, cy, r, _ = lay[key]
@@ -312,7 +340,7 @@ class Hud:
             self._text("HEADING ---", (r.x, r.y + self.px(4)), DIM, self._small, panel="tape", width=r.w,
                        align="center")
             return
-        psi = compass_deg(st.eta[5])
+        psi = compass_deg(self._heading(st, ses))
         self._text(f"HDG {psi:03.0f}°", (r.x, r.y + self.px(3)), TEXT, self._font, panel="tape", width=r.w,
                    align="center")
         names = {0: "N", 90: "E", 180: "S", 270: "W"}
@@ -438,10 +466,28 @@ class Hud:
             t_e, kind, text = events[-1]
             self._text(f"{t_e:5.1f} s {kind}: {text}", (x, y), DIM, self._small, panel="exercise", width=width)
 
+    @staticmethod
+    def _heading(st, ses) -> float:
+        """The heading the compass says [rad]: the true one plus an instructor's sensor bias."""
+        return st.eta[5] + ((ses.get("sensor_bias") or {}).get("heading") or 0.0)
+
+    def _flash(self, strength: float) -> None:
+        """A red frame round the window, ``strength`` 0..1 (a contact just happened)."""
+        pg = self._pg
+        w, h = self.size
+        b = max(4, self.px(14))
+        color = FLASH + (int(230 * min(1.0, strength)),)
+        for r in (pg.Rect(0, 0, w, b), pg.Rect(0, h - b, w, b), pg.Rect(0, b, b, h - 2 * b),
+                  pg.Rect(w - b, b, b, h - 2 * b)):
+            pg.draw.rect(self._surface, color, r)
+            self.rects.append(r)
+
     def _banner(self, rect, st, ses, info):
         failsafe = bool(ses.get("failsafe")) or (st is not None and bool(st.flags & self._flags[2]))
         text, color = "", TEXT
-        if failsafe:
+        if info.flash > 0.0 and info.flash_text and not failsafe:
+            text, color = f"CONTACT: {info.flash_text}", BAD
+        elif failsafe:
             why = ses.get("failsafe_reason") or "pad unplugged"
             text, color = f"FAILSAFE: {why}. Plug the pad in, or press Enter to drive by keyboard", BAD
         elif ses.get("message"):
@@ -469,6 +515,7 @@ class Hud:
         bar_x, bar_w = bx + int(40 * s), bw - int(130 * s)
         volts = st.voltages if st is not None else (0.0,) * 4
         failed = set(ses.get("thruster_failed", []))
+        labels = {int(k): v for k, v in (ses.get("thruster_faults") or {}).items() if str(k).isdigit()}
         for i, v in enumerate(volts):
             ry = by + int(5 * s) + i * row_h
             self._text(f"V{i + 1}", (bx + int(8 * s), ry + int(4 * s)), panel="bars", width=int(30 * s))
@@ -480,8 +527,9 @@ class Hud:
             color = (255, 150, 0) if frac >= 0 else (0, 190, 255)
             pg.draw.rect(self._surface, color + (255,), pg.Rect(min(mid, mid + fill), bar.y, abs(fill), bar.h))
             pg.draw.line(self._surface, TEXT, (mid, bar.y), (mid, bar.bottom - 1))
-            label = "FAILED" if i + 1 in failed else f"{_f(v, '+5.2f')} V"
-            self._text(label, (bar.right + int(8 * s), ry + int(4 * s)), BAD if i + 1 in failed else TEXT,
+            label = labels.get(i + 1) or ("FAILED" if i + 1 in failed else f"{_f(v, '+5.2f')} V")
+            bad = i + 1 in failed or i + 1 in labels
+            self._text(label, (bar.right + int(8 * s), ry + int(4 * s)), BAD if bad else TEXT,
                        panel="bars", width=bx + bw - bar.right - int(12 * s))
 
     def _current(self, rect, st, ses, info):

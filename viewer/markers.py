@@ -10,6 +10,10 @@ height}``, ``{"kind": "buoy", x, y, z}`` (a target in mid-water: a ball on a lin
 seabed), ``{"kind": "pad", x, y}`` (a landing target on the seabed), ``{"kind": "ring", x, y,
 r_min, r_max, z}`` (a stand-off band round a point).  Meshes are unindexed triangles with
 normals (:class:`kaxan.viewer.objloader.Mesh`).
+
+Contact marks (:func:`contact_meshes`): where the ROV touched, from the runner's status
+(``marks``: [t, obstacle, x, y, z]): a red disc on the sand for the seabed, a red ball on the
+leg's surface for a platform leg.
 """
 from __future__ import annotations
 
@@ -23,6 +27,8 @@ GATE_COLOUR = (0.1, 0.9, 0.3)
 BUOY_COLOUR = (1.0, 0.45, 0.0)
 PAD_COLOUR = (0.95, 0.95, 0.95)
 RING_COLOUR = (0.2, 0.7, 1.0)
+TOUCH_COLOUR = (1.0, 0.2, 0.08)
+TOUCH_RADIUS = 0.45     # m, the mark a touch leaves on the seabed (about the ROV's half length)
 BAR = 0.08          # m, gate frame and line thickness
 
 
@@ -93,6 +99,38 @@ def sphere(center, radius, rings=8, segments=12):
                     pts.append(c + radius * q)
                     nrm.append(q)
     return np.asarray(pts), np.asarray(nrm)
+
+
+def disc(center, radius, segments=24, up=True):
+    """A flat disc in the horizontal plane at `center`, facing up (NED -z) when `up`."""
+    cx, cy, cz = center
+    n = np.array([0.0, 0.0, -1.0 if up else 1.0])
+    pts, nrm = [], []
+    for k in range(segments):
+        a0, a1 = 2 * math.pi * k / segments, 2 * math.pi * (k + 1) / segments
+        tri = [np.array([cx, cy, cz]), np.array([cx + radius * math.cos(a0), cy + radius * math.sin(a0), cz]),
+               np.array([cx + radius * math.cos(a1), cy + radius * math.sin(a1), cz])]
+        pts += tri if up else tri[::-1]
+        nrm += [n] * 3
+    return np.asarray(pts), np.asarray(nrm)
+
+
+def contact_meshes(marks, seabed_depth: float) -> list[tuple[Mesh, tuple]]:
+    """One mesh for the marks of the touches (module docstring); [] without marks."""
+    parts = []
+    for mark in marks:
+        try:
+            _, name, x, y, z = mark
+            x, y, z = float(x), float(y), float(z)
+        except (TypeError, ValueError):
+            continue
+        if not all(math.isfinite(v) and abs(v) < 1e5 for v in (x, y, z)):
+            continue
+        if name == "seabed":
+            parts.append(disc((x, y, seabed_depth - 0.015), TOUCH_RADIUS))
+        else:
+            parts.append(sphere((x, y, z), 0.18))
+    return [(_merge(parts), TOUCH_COLOUR)] if parts else []
 
 
 def _rot_z(angle):

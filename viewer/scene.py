@@ -23,11 +23,14 @@ Thesis mapping:
   orthographic camera cut the surface: a hard seam across the picture, sky above it.)
 * A red arrow on the foam and a red front edge mark the bow (``rov_bow.obj``); exercise
   markers (gates, buoys, the landing pad, the stand-off ring: :mod:`kaxan.viewer.markers`).
+* Contacts: a red disc on the sand where the ROV touched the seabed, a red ball where it
+  touched a leg (:meth:`Scene.set_contacts`, :func:`kaxan.viewer.markers.contact_meshes`).
 * §3.2.5: linear fog, colour (0, 0, 0.3), start 25 m, end 50 m.  The thesis'
   fog is fixed; here it thickens with the camera's depth d:
   start, end = (25, 50) / (1 + d / 25 m) and the colour darkens as
   (0, 0, 0.3) * exp(-d / 80 m)  (:func:`fog_params`).  At the surface the
-  thesis values hold exactly.
+  thesis values hold exactly.  An instructor's fog (:attr:`Scene.fog_distance`, m) replaces
+  the distances: opaque at that distance, starting at half of it.
 * §3.6.1 "Buildings": the oil platform of Fig. 3.3 (optional).
 """
 from __future__ import annotations
@@ -192,6 +195,9 @@ class Scene:
                           (self._mesh_vao(ASSETS / "rov_thrusters.obj"), BLACK),
                           (self._mesh_vao(ASSETS / "rov_bow.obj"), BOW_RED)]
         self._markers = []
+        self._contacts = []
+        self._contact_key = ()
+        self.fog_distance = None          # m: an instructor's fog (None: the thesis' fog)
         self.set_config(self.config)
         self._platform = self._mesh_vao(ASSETS / "platform.obj")
         quad = np.array([-1, -1, 1, -1, 1, 1, -1, -1, 1, 1, -1, 1], dtype="f4")
@@ -216,6 +222,19 @@ class Scene:
         self.config = config
         self._markers = [(self._mesh_vao(mesh), colour)
                          for mesh, colour in marker_meshes(config.markers, config.seabed_depth)]
+
+    def set_contacts(self, marks) -> None:
+        """Show these contact marks ([t, obstacle, x, y, z] each); rebuilt only when they change."""
+        from .markers import contact_meshes
+        key = tuple(tuple(m) for m in marks)
+        if key == self._contact_key:
+            return
+        self._contact_key = key
+        for vao, _ in self._contacts:
+            vao._kaxan_vbo.release()
+            vao.release()
+        self._contacts = [(self._mesh_vao(mesh), colour)
+                          for mesh, colour in contact_meshes(marks, self.config.seabed_depth)]
 
     def _texture(self, rgb: np.ndarray):
         import moderngl
@@ -266,6 +285,9 @@ class Scene:
         under = self.underwater_view(camera, eta)
         fbo.clear(*self.clear_color(camera, eta), 1.0, depth=1.0, viewport=viewport)
         start, end, color = fog_params(max(camera.eye[2], 0.0))
+        if self.fog_distance is not None:
+            end = float(self.fog_distance)
+            start = 0.5 * end
         if not under:  # above water: no underwater fog in the air
             start, end = 1e4, 2e4
         for prog in (self._lit, self._plane):
@@ -290,10 +312,10 @@ class Scene:
             self._lit["u_model"].write(cam.gl_bytes(cam.model_matrix((px, py, 0, 0, 0, 0))))
             self._lit["u_color"].value = PLATFORM_GREY
             self._platform.render()
-        if self._markers:
+        if self._markers or self._contacts:
             self._lit["u_model"].write(cam.gl_bytes(np.eye(4)))
             ctx.disable(mgl.CULL_FACE)
-            for vao, rgb in self._markers:
+            for vao, rgb in self._markers + self._contacts:
                 self._lit["u_color"].value = rgb
                 vao.render()
 

@@ -47,8 +47,9 @@ commands in ``[[inject]]`` tables: ``t`` [s of simulated time] plus the fields a
 (:func:`parse_schedule`; not ``freeze``, ``reset`` or ``status``, which need a person).
 
 Discovery: the runner writes ``instructor-PORT.json`` ({host, port, token, pid}, mode 0600) to
-:func:`discovery_dir`, so a console of the same user finds the token; $KAXAN_INSTRUCTOR_TOKEN
-fixes the token of a run (and is what a console uses first).
+:func:`discovery_dir` ($KAXAN_RUNTIME_DIR, else $XDG_RUNTIME_DIR/kaxan, else ~/.cache/kaxan), so
+a console of the same user finds the token; $KAXAN_INSTRUCTOR_TOKEN fixes the token of a run
+(and is what a console uses first).
 """
 from __future__ import annotations
 
@@ -408,7 +409,10 @@ def parse_schedule(entries, source: str, problems: list) -> list[ScheduledInject
 # -- discovery --------------------------------------------------------------------------------------
 def discovery_dir() -> Path:
     """Where a run leaves its address and token for the consoles of the same user:
-    $XDG_RUNTIME_DIR/kaxan (a per-user tmpfs), else ~/.cache/kaxan."""
+    $KAXAN_RUNTIME_DIR, else $XDG_RUNTIME_DIR/kaxan (a per-user tmpfs), else ~/.cache/kaxan."""
+    own = os.environ.get("KAXAN_RUNTIME_DIR")
+    if own:
+        return Path(own)
     base = os.environ.get("XDG_RUNTIME_DIR")
     return (Path(base) if base else Path.home() / ".cache") / "kaxan"
 
