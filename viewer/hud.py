@@ -8,8 +8,8 @@ Usage::
 Drawn with pygame into a transparent surface, uploaded and blended over the frame.  Panels
 (:func:`layout`; a test checks that none overlaps another from 640x480 to 2560x1440):
 
-* ``status`` (top left, "nav"): depth z and Z_d, altitude above the seabed (the FMU's, with
-  CONTACT and the contact force in red while it touches the seabed or a leg), heading psi and
+* ``status`` (top left, "nav"): depth z and Z_d, altitude above the seabed (the FMU's; in red
+  with SEABED or LEG and the contact force while it touches), heading psi and
   psi_d as compass readings (always 000-359°), roll/pitch, x/y, the hold LEDs (green on, red
   off; Fig. 3.43b) and what the lateral stick does now.  Depth and heading are what the
   sensors say: with an instructor's sensor bias they read off by it, as a real gauge would;
@@ -141,13 +141,14 @@ def _hdg(a: float) -> str:
 
 
 def contact_text(contact: dict) -> str:
-    """"CONTACT seabed 88 N" while the runner's contact status says the ROV touches, else ""."""
+    """"SEABED 88 N" (or "LEG 207 N", both joined by "+") while the runner's contact status says
+    the ROV touches, else ""."""
     parts = []
-    for key, name, force in (("seabed", "seabed", "seabed_force"), ("structure", "leg", "structure_force")):
+    for key, name, force in (("seabed", "SEABED", "seabed_force"), ("structure", "LEG", "structure_force")):
         if contact.get(key):
             f = contact.get(force)
             parts.append(f"{name} {f:.0f} N" if isinstance(f, (int, float)) and math.isfinite(f) else name)
-    return ("CONTACT " + ", ".join(parts)) if parts else ""
+    return "+".join(parts)
 
 
 class Hud:

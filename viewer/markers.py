@@ -110,7 +110,7 @@ def disc(center, radius, segments=24, up=True):
         a0, a1 = 2 * math.pi * k / segments, 2 * math.pi * (k + 1) / segments
         tri = [np.array([cx, cy, cz]), np.array([cx + radius * math.cos(a0), cy + radius * math.sin(a0), cz]),
                np.array([cx + radius * math.cos(a1), cy + radius * math.sin(a1), cz])]
-        pts += tri if up else tri[::-1]
+        pts += tri[::-1] if up else tri      # counter-clockwise seen from the side the normal points to
         nrm += [n] * 3
     return np.asarray(pts), np.asarray(nrm)
 

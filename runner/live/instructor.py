@@ -115,6 +115,9 @@ class InstructorPort:
             else:
                 self._error(pid, console, {"type": "error", "error": f"unknown message type {str(kind)[:40]!r} "
                                                                     "(send command messages)"})
+        for pid in self.server.peers:            # a connection that says nothing times out too
+            if pid not in self.consoles:
+                self.consoles[pid] = _Console(now)
         for pid, console in list(self.consoles.items()):
             if not console.authed and now - console.since > HELLO_TIMEOUT:
                 self._refuse(pid, f"no hello within {HELLO_TIMEOUT:g} s")
