@@ -81,10 +81,13 @@ def test_the_card_is_rebuilt_from_the_recording_exactly(tmp_path, capsys):
     judged = [(round(t, 9), k, x) for t, k, x in card.events if k != "start"]
     recorded = [(round(t, 9), k, x) for t, k, x in read_events(csv) if k != "start"]
     assert judged == recorded
-    # the fault exercise: the failed thruster gets 0 V whatever the stick says
+    # the fault exercise: the failed thruster gives no thrust whatever the stick says (the FMU's
+    # fault input thruster1_efficiency = 0; an FMU without fault inputs gets V1_cmd = 0 V instead)
     _, _, _, csv6 = fly("06-return-home-thruster-failed", "bad", tmp_path, capsys)
     d = read_telemetry(csv6)
-    assert set(d["V1_cmd"]) == {0.0} and set(d["V1"]) == {0.0} and d["V2"].max() == pytest.approx(5.0)
+    assert set(d["thruster1_efficiency"]) == {0.0} and set(d["thruster2_efficiency"]) == {1.0}
+    assert set(d["F1"]) == {0.0} and d["V1_cmd"].max() == pytest.approx(5.0)
+    assert d["V2"].max() == pytest.approx(5.0) and d["F2"].max() > 20.0
 
 
 def test_report_of_a_bad_file_is_one_line_and_exit_2(tmp_path, capsys):

@@ -45,13 +45,12 @@ def run_lines(s: dict) -> list[tuple[str, str]]:
                   f"speed {_f(s.get('speed'), '4.2f')} m/s")]
     z, zb = s.get("z"), bias.get("depth") or 0.0
     hdg, hb = s.get("heading"), bias.get("heading") or 0.0
-    sensed = ""
-    if zb or hb:
-        sensed = (f"   (sensors: {_f(None if z is None else z + zb, '.2f')} m, "
-                  f"{_f(None if hdg is None else (hdg + hb) % 360, '03.0f')}°)")
     lines.append(("", f"depth hold {'ON ' if s.get('depth_hold') else 'off'} Z_d {_f(s.get('depth_ref'), '6.2f')} m   "
                       f"heading {_f(hdg, '03.0f')}°  hold {'ON ' if s.get('heading_hold') else 'off'} "
-                      f"psi_d {_f(s.get('heading_ref'), '03.0f')}°{sensed}"))
+                      f"psi_d {_f(s.get('heading_ref'), '03.0f')}°"))
+    if zb or hb:
+        lines.append(("class:warn", f"the trainee's gauges read depth {_f(None if z is None else z + zb, '.2f')} m, "
+                                    f"heading {_f(None if hdg is None else (hdg + hb) % 360, '03.0f')}° (bias)"))
     c = s.get("contact") or {}
     touching = [w for w, on in (("SEABED", c.get("seabed")), ("PLATFORM LEG", c.get("structure"))) if on]
     force = max((f for f in (c.get("seabed_force"), c.get("structure_force")) if f is not None), default=None)
@@ -138,8 +137,7 @@ class Console:
         if self.client is not None and not self.client.closed:
             return
         if self.client is not None:
-            why = self.client.closed_reason or "the connection ended"
-            self.say(f"disconnected: {why}", "class:warn")
+            self.say("disconnected", "class:warn")
             self.client = None
             self.link = "disconnected"
         now = time.monotonic()
@@ -151,6 +149,7 @@ class Console:
         except ConsoleError as exc:
             if self.link != f"waiting: {exc}":
                 self.say(str(exc), "class:warn")
+                self.say(f"waiting for a run on {self.host}:{self.port} (F10 quits)", "class:dim")
             self.link = f"waiting: {exc}"
             return
         run = self.client.run or {}
@@ -176,9 +175,10 @@ class Console:
                 self.say(f"error: {msg.get('error', '')}", "class:bad")
             elif kind == "welcome":
                 pass
-            elif kind in ("bye", "refused"):
-                self.say(f"{'run ended' if kind == 'bye' else 'refused'}: {msg.get('reason') or msg.get('error')}",
-                         "class:warn")
+            elif kind == "bye":
+                self.say(str(msg.get("reason") or "the run ended"), "class:warn")
+            elif kind == "refused":
+                self.say(f"refused: {msg.get('error')}", "class:bad")
 
     def submit(self, text: str) -> None:
         """A line typed at the prompt."""
@@ -237,7 +237,7 @@ class Console:
             ev = self.state.get("events") or []
             return fragments([("class:dim" if k in ("start",) else ("class:bad" if k in ("contact", "fail", "failsafe")
                                                                       else ("class:warn" if k in ("inject", "mark") else "")),
-                               f"{_f(t, '8.2f')} s  {k:<9} {x}") for t, k, x in ev[-8:]] or [("class:dim", "no events yet")])
+                               f"{_f(t, '8.2f')} s  {k:<9} {x}") for t, k, x in ev[-10:]] or [("class:dim", "no events yet")])
 
         panels = VSplit([
             Frame(Window(FormattedTextControl(lambda: fragments(run_lines(self.state))), wrap_lines=True),
@@ -250,7 +250,7 @@ class Console:
         root = HSplit([
             Window(FormattedTextControl(title), height=1, style="class:bar"),
             panels,
-            Frame(Window(FormattedTextControl(events), wrap_lines=False), title="EVENTS", height=10),
+            Frame(Window(FormattedTextControl(events), wrap_lines=False), title="EVENTS"),
             Frame(Window(FormattedTextControl(lambda: fragments(self.messages[-6:])), wrap_lines=True),
                   title="CONSOLE", height=8),
             self.entry,
