@@ -73,6 +73,13 @@ def test_diving_into_the_seabed_stops_on_it_with_one_contact_event(tmp_path):
     m = re.fullmatch(r"seabed at (\d+\.\d\d) m/s, (\d+) N", text)
     assert m and float(m.group(1)) == pytest.approx(abs(sink_rate(before)), abs=0.006), text
     assert float(m.group(1)) > 0.3 and int(m.group(2)) == round(d["seabed_force"][k])
+    # a replay of the recording marks the touch from its time on
+    from kaxan.viewer.replay import Replay, ReplaySource
+    src = ReplaySource(Replay.load(tmp_path / "run.csv"), start=t - 0.5)
+    assert src.contact_marks() == []
+    src.seek(1.0)
+    (mt, obstacle, x, y, _), = src.contact_marks()
+    assert (mt, obstacle) == (t, "seabed") and (x, y) == pytest.approx((d["x"][k], d["y"][k]), abs=1e-4)
 
 
 def test_flying_into_a_leg_of_the_drawn_platform_does_not_go_through_it(tmp_path):

@@ -523,6 +523,14 @@ class App:
         if getattr(self, "_after_help", None) is not None and self.overlay is None:
             self.overlay, self._after_help = self._after_help, None
         self.state = self.source.state(now)
+        if hasattr(self.source, "contact_marks"):           # a replay: the recorded touches
+            from .hud import FLASH_TIME
+            marks = self.source.contact_marks()
+            self.frame.scene.set_contacts(marks)
+            if marks and 0.0 <= self.source.sim_time - marks[-1][0] < FLASH_TIME:
+                # flash as the replay passes it (simulated seconds: a paused replay keeps it lit)
+                self._flash_at = now - (self.source.sim_time - marks[-1][0])
+                self._flash_text = str(marks[-1][1])
 
     def hud_info(self, now: float) -> HudInfo:
         src = self.source

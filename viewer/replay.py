@@ -19,7 +19,9 @@ columns a frame uses are kept, time as float64 and the signals as float32 (what 
 renderer draws with), so a 10^6-row run needs about 100 MB, not the text's size many times.
 The recording's events (objective reached, gates, current changes, hold toggles, failsafe,
 contacts, ...: the ``event`` column) are on the timeline of the HUD; N / B jump to the
-next / previous one.
+next / previous one.  Contacts (``contact`` and ``touchdown`` events) leave their marks in the
+scene from the time they happened and flash the window as the replay passes them
+(:meth:`ReplaySource.contact_marks`).
 """
 from __future__ import annotations
 
@@ -230,6 +232,21 @@ class ReplaySource:
         else:
             earlier = [t for t in times if t < self.sim_time - 0.5]   # twice back steps past one
             self.sim_time = earlier[-1] if earlier else self.replay.start
+
+    def contact_marks(self) -> list:
+        """[t, obstacle, x, y, z] of the recorded touches up to the replay's time (as the runner
+        sends them to the window: a seabed touch at the ROV's x, y; a leg's where the ROV was)."""
+        marks = getattr(self, "_marks", None)
+        if marks is None:
+            marks = self._marks = []
+            for t, kind, text in self.replay.events:
+                if kind not in ("contact", "touchdown"):
+                    continue
+                obstacle = "seabed" if kind == "touchdown" or text.startswith("seabed") else \
+                    text.split(" at ")[0]
+                m = self.replay.at(t)
+                marks.append([t, obstacle, m.eta[0], m.eta[1], m.eta[2]])
+        return [m for m in marks if m[0] <= self.sim_time + 1e-9]
 
     def real_time_factor(self) -> float | None:
         return 0.0 if self.paused else self.speed
