@@ -74,9 +74,12 @@ DEFAULT_PLATFORM_POSITION = (20.0, 8.0)   # m (NED x, y of the platform centre)
 #: cylinders at these offsets [m] from the platform centre, radius PLATFORM_LEG_RADIUS
 PLATFORM_LEG_OFFSETS = ((-6.0, -6.0), (6.0, -6.0), (6.0, 6.0), (-6.0, 6.0))
 PLATFORM_LEG_RADIUS = 0.6
-#: the FMU parameters of the site (fmus/KaxanROV.md "Contact"); :meth:`Scenario.site_values`
-SITE_PARAMETERS = ("seabed_depth", "platform", "platform_x", "platform_y",
-                   *(f"leg_{c}[{i}]" for c in ("x", "y", "radius") for i in range(1, 5)))
+#: the FMU parameters of the site (fmus/KaxanROV.md "Contact"); :meth:`Scenario.site_values`.
+#: The legs are arrays: scalar names in an FMI 2.0 FMU, one array variable each in FMI 3.0
+#: (those keep their defaults, which are the viewer's legs)
+SITE_SCALARS = ("seabed_depth", "platform", "platform_x", "platform_y")
+SITE_LEGS = tuple(f"leg_{c}[{i}]" for c in ("x", "y", "radius") for i in range(1, 5))
+SITE_PARAMETERS = SITE_SCALARS + SITE_LEGS
 
 
 class ScenarioError(InputError, ValueError):
@@ -146,12 +149,17 @@ class Scenario:
         """All FMU parameter overrides of this scenario."""
         return {**self.parameters, **self.gains, **self.initial}
 
-    def fmu_start_values(self, model_description) -> dict:
-        """:meth:`start_values` plus the site (:meth:`site_values`) when the FMU has the contact
-        model's parameters; what ``kaxan run`` starts an FMU with."""
+    def fmu_site_values(self, model_description) -> dict:
+        """The part of :meth:`site_values` this FMU has as parameters ({} without the contact model)."""
         names = {v.name for v in model_description.modelVariables}
-        site = self.site_values() if all(n in names for n in SITE_PARAMETERS) else {}
-        return {**site, **self.start_values()}
+        if not all(n in names for n in SITE_SCALARS):
+            return {}
+        return {k: v for k, v in self.site_values().items() if k in names}
+
+    def fmu_start_values(self, model_description) -> dict:
+        """:meth:`start_values` plus the site (:meth:`fmu_site_values`) when the FMU has the
+        contact model's parameters; what ``kaxan run`` starts an FMU with."""
+        return {**self.fmu_site_values(model_description), **self.start_values()}
 
     def validate(self, model_description) -> None:
         """Check every FMU parameter override against the model description, and that the
@@ -162,9 +170,9 @@ class Scenario:
             problems += check_start_values(model_description, values,
                                            where=f"{self.source}: {section}")
         names = {v.name for v in model_description.modelVariables}
-        if all(n in names for n in SITE_PARAMETERS):
-            problems += check_start_values(model_description, self.site_values(),
-                                           where=f"{self.source}: [viewer]")
+        site = self.fmu_site_values(model_description)
+        if site:
+            problems += check_start_values(model_description, site, where=f"{self.source}: [viewer]")
             for name in SITE_PARAMETERS:
                 if name in self.parameters:
                     problems.append(f"{self.source}: [parameters] {name}: the site is set by [viewer] "
