@@ -45,8 +45,8 @@ def run_lines(s: dict) -> list[tuple[str, str]]:
                   f"speed {_f(s.get('speed'), '4.2f')} m/s")]
     z, zb = s.get("z"), bias.get("depth") or 0.0
     hdg, hb = s.get("heading"), bias.get("heading") or 0.0
-    lines.append(("", f"depth hold {'ON ' if s.get('depth_hold') else 'off'} Z_d {_f(s.get('depth_ref'), '6.2f')} m   "
-                      f"heading {_f(hdg, '03.0f')}°  hold {'ON ' if s.get('heading_hold') else 'off'} "
+    lines.append(("", f"depth hold {'ON ' if s.get('depth_hold') else 'off'}  Z_d {_f(s.get('depth_ref'), '6.2f')} m"))
+    lines.append(("", f"heading {_f(hdg, '03.0f')}°  hold {'ON ' if s.get('heading_hold') else 'off'}  "
                       f"psi_d {_f(s.get('heading_ref'), '03.0f')}°"))
     if zb or hb:
         lines.append(("class:warn", f"the trainee's gauges read depth {_f(None if z is None else z + zb, '.2f')} m, "
@@ -67,9 +67,9 @@ def run_lines(s: dict) -> list[tuple[str, str]]:
     ex = s.get("exercise")
     if ex:
         lines.append(("class:title", f"{s.get('name', '')}  [{ex.get('step', '')}]  {ex.get('state', '').upper()}"
-                                     f"  contacts {ex.get('contacts', 0)}  limit {_f(ex.get('time_limit'), '.0f')} s"))
+                                     f"  contacts {ex.get('contacts', 0)}"))
         lines.append(("", ex.get("reason") or ex.get("objective") or ""))
-        lines.append(("class:dim", ex.get("progress") or ""))
+        lines.append(("class:dim", f"{ex.get('progress') or ''}   (limit {_f(ex.get('time_limit'), '.0f')} s)"))
     else:
         lines.append(("class:title", f"{s.get('name', '')} (free flight, {s.get('mode', '')} mode)"))
     return lines
@@ -243,7 +243,7 @@ class Console:
             Frame(Window(FormattedTextControl(lambda: fragments(run_lines(self.state))), wrap_lines=True),
                   title="RUN"),
             Frame(Window(FormattedTextControl(lambda: fragments(inject_lines(self.state))), width=44), title="INJECTS"),
-        ], height=12)
+        ], height=13)
         keys = [("class:key", " F1 "), ("", "help "), ("class:key", " F2 "), ("", "freeze "),
                 ("class:key", " F3 "), ("", "pad loss "), ("class:key", " F4 "), ("", "mark "),
                 ("class:key", " F5 "), ("", "status "), ("class:key", " F10 "), ("", "quit   Tab completes")]
