@@ -324,6 +324,35 @@ def _init_only_parameters(t: Target) -> None:
 
 
 # ---------------------------------------------------------------------------------------------
+# initial-states: Initialization Mode reads the states at their start values
+# ---------------------------------------------------------------------------------------------
+_INITIAL = "if (m->state == MODEL_INITIALIZATION && rmc_apply_updates(m, true) < 0) "
+
+
+def _initial_states(t: Target) -> None:
+    """rumoca assigns a state whose start reads a parameter (``eta(start = eta_start)``) only in
+    fmi2ExitInitializationMode (``rmc_apply_updates(m, true)``); before that the getters
+    compute every output from the states' initial zeros. The value getters and
+    Get(Continuous)States now apply the start values first while in Initialization Mode."""
+    s = f"fmi{t.major}"
+    mark = '/* kaxan-build patch "initial-states" */ '
+    if t.fmi == FMI2:
+        t.edit_function(MODEL_C, "static fmi2Status rmc_get_numeric(ModelInstance* m, const RmcValueReference* ref, "
+                                 "double* value) {", [
+            ("    if (settle_values(m) != fmi2OK) return fmi2Error;\n",
+             f"    {mark}{_INITIAL}return fmi2Error;\n    if (settle_values(m) != fmi2OK) return fmi2Error;\n", 1)])
+        states = "for (size_t i = 0; i < nx; ++i) x[i] = m->y[i]; return fmi2OK; }"
+    else:
+        t.edit_function(MODEL_C, "static const double* rmc_numeric_source(ModelInstance* m, "
+                                 "const RmcValueReference* ref) {", [
+            ("    if (settle_values(m) != fmi3OK) return NULL;\n",
+             f"    {mark}{_INITIAL}return NULL;\n    if (settle_values(m) != fmi3OK) return NULL;\n", 1)])
+        states = "for(size_t k=0;k<nx;++k)x[k]=m->y[k]; return fmi3OK; }"
+    t.edit_function(MODEL_C, f"FMI_EXPORT {s}Status {s}GetContinuousStates(", [
+        (states, f"{_INITIAL}return {s}Error; {states}", 1)])
+
+
+# ---------------------------------------------------------------------------------------------
 # substep-budget: no endless Discard (csrc/fmi*/substeps.c)
 # ---------------------------------------------------------------------------------------------
 def _substep_budget(t: Target) -> None:
@@ -553,6 +582,9 @@ PATCHES: list[Patch] = [
     Patch("init-only-parameters", (FMI2, FMI3),
           "parameters that only set start values are variability=\"fixed\", not falsely tunable",
           _init_only_parameters),
+    Patch("initial-states", (FMI2, FMI3),
+          "in Initialization Mode the getters see the states at their start values, not zero",
+          _initial_states),
     Patch("substep-budget", (FMI2, FMI3),
           "doStep's substep budget scales with the step; failure is Error with time, step and reason",
           _substep_budget),
