@@ -221,6 +221,10 @@ class CoSimulation:
             raise
         self.model_description = self.sessions[self.primary].model_description
         self.time = system.start_time
+        #: called as observer(self) after every FMU has taken the step and before a connected
+        #: input changes: the outputs of the step itself, where libcosim's observers sample them
+        #: (after the exchange an output with direct feedthrough reflects the new inputs)
+        self.observer = None
         self._exchange_all()
 
     # -- names -----------------------------------------------------------------------
@@ -254,17 +258,40 @@ class CoSimulation:
                                            f"{c.target[0]}.{c.target[1]}: only Real connections are supported")
             by_target.setdefault(c.target[0], []).append(c)
         self._connected_inputs = {c.target for c in self.system.connections}
-        self._transfers = []      # (target simulator, read sources, set target inputs)
+        # per target simulator: one reader per source simulator (one getReal each) and one
+        # setter for all its connected inputs, in the same order
+        self._transfers = []      # (target simulator, [(reader, count)], setter)
         for target, conns in by_target.items():
-            readers = [(self.sessions[c.source[0]].reader([c.source[1]])) for c in conns]
-            setter = self.sessions[target].setter([c.target[1] for c in conns])
+            by_source: dict[str, list[Connection]] = {}
+            for c in conns:
+                by_source.setdefault(c.source[0], []).append(c)
+            ordered = [c for group in by_source.values() for c in group]
+            readers = [self.sessions[src].reader([c.source[1] for c in group])
+                       for src, group in by_source.items()]
+            setter = self.sessions[target].setter([c.target[1] for c in ordered])
             self._transfers.append((target, readers, setter))
         self._order = [s.name for s in self.system.simulators]
 
+    @staticmethod
+    def _collect(readers) -> list:
+        values = []
+        for read in readers:
+            values += read()
+        return values
+
     def _exchange(self, target: str | None = None) -> None:
+        """Connected inputs from the outputs now. All targets (Jacobi): every output is read
+        before any input is set, so an FMU with direct feedthrough (the tether's end force
+        follows the vehicle's velocity) passes on the value of the step it just took, as
+        libcosim does; else only ``target``'s inputs (Gauss-Seidel)."""
+        if target is None:
+            pending = [(setter, self._collect(readers)) for _, readers, setter in self._transfers]
+            for setter, values in pending:
+                setter(values)
+            return
         for sim, readers, setter in self._transfers:
-            if target is None or sim == target:
-                setter([read()[0] for read in readers])
+            if sim == target:
+                setter(self._collect(readers))
 
     def _exchange_all(self) -> None:
         """Initial values of the connected inputs: one pass in the file's order (the outputs
@@ -328,12 +355,17 @@ class CoSimulation:
         if self.coupling == "jacobi":
             for sim in self._order:
                 self.sessions[sim].step(h)
+            self.time = self.sessions[self.primary].time
+            if self.observer is not None:
+                self.observer(self)
             self._exchange()
         else:
             for sim in self._order:
                 self._exchange(sim)
                 self.sessions[sim].step(h)
-        self.time = self.sessions[self.primary].time
+            self.time = self.sessions[self.primary].time
+            if self.observer is not None:
+                self.observer(self)
         return self.time
 
     def reset(self, start_values: dict | None = None, **experiment) -> None:
