@@ -36,7 +36,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..common.errors import InputError
-from .session import FMUSession
+from .session import FMUParameterError, FMUSession
 
 NAMESPACE = "http://opensimulationplatform.com/MSMI/OSPSystemStructure"
 COUPLINGS = ("jacobi", "gauss-seidel")
@@ -211,10 +211,13 @@ class CoSimulation:
         try:
             for i, sim in enumerate(system.simulators):
                 values = {**sim.initial_values, **self._split(start_values or {}).get(sim.name, {})}
-                self.sessions[sim.name] = FMUSession(
-                    sim.source, step_size=self.step_size, start_values=values,
-                    required=required if i == 0 else None, instance_name=sim.name,
-                    start_time=system.start_time, **session_options)
+                try:
+                    self.sessions[sim.name] = FMUSession(
+                        sim.source, step_size=self.step_size, start_values=values,
+                        required=required if i == 0 else None, instance_name=sim.name,
+                        start_time=system.start_time, **session_options)
+                except FMUParameterError as exc:    # name the simulator: "tether: ... EA = -5"
+                    raise FMUParameterError(f"{sim.name} ({sim.source.name}): {exc}") from None
             self._wire()
         except Exception:
             self.close()

@@ -547,9 +547,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                           "installed are skipped with a line saying so.")
     parser.epilog = ("exit status: the number of problems found over all FMUs, capped at 255 "
                      "(0 = all clean)")
-    parser.add_argument("fmus", nargs="+", type=Path, help="FMU files to check")
-    parser.add_argument("--steps", type=integer(at_least=1, at_most=10_000_000), default=DEFAULT_STEPS,
-                        help=f"co-simulation steps to take in each importer (default {DEFAULT_STEPS})")
+    from .validate_system import DEFAULT_STEPS as SYSTEM_STEPS, RTOL
+
+    parser.add_argument("fmus", nargs="*", type=Path, help="FMU files to check")
+    parser.add_argument("--system", action="append", default=[], type=Path, metavar="FILE",
+                        help="an OSP-IS system file (systems/kaxan-tether.xml): run it in OSP libcosim "
+                             "and in the fmpy master (Jacobi coupling) and compare every output and "
+                             f"connected input at every step (agreement: {RTOL:g} x (1 + max |value|)); "
+                             "repeatable; --start NAME=VALUE may name tether.NAME")
+    parser.add_argument("--steps", type=integer(at_least=1, at_most=10_000_000), default=None,
+                        help=f"co-simulation steps to take in each importer (default {DEFAULT_STEPS}; "
+                             f"with --system {SYSTEM_STEPS})")
     parser.add_argument("--step-size", type=number(above=0, at_most=1e6), default=None,
                         help="communication step [s] (default: the FMU's DefaultExperiment stepSize, else 0.01)")
     parser.add_argument("--start", action="append", default=[], metavar="NAME=VALUE", type=_start_value,
@@ -573,9 +581,22 @@ def _start_value(text: str) -> tuple[str, object]:
 
 
 def main(args: argparse.Namespace) -> int:
+    if not args.fmus and not args.system:
+        print("kaxan validate: error: name FMU files or --system FILE (see kaxan validate --help)")
+        return 2
     total = 0
+    for path in args.system:
+        from .validate_system import DEFAULT_STEPS as SYSTEM_STEPS, print_report, validate_system
+
+        if args.step_size is not None:
+            print(f"kaxan validate: error: --step-size does not apply to --system (the file's "
+                  f"BaseStepSize is used: {path})")
+            return 2
+        report = validate_system(path, args.steps or SYSTEM_STEPS, dict(args.start))
+        print_report(report)
+        total += len(report.problems)
     for path in args.fmus:
-        report = validate(path, args.steps, args.step_size, dict(args.start))
+        report = validate(path, args.steps or DEFAULT_STEPS, args.step_size, dict(args.start))
         for line in report.skipped:
             print(f"{path}: {line}")
         for problem in report.problems:
