@@ -79,12 +79,13 @@ class TraineeLink:
         if pad is None:
             return
         cmd = pad.command() if active else None
-        values = (cmd.surge, cmd.sway, cmd.depth_rate, cmd.orbit_rate, cmd.height_rate) if cmd else (0.0,) * 5
+        values = (cmd.surge, cmd.sway, cmd.depth_rate, cmd.orbit_rate, cmd.height_rate,
+                  cmd.winch) if cmd else (0.0,) * 6
         values = [v if math.isfinite(v) else 0.0 for v in values]
         self.client.send({"type": "input", "source": "pad" if pad.connected else "keyboard",
                           "pad": pad.pad_name, "connected": pad.connected,
                           "surge": values[0], "sway": values[1], "depth_rate": values[2],
-                          "orbit_rate": values[3], "height_rate": values[4]})
+                          "orbit_rate": values[3], "height_rate": values[4], "winch": values[5]})
 
     def handle(self, event, modal: bool) -> list[str]:
         """Feed one pygame event to the pad/keyboard reader; returns its actions.  While a menu

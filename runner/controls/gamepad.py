@@ -19,7 +19,9 @@ scaled to the full stick deflection:
 * Z axis (or the two triggers) -> rate of the depth set-point Z_d, 0.6 m/s at full
   deflection (the caller integrates it and keeps Z_d >= 0)
 * right stick X -> camera orbit angle, 90 deg/s;  right stick Y -> camera height, 3 m/s
-* buttons (mapping file): reset the camera, heading hold, rewind, next view, help, menu
+* buttons (mapping file): reset the camera, heading hold, rewind, next view, help, menu;
+  ``winch_out`` / ``winch_in`` are held (shoulder buttons in the shipped mappings): the tether
+  winch pays out or in while they are down (``OperatorCommand.winch``)
 
 Axis state is kept from ``JOYAXISMOTION`` events (so scripted pads in tests are just
 posted events).  Pads are kept in a dict keyed by ``instance_id`` (pygame's
@@ -45,7 +47,10 @@ DEFAULT_MAPPING = "xbox360"
 ACTIONS = ("surge", "sway", "depth", "camera_orbit", "camera_height")
 #: what a pad button may do ("quit" ends a run without a window at once; with the window
 #: the Start button is bound to "menu", which offers quit)
-BUTTON_ACTIONS = ("reset_camera", "heading_hold", "rewind", "next_view", "help", "menu", "quit")
+BUTTON_ACTIONS = ("reset_camera", "heading_hold", "rewind", "next_view", "help", "menu", "quit",
+                  "winch_out", "winch_in")
+#: buttons that act while held (not one action per press)
+HELD_BUTTON_ACTIONS = ("winch_out", "winch_in")
 #: keyboard actions GamepadInput reports (flight and camera); the window handles the rest
 KEY_ACTIONS = ("toggle_heading_hold", "reset_camera", "resume", "rewind")
 
@@ -92,6 +97,7 @@ class OperatorCommand:
     depth_rate: float = 0.0     # m/s, dZ_d/dt (NED: + is deeper)
     orbit_rate: float = 0.0     # deg/s
     height_rate: float = 0.0    # m/s, d(camera NED z)/dt
+    winch: float = 0.0          # tether winch: +1 pay out, -1 pay in (keymap.WINCH_RATE)
 
 
 def apply_deadzone(value: float, deadzone: float) -> float:
@@ -178,6 +184,7 @@ class _Pad:
     joystick: object = None
     axes: dict = field(default_factory=dict)
     seen: set = field(default_factory=set)      # axes that sent at least one motion event
+    held: set = field(default_factory=set)      # HELD_BUTTON_ACTIONS whose button is down
 
 
 def _open_pygame_joystick(device_index: int):
@@ -250,7 +257,15 @@ class GamepadInput:
             if event.instance_id != self.active:
                 return []
             action = self.mapping.buttons.get(event.button)
+            if action in HELD_BUTTON_ACTIONS:
+                self.pads[self.active].held.add(action)
+                return []
             return ["toggle_heading_hold" if action == "heading_hold" else action] if action else []
+        if t == pg.JOYBUTTONUP:
+            pad = self.pads.get(event.instance_id)
+            if pad is not None:
+                pad.held.discard(self.mapping.buttons.get(event.button))
+            return []
         if t == pg.KEYDOWN and self.keyboard:
             self.keys_down.add(event.key)
             action = self._key_actions.get(event.key)
@@ -316,18 +331,23 @@ class GamepadInput:
         plus, minus = self._key_axes[action]
         return float(any(k in self.keys_down for k in plus)) - float(any(k in self.keys_down for k in minus))
 
+    def _held_value(self, action: str) -> float:
+        held = self.pads[self.active].held
+        return float("winch_out" in held) - float("winch_in" in held)
+
     def command(self) -> OperatorCommand:
         """The operator's demand now: from the active pad, else from held keys."""
         if self.active is not None:
-            value = self._axis_value
+            value, winch = self._axis_value, self._held_value
         elif self.keyboard:
-            value = self._key_value
+            value = winch = self._key_value
         else:
             return OperatorCommand()
         return OperatorCommand(surge=VOLT_MAX * value("surge"), sway=VOLT_MAX * value("sway"),
                                depth_rate=DEPTH_RATE * value("depth"),
                                orbit_rate=ORBIT_RATE * value("camera_orbit"),
-                               height_rate=HEIGHT_RATE * value("camera_height"))
+                               height_rate=HEIGHT_RATE * value("camera_height"),
+                               winch=winch("winch"))
 
 
 def init_pygame_input(headless: bool) -> None:
@@ -383,6 +403,8 @@ class PadScript:
         [[event]]  t = 0.0  connect = true        # JOYDEVICEADDED
         [[event]]  t = 0.5  axis = 1  value = -1.0  # JOYAXISMOTION (raw SDL axis, -1..1)
         [[event]]  t = 3.0  button = 1            # JOYBUTTONDOWN + JOYBUTTONUP
+        [[event]]  t = 4.0  button_down = 5       # JOYBUTTONDOWN: held (the winch) ...
+        [[event]]  t = 6.0  button_up = 5         # ... until JOYBUTTONUP
         [[event]]  t = 9.0  disconnect = true     # JOYDEVICEREMOVED
     """
 
@@ -410,6 +432,9 @@ class PadScript:
             elif kind == "button":
                 for etype in (pygame.JOYBUTTONDOWN, pygame.JOYBUTTONUP):
                     pygame.event.post(pygame.event.Event(etype, instance_id=iid, joy=iid, button=v["button"]))
+            elif kind in ("button_down", "button_up"):
+                etype = pygame.JOYBUTTONDOWN if kind == "button_down" else pygame.JOYBUTTONUP
+                pygame.event.post(pygame.event.Event(etype, instance_id=iid, joy=iid, button=v["button"]))
             n += 1
         return n
 
@@ -442,12 +467,15 @@ def load_pad_script(path: str | Path) -> PadScript:
                 and e["axis"] >= 0 and isinstance(e["value"], (int, float)) and not isinstance(e["value"], bool) \
                 and math.isfinite(e["value"]):
             events.append((float(t), "axis", {"axis": e["axis"], "value": float(e["value"])}))
-        elif keys == {"button"} and isinstance(e["button"], int) and not isinstance(e["button"], bool) \
-                and e["button"] >= 0:
-            events.append((float(t), "button", {"button": e["button"]}))
+        elif len(keys) == 1 and next(iter(keys)) in ("button", "button_down", "button_up") \
+                and isinstance(e[next(iter(keys))], int) and not isinstance(e[next(iter(keys))], bool) \
+                and e[next(iter(keys))] >= 0:
+            kind = next(iter(keys))
+            events.append((float(t), kind, {"button": e[kind]}))
         else:
             problems.append(f"{where}: expected one of connect = true, disconnect = true, "
-                            f"axis = N + value = x, button = N; got {sorted(keys)}")
+                            f"axis = N + value = x, button = N, button_down = N, button_up = N; "
+                            f"got {sorted(keys)}")
     if problems:
         raise MappingError("\n".join(problems))
     return PadScript(name=str(doc.get("name", path.stem)), events=events, source=src)

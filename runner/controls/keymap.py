@@ -26,6 +26,7 @@ VOLT_MAX = 5.0          # thesis App. C.2: +-5 V on thrusters 1-3
 DEPTH_RATE = 0.6        # m/s of Z_d at full Z deflection (App. C.2: 0.6 * sample time)
 ORBIT_RATE = 90.0       # deg/s camera orbit (App. C.2: 90 * sample time)
 HEIGHT_RATE = 3.0       # m/s camera height (App. C.2: 3 * sample time)
+WINCH_RATE = 0.5        # m/s of tether paid out or in while held (`kaxan run --system`)
 
 LIVE, REPLAY = "live", "replay"
 
@@ -57,6 +58,8 @@ BINDINGS: tuple[Binding, ...] = (
             "B / circle"),
     Binding("resume", ("return",), "after FAILSAFE: drive by keyboard", "Flight", "plug in again"),
     Binding("rewind", ("backspace",), "rewind to the last checkpoint", "Flight", "X / square"),
+    Binding("winch_out", ("o",), f"tether winch: pay out {WINCH_RATE:g} m/s (held)", "Flight", "RB / R1"),
+    Binding("winch_in", ("i",), f"tether winch: pay in {WINCH_RATE:g} m/s (held)", "Flight", "LB / L1"),
     # camera (orbit view; the runner integrates the thesis' rates and streams them back)
     Binding("orbit-", ("q",), "orbit camera left 90°/s", "Camera", "right stick left", (LIVE, REPLAY)),
     Binding("orbit+", ("e",), "orbit camera right 90°/s", "Camera", "right stick right", (LIVE, REPLAY)),
@@ -95,7 +98,8 @@ MOUSE_HELP = (("drag", "orbit camera offset"), ("wheel", "zoom"))
 
 #: the continuous flight/camera axes driven by key pairs: name -> (plus action, minus action)
 KEY_AXES = {"surge": ("surge+", "surge-"), "sway": ("sway+", "sway-"), "depth": ("depth+", "depth-"),
-            "camera_orbit": ("orbit+", "orbit-"), "camera_height": ("height+", "height-")}
+            "camera_orbit": ("orbit+", "orbit-"), "camera_height": ("height+", "height-"),
+            "winch": ("winch_out", "winch_in")}
 #: actions the runner acts on (the window forwards them on the control channel)
 RUNNER_ACTIONS = ("toggle_heading_hold", "reset_camera", "resume", "rewind", "pad_added",
                   "pad_removed", "pause", "unpause", "restart", "quit", "pick", "menu_list")

@@ -36,7 +36,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..common.errors import InputError
-from .session import FMUParameterError, FMUSession
+from .session import FMUParameterError, FMUSession, FMUStepError
 
 NAMESPACE = "http://opensimulationplatform.com/MSMI/OSPSystemStructure"
 COUPLINGS = ("jacobi", "gauss-seidel")
@@ -59,6 +59,14 @@ class Simulator:
 class Connection:
     source: tuple[str, str]      # (simulator, output)
     target: tuple[str, str]      # (simulator, input)
+
+
+@dataclass
+class SystemState:
+    """Saved FMU states of every simulator (:meth:`CoSimulation.save_state`) and the time."""
+
+    states: dict
+    time: float
 
 
 @dataclass
@@ -194,13 +202,16 @@ class CoSimulation:
     ``start_values``  {name: value} on top of the file's initial values; unqualified names go
                   to the first simulator
     ``required``  interface the first simulator must have (as FMUSession's ``required``)
+    ``match_initial``  a connected input NAME with a parameter NAME0 (the tether's vehicle end
+                  ``rov_x0 ..``) starts at the connected output's initial value (False: as the
+                  file and ``start_values`` say, as libcosim runs it)
     Other keyword arguments (``tolerance``, ``default_tolerance``, ``validate``) go to every
     :class:`FMUSession`.
     """
 
     def __init__(self, system: SystemStructure, coupling: str = "jacobi",
                  step_size: float | None = None, start_values: dict | None = None,
-                 required=None, **session_options):
+                 required=None, match_initial: bool = True, **session_options):
         if coupling not in COUPLINGS:
             raise ValueError(f"coupling must be one of {', '.join(COUPLINGS)}, not {coupling!r}")
         self.system = system
@@ -228,7 +239,35 @@ class CoSimulation:
         #: input changes: the outputs of the step itself, where libcosim's observers sample them
         #: (after the exchange an output with direct feedthrough reflects the new inputs)
         self.observer = None
+        self.match_initial = match_initial
         self._exchange_all()
+        if match_initial:
+            self._match_initial_inputs(start_values or {})
+
+    def _match_initial_inputs(self, explicit: dict) -> bool:
+        """A connected input NAME whose FMU has a parameter NAME0 starts from it (the tether's
+        ``rov_x0`` for ``rov_x``: its vehicle end at t = 0, fmus/Tether.md). Set NAME0 to the
+        connected output's initial value, unless the caller gave it, and initialise again if
+        any changed: the tether then starts at the vehicle wherever a scenario puts it. True if
+        it re-initialised."""
+        given = set(explicit)
+        changes: dict[str, dict] = {}
+        for c in self.system.connections:
+            sim, name = c.target
+            param = self.sessions[sim]._vars.get(name + "0")
+            if param is None or param.causality != "parameter" or f"{sim}.{name}0" in given:
+                continue
+            value = self.sessions[c.source[0]].get(c.source[1])
+            if value != self.sessions[sim].get(name + "0"):
+                changes.setdefault(sim, {})[name + "0"] = value
+        if not changes:
+            return False
+        for sim, values in changes.items():
+            session = self.sessions[sim]
+            session.reset({**session.start_values, **values})
+        self.time = self.sessions[self.primary].time
+        self._exchange_all()
+        return True
 
     # -- names -----------------------------------------------------------------------
     def _locate(self, name: str) -> tuple[str, str]:
@@ -355,21 +394,60 @@ class CoSimulation:
     def step(self, h: float | None = None) -> float:
         """One communication step of the whole system (Jacobi or Gauss-Seidel)."""
         h = self.step_size if h is None else h
-        if self.coupling == "jacobi":
-            for sim in self._order:
-                self.sessions[sim].step(h)
-            self.time = self.sessions[self.primary].time
-            if self.observer is not None:
-                self.observer(self)
-            self._exchange()
-        else:
-            for sim in self._order:
-                self._exchange(sim)
-                self.sessions[sim].step(h)
-            self.time = self.sessions[self.primary].time
-            if self.observer is not None:
-                self.observer(self)
+        sim = self.primary
+        try:
+            if self.coupling == "jacobi":
+                for sim in self._order:
+                    self.sessions[sim].step(h)
+                self.time = self.sessions[self.primary].time
+                if self.observer is not None:
+                    self.observer(self)
+                self._exchange()
+            else:
+                for sim in self._order:
+                    self._exchange(sim)
+                    self.sessions[sim].step(h)
+                self.time = self.sessions[self.primary].time
+                if self.observer is not None:
+                    self.observer(self)
+        except FMUStepError as exc:          # which FMU of the file failed
+            raise FMUStepError(exc.time, exc.status, f"{sim} ({self.system.simulator(sim).source.name}): "
+                                                     f"{exc}") from exc
         return self.time
+
+    # -- FMU state: every FMU's, together ---------------------------------------------
+    @property
+    def can_save_state(self) -> bool:
+        """Every FMU of the system declares canGetAndSetFMUstate."""
+        return all(s.can_save_state for s in self.sessions.values())
+
+    def save_state(self) -> "SystemState":
+        """The state of every FMU now (their inputs included) and the system's time."""
+        states: dict = {}
+        try:
+            for name, session in self.sessions.items():
+                states[name] = session.save_state()
+        except Exception:
+            for name, state in states.items():
+                self.sessions[name].free_state(state)
+            raise
+        return SystemState(states, self.time)
+
+    def restore_state(self, state: "SystemState") -> None:
+        """Every FMU back to ``state``: the run goes on as it went from there."""
+        for name, session in self.sessions.items():
+            session.restore_state(state.states[name])
+        self.time = state.time
+
+    def free_state(self, state: "SystemState") -> None:
+        for name, saved in state.states.items():
+            if name in self.sessions:
+                self.sessions[name].free_state(saved)
+
+    def last_error(self) -> str:
+        """The FMUs' latest warning/error messages, each named by its simulator."""
+        said = [f"{name}: {s.last_error()}" for name, s in self.sessions.items() if s.last_error()]
+        return "; ".join(said)
 
     def reset(self, start_values: dict | None = None, **experiment) -> None:
         split = self._split(start_values) if start_values is not None else {}
@@ -378,6 +456,8 @@ class CoSimulation:
             self.sessions[sim.name].reset(values, **experiment)
         self.time = self.sessions[self.primary].time
         self._exchange_all()
+        if self.match_initial:
+            self._match_initial_inputs(start_values or {})
 
     def close(self) -> None:
         for session in self.sessions.values():

@@ -100,7 +100,7 @@ def run_master(system, variables: list[Variable], steps: int, start_values: dict
 
     labels = [v.label for v in variables]
     rows = []
-    with CoSimulation(system, coupling=coupling, default_tolerance=False,
+    with CoSimulation(system, coupling=coupling, default_tolerance=False, match_initial=False,
                       start_values=start_values) as sim:
         read = sim.reader(labels)
         rows.append(read())

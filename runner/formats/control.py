@@ -14,7 +14,8 @@ window -> runner
     ``hello``   {version, role: "window"}
     ``ready``   the window has drawn its first frame (the runner starts the clock then)
     ``input``   {source: "pad"|"keyboard", pad: name, connected: bool, surge [V], sway [V],
-                depth_rate [m/s], orbit_rate [deg/s], height_rate [m/s]} -- sent every frame;
+                depth_rate [m/s], orbit_rate [deg/s], height_rate [m/s], winch (+1 pay out,
+                -1 pay in, 0; optional)} -- sent every frame;
                 ``sway`` is the lateral stick/A-D as V3 (+-5 V) for the runner to interpret
     ``action``  {action, ...}: toggle_heading_hold, reset_camera, pad_added, pad_removed,
                 resume (keyboard takes over after a failsafe), pause, unpause, restart,

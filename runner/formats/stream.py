@@ -25,6 +25,27 @@ Anything that is not exactly this size, or carries another magic or version,
 is rejected by :func:`decode` with :class:`StreamFormatError`; receivers count
 and drop such datagrams.
 
+Tether datagram, version 1 (``kaxan run --system`` with an umbilical; little-endian,
+52 + 24 n bytes), sent just *before* the state message it belongs to, with its seq::
+
+    offset  type       field
+    0       4 bytes    magic  b"KXTE"
+    4       uint16     version (1)
+    6       uint16     n: number of points, 2..256 (surface end, the cable's nodes,
+                       the vehicle's attachment point)
+    8       uint32     seq of the state message it goes with
+    12      float64    t: simulation time [s]
+    20      float64    paid_out: unstretched length paid out by the winch [m]
+    28      float64    tension_top: tension at the surface end [N]
+    36      float64    tension_rov: tension at the vehicle end [N]
+    44      float64    distance: straight distance between the ends [m]
+    52      n*3*float64  the points x, y, z [m] (NED), surface end first
+
+:class:`StreamReceiver` attaches it to the state message with the same seq
+(``StateMessage.tether``).  A single-FMU run sends none, so its stream is byte for byte
+the v1 stream; a viewer that predates the tether counts the tether datagrams as
+rejected ("datagram has 316 bytes, expected 188") and draws the vehicle as before.
+
 Addresses are resolved once, up front, with a time limit (:func:`resolve_address`): an
 unknown host or an address this machine cannot listen on is a :class:`NetworkError`
 naming ``HOST:PORT`` and the reason, never a silent stall or a bare errno.
@@ -125,7 +146,55 @@ def resolve_address(host: str, port: int, passive: bool = False,
 
 
 class StreamFormatError(ValueError):
-    """A datagram that is not a valid version-1 state message."""
+    """A datagram that is not a valid version-1 state message (or tether datagram)."""
+
+
+TETHER_MAGIC = b"KXTE"
+TETHER_VERSION = 1
+MAX_TETHER_POINTS = 256
+_TETHER_HEAD = struct.Struct("<4sHHI5d")
+TETHER_HEADER_SIZE = _TETHER_HEAD.size
+
+
+@dataclass
+class TetherMessage:
+    """The umbilical at one instant (module docstring): readings and the points to draw."""
+
+    seq: int = 0
+    t: float = 0.0
+    paid_out: float = 0.0
+    tension_top: float = 0.0
+    tension_rov: float = 0.0
+    distance: float = 0.0
+    points: tuple = ()          # ((x, y, z), ...) NED, surface end first, vehicle end last
+
+
+def encode_tether(msg: TetherMessage) -> bytes:
+    """Pack a tether datagram (52 + 24 n bytes)."""
+    n = len(msg.points)
+    if not 2 <= n <= MAX_TETHER_POINTS or any(len(p) != 3 for p in msg.points):
+        raise ValueError(f"a tether needs 2..{MAX_TETHER_POINTS} points of 3 coordinates, got {n}")
+    head = _TETHER_HEAD.pack(TETHER_MAGIC, TETHER_VERSION, n, msg.seq & 0xFFFFFFFF, msg.t, msg.paid_out,
+                             msg.tension_top, msg.tension_rov, msg.distance)
+    return head + struct.pack(f"<{3 * n}d", *(c for p in msg.points for c in p))
+
+
+def decode_tether(data: bytes) -> TetherMessage:
+    """Unpack a tether datagram; StreamFormatError naming what is wrong."""
+    if len(data) < TETHER_HEADER_SIZE:
+        raise StreamFormatError(f"tether datagram has {len(data)} bytes, fewer than its header")
+    magic, version, n, seq, *values = _TETHER_HEAD.unpack_from(data)
+    if magic != TETHER_MAGIC:
+        raise StreamFormatError(f"bad magic {magic!r}")
+    if version != TETHER_VERSION:
+        raise StreamFormatError(f"unsupported tether version {version}, this build reads {TETHER_VERSION}")
+    if not 2 <= n <= MAX_TETHER_POINTS or len(data) != TETHER_HEADER_SIZE + 24 * n:
+        raise StreamFormatError(f"tether datagram has {len(data)} bytes for {n} points")
+    coords = struct.unpack_from(f"<{3 * n}d", data, TETHER_HEADER_SIZE)
+    if not all(math.isfinite(v) for v in values) or not all(math.isfinite(c) for c in coords):
+        raise StreamFormatError("non-finite value in tether datagram")
+    points = tuple(coords[i:i + 3] for i in range(0, 3 * n, 3))
+    return TetherMessage(seq, values[0], values[1], values[2], values[3], values[4], points)
 
 
 @dataclass
@@ -144,6 +213,7 @@ class StateMessage:
     wall_time: float = 0.0
     flags: int = 0
     version: int = field(default=VERSION)
+    tether: TetherMessage | None = None   # sent as its own datagram (module docstring)
 
     def has(self, flag: int) -> bool:
         """True if the given FLAG_* bit is set."""
@@ -184,6 +254,7 @@ class StreamSender:
     def __init__(self, host: str = DEFAULT_HOST, port: int = DEFAULT_PORT):
         self.address = (host, port)
         self.sent = 0
+        self.tethers_sent = 0
         self.dropped = 0
         self._seq = 0
         family, self._sockaddr = resolve_address(host, port)   # once: sendto must not look up
@@ -194,6 +265,13 @@ class StreamSender:
         """Stamp the next sequence number on msg and send it; never blocks."""
         msg.seq = self._seq
         self._seq = (self._seq + 1) & 0xFFFFFFFF
+        if msg.tether is not None:           # first: the receiver attaches it to the state
+            msg.tether.seq = msg.seq
+            try:
+                self._sock.sendto(encode_tether(msg.tether), self._sockaddr)
+                self.tethers_sent += 1
+            except (BlockingIOError, ConnectionRefusedError, OSError):
+                self.dropped += 1
         try:
             self._sock.sendto(encode(msg), self._sockaddr)
             self.sent += 1
@@ -224,7 +302,9 @@ class StreamReceiver:
         self.address = self._sock.getsockname()
         self.received = 0
         self.rejected = 0
+        self.tethers = 0                 # tether datagrams taken
         self.last_error = ""
+        self._tether: TetherMessage | None = None   # waiting for its state message
 
     def poll(self) -> list[StateMessage]:
         """Return every valid message waiting in the socket (possibly none)."""
@@ -238,7 +318,14 @@ class StreamReceiver:
                 self.last_error = str(exc)
                 break
             try:
-                messages.append(decode(data))
+                if data[:4] == TETHER_MAGIC:
+                    self._tether = decode_tether(data)
+                    self.tethers += 1
+                    continue
+                msg = decode(data)
+                if self._tether is not None and self._tether.seq == msg.seq:
+                    msg.tether, self._tether = self._tether, None
+                messages.append(msg)
                 self.received += 1
             except StreamFormatError as exc:
                 self.rejected += 1

@@ -33,6 +33,13 @@ seabed [m]; NaN when unknown) and ``event`` -- empty on most rows, else the even
 step as ``kind: text`` entries joined by `` | `` (objective reached, gate passed, current
 change, heading hold toggled, failsafe, contact, pause, ...).  :func:`read_telemetry`
 returns the numeric columns only; :func:`read_events` the events as (time, kind, text).
+
+A run with an umbilical (``kaxan run --system``) appends the tether's columns
+(:func:`tether_columns`): ``tether.paid_out`` [m], ``tether.tension_top`` and
+``tether.tension_rov`` [N], ``tether.distance`` [m], then the points to draw it, from the
+surface end (``tether.x0``, ``tether.y0``, ``tether.z0``) through the cable's nodes to the
+vehicle's attachment point, NED [m], written to the millimetre (a drawing needs no more; a row
+grows by about 300 bytes).  :func:`tether_points` reads them back for a replay.
 """
 from __future__ import annotations
 
@@ -60,6 +67,8 @@ EXERCISE_COLUMNS = ("altitude", "event")
 COLUMNS = (TIME_COLUMN,) + OUTPUTS + INPUT_COLUMNS + STATUS_COLUMNS + EXERCISE_COLUMNS
 #: columns holding text, left out of read_telemetry's numeric arrays
 TEXT_COLUMNS = ("event",)
+#: the umbilical's readings (runs with a tether), before its points
+TETHER_SCALARS = ("tether.paid_out", "tether.tension_top", "tether.tension_rov", "tether.distance")
 EVENT_SEPARATOR = " | "
 #: colours of the event kinds (report card plots, the replay timeline)
 EVENT_COLORS = {"objective": "#1a9850", "pass": "#1a9850", "fail": "#d73027", "gate": "#4575b4",
@@ -81,6 +90,25 @@ def parse_events(cell: str) -> list[tuple[str, str]]:
         kind, sep, text = item.partition(": ")
         out.append((kind, text) if sep else ("note", item))
     return out
+
+
+def tether_columns(points: int) -> tuple[str, ...]:
+    """The tether's columns for ``points`` points (surface end .. vehicle end), after COLUMNS."""
+    return TETHER_SCALARS + tuple(f"tether.{a}{i}" for i in range(points) for a in "xyz")
+
+
+def tether_points(data: dict):
+    """(scalars {name: array}, points array of shape (rows, n, 3)) from :func:`read_telemetry`'s
+    arrays, or None if the run had no tether."""
+    import numpy as np
+
+    n = 0
+    while f"tether.x{n}" in data and f"tether.z{n}" in data:
+        n += 1
+    if n < 2 or any(c not in data for c in TETHER_SCALARS):
+        return None
+    points = np.stack([np.stack([data[f"tether.{a}{i}"] for a in "xyz"], axis=-1) for i in range(n)], axis=1)
+    return {c: data[c] for c in TETHER_SCALARS}, points
 
 
 class TelemetryError(InputError, ValueError):

@@ -34,6 +34,12 @@ mappings) restores the newest checkpoint at least :data:`REWIND_MIN_AGE` old, so
 it again goes further back. The run continues from there bit-identically to how it went
 the first time under the same commands; telemetry rows and stream messages follow the
 restored time (the CSV's time then steps back).
+
+Systems (``kaxan run --system``): the session may be a
+:class:`~kaxan.runner.fmi.system.CoSimulation` (the vehicle is its first simulator and gets
+the inputs above); with a tether in it (:mod:`.tether`) the winch keys pay it out and in, the
+telemetry carries its tension, distance and points and the stream its datagram.  A checkpoint
+saves every FMU's state together (the winch's length is the tether's input, saved with it).
 """
 from __future__ import annotations
 
@@ -54,6 +60,7 @@ from ..formats.exercise import ROV_HALF_HEIGHT
 from ..formats.scenario import Scenario
 from ..formats.telemetry import format_events
 from ..training.exercise import REWIND_EVENT_PREFIX, ExerciseRun, describe_current
+from .tether import TetherLink
 from ..formats.stream import (FLAG_CAMERA_RESET, FLAG_DEPTH_HOLD, FLAG_FAILSAFE,
                            FLAG_HEADING_HOLD, FLAG_PAD_CONNECTED, FLAG_TEST_MODE,
                            StateMessage, StreamSender)
@@ -124,6 +131,10 @@ class RunResult:
                 lines.append(f"depth {o['z']:.3f} m vs Z_d {o['depth_ref']:.3f} m; heading "
                              f"{math.degrees(wrap_pi(o['psi'])):.2f} deg vs psi_d "
                              f"{math.degrees(wrap_pi(o['heading_ref'])):.2f} deg")
+        if "tether.paid_out" in o:
+            lines.append(f"tether: {o['tether.paid_out']:.2f} m paid out, ends {o['tether.distance']:.2f} m "
+                         f"apart, tension {o['tether.tension_top']:.1f} N at the surface, "
+                         f"{o['tether.tension_rov']:.1f} N at the ROV")
         if self.rejected_inputs:
             lines.append(f"rejected {self.rejected_inputs} non-finite input value(s)")
         if self.rewinds:
@@ -196,12 +207,15 @@ class Simulator:
         self.read_outputs = self.session.reader(OUTPUTS)
         self.guard = StateGuard(OUTPUTS)      # a diverging model stops the run (exit 1)
         self.out: list[float] = self.read_outputs()
+        self.tether = TetherLink.find(self.session, log=self.say)   # None: no umbilical
+        self.winch = 0.0                   # +1 paying out, -1 paying in
         self.telemetry = None
         if config.telemetry:
             from ..formats.telemetry import COLUMNS, TelemetryWriter
 
             assert COLUMNS[1:1 + len(OUTPUTS) + len(INPUT_NAMES)] == OUTPUTS + INPUT_NAMES
-            self.telemetry = TelemetryWriter(config.telemetry, columns=COLUMNS)
+            self.telemetry = TelemetryWriter(config.telemetry, columns=COLUMNS + (
+                self.tether.columns if self.tether is not None else ()))
         # checkpoints: (FMU state, operator set-points), oldest first
         self.checkpoints: list[tuple] = []
         self.rewinds = 0
@@ -329,6 +343,8 @@ class Simulator:
         self.V_cmd, self._last_reals = list(V), list(last)
         self.exercise = judge.snapshot()         # a copy: the checkpoint can be returned to again
         self.out = self.read_outputs()
+        if self.tether is not None:
+            self.tether.restored()
         self._schedule_checkpoint()
         self.rewinds += 1
         # in the next telemetry row; kaxan report reads the target time from it
@@ -390,12 +406,15 @@ class Simulator:
     def _operator(self) -> None:
         """Normal mode: turn the operator's command into voltages and set-points (App. C.2)."""
         source = self.input_source
+        self.winch = 0.0
         if source == "failsafe":
             self.V_cmd = [0.0, 0.0, 0.0, 0.0]
             return
         if source not in ("pad", "keyboard"):
             return  # scenario commands stay as they are
         cmd = self.gamepad.command()
+        winch = getattr(cmd, "winch", 0.0)
+        self.winch = max(-1.0, min(1.0, winch)) if math.isfinite(winch) else 0.0
         values = (cmd.surge, cmd.sway, cmd.depth_rate, cmd.orbit_rate, cmd.height_rate)
         if not all(math.isfinite(v) for v in values):
             self._reject("operator command", values)
@@ -461,8 +480,12 @@ class Simulator:
             self._operator()
         values = self.input_values()
         self._set_inputs(values)
+        if self.tether is not None:
+            self.tether.before_step(self.winch, self.h, self._last_reals[6:9])   # current_*
         self.session.step(self.h)
         out = self.out = self.read_outputs()
+        if self.tether is not None:
+            self.tether.after_step()
         problem = self.guard.check(out)           # also NaN and infinity
         if problem:
             said = getattr(self.session, "last_error", lambda: "")()
@@ -511,6 +534,8 @@ class Simulator:
         row += (int(self.pad_connected), int(self.failsafe), self.camera_angle,
                 self.camera_height, self.wall_clock(), getattr(self, "_altitude", math.nan),
                 format_events(events))
+        if self.tether is not None:
+            row += self.tether.row()
         self.telemetry.write_row(row)
 
     def flags(self) -> int:
@@ -539,7 +564,8 @@ class Simulator:
                             voltages=tuple(o[_V0:_V0 + 4]),
                             depth_ref=self.depth_ref, heading_ref=self.heading_ref,
                             camera_angle=self.camera_angle, camera_height=self.camera_height,
-                            wall_time=self.wall_clock(), flags=self.flags())
+                            wall_time=self.wall_clock(), flags=self.flags(),
+                            tether=self.tether.message(self.t) if self.tether is not None else None)
 
     def _draw(self) -> None:
         if self.sender is not None and self.t + 1e-9 >= self._next_stream:
@@ -641,6 +667,8 @@ class Simulator:
                 self.telemetry.close()
         outputs = self.outputs
         outputs.update(depth_ref=self.depth_ref, heading_ref=self.heading_ref)
+        if self.tether is not None:
+            outputs.update(self.tether.final())
         return RunResult(reason=self.stop_reason, ok=ok, time=self.t, steps=steps,
                          pacing=self.pacer.stats(), outputs=outputs, rejected_inputs=self.rejected,
                          telemetry=str(self.config.telemetry) if self.config.telemetry else None,

@@ -18,8 +18,9 @@ import time
 from ..controls.gamepad import OperatorCommand
 from ..controls.keymap import RUNNER_ACTIONS
 
-COMMAND_FIELDS = ("surge", "sway", "depth_rate", "orbit_rate", "height_rate")
-LIMITS = {"surge": 5.0, "sway": 5.0, "depth_rate": 0.6, "orbit_rate": 90.0, "height_rate": 3.0}
+COMMAND_FIELDS = ("surge", "sway", "depth_rate", "orbit_rate", "height_rate", "winch")
+LIMITS = {"surge": 5.0, "sway": 5.0, "depth_rate": 0.6, "orbit_rate": 90.0, "height_rate": 3.0,
+          "winch": 1.0}
 
 
 class RemoteInput:

@@ -6,6 +6,7 @@ Examples::
     kaxan run --scenario scenarios/exercises/01-descend-hold.toml
     kaxan run --test --duration 25 --headless   # thesis test mode, no display: CSV + plots
     kaxan run --fmu other/KaxanROV.fmu          # any FMU with the fmus/KaxanROV.md interface
+    kaxan run --system systems/kaxan-tether.xml # the ROV on its umbilical (O / I: the winch)
     kaxan run --scenario scenarios/exercises/05-soft-landing.toml --headless --speed 0 \\
               --pad-script scenarios/pad-scripts/exercises/05-soft-landing-good.toml
 
@@ -22,6 +23,12 @@ Exercises: with a display and no ``--scenario`` the window opens the exercise pi
 fail) the report card is printed, written beside the telemetry (``<run>_report.html/png``,
 the same as `kaxan report RUN.csv`) and shown in the window, which offers restart, the
 exercise list or quit.  Every attempt has its own telemetry file.
+
+Systems: ``--system FILE`` (an OSP-IS ``OspSystemStructure.xml``, runner/fmi/system.py) flies
+the coupled FMUs instead of one: the vehicle is the file's first simulator and takes the
+scenario and the operator's inputs; every FMU steps with the scenario's step.  ``--coupling``
+chooses the master's algorithm (:data:`DEFAULT_COUPLING`, see its comment); with a tether the
+winch keys pay it out and in, and the stream and the telemetry carry it.
 """
 from __future__ import annotations
 
@@ -35,6 +42,11 @@ from ..common.osutil import display_available
 from ..common.paths import REPO, resolve_fmu
 
 DEFAULT_FMU = "fmus/KaxanROV.fmu"
+#: Gauss-Seidel: the vehicle steps first, then the tether with the vehicle's new position; at
+#: the same cost (one step of each FMU) its coupling error is smaller than Jacobi's (kaxan
+#: bench: the tethered manoeuvre at 10 ms).  Jacobi is libcosim's algorithm, the one
+#: `kaxan validate --system` compares.
+DEFAULT_COUPLING = "gauss-seidel"
 WINDOW_TIMEOUT = 60.0     # s for the window to open (shader compilation on llvmpipe is slow)
 
 
@@ -49,7 +61,12 @@ def add_arguments(p) -> None:
         line[4:] for line in (__doc__ or "").split("::", 1)[1].split("\n\n")[1].strip("\n").splitlines()) + \
         "\n\nkeys and gamepad mapping: README.md (key map), runner/README.md"
     p.formatter_class = argparse.RawDescriptionHelpFormatter
-    p.add_argument("--fmu", default=DEFAULT_FMU, help=f"FMU with the interface of fmus/KaxanROV.md (default {DEFAULT_FMU})")
+    p.add_argument("--fmu", default=None, help=f"FMU with the interface of fmus/KaxanROV.md (default {DEFAULT_FMU})")
+    p.add_argument("--system", metavar="XML", help="fly an OSP-IS system file instead of one FMU "
+                   "(systems/kaxan-tether.xml: the ROV on its umbilical); its first simulator is the vehicle")
+    p.add_argument("--coupling", choices=("jacobi", "gauss-seidel"), default=None,
+                   help=f"co-simulation master of --system (default {DEFAULT_COUPLING}: smaller coupling "
+                        "error at the same cost; jacobi is libcosim's algorithm)")
     p.add_argument("--scenario", help="scenario or exercise TOML (scenarios/, scenarios/exercises/); "
                    "default with a display: the exercise picker, else thesis mode defaults")
     p.add_argument("--test", action="store_true",
@@ -220,7 +237,25 @@ def main(args) -> int:
         if args.deadzone is not None:            # in [0, 1): its argument type
             mapping.deadzone = args.deadzone
 
-    fmu_path = resolve_fmu(args.fmu)
+    system = None
+    if args.system:
+        from ..fmi.system import SystemStructureError, load_system
+
+        if args.fmu:
+            print("error: --fmu and --system: the system file names the vehicle's FMU "
+                  "(its first simulator)", file=sys.stderr)
+            return 2
+        try:
+            system = load_system(args.system)
+        except SystemStructureError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
+        fmu_path = system.simulators[0].source
+    else:
+        if args.coupling:
+            print("error: --coupling needs --system", file=sys.stderr)
+            return 2
+        fmu_path = resolve_fmu(args.fmu or DEFAULT_FMU)
     if not fmu_path.is_file():
         print(f"error: FMU not found: {fmu_path}\nhint: build it with `kaxan build` (make fmus)",
               file=sys.stderr)
@@ -230,6 +265,8 @@ def main(args) -> int:
 
         md = check_fmu(fmu_path)     # archive, model description, binary (probed): FMUError
         require_interface(md, str(fmu_path))
+        for other in (system.simulators[1:] if system is not None else ()):
+            check_fmu(other.source)
         if scenario is not None:
             scenario.validate(md)
         if not args.no_stream:       # an unresolvable --stream host fails now, not silently
@@ -288,7 +325,7 @@ def main(args) -> int:
             attempt += 1
             result, card, status = _attempt(args, scenario, attempt, fmu_path, md, mapping, pad_script,
                                             remote, window, log, RunConfig, Simulator, FMUSession,
-                                            FMUParameterError)
+                                            FMUParameterError, system)
             if result is None or window is None or not window.alive:
                 break
             nxt = result.next
@@ -343,12 +380,20 @@ def _after_debrief(window) -> str:
 
 
 def _attempt(args, scenario, attempt, fmu_path, md, mapping, pad_script, remote, window, log,
-             RunConfig, Simulator, FMUSession, FMUParameterError):
+             RunConfig, Simulator, FMUSession, FMUParameterError, system=None):
     """One run of a scenario: (RunResult or None, report card or None, exit status)."""
     test_mode = scenario.mode == "test"
     try:
-        session = FMUSession(fmu_path, step_size=scenario.step, start_values=scenario.start_values(),
-                             required=None, model_description=md)   # interface checked in main
+        if system is not None:
+            from ..fmi.system import CoSimulation
+
+            session = CoSimulation(system, coupling=args.coupling or DEFAULT_COUPLING,
+                                   step_size=scenario.step, start_values=scenario.start_values())
+            log(f"system {system.path.name}: {', '.join(s.name for s in system.simulators)}, "
+                f"{session.coupling} coupling, step {scenario.step * 1e3:g} ms")
+        else:
+            session = FMUSession(fmu_path, step_size=scenario.step, start_values=scenario.start_values(),
+                                 required=None, model_description=md)   # interface checked in main
     except FMUParameterError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return None, None, 2
@@ -361,7 +406,9 @@ def _attempt(args, scenario, attempt, fmu_path, md, mapping, pad_script, remote,
     try:    # never over an input of the run
         refuse_inputs(telemetry, {"--fmu": fmu_path, "--scenario": args.scenario,
                                   "--mapping": getattr(mapping, "source", None),
-                                  "--pad-script": args.pad_script}, what="telemetry")
+                                  "--pad-script": args.pad_script, "--system": args.system,
+                                  **{f"--system {s.name}": s.source for s in (system.simulators if system else ())}},
+                      what="telemetry")
     except BaseException:          # also Ctrl-C / SIGTERM: the extracted FMU goes with it
         session.close()
         raise
