@@ -205,13 +205,15 @@ class CoSimulation:
     ``match_initial``  a connected input NAME with a parameter NAME0 (the tether's vehicle end
                   ``rov_x0 ..``) starts at the connected output's initial value (False: as the
                   file and ``start_values`` say, as libcosim runs it)
+    ``initialize``  False: instantiate only; the first :meth:`reset` initialises (the sweeps)
     Other keyword arguments (``tolerance``, ``default_tolerance``, ``validate``) go to every
     :class:`FMUSession`.
     """
 
     def __init__(self, system: SystemStructure, coupling: str = "jacobi",
                  step_size: float | None = None, start_values: dict | None = None,
-                 required=None, match_initial: bool = True, **session_options):
+                 required=None, match_initial: bool = True, initialize: bool = True,
+                 **session_options):
         if coupling not in COUPLINGS:
             raise ValueError(f"coupling must be one of {', '.join(COUPLINGS)}, not {coupling!r}")
         self.system = system
@@ -226,7 +228,7 @@ class CoSimulation:
                     self.sessions[sim.name] = FMUSession(
                         sim.source, step_size=self.step_size, start_values=values,
                         required=required if i == 0 else None, instance_name=sim.name,
-                        start_time=system.start_time, **session_options)
+                        start_time=system.start_time, initialize=initialize, **session_options)
                 except FMUParameterError as exc:    # name the simulator: "tether: ... EA = -5"
                     raise FMUParameterError(f"{sim.name} ({sim.source.name}): {exc}") from None
             self._wire()
@@ -240,9 +242,10 @@ class CoSimulation:
         #: (after the exchange an output with direct feedthrough reflects the new inputs)
         self.observer = None
         self.match_initial = match_initial
-        self._exchange_all()
-        if match_initial:
-            self._match_initial_inputs(start_values or {})
+        if initialize:
+            self._exchange_all()
+            if match_initial:
+                self._match_initial_inputs(start_values or {})
 
     def _match_initial_inputs(self, explicit: dict) -> bool:
         """A connected input NAME whose FMU has a parameter NAME0 starts from it (the tether's
@@ -364,6 +367,25 @@ class CoSimulation:
     def set_inputs(self, values: dict) -> None:
         self.setter(tuple(values), check_finite=True)(tuple(values.values()))
 
+    def set_values(self, values: dict) -> None:
+        """Set variables by name (a connected input is refused: the master sets it)."""
+        if values:
+            self.setter(tuple(values))(tuple(values.values()))
+
+    def recorder(self, names):
+        """``record = sim.recorder(names); t = record(out, h=None)``: ``len(out)`` system
+        steps, the Reals ``names`` after step j in ``out[j]`` (as FMUSession.recorder)."""
+        read = self.reader(names)
+
+        def record(out, h: float | None = None) -> float:
+            for j in range(len(out)):
+                self.step(h)
+                out[j] = read()
+            return self.time
+
+        record.names = tuple(names)
+        return record
+
     def reader(self, names, numpy: bool = False):
         names = tuple(names)
         located = [self._locate(n) for n in names]
@@ -450,10 +472,23 @@ class CoSimulation:
         return "; ".join(said)
 
     def reset(self, start_values: dict | None = None, **experiment) -> None:
+        """Every FMU re-initialised (fmi2Reset), optionally with new start values (unqualified
+        names: the first simulator; the file's initial values stay under them) and experiment
+        (``start_time``, ``stop_time``, ``tolerance``: FMUSession.reset)."""
+        self._restart("reset", start_values, experiment)
+
+    def reinstantiate(self, start_values: dict | None = None, **experiment) -> None:
+        """As :meth:`reset`, with a new instance of every FMU (after a failed step)."""
+        self._restart("reinstantiate", start_values, experiment)
+
+    def _restart(self, how: str, start_values, experiment) -> None:
         split = self._split(start_values) if start_values is not None else {}
         for sim in self.system.simulators:
             values = None if start_values is None else {**sim.initial_values, **split.get(sim.name, {})}
-            self.sessions[sim.name].reset(values, **experiment)
+            try:
+                getattr(self.sessions[sim.name], how)(values, **experiment)
+            except FMUParameterError as exc:
+                raise FMUParameterError(f"{sim.name} ({sim.source.name}): {exc}") from None
         self.time = self.sessions[self.primary].time
         self._exchange_all()
         if self.match_initial:

@@ -96,9 +96,10 @@ class DaskBackend:
         self.workers = len(self.client.scheduler_info()["workers"])
 
     def share(self, job):
-        # ship the FMU itself: remote workers may not see this file system
-        data = Path(job.fmu_path).read_bytes()
-        shipped = dataclasses.replace(job, fmu_bytes=data)
+        # ship the FMU itself (or the system's files): remote workers may not see this file system
+        from .worker import job_payload
+
+        shipped = dataclasses.replace(job, fmu_bytes=job_payload(job))
         return self.client.scatter(shipped, broadcast=True, hash=False)
 
     def submit(self, fn, *args):

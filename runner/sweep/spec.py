@@ -39,7 +39,18 @@ sampling plan, the time grid and the metrics.  Example (the shipped ones are in
     file = "thesis_table_4_1.csv"   # relative to this file, else a table in runner/thesis/data/
 
 Names in ``[vary]`` may also be run settings (``stop_time``, ``step``,
-``tolerance``) or ``[scenario]`` fields.  Everything is checked against the
+``tolerance``) or ``[scenario]`` fields.
+
+Instead of ``fmu`` a spec may name a co-simulation system, an OSP-IS file
+(:mod:`kaxan.runner.fmi.system`)::
+
+    system = "../systems/kaxan-tether.xml"
+    coupling = "gauss-seidel"       # or "jacobi" (default: gauss-seidel, as `kaxan run`)
+    [vary]
+    "tether.EA" = [5e4, 1e5, 2e5]   # "<simulator>.<name>": another FMU of the file
+    x_start = [2.0, 4.0]            # unqualified: the first simulator (the vehicle)
+
+and then every name (start, vary, events, metric signals) may be qualified the same way.  Everything is checked against the
 FMU's modelDescription before a single run starts; bad input raises
 :class:`SpecError` naming the file and the key.
 
@@ -79,7 +90,8 @@ DISTRIBUTIONS = {
     "normal": ("mean", "std"),
     "randint": ("low", "high"),  # inclusive integers
 }
-_TOP_KEYS = {"fmu", "name", "description", "scenario_file", "sampling", "samples", "seed",
+COUPLINGS = ("gauss-seidel", "jacobi")
+_TOP_KEYS = {"fmu", "system", "coupling", "name", "description", "scenario_file", "sampling", "samples", "seed",
              "start", "vary",
              "scenario", "event", "metric", "reference", "diverge_limit", "run_timeout",
              "batch", "record", *RUN_SETTINGS}
@@ -140,7 +152,7 @@ class Event:
 @dataclass
 class SweepSpec:
     path: Path | None
-    fmu: Path
+    fmu: Path                     # the FMU, or with a system the vehicle's (its first simulator)
     name: str
     sampling: str
     samples: int | None
@@ -157,6 +169,8 @@ class SweepSpec:
     batch: int | None
     reference: dict | None        # {"file": Path, "title": str, "label": str}
     raw: dict
+    system: Path | None = None    # an OSP-IS system file instead of one FMU
+    coupling: str = COUPLINGS[0]
 
     @property
     def swept_names(self) -> list[str]:
@@ -194,8 +208,28 @@ def parse_spec(raw: dict, path: str | Path | None = None) -> SweepSpec:
     unknown = set(raw) - _TOP_KEYS
     if unknown:
         raise err(", ".join(sorted(unknown)), f"unknown key(s); known: {', '.join(sorted(_TOP_KEYS))}")
+    system = None
+    if "system" in raw:
+        if "fmu" in raw:
+            raise err("fmu/system", "name either an FMU or a system file, not both")
+        if not isinstance(raw["system"], str) or not raw["system"] or "\0" in raw["system"]:
+            raise err("system", f"must be the path of an OSP-IS system file (a string), got {raw['system']!r}")
+        system = Path(raw["system"])
+        system = system if system.is_absolute() else (base / system).resolve()
+        from ..fmi.system import SystemStructureError, load_system
+
+        try:
+            structure = load_system(system)
+        except SystemStructureError as exc:
+            raise err("system", str(exc)) from None
+        raw = {**raw, "fmu": str(structure.simulators[0].source)}
+    elif "coupling" in raw:
+        raise err("coupling", "needs system = '<OSP-IS file>'")
+    coupling = raw.get("coupling", COUPLINGS[0])
+    if coupling not in COUPLINGS:
+        raise err("coupling", f"must be one of {', '.join(COUPLINGS)}, got {coupling!r}")
     if "fmu" not in raw:
-        raise err("fmu", "missing (path of the FMU, relative to the spec file)")
+        raise err("fmu", "missing (path of the FMU, relative to the spec file; or system = '<OSP-IS file>')")
     if not isinstance(raw["fmu"], str) or not raw["fmu"] or "\0" in raw["fmu"]:
         raise err("fmu", f"must be the path of an FMU file (a string), got {raw['fmu']!r}")
     if "scenario_file" in raw and (not isinstance(raw["scenario_file"], str)
@@ -347,7 +381,8 @@ def parse_spec(raw: dict, path: str | Path | None = None) -> SweepSpec:
         axes=axes, scenario=scenario, events=events, metrics=mspecs, record=list(record),
         diverge_limit=diverge_limit, run_timeout=run_timeout,
         batch=batch, reference=reference,
-        raw=raw if scenario_digest is None else {**raw, "scenario_sha256": scenario_digest})
+        raw=raw if scenario_digest is None else {**raw, "scenario_sha256": scenario_digest},
+        system=system, coupling=coupling)
 
 
 def _training_scenario(value, base: Path, err):

@@ -16,6 +16,11 @@ instance), because an FMU in the error state need not accept fmi2Reset.
 A run never raises out of :func:`run_batch`: a failing FMU call gives status
 ``"error"``, NaN/inf or a signal beyond ``diverge_limit`` gives ``"diverged"``,
 both with the message in the ``error`` column.
+
+A spec with ``system = ...`` runs a :class:`kaxan.runner.fmi.system.CoSimulation` instead
+(the same calls: reset, reinstantiate, reader, recorder, set_values); its names are checked
+against every FMU of the file ("tether.EA", unqualified for the first simulator), and the
+system file and its FMUs are snapshot together (the file rewritten to name the copies).
 """
 from __future__ import annotations
 
@@ -59,6 +64,8 @@ class Job:
     diverge_limit: float
     run_timeout: float
     fmu_bytes: bytes | None = None
+    system_path: str | None = None          # a system: its snapshot (fmu_path is its vehicle)
+    coupling: str = "gauss-seidel"
 
 
 class Diverged(RuntimeError):
@@ -80,6 +87,8 @@ def make_job(spec: SweepSpec) -> Job:
     def err(key: str, msg: str) -> SpecError:
         return SpecError(f"{where}: {key}: {msg}", key=key, detail=msg)
 
+    if spec.system is not None:
+        return _system_job(spec, err)
     if not spec.fmu.is_file():
         raise err("fmu", f"{spec.fmu} does not exist (run `kaxan build`?)")
     fmu_path, fmu_sha = _snapshot(spec.fmu)
@@ -94,10 +103,82 @@ def make_job(spec: SweepSpec) -> Job:
         raise
 
 
+class _SystemModel:
+    """The model description a system offers a spec: the first simulator's variables by their
+    names, every other simulator's as "<simulator>.<name>"."""
+
+    def __init__(self, structure, models: list):
+        import copy
+
+        first = models[0]
+        self.coSimulation = first.coSimulation
+        self.fmiVersion = "2.0" if all(str(m.fmiVersion).startswith("2") for m in models) else \
+            ("3.0" if all(str(m.fmiVersion).startswith("3") for m in models) else "mixed")
+        self.guid = first.guid
+        self.modelVariables = list(first.modelVariables)
+        for sim, md in zip(structure.simulators[1:], models[1:]):
+            for v in md.modelVariables:
+                q = copy.copy(v)
+                q.name = f"{sim.name}.{v.name}"
+                self.modelVariables.append(q)
+
+
+def _system_job(spec: SweepSpec, err) -> Job:
+    """Snapshot the system file and its FMUs, check every name against them."""
+    from ..fmi.archive import FMUError, check_fmu
+    from ..fmi.system import SystemStructureError, load_system
+
+    try:
+        structure = load_system(spec.system)
+    except SystemStructureError as exc:
+        raise err("system", str(exc)) from None
+    tmp = private_tempdir("kaxan-sweep-system-")
+    atexit.register(shutil.rmtree, tmp, True)
+    try:
+        digest = hashlib.sha256(spec.system.read_bytes())
+        text = spec.system.read_text(encoding="utf-8")
+        models = []
+        for i, sim in enumerate(structure.simulators):
+            copy = os.path.join(tmp, f"{i}-{sim.source.name}")
+            data = sim.source.read_bytes()
+            digest.update(data)
+            with open(copy, "wb") as f:
+                f.write(data)
+            try:
+                models.append(check_fmu(copy))
+            except FMUError as exc:
+                raise err("system", f"{spec.system}: {sim.name}: {sim.source}: "
+                                    f"{str(exc).split(': ', 1)[-1]}") from None
+        snapshot = _rewrite_sources(text, structure, tmp)
+        job = _check(spec, os.path.join(tmp, f"0-{structure.simulators[0].source.name}"),
+                     digest.hexdigest(), _SystemModel(structure, models), err)
+        job.system_path = snapshot
+        job.coupling = spec.coupling
+        return job
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+
+
+def _rewrite_sources(text: str, structure, folder: str) -> str:
+    """The system file with each simulator's source naming its snapshot copy."""
+    import xml.etree.ElementTree as ET
+
+    root = ET.fromstring(text)
+    names = {s.name: i for i, s in enumerate(structure.simulators)}
+    for el in root.iter():
+        if el.tag.rsplit("}", 1)[-1] == "Simulator" and el.get("name") in names:
+            i = names[el.get("name")]
+            el.set("source", f"{i}-{structure.simulators[i].source.name}")
+    path = os.path.join(folder, "system.xml")
+    ET.ElementTree(root).write(path, encoding="utf-8", xml_declaration=True)
+    return path
+
+
 def _check(spec: SweepSpec, fmu_path: str, fmu_sha: str, md, err) -> Job:
     if md.coSimulation is None:
         raise err("fmu", f"{spec.fmu} has no co-simulation interface")
-    if md.fmiVersion not in ("2.0", "3.0"):       # what kaxan.runner.fmi.session steps
+    if str(md.fmiVersion) not in ("2.0", "3.0"):  # what kaxan.runner.fmi.session steps
         raise err("fmu", f"{spec.fmu} is an FMI {md.fmiVersion} FMU; sweeps step FMI 2.0 and 3.0 "
                          "co-simulation FMUs")
     mvars = {v.name: v for v in md.modelVariables}
@@ -276,13 +357,52 @@ def _open(job: Job) -> _Worker:
         # required=None: make_job checked every name; validate=False: start values go to
         # the FMU as given (a run with, e.g., an out-of-range mass records what it does);
         # tolerance: each run's own (None = not defined), not the DefaultExperiment's.
-        fmu = FMUSession(fmu_file, required=None, instance_name="sweep",
-                         unzipdir=os.path.join(tmp, "fmu"), default_tolerance=False,
-                         validate=False, initialize=False)
+        if job.system_path is not None:
+            fmu = _open_system(job, tmp)
+        else:
+            fmu = FMUSession(fmu_file, required=None, instance_name="sweep",
+                             unzipdir=os.path.join(tmp, "fmu"), default_tolerance=False,
+                             validate=False, initialize=False)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
     return _Worker(fmu, tmp, f"{socket.gethostname()}:{os.getpid()}")
+
+
+def _open_system(job: Job, tmp: str):
+    """The job's CoSimulation (from the shipped bytes: a zip of the snapshot folder)."""
+    from ..fmi.system import CoSimulation, load_system
+
+    path = job.system_path
+    if job.fmu_bytes is not None:
+        import io
+        import zipfile
+
+        with zipfile.ZipFile(io.BytesIO(job.fmu_bytes)) as zf:
+            for name in zf.namelist():         # flat: system.xml and the numbered FMUs
+                if os.path.basename(name) != name or name.startswith("."):
+                    raise ValueError(f"unexpected entry {name!r} in the shipped system")
+            zf.extractall(os.path.join(tmp, "system"))
+        path = os.path.join(tmp, "system", "system.xml")
+    elif not os.path.isfile(path):
+        raise FileNotFoundError(f"{path} not found on worker {socket.gethostname()}")
+    return CoSimulation(load_system(path), coupling=job.coupling, required=None, default_tolerance=False,
+                        validate=False, initialize=False)
+
+
+def job_payload(job: Job) -> bytes:
+    """What a remote worker needs of the job's model: the FMU, or a zip of the system snapshot."""
+    if job.system_path is None:
+        return Path(job.fmu_path).read_bytes()
+    import io
+    import zipfile
+
+    folder = os.path.dirname(job.system_path)
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w", zipfile.ZIP_STORED) as zf:
+        for name in sorted(os.listdir(folder)):
+            zf.write(os.path.join(folder, name), name)
+    return buf.getvalue()
 
 
 def _close_sessions() -> None:
