@@ -17,6 +17,8 @@ Drawn with pygame into a transparent surface, uploaded and blended over the fram
   real-time factor, frames/s, RUNNING / PAUSED;
 * ``exercise`` (right): exercise, timer, objective, progress, distance and bearing to the
   target, score so far, contacts, the last event;
+* ``tether`` (left, under nav; runs with an umbilical): paid-out length, distance between
+  the ends with a slack-to-taut bar, tension at the surface and at the ROV, the winch keys;
 * ``banner`` (centre): FAILSAFE and other things the pilot must not miss;
 * ``bars`` (bottom left): V1..V4, -5..+5 V (a failed thruster says so);
 * ``current`` (bottom right): north-up compass with the ROV's heading and the sea current;
@@ -50,7 +52,9 @@ CURRENT = (90, 170, 255)
 V_MAX = 5.0
 #: the reference layout is drawn for 1280x720 and scaled by min(w / 1280, h / 720)
 REF_W, REF_H = 1280, 720
-PANELS = ("status", "tape", "link", "exercise", "banner", "bars", "current", "footer", "timeline")
+PANELS = ("status", "tape", "link", "exercise", "banner", "bars", "current", "footer", "timeline", "tether")
+#: the tether bar turns amber, then red ("TAUT") at these ratios of distance to paid-out length
+TETHER_WARN, TETHER_TAUT = 0.9, 0.98
 
 
 @dataclass
@@ -91,6 +95,7 @@ def layout(width: int, height: int) -> dict[str, tuple[int, int, int, int]]:
     px = lambda v: int(round(v * s))  # noqa: E731
     m = px(10)
     status = (m, m, px(340), px(196))
+    tether = (m, status[1] + status[3] + m, px(340), px(100))
     link = (width - m - px(300), m, px(300), px(124))
     tape_w = px(440)
     tape = (width // 2 - tape_w // 2, m, tape_w, px(74))
@@ -105,9 +110,19 @@ def layout(width: int, height: int) -> dict[str, tuple[int, int, int, int]]:
     timeline = (footer[0], footer[1] - m - px(46), fw, px(46))
     led_y = status[1] + px(146)
     return {"status": status, "tape": tape, "link": link, "exercise": exercise, "banner": banner,
-            "bars": bars, "current": current, "footer": footer, "timeline": timeline,
+            "bars": bars, "current": current, "footer": footer, "timeline": timeline, "tether": tether,
             "led_depth": (status[0] + px(18), led_y, px(8), 0),
             "led_heading": (status[0] + px(178), led_y, px(8), 0)}
+
+
+def _winch_help() -> str:
+    from ..runner.controls.keymap import by_action, pretty_key
+    out, into = by_action("winch_out"), by_action("winch_in")
+    return (f"winch: {'/'.join(pretty_key(k) for k in out.keys)} out, "
+            f"{'/'.join(pretty_key(k) for k in into.keys)} in ({out.pad.split(' /')[0]}, {into.pad.split(' /')[0]})")
+
+
+_WINCH_HELP = _winch_help()
 
 
 def _deg(a: float) -> float:
@@ -249,6 +264,8 @@ class Hud:
         if ses.get("exercise"):
             self._exercise(lay["exercise"], ses)
         self._banner(lay["banner"], st, ses, info)
+        if st is not None and getattr(st, "tether", None) is not None:
+            self._tether(lay["tether"], st.tether)
         self._bars(lay["bars"], st, ses)
         self._current(lay["current"], st, ses, info)
         self._footer(lay["footer"], info)
@@ -437,6 +454,26 @@ class Hud:
         if events:
             t_e, kind, text = events[-1]
             self._text(f"{t_e:5.1f} s {kind}: {text}", (x, y), DIM, self._small, panel="exercise", width=width)
+
+    def _tether(self, rect, tether):
+        pg = self._pg
+        r = self._panel(rect)
+        x, y, width, line = self._lines(r, "tether")
+        ratio = tether.distance / tether.paid_out if tether.paid_out > 0 else 0.0
+        color = BAD if ratio >= TETHER_TAUT else (WARN if ratio >= TETHER_WARN else GOOD)
+        self._text(f"TETHER {_f(tether.paid_out, '5.1f')} m out", (x, y), TEXT, panel="tether",
+                   width=width // 2 + self.px(30))
+        self._text("TAUT" if ratio >= TETHER_TAUT else f"{_f(tether.distance, '5.1f')} m apart", (x, y),
+                   color, panel="tether", width=width, align="right")
+        y += line
+        bar = pg.Rect(x, y + self.px(2), width, self.px(8))
+        pg.draw.rect(self._surface, (60, 70, 80, 255), bar)
+        pg.draw.rect(self._surface, color + (255,), pg.Rect(bar.x, bar.y, int(bar.w * min(1.0, max(0.0, ratio))), bar.h))
+        y += self.px(16)
+        self._text(f"tension {_f(tether.tension_top, '6.0f')} N top  {_f(tether.tension_rov, '6.0f')} N ROV",
+                   (x, y), TEXT, self._font, panel="tether", width=width)
+        y += line
+        self._text(_WINCH_HELP, (x, y), DIM, self._small, panel="tether", width=width)
 
     def _banner(self, rect, st, ses, info):
         failsafe = bool(ses.get("failsafe")) or (st is not None and bool(st.flags & self._flags[2]))

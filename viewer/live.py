@@ -18,6 +18,10 @@ shorter arc).  Offset between the two clocks: the smallest
 creep up slowly so clock drift does not freeze the picture.  A message whose
 ``wall_time`` or ``seq`` goes backwards (runner restarted) clears the buffer.
 
+A run with a tether (``kaxan run --system``) sends its datagram with each state; its points
+are interpolated too (when both samples have the same number), and a sample whose tether
+datagram was lost keeps the previous one.
+
 Malformed datagrams are counted and dropped by
 :class:`kaxan.runner.formats.stream.StreamReceiver`; the link is "no signal" when no valid
 message arrived for ``timeout`` seconds.
@@ -42,6 +46,16 @@ def _lerp_angle(a: float, b: float, s: float, period: float = 2 * math.pi) -> fl
     return a + ssa((b - a) * turn) / turn * s
 
 
+def _interpolate_tether(a, b, s: float):
+    if a is None or b is None or len(a.points) != len(b.points):
+        return (a if s < 0.5 else b) or a or b
+    return replace(b if s >= 0.5 else a, t=_lerp(a.t, b.t, s), paid_out=_lerp(a.paid_out, b.paid_out, s),
+                   tension_top=_lerp(a.tension_top, b.tension_top, s),
+                   tension_rov=_lerp(a.tension_rov, b.tension_rov, s),
+                   distance=_lerp(a.distance, b.distance, s),
+                   points=tuple(tuple(_lerp(x, y, s) for x, y in zip(p, q)) for p, q in zip(a.points, b.points)))
+
+
 def interpolate(a: StateMessage, b: StateMessage, s: float) -> StateMessage:
     """State between a (s = 0) and b (s = 1); angles along the shorter arc, flags from the nearer."""
     s = min(max(s, 0.0), 1.0)
@@ -56,7 +70,8 @@ def interpolate(a: StateMessage, b: StateMessage, s: float) -> StateMessage:
         heading_ref=_lerp_angle(a.heading_ref, b.heading_ref, s),
         camera_angle=_lerp_angle(a.camera_angle, b.camera_angle, s, 360.0),
         camera_height=_lerp(a.camera_height, b.camera_height, s),
-        wall_time=_lerp(a.wall_time, b.wall_time, s))
+        wall_time=_lerp(a.wall_time, b.wall_time, s),
+        tether=_interpolate_tether(a.tether, b.tether, s))
 
 
 class LiveSource:
@@ -116,6 +131,8 @@ class LiveSource:
             elif key <= last_key:  # same time stamp: keep the newer content
                 self.samples.pop()
             else:
+                if msg.tether is None and last.tether is not None:   # its datagram was lost
+                    msg.tether = last.tether
                 gap = min(key - last_key, 1.0)
                 self.interval = gap if self.interval is None else 0.95 * self.interval + 0.05 * gap
         if msg.flags & FLAG_CAMERA_RESET:

@@ -51,6 +51,14 @@ def drawable_eta(msg) -> tuple[float, ...]:
     return clamp(x), clamp(y), clamp(z), ssa(phi), ssa(theta), ssa(psi)
 
 
+def drawable_tether(msg):
+    """The tether points of a message, clamped like :func:`drawable_eta`; None without one."""
+    tether = getattr(msg, "tether", None)
+    if tether is None or len(tether.points) < 2:
+        return None
+    return np.clip(np.asarray(tether.points, dtype=float), -POSITION_LIMIT, POSITION_LIMIT)
+
+
 def cameras(msg, settings: ViewSettings, size: tuple[int, int]):
     """[(camera, viewport (x, y, w, h) GL-style from bottom left, label)] for the view mode."""
     w, h = size
@@ -137,6 +145,7 @@ class FrameRenderer:
             target, size = self._low[0], self._low[1].size
         views = cameras(msg, settings, size)
         eta = drawable_eta(msg)
+        self.scene.set_tether(drawable_tether(msg))
         labels = list(info.labels)
         for camera, vp, label in views:
             self.scene.draw(camera, eta, target, vp)

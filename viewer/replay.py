@@ -19,7 +19,9 @@ columns a frame uses are kept, time as float64 and the signals as float32 (what 
 renderer draws with), so a 10^6-row run needs about 100 MB, not the text's size many times.
 The recording's events (objective reached, gates, current changes, hold toggles, failsafe,
 contacts, ...: the ``event`` column) are on the timeline of the HUD; N / B jump to the
-next / previous one.
+next / previous one.  A run with a tether (``kaxan run --system``) has its columns
+(:func:`kaxan.runner.formats.telemetry.tether_columns`): the replay draws it from them, its
+points interpolated between rows like the pose.
 """
 from __future__ import annotations
 
@@ -29,9 +31,9 @@ from pathlib import Path
 import numpy as np
 
 from ..runner.formats.stream import (FLAG_DEPTH_HOLD, FLAG_FAILSAFE, FLAG_HEADING_HOLD, FLAG_PAD_CONNECTED,
-                           StateMessage)
+                           StateMessage, TetherMessage)
 from ..runner.common.errors import InputError
-from ..runner.formats.telemetry import TIME_COLUMN
+from ..runner.formats.telemetry import TETHER_SCALARS, TIME_COLUMN
 
 REQUIRED = ("x", "y", "z", "phi", "theta", "psi")
 #: every column a frame can use (the telemetry has more)
@@ -92,18 +94,27 @@ class Replay:
             self.data[k] = a
         self.rows = len(self.t)
         self.events: list = []            # (time, kind, text) from the event column
+        self.tether_points = 0
+        while all(f"tether.{a}{self.tether_points}" in self.data for a in "xyz"):
+            self.tether_points += 1
+        if self.tether_points < 2 or any(c not in self.data for c in TETHER_SCALARS):
+            self.tether_points = 0
 
     @classmethod
     def load(cls, path) -> "Replay":
-        from ..runner.formats.telemetry import read_events, read_telemetry
+        from ..runner.formats.telemetry import read_events, read_telemetry, telemetry_columns
         path = Path(path)
         if not path.is_file():
             raise ReplayError(f"replay file {path} does not exist")
-        dtypes = {c: np.float32 for c in COLUMNS}
+        try:
+            tether = tuple(c for c in telemetry_columns(path) if c.startswith("tether."))
+        except ValueError as exc:
+            raise ReplayError(str(exc)) from None
+        dtypes = {c: np.float32 for c in COLUMNS + tether}
         dtypes.update({c: np.float16 for c, _ in FLAG_COLUMNS})   # 0/1 (NaN: not written)
         dtypes[TIME_COLUMN] = np.float64
         try:
-            columns = read_telemetry(path, COLUMNS, dtypes)
+            columns = read_telemetry(path, COLUMNS + tether, dtypes)
             events = read_events(path)
         except (ValueError, UnicodeDecodeError) as exc:
             text = str(exc)
@@ -166,7 +177,14 @@ class Replay:
             voltages=tuple(self._value(f"V{k}", t) for k in range(1, 5)),
             depth_ref=self._value("depth_ref", t), heading_ref=self._value("heading_ref", t),
             camera_angle=self._value("camera_angle", t), camera_height=self._value("camera_height", t),
-            wall_time=t, flags=flags)
+            wall_time=t, flags=flags, tether=self.tether_at(t) if self.tether_points else None)
+
+    def tether_at(self, t: float) -> TetherMessage:
+        """The recorded tether at t: its readings and points, linear between rows."""
+        v = lambda k: self._value(k, t)                     # noqa: E731
+        points = tuple(tuple(v(f"tether.{a}{i}") for a in "xyz") for i in range(self.tether_points))
+        return TetherMessage(t=t, paid_out=v("tether.paid_out"), tension_top=v("tether.tension_top"),
+                             tension_rov=v("tether.tension_rov"), distance=v("tether.distance"), points=points)
 
 
 class ReplaySource:

@@ -29,6 +29,8 @@ Thesis mapping:
   (0, 0, 0.3) * exp(-d / 80 m)  (:func:`fog_params`).  At the surface the
   thesis values hold exactly.
 * §3.6.1 "Buildings": the oil platform of Fig. 3.3 (optional).
+* The umbilical of a ``kaxan run --system`` run: an orange tube through the stream's tether
+  points from a float at the surface end to the ROV (:mod:`kaxan.viewer.tether`).
 """
 from __future__ import annotations
 
@@ -193,6 +195,14 @@ class Scene:
                           (self._mesh_vao(ASSETS / "rov_bow.obj"), BOW_RED)]
         self._markers = []
         self.set_config(self.config)
+        from .markers import sphere
+        from .objloader import Mesh
+        from .tether import TUBE_SIDES
+
+        self._tube_vbo = ctx.buffer(reserve=6 * TUBE_SIDES * 24 * 4 * 64, dynamic=True)
+        self._tube = ctx.vertex_array(self._lit, [(self._tube_vbo, "3f 3f", "in_pos", "in_normal")])
+        self._tube_vertices = 0
+        self._float = self._mesh_vao(Mesh(*(a.astype("f4") for a in sphere((0.0, 0.0, 0.0), 1.0))))
         self._platform = self._mesh_vao(ASSETS / "platform.obj")
         quad = np.array([-1, -1, 1, -1, 1, 1, -1, -1, 1, 1, -1, 1], dtype="f4")
         self._quad = ctx.vertex_array(self._plane, [(ctx.buffer(quad.tobytes()), "2f", "in_pos")])
@@ -257,6 +267,22 @@ class Scene:
             return SKY
         return fog_params(max(camera.eye[2], 0.0))[2]
 
+    def set_tether(self, points) -> None:
+        """The umbilical to draw from now on: NED points, surface end first (None: none)."""
+        from .tether import tube_mesh
+
+        self._tether_top = None
+        self._tube_vertices = 0
+        if points is None or len(points) < 2:
+            return
+        positions, normals = tube_mesh(points)
+        data = np.hstack([positions, normals]).astype("f4").tobytes()
+        if len(data) > self._tube_vbo.size:
+            self._tube_vbo.orphan(len(data) * 2)
+        self._tube_vbo.write(data)
+        self._tube_vertices = len(positions)
+        self._tether_top = tuple(float(c) for c in points[0])
+
     def draw(self, camera: cam.Camera, eta, fbo, viewport: tuple[int, int, int, int]) -> None:
         """Draw the scene for `camera` with the ROV at `eta` into `viewport` of `fbo`."""
         mgl = self._moderngl
@@ -296,6 +322,18 @@ class Scene:
             for vao, rgb in self._markers:
                 self._lit["u_color"].value = rgb
                 vao.render()
+        if self._tube_vertices:
+            from .tether import FLOAT_COLOUR, FLOAT_RADIUS, TETHER_COLOUR
+
+            ctx.enable(mgl.CULL_FACE)
+            self._lit["u_model"].write(cam.gl_bytes(np.eye(4)))
+            self._lit["u_color"].value = TETHER_COLOUR
+            self._tube.render(vertices=self._tube_vertices)
+            model = np.diag([FLOAT_RADIUS, FLOAT_RADIUS, FLOAT_RADIUS, 1.0])
+            model[:3, 3] = self._tether_top
+            self._lit["u_model"].write(cam.gl_bytes(model))
+            self._lit["u_color"].value = FLOAT_COLOUR
+            self._float.render()
 
         ctx.disable(mgl.CULL_FACE)
         cx, cy, cz = (float(v) for v in camera.eye)
