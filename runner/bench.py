@@ -306,6 +306,10 @@ register("realtime_lateness", "kaxan.runner.bench:measure_realtime_lateness",
          "real-time loop at 100 Hz: late steps, wake-up lateness p50/p99")
 register("sweep_throughput", "kaxan.runner.sweep.bench:measure_sweep_throughput",
          "kaxan sweep runs/s, 1 and 2 workers, local process pool and Dask LocalCluster")
+register("system_step_cost", "kaxan.runner.fmi.system_bench:measure_step_cost",
+         "systems/kaxan-tether.xml steps/s (Jacobi, Gauss-Seidel) vs the vehicle FMU alone, same run")
+register("coupling_difference", "kaxan.runner.fmi.system_bench:measure_coupling_difference",
+         "Jacobi vs Gauss-Seidel: position difference at 10 ms, convergence under step halving")
 register("big_telemetry", "kaxan.runner.bench:measure_big_telemetry",
          "peak memory of kaxan plot / view --replay on a 1e6-row telemetry CSV (vs 1000 rows)")
 register("viewer_fps", "kaxan.viewer.bench:orbit_fps",

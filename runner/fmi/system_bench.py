@@ -1,0 +1,137 @@
+"""The coupled system's figures for `kaxan bench` (issue 16): step cost, Jacobi vs Gauss-Seidel.
+
+Usage::
+
+    kaxan bench --only system_step_cost coupling_difference
+    from kaxan.runner.fmi.system_bench import step_cost, coupling_difference
+    step_cost(seconds=10.0)              # {'system_gs_steps_per_s': (..., 'steps/s'), ...}
+
+The standard manoeuvre (:data:`MANOEUVRE`) is systems/kaxan-tether.xml as the file starts it (the
+ROV at 5 m, depth and heading hold on, the cable slack) with both aft thrusters at 4 V: the ROV
+runs ahead, the 15 m cable goes taut after about 5.4 s and holds it, the hardest part for the
+coupling (a 1.5 m segment is a 6.7e4 N/m spring jerked taut).
+
+* :func:`step_cost` steps, in the same run and interleaved, the vehicle FMU alone (the same
+  start values and inputs, no tether), the tether FMU alone (its inputs held at the start
+  values) and the system with each coupling, every step reading the runner's 34 vehicle
+  outputs (not the tether alone); steps/s of each and the system's cost as a multiple of the
+  vehicle alone.
+* :func:`coupling_difference`: the largest distance between the vehicle's positions under
+  Jacobi and under Gauss-Seidel at 10 ms over 30 s of the manoeuvre, and each coupling's
+  convergence under step halving (20, 10, 5, 2.5 ms against 1.25 ms, over the first 10 s): the
+  largest position error at each step and the observed order log2(e(h) / e(h/2)) (zero-order
+  hold coupling: first order expected).
+"""
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from ..common.paths import REPO
+
+SYSTEM = REPO / "systems" / "kaxan-tether.xml"
+MANOEUVRE = {"V1_cmd": 4.0, "V2_cmd": 4.0}
+COUPLINGS = ("jacobi", "gauss-seidel")
+POSITION = ("x", "y", "z")
+
+
+def _short(coupling: str) -> str:
+    return "gs" if coupling == "gauss-seidel" else "jacobi"
+
+
+def step_cost(seconds: float = 10.0, step: float = 0.01, system_path=SYSTEM, chunk: int = 50) -> dict:
+    """Steps/s of the vehicle FMU alone, the tether FMU alone and the system (both couplings).
+
+    The four loops run interleaved, ``chunk`` steps each in turn, so that a shared machine's
+    load changing during the measurement weighs on all of them alike."""
+    from contextlib import ExitStack
+
+    from .session import OUTPUTS, FMUSession
+    from .system import CoSimulation, load_system
+
+    system = load_system(system_path)
+    vehicle, tether = system.simulators[0], system.simulators[1]
+    n = max(1, int(round(seconds / step)))
+    with ExitStack() as stack:
+        loops = {}
+        fmu = stack.enter_context(FMUSession(vehicle.source, step_size=step,
+                                             start_values={**vehicle.initial_values, **MANOEUVRE}))
+        loops["vehicle_alone"] = (fmu.step, fmu.reader(OUTPUTS))
+        cable = stack.enter_context(FMUSession(tether.source, step_size=step, start_values=tether.initial_values,
+                                               required=None))
+        loops["tether_alone"] = (cable.step, lambda: None)
+        for coupling in COUPLINGS:
+            sim = stack.enter_context(CoSimulation(system, coupling=coupling, step_size=step,
+                                                   start_values=MANOEUVRE))
+            loops[f"system_{_short(coupling)}"] = (sim.step, sim.reader(OUTPUTS))
+        spent = dict.fromkeys(loops, 0.0)
+        done = 0
+        while done < n:
+            k = min(chunk, n - done)
+            for name, (advance, read) in loops.items():
+                t0 = time.perf_counter()
+                for _ in range(k):
+                    advance()
+                    read()
+                spent[name] += time.perf_counter() - t0
+            done += k
+    rate = {name: n / spent[name] for name in loops}
+    figures = {f"{name}_steps_per_s": (value, "steps/s") for name, value in rate.items()}
+    for coupling in COUPLINGS:
+        c = _short(coupling)
+        figures[f"system_{c}_cost_x_vehicle"] = (rate["vehicle_alone"] / rate[f"system_{c}"], "x")
+    figures["system_realtime_factor_gs"] = (rate["system_gs"] * step, "x real time")
+    return figures
+
+
+def manoeuvre(coupling: str, step: float, seconds: float, every: float = 0.02, system_path=SYSTEM):
+    """The vehicle's x, y, z at every ``every`` seconds of the manoeuvre (rows), and the tension."""
+    from .system import CoSimulation, load_system
+
+    n = int(round(seconds / step))
+    stride = max(1, int(round(every / step)))
+    rows = []
+    with CoSimulation(load_system(system_path), coupling=coupling, step_size=step,
+                      start_values=MANOEUVRE) as sim:
+        read = sim.reader(POSITION + ("tether.tension_rov",))
+        for k in range(1, n + 1):
+            sim.step(step)
+            if k % stride == 0:
+                rows.append(read())
+    return np.array(rows)
+
+
+def coupling_difference(seconds: float = 10.0, long_seconds: float = 30.0, system_path=SYSTEM) -> dict:
+    """Jacobi vs Gauss-Seidel at 10 ms, and both under step halving (module docstring)."""
+    figures = {}
+    runs = {c: manoeuvre(c, 0.01, long_seconds, system_path=system_path) for c in COUPLINGS}
+    d = np.linalg.norm(runs["jacobi"][:, :3] - runs["gauss-seidel"][:, :3], axis=1)
+    figures["jacobi_vs_gs_max_position_m"] = (float(d.max()), "m")
+    figures["jacobi_vs_gs_at_s"] = (float((np.argmax(d) + 1) * 0.02), "s")
+    figures["jacobi_vs_gs_final_position_m"] = (float(d[-1]), "m")
+    t = np.abs(runs["jacobi"][:, 3] - runs["gauss-seidel"][:, 3])
+    figures["jacobi_vs_gs_max_tension_n"] = (float(t.max()), "N")
+    figures["manoeuvre_max_tension_n"] = (float(runs["gauss-seidel"][:, 3].max()), "N")
+    steps = (0.02, 0.01, 0.005, 0.0025)
+    for coupling in COUPLINGS:
+        reference = manoeuvre(coupling, 0.00125, seconds, system_path=system_path)[:, :3]
+        errors = []
+        for h in steps:
+            e = np.linalg.norm(manoeuvre(coupling, h, seconds, system_path=system_path)[:, :3] - reference, axis=1)
+            errors.append(float(e.max()))
+            figures[f"{_short(coupling)}_error_{h * 1e3:g}ms_m"] = (errors[-1], "m")
+        orders = [math.log2(a / b) for a, b in zip(errors, errors[1:]) if a > 0 and b > 0]
+        figures[f"{_short(coupling)}_order_mean"] = (float(np.mean(orders)) if orders else math.nan, "")
+    return figures
+
+
+def measure_step_cost(ctx) -> dict:
+    """`kaxan bench` entry: ctx.seconds of the manoeuvre at ctx.step."""
+    return step_cost(ctx.seconds, ctx.step)
+
+
+def measure_coupling_difference(ctx) -> dict:
+    """`kaxan bench` entry: convergence over ctx.seconds (default 10 s), Jacobi vs GS over 30 s."""
+    return coupling_difference(ctx.seconds, max(30.0, ctx.seconds))

@@ -1,0 +1,26 @@
+"""`kaxan bench`'s coupled-system figures (issue 16): registered, and sensible on a short run.
+(The convergence itself is tested in tests/test_tether.py; the figures are reported, not timed.)"""
+from __future__ import annotations
+
+import math
+
+from kaxan.runner import bench
+
+
+def test_the_system_figures_are_registered_and_come_out():
+    from kaxan.runner.fmi import system_bench
+
+    assert bench.MEASUREMENTS["system_step_cost"][0] == "kaxan.runner.fmi.system_bench:measure_step_cost"
+    assert bench.MEASUREMENTS["coupling_difference"][0] == \
+        "kaxan.runner.fmi.system_bench:measure_coupling_difference"
+    cost = system_bench.step_cost(seconds=0.3)
+    for key in ("vehicle_alone_steps_per_s", "tether_alone_steps_per_s", "system_jacobi_steps_per_s",
+                "system_gs_steps_per_s", "system_gs_cost_x_vehicle"):
+        assert cost[key][0] > 0, key
+    # the system steps the vehicle and the tether: it cannot be much cheaper than the vehicle
+    assert cost["system_gs_cost_x_vehicle"][0] > 0.7
+    diff = system_bench.coupling_difference(seconds=0.3, long_seconds=0.3)
+    assert diff["jacobi_vs_gs_max_position_m"][0] >= 0
+    for c in ("jacobi", "gs"):
+        for h in ("20", "10", "5", "2.5"):
+            assert math.isfinite(diff[f"{c}_error_{h}ms_m"][0])
