@@ -19,9 +19,17 @@ The master steps every FMU with the same fixed communication step ``h`` and hold
 connected input constant over a step (zero-order hold), so the coupling is first-order accurate
 in ``h``:
 
-* ``jacobi`` (libcosim's fixed-step algorithm): all FMUs step from t with the outputs of t;
+* ``jacobi`` (libcosim's fixed-step algorithm): all FMUs step from t with the outputs of t,
+  every output read right after the step and before any input is set (an FMU with direct
+  feedthrough, the tether's end force, passes on the value of the step it took);
 * ``gauss-seidel``: the FMUs step one after the other in the file's order, each with the
   newest outputs of those before it (t + h) and of the others (t).
+
+A connected input NAME whose FMU has a parameter NAME0 (the tether's ``rov_x0`` ..: its
+vehicle end at t = 0) starts at the connected output's initial value (``match_initial``), so
+a scenario may start the vehicle anywhere.  :meth:`CoSimulation.save_state` /
+:meth:`~CoSimulation.restore_state` take every FMU's state together (the runner's rewind);
+``reset``, ``reinstantiate`` and ``recorder`` serve the sweeps.
 
 :class:`CoSimulation` offers the calls of :class:`~kaxan.runner.fmi.session.FMUSession` that the
 runner and the sweeps use (``setter``, ``reader``, ``get``, ``step``, ``reset``, ``close``,
