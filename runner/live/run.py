@@ -436,7 +436,7 @@ def _attempt(args, scenario, attempt, fmu_path, md, mapping, pad_script, remote,
             sim.close()
         else:
             session.close()
-    print(f"{scenario.name} ({fmu_path}):")
+    print(f"{scenario.name} ({system.path if system is not None else fmu_path}):")
     print(result.summary())
     if result.stream_sent:
         print(f"stream: {result.stream_sent} messages to {args.stream[0]}:{args.stream[1]}")
