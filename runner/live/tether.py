@@ -11,10 +11,10 @@ Usage::
     tether.row()                                   # telemetry values (formats.telemetry.tether_columns)
 
 A tether is any simulator of the file (not the vehicle) with the interface of
-fmus/Tether.md: inputs ``paid_out`` and ``top_x .. top_z``, outputs ``tension_top``,
-``tension_rov``, ``distance`` and ``node_x[i] .. node_z[i]``.  Its points, from the surface
-end to the vehicle, are the surface end (its ``top_*`` inputs), its nodes and the vehicle's
-output connected to its ``rov_x .. rov_z`` (the attachment point).
+fmus/Tether.md: inputs ``paid_out``, ``top_x .. top_z`` and ``rov_x .. rov_z``, outputs
+``tension_top``, ``tension_rov``, ``distance`` and ``node_x[i] .. node_z[i]``.  Its points,
+from the surface end to the vehicle, are the surface end (its ``top_*`` inputs), its nodes and
+its vehicle end (``rov_*``: the vehicle's attachment point the file connects to them).
 
 The winch is the operator's (key map ``winch_out`` / ``winch_in``): it pays out or in at
 :data:`~kaxan.runner.controls.keymap.WINCH_RATE` (0.5 m/s, about what an ROV's
@@ -37,7 +37,7 @@ MIN_PAID_OUT = 2.0        # m: the winch never pays in below this
 MAX_PAID_OUT = 200.0      # m: the drum, when the FMU declares no maximum
 START_SLACK = 1.05        # paid out at t = 0: at least this times the distance between the ends
 
-REQUIRED_INPUTS = ("paid_out", "top_x", "top_y", "top_z")
+REQUIRED_INPUTS = ("paid_out", "top_x", "top_y", "top_z", "rov_x", "rov_y", "rov_z")
 REQUIRED_OUTPUTS = ("tension_top", "tension_rov", "distance", "node_x[1]", "node_y[1]", "node_z[1]")
 CURRENT_INPUTS = ("current_speed", "current_alpha", "current_beta")
 
@@ -53,15 +53,12 @@ class TetherLink:
         self.nodes = n - 1
         q = lambda v: f"{name}.{v}"                          # noqa: E731
         ends = {c.target[1]: c.source for c in sim.system.connections if c.target[0] == name}
-        # the vehicle end: the output connected to rov_x .., else the tether's own inputs
-        end_names = []
-        for a in "xyz":
-            source = ends.get(f"rov_{a}")
-            end_names.append(f"{source[0]}.{source[1]}" if source else q(f"rov_{a}"))
+        # the vehicle end: the tether's rov_x .. inputs, which the master sets from the vehicle's
+        # attachment point after each step (read there: one cheap getReal, not the vehicle's)
         self._read = sim.reader([q("tension_top"), q("tension_rov"), q("distance"),
                                  q("top_x"), q("top_y"), q("top_z")]
                                 + [q(f"node_{a}[{i}]") for i in range(1, n) for a in "xyz"]
-                                + end_names)
+                                + [q(f"rov_{a}") for a in "xyz"])
         self.winch = "paid_out" not in ends
         current = [c for c in CURRENT_INPUTS if c in variables and c not in ends]
         self._current = [CURRENT_INPUTS.index(c) for c in current]
