@@ -19,9 +19,17 @@ The master steps every FMU with the same fixed communication step ``h`` and hold
 connected input constant over a step (zero-order hold), so the coupling is first-order accurate
 in ``h``:
 
-* ``jacobi`` (libcosim's fixed-step algorithm): all FMUs step from t with the outputs of t;
+* ``jacobi`` (libcosim's fixed-step algorithm): all FMUs step from t with the outputs of t,
+  every output read right after the step and before any input is set (an FMU with direct
+  feedthrough, the tether's end force, passes on the value of the step it took);
 * ``gauss-seidel``: the FMUs step one after the other in the file's order, each with the
   newest outputs of those before it (t + h) and of the others (t).
+
+A connected input NAME whose FMU has a parameter NAME0 (the tether's ``rov_x0`` ..: its
+vehicle end at t = 0) starts at the connected output's initial value (``match_initial``), so
+a scenario may start the vehicle anywhere.  :meth:`CoSimulation.save_state` /
+:meth:`~CoSimulation.restore_state` take every FMU's state together (the runner's rewind);
+``reset``, ``reinstantiate`` and ``recorder`` serve the sweeps.
 
 :class:`CoSimulation` offers the calls of :class:`~kaxan.runner.fmi.session.FMUSession` that the
 runner and the sweeps use (``setter``, ``reader``, ``get``, ``step``, ``reset``, ``close``,
@@ -36,7 +44,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..common.errors import InputError
-from .session import FMUSession
+from .session import FMUParameterError, FMUSession, FMUStepError
 
 NAMESPACE = "http://opensimulationplatform.com/MSMI/OSPSystemStructure"
 COUPLINGS = ("jacobi", "gauss-seidel")
@@ -59,6 +67,14 @@ class Simulator:
 class Connection:
     source: tuple[str, str]      # (simulator, output)
     target: tuple[str, str]      # (simulator, input)
+
+
+@dataclass
+class SystemState:
+    """Saved FMU states of every simulator (:meth:`CoSimulation.save_state`) and the time."""
+
+    states: dict
+    time: float
 
 
 @dataclass
@@ -194,13 +210,18 @@ class CoSimulation:
     ``start_values``  {name: value} on top of the file's initial values; unqualified names go
                   to the first simulator
     ``required``  interface the first simulator must have (as FMUSession's ``required``)
+    ``match_initial``  a connected input NAME with a parameter NAME0 (the tether's vehicle end
+                  ``rov_x0 ..``) starts at the connected output's initial value (False: as the
+                  file and ``start_values`` say, as libcosim runs it)
+    ``initialize``  False: instantiate only; the first :meth:`reset` initialises (the sweeps)
     Other keyword arguments (``tolerance``, ``default_tolerance``, ``validate``) go to every
     :class:`FMUSession`.
     """
 
     def __init__(self, system: SystemStructure, coupling: str = "jacobi",
                  step_size: float | None = None, start_values: dict | None = None,
-                 required=None, **session_options):
+                 required=None, match_initial: bool = True, initialize: bool = True,
+                 **session_options):
         if coupling not in COUPLINGS:
             raise ValueError(f"coupling must be one of {', '.join(COUPLINGS)}, not {coupling!r}")
         self.system = system
@@ -211,17 +232,53 @@ class CoSimulation:
         try:
             for i, sim in enumerate(system.simulators):
                 values = {**sim.initial_values, **self._split(start_values or {}).get(sim.name, {})}
-                self.sessions[sim.name] = FMUSession(
-                    sim.source, step_size=self.step_size, start_values=values,
-                    required=required if i == 0 else None, instance_name=sim.name,
-                    start_time=system.start_time, **session_options)
+                try:
+                    self.sessions[sim.name] = FMUSession(
+                        sim.source, step_size=self.step_size, start_values=values,
+                        required=required if i == 0 else None, instance_name=sim.name,
+                        start_time=system.start_time, initialize=initialize, **session_options)
+                except FMUParameterError as exc:    # name the simulator: "tether: ... EA = -5"
+                    raise FMUParameterError(f"{sim.name} ({sim.source.name}): {exc}") from None
             self._wire()
         except Exception:
             self.close()
             raise
         self.model_description = self.sessions[self.primary].model_description
         self.time = system.start_time
+        #: called as observer(self) after every FMU has taken the step and before a connected
+        #: input changes: the outputs of the step itself, where libcosim's observers sample them
+        #: (after the exchange an output with direct feedthrough reflects the new inputs)
+        self.observer = None
+        self.match_initial = match_initial
+        if initialize:
+            self._exchange_all()
+            if match_initial:
+                self._match_initial_inputs(start_values or {})
+
+    def _match_initial_inputs(self, explicit: dict) -> bool:
+        """A connected input NAME whose FMU has a parameter NAME0 starts from it (the tether's
+        ``rov_x0`` for ``rov_x``: its vehicle end at t = 0, fmus/Tether.md). Set NAME0 to the
+        connected output's initial value, unless the caller gave it, and initialise again if
+        any changed: the tether then starts at the vehicle wherever a scenario puts it. True if
+        it re-initialised."""
+        given = set(explicit)
+        changes: dict[str, dict] = {}
+        for c in self.system.connections:
+            sim, name = c.target
+            param = self.sessions[sim]._vars.get(name + "0")
+            if param is None or param.causality != "parameter" or f"{sim}.{name}0" in given:
+                continue
+            value = self.sessions[c.source[0]].get(c.source[1])
+            if value != self.sessions[sim].get(name + "0"):
+                changes.setdefault(sim, {})[name + "0"] = value
+        if not changes:
+            return False
+        for sim, values in changes.items():
+            session = self.sessions[sim]
+            session.reset({**session.start_values, **values})
+        self.time = self.sessions[self.primary].time
         self._exchange_all()
+        return True
 
     # -- names -----------------------------------------------------------------------
     def _locate(self, name: str) -> tuple[str, str]:
@@ -254,17 +311,40 @@ class CoSimulation:
                                            f"{c.target[0]}.{c.target[1]}: only Real connections are supported")
             by_target.setdefault(c.target[0], []).append(c)
         self._connected_inputs = {c.target for c in self.system.connections}
-        self._transfers = []      # (target simulator, read sources, set target inputs)
+        # per target simulator: one reader per source simulator (one getReal each) and one
+        # setter for all its connected inputs, in the same order
+        self._transfers = []      # (target simulator, [(reader, count)], setter)
         for target, conns in by_target.items():
-            readers = [(self.sessions[c.source[0]].reader([c.source[1]])) for c in conns]
-            setter = self.sessions[target].setter([c.target[1] for c in conns])
+            by_source: dict[str, list[Connection]] = {}
+            for c in conns:
+                by_source.setdefault(c.source[0], []).append(c)
+            ordered = [c for group in by_source.values() for c in group]
+            readers = [self.sessions[src].reader([c.source[1] for c in group])
+                       for src, group in by_source.items()]
+            setter = self.sessions[target].setter([c.target[1] for c in ordered])
             self._transfers.append((target, readers, setter))
         self._order = [s.name for s in self.system.simulators]
 
+    @staticmethod
+    def _collect(readers) -> list:
+        values = []
+        for read in readers:
+            values += read()
+        return values
+
     def _exchange(self, target: str | None = None) -> None:
+        """Connected inputs from the outputs now. All targets (Jacobi): every output is read
+        before any input is set, so an FMU with direct feedthrough (the tether's end force
+        follows the vehicle's velocity) passes on the value of the step it just took, as
+        libcosim does; else only ``target``'s inputs (Gauss-Seidel)."""
+        if target is None:
+            pending = [(setter, self._collect(readers)) for _, readers, setter in self._transfers]
+            for setter, values in pending:
+                setter(values)
+            return
         for sim, readers, setter in self._transfers:
-            if target is None or sim == target:
-                setter([read()[0] for read in readers])
+            if sim == target:
+                setter(self._collect(readers))
 
     def _exchange_all(self) -> None:
         """Initial values of the connected inputs: one pass in the file's order (the outputs
@@ -294,6 +374,25 @@ class CoSimulation:
 
     def set_inputs(self, values: dict) -> None:
         self.setter(tuple(values), check_finite=True)(tuple(values.values()))
+
+    def set_values(self, values: dict) -> None:
+        """Set variables by name (a connected input is refused: the master sets it)."""
+        if values:
+            self.setter(tuple(values))(tuple(values.values()))
+
+    def recorder(self, names):
+        """``record = sim.recorder(names); t = record(out, h=None)``: ``len(out)`` system
+        steps, the Reals ``names`` after step j in ``out[j]`` (as FMUSession.recorder)."""
+        read = self.reader(names)
+
+        def record(out, h: float | None = None) -> float:
+            for j in range(len(out)):
+                self.step(h)
+                out[j] = read()
+            return self.time
+
+        record.names = tuple(names)
+        return record
 
     def reader(self, names, numpy: bool = False):
         names = tuple(names)
@@ -325,24 +424,83 @@ class CoSimulation:
     def step(self, h: float | None = None) -> float:
         """One communication step of the whole system (Jacobi or Gauss-Seidel)."""
         h = self.step_size if h is None else h
-        if self.coupling == "jacobi":
-            for sim in self._order:
-                self.sessions[sim].step(h)
-            self._exchange()
-        else:
-            for sim in self._order:
-                self._exchange(sim)
-                self.sessions[sim].step(h)
-        self.time = self.sessions[self.primary].time
+        sim = self.primary
+        try:
+            if self.coupling == "jacobi":
+                for sim in self._order:
+                    self.sessions[sim].step(h)
+                self.time = self.sessions[self.primary].time
+                if self.observer is not None:
+                    self.observer(self)
+                self._exchange()
+            else:
+                for sim in self._order:
+                    self._exchange(sim)
+                    self.sessions[sim].step(h)
+                self.time = self.sessions[self.primary].time
+                if self.observer is not None:
+                    self.observer(self)
+        except FMUStepError as exc:          # which FMU of the file failed
+            raise FMUStepError(exc.time, exc.status, f"{sim} ({self.system.simulator(sim).source.name}): "
+                                                     f"{exc}") from exc
         return self.time
 
+    # -- FMU state: every FMU's, together ---------------------------------------------
+    @property
+    def can_save_state(self) -> bool:
+        """Every FMU of the system declares canGetAndSetFMUstate."""
+        return all(s.can_save_state for s in self.sessions.values())
+
+    def save_state(self) -> "SystemState":
+        """The state of every FMU now (their inputs included) and the system's time."""
+        states: dict = {}
+        try:
+            for name, session in self.sessions.items():
+                states[name] = session.save_state()
+        except Exception:
+            for name, state in states.items():
+                self.sessions[name].free_state(state)
+            raise
+        return SystemState(states, self.time)
+
+    def restore_state(self, state: "SystemState") -> None:
+        """Every FMU back to ``state``: the run goes on as it went from there."""
+        for name, session in self.sessions.items():
+            session.restore_state(state.states[name])
+        self.time = state.time
+
+    def free_state(self, state: "SystemState") -> None:
+        for name, saved in state.states.items():
+            if name in self.sessions:
+                self.sessions[name].free_state(saved)
+
+    def last_error(self) -> str:
+        """The FMUs' latest warning/error messages, each named by its simulator."""
+        said = [f"{name}: {s.last_error()}" for name, s in self.sessions.items() if s.last_error()]
+        return "; ".join(said)
+
     def reset(self, start_values: dict | None = None, **experiment) -> None:
+        """Every FMU re-initialised (fmi2Reset), optionally with new start values (unqualified
+        names: the first simulator; the file's initial values stay under them) and experiment
+        (``start_time``, ``stop_time``, ``tolerance``: FMUSession.reset)."""
+        self._restart("reset", start_values, experiment)
+
+    def reinstantiate(self, start_values: dict | None = None, **experiment) -> None:
+        """As :meth:`reset`, with a new instance of every FMU (after a failed step)."""
+        self._restart("reinstantiate", start_values, experiment)
+
+    def _restart(self, how: str, start_values, experiment) -> None:
         split = self._split(start_values) if start_values is not None else {}
         for sim in self.system.simulators:
             values = None if start_values is None else {**sim.initial_values, **split.get(sim.name, {})}
-            self.sessions[sim.name].reset(values, **experiment)
+            try:
+                getattr(self.sessions[sim.name], how)(values, **experiment)
+            except FMUParameterError as exc:
+                raise FMUParameterError(f"{sim.name} ({sim.source.name}): {exc}") from None
         self.time = self.sessions[self.primary].time
         self._exchange_all()
+        if self.match_initial:
+            self._match_initial_inputs(start_values or {})
 
     def close(self) -> None:
         for session in self.sessions.values():

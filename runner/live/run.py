@@ -6,6 +6,7 @@ Examples::
     kaxan run --scenario scenarios/exercises/01-descend-hold.toml
     kaxan run --test --duration 25 --headless   # thesis test mode, no display: CSV + plots
     kaxan run --fmu other/KaxanROV.fmu          # any FMU with the fmus/KaxanROV.md interface
+    kaxan run --system systems/kaxan-tether.xml # the ROV on its umbilical (O / I: the winch)
     kaxan run --scenario scenarios/exercises/05-soft-landing.toml --headless --speed 0 \\
               --pad-script scenarios/pad-scripts/exercises/05-soft-landing-good.toml
 
@@ -31,6 +32,12 @@ window too, at an address a console can find (the window's channel moves to any 
 when 47801 is taken, and exists only while a window is open), and it takes only the
 instructor's commands, behind a token, each connection limited, so nothing a console sends
 can pass for the trainee's input.
+
+Systems: ``--system FILE`` (an OSP-IS ``OspSystemStructure.xml``, runner/fmi/system.py) flies
+the coupled FMUs instead of one: the vehicle is the file's first simulator and takes the
+scenario and the operator's inputs; every FMU steps with the scenario's step.  ``--coupling``
+chooses the master's algorithm (:data:`DEFAULT_COUPLING`, see its comment); with a tether the
+winch keys pay it out and in, and the stream and the telemetry carry it.
 """
 from __future__ import annotations
 
@@ -44,6 +51,11 @@ from ..common.osutil import display_available
 from ..common.paths import REPO, resolve_fmu
 
 DEFAULT_FMU = "fmus/KaxanROV.fmu"
+#: Gauss-Seidel: the vehicle steps first, then the tether with the vehicle's new position; at
+#: the same cost (one step of each FMU) its coupling error is smaller than Jacobi's (kaxan
+#: bench: the tethered manoeuvre at 10 ms).  Jacobi is libcosim's algorithm, the one
+#: `kaxan validate --system` compares.
+DEFAULT_COUPLING = "gauss-seidel"
 WINDOW_TIMEOUT = 60.0     # s for the window to open (shader compilation on llvmpipe is slow)
 
 
@@ -58,7 +70,12 @@ def add_arguments(p) -> None:
         line[4:] for line in (__doc__ or "").split("::", 1)[1].split("\n\n")[1].strip("\n").splitlines()) + \
         "\n\nkeys and gamepad mapping: README.md (key map), runner/README.md"
     p.formatter_class = argparse.RawDescriptionHelpFormatter
-    p.add_argument("--fmu", default=DEFAULT_FMU, help=f"FMU with the interface of fmus/KaxanROV.md (default {DEFAULT_FMU})")
+    p.add_argument("--fmu", default=None, help=f"FMU with the interface of fmus/KaxanROV.md (default {DEFAULT_FMU})")
+    p.add_argument("--system", metavar="XML", help="fly an OSP-IS system file instead of one FMU "
+                   "(systems/kaxan-tether.xml: the ROV on its umbilical); its first simulator is the vehicle")
+    p.add_argument("--coupling", choices=("jacobi", "gauss-seidel"), default=None,
+                   help=f"co-simulation master of --system (default {DEFAULT_COUPLING}: smaller coupling "
+                        "error at the same cost; jacobi is libcosim's algorithm)")
     p.add_argument("--scenario", help="scenario or exercise TOML (scenarios/, scenarios/exercises/); "
                    "default with a display: the exercise picker, else thesis mode defaults")
     p.add_argument("--test", action="store_true",
@@ -238,7 +255,25 @@ def main(args) -> int:
         if args.deadzone is not None:            # in [0, 1): its argument type
             mapping.deadzone = args.deadzone
 
-    fmu_path = resolve_fmu(args.fmu)
+    system = None
+    if args.system:
+        from ..fmi.system import SystemStructureError, load_system
+
+        if args.fmu:
+            print("error: --fmu and --system: the system file names the vehicle's FMU "
+                  "(its first simulator)", file=sys.stderr)
+            return 2
+        try:
+            system = load_system(args.system)
+        except SystemStructureError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
+        fmu_path = system.simulators[0].source
+    else:
+        if args.coupling:
+            print("error: --coupling needs --system", file=sys.stderr)
+            return 2
+        fmu_path = resolve_fmu(args.fmu or DEFAULT_FMU)
     if not fmu_path.is_file():
         print(f"error: FMU not found: {fmu_path}\nhint: build it with `kaxan build` (make fmus)",
               file=sys.stderr)
@@ -248,6 +283,8 @@ def main(args) -> int:
 
         md = check_fmu(fmu_path)     # archive, model description, binary (probed): FMUError
         require_interface(md, str(fmu_path))
+        for other in (system.simulators[1:] if system is not None else ()):
+            check_fmu(other.source)
         if scenario is not None:
             scenario.validate(md)
         if not args.no_stream:       # an unresolvable --stream host fails now, not silently
@@ -268,7 +305,7 @@ def main(args) -> int:
             return 2
     try:
         return _run(args, scenario, md, mapping, pad_script, fmu_path, with_window, picker, load, log,
-                    instructor)
+                    instructor, system)
     finally:
         if instructor is not None:
             instructor.close("the run ended")
@@ -309,7 +346,8 @@ def _default_instructor():
     return (DEFAULT_HOST, DEFAULT_PORT)
 
 
-def _run(args, scenario, md, mapping, pad_script, fmu_path, with_window, picker, load, log, instructor):
+def _run(args, scenario, md, mapping, pad_script, fmu_path, with_window, picker, load, log, instructor,
+         system=None):
     from .app import RunConfig, Simulator
     from ..fmi.session import FMUParameterError, FMUSession
 
@@ -359,7 +397,7 @@ def _run(args, scenario, md, mapping, pad_script, fmu_path, with_window, picker,
             attempt += 1
             result, card, status = _attempt(args, scenario, attempt, fmu_path, md, mapping, pad_script,
                                             remote, window, log, RunConfig, Simulator, FMUSession,
-                                            FMUParameterError, instructor)
+                                            FMUParameterError, instructor, system)
             if result is None or window is None or not window.alive:
                 break
             nxt = result.next
@@ -414,12 +452,20 @@ def _after_debrief(window) -> str:
 
 
 def _attempt(args, scenario, attempt, fmu_path, md, mapping, pad_script, remote, window, log,
-             RunConfig, Simulator, FMUSession, FMUParameterError, instructor=None):
+             RunConfig, Simulator, FMUSession, FMUParameterError, instructor=None, system=None):
     """One run of a scenario: (RunResult or None, report card or None, exit status)."""
     test_mode = scenario.mode == "test"
     try:   # the site of the scenario becomes the FMU's contact parameters (when it has them)
-        session = FMUSession(fmu_path, step_size=scenario.step, start_values=scenario.fmu_start_values(md),
-                             required=None, model_description=md)   # interface checked in main
+        if system is not None:
+            from ..fmi.system import CoSimulation
+
+            session = CoSimulation(system, coupling=args.coupling or DEFAULT_COUPLING,
+                                   step_size=scenario.step, start_values=scenario.fmu_start_values(md))
+            log(f"system {system.path.name}: {', '.join(s.name for s in system.simulators)}, "
+                f"{session.coupling} coupling, step {scenario.step * 1e3:g} ms")
+        else:
+            session = FMUSession(fmu_path, step_size=scenario.step, start_values=scenario.fmu_start_values(md),
+                                 required=None, model_description=md)   # interface checked in main
     except FMUParameterError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return None, None, 2
@@ -432,7 +478,9 @@ def _attempt(args, scenario, attempt, fmu_path, md, mapping, pad_script, remote,
     try:    # never over an input of the run
         refuse_inputs(telemetry, {"--fmu": fmu_path, "--scenario": args.scenario,
                                   "--mapping": getattr(mapping, "source", None),
-                                  "--pad-script": args.pad_script}, what="telemetry")
+                                  "--pad-script": args.pad_script, "--system": args.system,
+                                  **{f"--system {s.name}": s.source for s in (system.simulators if system else ())}},
+                      what="telemetry")
     except BaseException:          # also Ctrl-C / SIGTERM: the extracted FMU goes with it
         session.close()
         raise
@@ -460,7 +508,7 @@ def _attempt(args, scenario, attempt, fmu_path, md, mapping, pad_script, remote,
             sim.close()
         else:
             session.close()
-    print(f"{scenario.name} ({fmu_path}):")
+    print(f"{scenario.name} ({system.path if system is not None else fmu_path}):")
     print(result.summary())
     if result.stream_sent:
         print(f"stream: {result.stream_sent} messages to {args.stream[0]}:{args.stream[1]}")
