@@ -14,6 +14,7 @@ block VerticalCylinders "Structure contact: vertical cylinders (platform legs) a
   parameter Types.Velocity slipVelocity "Sliding speed at which friction reaches its Coulomb value";
   Interfaces.RealInput eta[6] "Position and attitude of the vehicle";
   Interfaces.RealInput nu[6] "Body velocity of the vehicle";
+  Interfaces.RealInput R[3,3] "Body -> NED rotation J1(eta2) of the vehicle";
   Interfaces.RealOutput tau[6] "Contact loads on the vehicle {X, Y, Z, K, M, N}";
   Interfaces.RealOutput clearance "Distance between the box and the nearest cylinder surface, m (< 0: penetration)";
   Interfaces.RealOutput force "Sum of the normal contact forces, N";
@@ -23,14 +24,16 @@ protected
   Real forceAll "Normal force if the cylinders are present";
   Real clearanceAll "Clearance if the cylinders are present";
 equation
-  (tauAll, clearanceAll, forceAll) = Functions.cylinderContact(eta, nu, length/2, beam/2, x, y, radius, stiffness, damping, rampDepth, friction, slipVelocity);
+  (tauAll, forceAll) = Functions.cylinderContact(eta, nu, R, length/2, beam/2, x, y, radius, stiffness, damping, rampDepth, friction, slipVelocity);
+  clearanceAll = Functions.cylinderClearance(eta, R, length/2, beam/2, x, y, radius);
   tau = present*tauAll;
   force = present*forceAll;
   clearance = present*clearanceAll + (1 - present)*1e6;
   inContact = noEvent(if force > 0 then 1.0 else 0.0);
   annotation(Documentation(info="<html>
 <p>The oil platform of thesis Fig. 3.3 stands on vertical legs through the whole water column.
-<code>Functions.cylinderContact</code> gives the loads; <code>present</code> switches the structure
+<code>Functions.cylinderContact</code> gives the loads, <code>Functions.cylinderClearance</code>
+the clearance; <code>present</code> switches the structure
 in and out without changing the equations (a tunable parameter, so the FMU can fly with or
 without the platform). 1&times;10<sup>6</sup> m stands for \"no structure\" in
 <code>clearance</code>.</p>

@@ -5,10 +5,11 @@ block SeaCurrent "Irrotational sea current: body-frame current and relative velo
   Interfaces.RealInput beta "Sideslip angle beta_c of the current, rad";
   Interfaces.RealInput eta[6] "Position and attitude of the vehicle";
   Interfaces.RealInput nu[6] "Body-frame velocity of the vehicle";
+  Interfaces.RealInput R[3,3] "Body -> NED rotation J1(eta2) of the vehicle";
   Interfaces.RealOutput nu_c[6] "Current velocity in the body frame {u_c, v_c, w_c, 0, 0, 0}";
   Interfaces.RealOutput nu_r[6] "Velocity relative to the water, nu_r = nu - nu_c";
 equation
-  nu_c = Functions.currentVelocity(speed, alpha, beta, {eta[4], eta[5], eta[6]});
+  nu_c = Functions.currentVelocity(speed, alpha, beta, R);
   nu_r = nu - nu_c;
   annotation(Documentation(info="<html>
 <p>Thesis §2.4: &nu;<sub>c</sub><sup>E</sup> = V<sub>c</sub>[cos&alpha; cos&beta;, sin&beta;,

@@ -1,13 +1,12 @@
 within KaxanROV.Functions;
 function restoringForces "Restoring forces and moments g(eta) of weight and buoyancy (thesis eq. 2.16)"
-  input Real eta2[3] "Euler angles {phi, theta, psi}, rad";
+  input Real R[3,3] "Body -> NED rotation J1(eta2), eq. 2.4";
   input Real W "Weight m*g, N";
   input Real B "Buoyancy rho*g*volume, N";
   input Real rG[3] "Centre of gravity in the body frame, m";
   input Real rB[3] "Centre of buoyancy in the body frame, m";
   output Real g[6] "g(eta) = -[f_G + f_B; r_G x f_G + r_B x f_B]";
 protected
-  Real R[3,3] = J1(eta2) "J1(eta2), eq. 2.4";
   Real fG[3] = {R[3,1], R[3,2], R[3,3]}*W "Weight in the body frame, J1^T*{0, 0, W}";
   Real fB[3] = -{R[3,1], R[3,2], R[3,3]}*B "Buoyancy in the body frame, J1^T*{0, 0, -B}";
   Real mG[3] = cross(rG, fG) "Moment of the weight about the body origin";

@@ -9,9 +9,10 @@ block Restoring "Restoring load -g(eta) of weight and buoyancy (thesis eq. 2.16)
   final parameter Types.Force W = m*g "Weight W = m*g";
   final parameter Types.Force B = rho*g*volume "Buoyancy B = rho*g*volume";
   Interfaces.RealInput eta[6] "Position and attitude {x, y, z, phi, theta, psi}";
+  Interfaces.RealInput R[3,3] "Body -> NED rotation J1(eta2), eq. 2.4";
   Interfaces.RealOutput tau[6] "Load -g(eta) on the vehicle";
 equation
-  tau = -Functions.restoringForces({eta[4], eta[5], eta[6]}, W, B, rG, rB);
+  tau = -Functions.restoringForces(R, W, B, rG, rB);
   annotation(Documentation(info="<html>
 <p>General eq. 2.16 (see <code>Functions.restoringForces</code>), W = m g, B = &rho; g &nabla;.
 With the KAXAN's data (<code>Data.Kaxan</code>) the vehicle is neutrally buoyant (&nabla; = m/&rho;) and the centre of buoyancy

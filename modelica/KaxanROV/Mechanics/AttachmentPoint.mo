@@ -3,15 +3,14 @@ block AttachmentPoint "A point fixed on the vehicle where another system (a teth
   parameter Types.Position r[3] "Attachment point in the body frame";
   Interfaces.RealInput eta[6] "Position and attitude of the vehicle";
   Interfaces.RealInput nu[6] "Body velocity of the vehicle";
+  Interfaces.RealInput R[3,3] "Body -> NED rotation J1(eta2) of the vehicle, eq. 2.4";
   Interfaces.RealInput force[3] "Force applied at the point, NED frame, N";
   Interfaces.RealOutput position[3] "Position of the point, NED, m";
   Interfaces.RealOutput velocity[3] "Velocity of the point, NED, m/s";
   Interfaces.RealOutput tau[6] "Load of the force on the vehicle, body frame {X, Y, Z, K, M, N}";
 protected
-  Real R[3,3] "Body -> NED rotation J1(eta2), eq. 2.4";
   Real fb[3] "The force in the body frame";
 equation
-  R = Functions.J1({eta[4], eta[5], eta[6]});
   position = {eta[1], eta[2], eta[3]} + R*r;
   velocity = R*({nu[1], nu[2], nu[3]} + Functions.cross({nu[4], nu[5], nu[6]}, r));
   fb = transpose(R)*force;

@@ -1,5 +1,5 @@
 within KaxanROV.Mechanics;
-block RigidBody "6-DOF rigid body with added mass: M*der(nu) + C_RB(nu)*nu = sum of loads (thesis eq. 2.11-2.14, 2.18)"
+block RigidBody "6-DOF rigid body with added mass: der(nu) = M^-1*(sum of loads - C_RB(nu)*nu) (thesis eq. 2.11-2.14, 2.18)"
   parameter Types.Mass m "Mass of the vehicle";
   parameter Types.MomentOfInertia Ix "Moment of inertia about the body x axis";
   parameter Types.MomentOfInertia Iy "Moment of inertia about the body y axis";
@@ -14,6 +14,7 @@ block RigidBody "6-DOF rigid body with added mass: M*der(nu) + C_RB(nu)*nu = sum
   final parameter Real M_RB[6,6] = Functions.rigidBodyMass(m, {Ix, Iy, Iz}, rG) "Rigid-body inertia matrix, eq. 2.11";
   final parameter Real M_A[6,6] = diagonal({-X_udot, -Y_vdot, -Z_wdot, -K_pdot, -M_qdot, -N_rdot}) "Added-mass matrix, diagonal form of eq. 2.13 (thesis §2.3.5)";
   final parameter Real M[6,6] = M_RB + M_A "Total inertia matrix, eq. 2.14";
+  final parameter Real Minv[6,6] = Functions.inverse(M) "Inverse of the constant inertia matrix, computed once";
   Interfaces.RealInput tau[6] "Thruster forces and moments {X, Y, Z, K, M, N}, eq. 2.17";
   Interfaces.RealInput tauAddedMassCoriolis[6] "Added-mass Coriolis load -C_A(nu_r)*nu_r";
   Interfaces.RealInput tauDamping[6] "Damping load -D(nu_r)*nu_r";
@@ -24,11 +25,17 @@ block RigidBody "6-DOF rigid body with added mass: M*der(nu) + C_RB(nu)*nu = sum
   Real C_RB[6,6] "Rigid-body Coriolis-centripetal matrix C_RB(nu) (Fossen's skew-symmetric form)";
 equation
   C_RB = Functions.coriolisMatrix(M_RB, nu);
-  M*nuDot + C_RB*nu = tau + tauAddedMassCoriolis + tauDamping + tauRestoring + tauExternal;
+  // eq. 2.18 solved for nu_dot with the inverse of the constant M (explicit, no linear system per evaluation)
+  nuDot = Minv*(tau + tauAddedMassCoriolis + tauDamping + tauRestoring + tauExternal - C_RB*nu);
   der(nu) = nuDot;
   annotation(Documentation(info="<html>
-<p>Thesis eq. 2.18 (Fossen 1994 eq. 3.48) solved for &nu;&#775;:</p>
+<p>Thesis eq. 2.18 (Fossen 1994 eq. 3.48)</p>
 <pre>  M nu_dot + C_RB(nu) nu = tau - C_A(nu_r) nu_r - D(nu_r) nu_r - g(eta)</pre>
+<p>solved for &nu;&#775; in explicit form, &nu;&#775; = M<sup>-1</sup>(&tau; - C<sub>A</sub>&nu;<sub>r</sub> -
+D&nu;<sub>r</sub> - g - C<sub>RB</sub>&nu;). M is constant (it depends on parameters only), so its
+inverse <code>Minv</code> is a parameter computed once by <code>Functions.inverse</code>; written
+implicitly (M*der(nu) + ... = ...) the equation would be a coupled 6&times;6 algebraic block that a
+tool solves, factorising the same M, at every evaluation of the model.</p>
 <p>where the three hydrodynamic/hydrostatic loads on the right arrive as inputs from the
 <code>Hydrodynamics</code> blocks. M = M<sub>RB</sub> + M<sub>A</sub> (eq. 2.14) with
 M<sub>RB</sub> of eq. 2.11 for a general centre of gravity r<sub>G</sub> and principal inertias

@@ -28,6 +28,20 @@ co-simulation step shrinks its substeps to 10<sup>-7</sup> s and gives up, CVODE
 "mxstep steps taken". The PID's conditional-integration anti-windup did this (heading hold
 with the lateral thruster saturated, tolerance &le; 10<sup>-8</sup>); its switch is now
 <code>Functions.smoothStep</code> over 0.05 V past the limit (<code>Control.PID</code>).</li>
+<li><b>Explicit where a tool would iterate:</b> rumoca compiles every coupled algebraic block
+into a projection that evaluates each residual and each isolated variable separately (so a
+function whose result feeds a block is called once per element used) and, written implicitly,
+<code>M*der(nu) + C_RB*nu = ...</code> is such a 6&times;6 block. <code>Mechanics.RigidBody</code>
+therefore solves eq. 2.18 with the inverse of the constant M, a parameter
+(<code>Functions.inverse</code>): the model has no algebraic loop and its evaluation is one
+straight sequence of assignments. For the same reason J<sub>1</sub>(&eta;<sub>2</sub>) is evaluated
+once, in <code>Mechanics.Kinematics</code>, and handed to the blocks that need it; what only an
+output needs (the seabed altitude, the platform clearance) is its own function, so the model's
+derivatives do not compute it; and the contact functions skip, with a rigorous bound, the
+points that cannot touch.</li>
+<li><b>Work matrices:</b> an element of a protected matrix read at a computed column offset
+(<code>W[i, n + j]</code>) is refused by the C generator ("tensor map"); <code>Functions.inverse</code>
+keeps two n&times;n matrices instead of one n&times;2n block.</li>
 </ul>
 <p><b>Post-processing.</b> <code>kaxan build</code> patches the generated C and
 modelDescription.xml where rumoca 0.10.2's output falls short of the FMI standard or of

@@ -63,20 +63,25 @@ equation
   connect(seaCurrent.beta, currentBeta);
   connect(seaCurrent.eta, kinematics.eta);
   connect(seaCurrent.nu, rigidBody.nu);
+  connect(seaCurrent.R, kinematics.R);
   // hydrodynamic and hydrostatic loads
   connect(addedMassCoriolis.nu_r, seaCurrent.nu_r);
   connect(damping.nu_r, seaCurrent.nu_r);
   connect(restoring.eta, kinematics.eta);
+  connect(restoring.R, kinematics.R);
   connect(rigidBody.tauAddedMassCoriolis, addedMassCoriolis.tau);
   connect(rigidBody.tauDamping, damping.tau);
   connect(rigidBody.tauRestoring, restoring.tau);
   // contact with the seabed and the platform's legs
   connect(seabed.eta, kinematics.eta);
   connect(seabed.nu, rigidBody.nu);
+  connect(seabed.R, kinematics.R);
   connect(platformLegs.eta, kinematics.eta);
   connect(platformLegs.nu, rigidBody.nu);
+  connect(platformLegs.R, kinematics.R);
   connect(attachment.eta, kinematics.eta);
   connect(attachment.nu, rigidBody.nu);
+  connect(attachment.R, kinematics.R);
   connect(attachment.force, attachmentForce);
   rigidBody.tauExternal = seabed.tau + platformLegs.tau + attachment.tau + tauExternal;
   // controllers
