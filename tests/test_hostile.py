@@ -778,9 +778,9 @@ def test_fmu_log_messages_reach_the_step_error():
 
         def failing_step(component, t, h, no_set_prior):
             callbacks.logger(None, b"kaxan", 3, b"error", b"Co-Simulation substep underflowed")
-            raise FMICallException("fmi2DoStep", 2)
+            return 2                                    # fmi2Discard
 
-        fmu._fmu.fmi2DoStep = failing_step
+        fmu._cfuncs["fmi2DoStep"] = failing_step        # what step() calls in the binary
         with pytest.raises(FMUStepError) as info:
             fmu.step()
     assert "returned Discard" in str(info.value)

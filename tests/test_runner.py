@@ -84,13 +84,13 @@ def test_communication_points_are_k_times_h(msd):
     assert sum([0.001] * 1000) != 1.0            # the round-off this guards against
     seen = []
     with FMUSession(msd, step_size=0.001, required=None) as s:
-        do_step = s._fmu.fmi2DoStep
+        do_step = s._cfunc("fmi2DoStep")          # what step() calls, straight into the binary
 
         def spy(component, t, h, flag):
             seen.append(t)
             return do_step(component, t, h, flag)
 
-        s._fmu.fmi2DoStep = spy
+        s._cfuncs["fmi2DoStep"] = spy
         for _ in range(1000):
             s.step()
         assert s.time == 1.0
@@ -146,14 +146,14 @@ def test_recorder_steps_like_step_and_reader(msd):
             ref[i + 1] = read()
         s.reset()
         seen = []
-        do_step = s._fmu.fmi2DoStep
+        do_step = s._cfunc("fmi2DoStep")
 
         def spy(component, t, h, flag):
             seen.append(t)
             return do_step(component, t, h, flag)
 
-        s._fmu.fmi2DoStep = spy
-        record = s.recorder(("x", "F"))
+        s._cfuncs["fmi2DoStep"] = spy
+        record = s.recorder(("x", "F"), batch=False)     # the loop in Python, spied on
         Y = np.empty((1001, 2))
         Y[0] = read()
         assert record(Y[1:257]) == 0.256 and s.time == 0.256
@@ -162,6 +162,17 @@ def test_recorder_steps_like_step_and_reader(msd):
         assert record(Y[258:]) == 1.0 and s.time == 1.0
         assert np.array_equal(Y, ref)
         assert seen == [k * 0.001 for k in range(1000)]
+        s.reset()                                 # the binary's own loop (kaxan_fmi2Record)
+        assert s._batch_function() is not None
+        record = s.recorder(("x", "F"))
+        B = np.empty((1001, 2))
+        B[0] = read()
+        assert record(B[1:257]) == 0.256
+        s.step()
+        B[257] = read()
+        assert record(B[258:]) == 1.0 and s.time == 1.0
+        assert np.array_equal(B, ref)             # bit for bit
+        assert len(seen) == 1001                  # only the one step() went through Python
         with pytest.raises(ValueError, match=r"shape \(n, 2\)"):
             record(np.empty((3, 1)))
         with pytest.raises(TypeError, match="controllerType is Integer"):

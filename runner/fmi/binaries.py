@@ -51,11 +51,11 @@ class Platform:
 
 
 LINUX64 = Platform("linux64", "x86_64-linux", "cc", ".so",
-                   ("-std=c99", "-O2", "-fPIC", "-shared", "-fvisibility=hidden",
+                   ("-std=c99", "-O3", "-fPIC", "-shared", "-fvisibility=hidden",
                     "-s", "-Wl,--build-id=none", "-Wl,-z,defs"),
                    ("-lm",), "gcc")
 WIN64 = Platform("win64", "x86_64-windows", "x86_64-w64-mingw32-gcc", ".dll",
-                 ("-std=c99", "-O2", "-shared", "-static-libgcc", "-s", "-Wl,--no-insert-timestamp",
+                 ("-std=c99", "-O3", "-shared", "-static-libgcc", "-s", "-Wl,--no-insert-timestamp",
                   "-Wl,--disable-auto-image-base"),
                  (), "gcc-mingw-w64-x86-64-win32")
 PLATFORMS = {p.name: p for p in (LINUX64, WIN64)}

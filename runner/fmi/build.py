@@ -380,8 +380,9 @@ def write_fmu(fmu_dir: Path, target: Path) -> None:
 
 
 def compile_sources(spec: FmuSpec, work: Path, rumoca: Path | None = None, fmi: str = FMI2,
-                    flat: dict | None = None) -> Path:
-    """rumoca + normalisation + patches: the reproducible unpacked source FMU under work/."""
+                    flat: dict | None = None, skip_patches=()) -> Path:
+    """rumoca + normalisation + patches (but ``skip_patches``): the reproducible unpacked
+    source FMU under work/."""
     rumoca = rumoca or find_rumoca()
     digest = source_hash(spec.package_dir)
     flat = flat if flat is not None else flat_model(rumoca, spec)
@@ -389,7 +390,7 @@ def compile_sources(spec: FmuSpec, work: Path, rumoca: Path | None = None, fmi: 
     (normalise if fmi == FMI2 else normalise_fmi3)(fmu_dir, spec, digest, flat["variables"],
                                                     experiment_annotation(spec))
     try:
-        patches.apply_patches(fmu_dir, fmi, flat)
+        patches.apply_patches(fmu_dir, fmi, flat, skip_patches)
     except patches.PatchError as exc:
         raise BuildError(f"{spec.name} (FMI {fmi}): {exc}") from exc
     final = work / f"{spec.name}-fmi{fmi[0]}"
@@ -398,10 +399,12 @@ def compile_sources(spec: FmuSpec, work: Path, rumoca: Path | None = None, fmi: 
 
 
 def build(spec: FmuSpec, out_dir: Path, rumoca: Path | None = None, fmi: str = FMI2,
-          platforms: tuple[str, ...] = binaries.DEFAULT_PLATFORMS, flat: dict | None = None) -> Path:
-    """Build fmus/<name>.fmu (FMI 2.0) or fmus/<name>-fmi3.fmu (sources + binaries)."""
+          platforms: tuple[str, ...] = binaries.DEFAULT_PLATFORMS, flat: dict | None = None,
+          skip_patches=()) -> Path:
+    """Build fmus/<name>.fmu (FMI 2.0) or fmus/<name>-fmi3.fmu (sources + binaries);
+    ``skip_patches``: names of runner/fmi/patches.py patches to leave out (a reference build)."""
     with tempfile.TemporaryDirectory() as tmp:
-        fmu_dir = compile_sources(spec, Path(tmp), rumoca, fmi, flat)
+        fmu_dir = compile_sources(spec, Path(tmp), rumoca, fmi, flat, skip_patches)
         build_binary(fmu_dir, platforms)
         out_dir.mkdir(parents=True, exist_ok=True)
         target = out_dir / fmu_filename(spec.name, fmi)
@@ -471,6 +474,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="with --check: only compare source hashes (no compiler needed)")
     parser.add_argument("--fmi", choices=FMI_VERSIONS, action="append",
                         help="build only this FMI version (repeatable; default: the manifest's)")
+    parser.add_argument("--no-patches", action="store_true",
+                        help="apply none of the post-processing patches (runner/fmi/PATCHES.md): "
+                             "rumoca's code as it is, for comparisons; use with --out")
+    parser.add_argument("--skip-patch", action="append", default=[], metavar="NAME",
+                        choices=patches.patch_names(),
+                        help="leave out this patch (repeatable), e.g. --skip-patch settle-cache")
     parser.add_argument("--platforms", default=",".join(binaries.DEFAULT_PLATFORMS),
                         help="comma-separated binary platforms (default "
                              f"{','.join(binaries.DEFAULT_PLATFORMS)}; win64 needs mingw-w64)")
@@ -492,6 +501,11 @@ def main(args: argparse.Namespace) -> int:
             raise BuildError(f"unknown platform(s) {', '.join(sorted(unknown))} "
                              f"(known: {', '.join(binaries.PLATFORMS)})")
         versions = {s.name: [v for v in s.fmi if not args.fmi or v in args.fmi] for s in specs}
+        skip = tuple(patches.patch_names()) if args.no_patches else tuple(args.skip_patch)
+        if skip and (args.check or args.out == (REPO / "fmus").resolve()):
+            print("kaxan build: --no-patches / --skip-patch build reference FMUs: give --out "
+                  "(fmus/ holds the patched ones) and no --check", file=sys.stderr)
+            return 2
         if args.check:
             rumoca = None if args.no_rumoca else find_rumoca()
             problems, checked = [], 0
@@ -509,7 +523,7 @@ def main(args: argparse.Namespace) -> int:
             flat = flat_model(rumoca, spec)
             for fmi in versions[spec.name]:
                 print(f"[{spec.name}] rumoca compile {spec.model} (FMI {fmi}) ...", flush=True)
-                target = build(spec, args.out, rumoca, fmi, platforms, flat)
+                target = build(spec, args.out, rumoca, fmi, platforms, flat, skip)
                 print(f"[{spec.name}] wrote {target}", flush=True)
         return 0
     except BuildError as exc:

@@ -533,6 +533,166 @@ def _fmu_state(t: Target) -> None:
             node.set("canSerializeFMUState", "true")
 
 
+# ---------------------------------------------------------------------------------------------
+# settle-cache: one settle per change of the instance, not one per value reference
+# ---------------------------------------------------------------------------------------------
+_PLAN = re.compile(r"static const RmcStep (rmc_steps_refresh_\w+)\[(\d+)\] = \{\n(.*?)\n\};", re.S)
+
+
+def explicit_plans(t: Target) -> None:
+    """Check that settling is a pure function of (time, states, parameters, inputs): every refresh
+    plan of rumoca's output is straight assignments (no algebraic projection, whose iterations
+    start from the values the last settle left), the continuous-time seed is rumoca's no-op, and
+    the derivatives read no time (so a derivative is the same at the same state whatever the
+    caller's clock says). The settle-cache and derivative-reuse patches are only valid then."""
+    text = t.text(MODEL_C)
+    plans = _PLAN.findall(text)
+    for what in ("derivative_values", "algebraics"):
+        found = re.findall(rf"^static fmi{t.major}Status refresh_{what}\(ModelInstance\* m\) \{{\n"
+                           rf"    return (.*);\n\}}", text, re.M)
+        if len(found) != 1:
+            raise t._fail(MODEL_C, f"refresh_{what} found {len(found)} time(s)")
+        if not (found[0] == "refresh_parameters(m)"
+                or re.fullmatch(rf"rmc_refresh\(m, rmc_steps_refresh_{what}, \d+, NULL, 0\)", found[0])):
+            raise PatchError(
+                f"patch '{t.patch}' (FMI {t.fmi}): refresh_{what} in {MODEL_C} is `{found[0]}`, not a "
+                "plain refresh plan (rumoca projects an algebraic loop of the model): settling again "
+                "could change the last bits of an iterated value. Write the model without the loop "
+                "(KaxanROV.UsersGuide.RumocaNotes) or review the patch.")
+    for name, _, body in plans:
+        kinds = re.findall(r"\{ (\d+),", body)
+        if any(k != "0" for k in kinds):
+            raise PatchError(
+                f"patch '{t.patch}' (FMI {t.fmi}): {name} in {MODEL_C} has algebraic projection steps "
+                "(the model has an algebraic loop): settling again could change the last bits of "
+                "an iterated value, so cached values would not be the unpatched FMU's. Write the "
+                "model without the loop (KaxanROV.UsersGuide.RumocaNotes) or review the patch.")
+    t.require(MODEL_C, "static inline void rmc_seed_commit(ModelInstance* m) { (void)m; }")
+    start = text.index(f"static fmi{t.major}Status evaluate_derivatives(ModelInstance* m) {{")
+    body = text[start:_body_end(text, text.index("{", start))]
+    for rel in [MODEL_C] + sorted(r for r in _generated_sources(t) if r != MODEL_C):
+        code = body if rel == MODEL_C else t.text(rel)
+        if "m->time" in code:
+            raise t._fail(rel, "the derivatives read m->time (the model depends on time explicitly): "
+                               "a derivative kept from the last step is only valid at the same time")
+
+
+def _generated_sources(t: Target) -> list[str]:
+    return [f"sources/{p.name}" for p in sorted((t.fmu_dir / "sources").glob("*.c"))]
+
+
+def _settle_cache(t: Target) -> None:
+    s = f"fmi{t.major}"
+    explicit_plans(t)
+    # the flags are FMU state (plain data); the counts belong to the instance
+    t.replace(MODEL_H, "KxEnvironment kx; } ModelInstance;",
+              "bool kx_settled; bool kx_derivatives_settled; bool kx_has_start_derivative; "
+              "double kx_start_derivative[STATE_LEN]; /* kaxan-build settle-cache, derivative-reuse */\n"
+              "KxEnvironment kx; } ModelInstance;")
+    t.replace(MODEL_H, "    uint64_t messages;                /* messages logged: a failing call that logged none gets one */\n",
+              "    uint64_t messages;                /* messages logged: a failing call that logged none gets one */\n"
+              "    uint64_t settles;                 /* settles of the values (settle-cache) */\n"
+              "    uint64_t evaluations;             /* evaluations of the derivatives */\n")
+    t.replace(MODEL_C,
+              f"static {s}Status settle_values(ModelInstance* m) {{\n"
+              f"    if (refresh_algebraics(m) != {s}OK) return {s}Error;\n"
+              f"    return m->assertions_initialized ? check_assertions(m) : {s}OK;\n}}\n",
+              f"/* kaxan-build patch \"settle-cache\" (csrc/{s}/cache.c) */\n"
+              f"static void kx_invalidate(ModelInstance* m, bool keep_start);\n"
+              f"static {s}Status kx_settled_derivatives(ModelInstance* m);\n"
+              f"static {s}Status settle_values(ModelInstance* m) {{\n"
+              f"    if (m->kx_settled) return {s}OK;\n"
+              f"    ++m->kx.settles;\n"
+              f"    if (refresh_algebraics(m) != {s}OK) return {s}Error;\n"
+              f"    const {s}Status kx_status = m->assertions_initialized ? check_assertions(m) : {s}OK;\n"
+              f"    m->kx_settled = kx_status == {s}OK;\n"
+              f"    return kx_status;\n}}\n")
+    t.replace(MODEL_C, f"static {s}Status evaluate_derivatives(ModelInstance* m) {{\n",
+              f"static {s}Status evaluate_derivatives(ModelInstance* m) {{\n    ++m->kx.evaluations;\n")
+    if t.fmi == FMI2:
+        t.replace(MODEL_C, "case RMC_COLUMN_DERIVATIVE: if (evaluate_derivatives(m) != fmi2OK) return fmi2Error;",
+                  "case RMC_COLUMN_DERIVATIVE: if (kx_settled_derivatives(m) != fmi2OK) return fmi2Error;")
+    else:
+        t.replace(MODEL_C, "case RMC_COLUMN_DERIVATIVE: return evaluate_derivatives(m) == fmi3OK ? m->derivative : NULL;",
+                  "case RMC_COLUMN_DERIVATIVE: return kx_settled_derivatives(m) == fmi3OK ? m->derivative : NULL;")
+    # restoring an FMU state (fmu-state patch) brings other values: settle again
+    t.sub(MODEL_C, r"(static void kx_copy_state\(ModelInstance\* dst, const ModelInstance\* src\) \{\n(?:.*\n)*?"
+                   r"    memmove\(dst, src, sizeof\(ModelInstance\)\);\n.*\n)\}",
+          r"\1    kx_invalidate(dst, false);   /* kaxan-build patch settle-cache */\n}")
+    # a numeric setter forgets them only when it changes a value (the runner sets every input
+    # before every step, mostly to the value it had)
+    if t.fmi == FMI2:
+        t.replace(MODEL_C, "        (ref->column == RMC_COLUMN_Y ? m->y : m->p)[ref->index] = STORE; \\\n",
+                  "        { double* kx_target = &(ref->column == RMC_COLUMN_Y ? m->y : m->p)[ref->index]; "
+                  "const double kx_old = *kx_target; *kx_target = STORE; "
+                  "if (memcmp(&kx_old, kx_target, sizeof kx_old) != 0) kx_invalidate(m, false); } \\\n")
+    else:
+        t.replace(MODEL_C, "        for (size_t j = 0; j < ref->count; ++j) { Type value = values[cursor++]; "
+                           "target[ref->base + j] = STORE; } \\\n",
+                  "        for (size_t j = 0; j < ref->count; ++j) { Type value = values[cursor++]; "
+                  "const double kx_old = target[ref->base + j]; target[ref->base + j] = STORE; "
+                  "if (memcmp(&kx_old, &target[ref->base + j], sizeof kx_old) != 0) kx_invalidate(m, false); } \\\n")
+    numeric_setters = {f"{s}Set{name}" for name in re.findall(r"^RMC_SET_NUMERIC\((\w+),", t.text(MODEL_C), re.M)}
+    if not numeric_setters:
+        raise t._fail(MODEL_C, "no RMC_SET_NUMERIC setters found")
+    # every other generated wrapper but the getters forgets the settled values before rumoca
+    # runs; fmi*DoStep keeps the derivative it may start from (derivative-reuse)
+    marker = f"/* ---- kaxan-build patch \"api-guard\": generated wrappers (runner/fmi/patches.py) ---- */\n"
+    text = t.text(MODEL_C)
+    if text.count(marker) != 1:
+        raise t._fail(MODEL_C, "the api-guard wrappers (their marker comment) not found once")
+    head, wrappers = text.split(marker)
+
+    def hook(match: re.Match) -> str:
+        name = match.group(2)
+        if re.match(r"fmi[23]Get", name) or name in numeric_setters:
+            return match.group(0)
+        keep = "true" if name == f"{s}DoStep" else "false"
+        return f"    if (kx_m) kx_invalidate(kx_m, {keep});   /* settle-cache */\n" + match.group(0)
+
+    wrappers, hooked = re.subn(rf"^(    const {s}Status kx_status = kx_rumoca_({s}\w+)\()", hook, wrappers, flags=re.M)
+    if hooked < 10 or f"kx_invalidate(kx_m, true)" not in wrappers:
+        raise t._fail(MODEL_C, f"the api-guard wrappers have an unexpected shape ({hooked} wrappers, "
+                               f"{s}DoStep among them: {'kx_invalidate(kx_m, true)' in wrappers})")
+    t.texts[MODEL_C] = head + marker + wrappers
+    t.append_fragment("cache.c")
+
+
+# ---------------------------------------------------------------------------------------------
+# derivative-reuse: a communication step starts from the derivative the last one ended on
+# ---------------------------------------------------------------------------------------------
+def _derivative_reuse(t: Target) -> None:
+    s = f"fmi{t.major}"
+    t.require(MODEL_C, "static void kx_invalidate(ModelInstance* m, bool keep_start);")   # settle-cache first
+    signature = f"static {s}Status integrate_dopri5(ModelInstance* m, double start, double step) {{"
+    t.edit_function(MODEL_C, signature, [
+        ("    bool start_derivative = false;\n",
+         "    bool start_derivative = false;\n"
+         "    if (m->kx_has_start_derivative) {   /* kaxan-build patch derivative-reuse */\n"
+         "        for (size_t i = 0; i < n; ++i) k[0][i] = m->kx_start_derivative[i];\n"
+         "        start_derivative = true;\n"
+         "    }\n"
+         "    m->kx_has_start_derivative = false;\n", 1),
+        ("            for (size_t i = 0; i < n; ++i) k[0][i] = k[6][i];\n",
+         "            for (size_t i = 0; i < n; ++i) k[0][i] = k[6][i];\n", 1),
+        ("    m->time = end;\n    kx_step_done(m, start, step, attempt, rejected);\n",
+         "    m->time = end;\n    kx_step_done(m, start, step, attempt, rejected);\n"
+         "    for (size_t i = 0; i < n; ++i) m->kx_start_derivative[i] = k[0][i];   /* derivative-reuse */\n"
+         "    m->kx_has_start_derivative = true;\n", 1),
+    ])
+
+
+# ---------------------------------------------------------------------------------------------
+# batch-record: n steps and their outputs in one call (csrc/fmi*/record.c)
+# ---------------------------------------------------------------------------------------------
+def _batch_record(t: Target) -> None:
+    # the loop calls the exported (api-guard) fmi*DoStep and fmi*GetReal/GetFloat64
+    get = "fmi2GetReal" if t.fmi == FMI2 else "fmi3GetFloat64"
+    for name in (f"fmi{t.major}DoStep", get):
+        t.require(MODEL_C, f"FMI_EXPORT fmi{t.major}Status {name}(")
+    t.append_fragment("record.c")
+
+
 @dataclass(frozen=True)
 class Patch:
     """One post-processing patch: name, FMI versions, what it does, and its note for rumoca."""
@@ -562,16 +722,33 @@ PATCHES: list[Patch] = [
     Patch("fmu-state", (FMI2, FMI3),
           "Get/Set/FreeFMUstate and (De)Serialize of the plain-data instance; capability flags",
           _fmu_state),
+    Patch("settle-cache", (FMI2, FMI3),
+          "values are settled once per change of the instance, not once per value reference read",
+          _settle_cache),
+    Patch("derivative-reuse", (FMI2, FMI3),
+          "a communication step starts from the derivative the previous one ended on",
+          _derivative_reuse),
+    Patch("batch-record", (FMI2, FMI3),
+          "kaxan_fmi*Record: n steps and the outputs after each in one call (a loop over doStep/get)",
+          _batch_record),
 ]
 
 
-def apply_patches(fmu_dir: Path, fmi: str, flat: dict) -> list[str]:
-    """Apply every patch for this FMI version to the unpacked FMU; returns their names."""
+def patch_names() -> list[str]:
+    return [p.name for p in PATCHES]
+
+
+def apply_patches(fmu_dir: Path, fmi: str, flat: dict, skip=()) -> list[str]:
+    """Apply every patch for this FMI version to the unpacked FMU, except those named in
+    ``skip``; returns the names applied."""
+    unknown = set(skip) - set(patch_names())
+    if unknown:
+        raise PatchError(f"unknown patch(es) {', '.join(sorted(unknown))} (known: {', '.join(patch_names())})")
     target = Target(fmu_dir, fmi, flat)
     target.fixed_parameters = []
     applied = []
     for patch in PATCHES:
-        if fmi in patch.fmi:
+        if fmi in patch.fmi and patch.name not in skip:
             target.patch = patch.name
             patch.apply(target)
             applied.append(patch.name)

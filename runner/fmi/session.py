@@ -224,6 +224,17 @@ def check_start_values(model_description, values: dict[str, float],
 
 
 
+_WARNING = 1   # fmi2Warning / fmi3Warning: above it a call failed (Discard, Error, Fatal)
+
+
+class _RecordStopped(Exception):
+    """A recorder loop stopped at a failing call (function, status, steps taken)."""
+
+    def __init__(self, function: str, status: int, steps: int):
+        super().__init__(function, status, steps)
+        self.function, self.status, self.steps = function, status, steps
+
+
 _INTEGER_TYPES = ("Integer", "Enumeration")
 _STATUS_LABEL = {2: "Discard", 3: "Error", 4: "Fatal"}
 
@@ -291,6 +302,7 @@ class FMUSession:
         from .archive import extract, read_model
 
         self._fmu = None
+        self._cfuncs: dict = {}
         self._unzipdir = None
         self._own_unzipdir = unzipdir is None
         self._initialized = False
@@ -358,6 +370,7 @@ class FMUSession:
         except Exception as exc:
             raise FMUInitError("instantiate", self._with_log(str(exc))) from exc
         self._fmu = fmu
+        self._cfuncs = {}      # the binary's functions the hot paths call (_cfunc)
         self._pristine = True
         if initialize:
             self._initialize()
@@ -555,12 +568,23 @@ class FMUSession:
         return fmu.getReal([v.valueReference])[0]
 
     # -- fast path: value references resolved once -----------------------------------
+    def _cfunc(self, name: str):
+        """The binary's function ``name`` as fmpy declared it (argument and result types), for
+        the hot paths to call directly: fmpy's Python wrapper per call is skipped, the status is
+        checked by the caller (:data:`_FAILED` and above raise fmpy's FMICallException)."""
+        cache = self._cfuncs
+        func = cache.get(name)
+        if func is None:
+            func = cache[name] = getattr(self._fmu.dll, name)
+        return func
+
     def setter(self, names, check_finite: bool = False):
         """``set = fmu.setter(names); set(values)`` -- values in ``names`` order.
 
-        References and ctypes arrays are built once; each call makes one FMI set call
-        per variable type present.  With ``check_finite`` a non-finite Real raises
-        ValueError before anything is set (one check over all Reals).
+        References and the ctypes value arrays are built once; each call fills the arrays
+        and makes one FMI set call per variable type present (straight into the binary, not
+        through fmpy's wrapper).  With ``check_finite`` a non-finite Real raises ValueError
+        before anything is set (one check over all Reals).
         """
         if self.fmi == 3:
             from fmpy.fmi3 import fmi3Boolean, fmi3Float64, fmi3Int32, fmi3String
@@ -579,24 +603,23 @@ class FMUSession:
             pos, vrs = groups.setdefault(_kind(v.type), ([], []))
             pos.append(i)
             vrs.append(v.valueReference)
-        convert = {"Real": float, "Integer": int, "Boolean": bool,
+        convert = {"Real": None, "Integer": int, "Boolean": bool,
                    "String": lambda s: str(s).encode("utf-8")}
         fname = _SET_FUNCTION[self.fmi]
         fmi3 = self.fmi == 3
         parts = []
         for kind, (pos, vrs) in groups.items():
             n = len(vrs)
-            vr_array = (ctypes.c_uint * n)(*vrs)
-            array_type = ctype[kind] * n
             if pos == list(range(pos[0], pos[0] + n)):     # contiguous: a slice
                 pick = (lambda a, b: lambda values: values[a:b])(pos[0], pos[0] + n)
             else:
                 getter = operator.itemgetter(*pos)
                 pick = getter if n > 1 else (lambda g: lambda values: (g(values),))(getter)
-            parts.append((fname[kind], vr_array, n, array_type, pick,
-                          None if kind == "Real" else convert[kind]))
+            parts.append((fname[kind], (ctypes.c_uint * n)(*vrs), n, (ctype[kind] * n)(), pick,
+                          convert[kind]))
         real_pick = next((p[4] for p in parts if p[0] == fname["Real"]), None)
         isfinite = math.isfinite
+        cfunc, failed = self._cfunc, self._call_exception
 
         def set_values(values) -> None:
             if check_finite and real_pick is not None:
@@ -605,15 +628,14 @@ class FMUSession:
                     bad = [f"{n} = {v}" for n, v in zip(names, values)
                            if isinstance(v, float) and not isfinite(v)]
                     raise ValueError(f"refusing non-finite input {', '.join(bad)}")
-            fmu = self._fmu
-            comp = fmu.component
-            for func, vr_array, n, array_type, pick, conv in parts:
+            comp = self._fmu.component
+            for func, vr_array, n, array, pick, conv in parts:
                 vals = pick(values)
-                array = array_type(*(vals if conv is None else map(conv, vals)))
-                if fmi3:
-                    getattr(fmu, func)(comp, vr_array, n, array, n)
-                else:
-                    getattr(fmu, func)(comp, vr_array, n, array)
+                array[:] = vals if conv is None else [conv(v) for v in vals]
+                status = (cfunc(func)(comp, vr_array, n, array, n) if fmi3
+                          else cfunc(func)(comp, vr_array, n, array))
+                if status > _WARNING:
+                    raise failed(func, status)
 
         set_values.names = names
         return set_values
@@ -623,30 +645,32 @@ class FMUSession:
 
         Returns a list of floats, or with ``numpy=True`` a float64 numpy array that
         *shares* the read buffer (overwritten by the next call; copy it, e.g.
-        ``Y[i] = read()``).  References are resolved and the buffer allocated once.
+        ``Y[i] = read()``).  References are resolved and the buffer allocated once; each
+        call is one fmi2GetReal (fmi3GetFloat64) straight into the binary.
         """
         vr_array, buf, k = self._real_buffer(names, "reader")
+        fname = "fmi3GetFloat64" if self.fmi == 3 else "fmi2GetReal"
         fmi3 = self.fmi == 3
+        cfunc, failed = self._cfunc, self._call_exception
+
+        def get() -> None:
+            status = (cfunc(fname)(self._fmu.component, vr_array, k, buf, k) if fmi3
+                      else cfunc(fname)(self._fmu.component, vr_array, k, buf))
+            if status > _WARNING:
+                raise failed(fname, status)
+
         if numpy:
             import numpy as np
 
             view = np.frombuffer(buf, dtype=np.float64)
 
             def read_array():
-                fmu = self._fmu
-                if fmi3:
-                    fmu.fmi3GetFloat64(fmu.component, vr_array, k, buf, k)
-                else:
-                    fmu.fmi2GetReal(fmu.component, vr_array, k, buf)
+                get()
                 return view
             return read_array
 
         def read():
-            fmu = self._fmu
-            if fmi3:
-                fmu.fmi3GetFloat64(fmu.component, vr_array, k, buf, k)
-            else:
-                fmu.fmi2GetReal(fmu.component, vr_array, k, buf)
+            get()
             return buf[:]
         return read
 
@@ -659,21 +683,79 @@ class FMUSession:
         k = len(names)
         return (ctypes.c_uint * k)(*self.refs(names)), (ctypes.c_double * k)(), k
 
-    def recorder(self, names):
+    def _batch_function(self):
+        """kaxan_fmi2Record / kaxan_fmi3Record of a kaxan-build binary (csrc/fmi*/record.c:
+        n steps and their outputs in one call), with its argument types; None if absent."""
+        name = f"kaxan_fmi{self.fmi}Record"
+        if name in self._cfuncs:
+            return self._cfuncs[name]
+        func = getattr(self._fmu.dll, name, None)
+        if func is not None:
+            size_p = ctypes.POINTER(ctypes.c_size_t)
+            counts = [ctypes.c_size_t] * (2 if self.fmi == 3 else 1)    # nvr (, nvalues)
+            func.argtypes = [ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_ulonglong,
+                             ctypes.c_size_t, ctypes.POINTER(ctypes.c_uint), *counts,
+                             ctypes.POINTER(ctypes.c_double), size_p, size_p]
+            func.restype = ctypes.c_int
+        self._cfuncs[name] = func
+        return func
+
+    def recorder(self, names, batch: bool = True):
         """``record = fmu.recorder(names); t = record(out, h=None)`` -- batch stepping.
 
         Steps ``len(out)`` times from self.time (as many :meth:`step` calls: the
         communication points ``t0 + k*h``, :class:`FMUStepError` on a failed step, with
         self.time at that step) and writes the Reals ``names`` after step j to
         ``out[j]`` (a float64 array of shape (n, len(names)), e.g. a slice of a larger
-        one); returns the new time.  References and the read buffer are set up once;
-        the loop is the bare FMI calls plus a copy through a numpy view of the buffer.
+        one); returns the new time.  With a kaxan-build FMU (``kaxan_fmi2Record`` exported,
+        csrc/fmi*/record.c) the whole batch is one call into the binary: a C loop over its own
+        fmi2DoStep and fmi2GetReal; otherwise (or ``batch=False``) the loop is here, the bare
+        FMI calls plus a copy through a numpy view of the buffer.  Both give the same bits.
         """
         import numpy as np
 
         vr_array, buf, k = self._real_buffer(names, "recorder")
         view = np.frombuffer(buf, dtype=np.float64)
         call_exception = self._call_exception
+        fmi3 = self.fmi == 3
+        double_p = ctypes.POINTER(ctypes.c_double)
+        steps_done, rows_done = ctypes.c_size_t(), ctypes.c_size_t()
+        done_refs = (ctypes.byref(steps_done), ctypes.byref(rows_done))
+        cfunc = self._cfunc
+
+        progress = [0]      # steps taken by the current record() call (Ctrl-C in the loop)
+
+        def record_batch(func, out, t0, k0, h) -> None:
+            target = out if out.flags.c_contiguous else np.empty_like(out, order="C")
+            counts = (k, k) if fmi3 else (k,)
+            status = func(self._fmu.component, t0, h, k0, len(out), vr_array, *counts,
+                          target.ctypes.data_as(double_p), *done_refs)
+            if target is not out:
+                out[:rows_done.value] = target[:rows_done.value]
+            progress[0] = steps_done.value
+            if status > _WARNING:
+                stepped = steps_done.value == rows_done.value       # else step j was taken
+                raise _RecordStopped(f"fmi{self.fmi}DoStep" if stepped else
+                                     ("fmi3GetFloat64" if fmi3 else "fmi2GetReal"), status,
+                                     steps_done.value)
+
+        def record_loop(out, t0, k0, h) -> None:
+            comp = self._fmu.component
+            if fmi3:
+                do_step, get = cfunc("fmi3DoStep"), cfunc("fmi3GetFloat64")
+                step_args, get_args = (True, *self._step_refs), (vr_array, k, buf, k)
+            else:
+                do_step, get = cfunc("fmi2DoStep"), cfunc("fmi2GetReal")
+                step_args, get_args = (1,), (vr_array, k, buf)
+            for j in range(len(out)):
+                progress[0] = j
+                status = do_step(comp, t0 + (k0 + j) * h, h, *step_args)
+                if status > _WARNING:
+                    raise _RecordStopped(f"fmi{self.fmi}DoStep", status, j)
+                status = get(comp, *get_args)
+                if status > _WARNING:
+                    raise _RecordStopped("fmi3GetFloat64" if fmi3 else "fmi2GetReal", status, j + 1)
+                out[j] = view
 
         def record(out, h: float | None = None) -> float:
             if out.ndim != 2 or out.shape[1] != k:
@@ -682,36 +764,24 @@ class FMUSession:
             if h != self._grid_h:
                 self._grid_t0, self._grid_h, self._grid_k = self.time, h, 0
             t0, k0 = self._grid_t0, self._grid_k
-            fmu = self._fmu
-            comp = fmu.component
-            if self.fmi == 3:
-                step3, get3, refs = fmu.fmi3DoStep, fmu.fmi3GetFloat64, self._step_refs
-
-                def do_step(c, t, dt, no_set):
-                    step3(c, t, dt, True, *refs)
-
-                def get_real(c, vrs, n, values):
-                    get3(c, vrs, n, values, n)
-            else:
-                do_step, get_real = fmu.fmi2DoStep, fmu.fmi2GetReal
-            j = 0
+            func = self._batch_function() if batch else None
+            progress[0] = 0
             try:
-                for j in range(len(out)):
-                    do_step(comp, t0 + (k0 + j) * h, h, 1)
-                    get_real(comp, vr_array, k, buf)
-                    out[j] = view
-            except call_exception as exc:
-                stepping = exc.function in ("fmi2DoStep", "fmi3DoStep")
-                done = j if stepping else j + 1
-                self._grid_k = k0 + done
+                if func is not None and out.dtype == np.float64 and len(out):
+                    record_batch(func, out, t0, k0, h)
+                else:
+                    record_loop(out, t0, k0, h)
+            except _RecordStopped as stop:
+                self._grid_k = k0 + stop.steps
                 self.time = t0 + self._grid_k * h
-                if not stepping:
-                    raise
-                label = _STATUS_LABEL.get(exc.status, str(exc.status))
-                raise FMUStepError(self.time, exc.status, self._with_log(
-                    f"{exc.function} at t = {self.time:.6g} s (h = {h} s) returned {label}")) from exc
+                failure = call_exception(stop.function, stop.status)
+                if stop.function not in ("fmi2DoStep", "fmi3DoStep"):
+                    raise failure from None
+                label = _STATUS_LABEL.get(stop.status, str(stop.status))
+                raise FMUStepError(self.time, stop.status, self._with_log(
+                    f"{stop.function} at t = {self.time:.6g} s (h = {h} s) returned {label}")) from failure
             except BaseException:        # KeyboardInterrupt: at step j, done or not
-                self._grid_k = k0 + j
+                self._grid_k = k0 + progress[0]
                 self.time = t0 + self._grid_k * h
                 raise
             self._grid_k = k0 + len(out)
@@ -730,16 +800,16 @@ class FMUSession:
         answers Discard, Error or Fatal.
         """
         h = self.step_size if h is None else h
-        fmu = self._fmu
-        try:
-            if self.fmi == 3:
-                fmu.fmi3DoStep(fmu.component, self.time, h, True, *self._step_refs)
-            else:
-                fmu.fmi2DoStep(fmu.component, self.time, h, 1)
-        except self._call_exception as exc:
-            label = _STATUS_LABEL.get(exc.status, str(exc.status))
-            raise FMUStepError(self.time, exc.status, self._with_log(
-                f"fmi{self.fmi}DoStep at t = {self.time:.6g} s (h = {h} s) returned {label}")) from exc
+        comp = self._fmu.component
+        if self.fmi == 3:
+            status = self._cfunc("fmi3DoStep")(comp, self.time, h, True, *self._step_refs)
+        else:
+            status = self._cfunc("fmi2DoStep")(comp, self.time, h, 1)
+        if status > _WARNING:
+            label = _STATUS_LABEL.get(status, str(status))
+            raise FMUStepError(self.time, status, self._with_log(
+                f"fmi{self.fmi}DoStep at t = {self.time:.6g} s (h = {h} s) returned {label}")) from \
+                self._call_exception(f"fmi{self.fmi}DoStep", status)
         if h != self._grid_h:
             self._grid_t0, self._grid_h, self._grid_k = self.time, h, 0
         self._grid_k += 1

@@ -14,7 +14,7 @@ block RigidBody "6-DOF rigid body with added mass: der(nu) = M^-1*(sum of loads 
   final parameter Real M_RB[6,6] = Functions.rigidBodyMass(m, {Ix, Iy, Iz}, rG) "Rigid-body inertia matrix, eq. 2.11";
   final parameter Real M_A[6,6] = diagonal({-X_udot, -Y_vdot, -Z_wdot, -K_pdot, -M_qdot, -N_rdot}) "Added-mass matrix, diagonal form of eq. 2.13 (thesis §2.3.5)";
   final parameter Real M[6,6] = M_RB + M_A "Total inertia matrix, eq. 2.14";
-  final parameter Real Minv[6,6] = Functions.inverse(M) "Inverse of the constant inertia matrix, computed once";
+  final parameter Real Minv[6,6] = Functions.inverse6(M) "Inverse of the constant inertia matrix, computed once";
   Interfaces.RealInput tau[6] "Thruster forces and moments {X, Y, Z, K, M, N}, eq. 2.17";
   Interfaces.RealInput tauAddedMassCoriolis[6] "Added-mass Coriolis load -C_A(nu_r)*nu_r";
   Interfaces.RealInput tauDamping[6] "Damping load -D(nu_r)*nu_r";
@@ -33,7 +33,7 @@ equation
 <pre>  M nu_dot + C_RB(nu) nu = tau - C_A(nu_r) nu_r - D(nu_r) nu_r - g(eta)</pre>
 <p>solved for &nu;&#775; in explicit form, &nu;&#775; = M<sup>-1</sup>(&tau; - C<sub>A</sub>&nu;<sub>r</sub> -
 D&nu;<sub>r</sub> - g - C<sub>RB</sub>&nu;). M is constant (it depends on parameters only), so its
-inverse <code>Minv</code> is a parameter computed once by <code>Functions.inverse</code>; written
+inverse <code>Minv</code> is a parameter computed once by <code>Functions.inverse6</code>; written
 implicitly (M*der(nu) + ... = ...) the equation would be a coupled 6&times;6 algebraic block that a
 tool solves, factorising the same M, at every evaluation of the model.</p>
 <p>where the three hydrodynamic/hydrostatic loads on the right arrive as inputs from the

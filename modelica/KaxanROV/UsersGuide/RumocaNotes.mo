@@ -33,15 +33,16 @@ into a projection that evaluates each residual and each isolated variable separa
 function whose result feeds a block is called once per element used) and, written implicitly,
 <code>M*der(nu) + C_RB*nu = ...</code> is such a 6&times;6 block. <code>Mechanics.RigidBody</code>
 therefore solves eq. 2.18 with the inverse of the constant M, a parameter
-(<code>Functions.inverse</code>): the model has no algebraic loop and its evaluation is one
+(<code>Functions.inverse6</code>): the model has no algebraic loop and its evaluation is one
 straight sequence of assignments. For the same reason J<sub>1</sub>(&eta;<sub>2</sub>) is evaluated
 once, in <code>Mechanics.Kinematics</code>, and handed to the blocks that need it; what only an
 output needs (the seabed altitude, the platform clearance) is its own function, so the model's
 derivatives do not compute it; and the contact functions skip, with a rigorous bound, the
 points that cannot touch.</li>
-<li><b>Work matrices:</b> an element of a protected matrix read at a computed column offset
-(<code>W[i, n + j]</code>) is refused by the C generator ("tensor map"); <code>Functions.inverse</code>
-keeps two n&times;n matrices instead of one n&times;2n block.</li>
+<li><b>Matrix-valued parameter bindings are evaluated per element:</b>
+<code>Minv = inverse6(M)</code> calls the function 36 times whenever the parameters are applied,
+so a function used there is written in closed form (<code>inverse6</code> by 3&times;3 blocks, no
+loop over a work matrix).</li>
 </ul>
 <p><b>Post-processing.</b> <code>kaxan build</code> patches the generated C and
 modelDescription.xml where rumoca 0.10.2's output falls short of the FMI standard or of
