@@ -412,6 +412,33 @@ def build(spec: FmuSpec, out_dir: Path, rumoca: Path | None = None, fmi: str = F
         return target
 
 
+def build_reference(name: str, out_dir: Path, rumoca: Path | None = None, rewrite=None,
+                    skip_patches=None, fmi: str = FMI2) -> Path:
+    """A linux64 FMU of the manifest entry ``name`` built from the same Modelica sources for
+    comparisons (kaxan bench, tests): by default without any post-processing patch (rumoca's
+    code as it is); ``rewrite(package_dir)`` may first edit a copy of the sources (e.g. an
+    equation in its earlier form)."""
+    global REPO
+    specs = {s.name: s for s in read_manifest()}
+    if name not in specs:
+        raise BuildError(f"{name} is not in {MANIFEST.relative_to(REPO)}")
+    spec = specs[name]
+    skip = tuple(patches.patch_names()) if skip_patches is None else tuple(skip_patches)
+    if rewrite is None:
+        return build(spec, out_dir, rumoca, fmi, ("linux64",), skip_patches=skip)
+    with tempfile.TemporaryDirectory(prefix="kaxan-build-ref-") as tmp:
+        root = Path(tmp)
+        package = root / spec.package_dir.relative_to(REPO)
+        shutil.copytree(spec.package_dir, package)
+        rewrite(package)
+        copy = FmuSpec(spec.name, spec.model, package / spec.source.name, spec.fmi)
+        saved, REPO = REPO, root          # source hashes and paths are relative to the repository
+        try:
+            return build(copy, out_dir, rumoca, fmi, ("linux64",), skip_patches=skip)
+        finally:
+            REPO = saved
+
+
 def recorded_hash(fmu: Path) -> str | None:
     """The modelica/ source hash an FMU was built from (None if not recorded)."""
     with zipfile.ZipFile(fmu) as zf:

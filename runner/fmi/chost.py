@@ -30,6 +30,7 @@ from pathlib import Path
 from . import binaries
 
 HOST_SOURCE = Path(__file__).parent / "csrc" / "host" / "fmu_host.c"
+BENCH_SOURCE = Path(__file__).parent / "csrc" / "host" / "fmu_bench.c"
 
 
 class HostError(RuntimeError):
@@ -74,21 +75,22 @@ def wine_command() -> str | None:
 
 
 @functools.lru_cache(maxsize=None)
-def compile_host(platform: str = "linux64") -> Path:
-    """Build fmu_host (fmu_host.exe for win64) once per process, in a cache folder."""
+def compile_host(platform: str = "linux64", source: Path = HOST_SOURCE) -> Path:
+    """Build fmu_host (fmu_host.exe for win64), or another host ``source`` of csrc/host, once
+    per process, in a cache folder."""
     target = binaries.PLATFORMS[platform]
     try:
         compiler = binaries.compiler_for(target)
     except binaries.BinaryError as exc:
         raise HostError(str(exc)) from exc
-    digest = hashlib.sha256(HOST_SOURCE.read_bytes() + platform.encode()).hexdigest()[:16]
+    digest = hashlib.sha256(source.read_bytes() + platform.encode()).hexdigest()[:16]
     folder = Path(tempfile.gettempdir()) / f"kaxan-fmu-host-{os.getuid() if hasattr(os, 'getuid') else 0}-{digest}"
     folder.mkdir(parents=True, exist_ok=True)
-    exe = folder / ("fmu_host.exe" if platform == "win64" else "fmu_host")
+    exe = folder / (source.stem + (".exe" if platform == "win64" else ""))
     if exe.is_file():
         return exe
     partial = exe.with_suffix(".partial")
-    command = [compiler, "-std=c99", "-O1", "-Wall", f"-I{binaries.fmi_headers()}", str(HOST_SOURCE),
+    command = [compiler, "-std=c99", "-O1", "-Wall", f"-I{binaries.fmi_headers()}", str(source),
                "-o", str(partial)] + ([] if platform == "win64" else ["-ldl"])
     result = subprocess.run(command, capture_output=True, text=True)
     if result.returncode != 0:
@@ -195,3 +197,75 @@ def run_host(fmu: Path, *, steps: int = 100, step_size: float | None = None,
                 raise HostError(f"the C host did not finish within {timeout:g} s") from exc
             names_by_vr = {vr: name for name, (vr, _, _) in info.items()}
             return _parse(done.returncode, done.stdout, names_by_vr)
+
+
+@dataclass
+class TimingResult:
+    """fmu_bench's figures: ns per step of fmi*DoStep alone and of set + step + get (minimum and
+    median over the rounds), and the outputs after the last step."""
+
+    do_step_ns: tuple[float, float]
+    io_ns: tuple[float, float]
+    outputs: dict[str, float]
+
+
+def time_steps(fmu: Path, *, steps: int = 500, rounds: int = 10, step_size: float = 0.01,
+               start_values: dict | None = None, inputs: dict | None = None,
+               outputs: list[str] | None = None, tolerance: float | None = None,
+               timeout: float = 300.0) -> TimingResult:
+    """Time the FMU's linux64 binary in the plain C harness csrc/host/fmu_bench.c: ``rounds``
+    rounds of ``steps`` fmi*DoStep calls, each followed by a round of the runner's step (set
+    ``inputs``, do the step, get ``outputs``). ``tolerance`` None: the DefaultExperiment's."""
+    with zipfile.ZipFile(fmu) as zf:
+        root = ET.fromstring(zf.read("modelDescription.xml"))
+        fmi = "2" if root.get("fmiVersion", "").startswith("2") else "3"
+        guid = root.get("guid") if fmi == "2" else root.get("instantiationToken")
+        identifier = root.find("CoSimulation").get("modelIdentifier")
+        member = f"binaries/{'linux64' if fmi == '2' else 'x86_64-linux'}/{identifier}.so"
+        if member not in zf.namelist():
+            raise HostError(f"{fmu.name} has no {member}")
+        variables = list(root.iter("ScalarVariable")) if fmi == "2" else list(root.find("ModelVariables"))
+        info = {}
+        for v in variables:
+            kind = (next((c.tag for c in v if c.tag in ("Real", "Boolean")), "?") if fmi == "2"
+                    else {"Float64": "Real"}.get(v.tag, v.tag))
+            info[v.get("name")] = (int(v.get("valueReference")), kind)
+        experiment = root.find("DefaultExperiment")
+        if tolerance is None and experiment is not None and experiment.get("tolerance"):
+            tolerance = float(experiment.get("tolerance"))
+        with tempfile.TemporaryDirectory() as tmp:
+            binary = Path(tmp) / Path(member).name
+            binary.write_bytes(zf.read(member))
+            args = [str(binary), fmi, guid, repr(step_size), str(steps), str(rounds)]
+            for flags, values in ((("--real", "--bool"), start_values), (("--in", "--inb"), inputs)):
+                for name, value in (values or {}).items():
+                    if name not in info:
+                        raise HostError(f"{fmu.name} has no variable {name!r}")
+                    vr, kind = info[name]
+                    if kind == "Boolean":
+                        args += [flags[1], f"{vr}={int(bool(value))}"]
+                    elif kind == "Real":
+                        args += [flags[0], f"{vr}={float(value)!r}"]
+                    else:
+                        raise HostError(f"fmu_bench sets only Real and Boolean values, not {name} ({kind})")
+            names_by_vr = {}
+            for name in outputs or []:
+                args += ["--out", str(info[name][0])]
+                names_by_vr[info[name][0]] = name
+            if tolerance is not None:
+                args += ["--tolerance", repr(tolerance)]
+            exe = compile_host("linux64", BENCH_SOURCE)
+            try:
+                done = subprocess.run([str(exe), *args], capture_output=True, text=True, timeout=timeout)
+            except subprocess.TimeoutExpired as exc:
+                raise HostError(f"fmu_bench did not finish within {timeout:g} s") from exc
+    figures, values = {}, {}
+    for line in done.stdout.splitlines():
+        parts = line.split()
+        if len(parts) == 3 and parts[0] in ("dostep_ns", "io_ns"):
+            figures[parts[0]] = (float(parts[1]), float(parts[2]))
+        elif len(parts) == 3 and parts[0] == "out":
+            values[names_by_vr.get(int(parts[1]), parts[1])] = float(parts[2])
+    if done.returncode != 0 or len(figures) != 2:
+        raise HostError(f"fmu_bench failed (exit {done.returncode}): {(done.stdout + done.stderr).strip()[-500:]}")
+    return TimingResult(figures["dostep_ns"], figures["io_ns"], values)

@@ -683,6 +683,34 @@ def _derivative_reuse(t: Target) -> None:
 
 
 # ---------------------------------------------------------------------------------------------
+# last-stage-settle: the step's last stage settles the values the step ends with
+# ---------------------------------------------------------------------------------------------
+def _last_stage_settle(t: Target) -> None:
+    s = f"fmi{t.major}"
+    t.require(MODEL_C, "static void kx_invalidate(ModelInstance* m, bool keep_start);")   # settle-cache first
+    # settled values contain what the derivative refresh computes: no second refresh
+    t.replace(MODEL_C,
+              f"static {s}Status settle_derivative_values(ModelInstance* m) {{\n"
+              f"    if (refresh_derivative_values(m) != {s}OK) return {s}Error;\n",
+              f"static {s}Status settle_derivative_values(ModelInstance* m) {{\n"
+              f"    if (m->kx_settled) return {s}OK;   /* kaxan-build patch last-stage-settle */\n"
+              f"    if (refresh_derivative_values(m) != {s}OK) return {s}Error;\n")
+    signature = f"static {s}Status integrate_dopri5(ModelInstance* m, double start, double step) {{"
+    t.edit_function(MODEL_C, signature, [
+        # Dormand-Prince's seventh stage of the last substep is evaluated at (end, y_end), the
+        # values the step ends with: settle them there, once (the settle after the loop is cached)
+        ("            m->time = s >= 4 && last ? end : t + c[s] * h;\n",
+         "            m->time = s >= 4 && last ? end : t + c[s] * h;\n"
+         f"            if (s == 5 && last && settle_values(m) != {s}OK) {{ kx_step_failed(m, start, step, m->time, h, "
+         f"STATE_LEN, attempt, \"the model equations could not be evaluated\"); return {s}Error; }}"
+         "   /* last-stage-settle */\n", 1),
+        ("            for (size_t i = 0; i < n; ++i) m->y[i] = y0[i];\n            m->time = t;\n",
+         "            for (size_t i = 0; i < n; ++i) m->y[i] = y0[i];\n            m->time = t;\n"
+         "            m->kx_settled = false;   /* the settled end was rejected (last-stage-settle) */\n", 1),
+    ])
+
+
+# ---------------------------------------------------------------------------------------------
 # batch-record: n steps and their outputs in one call (csrc/fmi*/record.c)
 # ---------------------------------------------------------------------------------------------
 def _batch_record(t: Target) -> None:
@@ -728,6 +756,9 @@ PATCHES: list[Patch] = [
     Patch("derivative-reuse", (FMI2, FMI3),
           "a communication step starts from the derivative the previous one ended on",
           _derivative_reuse),
+    Patch("last-stage-settle", (FMI2, FMI3),
+          "the last Runge-Kutta stage of a step settles the values the step ends with (no second settle)",
+          _last_stage_settle),
     Patch("batch-record", (FMI2, FMI3),
           "kaxan_fmi*Record: n steps and the outputs after each in one call (a loop over doStep/get)",
           _batch_record),

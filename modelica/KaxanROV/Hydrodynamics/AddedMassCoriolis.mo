@@ -9,10 +9,8 @@ block AddedMassCoriolis "Added-mass Coriolis-centripetal load -C_A(nu_r)*nu_r (t
   final parameter Real M_A[6,6] = diagonal({-X_udot, -Y_vdot, -Z_wdot, -K_pdot, -M_qdot, -N_rdot}) "Added-mass matrix M_A (diagonal, §2.3.5)";
   Interfaces.RealInput nu_r[6] "Velocity relative to the water, nu - nu_c";
   Interfaces.RealOutput tau[6] "Load -C_A(nu_r)*nu_r on the vehicle";
-  Real C_A[6,6] "Added-mass Coriolis-centripetal matrix C_A(nu_r)";
 equation
-  C_A = Functions.coriolisMatrix(M_A, nu_r);
-  tau = -C_A*nu_r;
+  tau = -Functions.coriolisForce(M_A, nu_r);
   annotation(Documentation(info="<html>
 <p>C<sub>A</sub>(&nu;<sub>r</sub>) is the Kirchhoff form of M<sub>A</sub> (Fossen 1994 eq. 2.112);
 for the diagonal M<sub>A</sub> it is the matrix printed in thesis §2.3.5 and coded in appendix E.2

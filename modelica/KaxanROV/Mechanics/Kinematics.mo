@@ -7,8 +7,7 @@ block Kinematics "Earth-fixed position and attitude from body velocities, der(et
   Interfaces.RealOutput R[3,3] "Body -> NED rotation J1(eta2), eq. 2.4 (for the loads that need it)";
   Real T[3,3] "Body rates -> Euler-angle rates J2(eta2), eq. 2.8";
 equation
-  R = Functions.J1({eta[4], eta[5], eta[6]});
-  T = Functions.J2({eta[4], eta[5], eta[6]});
+  (R, T) = Functions.J1J2({eta[4], eta[5], eta[6]});
   // J(eta) = diag(J1, J2), eq. 2.9, applied block by block
   der(eta) = cat(1, R*{nu[1], nu[2], nu[3]}, T*{nu[4], nu[5], nu[6]});
   annotation(Documentation(info="<html>

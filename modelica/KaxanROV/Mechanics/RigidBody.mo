@@ -22,11 +22,11 @@ block RigidBody "6-DOF rigid body with added mass: der(nu) = M^-1*(sum of loads 
   Interfaces.RealInput tauExternal[6] "Contact and other external loads (seabed, structures, a tether)";
   Interfaces.RealOutput nu[6](each start = 0.0, each fixed = true) "Body-frame velocity {u, v, w, p, q, r}";
   Interfaces.RealOutput nuDot[6] "Body-frame acceleration der(nu)";
-  Real C_RB[6,6] "Rigid-body Coriolis-centripetal matrix C_RB(nu) (Fossen's skew-symmetric form)";
+  Real tauCoriolis[6] "Rigid-body Coriolis-centripetal load C_RB(nu)*nu (Fossen's skew-symmetric form)";
 equation
-  C_RB = Functions.coriolisMatrix(M_RB, nu);
+  tauCoriolis = Functions.coriolisForce(M_RB, nu);
   // eq. 2.18 solved for nu_dot with the inverse of the constant M (explicit, no linear system per evaluation)
-  nuDot = Minv*(tau + tauAddedMassCoriolis + tauDamping + tauRestoring + tauExternal - C_RB*nu);
+  nuDot = Minv*(tau + tauAddedMassCoriolis + tauDamping + tauRestoring + tauExternal - tauCoriolis);
   der(nu) = nuDot;
   annotation(Documentation(info="<html>
 <p>Thesis eq. 2.18 (Fossen 1994 eq. 3.48)</p>
@@ -43,7 +43,8 @@ I<sub>0</sub> = diag(I<sub>x</sub>, I<sub>y</sub>, I<sub>z</sub>), and the diago
 M<sub>A</sub> = -diag(X<sub>u&#775;</sub>, Y<sub>v&#775;</sub>, Z<sub>w&#775;</sub>, K<sub>p&#775;</sub>,
 M<sub>q&#775;</sub>, N<sub>r&#775;</sub>) of §2.3.5 (SNAME signs: the derivatives are negative).
 C<sub>RB</sub>(&nu;) is Fossen's skew-symmetric Kirchhoff form
-(<code>Functions.coriolisMatrix</code>), not the thesis appendix E.1 matrix (which has sign
+(<code>Functions.coriolisMatrix</code>; the load C<sub>RB</sub>(&nu;)&nu; is computed without the
+matrix by <code>Functions.coriolisForce</code>), not the thesis appendix E.1 matrix (which has sign
 errors). The added mass is accelerated with the vehicle (d&nu;<sub>c</sub>/dt &asymp; 0, §2.4).
 Default values: see <code>UsersGuide.ParameterEstimation</code>.</p>
 </html>"));

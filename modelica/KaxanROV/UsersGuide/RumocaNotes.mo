@@ -37,7 +37,8 @@ therefore solves eq. 2.18 with the inverse of the constant M, a parameter
 straight sequence of assignments. For the same reason J<sub>1</sub>(&eta;<sub>2</sub>) is evaluated
 once, in <code>Mechanics.Kinematics</code>, and handed to the blocks that need it; what only an
 output needs (the seabed altitude, the platform clearance) is its own function, so the model's
-derivatives do not compute it; and the contact functions skip, with a rigorous bound, the
+derivatives do not compute it; the Coriolis loads are vectors (<code>Functions.coriolisForce</code>),
+not 6&times;6 matrix variables; and the contact functions skip, with a rigorous bound, the
 points that cannot touch.</li>
 <li><b>Matrix-valued parameter bindings are evaluated per element:</b>
 <code>Minv = inverse6(M)</code> calls the function 36 times whenever the parameters are applied,

@@ -8,6 +8,9 @@ Examples::
     kaxan bench --list                   # the registered names
     kaxan bench --json out/bench.json    # also write the figures as JSON
 
+May import anything (a top-level tool, like runner/cli.py). The FMU speed measurements are in
+``fmu`` (issue 11), the Python peers of the FMU in ``peers``.
+
 Adding a measurement is one line at the bottom of this file::
 
     register("big_telemetry", "kaxan.runner.bench:measure_big_telemetry",
@@ -36,7 +39,7 @@ DEFAULT_FMU = "fmus/KaxanROV.fmu"
 
 def bench_inputs() -> dict:
     """Every FMU input of the thesis test mode (kaxan.runner.formats.scenario.default_scenario("test"))."""
-    from .formats.scenario import default_scenario
+    from ..formats.scenario import default_scenario
 
     return default_scenario("test").all_inputs()
 
@@ -48,6 +51,7 @@ class BenchContext:
     realtime_seconds: float = 5.0
     step: float = 0.01         # thesis test mode: 10 ms communication steps
     csv_rows: int = 1_000_000  # rows of the telemetry file of measure_big_telemetry
+    baseline_fmu: str | None = None   # fmu_speed: the same figures of this FMU, and the ratios
 
 
 # name -> (target "module:function", description, unit of a single-number result)
@@ -75,7 +79,7 @@ def _resolve(target: str):
 
 def fmu_path(ctx: BenchContext) -> Path:
     """ctx.fmu as given, else relative to the repository; FileNotFoundError if absent."""
-    from .common.paths import existing_fmu
+    from ..common.paths import existing_fmu
 
     return existing_fmu(ctx.fmu)
 
@@ -86,8 +90,8 @@ def measure_fmu_vs_numpy(ctx: BenchContext) -> dict:
     Each step in both loops: set the inputs, advance one communication step, read all
     34 outputs -- what the real-time loop does.  Same simulated span, same run.
     """
-    from .fmi.session import OUTPUTS, FMUSession
-    from .thesis.reference_model import KaxanReference, RK4Stepper, parameters_from_fmu
+    from ..fmi.session import OUTPUTS, FMUSession
+    from ..thesis.reference_model import KaxanReference, RK4Stepper, parameters_from_fmu
 
     path = fmu_path(ctx)
     n = int(round(ctx.seconds / ctx.step))
@@ -127,10 +131,10 @@ def measure_loop_overhead(ctx: BenchContext) -> dict:
     doStep + read the 34 outputs.  runner_overhead_us = loop - that FMU work."""
     import tempfile
 
-    from .live.app import INPUT_NAMES, RunConfig, Simulator
-    from .fmi.session import OUTPUTS, FMUSession
-    from .formats.scenario import default_scenario
-    from .formats.stream import DEFAULT_HOST
+    from ..live.app import INPUT_NAMES, RunConfig, Simulator
+    from ..fmi.session import OUTPUTS, FMUSession
+    from ..formats.scenario import default_scenario
+    from ..formats.stream import DEFAULT_HOST
 
     path = fmu_path(ctx)
     n = int(round(ctx.seconds / ctx.step))
@@ -173,9 +177,9 @@ def measure_loop_overhead(ctx: BenchContext) -> dict:
 
 def measure_realtime_lateness(ctx: BenchContext) -> dict:
     """The real loop (kaxan.runner.live.app, test mode, stream on, no telemetry) paced at 1/ctx.step Hz."""
-    from .live.app import RunConfig, Simulator
-    from .formats.scenario import default_scenario
-    from .formats.stream import DEFAULT_HOST
+    from ..live.app import RunConfig, Simulator
+    from ..formats.scenario import default_scenario
+    from ..formats.stream import DEFAULT_HOST
 
     sc = default_scenario("test")
     sc.step = ctx.step
@@ -202,7 +206,7 @@ def add_arguments(p) -> None:
                 "(0 = all ran)")
     p.add_argument("--fmu", default=DEFAULT_FMU, help=f"FMU to step (default {DEFAULT_FMU})")
     p.add_argument("--only", nargs="+", metavar="NAME", help="run only these measurements")
-    from .common.cliargs import integer, number
+    from ..common.cliargs import integer, number
 
     p.add_argument("--seconds", type=number(above=0, at_most=1e6), default=10.0,
                    help="simulated seconds per stepping measurement (default 10)")
@@ -210,6 +214,9 @@ def add_arguments(p) -> None:
                    help="wall seconds of the 100 Hz real-time loop (default 5)")
     p.add_argument("--csv-rows", type=integer(at_least=1000, at_most=100_000_000), default=1_000_000,
                    help="rows of the telemetry CSV that big_telemetry plots and replays (default 1e6)")
+    p.add_argument("--baseline-fmu", metavar="FMU",
+                   help="fmu_speed also measures this FMU and prints new/old ratios "
+                        "(e.g. the FMU of an earlier commit: git show REV:fmus/KaxanROV.fmu > old.fmu)")
     p.add_argument("--json", metavar="FILE", help="write the figures as JSON")
     p.add_argument("--list", action="store_true", help="list the registered measurements")
 
@@ -245,10 +252,10 @@ def main(args) -> int:
             print(f"{name:22s} {target:40s} {desc}")
         return 0
     ctx = BenchContext(fmu=args.fmu, seconds=args.seconds, realtime_seconds=args.realtime_seconds,
-                       csv_rows=args.csv_rows)
+                       csv_rows=args.csv_rows, baseline_fmu=args.baseline_fmu)
     figures, failures = run_measurements(ctx, args.only)
     if args.json:
-        from .common.outputs import write_atomic
+        from ..common.outputs import write_atomic
 
         write_atomic(args.json, json.dumps({"figures": figures, "failures": failures}, indent=2),
                      {"--fmu": args.fmu})
@@ -279,7 +286,7 @@ def measure_big_telemetry(ctx: BenchContext) -> dict:
     file in the same run (the fixed cost of the interpreter, matplotlib, OpenGL)."""
     import tempfile
 
-    from .formats.telemetry import write_synthetic
+    from ..formats.telemetry import write_synthetic
 
     figures = {}
     with tempfile.TemporaryDirectory(prefix="kaxan-bench-") as tmp:
@@ -298,6 +305,10 @@ def measure_big_telemetry(ctx: BenchContext) -> dict:
 
 
 # ---- the registry: one line per measurement ------------------------------------------
+register("fmu_speed", "kaxan.runner.bench.fmu:measure_fmu_speed",
+         "runner step (set 11 + doStep + get 32), recorder, C harness, vs numpy / numba RK4 and solve_ivp")
+register("trajectory", "kaxan.runner.bench.fmu:measure_trajectory",
+         "z, psi of the shipped FMU vs unpatched and implicit-form builds of the same sources (rumoca)")
 register("fmu_vs_numpy", "kaxan.runner.bench:measure_fmu_vs_numpy",
          "KaxanROV.fmu vs numpy eq. 2.18 (RK4), steps/s at 10 ms communication steps")
 register("loop_overhead", "kaxan.runner.bench:measure_loop_overhead",

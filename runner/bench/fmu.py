@@ -1,0 +1,188 @@
+"""``kaxan bench`` measurements of the FMU's speed beside its Python peers (issue 11).
+
+``fmu_speed`` -- in one run, on the thesis test mode (10 ms steps):
+
+* the runner's step from Python: set the 11 inputs the runner sets (kaxan.runner.live.app
+  INPUT_NAMES), fmi2DoStep, get the 32 outputs it reads (kaxan.runner.fmi.session.OUTPUTS),
+  through FMUSession's fast path;
+* the sweep's recorder path: FMUSession.recorder, one call per batch (kaxan_fmi2Record);
+* fmi2DoStep alone and set + step + get in the plain C harness (csrc/host/fmu_bench.c), no
+  interpreter around the calls (minimum and median over rounds);
+* the peers: the reference model as numpy RK4 (kaxan.runner.thesis.reference_model), as a
+  numba-compiled RK4 (kaxan.runner.bench.peers; skipped with a line without numba), scipy's
+  solve_ivp; and the ratios FMU / peer, per core (everything here runs on one thread);
+* with ``--baseline-fmu OLD.fmu``: the same runner step and C harness on that FMU, and the
+  ratios new / old (e.g. the FMU before a change, ``git show REV:fmus/KaxanROV.fmu``).
+
+``trajectory`` -- builds, with rumoca, two references of the same Modelica sources in a temporary
+folder: rumoca's code without the post-processing patches (``kaxan build --no-patches``) and,
+also unpatched, the rigid body in its implicit form (``M*der(nu) + C_RB*nu = loads``, the
+equation before Mechanics.RigidBody was solved for der(nu)); and reports max |dz| and |dpsi| of
+the shipped FMU against each over 25 s of the test mode.
+"""
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+
+
+def _test_mode():
+    from ..formats.scenario import default_scenario
+
+    return default_scenario("test").all_inputs()
+
+
+def _runner_rate(path: Path, n: int, h: float) -> tuple[float, float, float]:
+    """(steps/s of set 11 + doStep + get 32 from Python, z and psi at the end): the runner's step."""
+    from ..fmi.session import OUTPUTS, FMUSession
+    from ..live.app import INPUT_NAMES
+
+    inputs = _test_mode()
+    values = [inputs[name] for name in INPUT_NAMES]
+    with FMUSession(path, step_size=h) as fmu:
+        set_inputs, read = fmu.setter(INPUT_NAMES), fmu.reader(OUTPUTS)
+        t0 = time.perf_counter()
+        for _ in range(n):
+            set_inputs(values)
+            fmu.step()
+            out = read()
+        wall = time.perf_counter() - t0
+    return n / wall, out[OUTPUTS.index("z")], out[OUTPUTS.index("psi")]
+
+
+def _recorder_rate(path: Path, n: int, h: float) -> tuple[float, np.ndarray]:
+    """(steps/s of FMUSession.recorder over n steps in batches of 256, (n, 2) z and psi)."""
+    from ..fmi.session import FMUSession
+
+    with FMUSession(path, step_size=h, start_values=_test_mode()) as fmu:
+        record = fmu.recorder(("z", "psi"))
+        Y = np.empty((n, 2))
+        t0 = time.perf_counter()
+        for i in range(0, n, 256):
+            record(Y[i:i + 256])
+        wall = time.perf_counter() - t0
+    return n / wall, Y
+
+
+def _c_harness(path: Path, steps: int, rounds: int, h: float):
+    from ..fmi.chost import time_steps
+    from ..fmi.session import OUTPUTS
+    from ..live.app import INPUT_NAMES
+
+    inputs = _test_mode()
+    return time_steps(path, steps=steps, rounds=rounds, step_size=h, start_values=inputs,
+                      inputs={name: inputs[name] for name in INPUT_NAMES}, outputs=list(OUTPUTS))
+
+
+def measure_fmu_speed(ctx) -> dict:
+    """See the module docstring: FMU step costs and FMU / peer ratios in one run."""
+    from ..thesis.reference_model import KaxanReference
+    from . import fmu_path, peers
+
+    path = fmu_path(ctx)
+    h = ctx.step
+    n = max(1, int(round(ctx.seconds / h)))
+    inputs = _test_mode()
+    fig: dict = {}
+    runner, z_end, _ = _runner_rate(path, n, h)
+    recorder, Y_fmu = _recorder_rate(path, n, h)
+    c = _c_harness(path, max(50, n // 4), 8, h)
+    fig["fmu_runner_steps_per_s"] = (runner, "steps/s")
+    fig["fmu_recorder_steps_per_s"] = (recorder, "steps/s")
+    fig["c_do_step_us"] = (c.do_step_ns[0] / 1e3, "us (min of 8 rounds)")
+    fig["c_do_step_median_us"] = (c.do_step_ns[1] / 1e3, "us")
+    fig["c_set_step_get_us"] = (c.io_ns[0] / 1e3, "us (min of 8 rounds)")
+    fig["c_set_step_get_median_us"] = (c.io_ns[1] / 1e3, "us")
+    model = KaxanReference.from_fmu(str(path))
+    n_np = max(1, n // 10)                 # the numpy reference is slow: a tenth of the steps
+    t0 = time.perf_counter()
+    Y_np = peers.reference_rk4(model, inputs, n_np, h)
+    numpy_rate = n_np / (time.perf_counter() - t0)
+    fig["numpy_rk4_steps_per_s"] = (numpy_rate, "steps/s")
+    fig["fmu_runner_over_numpy"] = (runner / numpy_rate, "x")
+    t0 = time.perf_counter()
+    peers.solve_ivp_peer(model, inputs, n_np, h)
+    ivp_rate = n_np / (time.perf_counter() - t0)
+    fig["solve_ivp_steps_per_s"] = (ivp_rate, "steps/s")
+    fig["fmu_runner_over_solve_ivp"] = (runner / ivp_rate, "x")
+    if peers.numba_available():
+        peer = peers.NumbaRK4(model, inputs)
+        t0 = time.perf_counter()
+        Y_nb = peer.run(n, h)
+        numba_rate = n / (time.perf_counter() - t0)
+        fig["numba_rk4_steps_per_s"] = (numba_rate, "steps/s")
+        fig["fmu_runner_over_numba"] = (runner / numba_rate, "x")
+        fig["fmu_recorder_over_numba"] = (recorder / numba_rate, "x (per core)")
+        fig["numba_vs_numpy_max_dz"] = (float(np.abs(Y_nb[:n_np, 0] - Y_np[:, 0]).max()), "m (same RK4)")
+        fig["fmu_vs_numba_max_dz"] = (float(np.abs(Y_nb[:, 0] - Y_fmu[:, 0]).max()), "m (DOPRI5 1e-6 vs RK4)")
+    else:
+        print("  numba is not installed (pip install 'kaxan-rov-simulator[bench]'): "
+              "numba RK4 peer skipped", flush=True)
+    fig["z_end_fmu"] = (z_end, "m")
+    baseline = getattr(ctx, "baseline_fmu", None)
+    if baseline:
+        from ..common.paths import existing_fmu
+
+        old = existing_fmu(baseline)
+        n_old = max(50, n // 10)
+        old_runner, _, _ = _runner_rate(old, n_old, h)
+        old_c = _c_harness(old, max(20, n_old // 4), 4, h)
+        fig["baseline_runner_steps_per_s"] = (old_runner, "steps/s")
+        fig["baseline_c_do_step_us"] = (old_c.do_step_ns[0] / 1e3, "us")
+        fig["baseline_c_set_step_get_us"] = (old_c.io_ns[0] / 1e3, "us")
+        fig["runner_over_baseline"] = (runner / old_runner, "x")
+        fig["c_do_step_over_baseline"] = (old_c.do_step_ns[0] / c.do_step_ns[0], "x faster")
+    return fig
+
+
+# ---- trajectory against reference builds of the same sources ------------------------------
+IMPLICIT_FROM = "  nuDot = Minv*(tau + tauAddedMassCoriolis + tauDamping + tauRestoring + tauExternal - C_RB*nu);"
+IMPLICIT_TO = "  M*nuDot + C_RB*nu = tau + tauAddedMassCoriolis + tauDamping + tauRestoring + tauExternal;"
+
+
+def implicit_rigid_body(package_dir: Path) -> None:
+    """Rewrite Mechanics/RigidBody.mo of a copy of the library back to the implicit eq. 2.18."""
+    path = package_dir / "Mechanics" / "RigidBody.mo"
+    text = path.read_text()
+    if text.count(IMPLICIT_FROM) != 1:
+        raise RuntimeError(f"{path}: the explicit equation {IMPLICIT_FROM.strip()!r} is not there "
+                           "once: update kaxan.runner.bench.fmu.IMPLICIT_FROM")
+    path.write_text(text.replace(IMPLICIT_FROM, IMPLICIT_TO))
+
+
+def z_psi(path: Path, n: int, h: float = 0.01) -> np.ndarray:
+    """(n, 2) z and psi of the test mode after each step, stepped and read one step at a time."""
+    from ..fmi.session import FMUSession
+
+    with FMUSession(path, step_size=h, required=None, start_values=_test_mode()) as fmu:
+        read = fmu.reader(("z", "psi"), numpy=True)
+        Y = np.empty((n, 2))
+        for k in range(n):
+            fmu.step()
+            Y[k] = read()
+    return Y
+
+
+def measure_trajectory(ctx) -> dict:
+    """max |dz|, |dpsi| of the shipped FMU against the unpatched and the implicit-form builds."""
+    import tempfile
+
+    from ..fmi import build
+    from . import fmu_path
+
+    path = fmu_path(ctx)
+    rumoca = build.find_rumoca()
+    n = int(round(25.0 / ctx.step))
+    fig = {}
+    shipped = z_psi(path, n, ctx.step)
+    with tempfile.TemporaryDirectory(prefix="kaxan-bench-ref-") as tmp:
+        unpatched = build.build_reference("KaxanROV", Path(tmp) / "unpatched", rumoca)
+        implicit = build.build_reference("KaxanROV", Path(tmp) / "implicit", rumoca,
+                                         rewrite=implicit_rigid_body)
+        for label, fmu in (("unpatched", unpatched), ("implicit", implicit)):
+            d = np.abs(shipped - z_psi(fmu, n, ctx.step)).max(axis=0)
+            fig[f"vs_{label}_max_dz"] = (float(d[0]), "m over 25 s")
+            fig[f"vs_{label}_max_dpsi"] = (float(d[1]), "rad over 25 s")
+    return fig
