@@ -42,7 +42,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "run": ("kaxan.runner.live.run", "the trainee's simulator: FMU + gamepad + telemetry + viewer stream"),
     "report": ("kaxan.runner.training.report", "report card of an exercise attempt from its telemetry CSV (score, events, plots)"),
     "plot": ("kaxan.runner.live.plot", "thesis figure set (PNG) from a `kaxan run` telemetry CSV"),
-    "bench": ("kaxan.runner.bench", "steps/s of the FMU vs numpy eq. 2.18, real-time lateness p50/p99"),
+    "bench": ("kaxan.runner.bench", "FMU speed vs numpy/numba RK4 and solve_ivp, C harness, real-time lateness and CPU"),
     "view": ("kaxan.viewer.view", "3D view of the ROV: live stream, --replay RUN.csv, --screenshot(s) offscreen"),
     "table44": ("kaxan.runner.sweep.table44", "thesis table 4.4: depth-step rise/settling/overshoot of KaxanROV.fmu vs the thesis"),
     "calibrate": ("kaxan.runner.sweep.calibrate", "fit the yaw, roll, pitch and heave coefficients to thesis tables 4.1-5.3 (scipy)"),

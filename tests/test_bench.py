@@ -4,6 +4,7 @@ from __future__ import annotations
 import io
 import json
 
+import numpy as np
 import pytest
 
 from kaxan.runner import bench, cli
@@ -83,3 +84,46 @@ def test_exit_status_is_capped_at_255(monkeypatch, capsys):
     monkeypatch.setattr(bench, "MEASUREMENTS", {})
     names = [f"missing{i}" for i in range(300)]
     assert cli.main(["bench", "--only", *names]) == 255
+
+
+def test_fmu_speed_figures_and_ratios(tmp_path, capsys):
+    """fmu_speed in one short run: the runner's step, the recorder, the C harness and the peers;
+    every figure positive and the FMU's end depth the peers' (same 0.5 s of the test mode)."""
+    fmu = require_kaxan_fmu()
+    out = tmp_path / "bench.json"
+    rc = cli.main(["bench", "--fmu", str(fmu), "--seconds", "0.5", "--only", "fmu_speed",
+                   "--json", str(out)])
+    printed = capsys.readouterr().out
+    assert rc == 0, printed
+    fig = json.loads(out.read_text())["figures"]
+    for key in ("fmu_runner_steps_per_s", "fmu_recorder_steps_per_s", "c_do_step_us",
+                "c_set_step_get_us", "numpy_rk4_steps_per_s", "solve_ivp_steps_per_s",
+                "fmu_runner_over_numpy", "fmu_runner_over_solve_ivp"):
+        assert fig[key]["value"] > 0, key
+    from kaxan.runner.bench.peers import numba_available
+
+    if numba_available():
+        assert fig["numba_vs_numpy_max_dz"]["value"] < 1e-12       # the same RK4 of the same RHS
+        assert fig["fmu_vs_numba_max_dz"]["value"] < 1e-3
+    else:
+        assert "numba RK4 peer skipped" in printed
+
+
+def test_the_numba_peer_computes_the_reference_rhs():
+    """NumbaRK4 against the numpy reference's RK4Stepper with contact (seabed and a platform
+    leg), faults, a current, external loads and thruster lag: the same trajectory."""
+    pytest.importorskip("numba")
+    from kaxan.runner.bench.peers import NumbaRK4, reference_rk4
+    from kaxan.runner.thesis.reference_model import KaxanReference
+
+    model = KaxanReference(dict(z_start=29.4, x_start=14.2, y_start=2.5, platform=1.0,
+                                thruster_T=0.1, seabed_slope=0.1, seabed_slope_direction=0.7))
+    inputs = dict(V1_cmd=2.5, V2_cmd=2.0, V3_cmd=2.0, depth_ref=31.0, depth_hold=True,
+                  heading_hold=True, heading_ref=0.5, thruster2_stuck=True, thruster1_reversed=True,
+                  thruster3_efficiency=0.5, attach_Fx=5.0, tau_ext_N=2.0, current_speed=0.4,
+                  current_beta=1.0, current_alpha=0.1, depth_bias=0.2, heading_bias=-0.1)
+    n = 300
+    numba = NumbaRK4(model, inputs).run(n, 0.01)
+    numpy = reference_rk4(model, inputs, n, 0.01)
+    assert np.abs(numba - numpy).max() < 1e-9
+    assert np.ptp(numpy[:, 0]) > 0.1 and np.ptp(numpy[:, 1]) > 0.01

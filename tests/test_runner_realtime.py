@@ -80,3 +80,29 @@ def test_percentile_nearest_rank():
     assert percentile([5.0, 1.0, 3.0, 2.0, 4.0], 50) == 3.0
     assert percentile(list(range(1, 101)), 99) == 99
     assert percentile(list(range(1, 101)), 100) == 100
+
+
+def test_the_default_wait_sleeps_to_the_deadline_without_busy_waiting():
+    """One sleep per step, for the whole remaining time, and two clock reads: the 100 Hz loop
+    costs its own work, not a spinning core (issue 11)."""
+    c = FakeClock()
+    reads, sleeps = [0], []
+
+    def clock():
+        reads[0] += 1
+        return c.clock()
+
+    def sleep(seconds):
+        sleeps.append(seconds)
+        c.sleep(seconds)
+
+    p = Pacer(0.01, 1.0, clock=clock, sleep=sleep)
+    assert p.spin == 0.0
+    p.restart()
+    reads[0] = 0
+    for _ in range(50):
+        c.work(0.004)
+        p.wait()
+    assert len(sleeps) == 50 and sleeps == pytest.approx([0.006] * 50)
+    assert reads[0] == 100
+    assert p.late == 0

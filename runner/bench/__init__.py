@@ -176,8 +176,12 @@ def measure_loop_overhead(ctx: BenchContext) -> dict:
 
 
 def measure_realtime_lateness(ctx: BenchContext) -> dict:
-    """The real loop (kaxan.runner.live.app, test mode, stream on, no telemetry) paced at 1/ctx.step Hz."""
-    from ..live.app import RunConfig, Simulator
+    """The real loop (kaxan.runner.live.app, test mode, stream on, no telemetry) paced at
+    1/ctx.step Hz: lateness, and the process's CPU time (time.process_time) as a share of a core,
+    beside the FMU's own share (its set + step + get in the C harness, csrc/host/fmu_bench.c)."""
+    from ..fmi.chost import HostError, time_steps
+    from ..fmi.session import OUTPUTS
+    from ..live.app import INPUT_NAMES, RunConfig, Simulator
     from ..formats.scenario import default_scenario
     from ..formats.stream import DEFAULT_HOST
 
@@ -187,11 +191,23 @@ def measure_realtime_lateness(ctx: BenchContext) -> dict:
                     stream=(DEFAULT_HOST, 47899), use_input=False, quiet=True)
     sim = Simulator(cfg, log=lambda m: None)
     try:
+        cpu0, wall0 = time.process_time(), time.perf_counter()
         res = sim.run()
+        cpu, wall = time.process_time() - cpu0, time.perf_counter() - wall0
     finally:
         sim.close()
     st = res.pacing
-    return {
+    figures = {"rt_cpu_percent": (100.0 * cpu / wall, "% of a core")}
+    try:
+        inputs = sc.all_inputs()
+        fmu_io = time_steps(fmu_path(ctx), steps=200, rounds=5, step_size=ctx.step, start_values=inputs,
+                            inputs={n: inputs[n] for n in INPUT_NAMES}, outputs=list(OUTPUTS)).io_ns[1]
+        fmu_share = 100.0 * fmu_io * 1e-9 * st.steps / wall
+        figures["rt_fmu_cpu_percent"] = (fmu_share, "% of a core (C harness, median)")
+        figures["rt_cpu_beyond_fmu_percent"] = (100.0 * cpu / wall - fmu_share, "% of a core")
+    except HostError as exc:
+        print(f"  C harness unavailable ({exc}): the FMU's share is not subtracted", flush=True)
+    return figures | {
         "rt_rate": (1.0 / ctx.step, "Hz"),
         "rt_steps": (st.steps, "steps"),
         "rt_late_steps": (st.late, "steps"),

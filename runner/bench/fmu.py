@@ -16,7 +16,7 @@
 
 ``trajectory`` -- builds, with rumoca, two references of the same Modelica sources in a temporary
 folder: rumoca's code without the post-processing patches (``kaxan build --no-patches``) and,
-also unpatched, the rigid body in its implicit form (``M*der(nu) + C_RB*nu = loads``, the
+also unpatched, the rigid body in its implicit form (``M*der(nu) + C_RB(nu)*nu = loads``, the
 equation before Mechanics.RigidBody was solved for der(nu)); and reports max |dz| and |dpsi| of
 the shipped FMU against each over 25 s of the test mode.
 """
@@ -138,8 +138,8 @@ def measure_fmu_speed(ctx) -> dict:
 
 
 # ---- trajectory against reference builds of the same sources ------------------------------
-IMPLICIT_FROM = "  nuDot = Minv*(tau + tauAddedMassCoriolis + tauDamping + tauRestoring + tauExternal - C_RB*nu);"
-IMPLICIT_TO = "  M*nuDot + C_RB*nu = tau + tauAddedMassCoriolis + tauDamping + tauRestoring + tauExternal;"
+IMPLICIT_FROM = "  nuDot = Minv*(tau + tauAddedMassCoriolis + tauDamping + tauRestoring + tauExternal - tauCoriolis);"
+IMPLICIT_TO = "  M*nuDot + tauCoriolis = tau + tauAddedMassCoriolis + tauDamping + tauRestoring + tauExternal;"
 
 
 def implicit_rigid_body(package_dir: Path) -> None:

@@ -2,8 +2,8 @@
 
 ``kaxan build`` calls :func:`build_binaries` for every FMU it writes::
 
-    linux64 / x86_64-linux      cc -std=c99 -O2 -fPIC -shared ... -lm
-    win64   / x86_64-windows    x86_64-w64-mingw32-gcc -std=c99 -O2 -shared -static-libgcc ...
+    linux64 / x86_64-linux      cc -std=c99 -O3 -fPIC -shared ... -lm
+    win64   / x86_64-windows    x86_64-w64-mingw32-gcc -std=c99 -O3 -shared -static-libgcc ...
 
 The compiler is called directly rather than through fmpy.build's CMake project: that project
 links no libm, so the binary's sin, cos, pow, atan2, ... stay undefined and only importers

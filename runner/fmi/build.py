@@ -6,6 +6,7 @@ For every model in ``fmus/manifest.toml`` and every FMI version it lists::
     normalise  -> reproducible GUID / instantiationToken, modelIdentifier = name, units,
                   DefaultExperiment, source hash recorded in VendorAnnotations / Annotations
     patch      -> runner/fmi/patches.py: logging, init-only parameters, substep budget,
+                  settle cache, derivative reuse, last-stage settle, batch record,
                   API guard, FMU state (each checks its anchor in rumoca's output)
     compile    -> binaries/linux64 + win64 (FMI 2.0), x86_64-linux + x86_64-windows (3.0),
                   libm linked, exports checked (runner/fmi/binaries.py)

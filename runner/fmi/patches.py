@@ -548,17 +548,20 @@ def explicit_plans(t: Target) -> None:
     text = t.text(MODEL_C)
     plans = _PLAN.findall(text)
     for what in ("derivative_values", "algebraics"):
-        found = re.findall(rf"^static fmi{t.major}Status refresh_{what}\(ModelInstance\* m\) \{{\n"
-                           rf"    return (.*);\n\}}", text, re.M)
-        if len(found) != 1:
-            raise t._fail(MODEL_C, f"refresh_{what} found {len(found)} time(s)")
-        if not (found[0] == "refresh_parameters(m)"
-                or re.fullmatch(rf"rmc_refresh\(m, rmc_steps_refresh_{what}, \d+, NULL, 0\)", found[0])):
+        head = f"static fmi{t.major}Status refresh_{what}(ModelInstance* m) {{"
+        if text.count(head) != 1:
+            raise t._fail(MODEL_C, f"function refresh_{what} found {text.count(head)} time(s)")
+        start = text.index(head)
+        body = " ".join(text[start + len(head):_body_end(text, start + len(head) - 1) - 1].split())
+        if not (body == "return refresh_parameters(m);"
+                or re.fullmatch(rf"return rmc_refresh\(m, rmc_steps_refresh_{what}, \d+, NULL, 0\);", body)):
             raise PatchError(
-                f"patch '{t.patch}' (FMI {t.fmi}): refresh_{what} in {MODEL_C} is `{found[0]}`, not a "
-                "plain refresh plan (rumoca projects an algebraic loop of the model): settling again "
-                "could change the last bits of an iterated value. Write the model without the loop "
-                "(KaxanROV.UsersGuide.RumocaNotes) or review the patch.")
+                f"patch '{t.patch}' (FMI {t.fmi}): refresh_{what} in {MODEL_C} is not a plain refresh "
+                f"plan ({_short(body, 70)!r}): rumoca projects an algebraic loop of the model, and "
+                "settling again could change the last bits of an iterated value. Write the model "
+                "without the loop (KaxanROV.UsersGuide.RumocaNotes) or build without the patches that "
+                "rely on it (kaxan build --skip-patch settle-cache --skip-patch derivative-reuse "
+                "--skip-patch last-stage-settle).")
     for name, _, body in plans:
         kinds = re.findall(r"\{ (\d+),", body)
         if any(k != "0" for k in kinds):

@@ -13,14 +13,36 @@ accumulate: no drift).  A step whose work finished after its deadline is *late*;
 the loop then continues at once without sleeping so it catches up.  If it falls
 more than ``max_lag`` seconds behind (machine suspended, debugger), the deadlines
 are re-anchored at the present instead of racing through hundreds of steps; each
-re-anchoring is counted.  ``clock`` and ``sleep`` are injectable for tests (use
-``spin=0`` with a fake clock: the final busy-wait polls ``clock`` only).
+re-anchoring is counted.  ``clock`` and ``sleep`` are injectable for tests.
+
+The wait sleeps until the deadline itself (Python's sleep is clock_nanosleep on Linux): no
+busy-wait, so a 100 Hz loop does not burn a core between its steps. The kernel's timer slack
+(50 us by default) is the wake-up's lateness on an idle machine; the pacer lowers it to
+``timer_slack`` for the process where Linux allows (prctl PR_SET_TIMERSLACK). ``spin`` > 0
+brings back a final busy-wait of that many seconds, for machines whose sleep wakes late.
 """
 from __future__ import annotations
 
+import ctypes
+import ctypes.util
 import math
+import sys
 import time
 from dataclasses import dataclass
+
+_PR_SET_TIMERSLACK = 29
+
+
+def set_timer_slack(seconds: float) -> bool:
+    """Linux: let the kernel wake this process's sleeps within ``seconds`` of their deadline
+    (prctl PR_SET_TIMERSLACK); False elsewhere or if refused."""
+    if not sys.platform.startswith("linux"):
+        return False
+    try:
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
+        return libc.prctl(_PR_SET_TIMERSLACK, ctypes.c_ulong(max(1, int(seconds * 1e9))), 0, 0, 0) == 0
+    except (OSError, AttributeError):
+        return False
 
 
 @dataclass
@@ -52,8 +74,8 @@ class Pacer:
     """Absolute-deadline pacer (see module docstring)."""
 
     def __init__(self, step: float, speed: float = 1.0, clock=time.perf_counter,
-                 sleep=time.sleep, max_lag: float = 0.5, spin: float = 0.0005,
-                 keep_samples: int = 1_000_000):
+                 sleep=time.sleep, max_lag: float = 0.5, spin: float = 0.0,
+                 keep_samples: int = 1_000_000, timer_slack: float | None = 1e-6):
         if step <= 0:
             raise ValueError(f"step must be > 0, got {step}")
         if speed < 0:
@@ -72,6 +94,8 @@ class Pacer:
         self._t0 = clock()
         self._k = 0
         self._start = self._t0
+        if timer_slack is not None and speed > 0 and sleep is time.sleep:
+            set_timer_slack(timer_slack)
 
     @property
     def period(self) -> float:
@@ -107,7 +131,7 @@ class Pacer:
             remaining = deadline - now
             if remaining > self.spin:
                 self.sleep(remaining - self.spin)
-            while True:  # busy-wait the last `spin` seconds (sleep wakes up late)
+            while True:  # spin > 0: busy-wait the last `spin` seconds; else sleep what is left
                 now = self.clock()
                 if now >= deadline:
                     break

@@ -51,7 +51,11 @@ importers (each patch checks its anchor in rumoca's output and stops the build i
 messages with the instance name and declared categories, loggingOn honoured, a message for every
 fmi2Error; <code>x_start .. psi_start</code> fixed instead of falsely tunable; a substep budget
 that scales with the step and fails with fmi2Error and a message instead of an endless
-fmi2Discard; FMU state get/set/free and serialization with the capability flags. It links the
+fmi2Discard; FMU state get/set/free and serialization with the capability flags; and, for
+speed, values settled once per change of the instance instead of once per value read, each
+step starting from the derivative the previous one ended on and settling its end values in its
+last stage, and a batch loop over doStep and getReal for sweeps (the same bits as without
+them). It links the
 binaries against libm (linux64) and cross-compiles win64 ones with mingw-w64, and emits FMI 3.0
 FMUs beside the FMI 2.0 ones. The notes for upstreaming each change are in
 <code>runner/fmi/PATCHES.md</code>.</p>
