@@ -10,7 +10,9 @@
   interpreter around the calls (minimum and median over rounds);
 * the peers: the reference model as numpy RK4 (kaxan.runner.thesis.reference_model), as a
   numba-compiled RK4 (kaxan.runner.bench.peers; skipped with a line without numba), scipy's
-  solve_ivp; and the ratios FMU / peer, per core (everything here runs on one thread);
+  solve_ivp; and the ratios FMU / peer, per core (everything here runs on one thread). The
+  runner step, the recorder and numba run in three alternating rounds; each figure is the
+  best round (the machines are shared and noisy; the C harness reports min and median);
 * with ``--baseline-fmu OLD.fmu``: the same runner step and C harness on that FMU, and the
   ratios new / old (e.g. the FMU before a change, ``git show REV:fmus/KaxanROV.fmu``).
 
@@ -26,6 +28,9 @@ import time
 from pathlib import Path
 
 import numpy as np
+
+
+ROUNDS = 3
 
 
 def _test_mode():
@@ -86,8 +91,20 @@ def measure_fmu_speed(ctx) -> dict:
     n = max(1, int(round(ctx.seconds / h)))
     inputs = _test_mode()
     fig: dict = {}
-    runner, z_end, _ = _runner_rate(path, n, h)
-    recorder, Y_fmu = _recorder_rate(path, n, h)
+    model = KaxanReference.from_fmu(str(path))
+    peer = peers.NumbaRK4(model, inputs) if peers.numba_available() else None
+    # the machine is shared: ROUNDS alternating rounds of the FMU paths and the numba peer, the
+    # best of each (the least disturbed), so that a busy second does not decide a ratio
+    runner = recorder = numba_rate = 0.0
+    for _ in range(ROUNDS):
+        rate, z_end, _ = _runner_rate(path, n, h)
+        runner = max(runner, rate)
+        rate, Y_fmu = _recorder_rate(path, n, h)
+        recorder = max(recorder, rate)
+        if peer is not None:
+            t0 = time.perf_counter()
+            Y_nb = peer.run(n, h)
+            numba_rate = max(numba_rate, n / (time.perf_counter() - t0))
     c = _c_harness(path, max(50, n // 4), 8, h)
     fig["fmu_runner_steps_per_s"] = (runner, "steps/s")
     fig["fmu_recorder_steps_per_s"] = (recorder, "steps/s")
@@ -95,7 +112,6 @@ def measure_fmu_speed(ctx) -> dict:
     fig["c_do_step_median_us"] = (c.do_step_ns[1] / 1e3, "us")
     fig["c_set_step_get_us"] = (c.io_ns[0] / 1e3, "us (min of 8 rounds)")
     fig["c_set_step_get_median_us"] = (c.io_ns[1] / 1e3, "us")
-    model = KaxanReference.from_fmu(str(path))
     n_np = max(1, n // 10)                 # the numpy reference is slow: a tenth of the steps
     t0 = time.perf_counter()
     Y_np = peers.reference_rk4(model, inputs, n_np, h)
@@ -103,15 +119,11 @@ def measure_fmu_speed(ctx) -> dict:
     fig["numpy_rk4_steps_per_s"] = (numpy_rate, "steps/s")
     fig["fmu_runner_over_numpy"] = (runner / numpy_rate, "x")
     t0 = time.perf_counter()
-    peers.solve_ivp_peer(model, inputs, n_np, h)
-    ivp_rate = n_np / (time.perf_counter() - t0)
+    peers.solve_ivp_peer(model, inputs, n, h)
+    ivp_rate = n / (time.perf_counter() - t0)
     fig["solve_ivp_steps_per_s"] = (ivp_rate, "steps/s")
     fig["fmu_runner_over_solve_ivp"] = (runner / ivp_rate, "x")
-    if peers.numba_available():
-        peer = peers.NumbaRK4(model, inputs)
-        t0 = time.perf_counter()
-        Y_nb = peer.run(n, h)
-        numba_rate = n / (time.perf_counter() - t0)
+    if peer is not None:
         fig["numba_rk4_steps_per_s"] = (numba_rate, "steps/s")
         fig["fmu_runner_over_numba"] = (runner / numba_rate, "x")
         fig["fmu_recorder_over_numba"] = (recorder / numba_rate, "x (per core)")
