@@ -231,7 +231,8 @@ def add_arguments(p) -> None:
     p.add_argument("--csv-rows", type=integer(at_least=1000, at_most=100_000_000), default=1_000_000,
                    help="rows of the telemetry CSV that big_telemetry plots and replays (default 1e6)")
     p.add_argument("--baseline-fmu", metavar="FMU",
-                   help="fmu_speed also measures this FMU and prints new/old ratios "
+                   help="fmu_speed also measures this FMU and prints new/old ratios, trajectory "
+                        "compares with it too "
                         "(e.g. the FMU of an earlier commit: git show REV:fmus/KaxanROV.fmu > old.fmu)")
     p.add_argument("--json", metavar="FILE", help="write the figures as JSON")
     p.add_argument("--list", action="store_true", help="list the registered measurements")

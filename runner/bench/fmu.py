@@ -20,7 +20,7 @@
 folder: rumoca's code without the post-processing patches (``kaxan build --no-patches``) and,
 also unpatched, the rigid body in its implicit form (``M*der(nu) + C_RB(nu)*nu = loads``, the
 equation before Mechanics.RigidBody was solved for der(nu)); and reports max |dz| and |dpsi| of
-the shipped FMU against each over 25 s of the test mode.
+the shipped FMU against each over 25 s of the test mode (and against ``--baseline-fmu``).
 """
 from __future__ import annotations
 
@@ -193,7 +193,12 @@ def measure_trajectory(ctx) -> dict:
         unpatched = build.build_reference("KaxanROV", Path(tmp) / "unpatched", rumoca)
         implicit = build.build_reference("KaxanROV", Path(tmp) / "implicit", rumoca,
                                          rewrite=implicit_rigid_body)
-        for label, fmu in (("unpatched", unpatched), ("implicit", implicit)):
+        others = [("unpatched", unpatched), ("implicit", implicit)]
+        if getattr(ctx, "baseline_fmu", None):
+            from ..common.paths import existing_fmu
+
+            others.append(("baseline", existing_fmu(ctx.baseline_fmu)))
+        for label, fmu in others:
             d = np.abs(shipped - z_psi(fmu, n, ctx.step)).max(axis=0)
             fig[f"vs_{label}_max_dz"] = (float(d[0]), "m over 25 s")
             fig[f"vs_{label}_max_dpsi"] = (float(d[1]), "rad over 25 s")
