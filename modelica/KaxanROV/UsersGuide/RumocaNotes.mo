@@ -28,6 +28,22 @@ co-simulation step shrinks its substeps to 10<sup>-7</sup> s and gives up, CVODE
 "mxstep steps taken". The PID's conditional-integration anti-windup did this (heading hold
 with the lateral thruster saturated, tolerance &le; 10<sup>-8</sup>); its switch is now
 <code>Functions.smoothStep</code> over 0.05 V past the limit (<code>Control.PID</code>).</li>
+<li><b>Explicit where a tool would iterate:</b> rumoca compiles every coupled algebraic block
+into a projection that evaluates each residual and each isolated variable separately (so a
+function whose result feeds a block is called once per element used) and, written implicitly,
+<code>M*der(nu) + C_RB*nu = ...</code> is such a 6&times;6 block. <code>Mechanics.RigidBody</code>
+therefore solves eq. 2.18 with the inverse of the constant M, a parameter
+(<code>Functions.inverse6</code>): the model has no algebraic loop and its evaluation is one
+straight sequence of assignments. For the same reason J<sub>1</sub>(&eta;<sub>2</sub>) is evaluated
+once, in <code>Mechanics.Kinematics</code>, and handed to the blocks that need it; what only an
+output needs (the seabed altitude, the platform clearance) is its own function, so the model's
+derivatives do not compute it; the Coriolis loads are vectors (<code>Functions.coriolisForce</code>),
+not 6&times;6 matrix variables; and the contact functions skip, with a rigorous bound, the
+points that cannot touch.</li>
+<li><b>Matrix-valued parameter bindings are evaluated per element:</b>
+<code>Minv = inverse6(M)</code> calls the function 36 times whenever the parameters are applied,
+so a function used there is written in closed form (<code>inverse6</code> by 3&times;3 blocks, no
+loop over a work matrix).</li>
 </ul>
 <p><b>Post-processing.</b> <code>kaxan build</code> patches the generated C and
 modelDescription.xml where rumoca 0.10.2's output falls short of the FMI standard or of
@@ -35,7 +51,11 @@ importers (each patch checks its anchor in rumoca's output and stops the build i
 messages with the instance name and declared categories, loggingOn honoured, a message for every
 fmi2Error; <code>x_start .. psi_start</code> fixed instead of falsely tunable; a substep budget
 that scales with the step and fails with fmi2Error and a message instead of an endless
-fmi2Discard; FMU state get/set/free and serialization with the capability flags. It links the
+fmi2Discard; FMU state get/set/free and serialization with the capability flags; and, for
+speed, values settled once per change of the instance instead of once per value read, each
+step starting from the derivative the previous one ended on and settling its end values in its
+last stage, and a batch loop over doStep and getReal for sweeps (the same bits as without
+them). It links the
 binaries against libm (linux64) and cross-compiles win64 ones with mingw-w64, and emits FMI 3.0
 FMUs beside the FMI 2.0 ones. The notes for upstreaming each change are in
 <code>runner/fmi/PATCHES.md</code>.</p>
