@@ -310,7 +310,7 @@ def test_sigint_ends_the_loop_cleanly(tmp_path):
 
     def update():
         original()
-        if len(session.inputs_log) == 30:
+        if len(session.inputs_log) == 31:   # the t = 0 inputs, then 30 steps
             os.kill(os.getpid(), signal.SIGINT)
 
     sim._update = update

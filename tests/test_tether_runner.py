@@ -134,6 +134,21 @@ def test_headless_test_mode_flies_the_system_and_records_the_tether(tmp_path, ca
     assert np.all(points[:, 1:-1, 2] > 0.0)
 
 
+def test_the_first_row_follows_the_scenario_inputs_not_the_system_files(tmp_path, capsys):
+    """Exercise 1 starts at rest at its set-point (0.5 m): the depth PID's output is zero (error,
+    integral and derivative all zero), although the system file starts the vehicle at depth_ref 5 m."""
+    from kaxan.runner.formats.telemetry import read_telemetry
+
+    csv = tmp_path / "run.csv"
+    rc = cli.main(["run", "--system", str(SYSTEM), "--scenario", str(REPO / "scenarios" / "exercises" /
+                   "01-descend-hold.toml"), "--headless", "--duration", "0.5", "--speed", "0",
+                   "--telemetry", str(csv), "--no-plots", "--no-stream", "--no-card", "--quiet"])
+    assert rc == 0, capsys.readouterr().out
+    data = read_telemetry(csv)
+    assert data["time"][0] == 0.0 and data["depth_ref"][0] == 0.5 and data["z"][0] == 0.5
+    assert data["V4"][0] == 0.0 and data["F4"][0] == 0.0
+
+
 def test_the_winch_pays_out_and_in_at_its_stated_rate_from_a_scripted_pad(tmp_path, capsys):
     from kaxan.runner.controls.keymap import WINCH_RATE
     from kaxan.runner.controls.gamepad import load_mapping

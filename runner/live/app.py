@@ -777,6 +777,10 @@ class Simulator:
                      + f", input: {self.input_source}")
             self._process_events()
             values = self.input_values()
+            # the t = 0 row's outputs follow the inputs it records, not the FMU's own start
+            # values (a system file's depth_ref = 5 m showed V4 = 5 V for a 0.5 m set-point)
+            self._set_inputs(values)
+            self.out = self.read_outputs()
             self._record(values, self._judge(values))    # the initial state, t = 0
             if self._checkpointing:
                 self.checkpoint()                # t = 0 (judged): the first place to rewind to
