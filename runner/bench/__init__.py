@@ -178,10 +178,12 @@ def measure_loop_overhead(ctx: BenchContext) -> dict:
 def measure_realtime_lateness(ctx: BenchContext) -> dict:
     """The real loop (kaxan.runner.live.app, test mode, stream on, no telemetry) paced at
     1/ctx.step Hz: lateness, and the process's CPU time (time.process_time) as a share of a core,
-    beside the FMU's own share (its set + step + get in the C harness, csrc/host/fmu_bench.c)."""
+    beside the FMU's own share (its set + step + get in the C harness, csrc/host/fmu_bench.c) and
+    that of the pacer alone (the same number of wake-ups with no work)."""
     from ..fmi.chost import HostError, time_steps
     from ..fmi.session import OUTPUTS
     from ..live.app import INPUT_NAMES, RunConfig, Simulator
+    from ..live.realtime import Pacer
     from ..formats.scenario import default_scenario
     from ..formats.stream import DEFAULT_HOST
 
@@ -207,6 +209,19 @@ def measure_realtime_lateness(ctx: BenchContext) -> dict:
         figures["rt_cpu_beyond_fmu_percent"] = (100.0 * cpu / wall - fmu_share, "% of a core")
     except HostError as exc:
         print(f"  C harness unavailable ({exc}): the FMU's share is not subtracted", flush=True)
+    # the same pacer with no work, same rate and length: what the wake-ups alone cost here (a
+    # virtual machine's timer interrupts can cost ~0.1 ms of CPU each), so the loop's own share
+    # can be told from the machine's
+    pacer = Pacer(ctx.step)
+    cpu0, wall0 = time.process_time(), time.perf_counter()
+    pacer.restart()
+    for _ in range(st.steps):
+        pacer.wait()
+    idle = 100.0 * (time.process_time() - cpu0) / (time.perf_counter() - wall0)
+    figures["rt_pacer_alone_cpu_percent"] = (idle, "% of a core (no work, same rate)")
+    if "rt_cpu_beyond_fmu_percent" in figures:
+        figures["rt_cpu_beyond_fmu_and_pacer_percent"] = (figures["rt_cpu_beyond_fmu_percent"][0] - idle,
+                                                          "% of a core")
     return figures | {
         "rt_rate": (1.0 / ctx.step, "Hz"),
         "rt_steps": (st.steps, "steps"),
