@@ -168,5 +168,5 @@ def test_a_connection_to_a_missing_variable_is_refused(tmp_path, system):
         'source="../fmus/', f'source="{FMUS}/')
     path = tmp_path / "s.xml"
     path.write_text(text)
-    with pytest.raises(SystemStructureError, match="tether has no variable 'rov_speed'"):
-        CoSimulation(load_system(path))
+    with pytest.raises(SystemStructureError, match=r"Tether.fmu \(tether\) has no variable 'rov_speed'"):
+        load_system(path)          # when the file is read, before any FMU is instantiated

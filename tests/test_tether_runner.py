@@ -200,6 +200,34 @@ def test_system_option_errors_are_one_line_and_exit_2(tmp_path, capsys):
     assert "--coupling needs --system" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("edit, culprit", [
+    (('name="force_x"', 'name="nope"'), "has no variable 'nope'"),
+    (('name="attach_Fx"', 'name="x_start"'), "vehicle.x_start is a Real parameter, not a Real input"),
+    (('name="attach_x"', 'name="V1_cmd"'), "vehicle.V1_cmd is a Real input, not a Real output"),
+    (('variable="depth_ref"', 'variable="depth_rfe"'), "<InitialValue variable='depth_rfe'>: KaxanROV.fmu has no such variable"),
+])
+def test_a_system_file_naming_a_wrong_variable_is_refused_by_every_command(edit, culprit, tmp_path, capsys):
+    """The file's names are checked against the FMUs' model descriptions when it is read: one
+    line naming the file and the culprit, exit 2, from run, validate and sweep alike."""
+    systems = tmp_path / "systems"
+    systems.mkdir()
+    text = SYSTEM.read_text()
+    assert edit[0] in text
+    bad = systems / "bad.xml"
+    bad.write_text(text.replace(edit[0], edit[1], 1).replace('source="../fmus/', f'source="{REPO / "fmus"}/'))
+    spec = tmp_path / "spec.toml"
+    spec.write_text(f'system = "{bad}"\nstop_time = 1.0\n[[metric]]\nname = "last_value"\nsignal = "z"\n')
+    for argv in (["run", "--system", str(bad), "--headless", "--test"],
+                 ["validate", "--system", str(bad)],
+                 ["sweep", str(spec), "--workers", "1", "--out", str(tmp_path / "out"), "--no-progress"]):
+        assert cli.main(argv) == 2, argv
+        captured = capsys.readouterr()
+        err = captured.err.strip()
+        assert str(bad) in err and culprit in err and len(err.splitlines()) == 1, (argv, err)
+        assert "Traceback" not in captured.out + captured.err
+    assert not (tmp_path / "out.csv").exists()
+
+
 # ---- input: the winch keys and buttons ------------------------------------------------------
 def test_the_winch_key_and_button_are_held_and_reach_the_runner_through_the_window():
     pygame = pytest.importorskip("pygame")

@@ -200,7 +200,32 @@ def load_system(path: str | Path) -> SystemStructure:
     dupes = sorted({f"{s}.{v}" for s, v in targets if targets.count((s, v)) > 1})
     if dupes:
         raise SystemStructureError(f"{path}: inputs connected twice: {', '.join(dupes)}")
+    _check_interfaces(path, simulators, connections)
     return SystemStructure(path, start_time, step_size, simulators, connections)
+
+
+def _check_interfaces(path: Path, simulators: list[Simulator], connections: list[Connection]) -> None:
+    """Every name of the file against its FMU's model description, before anything is loaded:
+    initial values name variables, connections go from a Real output to a Real input (FMI 2.0
+    sets only inputs while stepping)."""
+    from .archive import read_model
+
+    variables = {s.name: {v.name: v for v in read_model(s.source).modelVariables} for s in simulators}
+    sources = {s.name: s.source.name for s in simulators}
+    for sim in simulators:
+        for name in sim.initial_values:
+            if name not in variables[sim.name]:
+                raise SystemStructureError(f"{path}: <Simulator name={sim.name!r}> <InitialValue variable={name!r}>: "
+                                           f"{sources[sim.name]} has no such variable")
+    for c in connections:
+        for (sim, name), causality in ((c.source, "output"), (c.target, "input")):
+            v = variables[sim].get(name)
+            where = f"{path}: {c.source[0]}.{c.source[1]} -> {c.target[0]}.{c.target[1]}"
+            if v is None:
+                raise SystemStructureError(f"{where}: {sources[sim]} ({sim}) has no variable {name!r}")
+            if v.causality != causality or v.type != "Real":
+                raise SystemStructureError(f"{where}: {sim}.{name} is a {v.type} {v.causality}, not a Real "
+                                           f"{causality} (a connection goes from a Real output to a Real input)")
 
 
 class CoSimulation:

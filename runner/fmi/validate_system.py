@@ -230,7 +230,8 @@ def validate_system(path: str | Path, steps: int = DEFAULT_STEPS, start_values: 
     try:
         master = report.master = run_master(system, variables, steps, start_values, coupling)
     except (FMUParameterError, SystemStructureError) as exc:
-        raise SystemStructureError(f"{path}: {exc}") from None
+        said = str(exc)     # the file's own errors name it already
+        raise SystemStructureError(said if said.startswith(f"{system.path}:") else f"{path}: {said}") from None
     series = run_libcosim(system, variables, steps, start_values, report)
     if series is None:
         return report

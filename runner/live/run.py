@@ -47,6 +47,7 @@ import time
 from pathlib import Path
 
 from ..common.cliargs import number
+from ..common.errors import InputError
 from ..common.osutil import display_available
 from ..common.paths import REPO, resolve_fmu
 
@@ -466,7 +467,7 @@ def _attempt(args, scenario, attempt, fmu_path, md, mapping, pad_script, remote,
         else:
             session = FMUSession(fmu_path, step_size=scenario.step, start_values=scenario.fmu_start_values(md),
                                  required=None, model_description=md)   # interface checked in main
-    except FMUParameterError as exc:
+    except (FMUParameterError, InputError) as exc:     # names its culprit (a system file's: the file)
         print(f"error: {exc}", file=sys.stderr)
         return None, None, 2
     except Exception as exc:
