@@ -100,12 +100,18 @@ m = 120.0
     ("[scenario]\nspeed = 2\n", "[scenario] speed: unknown key"),
     ("[weather]\nrain = 1\n", "unknown section [weather]"),
     ("[initial]\npsi = 1.0\npsi_deg = 2.0\n", "[initial] psi: give psi or psi_deg, not both"),
-    ("[initial]\nz = -2.0\n", "[initial] z: -2.0 is above the surface"),
-    ("[inputs]\ndepth_ref = -1.0\n", "[inputs] depth_ref: must be >= 0"),
+    ("[initial]\nz = -2.0\n", "[initial] z: must be within 0 .. 11000 m (NED z >= 0 under water"),
+    ("[inputs]\ndepth_ref = -1.0\n", "[inputs] depth_ref: must be within 0 .. 11000 m"),
+    ("[inputs]\nV1 = -1e308\n", "[inputs] V1: must be within -5 .. 5 V, the thrusters' command range"),
+    ("[inputs]\nV4 = 5.5\n", "[inputs] V4: must be within -5 .. 5 V"),
+    ("[initial]\nx = 1e300\n", "[initial] x: must be within -1000 .. 1000 m, got 1e+300"),
+    ("[current]\nspeed = 1e3\n", "[current] speed: must be within 0 .. 2 m/s, got 1000"),
+    ("[gains.depth]\nKp = 1e30\n", "[gains.depth] Kp: must be within -1e+06 .. 1e+06, got 1e+30"),
+    ("[viewer]\nseabed_depth = 1e9\n", "[viewer] seabed_depth: must be within 0 .. 11000 m"),
     ("[inputs]\ndepth_hold = 1\n", "[inputs] depth_hold: expected true or false"),
     ("[inputs]\nV5 = 1.0\n", "[inputs] V5: unknown key"),
     ("[inputs]\nV1 = nan\n", "[inputs] V1: nan is not finite"),
-    ("[current]\nspeed = -1\n", "[current] speed: must be >= 0"),
+    ("[current]\nspeed = -1\n", "[current] speed: must be within 0 .. 2 m/s"),
     ("[[current.schedule]]\nt = 5\nspeed = 1\n[[current.schedule]]\nt = 2\nspeed = 2\n",
      "[current.schedule #2] t: times must be >= 0 and increasing"),
     ("[[current.schedule]]\nspeed = 1\n", "[current.schedule #1] t: missing"),
@@ -217,7 +223,7 @@ def test_validation_against_a_real_model_description(tmp_path, repo):
         load_scenario(p).validate(md)
     text = str(e.value)
     assert "m = 0.0 outside" in text and "plant.m: not a tunable parameter" in text
-    assert len(text.splitlines()) == 2          # k = 30 is fine
+    assert text.count(str(p)) == 2 and len(text.splitlines()) == 1    # two problems, one line; k = 30 is fine
 
 
 @pytest.mark.parametrize("path", SCENARIOS, ids=[p.stem for p in SCENARIOS])

@@ -196,6 +196,21 @@ m = [1.0, -1.0, 0.0]
 
 
 @needs_msd
+def test_a_start_value_outside_the_model_description_range_is_refused_before_any_run(tmp_path, capsys):
+    """[start] m = 0 is outside MassSpringDamper.fmu's m (min 1e-6): every run would fail the
+    same way, so the sweep stops at once, one line naming the key, exit 2, no results file
+    (a [vary] value outside fails only its own runs: test above)."""
+    from kaxan.runner import cli
+
+    spec = write_spec(tmp_path, "stop_time = 0.5\nstep = 0.01\n[start]\nm = 0.0\n[vary]\nc = [1.0, 2.0]\n"
+                      + METRICS_TOML)
+    assert cli.main(["sweep", str(spec), "--workers", "1", "--out", str(tmp_path / "out"), "--no-progress"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "start.m: m = 0 is outside [0.000001, None]" in err and str(spec) in err and len(err.splitlines()) == 1
+    assert not (tmp_path / "out.csv").exists()
+
+
+@needs_msd
 def test_a_lost_worker_is_retried_run_by_run(tmp_path):
     """A task that dies (e.g. its process crashed) is re-run one run per task,
     once; a run that kills its worker twice is recorded as an error."""

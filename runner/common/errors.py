@@ -43,10 +43,21 @@ def _rebuild(cls, args, state):
     return exc
 
 
+def one_line(message: str) -> str:
+    """A message of several lines (a file's problems, one per line) as one line: "; " between
+    them, so that every error a command prints is one line however it was put together."""
+    lines = [line.strip() for line in str(message).splitlines() if line.strip()]
+    return "; ".join(lines).replace(":; ", ": ")
+
+
 class KaxanError(Exception):
-    """A failure a command reports as one message; ``exit_status`` says which kind."""
+    """A failure a command reports as one message (one line: :func:`one_line`); ``exit_status``
+    says which kind."""
 
     exit_status = EXIT_INPUT
+
+    def __str__(self) -> str:
+        return one_line(super().__str__())
 
     def __reduce__(self):
         return _rebuild, (type(self), self.args, dict(self.__dict__))

@@ -48,13 +48,21 @@ from ..fmi.session import FAULT_BOOLEAN_INPUTS, FAULT_REAL_INPUTS, check_start_v
 from ..common.errors import InputError
 from ..common.osutil import read_toml
 from .exercise import Exercise, parse_exercise
-from .instructor import parse_schedule
+from .instructor import CURRENT_MAX, POSITION_MAX, parse_schedule
 
 TEST_STEP = 0.01     # thesis §3.6.5: test mode at 100 Hz
 NORMAL_STEP = 0.016  # thesis §3.6.1/§3.6.6: normal mode updates every 16 ms
 TEST_DURATION = 25.0
 STEP_RANGE = (1e-6, 10.0)   # s: what `kaxan run --step` accepts too
 MAX_DURATION = 1e9          # s: `kaxan run --duration` likewise
+#: ranges of the scenario's physical numbers: a value outside is a mistake in the file, named
+#: there, not a model that fails a few steps later (the FMU clips voltages, but a 1e308 V command
+#: overflows its equations on the way)
+VOLTAGE_RANGE = (-5.0, 5.0, "V, the thrusters' command range (thesis §3.5)")
+DEPTH_RANGE = (0.0, 11_000.0, "m (NED z >= 0 under water, down to the deepest ocean)")
+POSITION_RANGE = (-POSITION_MAX, POSITION_MAX, "m")      # as the instructor's teleport
+CURRENT_SPEED_RANGE = (0.0, CURRENT_MAX, "m/s")          # and current commands
+GAIN_RANGE = (-1e6, 1e6, "")
 
 INITIAL_KEYS = {"x": "x_start", "y": "y_start", "z": "z_start",
                 "phi": "phi_start", "theta": "theta_start", "psi": "psi_start"}
@@ -241,7 +249,20 @@ class _Section:
     def where(self, key: str) -> str:
         return f"{self.source}: [{self.name}] {key}"
 
-    def number(self, key: str, default=None, positive=False, angle=False):
+    def number(self, key: str, default=None, positive=False, angle=False, within=None):
+        """The number at ``key`` (``key_deg`` in degrees for an angle), checked finite, > 0 if
+        ``positive`` and inside ``within`` = (low, high, unit) if given; a problem and
+        ``default`` otherwise."""
+        v = self._number(key, default, positive, angle)
+        given = key in self.table or (angle and key + "_deg" in self.table)
+        if within is not None and given and v is not None and not within[0] <= v <= within[1]:
+            low, high, unit = within
+            self.problems.append(f"{self.where(key)}: must be within {low:g} .. {high:g} {unit}".rstrip()
+                                 + f", got {v:g}")
+            return default
+        return v
+
+    def _number(self, key, default, positive, angle):
         deg = key + "_deg"
         if angle and deg in self.table:
             self.used.add(deg)
@@ -330,12 +351,10 @@ def load_scenario(path: str | Path, mode: str | None = None) -> Scenario:
 
     initial = _Section(source, "initial", doc.get("initial", {}), problems)
     for key, fmi in INITIAL_KEYS.items():
-        v = initial.number(key, angle=key in ANGLE_KEYS)
+        v = initial.number(key, angle=key in ANGLE_KEYS,
+                           within={"x": POSITION_RANGE, "y": POSITION_RANGE, "z": DEPTH_RANGE}.get(key))
         if v is not None:
             sc.initial[fmi] = v
-    if sc.initial.get("z_start", 0.0) < 0:
-        problems.append(f"{source}: [initial] z: {sc.initial['z_start']} is above the surface "
-                        "(NED: z >= 0 under water)")
     initial.finish()
 
     inputs = _Section(source, "inputs", doc.get("inputs", {}), problems)
@@ -343,18 +362,15 @@ def load_scenario(path: str | Path, mode: str | None = None) -> Scenario:
         if key in BOOL_INPUTS:
             v = inputs.boolean(key)
         else:
-            v = inputs.number(key, angle=key in ANGLE_KEYS)
+            v = inputs.number(key, angle=key in ANGLE_KEYS,
+                              within=DEPTH_RANGE if key == "depth_ref" else
+                              VOLTAGE_RANGE if fmi.endswith("_cmd") else None)
         if v is not None:
             sc.inputs[fmi] = v
-    if sc.inputs["depth_ref"] < 0:
-        problems.append(f"{source}: [inputs] depth_ref: must be >= 0 (thesis §3.3: Z_d >= 0), "
-                        f"got {sc.inputs['depth_ref']}")
     inputs.finish()
 
     current = _Section(source, "current", doc.get("current", {}), problems)
-    speed = current.number("speed", 0.0)
-    if speed < 0:
-        problems.append(f"{current.where('speed')}: must be >= 0, got {speed}")
+    speed = current.number("speed", 0.0, within=CURRENT_SPEED_RANGE)
     sc.current = (speed, current.number("alpha", 0.0, angle=True),
                   current.number("beta", 0.0, angle=True))
     schedule = current.table.get("schedule", [])
@@ -375,11 +391,9 @@ def load_scenario(path: str | Path, mode: str | None = None) -> Scenario:
         last_t = t
         change = {}
         for key in CURRENT_KEYS:
-            v = s.number(key, angle=key != "speed")
+            v = s.number(key, angle=key != "speed", within=CURRENT_SPEED_RANGE if key == "speed" else None)
             if v is not None:
                 change[key] = v
-        if change.get("speed", 0.0) < 0:
-            problems.append(f"{s.where('speed')}: must be >= 0, got {change['speed']}")
         if not change:
             problems.append(f"{source}: [current.schedule #{i}]: no speed, alpha or beta given")
         s.finish()
@@ -393,7 +407,7 @@ def load_scenario(path: str | Path, mode: str | None = None) -> Scenario:
         gains.used.add(loop)
         g = _Section(source, f"gains.{loop}", gains.table[loop], problems)
         for term in GAIN_TERMS:
-            v = g.number(term)
+            v = g.number(term, within=GAIN_RANGE)
             if v is not None:
                 sc.gains[f"{loop}_{term}"] = v
         g.finish()
@@ -418,10 +432,10 @@ def load_scenario(path: str | Path, mode: str | None = None) -> Scenario:
     if platform is not None:
         sc.viewer["platform"] = platform
     for key in ("platform_x", "platform_y"):
-        v = view.number(key)
+        v = view.number(key, within=POSITION_RANGE)
         if v is not None:
             sc.viewer[key] = v
-    v = view.number("seabed_depth", positive=True)
+    v = view.number("seabed_depth", positive=True, within=DEPTH_RANGE)
     if v is not None:
         sc.viewer["seabed_depth"] = v
     view.finish()

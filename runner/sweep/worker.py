@@ -235,8 +235,21 @@ def _check(spec: SweepSpec, fmu_path: str, fmu_sha: str, md, err) -> Job:
             want = {"Real": "a number", "Integer": "an integer", "Boolean": "true or false"}[kind]
             raise err(key, f"{v.name} is {v.type}: expected {want}, got {value!r}")
 
+    def within(value, v, key):
+        """A [start] value inside the variable's [min, max] of the model description: the FMU
+        refuses the rest or its equations overflow on it, and every run would fail the same
+        way (a [vary] value outside fails its own runs, which are recorded)."""
+        if isinstance(value, str) or v.type == "Boolean":
+            return
+        lo = float(v.min) if v.min is not None else -math.inf
+        hi = float(v.max) if v.max is not None else math.inf
+        if not lo <= float(value) <= hi:
+            raise err(key, f"{v.name} = {float(value):g} is outside [{v.min}, {v.max}] "
+                           f"({spec.fmu.name}'s model description): every run would fail")
+
     for name, value in spec.start.items():
         typed(value, mvars[name], f"start.{name}")
+        within(value, mvars[name], f"start.{name}")
     for axis in spec.axes:
         if axis.name in mvars and axis.name in fmu_names:
             if axis.values is not None:

@@ -87,11 +87,11 @@ model KaxanROV "KAXAN ROV for FMI export: operator voltages, holds and sea curre
   input Types.Voltage V2_cmd(start = 0) "Operator control voltage for thruster 2 (back right)";
   input Types.Voltage V3_cmd(start = 0) "Operator control voltage for thruster 3 (lateral)";
   input Types.Voltage V4_cmd(start = 0) "Operator control voltage for thruster 4 (vertical)";
-  input Types.Position depth_ref(start = 0) "Desired depth (NED z, positive down)";
+  input Types.Position depth_ref(start = 0, min = 0) "Desired depth (NED z, positive down)";
   input Types.Angle heading_ref(start = 0) "Desired heading psi_d";
   input Boolean depth_hold(start = false) "= true, if the depth PID drives thruster 4 instead of V4_cmd";
   input Boolean heading_hold(start = false) "= true, if the heading PID drives thruster 3 instead of V3_cmd";
-  input Types.Velocity current_speed(start = 0) "Sea-current speed V_c";
+  input Types.Velocity current_speed(start = 0, min = 0, max = 10) "Sea-current speed V_c";
   input Types.Angle current_alpha(start = 0) "Sea-current angle of attack alpha_c";
   input Types.Angle current_beta(start = 0) "Sea-current sideslip angle beta_c";
   input Real thruster1_efficiency(start = 1, min = 0, max = 1) "Fault: fraction of its thrust thruster 1 delivers (1 = healthy, 0 = dead)";
