@@ -57,18 +57,37 @@ def _runner_rate(path: Path, n: int, h: float) -> tuple[float, float, float]:
     return n / wall, out[OUTPUTS.index("z")], out[OUTPUTS.index("psi")]
 
 
-def _recorder_rate(path: Path, n: int, h: float) -> tuple[float, np.ndarray]:
-    """(steps/s of FMUSession.recorder over n steps in batches of 256, (n, 2) z and psi)."""
+def _evaluation_counts(fmu) -> tuple[int, int] | None:
+    """(settles, derivative evaluations) since instantiation, from the kaxan_evaluation_counts
+    extension of a kaxan-built FMI 2.0 FMU (runner/fmi/csrc/fmi2/cache.c); None without it."""
+    import ctypes
+
+    func = getattr(getattr(fmu._fmu, "dll", None), "kaxan_evaluation_counts", None)
+    if func is None or fmu.fmi != 2:
+        return None
+    func.argtypes = [ctypes.c_void_p, ctypes.POINTER(ctypes.c_ulonglong * 2)]
+    func.restype = None
+    counts = (ctypes.c_ulonglong * 2)()
+    func(fmu._fmu.component, ctypes.byref(counts))
+    return int(counts[0]), int(counts[1])
+
+
+def _recorder_rate(path: Path, n: int, h: float) -> tuple[float, np.ndarray, float | None]:
+    """(steps/s of FMUSession.recorder over n steps in batches of 256, (n, 2) z and psi,
+    evaluations of the model per step: derivatives plus settles, or None if not counted)."""
     from ..fmi.session import FMUSession
 
     with FMUSession(path, step_size=h, start_values=_test_mode()) as fmu:
         record = fmu.recorder(("z", "psi"))
         Y = np.empty((n, 2))
+        before = _evaluation_counts(fmu)
         t0 = time.perf_counter()
         for i in range(0, n, 256):
             record(Y[i:i + 256])
         wall = time.perf_counter() - t0
-    return n / wall, Y
+        after = _evaluation_counts(fmu)
+    per_step = None if before is None else (sum(after) - sum(before)) / n
+    return n / wall, Y, per_step
 
 
 def _c_harness(path: Path, steps: int, rounds: int, h: float):
@@ -99,7 +118,7 @@ def measure_fmu_speed(ctx) -> dict:
     for _ in range(ROUNDS):
         rate, z_end, _ = _runner_rate(path, n, h)
         runner = max(runner, rate)
-        rate, Y_fmu = _recorder_rate(path, n, h)
+        rate, Y_fmu, evaluations = _recorder_rate(path, n, h)
         recorder = max(recorder, rate)
         if peer is not None:
             t0 = time.perf_counter()
@@ -127,6 +146,11 @@ def measure_fmu_speed(ctx) -> dict:
         fig["numba_rk4_steps_per_s"] = (numba_rate, "steps/s")
         fig["fmu_runner_over_numba"] = (runner / numba_rate, "x")
         fig["fmu_recorder_over_numba"] = (recorder / numba_rate, "x (per core)")
+        if evaluations:
+            # the FMU's Dormand-Prince step evaluates the model ~7 times (6 stages + the end
+            # values), RK4 4 times: the same ratio per evaluation of the equations
+            fig["fmu_evaluations_per_step"] = (evaluations, "(derivatives + settles; RK4: 4)")
+            fig["fmu_recorder_over_numba_per_evaluation"] = (recorder / numba_rate * evaluations / 4.0, "x")
         fig["numba_vs_numpy_max_dz"] = (float(np.abs(Y_nb[:n_np, 0] - Y_np[:, 0]).max()), "m (same RK4)")
         fig["fmu_vs_numba_max_dz"] = (float(np.abs(Y_nb[:, 0] - Y_fmu[:, 0]).max()), "m (DOPRI5 1e-6 vs RK4)")
     else:
