@@ -199,7 +199,8 @@ m = [1.0, -1.0, 0.0]
 def test_a_start_value_outside_the_model_description_range_is_refused_before_any_run(tmp_path, capsys):
     """[start] m = 0 is outside MassSpringDamper.fmu's m (min 1e-6): every run would fail the
     same way, so the sweep stops at once, one line naming the key, exit 2, no results file
-    (a [vary] value outside fails only its own runs: test above)."""
+    (a [vary] list value outside fails only its own runs: test above); so does a uniform
+    distribution reaching below it."""
     from kaxan.runner import cli
 
     spec = write_spec(tmp_path, "stop_time = 0.5\nstep = 0.01\n[start]\nm = 0.0\n[vary]\nc = [1.0, 2.0]\n"
@@ -208,6 +209,11 @@ def test_a_start_value_outside_the_model_description_range_is_refused_before_any
     err = capsys.readouterr().err.strip()
     assert "start.m: m = 0 is outside [0.000001, None]" in err and str(spec) in err and len(err.splitlines()) == 1
     assert not (tmp_path / "out.csv").exists()
+    spec = write_spec(tmp_path, "stop_time = 0.5\nstep = 0.01\nsampling = 'random'\nsamples = 4\nseed = 1\n[vary]\n"
+                      "m = {distribution = 'uniform', low = -1.0, high = 2.0}\n" + METRICS_TOML)
+    assert cli.main(["sweep", str(spec), "--workers", "1", "--out", str(tmp_path / "out"), "--no-progress"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "vary.m: m = -1 is outside [0.000001, None]" in err and len(err.splitlines()) == 1
 
 
 @needs_msd

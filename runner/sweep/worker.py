@@ -236,16 +236,17 @@ def _check(spec: SweepSpec, fmu_path: str, fmu_sha: str, md, err) -> Job:
             raise err(key, f"{v.name} is {v.type}: expected {want}, got {value!r}")
 
     def within(value, v, key):
-        """A [start] value inside the variable's [min, max] of the model description: the FMU
-        refuses the rest or its equations overflow on it, and every run would fail the same
-        way (a [vary] value outside fails its own runs, which are recorded)."""
+        """A [start] value or a bounded distribution's end inside the variable's [min, max] of
+        the model description: the FMU refuses the rest, and every run (or every run sampled
+        beyond the end) would fail the same way. A [vary] list value outside fails only its
+        own runs, which are recorded."""
         if isinstance(value, str) or v.type == "Boolean":
             return
         lo = float(v.min) if v.min is not None else -math.inf
         hi = float(v.max) if v.max is not None else math.inf
         if not lo <= float(value) <= hi:
             raise err(key, f"{v.name} = {float(value):g} is outside [{v.min}, {v.max}] "
-                           f"({spec.fmu.name}'s model description): every run would fail")
+                           f"({spec.fmu.name}'s model description)")
 
     for name, value in spec.start.items():
         typed(value, mvars[name], f"start.{name}")
@@ -258,6 +259,9 @@ def _check(spec: SweepSpec, fmu_path: str, fmu_sha: str, md, err) -> Job:
             elif mvars[axis.name].type == "Boolean":
                 raise err(f"vary.{axis.name}", f"{axis.name} is Boolean: a list [true, false], "
                                                "not a distribution")
+            elif axis.distribution in ("uniform", "loguniform", "randint"):
+                for end in axis.args:        # bounded: samples beyond an end would all fail
+                    within(end, mvars[axis.name], f"vary.{axis.name}")
 
     events = []
     for i, ev in enumerate(spec.events):
