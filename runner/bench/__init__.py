@@ -178,8 +178,9 @@ def measure_loop_overhead(ctx: BenchContext) -> dict:
 def measure_realtime_lateness(ctx: BenchContext) -> dict:
     """The real loop (kaxan.runner.live.app, test mode, stream on, no telemetry) paced at
     1/ctx.step Hz: lateness, and the process's CPU time (time.process_time) as a share of a core,
-    beside the FMU's own share (its set + step + get in the C harness, csrc/host/fmu_bench.c) and
-    that of the pacer alone (the same number of wake-ups with no work)."""
+    beside the FMU's own share (its set + step + get in the C harness, csrc/host/fmu_bench.c),
+    that of the pacer alone (the same number of wake-ups with no work) and that of the same loop
+    run unpaced (its work with warm caches)."""
     from ..fmi.chost import HostError, time_steps
     from ..fmi.session import OUTPUTS
     from ..live.app import INPUT_NAMES, RunConfig, Simulator
@@ -219,6 +220,18 @@ def measure_realtime_lateness(ctx: BenchContext) -> dict:
         pacer.wait()
     idle = 100.0 * (time.process_time() - cpu0) / (time.perf_counter() - wall0)
     figures["rt_pacer_alone_cpu_percent"] = (idle, "% of a core (no work, same rate)")
+    # the same loop unpaced (speed 0, caches warm): its work per step at the paced rate; the
+    # paced loop costs more because every step starts cold after a sleep
+    hot = Simulator(RunConfig(fmu=fmu_path(ctx), scenario=sc, speed=0.0, duration=ctx.realtime_seconds,
+                              stream=(DEFAULT_HOST, 47899), use_input=False, quiet=True), log=lambda m: None)
+    try:
+        cpu0 = time.process_time()
+        hot_steps = hot.run().steps
+        hot_cpu = time.process_time() - cpu0
+    finally:
+        hot.close()
+    figures["rt_loop_work_warm_percent"] = (100.0 * hot_cpu / max(hot_steps, 1) / ctx.step,
+                                            "% of a core (the same steps unpaced, at the paced rate)")
     if "rt_cpu_beyond_fmu_percent" in figures:
         figures["rt_cpu_beyond_fmu_and_pacer_percent"] = (figures["rt_cpu_beyond_fmu_percent"][0] - idle,
                                                           "% of a core")
