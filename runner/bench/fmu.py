@@ -59,7 +59,7 @@ def _runner_rate(path: Path, n: int, h: float) -> tuple[float, float, float]:
 
 def _evaluation_counts(fmu) -> tuple[int, int] | None:
     """(settles, derivative evaluations) since instantiation, from the kaxan_evaluation_counts
-    extension of a kaxan-built FMI 2.0 FMU (runner/fmi/csrc/fmi2/cache.c); None without it."""
+    extension of a kaxan-built FMI 2.0 FMU (runner/fmi/csrc/common/cache.c); None without it."""
     import ctypes
 
     func = getattr(getattr(fmu._fmu, "dll", None), "kaxan_evaluation_counts", None)

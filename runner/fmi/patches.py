@@ -5,7 +5,8 @@
 patterns) that must occur exactly as often as the patch expects. If rumoca's code changes
 shape, the anchor is not found and the build stops with :class:`PatchError` naming the patch,
 the file and the anchor, instead of shipping a half-patched FMU. What a patch adds beyond a
-few lines lives in a C fragment under runner/fmi/csrc/fmi2 or csrc/fmi3, appended to model.c.
+few lines lives in a C fragment under runner/fmi/csrc/fmi2 or csrc/fmi3, appended to model.c
+(csrc/common holds those whose two versions differ only in the API's names).
 
 Each patch has a note for upstreaming to rumoca; runner/fmi/PATCHES.md collects them (and
 KaxanROV.UsersGuide.RumocaNotes summarises them for the model's users).
@@ -129,8 +130,12 @@ class Target:
         self.texts[rel] = text[:start] + body + text[end:]
 
     def fragment(self, name: str, **values: str) -> str:
-        """A C fragment of csrc/fmi<major>/ with @KEY@ placeholders filled in."""
-        text = (CSRC / f"fmi{self.major}" / name).read_text()
+        """A C fragment of csrc/fmi<major>/, or of csrc/common/ (one text for both versions, whose
+        @FMI@, @INSTANCE@ and @GET_FLOAT@ name the version's API), with @KEY@ placeholders filled in."""
+        own = CSRC / f"fmi{self.major}" / name
+        text = (own if own.is_file() else CSRC / "common" / name).read_text()
+        values = {"FMI": f"fmi{self.major}", "INSTANCE": "fmi2Component" if self.major == "2" else "fmi3Instance",
+                  "GET_FLOAT": "fmi2GetReal" if self.major == "2" else "fmi3GetFloat64", **values}
         for key, value in values.items():
             text = text.replace(f"@{key}@", value)
         left = re.findall(r"@[A-Z_]+@", text)
@@ -353,7 +358,7 @@ def _initial_states(t: Target) -> None:
 
 
 # ---------------------------------------------------------------------------------------------
-# substep-budget: no endless Discard (csrc/fmi*/substeps.c)
+# substep-budget: no endless Discard (csrc/common/substeps.c)
 # ---------------------------------------------------------------------------------------------
 def _substep_budget(t: Target) -> None:
     s = f"fmi{t.major}"
@@ -388,7 +393,7 @@ def _substep_budget(t: Target) -> None:
          "    return settle_assertion_event(m);", 1),
     ])
     declarations = (
-        "/* kaxan-build patch \"substep-budget\" (csrc/" + s + "/substeps.c) */\n"
+        "/* kaxan-build patch \"substep-budget\" (csrc/common/substeps.c) */\n"
         "static unsigned long kx_substep_budget(double step);\n"
         "static void kx_step_failed(ModelInstance* m, double start, double step, double t, double h, "
         "size_t worst, unsigned long attempts, const char* reason);\n"
@@ -629,7 +634,7 @@ def _settle_cache(t: Target) -> None:
               f"static {s}Status settle_values(ModelInstance* m) {{\n"
               f"    if (refresh_algebraics(m) != {s}OK) return {s}Error;\n"
               f"    return m->assertions_initialized ? check_assertions(m) : {s}OK;\n}}\n",
-              f"/* kaxan-build patch \"settle-cache\" (csrc/{s}/cache.c) */\n"
+              "/* kaxan-build patch \"settle-cache\" (csrc/common/cache.c) */\n"
               f"static void kx_invalidate(ModelInstance* m, bool keep_start);\n"
               f"static {s}Status kx_settled_derivatives(ModelInstance* m);\n"
               f"static {s}Status settle_values(ModelInstance* m) {{\n"

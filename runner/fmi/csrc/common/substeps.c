@@ -1,10 +1,10 @@
-/* ---- kaxan-build patch "substep-budget" (runner/fmi/csrc/fmi2/substeps.c) --------------
-   fmi2DoStep's error-controlled Dormand-Prince substeps get a budget that scales with the
+/* ---- kaxan-build patch "substep-budget" (runner/fmi/csrc/common/substeps.c) --------------
+   @FMI@DoStep's error-controlled Dormand-Prince substeps get a budget that scales with the
    communication step: KX_SUBSTEP_BASE attempts plus KX_SUBSTEPS_PER_SECOND per second of the
    step (11,000 for a 10 ms step; the model needs a few per step). A step that exhausts it, or
-   whose substep underflows, or whose equations cannot be evaluated, fails with fmi2Error and
+   whose substep underflows, or whose equations cannot be evaluated, fails with @FMI@Error and
    a message naming the time, the step and the reason; the state is rolled back to the start of
-   the step. It never answers fmi2Discard without progress (masters retry those forever). */
+   the step. It never answers @FMI@Discard without progress (masters retry those forever). */
 #define KX_SUBSTEP_BASE 1000.0
 #define KX_SUBSTEPS_PER_SECOND 1.0e6
 #define KX_MANY_SUBSTEPS 100UL
@@ -21,8 +21,8 @@ static void kx_step_failed(ModelInstance* m, double start, double step, double t
         snprintf(where, sizeof where, "; largest local error in %s", kx_state_name(worst));
     else
         where[0] = '\0';
-    kx_log(m, fmi2Error, "error",
-           "fmi2DoStep(currentCommunicationPoint = %.9g s, communicationStepSize = %.9g s) failed at "
+    kx_log(m, @FMI@Error, "error",
+           "@FMI@DoStep(currentCommunicationPoint = %.9g s, communicationStepSize = %.9g s) failed at "
            "t = %.12g s: %s after %lu substep attempts (budget %lu; last substep %.3g s%s); the "
            "state is rolled back to t = %.9g s",
            start, step, t, reason, attempts, kx_substep_budget(step), h, where, start);
@@ -31,7 +31,7 @@ static void kx_step_failed(ModelInstance* m, double start, double step, double t
 static void kx_step_done(ModelInstance* m, double start, double step, unsigned long attempts,
                          unsigned long rejected) {
     if (attempts > KX_MANY_SUBSTEPS)
-        kx_log(m, fmi2OK, "step",
-               "fmi2DoStep(%.9g s, %.9g s) took %lu substep attempts (%lu rejected, budget %lu)",
+        kx_log(m, @FMI@OK, "step",
+               "@FMI@DoStep(%.9g s, %.9g s) took %lu substep attempts (%lu rejected, budget %lu)",
                start, step, attempts, rejected, kx_substep_budget(step));
 }

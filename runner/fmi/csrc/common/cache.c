@@ -1,13 +1,13 @@
-/* ---- kaxan-build patches "settle-cache" and "derivative-reuse" (runner/fmi/csrc/fmi2/cache.c)
-   rumoca's fmi2GetReal settles the whole model (refresh_algebraics) once per value reference:
+/* ---- kaxan-build patches "settle-cache" and "derivative-reuse" (runner/fmi/csrc/common/cache.c)
+   rumoca's @GET_FLOAT@ settles the whole model (refresh_algebraics) once per value reference:
    reading 32 outputs evaluated the model 32 times. A settled instance now stays settled until
    something that could change its values happens: every API call except the getters clears the
    flag before it runs (the generated wrappers call kx_invalidate), and so does restoring an
-   FMU state; fmi2DoStep ends with a settle of its own, so the outputs after a step cost nothing.
+   FMU state; @FMI@DoStep ends with a settle of its own, so the outputs after a step cost nothing.
    The model's refresh plans are straight assignments (the patch checks this), so settling an
    already settled instance again would give the same bits: the cache changes no value.
-   fmi2DoStep keeps the derivative at the end of its last substep (Dormand-Prince's seventh
-   stage, "first same as last"); the next fmi2DoStep starts from it instead of evaluating the
+   @FMI@DoStep keeps the derivative at the end of its last substep (Dormand-Prince's seventh
+   stage, "first same as last"); the next @FMI@DoStep starts from it instead of evaluating the
    model at the same state again, unless anything but getters was called in between. */
 
 /* Forget the settled values (and, unless keep_start, the derivative the next step starts from). */
@@ -18,16 +18,16 @@ static void kx_invalidate(ModelInstance* m, bool keep_start) {
 }
 
 /* The derivatives at the current state, evaluated once per change (derivative value references). */
-static fmi2Status kx_settled_derivatives(ModelInstance* m) {
-    if (m->kx_derivatives_settled) return fmi2OK;
-    if (evaluate_derivatives(m) != fmi2OK) return fmi2Error;
+static @FMI@Status kx_settled_derivatives(ModelInstance* m) {
+    if (m->kx_derivatives_settled) return @FMI@OK;
+    if (evaluate_derivatives(m) != @FMI@OK) return @FMI@Error;
     m->kx_derivatives_settled = true;
-    return fmi2OK;
+    return @FMI@OK;
 }
 
 /* kaxan extension (not part of FMI): how often this instance settled its values and evaluated
    its derivatives since instantiation; lets a test count evaluations per call. */
-FMI_EXPORT void kaxan_evaluation_counts(fmi2Component c, unsigned long long counts[2]) {
+FMI_EXPORT void kaxan_evaluation_counts(@INSTANCE@ c, unsigned long long counts[2]) {
     const ModelInstance* m = c;
     if (!m || !counts) return;
     counts[0] = m->kx.settles;
