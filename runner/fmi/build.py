@@ -240,14 +240,7 @@ def normalise(fmu_dir: Path, spec: FmuSpec, digest: str, variables: dict[str, di
                 real.set("quantity", info["quantity"])
         if real is not None and real.get("unit"):
             units.add(real.get("unit"))
-    unit_defs = root.find("UnitDefinitions")
-    if unit_defs is None:
-        unit_defs = ET.Element("UnitDefinitions")
-        root.insert(_child_index(root, ("ModelExchange", "CoSimulation")) + 1, unit_defs)
-    known = {u.get("name") for u in unit_defs.findall("Unit")}
-    for name in sorted(units - known):
-        ET.SubElement(unit_defs, "Unit", name=name)
-    unit_defs[:] = sorted(unit_defs, key=lambda u: u.get("name"))
+    _define_units(root, units)
 
     for old in root.findall("DefaultExperiment") + root.findall("VendorAnnotations"):
         root.remove(old)
@@ -260,6 +253,18 @@ def normalise(fmu_dir: Path, spec: FmuSpec, digest: str, variables: dict[str, di
                   sha256=digest, files=str(len(source_files(spec.package_dir))))
     root.insert(at + 1, vendor)
     patches.write_model_description(root, md_path)
+
+
+def _define_units(root: ET.Element, units: set[str]) -> None:
+    """<UnitDefinitions> holds every unit the variables use, sorted by name (both FMI versions)."""
+    unit_defs = root.find("UnitDefinitions")
+    if unit_defs is None:
+        unit_defs = ET.Element("UnitDefinitions")
+        root.insert(_child_index(root, ("ModelExchange", "CoSimulation")) + 1, unit_defs)
+    known = {u.get("name") for u in unit_defs.findall("Unit")}
+    for name in sorted(units - known):
+        ET.SubElement(unit_defs, "Unit", name=name)
+    unit_defs[:] = sorted(unit_defs, key=lambda u: u.get("name"))
 
 
 def normalise_fmi3(fmu_dir: Path, spec: FmuSpec, digest: str, variables: dict[str, dict],
@@ -289,14 +294,7 @@ def normalise_fmi3(fmu_dir: Path, spec: FmuSpec, digest: str, variables: dict[st
                 node.set("quantity", info["quantity"])
         if node.get("unit"):
             units.add(node.get("unit"))
-    unit_defs = root.find("UnitDefinitions")
-    if unit_defs is None:
-        unit_defs = ET.Element("UnitDefinitions")
-        root.insert(_child_index(root, ("ModelExchange", "CoSimulation")) + 1, unit_defs)
-    known = {u.get("name") for u in unit_defs.findall("Unit")}
-    for name in sorted(units - known):
-        ET.SubElement(unit_defs, "Unit", name=name)
-    unit_defs[:] = sorted(unit_defs, key=lambda u: u.get("name"))
+    _define_units(root, units)
     for old in root.findall("DefaultExperiment") + root.findall("Annotations"):
         root.remove(old)
     at = _child_index(root, ("ModelExchange", "CoSimulation", "UnitDefinitions",
