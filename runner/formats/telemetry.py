@@ -326,13 +326,26 @@ def iter_telemetry(path: str | Path, columns=None):
     ``columns``: the names to read (default all; names the file lacks are left out).
     Empty cells and ``nan`` read as NaN; a line cut by a kill at the end is dropped."""
     import pyarrow as pa
-    import pyarrow.csv as pacsv
 
     path = Path(path)
     names, start, end = _header(path)
     wanted = [n for n in names if n not in TEXT_COLUMNS and (columns is None or n in set(columns))]
     if end <= start or not wanted:
         return
+    for batch in _batches(path, names, start, end, {n: pa.float64() for n in wanted},
+                          ["", "nan", "NaN", "-nan"], strings_can_be_null=False):
+        yield {n: batch.column(i).to_numpy(zero_copy_only=False)
+               for i, n in enumerate(batch.schema.names)}
+
+
+def _batches(path: Path, names: list[str], start: int, end: int, column_types: dict,
+             null_values: list[str], strings_can_be_null: bool):
+    """pyarrow record batches of the rows between byte offsets start and end of a telemetry
+    CSV (header ``names``), only the columns of ``column_types``; a parse error is a
+    TelemetryError naming the file."""
+    import pyarrow as pa
+    import pyarrow.csv as pacsv
+
     window = _Window(path, start, end)
     try:
         reader = pacsv.open_csv(
@@ -341,16 +354,14 @@ def iter_telemetry(path: str | Path, columns=None):
                                            use_threads=False),
             parse_options=pacsv.ParseOptions(newlines_in_values=False),
             convert_options=pacsv.ConvertOptions(
-                column_types={n: pa.float64() for n in wanted}, include_columns=wanted,
-                null_values=["", "nan", "NaN", "-nan"], strings_can_be_null=False),
+                column_types=column_types, include_columns=list(column_types),
+                null_values=null_values, strings_can_be_null=strings_can_be_null),
             memory_pool=pa.system_memory_pool())
         while True:
             try:
-                batch = reader.read_next_batch()
+                yield reader.read_next_batch()
             except StopIteration:
                 break
-            yield {n: batch.column(i).to_numpy(zero_copy_only=False)
-                   for i, n in enumerate(batch.schema.names)}
     except (pa.ArrowInvalid, pa.ArrowException) as exc:
         text = " ".join(str(exc).split())
         raise TelemetryError(f"{path}: not a telemetry CSV: "
@@ -405,39 +416,17 @@ def read_events(path: str | Path) -> list[tuple[float, str, str]]:
     """The events of a telemetry CSV as [(time, kind, text), ...] in file order (none if the
     file has no ``event`` column); streamed like :func:`iter_telemetry`."""
     import pyarrow as pa
-    import pyarrow.csv as pacsv
 
     path = Path(path)
     names, start, end = _header(path)
     if "event" not in names or TIME_COLUMN not in names or end <= start:
         return []
-    window = _Window(path, start, end)
     out = []
-    try:
-        reader = pacsv.open_csv(
-            window,
-            read_options=pacsv.ReadOptions(column_names=names, block_size=MAX_LINE,
-                                           use_threads=False),
-            parse_options=pacsv.ParseOptions(newlines_in_values=False),
-            convert_options=pacsv.ConvertOptions(
-                column_types={TIME_COLUMN: pa.float64(), "event": pa.string()},
-                include_columns=[TIME_COLUMN, "event"], null_values=[""],
-                strings_can_be_null=True),
-            memory_pool=pa.system_memory_pool())
-        while True:
-            try:
-                batch = reader.read_next_batch()
-            except StopIteration:
-                break
-            times = batch.column(batch.schema.get_field_index(TIME_COLUMN)).to_pylist()
-            cells = batch.column(batch.schema.get_field_index("event")).to_pylist()
-            for t, cell in zip(times, cells):
-                if cell:
-                    out += [(t, kind, text) for kind, text in parse_events(cell)]
-    except (pa.ArrowInvalid, pa.ArrowException) as exc:
-        text = " ".join(str(exc).split())
-        raise TelemetryError(f"{path}: not a telemetry CSV: "
-                             f"{text[:200] + ('...' if len(text) > 200 else '')}") from None
-    finally:
-        window.close()
+    for batch in _batches(path, names, start, end, {TIME_COLUMN: pa.float64(), "event": pa.string()},
+                          [""], strings_can_be_null=True):
+        times = batch.column(batch.schema.get_field_index(TIME_COLUMN)).to_pylist()
+        cells = batch.column(batch.schema.get_field_index("event")).to_pylist()
+        for t, cell in zip(times, cells):
+            if cell:
+                out += [(t, kind, text) for kind, text in parse_events(cell)]
     return out
