@@ -23,6 +23,18 @@ REPO = Path(__file__).resolve().parent.parent
 FMUS = REPO / "fmus"
 
 
+@pytest.fixture(scope="module")
+def ctx():
+    """A headless OpenGL context (EGL/Mesa) for rendering tests; skips without one."""
+    from kaxan.viewer.offscreen import NoContextError, create_context
+    try:
+        c = create_context()
+    except NoContextError as exc:
+        pytest.skip(f"no OpenGL context: {exc}")
+    yield c
+    c.release()
+
+
 @pytest.fixture(scope="session")
 def repo() -> Path:
     return REPO

@@ -117,17 +117,6 @@ def test_the_landing_exercise_is_judged_on_the_fmus_touch_down(tmp_path, capsys)
 # --------------------------------------------------------------------------------------------
 # what the window draws
 # --------------------------------------------------------------------------------------------
-@pytest.fixture(scope="module")
-def ctx():
-    from kaxan.viewer.offscreen import NoContextError, create_context
-    try:
-        c = create_context()
-    except NoContextError as exc:
-        pytest.skip(f"no OpenGL context: {exc}")
-    yield c
-    c.release()
-
-
 def test_a_contact_flashes_marks_the_seabed_and_shows_on_the_hud(ctx):
     from kaxan.runner.formats.stream import FLAG_DEPTH_HOLD, StateMessage
     from kaxan.viewer.hud import HudInfo

@@ -52,17 +52,6 @@ def test_panels_never_overlap_and_stay_in_the_window():
             assert sx <= cx - r and cx + r <= sx + sw and sy <= cy - r and cy + r <= sy + sh
 
 
-@pytest.fixture(scope="module")
-def ctx():
-    from kaxan.viewer.offscreen import NoContextError, create_context
-    try:
-        c = create_context()
-    except NoContextError as exc:
-        pytest.skip(f"no OpenGL context: {exc}")
-    yield c
-    c.release()
-
-
 def info(**kw):
     from kaxan.viewer.hud import HudInfo
     base = dict(state=state(), link="LIVE 127.0.0.1:47800", link_ok=True, fps=45.0, rtf=1.0, session=session(),
