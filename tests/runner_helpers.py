@@ -164,7 +164,13 @@ class FmuRunner:
             # FMUStepError if fmi2DoStep does not return fmi2OK; communication point k*step
             self.session.step(step)
             rows.append(self.read_outputs())
-        data = np.array(rows)
-        res = {name: data[:, i] for i, name in enumerate(rm.OUTPUT_NAMES)}
-        res["time"] = np.arange(n + 1) * step
-        return res
+        return output_arrays(rows, step)
+
+
+def output_arrays(rows: list, step: float) -> dict:
+    """Rows of the reference model's outputs, one per communication point from t = 0, as
+    {name: array} plus "time" (the shape kaxan.runner.thesis.reference_model.simulate returns)."""
+    data = np.array(rows)
+    res = {name: data[:, i] for i, name in enumerate(rm.OUTPUT_NAMES)}
+    res["time"] = np.arange(len(rows)) * step
+    return res

@@ -15,7 +15,7 @@ import pytest
 
 from kaxan.runner.thesis import reference_model as rm
 from kaxan.runner.thesis.reference_model import KaxanReference, simulate
-from runner_helpers import FmuRunner, inputs_at, kaxan_fmu_path
+from runner_helpers import FmuRunner, inputs_at, kaxan_fmu_path, output_arrays
 
 FMU_PATH = kaxan_fmu_path()
 NORMAL_STEP = 0.016                  # thesis sec. 3.6.5 normal mode
@@ -46,10 +46,7 @@ def closed_loop(fmu: FmuRunner, params: dict, stop_time: float, step: float, con
         fmu.set_inputs([u[name] for name in rm.INPUT_NAMES])
         fmu.session.step(step)
         rows.append(fmu.read_outputs())
-    data = np.array(rows)
-    res = {name: data[:, i] for i, name in enumerate(rm.OUTPUT_NAMES)}
-    res["time"] = np.arange(n + 1) * step
-    return res
+    return output_arrays(rows, step)
 
 
 def kinetic_energy(model: KaxanReference, res: dict) -> np.ndarray:
