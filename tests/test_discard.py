@@ -143,6 +143,27 @@ def test_a_step_beyond_the_substep_budget_is_an_error_with_a_message(sliding_fmu
     assert "budget 11000" in line and "largest local error in x" in line and "rolled back" in line
 
 
+def test_a_failing_dense_batch_fails_at_the_step_stepping_fails(sliding_fmu, capfd):
+    """kaxan_fmi2RecordDense (csrc/common/dense.c): a chunk the error control cannot finish is
+    rolled back and stepped again sample by sample, so the error has the time and the one
+    message of the stepped recorder (10 ms step), not of the long dense step."""
+    from kaxan.runner.fmi.session import FMUSession, FMUStepError
+
+    stepped, _, _ = _sliding_run(sliding_fmu, 1e-10)
+    capfd.readouterr()
+    with FMUSession(sliding_fmu, step_size=0.01, required=None, tolerance=1e-10) as session:
+        record = session.recorder(("y",), dense=True)
+        Y = np.full((200, 1), np.nan)
+        with pytest.raises(FMUStepError) as failed:
+            record(Y)
+        assert failed.value.status == 3 and session.time == pytest.approx(stepped.time)
+        done = int(round(session.time / 0.01))
+        assert np.isfinite(Y[:done]).all() and abs(Y[done - 1, 0]) < 0.02   # rows before it kept
+    log = capfd.readouterr().out + "\n" + str(failed.value)
+    lines = {ln for ln in log.splitlines() if "fmi2DoStep(currentCommunicationPoint" in ln}
+    assert len(lines) == 1 and "communicationStepSize = 0.01 s" in lines.pop()
+
+
 # ---- model exchange under CVODE ---------------------------------------------------------
 def _scenario_inputs(scenario, stop: float) -> np.ndarray:
     """The scenario's current schedule as an fmpy input table (steps: duplicate times)."""

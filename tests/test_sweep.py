@@ -152,11 +152,14 @@ Ki = [0, 300]
 
 
 @needs_msd
-def test_rows_match_an_independent_fmpy_simulation(tmp_path):
-    """The engine's metrics for one run equal those of fmpy.simulate_fmu on the same settings."""
+@pytest.mark.parametrize("recording, tolerance", [("steps", 1e-9), ("dense", 1e-5)])
+def test_rows_match_an_independent_fmpy_simulation(tmp_path, recording, tolerance):
+    """The engine's metrics for one run equal those of fmpy.simulate_fmu on the same settings:
+    to the last digits when it steps at every sample as fmpy does (the default), to the order
+    of the FMU's tolerance when it samples the integrator's continuous extension."""
     from fmpy import simulate_fmu
 
-    res = _run(write_spec(tmp_path, GRID), tmp_path / "grid")
+    res = _run(write_spec(tmp_path, f'recording = "{recording}"\n' + GRID), tmp_path / "grid")
     assert res.counts == {"ok": 8} and res.new_runs == 8
     row = next(r for r in res.rows if (r["Kp"], r["Kd"], r["Ki"]) == (350, 50, 300))
     sim = simulate_fmu(str(MSD), stop_time=1.5, output_interval=0.001, fmi_type="CoSimulation",
@@ -164,9 +167,9 @@ def test_rows_match_an_independent_fmpy_simulation(tmp_path):
                        output=["x"])
     t, x = sim["time"], sim["x"]
     assert len(t) == 1501
-    assert row["rise_time"] == pytest.approx(metrics.rise_time(t, x, 1.0), abs=1e-9)
-    assert row["overshoot"] == pytest.approx(metrics.overshoot(t, x, 1.0), abs=1e-9)
-    assert row["settling_time"] == pytest.approx(metrics.settling_time(t, x, 1.0, never="end"), abs=1e-9)
+    assert row["rise_time"] == pytest.approx(metrics.rise_time(t, x, 1.0), abs=tolerance)
+    assert row["overshoot"] == pytest.approx(metrics.overshoot(t, x, 1.0), abs=tolerance)
+    assert row["settling_time"] == pytest.approx(metrics.settling_time(t, x, 1.0, never="end"), abs=tolerance)
     # runs differ, i.e. each run really got its own gains after reset()
     assert len({round(r["overshoot"], 9) for r in res.rows}) == 8
 

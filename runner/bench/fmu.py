@@ -5,7 +5,11 @@
 * the runner's step from Python: set the 11 inputs the runner sets (kaxan.runner.live.app
   INPUT_NAMES), fmi2DoStep, get the 32 outputs it reads (kaxan.runner.fmi.session.OUTPUTS),
   through FMUSession's fast path;
-* the sweep's recorder path: FMUSession.recorder, one call per batch (kaxan_fmi2Record);
+* the sweep's recorder path: FMUSession.recorder, one call per batch (kaxan_fmi2Record), and
+  its dense form (kaxan_fmi2RecordDense: the samples from the integrator's continuous
+  extension, the integrator not stopped at each), recording states only (z, psi) and with an
+  output that is not a state (F4, one settle per sample); the z of both recorders against the
+  FMU stepped at every sample at tolerance 1e-10;
 * fmi2DoStep alone and set + step + get in the plain C harness (csrc/host/fmu_bench.c), no
   interpreter around the calls (minimum and median over rounds);
 * the peers: the reference model as numpy RK4 (kaxan.runner.thesis.reference_model), as a
@@ -72,14 +76,16 @@ def _evaluation_counts(fmu) -> tuple[int, int] | None:
     return int(counts[0]), int(counts[1])
 
 
-def _recorder_rate(path: Path, n: int, h: float) -> tuple[float, np.ndarray, float | None]:
-    """(steps/s of FMUSession.recorder over n steps in batches of 256, (n, 2) z and psi,
-    evaluations of the model per step: derivatives plus settles, or None if not counted)."""
+def _recorder_rate(path: Path, n: int, h: float, dense: bool = False, names=("z", "psi"),
+                   tolerance: float | None = None) -> tuple[float, np.ndarray, float | None]:
+    """(steps/s of FMUSession.recorder over n steps in batches of 256, (n, len(names)) of the
+    names (z and psi), evaluations of the model per step: derivatives plus settles, or None if
+    not counted); ``dense``: the recorder that samples the continuous extension."""
     from ..fmi.session import FMUSession
 
-    with FMUSession(path, step_size=h, start_values=_test_mode()) as fmu:
-        record = fmu.recorder(("z", "psi"))
-        Y = np.empty((n, 2))
+    with FMUSession(path, step_size=h, start_values=_test_mode(), tolerance=tolerance) as fmu:
+        record = fmu.recorder(names, dense=dense)
+        Y = np.empty((n, len(names)))
         before = _evaluation_counts(fmu)
         t0 = time.perf_counter()
         for i in range(0, n, 256):
@@ -114,12 +120,17 @@ def measure_fmu_speed(ctx) -> dict:
     peer = peers.NumbaRK4(model, inputs) if peers.numba_available() else None
     # the machine is shared: ROUNDS alternating rounds of the FMU paths and the numba peer, the
     # best of each (the least disturbed), so that a busy second does not decide a ratio
-    runner = recorder = numba_rate = 0.0
+    runner = recorder = dense = dense_algebraic = numba_rate = 0.0
     for _ in range(ROUNDS):
         rate, z_end, _ = _runner_rate(path, n, h)
         runner = max(runner, rate)
         rate, Y_fmu, evaluations = _recorder_rate(path, n, h)
         recorder = max(recorder, rate)
+        rate, Y_dense, dense_evaluations = _recorder_rate(path, n, h, dense=True)
+        dense = max(dense, rate)
+        # an output that is not a state settles the model at every sample
+        rate, _, algebraic_evaluations = _recorder_rate(path, n, h, dense=True, names=("z", "psi", "F4"))
+        dense_algebraic = max(dense_algebraic, rate)
         if peer is not None:
             t0 = time.perf_counter()
             Y_nb = peer.run(n, h)
@@ -127,6 +138,13 @@ def measure_fmu_speed(ctx) -> dict:
     c = _c_harness(path, max(50, n // 4), 8, h)
     fig["fmu_runner_steps_per_s"] = (runner, "steps/s")
     fig["fmu_recorder_steps_per_s"] = (recorder, "steps/s")
+    fig["fmu_dense_recorder_steps_per_s"] = (dense, "steps/s (z, psi)")
+    fig["fmu_dense_recorder_algebraic_steps_per_s"] = (dense_algebraic, "steps/s (z, psi, F4)")
+    # accuracy: both recorders against the FMU stepped at every sample at tolerance 1e-10
+    _, Y_tight, _ = _recorder_rate(path, n, h, tolerance=1e-10)
+    fig["fmu_recorder_vs_tight_max_dz"] = (float(np.abs(Y_fmu[:, 0] - Y_tight[:, 0]).max()), "m (tolerance 1e-6 vs 1e-10)")
+    fig["fmu_dense_vs_tight_max_dz"] = (float(np.abs(Y_dense[:, 0] - Y_tight[:, 0]).max()), "m (tolerance 1e-6 vs 1e-10)")
+    fig["fmu_dense_vs_recorder_max_dz"] = (float(np.abs(Y_dense[:, 0] - Y_fmu[:, 0]).max()), "m")
     fig["c_do_step_us"] = (c.do_step_ns[0] / 1e3, "us (min of 8 rounds)")
     fig["c_do_step_median_us"] = (c.do_step_ns[1] / 1e3, "us")
     fig["c_set_step_get_us"] = (c.io_ns[0] / 1e3, "us (min of 8 rounds)")
@@ -146,6 +164,11 @@ def measure_fmu_speed(ctx) -> dict:
         fig["numba_rk4_steps_per_s"] = (numba_rate, "steps/s")
         fig["fmu_runner_over_numba"] = (runner / numba_rate, "x")
         fig["fmu_recorder_over_numba"] = (recorder / numba_rate, "x (per core)")
+        fig["fmu_dense_recorder_over_numba"] = (dense / numba_rate, "x (per core)")
+        fig["fmu_dense_recorder_algebraic_over_numba"] = (dense_algebraic / numba_rate, "x (per core)")
+        if dense_evaluations:
+            fig["fmu_dense_evaluations_per_step"] = (dense_evaluations, "(z, psi)")
+            fig["fmu_dense_algebraic_evaluations_per_step"] = (algebraic_evaluations, "(z, psi, F4)")
         if evaluations:
             # the FMU's Dormand-Prince step evaluates the model ~7 times (6 stages + the end
             # values), RK4 4 times: the same ratio per evaluation of the equations

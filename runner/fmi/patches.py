@@ -758,6 +758,37 @@ def _batch_record(t: Target) -> None:
     t.append_fragment("record.c")
 
 
+# ---------------------------------------------------------------------------------------------
+# dense-record: a batch's samples from the integrator's continuous extension (csrc/*/dense.c)
+# ---------------------------------------------------------------------------------------------
+def _dense_record(t: Target) -> None:
+    s = f"fmi{t.major}"
+    t.require(MODEL_C, f"FMI_EXPORT {s}Status kaxan_{s}Record(")        # batch-record first
+    t.require(MODEL_C, "static void kx_invalidate(ModelInstance* m, bool keep_start);")   # settle-cache
+    t.replace(MODEL_H, "    uint64_t settles;                 /* settles of the values (settle-cache) */\n",
+              "    uint64_t settles;                 /* settles of the values (settle-cache) */\n"
+              "    struct KxDenseSink* dense;        /* the batch an accepted substep writes samples to (dense-record) */\n")
+    signature = f"static {s}Status integrate_dopri5(ModelInstance* m, double start, double step) {{"
+    t.replace(MODEL_C, signature,
+              "/* kaxan-build patch \"dense-record\" (csrc/common/dense.c) */\n"
+              "static void kx_dense_substep(ModelInstance* m, double t, double h, double t1, const double* y0, "
+              "double k[7][STATE_LEN]);\n" + signature)
+    t.edit_function(MODEL_C, signature, [
+        # an accepted substep, before its seventh stage becomes the next one's first
+        ("        if (error <= 1.0) {\n",
+         "        if (error <= 1.0) {\n"
+         "            if (m->kx.dense) kx_dense_substep(m, t, h, last ? end : t + h, y0, k);   /* dense-record */\n", 1),
+    ])
+    # a failing chunk is stepped again sample by sample, which reports the failure: not twice
+    t.replace(MODEL_C, "                           size_t worst, unsigned long attempts, const char* reason) {\n"
+                       "    char where[256];\n",
+              "                           size_t worst, unsigned long attempts, const char* reason) {\n"
+              "    if (m->kx.dense) return;   /* kaxan-build patch dense-record: the batch is stepped again */\n"
+              "    char where[256];\n")
+    t.append_fragment("dense.c")              # common: the sink, the interpolation, the rows
+    t.append_fragment("record_dense.c")       # the version's exported function
+
+
 @dataclass(frozen=True)
 class Patch:
     """One post-processing patch: name, FMI versions, what it does, and its note for rumoca."""
@@ -802,6 +833,10 @@ PATCHES: list[Patch] = [
     Patch("batch-record", (FMI2, FMI3),
           "kaxan_fmi*Record: n steps and the outputs after each in one call (a loop over doStep/get)",
           _batch_record),
+    Patch("dense-record", (FMI2, FMI3),
+          "kaxan_fmi*RecordDense: a batch's samples from Dormand-Prince's continuous extension, "
+          "the integrator not stopped at each",
+          _dense_record),
 ]
 
 

@@ -683,10 +683,12 @@ class FMUSession:
         k = len(names)
         return (ctypes.c_uint * k)(*self.refs(names)), (ctypes.c_double * k)(), k
 
-    def _batch_function(self):
+    def _batch_function(self, dense: bool = False):
         """kaxan_fmi2Record / kaxan_fmi3Record of a kaxan-build binary (csrc/fmi*/record.c:
-        n steps and their outputs in one call), with its argument types; None if absent."""
-        name = f"kaxan_fmi{self.fmi}Record"
+        n steps and their outputs in one call), or with ``dense`` kaxan_fmi*RecordDense
+        (csrc/common/dense.c: the same samples from the integrator's continuous extension), with
+        its argument types; None if absent."""
+        name = f"kaxan_fmi{self.fmi}Record" + ("Dense" if dense else "")
         if name in self._cfuncs:
             return self._cfuncs[name]
         func = getattr(self._fmu.dll, name, None)
@@ -700,7 +702,7 @@ class FMUSession:
         self._cfuncs[name] = func
         return func
 
-    def recorder(self, names, batch: bool = True):
+    def recorder(self, names, batch: bool = True, dense: bool = False):
         """``record = fmu.recorder(names); t = record(out, h=None)`` -- batch stepping.
 
         Steps ``len(out)`` times from self.time (as many :meth:`step` calls: the
@@ -711,6 +713,12 @@ class FMUSession:
         csrc/fmi*/record.c) the whole batch is one call into the binary: a C loop over its own
         fmi2DoStep and fmi2GetReal; otherwise (or ``batch=False``) the loop is here, the bare
         FMI calls plus a copy through a numpy view of the buffer.  Both give the same bits.
+
+        ``dense=True`` (a kaxan-build FMU; otherwise the same as False) does not stop the
+        integrator at every sample: a batch is a few long error-controlled steps and the
+        samples come from the Dormand-Prince continuous extension (kaxan_fmi*RecordDense,
+        csrc/common/dense.c), several times fewer model evaluations; the trajectory is the
+        integrator's at the FMU's tolerance, not the bits of stepping sample by sample.
         """
         import numpy as np
 
@@ -764,7 +772,7 @@ class FMUSession:
             if h != self._grid_h:
                 self._grid_t0, self._grid_h, self._grid_k = self.time, h, 0
             t0, k0 = self._grid_t0, self._grid_k
-            func = self._batch_function() if batch else None
+            func = (self._batch_function(True) if dense else None) or (self._batch_function() if batch else None)
             progress[0] = 0
             try:
                 if func is not None and out.dtype == np.float64 and len(out):

@@ -405,9 +405,10 @@ class CoSimulation:
         if values:
             self.setter(tuple(values))(tuple(values.values()))
 
-    def recorder(self, names):
+    def recorder(self, names, dense: bool = False):
         """``record = sim.recorder(names); t = record(out, h=None)``: ``len(out)`` system
-        steps, the Reals ``names`` after step j in ``out[j]`` (as FMUSession.recorder)."""
+        steps, the Reals ``names`` after step j in ``out[j]`` (as FMUSession.recorder; a coupled
+        system exchanges its connections at every step, so ``dense`` changes nothing)."""
         read = self.reader(names)
 
         def record(out, h: float | None = None) -> float:

@@ -10,6 +10,7 @@ sampling plan, the time grid and the metrics.  Example (the shipped ones are in
     step = 0.001                    # communication step [s] (thesis: 1 kHz)
     sampling = "grid"               # "grid" (full factorial) | "random"
     # samples = 1000 ; seed = 1     # random sampling only
+    # recording = "dense"           # samples from the integrator's continuous extension
 
     [start]                         # fixed start values (FMI names)
     depth_hold = true
@@ -94,7 +95,8 @@ COUPLINGS = ("gauss-seidel", "jacobi")
 _TOP_KEYS = {"fmu", "system", "coupling", "name", "description", "scenario_file", "sampling", "samples", "seed",
              "start", "vary",
              "scenario", "event", "metric", "reference", "diverge_limit", "run_timeout",
-             "batch", "record", *RUN_SETTINGS}
+             "batch", "record", "recording", *RUN_SETTINGS}
+RECORDINGS = ("steps", "dense")      # the first is the default
 
 
 class SpecError(InputError, ValueError):
@@ -171,6 +173,7 @@ class SweepSpec:
     raw: dict
     system: Path | None = None    # an OSP-IS system file instead of one FMU
     coupling: str = COUPLINGS[0]
+    recording: str = RECORDINGS[0]   # "dense": samples from the integrator's continuous extension
 
     @property
     def swept_names(self) -> list[str]:
@@ -367,6 +370,9 @@ def parse_spec(raw: dict, path: str | Path | None = None) -> SweepSpec:
     if batch is not None and (not isinstance(batch, int) or isinstance(batch, bool)
                               or not 1 <= batch <= 100_000):
         raise err("batch", f"must be an integer in 1 .. 100000, got {batch!r}")
+    recording = raw.get("recording", RECORDINGS[0])
+    if recording not in RECORDINGS:
+        raise err("recording", f"must be one of {', '.join(map(repr, RECORDINGS))}, got {recording!r}")
     diverge_limit = _number(raw.get("diverge_limit", 1e6), err, "diverge_limit")
     if not diverge_limit > 0:
         raise err("diverge_limit", f"must be > 0, got {diverge_limit}")
@@ -382,7 +388,7 @@ def parse_spec(raw: dict, path: str | Path | None = None) -> SweepSpec:
         diverge_limit=diverge_limit, run_timeout=run_timeout,
         batch=batch, reference=reference,
         raw=raw if scenario_digest is None else {**raw, "scenario_sha256": scenario_digest},
-        system=system, coupling=coupling)
+        system=system, coupling=coupling, recording=recording)
 
 
 def _training_scenario(value, base: Path, err):

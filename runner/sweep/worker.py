@@ -66,6 +66,7 @@ class Job:
     fmu_bytes: bytes | None = None
     system_path: str | None = None          # a system: its snapshot (fmu_path is its vehicle)
     coupling: str = "gauss-seidel"
+    recording: str = "steps"                # "dense": FMUSession.recorder(dense=True) for single-FMU runs
 
 
 class Diverged(RuntimeError):
@@ -294,7 +295,7 @@ def _check(spec: SweepSpec, fmu_path: str, fmu_sha: str, md, err) -> Job:
         variables=variables, defaults=defaults, settings=dict(spec.settings),
         start=dict(spec.start), scenario=dict(spec.scenario), events=events,
         metrics=list(spec.metrics), signals=signals, fmu_names=fmu_names,
-        diverge_limit=spec.diverge_limit, run_timeout=spec.run_timeout)
+        diverge_limit=spec.diverge_limit, run_timeout=spec.run_timeout, recording=spec.recording)
 
 
 def _snapshot(path: Path) -> tuple[str, str]:
@@ -339,7 +340,7 @@ class _Worker:
     tmp: str                        # kaxan-sweep-*: the extracted FMU (and shipped bytes)
     name: str                       # "host:pid", the rows' worker column
     new_instance: bool = False      # the last run failed: re-create the instance first
-    io: dict = field(default_factory=dict)   # signals -> (reader, recorder), made once
+    io: dict = field(default_factory=dict)   # (signals, dense) -> (reader, recorder), made once
 
 
 _SESSIONS: dict[str, _Worker] = {}
@@ -492,9 +493,10 @@ def _simulate(w: _Worker, job: Job, run: dict, env: dict) -> tuple[np.ndarray, n
                     key=lambda e: e[0])
     ev_steps = [max(0, int(math.ceil((te - t0) / h - 1e-9))) for te, _ in events]
     key = tuple(job.signals)
-    if key not in w.io:
-        w.io[key] = fmu.reader(key, numpy=True), fmu.recorder(key)
-    read, record = w.io[key]
+    dense = job.recording == "dense"
+    if (key, dense) not in w.io:
+        w.io[key, dense] = fmu.reader(key, numpy=True), fmu.recorder(key, dense=dense)
+    read, record = w.io[key, dense]
     Y = np.empty((n + 1, len(key)))
     Y[0] = read()
     limit, deadline = job.diverge_limit, time.perf_counter() + job.run_timeout
