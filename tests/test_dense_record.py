@@ -68,13 +68,50 @@ def test_the_mass_spring_damper_follows_its_exact_solution():
 
 
 def test_states_read_directly_give_the_settled_bits():
-    """Recording the states themselves skips the settle at each sample; the outputs that copy
-    them (z = eta[3], psi = eta[6]), read through a settle, must give exactly the same bits.
-    (FMI 2.0: the FMI 3.0 FMU has eta as one array variable, which is always settled.)"""
-    direct, _, evals_direct = _record(KAXAN["2.0"], STATES, dense=True, n=1000)
-    settled, _, evals_settled = _record(KAXAN["2.0"], ("z", "psi"), dense=True, n=1000)
-    assert direct.tobytes() == settled.tobytes()
-    assert evals_direct < evals_settled - 0.9            # about one settle per sample fewer
+    """Recording the states themselves reads the interpolated state; the outputs that copy them
+    (z = eta[3], psi = eta[6]) must give exactly the same bits. (FMI 2.0: the FMI 3.0 FMU has
+    eta as one array variable.)"""
+    direct, _, _ = _record(KAXAN["2.0"], STATES, dense=True, n=1000)
+    copies, _, _ = _record(KAXAN["2.0"], ("z", "psi"), dense=True, n=1000)
+    assert direct.tobytes() == copies.tobytes()
+
+
+@pytest.mark.parametrize("fmi", ["2.0", "3.0"])
+def test_outputs_that_copy_states_need_no_settle_and_give_its_bits(fmi):
+    """x .. r copy eta and nu (Export.KaxanROV: {x, ..., psi} = vehicle.eta, and nu): kaxan build
+    finds them in the flat model (patches.state_aliases) and the dense recorder reads them from
+    the interpolated state. Adding an output that is no copy (F4) makes every row settle the
+    model at the sample: the copies must read the same bits, at one evaluation more per sample."""
+    names = ("x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r")
+    direct, _, evals_direct = _record(KAXAN[fmi], names, dense=True, n=1000)
+    settled, _, evals_settled = _record(KAXAN[fmi], names + ("F4",), dense=True, n=1000)
+    assert direct.tobytes() == np.ascontiguousarray(settled[:, :len(names)]).tobytes()
+    if fmi == "2.0":
+        assert evals_direct < evals_settled - 0.9
+
+
+def _flat(equations, dims=None):
+    """A flat model (rumoca --emit flat-json) of residual equations lhs - rhs."""
+    def var(name, *subs):
+        return {"VarRef": {"name": {"name": name}, "subscripts": [{"Index": {"value": i}} for i in subs]}}
+    eqs = [{"residual": {"Binary": {"op": "Sub", "lhs": lhs(var), "rhs": rhs(var)}}} for lhs, rhs in equations]
+    return {"variables": {n: {"dims": d} for n, d in (dims or {}).items()}, "equations": eqs}
+
+
+def test_only_plain_copies_are_aliases():
+    from kaxan.runner.fmi.patches import _copy_pairs
+
+    flat = _flat([
+        (lambda v: v("a"), lambda v: v("b")),                                   # a = b
+        (lambda v: v("c"), lambda v: v("eta", 3)),                              # c = eta[3]
+        (lambda v: v("w"), lambda v: v("eta")),                                 # w = eta, both [2]
+        (lambda v: {"Array": {"elements": [v("p"), v("q")]}}, lambda v: v("nu")),   # {p, q} = nu
+        (lambda v: v("n"), lambda v: {"Unary": {"op": "Minus", "rhs": v("b")}}),    # n = -b: no
+        (lambda v: v("s"), lambda v: {"Binary": {"op": "Add", "lhs": v("a"), "rhs": v("b")}}),   # no
+        (lambda v: {"Array": {"elements": [v("p")]}}, lambda v: v("nu")),       # sizes differ: no
+    ], dims={"w": [2], "eta": [2], "nu": [2]})
+    assert sorted(_copy_pairs(flat)) == sorted([
+        ("a", "b"), ("c", "eta[3]"), ("w[1]", "eta[1]"), ("w[2]", "eta[2]"), ("p", "nu[1]"), ("q", "nu[2]")])
 
 
 def test_a_dense_batch_leaves_the_instance_where_stepping_continues():

@@ -175,12 +175,50 @@ def measure_loop_overhead(ctx: BenchContext) -> dict:
     }
 
 
+def _minimal_loop_cpu(path, step: float, steps: int) -> float:
+    """CPU share [% of a core] of the least a Python runner loop does at 1/step Hz: the same
+    Pacer, set the 11 inputs, fmi2DoStep, get the 32 outputs (FMUSession's fast path) and send
+    one state datagram of them; no input devices, judging or telemetry. On a virtual machine
+    every step starts with cold caches after the sleep, which costs far more than the warm
+    work (kaxan bench realtime_lateness: rt_loop_work_warm_percent); this is the floor."""
+    import socket
+    import struct
+
+    from ..fmi.session import OUTPUTS, FMUSession
+    from ..formats.scenario import default_scenario
+    from ..formats.stream import DEFAULT_HOST
+    from ..live.app import INPUT_NAMES
+    from ..live.realtime import Pacer
+
+    inputs = default_scenario("test").all_inputs()
+    values = [inputs[n] for n in INPUT_NAMES]
+    pack = struct.Struct(f"<I{len(OUTPUTS)}d").pack
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock, \
+            FMUSession(path, step_size=step, start_values=inputs) as fmu:
+        sock.setblocking(False)
+        address = (DEFAULT_HOST, 47899)
+        set_inputs, read = fmu.setter(INPUT_NAMES), fmu.reader(OUTPUTS)
+        pacer = Pacer(step)
+        cpu0, wall0 = time.process_time(), time.perf_counter()
+        pacer.restart()
+        for k in range(steps):
+            set_inputs(values)
+            fmu.step()
+            try:
+                sock.sendto(pack(k, *read()), address)
+            except OSError:           # nobody listening: ICMP port unreachable
+                pass
+            pacer.wait()
+        return 100.0 * (time.process_time() - cpu0) / (time.perf_counter() - wall0)
+
+
 def measure_realtime_lateness(ctx: BenchContext) -> dict:
     """The real loop (kaxan.runner.live.app, test mode, stream on, no telemetry) paced at
     1/ctx.step Hz: lateness, and the process's CPU time (time.process_time) as a share of a core,
     beside the FMU's own share (its set + step + get in the C harness, csrc/host/fmu_bench.c),
-    that of the pacer alone (the same number of wake-ups with no work) and that of the same loop
-    run unpaced (its work with warm caches)."""
+    that of the pacer alone (the same number of wake-ups with no work), that of the same loop
+    run unpaced (its work with warm caches) and that of the least loop a Python runner could
+    be (:func:`_minimal_loop_cpu`), all in the same run."""
     from ..fmi.chost import HostError, time_steps
     from ..fmi.session import OUTPUTS
     from ..live.app import INPUT_NAMES, RunConfig, Simulator
@@ -232,6 +270,9 @@ def measure_realtime_lateness(ctx: BenchContext) -> dict:
         hot.close()
     figures["rt_loop_work_warm_percent"] = (100.0 * hot_cpu / max(hot_steps, 1) / ctx.step,
                                             "% of a core (the same steps unpaced, at the paced rate)")
+    minimal = _minimal_loop_cpu(fmu_path(ctx), ctx.step, st.steps)
+    figures["rt_minimal_loop_cpu_percent"] = (minimal, "% of a core (pacer + set/doStep/get + one datagram)")
+    figures["rt_loop_over_minimal"] = (figures["rt_cpu_percent"][0] / minimal, "x")
     if "rt_cpu_beyond_fmu_percent" in figures:
         figures["rt_cpu_beyond_fmu_and_pacer_percent"] = (figures["rt_cpu_beyond_fmu_percent"][0] - idle,
                                                           "% of a core")

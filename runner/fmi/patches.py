@@ -761,6 +761,104 @@ def _batch_record(t: Target) -> None:
 # ---------------------------------------------------------------------------------------------
 # dense-record: a batch's samples from the integrator's continuous extension (csrc/*/dense.c)
 # ---------------------------------------------------------------------------------------------
+def _copy_pairs(flat: dict):
+    """(a, b) for every equation of the flat model that only copies: ``a = b`` of two variables
+    (or array elements with constant indices, or whole arrays of one size: element by element)
+    and ``{a1, a2, ...} = b``. Names of elements are ``name[i]``; anything else (a sign, a sum,
+    a function) is not a copy."""
+    variables = flat["variables"]
+
+    def ref(node):
+        v = node.get("VarRef") if isinstance(node, dict) else None
+        if not isinstance(v, dict) or not isinstance(v.get("name"), dict):
+            return None
+        subs = v.get("subscripts") or []
+        if not all(isinstance(x, dict) and "Index" in x for x in subs):
+            return None
+        return v["name"].get("name"), tuple(int(x["Index"]["value"]) for x in subs)
+
+    def elements(r):
+        name, subs = r
+        if subs:
+            return [f"{name}[{','.join(map(str, subs))}]"]
+        dims = (variables.get(name) or {}).get("dims") or []
+        if not dims:
+            return [name]
+        if len(dims) != 1:
+            return None
+        return [f"{name}[{i}]" for i in range(1, int(dims[0]) + 1)]
+
+    for equation in flat.get("equations") or []:
+        binary = (equation.get("residual") or {}).get("Binary") if isinstance(equation, dict) else None
+        if not isinstance(binary, dict) or binary.get("op") != "Sub":
+            continue
+        sides = []
+        for node in (binary.get("lhs"), binary.get("rhs")):
+            r = ref(node)
+            if r is not None:
+                sides.append(elements(r))
+            elif isinstance(node, dict) and isinstance(node.get("Array"), dict):
+                refs = [ref(x) for x in node["Array"].get("elements") or []]
+                parts = [elements(r) for r in refs] if all(refs) else None
+                sides.append(None if parts is None or any(p is None or len(p) != 1 for p in parts)
+                             else [p[0] for p in parts])
+            else:
+                sides.append(None)
+        if None not in sides and len(sides[0]) == len(sides[1]):
+            yield from zip(*sides)
+
+
+def state_aliases(t: Target) -> list[tuple[int, int, int]]:
+    """(output value reference, state value reference, element offset) for every Real output
+    that is a copy of a continuous state through copy equations (``z = eta[3]`` by way of
+    ``vehicle.eta = vehicle.kinematics.eta``): its value is the state's, bit for bit."""
+    parent: dict[str, str] = {}
+    seen: set[str] = set()
+
+    def find(x):
+        while parent.get(x, x) != x:
+            x = parent[x]
+        return x
+
+    for a, b in _copy_pairs(t.flat):
+        seen.update((a, b))
+        ra, rb = find(a), find(b)
+        if ra != rb:
+            parent[ra] = rb
+    nodes = list(t.root.iter("ScalarVariable")) if t.fmi == FMI2 else list(t.root.find("ModelVariables"))
+    by_vr = {int(v.get("valueReference")): v for v in nodes}
+    if t.fmi == FMI2:
+        real = [v.find("Real") for v in nodes]
+        states = {nodes[int(r.get("derivative")) - 1].get("name") for r in real
+                  if r is not None and r.get("derivative")}
+    else:
+        states = {by_vr[int(v.get("derivative"))].get("name") for v in nodes if v.get("derivative")}
+    vr = t.variables()
+
+    def state_ref(name):                          # (vr, offset) of a state or a state's element
+        if name in states:
+            return vr[name], 0
+        base, _, index = name.partition("[")
+        if base in states and index[:-1].isdigit():
+            return vr[base], int(index[:-1]) - 1
+        return None
+
+    by_class: dict[str, tuple[int, int]] = {}
+    for name in seen:
+        found = state_ref(name)
+        if found is not None:
+            by_class.setdefault(find(name), found)
+    aliases = []
+    for v in nodes:
+        kind = v.find("Real") if t.fmi == FMI2 else (v if v.tag == "Float64" else None)
+        if v.get("causality") != "output" or kind is None or v.get("name") not in seen:
+            continue
+        target = by_class.get(find(v.get("name")))
+        if target is not None and state_ref(v.get("name")) is None:
+            aliases.append((int(v.get("valueReference")), *target))
+    return sorted(aliases)
+
+
 def _dense_record(t: Target) -> None:
     s = f"fmi{t.major}"
     t.require(MODEL_C, f"FMI_EXPORT {s}Status kaxan_{s}Record(")        # batch-record first
@@ -786,7 +884,9 @@ def _dense_record(t: Target) -> None:
               "    if (m->kx.dense) return;   /* kaxan-build patch dense-record: the batch is stepped again */\n"
               "    char where[256];\n")
     t.append_fragment("dense.c")              # common: the sink, the interpolation, the rows
-    t.append_fragment("record_dense.c")       # the version's exported function
+    aliases = state_aliases(t)
+    table = ", ".join(f"{{{o}u, {v}u, {k}u}}" for o, v, k in aliases) or "{0u, 0u, 0u}"
+    t.append_fragment("record_dense.c", ALIASES=table, ALIAS_COUNT=str(len(aliases)))
 
 
 @dataclass(frozen=True)
