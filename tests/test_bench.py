@@ -56,6 +56,10 @@ def test_bench_figures_on_the_kaxan_fmu(tmp_path, capsys):
     # the loop includes a doStep per step: it cannot be cheaper than doStep alone
     assert fig["loop_us_per_step"]["value"] > 0.5 * fig["fmu_do_step_us"]["value"] > 0
     assert fig["rt_steps"]["value"] == 30
+    # the baselines of the same run: the FMU's own share after a sleep, the least Python loop
+    assert 0 < fig["rt_fmu_cpu_percent"]["value"] and 0 < fig["rt_minimal_loop_cpu_percent"]["value"]
+    assert fig["rt_cpu_beyond_fmu_percent"]["value"] == pytest.approx(
+        fig["rt_cpu_percent"]["value"] - fig["rt_fmu_cpu_percent"]["value"])
     # both models stepped through the same 0.5 s of the thesis test mode
     assert fig["z_end_fmu"]["value"] == pytest.approx(fig["z_end_numpy"]["value"], abs=1e-3)
 
@@ -98,8 +102,11 @@ def test_fmu_speed_figures_and_ratios(tmp_path, capsys):
     fig = json.loads(out.read_text())["figures"]
     for key in ("fmu_runner_steps_per_s", "fmu_recorder_steps_per_s", "c_do_step_us",
                 "c_set_step_get_us", "numpy_rk4_steps_per_s", "solve_ivp_steps_per_s",
-                "fmu_runner_over_numpy", "fmu_runner_over_solve_ivp"):
+                "fmu_runner_over_numpy", "fmu_runner_over_solve_ivp", "fmu_dense_recorder_steps_per_s",
+                "fmu_dense_recorder_algebraic_steps_per_s", "fmu_dense_vs_tight_max_dz"):
         assert fig[key]["value"] > 0, key
+    # both recorders against the FMU at tolerance 1e-10: the dense one as accurate, to its order
+    assert fig["fmu_dense_vs_tight_max_dz"]["value"] < 5 * fig["fmu_recorder_vs_tight_max_dz"]["value"] + 1e-9
     from kaxan.runner.bench.peers import numba_available
 
     if numba_available():

@@ -418,7 +418,7 @@ def test_stream_messages_parse_back_exactly(tmp_path):
     rx = StreamReceiver("127.0.0.1", 0)
     try:
         sim = Simulator(RunConfig(fmu=fmu, scenario=default_scenario("test"), speed=0.0,
-                                  duration=0.2, use_input=False, stream=rx.address,
+                                  duration=0.2, use_input=False, stream=rx.address, stream_rate=0,
                                   telemetry=tmp_path / "s.csv"), log=lambda m: None)
         res = sim.run()
         sim.close()
@@ -437,6 +437,30 @@ def test_stream_messages_parse_back_exactly(tmp_path):
         assert m.depth_ref == 5.0 and m.heading_ref == 0.0
         assert m.has(FLAG_DEPTH_HOLD) and m.has(FLAG_TEST_MODE)
         assert decode(encode(m)) == m
+
+
+def test_the_default_stream_is_50_hz_and_follows_a_rewind():
+    """At 100 Hz steps the runner sends every other state (DEFAULT_STREAM_RATE: the viewer plays
+    60 ms behind the newest, three states at 50 Hz); after the clock goes back, at once."""
+    from kaxan.runner.live.app import DEFAULT_STREAM_RATE
+    from kaxan.viewer.live import LiveSource
+
+    assert LiveSource(receiver=None).playout_delay >= 2.0 / DEFAULT_STREAM_RATE
+    session = FakeSession()
+    rx = StreamReceiver("127.0.0.1", 0)
+    try:
+        sim = Simulator(RunConfig(fmu="fake", scenario=default_scenario("test"), speed=0.0,
+                                  duration=1.0, use_input=False, stream=rx.address),
+                        session=session, log=lambda m: None)
+        sim.run(max_steps=50)
+        session.time, sim.stop_reason = 0.2, None  # as a rewind to t = 0.2 s leaves it
+        sim.run(max_steps=3)
+        time.sleep(0.05)
+        times = [round(m.t, 9) for m in rx.poll()]
+    finally:
+        rx.close()
+    assert times[:26] == [round(0.02 * k, 9) for k in range(26)]      # t = 0, 0.02, ..., 0.5
+    assert times[26:] == [0.2, 0.22]                                  # right after going back
 
 
 def test_stream_rate_decimates():

@@ -175,10 +175,11 @@ def measure_loop_overhead(ctx: BenchContext) -> dict:
     }
 
 
-def _minimal_loop_cpu(path, step: float, steps: int) -> float:
+def _minimal_loop_cpu(path, step: float, steps: int, stream_every: int = 1) -> float:
     """CPU share [% of a core] of the least a Python runner loop does at 1/step Hz: the same
     Pacer, set the 11 inputs, fmi2DoStep, get the 32 outputs (FMUSession's fast path) and send
-    one state datagram of them; no input devices, judging or telemetry. On a virtual machine
+    one state datagram of them every ``stream_every`` steps; no input devices, judging or
+    telemetry. On a virtual machine
     every step starts with cold caches after the sleep, which costs far more than the warm
     work (kaxan bench realtime_lateness: rt_loop_work_warm_percent); this is the floor."""
     import socket
@@ -204,24 +205,27 @@ def _minimal_loop_cpu(path, step: float, steps: int) -> float:
         for k in range(steps):
             set_inputs(values)
             fmu.step()
-            try:
-                sock.sendto(pack(k, *read()), address)
-            except OSError:           # nobody listening: ICMP port unreachable
-                pass
+            out = read()
+            if k % stream_every == 0:
+                try:
+                    sock.sendto(pack(k, *out), address)
+                except OSError:           # nobody listening: ICMP port unreachable
+                    pass
             pacer.wait()
         return 100.0 * (time.process_time() - cpu0) / (time.perf_counter() - wall0)
 
 
 def measure_realtime_lateness(ctx: BenchContext) -> dict:
-    """The real loop (kaxan.runner.live.app, test mode, stream on, no telemetry) paced at
+    """The real loop (kaxan.runner.live.app, test mode, stream at its default rate, no telemetry) paced at
     1/ctx.step Hz: lateness, and the process's CPU time (time.process_time) as a share of a core,
-    beside the FMU's own share (its set + step + get in the C harness, csrc/host/fmu_bench.c),
-    that of the pacer alone (the same number of wake-ups with no work), that of the same loop
+    beside the FMU's own share (its set + step + get in the C harness, csrc/host/fmu_bench.c,
+    each step after a sleep of one step as in the loop; also warm, back to back), that of the
+    pacer alone (the same number of wake-ups with no work), that of the same loop
     run unpaced (its work with warm caches) and that of the least loop a Python runner could
     be (:func:`_minimal_loop_cpu`), all in the same run."""
     from ..fmi.chost import HostError, time_steps
     from ..fmi.session import OUTPUTS
-    from ..live.app import INPUT_NAMES, RunConfig, Simulator
+    from ..live.app import DEFAULT_STREAM_RATE, INPUT_NAMES, RunConfig, Simulator
     from ..live.realtime import Pacer
     from ..formats.scenario import default_scenario
     from ..formats.stream import DEFAULT_HOST
@@ -241,10 +245,15 @@ def measure_realtime_lateness(ctx: BenchContext) -> dict:
     figures = {"rt_cpu_percent": (100.0 * cpu / wall, "% of a core")}
     try:
         inputs = sc.all_inputs()
-        fmu_io = time_steps(fmu_path(ctx), steps=200, rounds=5, step_size=ctx.step, start_values=inputs,
-                            inputs={n: inputs[n] for n in INPUT_NAMES}, outputs=list(OUTPUTS)).io_ns[1]
-        fmu_share = 100.0 * fmu_io * 1e-9 * st.steps / wall
-        figures["rt_fmu_cpu_percent"] = (fmu_share, "% of a core (C harness, median)")
+        timing = time_steps(fmu_path(ctx), steps=200, rounds=5, step_size=ctx.step, start_values=inputs,
+                            inputs={n: inputs[n] for n in INPUT_NAMES}, outputs=list(OUTPUTS),
+                            paced=min(st.steps, 500))
+        # the FMU's CPU per step when, as in the loop, every step follows a sleep (its caches
+        # cold): about ten times its cost back to back on a virtual machine
+        fmu_share = 100.0 * timing.paced_ns[0] * 1e-9 * st.steps / wall
+        figures["rt_fmu_cpu_percent"] = (fmu_share, "% of a core (C harness, each step after a sleep)")
+        figures["rt_fmu_warm_cpu_percent"] = (100.0 * timing.io_ns[1] * 1e-9 * st.steps / wall,
+                                              "% of a core (C harness, back to back, median)")
         figures["rt_cpu_beyond_fmu_percent"] = (100.0 * cpu / wall - fmu_share, "% of a core")
     except HostError as exc:
         print(f"  C harness unavailable ({exc}): the FMU's share is not subtracted", flush=True)
@@ -270,8 +279,10 @@ def measure_realtime_lateness(ctx: BenchContext) -> dict:
         hot.close()
     figures["rt_loop_work_warm_percent"] = (100.0 * hot_cpu / max(hot_steps, 1) / ctx.step,
                                             "% of a core (the same steps unpaced, at the paced rate)")
-    minimal = _minimal_loop_cpu(fmu_path(ctx), ctx.step, st.steps)
-    figures["rt_minimal_loop_cpu_percent"] = (minimal, "% of a core (pacer + set/doStep/get + one datagram)")
+    every = max(1, round(1.0 / (DEFAULT_STREAM_RATE * ctx.step)))   # the loop's stream rate
+    minimal = _minimal_loop_cpu(fmu_path(ctx), ctx.step, st.steps, every)
+    figures["rt_minimal_loop_cpu_percent"] = (minimal, f"% of a core (pacer + set/doStep/get, a datagram "
+                                                       f"every {every} steps)")
     figures["rt_loop_over_minimal"] = (figures["rt_cpu_percent"][0] / minimal, "x")
     if "rt_cpu_beyond_fmu_percent" in figures:
         figures["rt_cpu_beyond_fmu_and_pacer_percent"] = (figures["rt_cpu_beyond_fmu_percent"][0] - idle,

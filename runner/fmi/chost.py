@@ -202,20 +202,24 @@ def run_host(fmu: Path, *, steps: int = 100, step_size: float | None = None,
 @dataclass
 class TimingResult:
     """fmu_bench's figures: ns per step of fmi*DoStep alone and of set + step + get (minimum and
-    median over the rounds), and the outputs after the last step."""
+    median over the rounds), and the outputs after the last step; with ``paced`` the CPU ns
+    of set + step + get per step taken after a sleep of one step (mean, median)."""
 
     do_step_ns: tuple[float, float]
     io_ns: tuple[float, float]
     outputs: dict[str, float]
+    paced_ns: tuple[float, float] | None = None
 
 
 def time_steps(fmu: Path, *, steps: int = 500, rounds: int = 10, step_size: float = 0.01,
                start_values: dict | None = None, inputs: dict | None = None,
                outputs: list[str] | None = None, tolerance: float | None = None,
-               timeout: float = 300.0) -> TimingResult:
+               paced: int = 0, timeout: float = 300.0) -> TimingResult:
     """Time the FMU's linux64 binary in the plain C harness csrc/host/fmu_bench.c: ``rounds``
     rounds of ``steps`` fmi*DoStep calls, each followed by a round of the runner's step (set
-    ``inputs``, do the step, get ``outputs``). ``tolerance`` None: the DefaultExperiment's."""
+    ``inputs``, do the step, get ``outputs``); then ``paced`` runner steps, each after a sleep
+    of ``step_size``, timed by the thread's CPU clock. ``tolerance`` None: the
+    DefaultExperiment's."""
     with zipfile.ZipFile(fmu) as zf:
         root = ET.fromstring(zf.read("modelDescription.xml"))
         fmi = "2" if root.get("fmiVersion", "").startswith("2") else "3"
@@ -254,6 +258,8 @@ def time_steps(fmu: Path, *, steps: int = 500, rounds: int = 10, step_size: floa
                 names_by_vr[info[name][0]] = name
             if tolerance is not None:
                 args += ["--tolerance", repr(tolerance)]
+            if paced:
+                args += ["--paced", str(int(paced))]
             exe = compile_host("linux64", BENCH_SOURCE)
             try:
                 done = subprocess.run([str(exe), *args], capture_output=True, text=True, timeout=timeout)
@@ -262,10 +268,10 @@ def time_steps(fmu: Path, *, steps: int = 500, rounds: int = 10, step_size: floa
     figures, values = {}, {}
     for line in done.stdout.splitlines():
         parts = line.split()
-        if len(parts) == 3 and parts[0] in ("dostep_ns", "io_ns"):
+        if len(parts) == 3 and parts[0] in ("dostep_ns", "io_ns", "paced_ns"):
             figures[parts[0]] = (float(parts[1]), float(parts[2]))
         elif len(parts) == 3 and parts[0] == "out":
             values[names_by_vr.get(int(parts[1]), parts[1])] = float(parts[2])
-    if done.returncode != 0 or len(figures) != 2:
+    if done.returncode != 0 or len(figures) != 2 + bool(paced):
         raise HostError(f"fmu_bench failed (exit {done.returncode}): {(done.stdout + done.stderr).strip()[-500:]}")
-    return TimingResult(figures["dostep_ns"], figures["io_ns"], values)
+    return TimingResult(figures["dostep_ns"], figures["io_ns"], values, figures.get("paced_ns"))

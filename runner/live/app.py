@@ -89,6 +89,11 @@ SEABED_SETPOINT_MARGIN = 0.05
 STATUS_PERIOD = 0.1      # s of wall time between exercise status messages to the window
 
 
+# the viewer draws at the display rate, interpolating 60 ms behind the newest state
+# (viewer/live.py): 50 states a second give it three in that window; more is CPU for nothing
+DEFAULT_STREAM_RATE = 50.0    # Hz (a slower step rate: every step)
+
+
 @dataclass
 class RunConfig:
     fmu: str | Path
@@ -97,7 +102,7 @@ class RunConfig:
     duration: float | None = None         # overrides scenario.duration
     telemetry: str | Path | None = None
     stream: tuple[str, int] | None = None
-    stream_rate: float | None = None      # Hz; None = every step
+    stream_rate: float | None = None      # Hz; None: DEFAULT_STREAM_RATE; 0: every step
     use_input: bool = True                # normal mode: read pads/keyboard
     keyboard: bool = False                # keyboard fallback (needs a focused window)
     mapping: object = None                # gamepad.Mapping
@@ -246,7 +251,8 @@ class Simulator:
         self._checkpointing = bool(config.checkpoint_every) and getattr(self.session, "can_save_state", False)
         self._next_checkpoint = 0.0
         self.sender = StreamSender(*config.stream) if config.stream else None
-        self._stream_period = (1.0 / config.stream_rate) if config.stream_rate else 0.0
+        rate = DEFAULT_STREAM_RATE if config.stream_rate is None else config.stream_rate
+        self._stream_period = 1.0 / rate if rate else 0.0
         self._next_stream = 0.0
         if sc.source != "<defaults>":
             from ..training.report import start_event_text
@@ -706,11 +712,15 @@ class Simulator:
                             tether=self.tether.message(self.t) if self.tether is not None else None)
 
     def _draw(self) -> None:
-        if self.sender is not None and self.t + 1e-9 >= self._next_stream:
+        period, due = self._stream_period, self._next_stream
+        # due, or simulated time went back (a rewind): send, and keep to the grid t = k*period
+        # unless the steps are longer than the period (then every step)
+        if self.sender is not None and (self.t + 1e-9 >= due or self.t + period < due - 1e-9):
             self.sender.send(self.message())
             self.camera_reset = False
-            self._next_stream = (self._next_stream + self._stream_period
-                                 if self._stream_period else self.t)
+            following = due + period
+            self._next_stream = (following if self.t < following <= self.t + period + 1e-9
+                                 else self.t + period)
         if self.remote is not None:
             now = self.wall_clock()
             if now - self._last_status >= STATUS_PERIOD:

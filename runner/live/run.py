@@ -105,8 +105,9 @@ def add_arguments(p) -> None:
                         "free port); its token is printed at start (or $KAXAN_INSTRUCTOR_TOKEN)")
     p.add_argument("--no-instructor", action="store_true", help="no instructor port")
     p.add_argument("--no-stream", action="store_true", help="send no UDP state messages (no window)")
-    p.add_argument("--stream-rate", type=number(above=0, at_most=1e6), metavar="HZ",
-                   help="stream rate (default: every step)")
+    p.add_argument("--stream-rate", type=number(at_least=0, at_most=1e6), metavar="HZ",
+                   help="state messages per second (default 50: the viewer interpolates at the "
+                        "display rate; at most one per step; 0 = every step)")
     p.add_argument("--telemetry", metavar="CSV", help="telemetry file (default runs/<scenario>-<time>.csv)")
     p.add_argument("--plots", metavar="DIR", help="write the thesis figure set here at the end "
                    "(default in test mode: next to the CSV)")

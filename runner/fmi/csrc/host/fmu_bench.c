@@ -4,12 +4,16 @@
    It loads the binary with dlopen (LoadLibrary on Windows), instantiates a co-simulation
    instance, sets the start values, initialises and then times ROUNDS rounds of STEPS steps
    each, in two loops: fmi*DoStep alone, and the runner's step (set the --in Reals and --inb
-   Booleans, fmi*DoStep, get the --out Reals). Both loops continue the same trajectory.
+   Booleans, fmi*DoStep, get the --out Reals). Both loops continue the same trajectory. With
+   --paced N (POSIX) it then takes N more runner steps in real time, each after a sleep of
+   STEP_SIZE as a real-time loop does, and times their CPU (the thread's clock): what the FMU
+   costs when every step starts with the caches another process left.
 
    usage: fmu_bench BINARY 2|3 GUID STEP_SIZE STEPS ROUNDS [--real VR=X] [--bool VR=0|1]
-                    [--in VR=X] [--inb VR=0|1] [--out VR] [--tolerance TOL]
+                    [--in VR=X] [--inb VR=0|1] [--out VR] [--tolerance TOL] [--paced N]
    Output: "dostep_ns MIN MEDIAN", "io_ns MIN MEDIAN" (nanoseconds per step over the rounds),
-   "out VR VALUE" after the last step; exit status 0 when every call succeeded. */
+   with --paced "paced_ns MEAN MEDIAN" (CPU nanoseconds per paced step), "out VR VALUE" after
+   the last step; exit status 0 when every call succeeded. */
 #define _POSIX_C_SOURCE 200809L
 #include <stdio.h>
 #include <stdlib.h>
@@ -33,6 +37,12 @@ typedef void* Library;
 static Library open_library(const char* path) { return dlopen(path, RTLD_NOW | RTLD_LOCAL); }
 static void* symbol(Library lib, const char* name) { return dlsym(lib, name); }
 static double now_ns(void) { struct timespec t; clock_gettime(CLOCK_MONOTONIC, &t); return 1e9 * (double)t.tv_sec + (double)t.tv_nsec; }
+static double cpu_ns(void) { struct timespec t; clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t); return 1e9 * (double)t.tv_sec + (double)t.tv_nsec; }
+static void pause_for(double seconds) {
+    struct timespec t = {(time_t)seconds, (long)((seconds - (double)(time_t)seconds) * 1e9)};
+    nanosleep(&t, NULL);
+}
+#define HAVE_PACED 1
 #endif
 
 #define MAX_VALUES 256
@@ -44,6 +54,7 @@ static struct {
     int fmi; const char* guid; double step; long steps; int rounds;
     double tolerance; int tolerance_defined;
     Values reals, bools, in_reals, in_bools; unsigned outs[MAX_VALUES]; int nouts;
+    long paced;
 } opt;
 
 static Library library;
@@ -105,6 +116,23 @@ static void run(Calls* calls) {
     }
     report("dostep_ns", dostep, opt.rounds);
     report("io_ns", io, opt.rounds);
+#ifdef HAVE_PACED
+    if (opt.paced > 0) {
+        double* cpu = malloc((size_t)opt.paced * sizeof *cpu), total = 0.0;
+        if (!cpu) fail("malloc", 3, k);
+        for (long j = 0; j < opt.paced; ++j, ++k) {
+            pause_for(opt.step);
+            const double c0 = cpu_ns();
+            if ((status = calls->set_inputs(calls->c)) > 1) fail("Set", status, k);
+            if ((status = calls->do_step(calls->c, (double)k * opt.step, opt.step)) > 1) fail("DoStep", status, k);
+            if ((status = calls->get_outputs(calls->c, out)) > 1) fail("Get", status, k);
+            total += cpu[j] = cpu_ns() - c0;
+        }
+        qsort(cpu, (size_t)opt.paced, sizeof cpu[0], by_value);
+        printf("paced_ns %.1f %.1f\n", total / (double)opt.paced, cpu[opt.paced / 2]);
+        free(cpu);
+    }
+#endif
     if (calls->get_outputs(calls->c, out) > 1) fail("Get", 3, k);
     for (int j = 0; j < opt.nouts; ++j) printf("out %u %.17g\n", opt.outs[j], out[j]);
 }
@@ -181,7 +209,7 @@ static void main3(void) {
 
 static void usage(void) {
     fprintf(stderr, "usage: fmu_bench BINARY 2|3 GUID STEP_SIZE STEPS ROUNDS [--real VR=X] [--bool VR=0|1] "
-                    "[--in VR=X] [--inb VR=0|1] [--out VR] [--tolerance TOL]\n");
+                    "[--in VR=X] [--inb VR=0|1] [--out VR] [--tolerance TOL] [--paced N]\n");
     exit(2);
 }
 
@@ -207,6 +235,7 @@ int main(int argc, char** argv) {
         else if (!strcmp(a, "--bool")) add(&opt.bools, argv[++k]);
         else if (!strcmp(a, "--in")) add(&opt.in_reals, argv[++k]);
         else if (!strcmp(a, "--inb")) add(&opt.in_bools, argv[++k]);
+        else if (!strcmp(a, "--paced")) opt.paced = strtol(argv[++k], NULL, 10);
         else usage();
     }
     library = open_library(argv[1]);
