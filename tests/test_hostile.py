@@ -317,6 +317,8 @@ SPECS = [  # (body replacing parts of a good spec, culprit key)
     (SPEC_HEAD + '[[metric]]\nname = "last_value"\nsignal = "x"\nscale = inf\n', "scale"),
     ('name = "../../escape"\n' + SPEC_HEAD + SPEC_METRIC, "name"),
     (SPEC_HEAD + "batch = true\n" + SPEC_METRIC, "batch"),
+    (SPEC_HEAD + 'recording = "fast"\n' + SPEC_METRIC, "recording"),
+    (SPEC_HEAD + "recording = [1]\n" + SPEC_METRIC, "recording"),
     (SPEC_HEAD + "[scenario]\nt_off = nan\n" + SPEC_METRIC, "scenario.t_off"),
     (SPEC_HEAD + '[vary]\nKp = {{distribution = "randint", low = 0, high = 1e300}}\n'
      'sampling = "random"\n' + SPEC_METRIC, "vary.Kp"),
