@@ -530,3 +530,43 @@ def test_training_scenario_file_gives_start_values_and_events(tmp_path):
     assert times == [20.0, 40.0, 70.0]
     assert spec.events[1].set["current_speed"] == pytest.approx(0.9)
     assert spec.settings["stop_time"] == 1.0                  # the spec's own stop_time wins
+
+
+KAXAN_EVENT_SPEC = """fmu = "{fmu}"
+recording = "{recording}"
+stop_time = 20.0
+step = 0.01
+[start]
+depth_hold = true
+heading_hold = true
+depth_ref = 1.0
+[vary]
+depth_Kp = [40.0, 80.0]
+[[event]]
+time = 6.0
+set = {{depth_ref = 3.0}}
+[[metric]]
+name = "last_value"
+signal = "z"
+[[metric]]
+name = "iae"
+signal = "z"
+setpoint = 3.0
+"""
+
+
+def test_dense_recording_follows_events_like_stepping(tmp_path):
+    """A dense run's batches end at its events (the inputs change between them): the set-point
+    step at 6 s is followed and the metrics equal the stepped run's to the FMU's tolerance."""
+    fmu = REPO / "fmus" / "KaxanROV.fmu"
+    rows = {}
+    for recording in ("steps", "dense"):
+        spec = tmp_path / f"{recording}.toml"
+        spec.write_text(KAXAN_EVENT_SPEC.format(fmu=fmu, recording=recording))
+        res = _run(spec, tmp_path / recording)
+        assert res.counts == {"ok": 2}
+        rows[recording] = sorted(res.rows, key=lambda r: r["depth_Kp"])
+    for stepped, dense in zip(rows["steps"], rows["dense"]):
+        assert stepped["last_value"] == pytest.approx(3.0, abs=0.05)          # the event took effect
+        assert dense["last_value"] == pytest.approx(stepped["last_value"], abs=1e-4)
+        assert dense["iae"] == pytest.approx(stepped["iae"], abs=1e-4)
