@@ -645,3 +645,12 @@ def test_the_console_sends_what_is_typed_and_shows_the_run(tmp_path, port):
         assert pump_until(lambda: done.is_set(), 10.0)
     assert pump_until(lambda: port.connected == 0, 5.0)
     run.close()
+
+
+def test_generated_tokens_never_read_as_an_option():
+    """`kaxan instructor --token TOKEN` with a token beginning with "-" is an argparse error (one
+    token_urlsafe token in 64 began so, and CI met one): tokens are letters and digits."""
+    from kaxan.runner.live.instructor import new_token
+
+    tokens = {new_token() for _ in range(2000)}
+    assert len(tokens) == 2000 and all(re.fullmatch(r"[0-9a-f]{24}", t) for t in tokens)

@@ -43,13 +43,19 @@ class _Console:
         self.announced = False        # said in the runner's log (a console that stays, not a one-shot call)
 
 
+def new_token() -> str:
+    """A random console token (96 bits) of letters and digits only: a token_urlsafe one began
+    with "-" one time in 64, and `kaxan instructor --token -x...` reads that as an option."""
+    return secrets.token_hex(12)
+
+
 class InstructorPort:
     def __init__(self, host: str, port: int, token: str | None = None, log=print,
                  clock=time.monotonic, discovery: bool = True):
         self.server = ControlServer(host, port, max_line=MAX_LINE, max_peers=MAX_CONSOLES,
                                     report_invalid=True)
         self.address = self.server.address
-        self.token = token or os.environ.get(TOKEN_ENV) or secrets.token_urlsafe(12)
+        self.token = token or os.environ.get(TOKEN_ENV) or new_token()
         self.log = log
         self.clock = clock
         self.consoles: dict[int, _Console] = {}
