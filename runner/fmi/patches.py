@@ -883,10 +883,14 @@ def _dense_record(t: Target) -> None:
               "                           size_t worst, unsigned long attempts, const char* reason) {\n"
               "    if (m->kx.dense) return;   /* kaxan-build patch dense-record: the batch is stepped again */\n"
               "    char where[256];\n")
-    t.append_fragment("dense.c")              # common: the sink, the interpolation, the rows
     aliases = state_aliases(t)
     table = ", ".join(f"{{{o}u, {v}u, {k}u}}" for o, v, k in aliases) or "{0u, 0u, 0u}"
-    t.append_fragment("record_dense.c", ALIASES=table, ALIAS_COUNT=str(len(aliases)))
+    # common: the sink, the interpolation, the state aliases, the rows. rumoca's value-reference
+    # table names a state's first slot `index` (FMI 2.0, scalars) or `base` + `count` (FMI 3.0)
+    t.append_fragment("dense.c", ALIASES=table, ALIAS_COUNT=str(len(aliases)),
+                      REF_FIRST="ref->index" if t.fmi == FMI2 else "ref->base",
+                      REF_COUNT="1" if t.fmi == FMI2 else "ref->count")
+    t.append_fragment("record_dense.c")       # the version's exported function
 
 
 @dataclass(frozen=True)

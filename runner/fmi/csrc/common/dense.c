@@ -12,6 +12,7 @@
    tolerance. A chunk that fails is rolled back and the rest of the batch is stepped by
    kaxan_@FMI@Record, so a failure is found and reported at its step, as there. */
 #define KX_DENSE_CHUNK 64
+#define KX_DENSE_MAX_DIRECT 64   /* outputs read from the interpolated state in one call, at most */
 
 typedef struct KxDenseSink {
     double t0, h;                  /* sample i of the chunk is at t0 + (k0 + i + 1)*h */
@@ -51,6 +52,39 @@ static void kx_dense_substep(ModelInstance* m, double t, double h, double t1, co
         }
         ++s->next;
     }
+}
+
+/* Outputs that copy a state (kaxan build's state_aliases: z = eta[3] through copy equations):
+   (output, state, element) value references, read from the interpolated state like the state. */
+typedef struct { unsigned output, state, element; } KxStateAlias;
+static const KxStateAlias kx_state_aliases[] = {@ALIASES@};
+static const size_t kx_state_alias_count = @ALIAS_COUNT@;
+
+/* The state index whose value vr reads (STATE_LEN: the time), or -1 if it needs a settle. */
+static long kx_dense_state_index(unsigned vr) {
+    const size_t nrefs = sizeof rmc_value_references / sizeof rmc_value_references[0];
+    size_t offset = 0;
+    for (size_t a = 0; a < kx_state_alias_count; ++a)
+        if (kx_state_aliases[a].output == vr) { vr = kx_state_aliases[a].state; offset = kx_state_aliases[a].element; break; }
+    if (vr >= nrefs) return -1;
+    const RmcValueReference* ref = &rmc_value_references[vr];
+    if (ref->column == RMC_COLUMN_TIME && offset == 0) return STATE_LEN;
+    if (ref->column == RMC_COLUMN_Y && ref->access == RMC_ACCESS_STATE && offset < @REF_COUNT@
+        && @REF_FIRST@ + offset < STATE_LEN)
+        return (long)(@REF_FIRST@ + offset);
+    return -1;
+}
+
+/* Whether every one of the nvr outputs is a state, a copy of one or the time (then index[r]
+   is its state index, STATE_LEN for the time): the rows need no settle. */
+static bool kx_dense_direct(const unsigned* vr, size_t nvr, size_t index[KX_DENSE_MAX_DIRECT]) {
+    if (nvr > KX_DENSE_MAX_DIRECT) return false;
+    for (size_t r = 0; r < nvr; ++r) {
+        const long state = kx_dense_state_index(vr[r]);
+        if (state < 0) return false;
+        index[r] = (size_t)state;
+    }
+    return true;
 }
 
 /* The outputs of the chunk's samples (all but the last) into out (row stride `stride`):

@@ -1,25 +1,5 @@
 /* kaxan_fmi2RecordDense: kaxan_fmi2Record's arguments and results (csrc/fmi2/record.c), the
    samples from the integrator's continuous extension (csrc/common/dense.c). */
-/* Outputs that copy a state (kaxan build's state_aliases: z = eta[3] through copy equations):
-   (output, state, element) value references, read from the interpolated state like the state. */
-typedef struct { unsigned output, state, element; } KxStateAlias;
-static const KxStateAlias kx_state_aliases[] = {@ALIASES@};
-static const size_t kx_state_alias_count = @ALIAS_COUNT@;
-
-/* The state index whose value vr reads (STATE_LEN: the time), or -1 if it needs a settle. */
-static long kx_dense_state_index(fmi2ValueReference vr) {
-    const size_t nrefs = sizeof rmc_value_references / sizeof rmc_value_references[0];
-    size_t offset = 0;
-    for (size_t a = 0; a < kx_state_alias_count; ++a)
-        if (kx_state_aliases[a].output == vr) { vr = kx_state_aliases[a].state; offset = kx_state_aliases[a].element; break; }
-    if (vr >= nrefs) return -1;
-    const RmcValueReference* ref = &rmc_value_references[vr];
-    if (ref->column == RMC_COLUMN_TIME && offset == 0) return STATE_LEN;
-    if (ref->column == RMC_COLUMN_Y && ref->access == RMC_ACCESS_STATE && ref->index + offset < STATE_LEN)
-        return (long)(ref->index + offset);
-    return -1;
-}
-
 static fmi2Status kx_dense_read2(ModelInstance* m, double* row, void* context) {
     const fmi2ValueReference* const* vr = context;
     return fmi2GetReal(m, vr[0], (size_t)(vr[1] - vr[0]), row);
@@ -29,15 +9,10 @@ FMI_EXPORT fmi2Status kaxan_fmi2RecordDense(fmi2Component c, fmi2Real t0, fmi2Re
                                             size_t steps, const fmi2ValueReference vr[], size_t nvr,
                                             fmi2Real out[], size_t* steps_done, size_t* rows_done) {
     ModelInstance* m = c;
-    size_t index[64];
-    bool direct = nvr <= 64;
+    size_t index[KX_DENSE_MAX_DIRECT];
     if (!m || m->type != fmi2CoSimulation || m->kx.dense || !(h > 0.0) || !isfinite(t0) || (nvr && !vr) || !out)
         return kaxan_fmi2Record(c, t0, h, k0, steps, vr, nvr, out, steps_done, rows_done);   /* its checks */
-    for (size_t r = 0; r < nvr && direct; ++r) {
-        const long state = kx_dense_state_index(vr[r]);
-        if (state < 0) direct = false;
-        else index[r] = (size_t)state;
-    }
+    const bool direct = kx_dense_direct(vr, nvr, index);
     const fmi2ValueReference* span[2] = {vr, vr + nvr};
     KxDenseSink sink;
     size_t j = 0;
