@@ -99,18 +99,7 @@ def test_replay_source_pause_speed_seek(tmp_path):
     assert src.sim_time == pytest.approx(5.0)   # 8 s x 4 clamped at the end of the run
 
 
-@pytest.fixture(scope="module")
-def gl():
-    from kaxan.viewer.offscreen import NoContextError, create_context
-    try:
-        ctx = create_context()
-    except NoContextError as exc:
-        pytest.skip(f"no OpenGL context for headless rendering: {exc}")
-    yield ctx
-    ctx.release()
-
-
-def test_replay_frame_matches_csv_row(tmp_path, gl):
+def test_replay_frame_matches_csv_row(tmp_path, ctx):
     """The replay frame at T is the frame of that CSV row's state (built here from the raw CSV)."""
     from kaxan.viewer.hud import HudInfo
     from kaxan.viewer.offscreen import Offscreen
@@ -124,7 +113,7 @@ def test_replay_frame_matches_csv_row(tmp_path, gl):
                           nu=(f("u"), 0.0, 0.0, 0.0, 0.0, 0.0), voltages=tuple(f(f"V{k}") for k in range(1, 5)),
                           depth_ref=f("depth_ref"), heading_ref=f("heading_ref"), camera_angle=f("camera_angle"),
                           camera_height=f("camera_height"), flags=FLAG_DEPTH_HOLD | FLAG_HEADING_HOLD)
-    off = Offscreen((200, 120), ctx=gl)
+    off = Offscreen((200, 120), ctx=ctx)
     images = []
     for msg in (Replay.load(path).at(T), direct):
         for mode in ("orbit", "front"):
@@ -135,7 +124,7 @@ def test_replay_frame_matches_csv_row(tmp_path, gl):
     assert not np.array_equal(images[0], images[1])
 
 
-def test_cli_screenshots(tmp_path, gl):
+def test_cli_screenshots(tmp_path, ctx):
     from kaxan.runner.cli import main
     run = write_run(tmp_path / "run.csv")
     out = tmp_path / "a.png"
@@ -178,7 +167,7 @@ def test_parse_state_units():
         parse_state("z=3deg")
 
 
-def test_bench_orbit_fps(gl):
+def test_bench_orbit_fps(ctx):
     import inspect
     import time
 
