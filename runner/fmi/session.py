@@ -714,7 +714,7 @@ class FMUSession:
         fmi2DoStep and fmi2GetReal; otherwise (or ``batch=False``) the loop is here, the bare
         FMI calls plus a copy through a numpy view of the buffer.  Both give the same bits.
 
-        ``dense=True`` (a kaxan-build FMU; otherwise the same as False) does not stop the
+        ``dense=True`` (with ``batch``, a kaxan-build FMU; otherwise ignored) does not stop the
         integrator at every sample: a batch is a few long error-controlled steps and the
         samples come from the Dormand-Prince continuous extension (kaxan_fmi*RecordDense,
         csrc/common/dense.c), several times fewer model evaluations; the trajectory is the
@@ -772,7 +772,7 @@ class FMUSession:
             if h != self._grid_h:
                 self._grid_t0, self._grid_h, self._grid_k = self.time, h, 0
             t0, k0 = self._grid_t0, self._grid_k
-            func = (self._batch_function(True) if dense else None) or (self._batch_function() if batch else None)
+            func = ((dense and self._batch_function(True)) or self._batch_function()) if batch else None
             progress[0] = 0
             try:
                 if func is not None and out.dtype == np.float64 and len(out):
