@@ -4,7 +4,11 @@ Sub-packages, lowest layer first; each imports only from the layers above it in 
 
 * ``common``  -- OS helpers, the input-file reader, errors and exit statuses, CLI number types,
                  locked/atomic outputs, the thesis' step-response metrics (no kaxan imports)
-* ``fmi``     -- the FMUs: one fmpy session, ``kaxan build`` (rumoca + post-processing), ``kaxan validate``
+* ``fmi``     -- opening and stepping FMUs and systems at run time: the archive check, one fmpy
+                 session, the state guard, the co-simulation master
+* ``build``   -- ``kaxan build``: rumoca, normalisation, patches of the generated C, binaries (common)
+* ``crosscheck`` -- ``kaxan validate``: the FMUs and systems in fmpy, libcosim, the plain-C host,
+                 fmuCheck, fmusim (common, fmi, build)
 * ``thesis``  -- what the thesis says: its transcribed tables, an independent numpy model, its MSD tables
 * ``formats`` -- what the parts exchange: scenario and exercise files, telemetry CSV, the
   viewer's UDP stream, the window's control channel, the instructor's commands

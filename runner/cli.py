@@ -35,8 +35,8 @@ import importlib  # noqa: E402
 
 # verb -> (module, one-line help). Add a verb only when it works.
 COMMANDS: dict[str, tuple[str, str]] = {
-    "build": ("kaxan.runner.fmi.build", "compile modelica/ into FMI 2.0 and 3.0 FMUs in fmus/ (linux64, win64)"),
-    "validate": ("kaxan.runner.fmi.validate", "check an FMU with fmpy, OSP libcosim, a plain-C host, fmuCheck and fmusim"),
+    "build": ("kaxan.runner.build.command", "compile modelica/ into FMI 2.0 and 3.0 FMUs in fmus/ (linux64, win64)"),
+    "validate": ("kaxan.runner.crosscheck.validate", "check an FMU with fmpy, OSP libcosim, a plain-C host, fmuCheck and fmusim"),
     "msd": ("kaxan.runner.thesis.msd", "thesis tables 3.1-3.15: mass-spring-damper FMU vs exact"),
     "sweep": ("kaxan.runner.sweep.command", "batch runs from a TOML spec: metrics per run -> CSV/Parquet, plots"),
     "run": ("kaxan.runner.live.run", "the trainee's simulator: FMU + gamepad + telemetry + viewer stream"),

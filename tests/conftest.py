@@ -43,7 +43,7 @@ def repo() -> Path:
 @pytest.fixture(scope="session")
 def rumoca():
     """Path of the rumoca CLI, or skip the test when it is not on this machine."""
-    from kaxan.runner.fmi.build import BuildError, find_rumoca
+    from kaxan.runner.build.command import BuildError, find_rumoca
 
     try:
         return find_rumoca()

@@ -7,8 +7,8 @@ import zipfile
 import numpy as np
 import pytest
 
-from kaxan.runner.fmi import build
-from kaxan.runner.fmi.build import BuildError
+from kaxan.runner.build import command as build
+from kaxan.runner.build.command import BuildError
 
 SPECS = build.read_manifest()
 VARIANTS = [(s, fmi) for s in SPECS for fmi in s.fmi]

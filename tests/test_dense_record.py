@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from kaxan.runner.bench.fmu import _evaluation_counts, _test_mode
-from kaxan.runner.fmi import build
+from kaxan.runner.build import command as build
 from kaxan.runner.fmi.session import FMUSession
 from kaxan.runner.thesis import msd
 
@@ -99,7 +99,7 @@ def _flat(equations, dims=None):
 
 
 def test_only_plain_copies_are_aliases():
-    from kaxan.runner.fmi.patches import _copy_pairs
+    from kaxan.runner.build.patches import _copy_pairs
 
     flat = _flat([
         (lambda v: v("a"), lambda v: v("b")),                                   # a = b

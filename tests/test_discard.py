@@ -14,8 +14,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from kaxan.runner.fmi import build
-from kaxan.runner.fmi.validate import shared_tool
+from kaxan.runner.build import command as build
+from kaxan.runner.crosscheck.validate import shared_tool
 
 REPO = build.REPO
 KAXAN = REPO / "fmus" / "KaxanROV.fmu"

@@ -3,7 +3,7 @@ evaluate the model once per change instead of once per value read, fail the buil
 code changes shape, and the shipped binaries use no CPU-specific instructions.
 
 The reference is a build of the same Modelica sources without the speed patches
-(kaxan.runner.fmi.build.build_reference), made here with rumoca (skipped without it); speed
+(kaxan.runner.build.command.build_reference), made here with rumoca (skipped without it); speed
 itself is measured by `kaxan bench --only fmu_speed`, not here.
 """
 from __future__ import annotations
@@ -16,7 +16,7 @@ import zipfile
 import numpy as np
 import pytest
 
-from kaxan.runner.fmi import build, patches
+from kaxan.runner.build import command as build, patches
 from kaxan.runner.fmi.session import OUTPUTS, FMUSession, fmi2_type
 from kaxan.runner.live.app import INPUT_NAMES
 
@@ -259,7 +259,7 @@ def test_an_algebraic_loop_stops_the_settle_cache(rumoca, tmp_path):
 
 # ---- no CPU-specific code in the shipped binaries ---------------------------------------------
 def test_no_cpu_specific_flags_or_instructions(tmp_path):
-    from kaxan.runner.fmi import binaries
+    from kaxan.runner.build import binaries
 
     for platform in binaries.PLATFORMS.values():
         assert not [f for f in platform.flags if f.startswith(("-march", "-mtune", "-mcpu", "-mavx", "-mfma"))]

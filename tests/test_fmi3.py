@@ -7,7 +7,7 @@ import random
 import numpy as np
 import pytest
 
-from kaxan.runner.fmi import build
+from kaxan.runner.build import command as build
 from kaxan.runner.fmi.session import KAXAN_INTERFACE, OUTPUTS, FMUSession, check_interface, fmi2_type
 
 REPO = build.REPO

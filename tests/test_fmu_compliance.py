@@ -11,7 +11,8 @@ from pathlib import Path
 
 import pytest
 
-from kaxan.runner.fmi import binaries, build, chost, patches
+from kaxan.runner.build import binaries, command as build, patches
+from kaxan.runner.crosscheck import chost
 
 REPO = build.REPO
 SHIPPED = [(REPO / "fmus" / build.fmu_filename(s.name, fmi), fmi)

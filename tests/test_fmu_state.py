@@ -8,7 +8,8 @@ import os
 import numpy as np
 import pytest
 
-from kaxan.runner.fmi import build, chost
+from kaxan.runner.build import command as build
+from kaxan.runner.crosscheck import chost
 from kaxan.runner.fmi.session import OUTPUTS, FMUSession, FMUStateError
 
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")

@@ -12,6 +12,8 @@ from conftest import REPO
 ALLOWED = {
     "common": set(),
     "fmi": {"common"},
+    "build": {"common"},
+    "crosscheck": {"common", "fmi", "build"},
     "thesis": {"common", "fmi"},
     "formats": {"common", "fmi"},
     "sweep": {"common", "fmi", "thesis", "formats"},

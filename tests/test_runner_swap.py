@@ -65,7 +65,7 @@ def predicted_nu_dot0(p: dict, F) -> np.ndarray:
 @pytest.fixture(scope="module")
 def heavy_fmu(tmp_path_factory):
     base = require_kaxan_fmu()
-    from kaxan.runner.fmi.build import BuildError, find_rumoca
+    from kaxan.runner.build.command import BuildError, find_rumoca
 
     try:
         rumoca = find_rumoca()
@@ -85,11 +85,11 @@ def heavy_fmu(tmp_path_factory):
 
 
 def build_fmu(rumoca, source: Path, model: str, tmp: Path) -> Path:
-    """The steps of `kaxan build` (kaxan.runner.fmi.build) for one model outside fmus/manifest.toml:
+    """The steps of `kaxan build` (kaxan.runner.build.command) for one model outside fmus/manifest.toml:
     rumoca -> unpacked source FMU, linux64 binary, zip.  (build.compile_sources also
     normalises, which needs the sources inside the repository; the test variant lives in
     a temporary copy.)  rumoca itself: README.md "Rebuilding the FMUs", tools/build-rumoca."""
-    from kaxan.runner.fmi import build
+    from kaxan.runner.build import command as build
 
     spec = build.FmuSpec(name="KaxanHeavy", model=model, source=source)
     fmu_dir = build.run_rumoca(rumoca, spec, tmp / "rumoca")

@@ -8,11 +8,11 @@ from kaxan.runner import bench
 
 
 def test_the_system_figures_are_registered_and_come_out():
-    from kaxan.runner.fmi import system_bench
+    from kaxan.runner.bench import system as system_bench
 
-    assert bench.MEASUREMENTS["system_step_cost"][0] == "kaxan.runner.fmi.system_bench:measure_step_cost"
+    assert bench.MEASUREMENTS["system_step_cost"][0] == "kaxan.runner.bench.system:measure_step_cost"
     assert bench.MEASUREMENTS["coupling_difference"][0] == \
-        "kaxan.runner.fmi.system_bench:measure_coupling_difference"
+        "kaxan.runner.bench.system:measure_coupling_difference"
     cost = system_bench.step_cost(seconds=0.3)
     for key in ("vehicle_alone_steps_per_s", "tether_alone_steps_per_s", "system_jacobi_steps_per_s",
                 "system_gs_steps_per_s", "system_gs_cost_x_vehicle"):

@@ -6,7 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from kaxan.runner.fmi import build, validate
+from kaxan.runner.build import command as build
+from kaxan.runner.crosscheck import validate
 
 FMUS = [build.REPO / "fmus" / build.fmu_filename(s.name, fmi) for s in build.read_manifest() for fmi in s.fmi]
 
@@ -37,7 +38,7 @@ def test_absent_importers_are_skipped_with_a_line(monkeypatch, tmp_path, capsys)
 
     monkeypatch.setattr(validate, "SHARED_BIN", tmp_path)            # nothing there
     monkeypatch.setenv("PATH", "/usr/bin:/bin")
-    monkeypatch.setattr("kaxan.runner.fmi.chost.wine_command", lambda: None)
+    monkeypatch.setattr("kaxan.runner.crosscheck.chost.wine_command", lambda: None)
     parser = argparse.ArgumentParser()
     validate.add_arguments(parser)
     status = validate.main(parser.parse_args([str(build.REPO / "fmus" / "MassSpringDamper.fmu"), "--steps", "10"]))
@@ -51,7 +52,7 @@ def test_absent_importers_are_skipped_with_a_line(monkeypatch, tmp_path, capsys)
 def test_a_binary_without_libm_is_a_problem_in_the_c_host_and_fmucheck(tmp_path):
     import shutil
 
-    from kaxan.runner.fmi import binaries
+    from kaxan.runner.build import binaries
 
     unpacked = tmp_path / "msd"
     with zipfile.ZipFile(build.REPO / "fmus" / "MassSpringDamper.fmu") as zf:

@@ -2,7 +2,7 @@
 
 The reference is libcosim itself (an independent master reading the same OSP-IS file): its
 fixed-step algorithm is Jacobi coupling, so the fmpy master's Jacobi trajectories must agree
-within the stated tolerance (runner/fmi/validate_system.py: 10^-4 (1 + max |value|)), and a
+within the stated tolerance (runner/crosscheck/validate_system.py: 10^-4 (1 + max |value|)), and a
 different coupling (Gauss-Seidel) must not, or the comparison could not tell them apart."""
 from __future__ import annotations
 
@@ -21,7 +21,7 @@ libcosimpy = pytest.importorskip("libcosimpy", reason="libcosimpy (OSP libcosim)
 
 
 def test_libcosim_and_the_jacobi_master_agree_on_the_tethered_rov():
-    from kaxan.runner.fmi.validate_system import RTOL, validate_system
+    from kaxan.runner.crosscheck.validate_system import RTOL, validate_system
 
     report = validate_system(SYSTEM, STEPS, AHEAD)
     assert report.problems == [], report.problems
@@ -36,7 +36,7 @@ def test_libcosim_and_the_jacobi_master_agree_on_the_tethered_rov():
 
 
 def test_gauss_seidel_is_not_what_libcosim_runs():
-    from kaxan.runner.fmi.validate_system import validate_system
+    from kaxan.runner.crosscheck.validate_system import validate_system
 
     report = validate_system(SYSTEM, STEPS, AHEAD, coupling="gauss-seidel")
     assert any("vehicle.x" in p for p in report.problems), report.problems

@@ -223,7 +223,7 @@ def measure_realtime_lateness(ctx: BenchContext) -> dict:
     pacer alone (the same number of wake-ups with no work), that of the same loop
     run unpaced (its work with warm caches) and that of the least loop a Python runner could
     be (:func:`_minimal_loop_cpu`), all in the same run."""
-    from ..fmi.chost import HostError, time_steps
+    from ..crosscheck.chost import HostError, time_steps
     from ..fmi.session import OUTPUTS
     from ..live.app import DEFAULT_STREAM_RATE, INPUT_NAMES, RunConfig, Simulator
     from ..live.realtime import Pacer
@@ -414,9 +414,9 @@ register("realtime_lateness", "kaxan.runner.bench:measure_realtime_lateness",
          "real-time loop at 100 Hz: late steps, wake-up lateness p50/p99")
 register("sweep_throughput", "kaxan.runner.sweep.bench:measure_sweep_throughput",
          "kaxan sweep runs/s, 1 and 2 workers, local process pool and Dask LocalCluster")
-register("system_step_cost", "kaxan.runner.fmi.system_bench:measure_step_cost",
+register("system_step_cost", "kaxan.runner.bench.system:measure_step_cost",
          "systems/kaxan-tether.xml steps/s (Jacobi, Gauss-Seidel) vs the vehicle FMU alone, same run")
-register("coupling_difference", "kaxan.runner.fmi.system_bench:measure_coupling_difference",
+register("coupling_difference", "kaxan.runner.bench.system:measure_coupling_difference",
          "Jacobi vs Gauss-Seidel: position difference at 10 ms, convergence under step halving")
 register("big_telemetry", "kaxan.runner.bench:measure_big_telemetry",
          "peak memory of kaxan plot / view --replay on a 1e6-row telemetry CSV (vs 1000 rows)")

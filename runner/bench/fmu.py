@@ -63,7 +63,7 @@ def _runner_rate(path: Path, n: int, h: float) -> tuple[float, float, float]:
 
 def _evaluation_counts(fmu) -> tuple[int, int] | None:
     """(settles, derivative evaluations) since instantiation, from the kaxan_evaluation_counts
-    extension of a kaxan-built FMI 2.0 FMU (runner/fmi/csrc/common/cache.c); None without it."""
+    extension of a kaxan-built FMI 2.0 FMU (runner/build/csrc/common/cache.c); None without it."""
     import ctypes
 
     func = getattr(getattr(fmu._fmu, "dll", None), "kaxan_evaluation_counts", None)
@@ -97,7 +97,7 @@ def _recorder_rate(path: Path, n: int, h: float, dense: bool = False, names=("z"
 
 
 def _c_harness(path: Path, steps: int, rounds: int, h: float):
-    from ..fmi.chost import time_steps
+    from ..crosscheck.chost import time_steps
     from ..fmi.session import OUTPUTS
     from ..live.app import INPUT_NAMES
 

@@ -58,6 +58,6 @@ last stage, and a batch loop over doStep and getReal for sweeps (the same bits a
 them). It links the
 binaries against libm (linux64) and cross-compiles win64 ones with mingw-w64, and emits FMI 3.0
 FMUs beside the FMI 2.0 ones. The notes for upstreaming each change are in
-<code>runner/fmi/PATCHES.md</code>.</p>
+<code>runner/build/PATCHES.md</code>.</p>
 </html>"));
 end RumocaNotes;

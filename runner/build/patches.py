@@ -1,14 +1,14 @@
 """Post-processing patches of rumoca's generated C sources and modelDescription.xml.
 
 ``kaxan build`` applies :data:`PATCHES`, in order, to every FMU after its normalisation
-(runner/fmi/build.py). A patch edits rumoca's output only at *anchors*: exact texts (or
+(runner/build/command.py). A patch edits rumoca's output only at *anchors*: exact texts (or
 patterns) that must occur exactly as often as the patch expects. If rumoca's code changes
 shape, the anchor is not found and the build stops with :class:`PatchError` naming the patch,
 the file and the anchor, instead of shipping a half-patched FMU. What a patch adds beyond a
-few lines lives in a C fragment under runner/fmi/csrc/fmi2 or csrc/fmi3, appended to model.c
+few lines lives in a C fragment under runner/build/csrc/fmi2 or csrc/fmi3, appended to model.c
 (csrc/common holds those whose two versions differ only in the API's names).
 
-Each patch has a note for upstreaming to rumoca; runner/fmi/PATCHES.md collects them (and
+Each patch has a note for upstreaming to rumoca; runner/build/PATCHES.md collects them (and
 KaxanROV.UsersGuide.RumocaNotes summarises them for the model's users).
 
 To add a patch: write ``def _my_patch(target: Target) -> None`` using :meth:`Target.replace`,
@@ -88,8 +88,8 @@ class Target:
 
     def _fail(self, rel: str, what: str) -> PatchError:
         return PatchError(f"patch '{self.patch}' (FMI {self.fmi}): {what} in {rel}. rumoca's generated "
-                          "code changed shape: review the patch in runner/fmi/patches.py and its note "
-                          "in runner/fmi/PATCHES.md before building with this rumoca.")
+                          "code changed shape: review the patch in runner/build/patches.py and its note "
+                          "in runner/build/PATCHES.md before building with this rumoca.")
 
     def replace(self, rel: str, anchor: str, new: str, count: int = 1) -> None:
         """Replace the exact text ``anchor``, which must occur ``count`` times."""
@@ -540,7 +540,7 @@ def _api_guard(t: Target) -> None:
     t.append_fragment("guard.c")
     generated = [_wrapper(t, functions[name], explainers) for name in
                  sorted(wrapped - _HANDWRITTEN[t.fmi], key=list(functions).index)]
-    t.texts[MODEL_C] += ("\n/* ---- kaxan-build patch \"api-guard\": generated wrappers (runner/fmi/patches.py) ---- */\n"
+    t.texts[MODEL_C] += ("\n/* ---- kaxan-build patch \"api-guard\": generated wrappers (runner/build/patches.py) ---- */\n"
                          + "".join(generated))
 
 
@@ -674,7 +674,7 @@ def _settle_cache(t: Target) -> None:
         raise t._fail(MODEL_C, "no RMC_SET_NUMERIC setters found")
     # every other generated wrapper but the getters forgets the settled values before rumoca
     # runs; fmi*DoStep keeps the derivative it may start from (derivative-reuse)
-    marker = f"/* ---- kaxan-build patch \"api-guard\": generated wrappers (runner/fmi/patches.py) ---- */\n"
+    marker = f"/* ---- kaxan-build patch \"api-guard\": generated wrappers (runner/build/patches.py) ---- */\n"
     text = t.text(MODEL_C)
     if text.count(marker) != 1:
         raise t._fail(MODEL_C, "the api-guard wrappers (their marker comment) not found once")

@@ -1,5 +1,5 @@
 /* fmu_bench: the time of an FMU's calls in a plain C host (`kaxan bench` compiles and runs it
-   through runner/fmi/chost.py), without any interpreter around them.
+   through runner/crosscheck/chost.py), without any interpreter around them.
 
    It loads the binary with dlopen (LoadLibrary on Windows), instantiates a co-simulation
    instance, sets the start values, initialises and then times ROUNDS rounds of STEPS steps

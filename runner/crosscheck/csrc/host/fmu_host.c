@@ -1,5 +1,5 @@
 /* fmu_host: the smallest FMI importer, in plain C, for checking that an FMU's binary works in
-   any C host (runner/fmi/chost.py compiles and runs it; `kaxan validate` and the tests use it).
+   any C host (runner/crosscheck/chost.py compiles and runs it; `kaxan validate` and the tests use it).
 
    It loads the binary with dlopen(RTLD_NOW) (LoadLibrary on Windows) in a process that has not
    loaded libm (it links no libm and calls no math function; on Linux it checks /proc/self/maps

@@ -1,4 +1,4 @@
-/* ---- kaxan-build patch "fmu-state" (runner/fmi/csrc/fmi3/state.c) ---------------------
+/* ---- kaxan-build patch "fmu-state" (runner/build/csrc/fmi3/state.c) ---------------------
    An FMU state is a copy of the ModelInstance, which is plain data (numbers, flags, fixed
    arrays; the patch checks that the model has no String variables, whose owned texts would
    need more), in a KxSavedState tagged with KX_SAVED_MAGIC so that a handle which is not one

@@ -27,7 +27,7 @@ import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from . import binaries
+from ..build import binaries
 
 HOST_SOURCE = Path(__file__).parent / "csrc" / "host" / "fmu_host.c"
 BENCH_SOURCE = Path(__file__).parent / "csrc" / "host" / "fmu_bench.c"

@@ -5,11 +5,11 @@ For every model in ``fmus/manifest.toml`` and every FMI version it lists::
     rumoca compile <source> --model <model> --target fmi2|fmi3   (source FMU, C only)
     normalise  -> reproducible GUID / instantiationToken, modelIdentifier = name, units,
                   DefaultExperiment, source hash recorded in VendorAnnotations / Annotations
-    patch      -> runner/fmi/patches.py: logging, init-only parameters, substep budget,
+    patch      -> runner/build/patches.py: logging, init-only parameters, substep budget,
                   settle cache, derivative reuse, last-stage settle, batch record,
                   API guard, FMU state (each checks its anchor in rumoca's output)
     compile    -> binaries/linux64 + win64 (FMI 2.0), x86_64-linux + x86_64-windows (3.0),
-                  libm linked, exports checked (runner/fmi/binaries.py)
+                  libm linked, exports checked (runner/build/binaries.py)
     zip        -> fmus/<name>.fmu (FMI 2.0), fmus/<name>-fmi3.fmu (FMI 3.0);
                   sorted entries, fixed timestamps
 
@@ -357,7 +357,7 @@ def model_identifier(fmu_dir: Path) -> str:
 
 
 def build_binary(fmu_dir: Path, platforms: tuple[str, ...] = binaries.DEFAULT_PLATFORMS) -> list[Path]:
-    """Compile the FMU's platform binaries from its own sources (runner/fmi/binaries.py)."""
+    """Compile the FMU's platform binaries from its own sources (runner/build/binaries.py)."""
     fmi = ET.parse(fmu_dir / "modelDescription.xml").getroot().get("fmiVersion")
     try:
         return binaries.build_binaries(fmu_dir, model_identifier(fmu_dir), FMI2 if fmi == FMI2 else FMI3,
@@ -401,7 +401,7 @@ def build(spec: FmuSpec, out_dir: Path, rumoca: Path | None = None, fmi: str = F
           platforms: tuple[str, ...] = binaries.DEFAULT_PLATFORMS, flat: dict | None = None,
           skip_patches=()) -> Path:
     """Build fmus/<name>.fmu (FMI 2.0) or fmus/<name>-fmi3.fmu (sources + binaries);
-    ``skip_patches``: names of runner/fmi/patches.py patches to leave out (a reference build)."""
+    ``skip_patches``: names of runner/build/patches.py patches to leave out (a reference build)."""
     with tempfile.TemporaryDirectory() as tmp:
         fmu_dir = compile_sources(spec, Path(tmp), rumoca, fmi, flat, skip_patches)
         build_binary(fmu_dir, platforms)
@@ -501,7 +501,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--fmi", choices=FMI_VERSIONS, action="append",
                         help="build only this FMI version (repeatable; default: the manifest's)")
     parser.add_argument("--no-patches", action="store_true",
-                        help="apply none of the post-processing patches (runner/fmi/PATCHES.md): "
+                        help="apply none of the post-processing patches (runner/build/PATCHES.md): "
                              "rumoca's code as it is, for comparisons; use with --out")
     parser.add_argument("--skip-patch", action="append", default=[], metavar="NAME",
                         choices=patches.patch_names(),

@@ -67,8 +67,8 @@ class SystemReport:
 
 def _variables(system) -> list[Variable]:
     """Every scalar Real output and every connected input of every simulator."""
-    from .archive import read_model
-    from .session import fmi2_type
+    from ..fmi.archive import read_model
+    from ..fmi.session import fmi2_type
 
     inputs = {c.target for c in system.connections}
     out = []
@@ -96,7 +96,7 @@ def _split_starts(system, start_values: dict) -> list[tuple[str, str, object]]:
 def run_master(system, variables: list[Variable], steps: int, start_values: dict,
                coupling: str = "jacobi"):
     """The fmpy master's trajectories: {label: [value at step 0..steps]}."""
-    from .system import CoSimulation
+    from ..fmi.system import CoSimulation
 
     labels = [v.label for v in variables]
     rows = []
@@ -215,8 +215,8 @@ def validate_system(path: str | Path, steps: int = DEFAULT_STEPS, start_values: 
     """Run the system file in libcosim and in the fmpy master and compare (module docstring);
     ``coupling`` of the master: "jacobi", libcosim's algorithm (another one should disagree).
     A malformed file raises :class:`~kaxan.runner.fmi.system.SystemStructureError`."""
-    from .session import FMUParameterError
-    from .system import SystemStructureError, load_system
+    from ..fmi.session import FMUParameterError
+    from ..fmi.system import SystemStructureError, load_system
 
     system = load_system(path)
     start_values = dict(start_values or {})

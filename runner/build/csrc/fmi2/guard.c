@@ -1,6 +1,6 @@
-/* ---- kaxan-build patch "api-guard" (runner/fmi/csrc/fmi2/guard.c) ----------------------
+/* ---- kaxan-build patch "api-guard" (runner/build/csrc/fmi2/guard.c) ----------------------
    Every exported fmi2 function of rumoca is renamed kx_rumoca_<name> and wrapped (the
-   wrappers are generated at the end of this file by runner/fmi/patches.py). When rumoca's
+   wrappers are generated at the end of this file by runner/build/patches.py). When rumoca's
    function answers fmi2Error without having logged why, the wrapper logs the reason: the
    function's kx_explain_<name> below when there is one, else kx_explain. fmi2Instantiate keeps
    the instance name and loggingOn; fmi2SetDebugLogging sets the categories. */

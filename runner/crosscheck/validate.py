@@ -3,7 +3,7 @@
 1. fmpy.validation.validate_fmu: the modelDescription against the FMI schema and rules;
 2. fmpy FMU2Slave / FMU3Slave: instantiate, set up, initialise and step it as co-simulation;
 3. OSP libcosim (libcosimpy, FMI 2.0): load and step the same FMU, compare outputs with fmpy's;
-4. the plain-C host (runner/fmi/chost.py): every binary the FMU carries, loaded with
+4. the plain-C host (runner/crosscheck/chost.py): every binary the FMU carries, loaded with
    dlopen(RTLD_NOW) by a process without libm (win64: cross-compiled, under wine64), stepped
    through the FMI C API, outputs compared with fmpy's; with canGetAndSetFMUstate also its
    save/step/restore/step and serialize-into-a-new-instance round trips (bit-identical);
@@ -69,7 +69,7 @@ class Report:
 
 def _real_outputs(model_description) -> list:
     """The scalar Real outputs (FMI 3.0 array outputs are not compared)."""
-    from .session import fmi2_type
+    from ..fmi.session import fmi2_type
 
     return [v for v in model_description.modelVariables
             if v.causality == "output" and fmi2_type(v.type) == "Real" and not getattr(v, "dimensions", None)]
@@ -129,7 +129,7 @@ def run_fmpy(path: Path, model_description, step_size: float, steps: int, report
     No interface is required (any FMU), no tolerance is set (as libcosim), and the
     communication points are k*h, as in libcosim's fixed-step algorithm.
     """
-    from .session import FMUInitError, FMUSession, FMUStepError
+    from ..fmi.session import FMUInitError, FMUSession, FMUStepError
 
     if model_description.coSimulation is None:
         report.problems.append("fmpy: the FMU offers no co-simulation interface")
@@ -275,7 +275,8 @@ def run_c_host(path: Path, model_description, step_size: float, steps: int, repo
     """Every binary of the FMU in the plain-C host (win64 under wine64 when installed)."""
     import zipfile
 
-    from . import binaries, chost
+    from . import chost
+    from ..build import binaries
 
     if model_description.coSimulation is None:
         return
@@ -428,7 +429,7 @@ def run_fmucheck(path: Path, model_description, step_size: float, steps: int, re
 def _fmpy_reference(path: Path, model_description, step_size: float, steps: int, report: Report,
                     tolerance: float) -> dict[str, float]:
     """fmpy's co-simulation outputs after ``steps`` at a tight tolerance ({} if it fails)."""
-    from .session import FMUSession
+    from ..fmi.session import FMUSession
 
     names = [v.name for v in _real_outputs(model_description)]
     try:
@@ -516,7 +517,7 @@ def validate(path: Path, steps: int = DEFAULT_STEPS, step_size: float | None = N
              start_values: dict | None = None) -> Report:
     """Run every check on one FMU and return what they found (``start_values``: name -> value
     set before initialisation in every importer)."""
-    from .archive import FMUError, check_fmu
+    from ..fmi.archive import FMUError, check_fmu
 
     report = Report(start_values=dict(start_values or {}))
     if not path.is_file() and not path.exists():

@@ -1,4 +1,4 @@
-/* ---- kaxan-build patch "substep-budget" (runner/fmi/csrc/common/substeps.c) --------------
+/* ---- kaxan-build patch "substep-budget" (runner/build/csrc/common/substeps.c) --------------
    @FMI@DoStep's error-controlled Dormand-Prince substeps get a budget that scales with the
    communication step: KX_SUBSTEP_BASE attempts plus KX_SUBSTEPS_PER_SECOND per second of the
    step (11,000 for a 10 ms step; the model needs a few per step). A step that exhausts it, or

@@ -1,4 +1,4 @@
-/* ---- kaxan-build patch "dense-record" (runner/fmi/csrc/common/dense.c) ------------------
+/* ---- kaxan-build patch "dense-record" (runner/build/csrc/common/dense.c) ------------------
    kaxan extension (not part of FMI): kaxan_@FMI@RecordDense writes the same grid of samples as
    kaxan_@FMI@Record (sample j after step j, at t0 + (k0 + j + 1)*h, inputs held), but without
    stopping the integrator at every sample. Up to KX_DENSE_CHUNK samples are one

@@ -1,4 +1,4 @@
-/* ---- kaxan-build patch "batch-record" (runner/fmi/csrc/fmi2/record.c) ---------------------
+/* ---- kaxan-build patch "batch-record" (runner/build/csrc/fmi2/record.c) ---------------------
    kaxan extension (not part of FMI): `steps` communication steps and the Reals `vr` after each,
    in one call, so that a batch run (kaxan sweep) pays one call from its interpreter per batch
    instead of two per step. It is a plain loop over this FMU's own exported fmi2DoStep and

@@ -3,7 +3,7 @@
 Usage::
 
     kaxan bench --only system_step_cost coupling_difference
-    from kaxan.runner.fmi.system_bench import step_cost, coupling_difference
+    from kaxan.runner.bench.system import step_cost, coupling_difference
     step_cost(seconds=10.0)              # {'system_gs_steps_per_s': (..., 'steps/s'), ...}
 
 The standard manoeuvre (:data:`MANOEUVRE`) is systems/kaxan-tether.xml as the file starts it (the
@@ -48,8 +48,8 @@ def step_cost(seconds: float = 10.0, step: float = 0.01, system_path=SYSTEM, chu
     load changing during the measurement weighs on all of them alike."""
     from contextlib import ExitStack
 
-    from .session import OUTPUTS, FMUSession
-    from .system import CoSimulation, load_system
+    from ..fmi.session import OUTPUTS, FMUSession
+    from ..fmi.system import CoSimulation, load_system
 
     system = load_system(system_path)
     vehicle, tether = system.simulators[0], system.simulators[1]
@@ -88,7 +88,7 @@ def step_cost(seconds: float = 10.0, step: float = 0.01, system_path=SYSTEM, chu
 
 def manoeuvre(coupling: str, step: float, seconds: float, every: float = 0.02, system_path=SYSTEM):
     """The vehicle's x, y, z at every ``every`` seconds of the manoeuvre (rows), and the tension."""
-    from .system import CoSimulation, load_system
+    from ..fmi.system import CoSimulation, load_system
 
     n = int(round(seconds / step))
     stride = max(1, int(round(every / step)))

@@ -1,4 +1,4 @@
-/* ---- kaxan-build patches "settle-cache" and "derivative-reuse" (runner/fmi/csrc/common/cache.c)
+/* ---- kaxan-build patches "settle-cache" and "derivative-reuse" (runner/build/csrc/common/cache.c)
    rumoca's @GET_FLOAT@ settles the whole model (refresh_algebraics) once per value reference:
    reading 32 outputs evaluated the model 32 times. A settled instance now stays settled until
    something that could change its values happens: every API call except the getters clears the

@@ -1,4 +1,4 @@
-/* ---- kaxan-build patch "logging" (runner/fmi/csrc/fmi3/logging.c) ----------------------
+/* ---- kaxan-build patch "logging" (runner/build/csrc/fmi3/logging.c) ----------------------
    Messages carry one of the categories of <LogCategories>. Errors always reach the logger
    (as in the Modelica Association's FMU SDK); warnings and debug messages only while
    loggingOn is set for their category (fmi3Instantiate*'s loggingOn sets all of them,

@@ -1,4 +1,4 @@
-/* ---- kaxan-build patch "logging" (runner/fmi/csrc/fmi2/logging.c) ----------------------
+/* ---- kaxan-build patch "logging" (runner/build/csrc/fmi2/logging.c) ----------------------
    Messages carry the instance name given to fmi2Instantiate and one of the categories of
    <LogCategories>. Errors always reach the logger (as in the Modelica Association's FMU SDK);
    warnings and debug messages only while loggingOn is set for their category

@@ -1,6 +1,6 @@
-/* ---- kaxan-build patch "api-guard" (runner/fmi/csrc/fmi3/guard.c) ----------------------
+/* ---- kaxan-build patch "api-guard" (runner/build/csrc/fmi3/guard.c) ----------------------
    Every exported fmi3 function of rumoca is renamed kx_rumoca_<name> and wrapped (the
-   wrappers are generated at the end of this file by runner/fmi/patches.py). When rumoca's
+   wrappers are generated at the end of this file by runner/build/patches.py). When rumoca's
    function answers fmi3Error without having logged why, the wrapper logs the reason: the
    function's kx_explain_<name> below when there is one, else kx_explain. The instantiate
    functions keep loggingOn; fmi3SetDebugLogging sets the categories. */

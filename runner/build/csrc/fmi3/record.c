@@ -1,4 +1,4 @@
-/* ---- kaxan-build patch "batch-record" (runner/fmi/csrc/fmi3/record.c) ---------------------
+/* ---- kaxan-build patch "batch-record" (runner/build/csrc/fmi3/record.c) ---------------------
    kaxan extension (not part of FMI): `steps` communication steps and the Float64s `vr` after
    each, in one call, so that a batch run (kaxan sweep) pays one call from its interpreter per
    batch instead of two per step. It is a plain loop over this FMU's own exported fmi3DoStep and
