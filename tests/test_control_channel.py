@@ -37,10 +37,8 @@ def test_input_actions_watchdog_and_closing():
         cmd = remote.command()
         assert (cmd.surge, cmd.sway, cmd.depth_rate) == (5.0, -2.5, 0.3)      # clamped to +-5 V
         assert remote.connected and remote.pad_name == "Pad"
-        cl.send({"type": "input", "surge": math.inf})                           # JSON refuses inf ...
-    except ValueError:
-        pass
-    try:
+        with pytest.raises(ValueError, match="JSON|compliant|inf"):          # JSON refuses inf ...
+            cl.send({"type": "input", "surge": math.inf})
         cl._peer.send(b'{"type": "input", "surge": NaN}\nnot json\n')           # ... a peer may not
         pump(remote, lambda a: remote.rejected >= 3, 1.0)
         assert remote.rejected == 3 and remote.command().surge == 5.0           # the last good command
