@@ -23,5 +23,6 @@ Sub-packages, lowest layer first; each imports only from the layers above it in 
   picker, restarts and the report card at the end, the instructor port and its injects
 
 ``cli`` maps each ``kaxan`` verb to the module that implements it; ``bench`` measures all of
-them and may import anything. Nothing imports ``live`` but ``cli`` and ``bench``.
+them and ``claims`` measures again every number the docs publish; both may import anything.
+Nothing imports ``live`` but ``cli`` and ``bench``.
 """

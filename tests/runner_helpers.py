@@ -5,11 +5,13 @@ import math
 import os
 from pathlib import Path
 
-import numpy as np
 import pytest
 
-from kaxan.runner.fmi.session import OUTPUTS, FMUSession
-from kaxan.runner.thesis import reference_model as rm
+from kaxan.runner.fmi.session import OUTPUTS
+# the KaxanROV parameter sets and FMU driver of the model tests are the measurement code of
+# kaxan.runner.thesis.agreement (what `kaxan claims` measures), not a copy of it
+from kaxan.runner.thesis.agreement import (ZERO_DAMPING, FmuModelRunner as FmuRunner,  # noqa: F401
+                                           inputs_at, neutral, output_arrays)
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -88,89 +90,12 @@ class FakeClock:
         self.now += dt
 
 
-# ---- KaxanROV parameter sets shared by the model tests ----------------------------------
-ZERO_DAMPING = {n: 0.0 for n in ("X_u", "Y_v", "Z_w", "K_p", "M_q", "N_r",
-                                 "X_uu", "Y_vv", "Z_ww", "K_pp", "M_qq", "N_rr")}
-
-
-def neutral(params: dict, upright: bool = False) -> dict:
-    """W = B (volume = m / rho) and r_B = r_G, so g(eta) = 0 (thesis eq. 2.16).
-
-    ``upright=True`` keeps z_B: B straight above (or at) G, the upright equilibrium.
-    """
-    p = dict(params)
-    p["volume"] = p["m"] / p["rho"]
-    p["xB"], p["yB"] = p["xG"], p["yG"]
-    if not upright:
-        p["zB"] = p["zG"]
-    return p
-
-
 def load_table(name: str):
-    """Numeric rows of a tests/data CSV ('#' comment lines, then one header line)."""
+    """Numeric rows of a tests/data CSV, or of a datasheet table shipped in runner/thesis/data
+    ('#' comment lines, then one header line)."""
     import numpy as np
 
-    text = (REPO / "tests" / "data" / name).read_text()
+    path = REPO / "tests" / "data" / name
+    text = (path if path.is_file() else REPO / "runner" / "thesis" / "data" / name).read_text()
     lines = [ln for ln in text.splitlines() if ln and not ln.startswith("#")]
     return np.array([[float(c) for c in ln.split(",")] for ln in lines[1:]])
-
-
-# ---------------------------------------------------------------------------------------------
-# KaxanROV.fmu driver for the model tests: FMUSession, one instance reused via reset(start_values)
-# ---------------------------------------------------------------------------------------------
-def inputs_at(inputs, k: int) -> dict:
-    """All inputs of step k, as reference_model.simulate() reads ``inputs``: one dict held for
-    the whole run, or a list (the last entry held); unnamed inputs are rm.DEFAULT_INPUTS."""
-    u = inputs[min(k, len(inputs) - 1)] if isinstance(inputs, (list, tuple)) else inputs
-    unknown = set(u) - set(rm.INPUT_NAMES)
-    if unknown:
-        raise KeyError(f"unknown KAXAN input(s) {sorted(unknown)}")
-    full = {**rm.DEFAULT_INPUTS, **u}
-    for name in rm.BOOLEAN_INPUTS:          # DEFAULT_INPUTS has 0.0: FMI Booleans are bool
-        full[name] = bool(full[name])
-    return full
-
-
-MODEL_TOLERANCE = 1e-8     # fmi2SetupExperiment tolerance of the model tests
-
-
-class FmuRunner:
-    def __init__(self, path: Path):
-        # required=KAXAN_INTERFACE (the default): every variable of fmus/KaxanROV.md, typed
-        self.session = FMUSession(path, tolerance=MODEL_TOLERANCE, instance_name="kaxan_test")
-        self.md = self.session.model_description
-        self.vars = {v.name: v for v in self.md.modelVariables}
-        self.defaults = rm.parameters_from_fmu(str(path))
-        self.set_inputs = self.session.setter(rm.INPUT_NAMES)
-        self.read_outputs = self.session.reader(rm.OUTPUT_NAMES)
-
-    def run(self, params: dict, inputs, stop_time: float, step: float) -> dict:
-        """Same conventions as reference_model.simulate(): outputs at t_k+1 use the inputs of step k."""
-        n = int(round(stop_time / step))
-        start = {}
-        convert = {"Boolean": bool, "Integer": int, "Enumeration": int, "Real": float}
-        for name, value in params.items():
-            if name in self.vars and self.vars[name].causality == "parameter":
-                # rm parameter sets are all floats (a Boolean switch is 0.0/1.0): FMI type
-                start[name] = convert[self.vars[name].type](value)
-            elif name in self.vars:
-                raise RuntimeError(f"FMU variable {name} is not a parameter")
-        start.update(inputs_at(inputs, 0))     # inputs' start values, before initialisation
-        self.session.reset(start)               # fmi2Reset, setupExperiment(1e-8), init
-        rows = [self.read_outputs()]
-        for k in range(n):
-            u = inputs_at(inputs, k)
-            self.set_inputs([u[name] for name in rm.INPUT_NAMES])
-            # FMUStepError if fmi2DoStep does not return fmi2OK; communication point k*step
-            self.session.step(step)
-            rows.append(self.read_outputs())
-        return output_arrays(rows, step)
-
-
-def output_arrays(rows: list, step: float) -> dict:
-    """Rows of the reference model's outputs, one per communication point from t = 0, as
-    {name: array} plus "time" (the shape kaxan.runner.thesis.reference_model.simulate returns)."""
-    data = np.array(rows)
-    res = {name: data[:, i] for i, name in enumerate(rm.OUTPUT_NAMES)}
-    res["time"] = np.arange(len(rows)) * step
-    return res

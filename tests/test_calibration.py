@@ -1,11 +1,10 @@
-"""Issue 10 targets: fmus/KaxanROV.fmu against the thesis' controller tables (runner/thesis/data).
+"""fmus/KaxanROV.fmu's calibration (kaxan calibrate) against the thesis' controller tables.
 
 The tables run through their sweep specs (sweeps/table_*.toml, the conditions of sweeps/RESULTS.md)
 at a 10 ms communication step instead of 1 ms: the FMU integrates with its own error-controlled
 solver inside each step and the metrics interpolate crossing times, so the metrics agree with the
-1 ms ones to about 0.001 s (compare sweeps/RESULTS.md), at a tenth of the cost.  The reference
-values are the thesis' tables; the limits are issue 10's acceptance criteria.  These checks do not
-re-run the fit (kaxan calibrate); they check what its result does.
+1 ms ones to about 0.001 s (compare sweeps/RESULTS.md), at a tenth of the cost.  These checks do
+not re-run the fit; they check what its result does beyond the published agreement.
 """
 from __future__ import annotations
 
@@ -41,50 +40,23 @@ def _swept(key: str) -> str:
             "4_2": "depth_Kd", "4_3": "depth_Ki"}[key]
 
 
-def test_table_5_1_undershoot_within_5_percent():
-    for kp, row, th in _table("5_1"):
-        assert abs(row["undershoot"] / th["undershoot"] - 1.0) <= 0.05, (kp, row["undershoot"])
-        # the statics: K_p * |stationary error| = the V3 that balances thrusters 1 and 2 (0.79 V)
-        assert row["stationary_error"] == pytest.approx(th["stationary_error"], rel=0.05)
+# How close each table comes to the thesis is published in sweeps/RESULTS.md and measured again,
+# at the tables' own 1 ms step, by tests/test_claims.py (kaxan claims).  What is checked here is
+# what the numbers alone do not say.
 
-
-@pytest.mark.parametrize("key", ["5_2", "5_3"])
-def test_tables_5_2_5_3_overshoot_and_no_error_time(key):
-    for x, row, th in _table(key):
-        assert abs(row["overshoot"] - th["overshoot"]) <= 0.05, (key, x, row["overshoot"])
-        if not math.isnan(th["no_error_time"]):
-            assert abs(row["no_error_time"] - th["no_error_time"]) <= 0.2, (key, x, row["no_error_time"])
-        else:                                   # Table 5.2, K_i = 0: "never reached"
-            assert math.isnan(row["no_error_time"])
-
-
-def test_table_4_1_settling_within_0_3_s():
-    rows = _table("4_1")
-    for kp, row, th in rows:
-        if kp >= 20:
-            assert abs(row["settling_time"] - th["settling_time"]) <= 0.3, (kp, row["settling_time"])
-    # the thesis' 1.4 s step between K_p = 60 and 65 is the swing back crossing the -5 % edge
-    by_kp = {kp: row for kp, row, _ in rows}
+def test_table_4_1_step_is_the_swing_back_crossing_the_band_edge():
+    """The thesis' 1.4 s settling step between K_p = 60 and 65 is the swing back after the
+    overshoot crossing the -5 % band edge: outside it at 60, inside from 65 on."""
+    by_kp = {kp: row for kp, row, _ in _table("4_1")}
     assert by_kp[60.0]["rebound"] < -5.0 < by_kp[65.0]["rebound"]
 
 
-# Tables 4.2/4.3 "no worse" than before issue 10: mean |model - thesis| of the previous defaults
-# (sweeps/RESULTS.md of that time, 1 ms); Table 4.3 with the thesis' plain integral.  Table 4.3's
-# rise time got 0.017 s worse on average (all rows 0.05-0.06 s early, the price of Table 4.4's
-# 20 m rows), so it is held to 0.07 s per row instead.
-BEFORE = {"4_2": {"rise_time": 1.717, "settling_time": 0.081, "overshoot": 0.408},
-          "4_3": {"settling_time": 0.908, "overshoot": 0.55}}
-
-
-@pytest.mark.parametrize("key", ["4_2", "4_3"])
-def test_tables_4_2_4_3_no_worse_than_before(key):
-    vary = {"depth_Ki": [0, 0.1, 0.2, 0.5, 1, 5], "pid_antiwindup": [False]} if key == "4_3" else None
-    rows = _table(key, vary)
-    for metric, before in BEFORE[key].items():
-        mean = np.mean([abs(row[metric] - th[metric]) for _, row, th in rows])
-        assert mean <= before, (key, metric, mean)
-    if key == "4_3":
-        assert max(abs(row["rise_time"] - th["rise_time"]) for _, row, th in rows) <= 0.07
+def test_table_5_1_stationary_error_is_the_statics():
+    """K_p |stationary error| is the thruster 3 voltage that balances the yaw moment of thrusters
+    1 and 2 at 2.5 V: the same for every K_p (the error falls as 1/K_p)."""
+    rows = _table("5_1")
+    balance = [kp * row["stationary_error"] for kp, row, _ in rows]
+    assert max(balance) - min(balance) <= 1e-3 * abs(balance[0])
 
 
 def test_roll_and_pitch_do_not_ring():

@@ -3,7 +3,7 @@
 The reference (runner/thesis/reference_model.py) was written from the thesis and the interface and
 equations of fmus/KaxanROV.md without reading the Modelica source.  The FMU runs as FMI 2.0 co-simulation with
 fmi2SetupExperiment(tolerance=1e-8); inputs are held constant over each communication step.
-Thesis data (tables 3.16-3.20, matrix_f_2_tau) are in tests/data/.
+Thesis data: the datasheet tables 3.16-3.20 in runner/thesis/data/, matrix_f_2_tau in tests/data/.
 
 Set KAXAN_FMU=/path/to/KaxanROV.fmu to test another build; without an FMU the FMU tests skip.
 """
@@ -16,7 +16,8 @@ import numpy as np
 import pytest
 
 from kaxan.runner.common import metrics
-from kaxan.runner.thesis import reference_model as rm
+from kaxan.runner.claims import published
+from kaxan.runner.thesis import agreement, reference_model as rm
 from kaxan.runner.fmi.session import FMUSession, FMUStepError
 from kaxan.runner.thesis.reference_model import KaxanReference, simulate
 from kaxan.runner.formats.scenario import default_scenario
@@ -24,9 +25,6 @@ from runner_helpers import ZERO_DAMPING, FmuRunner, inputs_at, kaxan_fmu_path, l
 
 FMU_PATH = kaxan_fmu_path()     # $KAXAN_FMU or fmus/KaxanROV.fmu
 
-STATE_OUTPUTS = rm.ETA_NAMES + rm.NU_NAMES
-ALGEBRAIC_OUTPUTS = rm.NU_DOT_NAMES + rm.TAU_NAMES + ("F1", "F2", "F3", "F4")
-VOLTAGE_OUTPUTS = ("V1", "V2", "V3", "V4")
 THESIS_GAINS = {"depth_Kp": 65.0, "depth_Ki": 0.0, "depth_Kd": 30.0,      # sec. 3.6.1, ch. 4
                 "heading_Kp": 250.0, "heading_Ki": 300.0, "heading_Kd": 50.0}   # ch. 5
 # voltages where the sec. 3.5 Matlab code switches branch (+ dead band and saturation)
@@ -45,123 +43,35 @@ def fmu():
     assert unzipdir is None or not Path(unzipdir).exists()   # extracted files removed
 
 
-def rel_errors(fmu_res: dict, ref_res: dict, names, start: int = 0, floor: float = 1e-2) -> dict:
-    """max_t |fmu - ref| / max(max_t |ref|, floor) per output."""
-    return {n: float(np.abs(fmu_res[n][start:] - ref_res[n][start:]).max()
-                     / max(np.abs(ref_res[n][start:]).max(), floor)) for n in names}
-
-
 # ---------------------------------------------------------------------------------------------
-# 1. trajectories: random inputs, currents, poses and parameter sets
+# 1. trajectories: random inputs, currents, poses and parameter sets (thesis.agreement.parity_error)
+# 2. energy balance: damping and restoring off, tau = 0 after a spin-up (agreement.fmu_energy)
+# Each is held to the agreement the README publishes (kaxan claims checks that the published
+# number is the measurement) with a margin of MARGIN: a change of the model that loses more
+# than that fails here, whatever the README says.
 # ---------------------------------------------------------------------------------------------
-SCALED = ("m", "Ix", "Iy", "Iz", "X_udot", "Y_vdot", "Z_wdot", "K_pdot", "M_qdot", "N_rdot",
-          "X_u", "Y_v", "Z_w", "K_p", "M_q", "N_r", "X_uu", "Y_vv", "Z_ww", "K_pp", "M_qq", "N_rr",
-          "depth_Kp", "depth_Kd", "heading_Kp", "heading_Ki", "heading_Kd")
+MARGIN = 3.0
 
 
-def random_case(defaults: dict, seed: int, holds: bool) -> tuple[dict, list]:
-    rng = np.random.default_rng(seed)
-    p = dict(defaults)
-    for name in SCALED:
-        p[name] = defaults[name] * rng.uniform(0.7, 1.3)
-    p.update(xG=rng.uniform(-0.02, 0.02), yG=rng.uniform(-0.02, 0.02), zG=rng.uniform(0.0, 0.05),
-             xB=rng.uniform(-0.02, 0.02), yB=rng.uniform(-0.02, 0.02), zB=rng.uniform(-0.06, -0.01))
-    p["volume"] = p["m"] / p["rho"] * rng.uniform(0.98, 1.02)
-    p.update(x_start=rng.uniform(-10, 10), y_start=rng.uniform(-10, 10), z_start=rng.uniform(0, 20),
-             phi_start=rng.uniform(-0.3, 0.3), theta_start=rng.uniform(-0.3, 0.3),
-             psi_start=rng.uniform(-math.pi, math.pi))
-    p["thruster_T"] = float(rng.choice([0.0, rng.uniform(0.1, 0.5)]))
-    for i in range(1, 5):
-        for c in "xyz":
-            p[f"r{i}{c}"] = defaults[f"r{i}{c}"] + rng.uniform(-0.03, 0.03)
-    current = dict(current_speed=rng.uniform(0.0, 1.0), current_alpha=rng.uniform(-0.5, 0.5),
-                   current_beta=rng.uniform(-math.pi, math.pi))
-    inputs = []
-    depth_hold = heading_hold = False
-    for k in range(100):
-        if holds and k % 20 == 0:
-            depth_hold, heading_hold = bool(rng.integers(2)), bool(rng.integers(2))
-            if k == 0:
-                depth_hold = heading_hold = True
-        u = {f"V{i}_cmd": float(rng.uniform(-6, 6)) for i in range(1, 5)}
-        u.update(current)
-        if holds:
-            u.update(depth_ref=p["z_start"] + rng.uniform(-3, 3),
-                     heading_ref=float(rng.uniform(-math.pi, math.pi)) if k % 20 == 0
-                     else inputs[-1]["heading_ref"],
-                     depth_hold=depth_hold, heading_hold=heading_hold)
-        inputs.append(u)
-    return p, inputs
-
-
-@pytest.mark.parametrize("seed,holds", [(1, False), (2, False), (3, False), (11, True), (13, True),
-                                        (14, True), (12, True)])
+@pytest.mark.slow
+@pytest.mark.parametrize("seed,holds", agreement.PARITY_CASES)
 def test_trajectory_matches_reference(fmu, seed, holds, record_property):
-    p, inputs = random_case(fmu.defaults, seed, holds)
-    step, stop = 0.1, 10.0
-    got = fmu.run(p, inputs, stop, step)
-    ref = simulate(KaxanReference(p), inputs, stop, step, rtol=1e-11, atol=1e-11)
-    err = rel_errors(got, ref, STATE_OUTPUTS)
+    worst, name, dV = agreement.parity_error(str(FMU_PATH), seed, holds)
+    record_property("max_rel_error", worst)
+    print(f"seed {seed} holds {holds}: max relative error {worst:.3e} ({name}), max |dV| {dV:.3e} V")
+    claim = published("model.parity_holds" if holds else "model.parity")
+    assert worst <= MARGIN * claim, (name, worst, claim)
     if holds:
-        # PID voltages V = Kp e + I - Kd (y - y_f)/Tf amplify the state error by up to
-        # Kd/Tf ~ 800 1/s, so they get an absolute bound; F/tau/nu_dot jump where a PID voltage
-        # crosses a thrust-curve breakpoint, so they are compared through the states only.
-        dV = max(float(np.abs(got[n] - ref[n]).max()) for n in VOLTAGE_OUTPUTS)
-        print(f"seed {seed} holds: max |V_fmu - V_ref| = {dV:.3e} V")
-        assert dV <= 1e-3
-    else:
-        err.update(rel_errors(got, ref, VOLTAGE_OUTPUTS))
-        err.update(rel_errors(got, ref, ALGEBRAIC_OUTPUTS, start=1))
-    worst = max(err, key=err.get)
-    record_property("max_rel_error", err[worst])
-    print(f"seed {seed} holds {holds}: max relative error {err[worst]:.3e} ({worst})")
-    assert err[worst] <= 1e-5, {k: v for k, v in err.items() if v > 1e-5}
+        assert dV <= MARGIN * published("model.parity_volts") * 1e-3
 
 
-# ---------------------------------------------------------------------------------------------
-# 2. energy balance (damping and restoring off, tau = 0 after a spin-up)
-# ---------------------------------------------------------------------------------------------
-R_G_OFFSET = (0.02, -0.01, 0.04)
-
-
-def energy_case(defaults: dict, r_G=R_G_OFFSET, seed: int = 4) -> tuple[dict, list]:
-    """Spin up 2 s with random voltages on all four thrusters (gives all six nu components via
-    the Coriolis coupling), then cut thrust: 100 s of free, undamped, unrestored motion.
-    Damping 0, W = B, r_B = r_G, so g(eta) = 0 and tau = 0 after the spin-up.  Seed 4: with the
-    calibrated inertias (UsersGuide.Calibration) it spins all of p, q, r above 0.5 rad/s."""
-    rng = np.random.default_rng(seed)
-    p = {**defaults, **ZERO_DAMPING, "thruster_T": 0.0, "seabed_depth": 1e4}   # open water: no seabed within reach
-    p.update(xG=r_G[0], yG=r_G[1], zG=r_G[2])
-    p = neutral(p)
-    spin = {f"V{i}_cmd": float(rng.choice([-1, 1]) * rng.uniform(3, 5)) for i in range(1, 5)}
-    return p, [spin, spin] + [{}] * 100
-
-
-def kinetic_energy_drift(model: KaxanReference, res: dict) -> tuple[float, np.ndarray]:
-    nu = np.column_stack([res[n] for n in rm.NU_NAMES])[2:]
-    T = np.array([model.kinetic_energy(n) for n in nu])
-    return float(np.abs(T / T[0] - 1).max()), nu[0]
-
-
+@pytest.mark.slow
 def test_energy_conserved_fmu(fmu, record_property):
-    p, inputs = energy_case(fmu.defaults)
-    res = fmu.run(p, inputs, 102.0, 1.0)
-    drift, nu0 = kinetic_energy_drift(KaxanReference(p), res)
+    drift, nu0 = agreement.fmu_energy(str(FMU_PATH))
     record_property("energy_drift", drift)
     print(f"FMU kinetic energy drift over 100 s: {drift:.3e}, nu(2 s) = {np.round(nu0, 4)}")
     assert np.abs(nu0[3:]).min() > 0.1    # rotating in p, q and r: the test is meaningful
-    assert drift <= 1e-6
-
-
-def reference_energy_drift(defaults: dict, crb: str, r_G) -> float:
-    p, inputs = energy_case(defaults, r_G)
-    model = KaxanReference(p, crb=crb)
-    try:
-        with np.errstate(over="ignore", invalid="ignore"):
-            res = simulate(model, inputs, 102.0, 1.0, rtol=1e-10, atol=1e-10)
-    except RuntimeError:   # the integrator gave up: the energy grew without bound
-        return math.inf
-    return kinetic_energy_drift(model, res)[0]
+    assert drift <= MARGIN * published("model.energy_drift")
 
 
 def _defaults() -> dict:
@@ -169,16 +79,16 @@ def _defaults() -> dict:
 
 
 @pytest.mark.parametrize("crb,r_G", [
-    ("fossen", R_G_OFFSET),
+    ("fossen", agreement.R_G_OFFSET),
     pytest.param("thesis_E1", (0.0, 0.0, 0.0), marks=pytest.mark.xfail(   # E.1 assumes r_G = 0
         strict=True, reason="thesis appendix E.1 C_RB is not skew-symmetric: energy not conserved"))])
 def test_energy_conserved_reference(crb, r_G):
     """The same energy test on the reference: passes with Fossen's C_RB, fails (xfail strict)
     with the thesis' appendix E.1 C_RB (its lower-right block is symmetric, so
     nu^T C_RB nu = -2 (Ix + Iy + Iz) p q r != 0 and the energy blows up)."""
-    drift = reference_energy_drift(_defaults(), crb, r_G)
+    drift = agreement.reference_energy_drift(_defaults(), crb, r_G)
     print(f"reference ({crb}, r_G = {r_G}) kinetic energy drift over 100 s: {drift:.3e}")
-    assert drift <= 1e-6
+    assert drift <= MARGIN * published("model.energy_drift")
 
 
 # ---------------------------------------------------------------------------------------------

@@ -23,7 +23,7 @@ ALLOWED = {
     "live": {"common", "fmi", "formats", "controls", "training"},
     "viewer": {"common", "formats", "thesis", "controls"},
 }
-TOP_LEVEL_TOOLS = {"cli", "bench", "__main__"}   # runner/cli.py, bench/, __main__.py: anything
+TOP_LEVEL_TOOLS = {"cli", "bench", "claims", "__main__"}   # runner/cli.py, bench/, claims/, __main__.py: anything
 
 
 def _part(module: str) -> str | None:

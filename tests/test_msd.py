@@ -4,6 +4,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from kaxan.runner.claims import published
 from kaxan.runner.thesis import msd
 from kaxan.runner.thesis.tables import read_table
 
@@ -46,15 +47,17 @@ def comparisons():
     return msd.compare()
 
 
-# The foundation issue's targets, fixed here rather than read from the module under test.
-TARGETS = {"open": 1e-6, "P": 1e-5, "PI": 1e-5, "PID": 1e-5}
+# The agreement the README publishes (kaxan claims checks the text against the measurement),
+# with a margin: an integrator that loses more than MARGIN times it fails here.
+MARGIN = 3.0
 
 
-def test_fmu_meets_the_targets_against_the_exact_solution(comparisons):
+def test_fmu_keeps_the_published_agreement_with_the_exact_solution(comparisons):
     worst = msd.worst_errors(comparisons)
-    assert set(worst) == set(TARGETS)
+    targets = {"open": published("msd.open"), **dict.fromkeys(("P", "PI", "PID"), published("msd.closed"))}
+    assert set(worst) == set(targets)
     for controller, error in worst.items():
-        assert error <= TARGETS[controller], (controller, error)
+        assert error <= MARGIN * targets[controller], (controller, error, targets[controller])
 
 
 def test_fmu_is_closer_to_exact_than_the_thesis_csharp_and_simulink(comparisons):

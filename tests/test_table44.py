@@ -17,6 +17,7 @@ from pathlib import Path
 
 import pytest
 
+from kaxan.runner.claims import published
 from kaxan.runner.sweep import table44
 from kaxan.runner.thesis.tables import read_table
 
@@ -25,18 +26,17 @@ FMU = REPO / "fmus" / "KaxanROV.fmu"
 STEP = 0.01
 needs_fmu = pytest.mark.skipif(not FMU.is_file(), reason="fmus/KaxanROV.fmu not built")
 
-# Tolerances, |ours - thesis|, per row:
-# * rise and settling time 0.5 s.  The heave model (Z_wdot, Z_w, Z_ww) is calibrated to Tables
-#   4.1-4.4 (kaxan calibrate); the largest remaining difference is 0.23 s at Z_d = 20 m (the
-#   thesis' descent is a little faster at full thrust).  0.5 s is ~2 % of the 20 m rise time and
-#   still catches a real change of the loop: Table 4.2 shows that K_d = 30 -> 25 alone moves the
-#   5 m settling time by 1.7 s.
-# * overshoot 2 percentage points.  Largest difference now 1.5 %-points (old, 1 m: 30.85 vs
-#   29.34 %, the price of the other rows); K_d = 30 -> 25 moves the 5 m overshoot by 1.5 points.
-# And on average no worse than the previous heave calibration reached (issue 10: mean |diff|
-# 0.11 s, 0.24 s, 0.34 points); now 0.08 s, 0.07 s, 0.27 points.
-TOLERANCE = {"rise_time": 0.5, "settling_time": 0.5, "overshoot": 2.0}
-MEAN_TOLERANCE = {"rise_time": 0.11, "settling_time": 0.24, "overshoot": 0.34}
+# Held to what sweeps/RESULTS.md publishes about Table 4.4 (kaxan claims checks the text against
+# the 1 ms tables): the means of |ours - thesis| and the largest row differences, within one unit
+# of their printed digits plus the 10 ms step's own difference (STEP_ALLOWANCE).
+STEP_ALLOWANCE = 0.005
+
+
+def _published_unit(claim_id: str) -> tuple[float, float]:
+    from kaxan.runner.claims import find_published, unit
+
+    text = find_published()[claim_id][0].text
+    return published(claim_id), unit(text)
 
 
 @pytest.fixture(scope="module")
@@ -52,16 +52,20 @@ def test_table44_close_to_the_thesis(rows):
     assert [(r["controller"], r["Zd"]) for r in rows] == \
         [(t["controller"], t["depth_ref"]) for t in thesis]          # every thesis row, in order
     assert all(r["status"] == "ok" for r in rows), [r["error"] for r in rows]
-    bad = []
-    for r in rows:
-        for m, tol in TOLERANCE.items():
-            got, want = r[f"{m}_fmu"], r[m]
-            if not (math.isfinite(got) and abs(got - want) <= tol):
-                bad.append(f"{r['controller']} Zd={r['Zd']:g} {m}: {got:.3f} vs thesis {want} (tol {tol})")
-    assert not bad, "\n".join(bad)
-    for m, tol in MEAN_TOLERANCE.items():
+    for m in ("rise_time", "settling_time", "overshoot"):
+        assert all(math.isfinite(r[f"{m}_fmu"]) for r in rows), m
         mean = sum(abs(r[f"{m}_fmu"] - r[m]) for r in rows) / len(rows)
-        assert mean <= tol, (m, mean)
+        claim, u = _published_unit(f"t44.mean_{m.split('_')[0]}")
+        assert abs(mean - claim) <= u + STEP_ALLOWANCE, (m, mean, claim)
+    # the largest differences: old/1 m overshoot, and the 20 m rise and settling times
+    worst_overshoot = max(rows, key=lambda r: abs(r["overshoot_fmu"] - r["overshoot"]))
+    assert (worst_overshoot["controller"], worst_overshoot["Zd"]) == ("old", 1.0)
+    claim, u = _published_unit("t44.old1_overshoot")
+    assert abs(worst_overshoot["overshoot_fmu"] - worst_overshoot["overshoot"] - claim) <= u + STEP_ALLOWANCE
+    deep, u = _published_unit("t44.deep_max")
+    for r in rows:
+        for m in ("rise_time", "settling_time"):
+            assert abs(r[f"{m}_fmu"] - r[m]) <= deep + u + STEP_ALLOWANCE, (r["controller"], r["Zd"], m)
     # new gains, Z_d = 3 m: the thesis' 5.16 % overshoot is just outside the 5 % band, so its
     # response settles only on its return (5.71 s); ours must be on the same side of the edge
     (out,) = [r for r in rows if (r["controller"], r["Zd"]) == ("new", 3.0)]

@@ -10,9 +10,10 @@ import math
 
 import numpy as np
 import pytest
-from scipy.optimize import fsolve
 
 from conftest import FMUS, REPO
+from kaxan.runner.claims import published
+from kaxan.runner.claims.measurements import hanging_tether
 from kaxan.runner.fmi.session import FMUSession
 from kaxan.runner.fmi.system import CoSimulation, SystemStructureError, load_system
 from kaxan.runner.thesis.reference_model import thrust_520
@@ -30,47 +31,18 @@ def system():
     return load_system(SYSTEM)
 
 
-def elastic_catenary(span: float, rise: float, length: float, w: float, EA: float):
-    """Shape x(s), z(s) (z up) of an elastic cable of unstretched length ``length`` and weight
-    in water ``w`` per metre, from (0, 0) to (span, rise); returns (x(s), z(s), H, V0) with H the
-    horizontal and V0 the vertical tension component at s = 0."""
-    def shape(H, V0, s):
-        x = H * s / EA + H / w * (np.arcsinh((V0 + w * s) / H) - np.arcsinh(V0 / H))
-        z = (V0 * s + w * s ** 2 / 2) / EA + H / w * (np.sqrt(1 + ((V0 + w * s) / H) ** 2)
-                                                      - np.sqrt(1 + (V0 / H) ** 2))
-        return x, z
-
-    H, V0 = fsolve(lambda v: np.subtract(shape(v[0], v[1], length), (span, rise)), [w * length, -w * length / 2])
-    return (lambda s: shape(H, V0, s)), H, V0
-
-
 def test_hanging_tether_takes_the_elastic_catenary(system):
     """Both ends held (surface at the origin, the other end 20 m away and 10 m down), 30 m paid
-    out, no current: after the cable has settled its nodes lie on the analytic catenary."""
-    n = 10
-    start = {"top_x0": 0.0, "top_x": 0.0, "rov_x0": 20.0, "rov_x": 20.0, "rov_z0": 10.0,
-             "rov_z": 10.0, "paid_out": 30.0}
-    with FMUSession(TETHER, step_size=0.05, start_values=start, required=None) as fmu:
-        p = {v.name: v.start for v in fmu.model_description.modelVariables}
-        for _ in range(8000):                                    # 400 s: settled
-            fmu.step()
-        nodes = np.array([[fmu.get(f"node_x[{i}]"), fmu.get(f"node_z[{i}]")] for i in range(1, n)])
-        T_top, T_rov = fmu.get("tension_top"), fmu.get("tension_rov")
-        force = np.array([fmu.get("force_x"), fmu.get("force_z")])
-    d, mu, rho, g, EA = (float(p[k]) for k in ("diameter", "mass_per_length", "rho", "g", "EA"))
-    w = (mu - rho * math.pi * d ** 2 / 4) * g                    # weight in water per metre
-    shape, H, V0 = elastic_catenary(20.0, -10.0, 30.0, w, EA)
-    s = np.arange(1, n) * 30.0 / n                               # node i sits at s = i L0
-    x, z = shape(s)
-    error = np.hypot(nodes[:, 0] - x, -nodes[:, 1] - z)
-    print(f"catenary: H = {H:.3f} N, nodes within {error.max() * 100:.1f} cm")
-    assert error.max() < 0.1                                     # 10 cm on a 30 m cable (n = 10)
-    tension = lambda s_: math.hypot(H, V0 + w * s_)
+    out, no current: after the cable has settled its nodes lie on the analytic catenary
+    (kaxan.runner.claims.measurements.hanging_tether), as close as fmus/Tether.md says."""
+    got = hanging_tether(TETHER)
+    print(f"catenary: H = {got['H']:.3f} N, nodes within {got['node_error'] * 100:.1f} cm, tensions within "
+          f"{100 * max(got['tension_top_rel'], got['tension_rov_rel']):.3f} %")
+    assert got["node_error"] * 100.0 <= published("tether.catenary")            # cm on a 30 m cable (n = 10)
     # a segment's tension is the catenary's at the segment's middle
-    assert T_top == pytest.approx(tension(1.5), rel=5e-3)
-    assert T_rov == pytest.approx(tension(28.5), rel=5e-3)
+    assert 100.0 * max(got["tension_top_rel"], got["tension_rov_rel"]) <= published("tether.tension")
     # the end force is the cable's tension at the very end: (H, V0 + w L) pulls towards the cable
-    assert force == pytest.approx([-H, V0 + w * 30.0], rel=1e-2)
+    assert got["force"] == pytest.approx(got["force_expected"], rel=1e-2)
 
 
 def test_detached_tether_leaves_the_vehicle_alone(system):
