@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 PYTHON ?= python3
 STAMP := $(VENV)/.installed
 
-.PHONY: setup run test fmus check-fmus validate clean
+.PHONY: setup run test test-fast fmus check-fmus validate clean
 
 setup: $(STAMP)
 
@@ -25,8 +25,16 @@ run: setup
 		$(BIN)/kaxan run --test --duration 25 --headless --speed 0 --telemetry out/test-mode.csv; \
 	fi
 
+TEST_ENV := SDL_VIDEODRIVER=dummy SDL_AUDIODRIVER=dummy MPLBACKEND=Agg
+
+# The whole suite (CI: .ci/run). A skip prints its reason (-rs); with KAXAN_STRICT_SKIPS=1 (CI)
+# any skip not in tests/skips-allowed.txt fails the run.
 test: setup
-	SDL_VIDEODRIVER=dummy SDL_AUDIODRIVER=dummy MPLBACKEND=Agg $(BIN)/pytest -q
+	$(TEST_ENV) $(BIN)/pytest -q -rs
+
+# What a developer runs on every change: everything but the tests marked slow (and window), < 2 min.
+test-fast: setup
+	$(TEST_ENV) $(BIN)/pytest -q -rs -m "not slow and not window"
 
 fmus: setup
 	$(BIN)/kaxan build

@@ -47,6 +47,7 @@ def test_with_antiwindup_the_integral_cannot_wind_up():
     assert metrics.overshoot(t, z, 5.0, y0=0.0) < 6.0
 
 
+@pytest.mark.slow
 def test_switch_matches_the_independent_reference():
     model = rm.KaxanReference.from_fmu(str(FMU), {"depth_Ki": 1.0, "pid_antiwindup": 0.0})
     ref = rm.simulate(model, TEST_MODE, stop_time=12.0, step_size=0.01, rtol=1e-9, atol=1e-9)

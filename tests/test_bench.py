@@ -41,6 +41,7 @@ def test_registry_is_one_line_per_measurement(monkeypatch):
         bench.register("bad", "no_colon", "x")
 
 
+@pytest.mark.slow
 def test_bench_figures_on_the_kaxan_fmu(tmp_path, capsys):
     fmu = require_kaxan_fmu()
     out = tmp_path / "bench.json"
@@ -53,8 +54,10 @@ def test_bench_figures_on_the_kaxan_fmu(tmp_path, capsys):
                 "rt_lateness_p99", "rt_late_steps", "loop_us_per_step", "fmu_do_step_us", "fmu_set_step_get_us",
                 "runner_overhead_us"):
         assert key in fig
-    # the loop includes a doStep per step: it cannot be cheaper than doStep alone
-    assert fig["loop_us_per_step"]["value"] > 0.5 * fig["fmu_do_step_us"]["value"] > 0
+    # the overhead is the loop beyond the FMU's own set + step + get, measured in the same run
+    assert fig["loop_us_per_step"]["value"] > 0 and fig["fmu_do_step_us"]["value"] > 0
+    assert fig["runner_overhead_us"]["value"] == pytest.approx(
+        fig["loop_us_per_step"]["value"] - fig["fmu_set_step_get_us"]["value"])
     assert fig["rt_steps"]["value"] == 30
     # the baselines of the same run: the FMU's own share after a sleep, the least Python loop
     assert 0 < fig["rt_fmu_cpu_percent"]["value"] and 0 < fig["rt_minimal_loop_cpu_percent"]["value"]
@@ -90,6 +93,7 @@ def test_exit_status_is_capped_at_255(monkeypatch, capsys):
     assert cli.main(["bench", "--only", *names]) == 255
 
 
+@pytest.mark.slow
 def test_fmu_speed_figures_and_ratios(tmp_path, capsys):
     """fmu_speed in one short run: the runner's step, the recorder, the C harness and the peers;
     every figure positive and the FMU's end depth the peers' (same 0.5 s of the test mode)."""
@@ -116,6 +120,7 @@ def test_fmu_speed_figures_and_ratios(tmp_path, capsys):
         assert "numba RK4 peer skipped" in printed
 
 
+@pytest.mark.slow
 def test_the_numba_peer_computes_the_reference_rhs():
     """NumbaRK4 against the numpy reference's RK4Stepper with contact (seabed and a platform
     leg), faults, a current, external loads and thruster lag: the same trajectory."""

@@ -23,6 +23,7 @@ def test_committed_fmu_records_current_sources(spec, fmi):
         f"{fmu.name} is stale: modelica/ changed since it was built; run `kaxan build`"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("spec", SPECS, ids=lambda s: s.name)
 def test_rebuild_is_byte_identical(spec, rumoca):
     assert build.check(spec, build.REPO / "fmus", rumoca) == []
@@ -52,6 +53,7 @@ def test_fmu_identity_is_normalised(spec, fmi):
         assert f'kaxan-build patch "{patch}"' in sources, patch
 
 
+@pytest.mark.slow
 def test_binary_rebuilt_from_fmu_sources_gives_same_trajectory(tmp_path):
     from fmpy import simulate_fmu
 
@@ -120,6 +122,7 @@ def test_source_hash_follows_every_modelica_file(tmp_path):
         build.REPO = monkey_repo
 
 
+@pytest.mark.slow
 def test_one_edit_of_the_vehicle_data_changes_the_fmu(tmp_path, rumoca, monkeypatch):
     """Data.Kaxan is the one home of the vehicle's numbers: editing a value there (and nothing
     else) changes the exported FMU's start value, and derived defaults (volume = m/rho) follow."""
@@ -146,6 +149,7 @@ def test_one_edit_of_the_vehicle_data_changes_the_fmu(tmp_path, rumoca, monkeypa
     assert float(start["Ix"]) == 6.05                      # the rest unchanged
 
 
+@pytest.mark.slow
 def test_every_example_compiles(tmp_path, rumoca):
     """The library's Examples are its documentation: each one must still translate."""
     import subprocess

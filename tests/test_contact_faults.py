@@ -85,6 +85,7 @@ def fault_runs(fmu):
     return runs
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", list(FAULT_CASES))
 def test_fault_response_matches_the_reference(fault_runs, name):
     res, ref = fault_runs[name]
@@ -95,6 +96,7 @@ def test_fault_response_matches_the_reference(fault_runs, name):
         assert np.abs(res[out][:n] - ref[out]).max() / scale < 2e-4, (name, out)
 
 
+@pytest.mark.slow
 def test_efficiency_scales_the_thrust(fault_runs):
     res, _ = fault_runs["efficiency"]
     assert res["F1"][-1] == pytest.approx(0.5 * rm.thrust_520(3.0), rel=1e-9)
@@ -105,6 +107,7 @@ def test_efficiency_scales_the_thrust(fault_runs):
     assert res["r"][-1] < 0.0
 
 
+@pytest.mark.slow
 def test_reversed_thruster_pushes_the_other_way(fault_runs):
     res, _ = fault_runs["reversed"]
     assert res["V2"][-1] == pytest.approx(-3.0)
@@ -112,6 +115,7 @@ def test_reversed_thruster_pushes_the_other_way(fault_runs):
     assert res["F2"][-1] < 0.0 < res["F1"][-1]
 
 
+@pytest.mark.slow
 def test_stuck_thruster_keeps_its_last_command(fault_runs):
     res, _ = fault_runs["stuck"]
     t = res["time"]
@@ -122,12 +126,14 @@ def test_stuck_thruster_keeps_its_last_command(fault_runs):
     assert after[0] == pytest.approx(before[-1], abs=0.05)        # at about its last command
 
 
+@pytest.mark.slow
 def test_depth_bias_is_seen_by_the_pid_not_by_the_plant(fault_runs):
     res, _ = fault_runs["depth_bias"]
     # the PID holds the biased measurement z + 0.5 at 3 m, so the vehicle sits at 2.5 m
     assert res["z"][-1] == pytest.approx(2.5, abs=0.02)
 
 
+@pytest.mark.slow
 def test_heading_bias_turns_the_held_heading(fault_runs):
     res, _ = fault_runs["heading_bias"]
     # within the heading hold's accuracy with thruster 3's dead band (the reference agrees exactly)
@@ -206,6 +212,7 @@ def test_diving_into_the_seabed_at_full_thrust_does_not_go_through(fmu):
     assert res["z"].max() < SEABED - 0.25 + 0.02                # the box stays above the bottom
 
 
+@pytest.mark.slow
 def test_seabed_landing_matches_the_reference(fmu):
     p = {**fmu.defaults, "seabed_depth": SEABED, "z_start": SEABED - 0.5,
          "seabed_slope": 0.15, "seabed_slope_direction": 0.5, "seabed_friction": 0.0}

@@ -53,6 +53,7 @@ def _run_case(fmu: Path, tolerance: float) -> dict:
     return json.loads(lines[-1]) | {"log": done.stdout + done.stderr}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("tolerance", TOLERANCES)
 def test_the_discard_case_finishes_at_every_tolerance(tolerance):
     result = _run_case(KAXAN, tolerance)
@@ -62,6 +63,7 @@ def test_the_discard_case_finishes_at_every_tolerance(tolerance):
     assert abs(result["V3"]) <= 5.0 and math.isfinite(result["z"])
 
 
+@pytest.mark.slow
 def test_the_discard_case_finishes_in_the_fmi3_fmu_at_the_tightest_tolerance():
     assert _run_case(KAXAN3, 1e-10)["ok"]
 
@@ -127,6 +129,7 @@ def _sliding_run(fmu: Path, tolerance: float):
             return exc, session.time, time.perf_counter() - t0
 
 
+@pytest.mark.slow
 def test_a_sliding_mode_adapts_at_a_loose_tolerance(sliding_fmu):
     outcome, y, wall = _sliding_run(sliding_fmu, 1e-6)
     assert outcome == "ok" and abs(y) < 1e-3 and wall < TIME_LIMIT

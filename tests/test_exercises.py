@@ -51,6 +51,7 @@ def test_six_exercises_are_shipped_with_briefings_and_both_scripts():
     assert [f.thruster for f in home.exercise.faults] == [1]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", NAMES)
 def test_good_pilot_passes_and_bad_pilot_fails(name, tmp_path, capsys):
     result, score, card, csv = fly(name, "good", tmp_path, capsys)
@@ -64,6 +65,7 @@ def test_good_pilot_passes_and_bad_pilot_fails(name, tmp_path, capsys):
     assert score == 0.0
 
 
+@pytest.mark.slow
 def test_the_card_is_rebuilt_from_the_recording_exactly(tmp_path, capsys):
     """Live card == `kaxan report RUN.csv` (twice); the events in the telemetry are the judged ones."""
     _, _, live, csv = fly("02-gates", "good", tmp_path, capsys)

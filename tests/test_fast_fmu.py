@@ -108,6 +108,7 @@ def _play(fmu, start: dict, ops: list[tuple]) -> list[np.ndarray]:
     return read_log
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("fmi", ["2.0", "3.0"])
 @pytest.mark.parametrize("seed", [1, 2])
 def test_speed_patches_change_no_bit_of_what_is_read(references, fmi, seed):
@@ -221,6 +222,7 @@ def _patch_copy(raw, tmp_path, edit) -> None:
     patches.apply_patches(copy, "2.0", flat)
 
 
+@pytest.mark.slow
 def test_the_patches_apply_to_rumocas_output(raw_sources, tmp_path):
     _patch_copy(raw_sources, tmp_path, lambda text: text)
 
@@ -239,6 +241,7 @@ def test_a_moved_anchor_fails_the_build_naming_the_patch(raw_sources, tmp_path, 
         _patch_copy(raw_sources, tmp_path, lambda text: text.replace(anchor, changed))
 
 
+@pytest.mark.slow
 def test_an_algebraic_loop_stops_the_settle_cache(rumoca, tmp_path):
     """The implicit eq. 2.18 (a 6x6 coupled block rumoca projects) cannot be cached bit-exactly."""
     from kaxan.runner.bench.fmu import implicit_rigid_body

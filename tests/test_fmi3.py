@@ -105,6 +105,7 @@ def test_kaxan_run_command_line_takes_the_fmi3_fmu(tmp_path):
     assert (tmp_path / "t.csv").stat().st_size > 0
 
 
+@pytest.mark.slow
 def test_a_sweep_takes_the_fmi3_fmu_and_gives_the_fmi2_metrics(tmp_path):
     import csv
 

@@ -95,6 +95,7 @@ def test_the_host_check_fails_for_a_binary_without_libm(tmp_path):
     assert any("not linked against libm" in p for p in binaries.check_binary(binary, "2.0"))
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(chost.wine_command() is None, reason="wine64 is not installed (Debian package wine64)")
 @pytest.mark.parametrize("fmu", [KAXAN, KAXAN3], ids=lambda p: p.name)
 def test_wine_runs_the_win64_binary_like_the_linux_one(fmu):
@@ -319,6 +320,7 @@ def test_start_values_of_the_pose_are_fixed_parameters_and_refused_after_init(fm
         assert (s.get("z"), s.get("psi")) == (3.0, 0.5)
 
 
+@pytest.mark.slow
 def test_every_tunable_parameter_acts_when_changed_after_initialisation():
     """Set one parameter of the runner's interface (fmus/KaxanROV.md) after 1 s, step 1 s
     more: the outputs (or the PID integrals) must differ from the run without the change, in

@@ -496,9 +496,10 @@ def test_full_disk_for_plots_leaves_no_partial_file(tmpfs, corpus, sandbox, capf
 
 
 def test_sweep_on_a_filling_disk_resumes_without_loss(tmpfs, corpus, sandbox, capfd):
+    RUNS = 8000             # ~0.7 MB of results: the 256 KiB disk fills whatever a row's width
     spec = sandbox.work / "many.toml"
     spec.write_text(f'fmu = "{MSD}"\nstop_time = 0.02\nstep = 0.01\n'
-                    '[vary]\nKp = {from = 1, to = 3000, step = 1}\n'
+                    f'[vary]\nKp = {{from = 1, to = {RUNS}, step = 1}}\n'
                     '[[metric]]\nname = "last_value"\nsignal = "x"\n')
     out = tmpfs / "res"
     argv = ["sweep", spec, "--workers", "0", "--no-progress", "--no-table", "--out", out]
@@ -508,7 +509,9 @@ def test_sweep_on_a_filling_disk_resumes_without_loss(tmpfs, corpus, sandbox, ca
     capfd.readouterr()
     with open(out.with_name("res.csv"), newline="") as f:
         ids = [int(r["run_id"]) for r in csv.DictReader(f)]
-    assert sorted(ids) == list(range(3000))                    # nothing lost, nothing twice
+    assert sorted(ids) == list(range(RUNS))                    # nothing lost, nothing twice
+    # the premise: the whole result is well beyond the 256 KiB the disk had at first
+    assert sum(p.stat().st_size for p in tmpfs.iterdir()) > 2 * 256 * 1024
 
 
 # ------------------------------------------------------------------ damaged journals
@@ -575,27 +578,34 @@ def _kaxan() -> list[str]:
     return [str(script)] if script.is_file() else [sys.executable, "-m", "kaxan.runner.cli"]
 
 
+@pytest.mark.slow
 def test_second_runner_on_the_same_telemetry_is_refused(sandbox, corpus, capfd):
     from kaxan.runner.formats.telemetry import read_telemetry
 
     tel = sandbox.work / "same.csv"
-    first = subprocess.Popen(_kaxan() + RUN[:-1] + [str(tel), "--duration", "4", "--speed", "1"],
+    # the first runner flies until it is told to stop (no race against a duration): the second
+    # is refused while it writes, and the first's file is complete when it stops
+    first = subprocess.Popen(_kaxan() + RUN[:-1] + [str(tel), "--duration", "3600", "--speed", "1"],
                              cwd=sandbox.work, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                              text=True, env={**os.environ, "TMPDIR": str(sandbox.work)})
     try:
-        deadline = time.monotonic() + 30
+        deadline = time.monotonic() + 60
         while (not tel.exists() or tel.stat().st_size < 2000) and time.monotonic() < deadline:
             assert first.poll() is None, first.communicate()
             time.sleep(0.05)
         err = check(sandbox, corpus, RUN[:-1] + [tel], 2, "same.csv", capfd)
         assert "another process" in err
+        assert first.poll() is None              # still writing: the refusal was the lock's
+        first.send_signal(signal.SIGTERM)
     finally:
         out, err = first.communicate(timeout=60)
-    assert first.returncode == 0, err
+    assert first.returncode == 143, err
     data = read_telemetry(tel)
-    assert len(data["time"]) == 401 and data["time"][-1] == pytest.approx(4.0)
+    assert f"simulated {data['time'][-1]:.3f} s" in out          # every step that ran is in the file
+    assert (data["time"][1:] > data["time"][:-1]).all()
 
 
+@pytest.mark.slow
 def test_second_sweep_on_the_same_out_is_refused(sandbox, corpus, capfd):
     spec = sandbox.work / "slow.toml"
     spec.write_text(f'fmu = "{MSD}"\nstop_time = 2\nstep = 0.0001\n[vary]\nKp = [1, 2, 3, 4, 5, 6]\n'
@@ -621,6 +631,7 @@ def test_second_sweep_on_the_same_out_is_refused(sandbox, corpus, capfd):
         assert sorted(int(r["run_id"]) for r in csv.DictReader(f)) == list(range(6))
 
 
+@pytest.mark.slow
 def test_sigterm_mid_sweep_then_resume(sandbox, corpus, capfd):
     spec = sandbox.work / "slow.toml"
     n = 30
@@ -664,6 +675,7 @@ def _wait_until_loaded(pid: int, marker: str = "_multiarray_umath", timeout: flo
     raise AssertionError(f"{marker} never loaded")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("delay", [0.0, 0.05, 0.2, 0.5])
 def test_ctrl_c_early_is_a_clean_130(delay, sandbox):
     """Ctrl-C while the command still imports its modules and opens the FMU (issue 15: 'the
@@ -738,6 +750,7 @@ def test_every_kaxan_error_survives_pickling():
         assert vars(back) == vars(exc), cls
 
 
+@pytest.mark.slow
 def test_worker_errors_reach_the_parent_and_leave_no_temp_folders(corpus, sandbox, capfd):
     import re
 
@@ -807,6 +820,7 @@ def test_folders_of_killed_runs_are_cleaned_up(corpus, sandbox, capfd):
     alive.rmdir()
 
 
+@pytest.mark.slow
 def test_big_telemetry_memory_does_not_follow_the_file(tmp_path):
     """`kaxan plot` and `kaxan view --replay` stream the CSV: 2e5 rows cost the plot almost
     nothing over 1000 rows, and the replay about 110 bytes a row (float32 signals), where

@@ -446,6 +446,7 @@ def _drain(sim, socks, rounds=60):
     return {s: [json.loads(x) for x in got[s].splitlines() if x.strip()] for s in socks}, closed
 
 
+@pytest.mark.slow
 def test_the_port_refuses_bad_tokens_malformed_commands_and_floods_and_nothing_changes(tmp_path, port):
     run = Run(tmp_path, scenario(tmp_path), port)
     sim = run.sim
@@ -550,6 +551,7 @@ def _kaxan(*args, env=None, timeout=30):
                           env=env, timeout=timeout, cwd=REPO)
 
 
+@pytest.mark.slow
 def test_one_shot_calls_against_a_headless_run(tmp_path):
     fmu = require_kaxan_fmu()
     sc = tmp_path / "sc.toml"

@@ -78,6 +78,7 @@ def _defaults() -> dict:
     return rm.parameters_from_fmu(str(FMU_PATH)) if FMU_PATH.exists() else rm.make_parameters()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("crb,r_G", [
     ("fossen", agreement.R_G_OFFSET),
     pytest.param("thesis_E1", (0.0, 0.0, 0.0), marks=pytest.mark.xfail(   # E.1 assumes r_G = 0

@@ -315,17 +315,20 @@ def kinetic_energy_drift(mdl: KaxanReference, seed: int = 7, stop_time: float = 
     return float(np.abs(T / T[0] - 1).max())
 
 
+@pytest.mark.slow
 def test_energy_conservation_reference():
     """Damping and restoring off, tau = 0: 1/2 nu^T M nu is constant with skew-symmetric C."""
     assert kinetic_energy_drift(KaxanReference(no_restoring(**ZERO_DAMPING))) < 1e-10
 
 
+@pytest.mark.slow
 def test_thesis_E1_CRB_does_not_conserve_energy():
     mdl = KaxanReference(no_restoring(**ZERO_DAMPING), crb="thesis_E1")
     assert kinetic_energy_drift(mdl) > 1e-2
 
 
 # --- PIDs (fmus/KaxanROV.md) -----------------------------------------------------------------------------
+@pytest.mark.slow
 def test_heading_hold_takes_short_way_across_pi():
     p = rm.make_parameters({"psi_start": math.radians(-179)})
     res = simulate(KaxanReference(p), {"heading_ref": math.radians(179), "heading_hold": True},
@@ -353,6 +356,7 @@ def test_pid_bumpless_transfer_and_anti_windup():
     assert np.abs(res["states"][:, rm.I_DEPTH]).max() == 0.0
 
 
+@pytest.mark.slow
 def test_depth_step_thesis_test_mode_reference():
     res = simulate_fixed_step(KaxanReference(), {"V1_cmd": 2.5, "V2_cmd": 2.5, "depth_ref": 5.0,
                                                  "heading_ref": 0.0, "depth_hold": True,
@@ -364,6 +368,7 @@ def test_depth_step_thesis_test_mode_reference():
 
 
 # --- integrators and API ------------------------------------------------------------------------
+@pytest.mark.slow
 def test_rk4_stepper_agrees_with_dop853():
     p = rm.make_parameters({"xG": 0.01, "zG": 0.03})
     mdl = KaxanReference(p)

@@ -322,6 +322,7 @@ def test_sigint_ends_the_loop_cleanly(tmp_path):
 
 
 # ---- the loop on the KaxanROV interface ---------------------------------------------------
+@pytest.mark.slow
 def test_headless_test_mode_writes_telemetry_and_plots(tmp_path, capsys):
     fmu = require_kaxan_fmu()
     csv = tmp_path / "test.csv"
@@ -388,6 +389,7 @@ def test_scripted_pad_drives_the_rov():
     assert o["z"] > 0.05                             # and depth hold followed it down
 
 
+@pytest.mark.slow
 def test_killed_run_leaves_readable_telemetry(tmp_path):
     fmu = require_kaxan_fmu()
     csv = tmp_path / "killed.csv"
@@ -546,6 +548,7 @@ def test_viewer_is_started_with_the_agreed_arguments(monkeypatch):
     assert kwargs[1].get("start_new_session") is True
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("signum, status, reason", [
     (signal.SIGINT, 130, "stopped: interrupted (Ctrl-C)"),
     (signal.SIGTERM, 143, "stopped: terminated (SIGTERM)"),     # 128 + 15, as a shell reports

@@ -106,6 +106,7 @@ def run_cli(fmu, csv, *extra):
     return read_telemetry(csv)
 
 
+@pytest.mark.slow
 def test_heavier_fmu_gives_the_predicted_initial_acceleration(heavy_fmu, tmp_path):
     base, heavy = heavy_fmu
     pb, ph = start_values(base), start_values(heavy)
@@ -131,6 +132,7 @@ def test_heavier_fmu_gives_the_predicted_initial_acceleration(heavy_fmu, tmp_pat
     assert ratio < 0.8
 
 
+@pytest.mark.slow
 def test_heavier_fmu_has_a_slower_depth_response(heavy_fmu, tmp_path):
     base, heavy = heavy_fmu
     scenario = str(REPO / "scenarios" / "depth-controller.toml")

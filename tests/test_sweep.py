@@ -275,6 +275,7 @@ def _comparable(rows):
                      for r in sorted(rows, key=lambda r: r["run_id"]))
 
 
+@pytest.mark.slow
 @needs_msd
 def test_dask_gives_the_same_rows_as_the_local_pool(tmp_path):
     """--workers 2, --dask local and --dask tcp://... (a running scheduler) agree."""
@@ -329,6 +330,7 @@ def test_resume_drops_a_cut_line_and_retries_failed(tmp_path):
     assert res.new_runs == 1 and res.counts == {"ok": 8}
 
 
+@pytest.mark.slow
 @needs_msd
 def test_resume_after_killing_the_sweep_process(tmp_path):
     """Really kill a `kaxan sweep` subprocess mid-sweep, resume: every run once."""

@@ -46,6 +46,7 @@ def _spec(tmp_path, coupling="gauss-seidel", **replace):
     return path
 
 
+@pytest.mark.slow
 def test_a_system_sweep_stops_the_vehicle_where_the_cable_reaches(tmp_path, capsys):
     out = tmp_path / "res"
     assert cli.main(["sweep", str(_spec(tmp_path)), "--out", str(out), "--no-progress"]) == 0, capsys.readouterr()

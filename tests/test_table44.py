@@ -72,6 +72,7 @@ def test_table44_close_to_the_thesis(rows):
     assert out["overshoot_fmu"] > 5.0 and out["settling_time_fmu"] > out["rise_time_fmu"]
 
 
+@pytest.mark.slow
 @needs_fmu
 def test_cli_prints_the_table_and_leaves_no_temp_files(rows, tmp_path):
     """The command through a local worker pool (a separate process, as a user runs it):

@@ -11,6 +11,8 @@ import math
 import numpy as np
 import pytest
 
+from conftest import require_gl_context
+
 from kaxan.runner.formats.stream import StateMessage, TetherMessage
 
 POINTS = tuple((-10.0 + 1.03 * i, 0.1 * i, 4.75 * i / 10 + 0.8 * math.sin(math.pi * i / 10)) for i in range(11))
@@ -61,13 +63,11 @@ def test_live_interpolation_carries_the_tether_and_keeps_it_when_a_datagram_is_l
 def test_the_hud_tether_panel_keeps_its_texts_inside_and_warns_when_taut():
     pytest.importorskip("pygame")
     from kaxan.viewer.hud import PANELS, Hud, HudInfo, layout
-    from kaxan.viewer.offscreen import NoContextError, create_context
+    from kaxan.viewer.offscreen import create_context
 
     assert "tether" in PANELS           # so tests/test_trainee_hud.py's no-overlap check covers it
-    try:
-        ctx = create_context()
-    except NoContextError as exc:
-        pytest.skip(f"no OpenGL context: {exc}")
+    require_gl_context()
+    ctx = create_context()
     try:
         for size in ((640, 480), (800, 600), (1280, 720), (1920, 1080), (700, 800)):
             hud = Hud(ctx, size)
@@ -94,14 +94,12 @@ def _orange(img: np.ndarray) -> int:
 
 
 def test_an_offscreen_frame_shows_the_cable_where_its_points_are():
-    from kaxan.viewer.offscreen import NoContextError, Offscreen
+    from kaxan.viewer.offscreen import Offscreen
     from kaxan.viewer.render import ViewSettings
     from kaxan.viewer.scene import SceneConfig
 
-    try:
-        off = Offscreen((480, 270), SceneConfig())
-    except NoContextError as exc:
-        pytest.skip(f"no OpenGL context: {exc}")
+    require_gl_context()
+    off = Offscreen((480, 270), SceneConfig())
     try:
         view = ViewSettings(zoom=0.25, orbit_center=(-5.0, 0.0, 2.5))
         base = StateMessage(eta=(0.3, 0.0, 5.0, 0.0, 0.0, 0.0))

@@ -4,46 +4,33 @@ path), and closing it ends the run with complete telemetry."""
 from __future__ import annotations
 
 import json
-import os
-import shutil
 import socket
 import subprocess
 import sys
 import textwrap
 import time
 
+import numpy as np
 import pytest
 
+from kaxan.runner.controls.keymap import DEPTH_RATE, YAW_RATE
 from kaxan.runner.formats.telemetry import read_events, read_telemetry
+from conftest import free_port, require_tool
 from runner_helpers import REPO, require_kaxan_fmu
+
+pytestmark = [pytest.mark.slow, pytest.mark.window]
 
 
 @pytest.fixture
-def display():
-    """A private Xvfb; the environment for a real window in it."""
-    if shutil.which("Xvfb") is None:
-        pytest.skip("no Xvfb (Debian package xvfb)")
-    r, w = os.pipe()
-    xvfb = subprocess.Popen(["Xvfb", "-displayfd", str(w), "-screen", "0", "1024x768x24", "-nolisten", "tcp"],
-                            pass_fds=(w,), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    os.close(w)
-    try:
-        with os.fdopen(r) as f:
-            number = f.readline().strip()
-        if not number:
-            pytest.skip("Xvfb did not start")
-        env = dict(os.environ, DISPLAY=f":{number}")
-        env.pop("SDL_VIDEODRIVER", None)          # conftest's dummy driver has no OpenGL
-        yield env
-    finally:
-        xvfb.terminate()
-        xvfb.wait(timeout=10)
+def display(xvfb):
+    """A private Xvfb with OpenGL (conftest's xvfb), and the tools that find and type into a window."""
+    require_tool("xdotool", "xdotool")
+    require_tool("xwininfo", "x11-utils")
+    return xvfb
 
 
 def _free_port(kind=socket.SOCK_DGRAM) -> int:
-    with socket.socket(socket.AF_INET, kind) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+    return free_port(kind)
 
 
 def _window_id(env, title="KAXAN ROV trainer"):
@@ -57,8 +44,6 @@ def _window_id(env, title="KAXAN ROV trainer"):
 def test_keys_typed_into_the_one_window_fly_the_rov_and_closing_it_ends_the_run(display, tmp_path):
     """`kaxan run` opens one window; F (deeper), D (turn psi_d right 20 deg/s), W (ahead) typed
     there reach the FMU; killing the window ends the run cleanly, telemetry complete."""
-    if shutil.which("xdotool") is None or shutil.which("xwininfo") is None:
-        pytest.skip("no xdotool/xwininfo (Debian packages xdotool, x11-utils)")
     fmu = require_kaxan_fmu()
     csv = tmp_path / "keys.csv"
     proc = subprocess.Popen([sys.executable, "-m", "kaxan.runner.cli", "run", "--fmu", str(fmu),
@@ -72,10 +57,8 @@ def test_keys_typed_into_the_one_window_fly_the_rov_and_closing_it_ends_the_run(
         while wid is None and proc.poll() is None and time.monotonic() - t0 < 60:
             time.sleep(0.3)
             wid = _window_id(display)
-        if wid is None:
+        if wid is None:                # the display has GL (probed): our window failed to open
             out, err = proc.communicate(timeout=20)
-            if "no OpenGL" in err or "cannot open" in err or "GLX" in err:
-                pytest.skip(f"no OpenGL window here: {err[-300:]}")
             pytest.fail(f"no window: {err[-2000:]}")
         assert len([ln for ln in subprocess.run(["xwininfo", "-root", "-tree"], env=display, capture_output=True,
                                                  text=True).stdout.splitlines() if "KAXAN" in ln]) == 1  # one window
@@ -103,10 +86,18 @@ def test_keys_typed_into_the_one_window_fly_the_rov_and_closing_it_ends_the_run(
     t = d["time"]
     assert (t[1:] > t[:-1]).all() and t[-1] > 5.0
     assert f"simulated {t[-1]:.3f} s" in out           # every step that ran is in the file
-    # F held ~2 s: Z_d 0.5 -> ~1.7 m (0.6 m/s); D ~1.5 s: psi_d ~30 deg right; W: V1 = V2 = 5 V
-    assert 1.2 < d["depth_ref"].max() < 2.3
-    import math
-    assert 20.0 < math.degrees(d["heading_ref"].max()) < 40.0
+    # While F was held Z_d rose at the key map's 0.6 m/s, while D was held psi_d turned at its
+    # 20 deg/s (per simulated second, whatever the machine's load did to the wall-clock holds);
+    # W: V1 = V2 = 5 V
+    dt = np.diff(t)
+    dz = np.diff(d["depth_ref"])
+    deeper = dz > 0
+    assert deeper.sum() >= 20 and d["depth_ref"].max() > d["depth_ref"][0] + 0.3
+    np.testing.assert_allclose(dz[deeper] / dt[deeper], DEPTH_RATE, rtol=1e-6)
+    dpsi = np.diff(np.unwrap(d["heading_ref"]))
+    turning = np.abs(dpsi) > 1e-12
+    assert turning.sum() >= 20 and (dpsi[turning] > 0).all()          # D: to starboard
+    np.testing.assert_allclose(np.degrees(dpsi[turning] / dt[turning]), YAW_RATE, rtol=1e-6)
     assert d["V1_cmd"].max() == 5.0 and d["V2"].max() == 5.0
     assert set(d["heading_hold"]) == {1.0} and set(d["failsafe"]) == {0.0}
 
@@ -179,9 +170,7 @@ def test_a_pad_plugged_into_the_window_drives_and_pulling_it_out_is_failsafe(dis
     proc = subprocess.run([sys.executable, "-c", PAD_SCRIPT, str(fmu), str(csv), str(_free_port()),
                            str(REPO / "scenarios" / "normal-mode.toml")],
                           env=display, capture_output=True, text=True, timeout=120)
-    if proc.returncode != 0 and ("no OpenGL" in proc.stderr or "GLX" in proc.stderr):
-        pytest.skip(f"no OpenGL window here: {proc.stderr[-300:]}")
-    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert proc.returncode == 0, proc.stderr[-3000:]      # the display has GL (probed)
     res = json.loads(proc.stdout.strip().splitlines()[-1])
     assert res["reason"] in ("stopped by the operator", "window closed"), res
     d = read_telemetry(csv)

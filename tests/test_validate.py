@@ -12,6 +12,7 @@ from kaxan.runner.crosscheck import validate
 FMUS = [build.REPO / "fmus" / build.fmu_filename(s.name, fmi) for s in build.read_manifest() for fmi in s.fmi]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("fmu", FMUS, ids=lambda p: p.name)
 def test_committed_fmu_validates_in_every_importer(fmu):
     start = ({"depth_hold": True, "depth_ref": 2.0, "V1_cmd": 2.5, "V2_cmd": 2.5, "heading_ref": 0.3,
@@ -80,6 +81,7 @@ def _copy_with(fmu: Path, target: Path, edit) -> Path:
     return target
 
 
+@pytest.mark.slow
 def test_wrong_guid_is_a_problem_in_both_importers(tmp_path):
     fmu = build.REPO / "fmus" / "MassSpringDamper.fmu"
     broken = _copy_with(fmu, tmp_path / "Broken.fmu",
@@ -89,6 +91,7 @@ def test_wrong_guid_is_a_problem_in_both_importers(tmp_path):
     assert any(p.startswith("libcosim") for p in report.problems), report.problems
 
 
+@pytest.mark.slow
 def test_schema_violation_is_reported(tmp_path):
     fmu = build.REPO / "fmus" / "MassSpringDamper.fmu"
     broken = _copy_with(fmu, tmp_path / "Bad.fmu",

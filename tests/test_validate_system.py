@@ -20,6 +20,7 @@ libcosimpy = pytest.importorskip("libcosimpy", reason="libcosimpy (OSP libcosim)
                                  "kaxan validate --system skips libcosim without it")
 
 
+@pytest.mark.slow
 def test_libcosim_and_the_jacobi_master_agree_on_the_tethered_rov():
     from kaxan.runner.crosscheck.validate_system import RTOL, validate_system
 

@@ -14,6 +14,8 @@ import math
 import numpy as np
 import pytest
 
+from conftest import require_gl_context
+
 from kaxan.runner.formats.stream import FLAG_DEPTH_HOLD, FLAG_HEADING_HOLD, StateMessage
 
 W, H = 320, 180
@@ -23,12 +25,10 @@ ROV_HALF = (0.55, 0.325, 0.25)  # 1.1 x 0.65 x 0.5 m, thesis §2.5
 
 @pytest.fixture(scope="module")
 def off():
-    from kaxan.viewer.offscreen import NoContextError, Offscreen
+    from kaxan.viewer.offscreen import Offscreen
     from kaxan.viewer.scene import SceneConfig
-    try:
-        o = Offscreen((W, H), SceneConfig(seabed_depth=20.0))
-    except NoContextError as exc:
-        pytest.skip(f"no OpenGL context for headless rendering: {exc}")
+    require_gl_context()
+    o = Offscreen((W, H), SceneConfig(seabed_depth=20.0))
     yield o
     o.release()
 

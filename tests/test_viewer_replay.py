@@ -124,6 +124,7 @@ def test_replay_frame_matches_csv_row(tmp_path, ctx):
     assert not np.array_equal(images[0], images[1])
 
 
+@pytest.mark.slow
 def test_cli_screenshots(tmp_path, ctx):
     from kaxan.runner.cli import main
     run = write_run(tmp_path / "run.csv")

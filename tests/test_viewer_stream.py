@@ -9,6 +9,8 @@ import struct
 import numpy as np
 import pytest
 
+from conftest import require_gl_context
+
 from kaxan.runner.formats.stream import (FLAG_CAMERA_RESET, MAGIC, MESSAGE_SIZE, VERSION, StateMessage, StreamReceiver,
                            encode)
 from kaxan.viewer.live import LiveSource, interpolate
@@ -80,12 +82,10 @@ def test_fuzz_datagrams_counted_and_never_crash():
 def test_extreme_states_render_without_error():
     """Finite but absurd values (1e300 m, 1e300 rad) are drawable: clamped, not crashing."""
     from kaxan.viewer.hud import HudInfo
-    from kaxan.viewer.offscreen import NoContextError, Offscreen
+    from kaxan.viewer.offscreen import Offscreen
     from kaxan.viewer.render import ViewSettings
-    try:
-        off = Offscreen((96, 64))
-    except NoContextError as exc:
-        pytest.skip(f"no OpenGL context for headless rendering: {exc}")
+    require_gl_context()
+    off = Offscreen((96, 64))
     rng = random.Random(5)
     try:
         for k in range(12):

@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import os
-import shutil
 import signal
 import socket
 import subprocess
@@ -12,30 +11,18 @@ import time
 import numpy as np
 import pytest
 
-from conftest import default_sigint
+from conftest import default_sigint, free_port
 from kaxan.runner.formats.stream import FLAG_DEPTH_HOLD, StateMessage, StreamSender
 
-
-def _command():
-    if os.environ.get("DISPLAY"):
-        return []
-    xvfb = shutil.which("xvfb-run")
-    if xvfb is None:
-        pytest.skip("no display and no xvfb-run (Debian package xvfb) for the window test")
-    return [xvfb, "-a", "-s", "-screen 0 640x480x24"]
+pytestmark = [pytest.mark.slow, pytest.mark.window]
 
 
-def test_window_shows_live_stream_then_no_signal(tmp_path):
-    prefix = _command()
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        port = s.getsockname()[1]
+def test_window_shows_live_stream_then_no_signal(tmp_path, xvfb):
+    port = free_port()
     shot = tmp_path / "window.png"
-    env = dict(os.environ)
-    env.pop("SDL_VIDEODRIVER", None)          # conftest's dummy driver has no OpenGL
-    proc = subprocess.Popen(prefix + [sys.executable, "-m", "kaxan.viewer", "--listen", f"127.0.0.1:{port}",
+    proc = subprocess.Popen([sys.executable, "-m", "kaxan.viewer", "--listen", f"127.0.0.1:{port}",
                                       "--size", "320x180", "--duration", "6", "--save-on-exit", str(shot)],
-                            env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+                            env=xvfb, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     tx = StreamSender("127.0.0.1", port)
     try:
         t0 = time.monotonic()
@@ -51,9 +38,7 @@ def test_window_shows_live_stream_then_no_signal(tmp_path):
         tx.close()
         if proc.poll() is None:
             proc.kill()
-    if proc.returncode != 0 and ("cannot open" in out or "no OpenGL" in out or "GLX" in out):
-        pytest.skip(f"no OpenGL window here: {out.strip()[-300:]}")
-    assert proc.returncode == 0, out
+    assert proc.returncode == 0, out          # the display has GL (probed by the fixture)
     assert "frames/s" in out
     received = int(out.split("stream 127.0.0.1:")[1].split(":")[1].split()[0])
     assert received > 10, out
@@ -72,33 +57,6 @@ def test_window_shows_live_stream_then_no_signal(tmp_path):
     assert red.sum() > 10, "stream stopped 2.5 s before the end: link must read NO SIGNAL in red"
 
 
-@pytest.fixture
-def display_env():
-    """Environment with a DISPLAY: the current one, or a private Xvfb started here (so the
-    viewer is our direct child and gets our signals, unlike under xvfb-run)."""
-    env = dict(os.environ)
-    env.pop("SDL_VIDEODRIVER", None)          # conftest's dummy driver has no OpenGL
-    if os.environ.get("DISPLAY"):
-        yield env
-        return
-    if shutil.which("Xvfb") is None:
-        pytest.skip("no display and no Xvfb (Debian package xvfb) for the window test")
-    r, w = os.pipe()
-    xvfb = subprocess.Popen(["Xvfb", "-displayfd", str(w), "-screen", "0", "640x480x24", "-nolisten", "tcp"],
-                            pass_fds=(w,), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    os.close(w)
-    try:
-        with os.fdopen(r) as f:
-            number = f.readline().strip()
-        if not number:
-            pytest.skip("Xvfb did not start")
-        env["DISPLAY"] = f":{number}"
-        yield env
-    finally:
-        xvfb.terminate()
-        xvfb.wait(timeout=10)
-
-
 def _port_taken(port: int) -> bool:
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
         try:
@@ -108,13 +66,12 @@ def _port_taken(port: int) -> bool:
     return False
 
 
-def test_ctrl_c_in_the_window_exits_130_without_traceback(display_env):
-    """SIGINT (Ctrl-C; the runner starts the viewer in its own session) while the window runs."""
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.bind(("127.0.0.1", 0))
-        port = s.getsockname()[1]
+def test_ctrl_c_in_the_window_exits_130_without_traceback(xvfb):
+    """SIGINT (Ctrl-C; the runner starts the viewer in its own session) while the window runs
+    (a private Xvfb: the viewer is our direct child and gets our signals)."""
+    port = free_port()
     proc = subprocess.Popen([sys.executable, "-m", "kaxan.viewer", "--listen", f"127.0.0.1:{port}", "--size", "320x180",
-                             "--duration", "60"], env=display_env, stdout=subprocess.PIPE,
+                             "--duration", "60"], env=xvfb, stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True, start_new_session=True,
                             preexec_fn=default_sigint)
     try:
@@ -129,8 +86,6 @@ def test_ctrl_c_in_the_window_exits_130_without_traceback(display_env):
         if proc.poll() is None:
             proc.kill()
             proc.communicate()
-    if "cannot open" in out or "no OpenGL" in out or "GLX" in out:
-        pytest.skip(f"no OpenGL window here: {out.strip()[-300:]}")
     assert proc.returncode == 130, out
     assert "Traceback" not in out and "KeyboardInterrupt" not in out, out
     assert "frames/s" in out and f"stream 127.0.0.1:{port}" in out, out   # the normal shutdown summary

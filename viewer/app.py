@@ -84,6 +84,11 @@ class DemoSource:
         return "DEMO"
 
 
+class WindowOpenError(RuntimeError):
+    """The window or its OpenGL 3.3 context could not be created: the machine's part, not the
+    viewer's (an error once the window is open is not this)."""
+
+
 class App:
     """Window, loop and controls around a state source."""
 
@@ -124,9 +129,15 @@ class App:
 
     # -- setup ---------------------------------------------------------------------------
     def _open_window(self):
+        import moderngl
+        import pygame
+
         from .offscreen import signals_to_main_thread
         with signals_to_main_thread():
-            self._create_window_and_context()
+            try:
+                self._create_window_and_context()
+            except (pygame.error, moderngl.Error) as exc:     # no display, no OpenGL 3.3 there
+                raise WindowOpenError(f"cannot open the viewer window: {exc}") from None
 
     def _create_window_and_context(self):
         import moderngl

@@ -308,7 +308,7 @@ def main(args) -> int:
 def window(args) -> int:
     from ..runner.common.osutil import display_available
 
-    from .app import App, DemoSource
+    from .app import App, DemoSource, WindowOpenError
     link = None
     if args.replay is not None:
         from .replay import Replay, ReplaySource
@@ -340,10 +340,12 @@ def window(args) -> int:
     app.show_hud = not args.no_hud
     try:
         status = app.run(duration=args.duration, save_on_exit=args.save_on_exit)
+    except WindowOpenError:
+        raise                      # "cannot open the viewer window: ...": no display or no GL here
     except Exception as exc:
         import pygame
-        if isinstance(exc, pygame.error):
-            raise RuntimeError(f"cannot open the viewer window: {exc}") from None
+        if isinstance(exc, pygame.error):     # once open: the window failed, it did not "not open"
+            raise RuntimeError(f"the viewer window failed while running: {exc}") from None
         raise
     scale = "auto" if app.render_scale is None else f"{app.render_scale:g}"  # None: no window opened
     print(f"{app.frames} frames, {app.measured_fps:.1f} frames/s at {app.size[0]}x{app.size[1]}, "
