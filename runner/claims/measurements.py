@@ -253,3 +253,40 @@ def _msd_rows():
 def msd_thesis_off(table: str, column: str) -> float:
     """max |thesis ``column`` (csharp, simulink) - exact| in one of tables 3.1-3.15."""
     return max(abs(getattr(r, column) - exact) for r, exact in _msd_rows() if r.table == table)
+
+
+# -- dense recording (sweeps/README.md) --------------------------------------------------------
+@functools.lru_cache(maxsize=2)
+def recording(fmu: Path) -> dict:
+    """25 s of test mode at 10 ms samples: model evaluations per sample of the stepped and the
+    dense recorder (z, psi: states; with V4, an output that needs the model settled), and z's
+    largest difference of each from the FMU stepped at every sample at tolerance 1e-10."""
+    from ..bench.fmu import _recorder_rate
+
+    n, h = 2500, 0.01
+    _, stepped, stepped_evaluations = _recorder_rate(Path(fmu), n, h)
+    _, dense, dense_evaluations = _recorder_rate(Path(fmu), n, h, dense=True)
+    _, _, dense_settled = _recorder_rate(Path(fmu), n, h, dense=True, names=("z", "psi", "V4"))
+    _, tight, _ = _recorder_rate(Path(fmu), n, h, tolerance=1e-10)
+    return {"stepped_evaluations": stepped_evaluations, "dense_evaluations": dense_evaluations,
+            "dense_settled_evaluations": dense_settled,
+            "dense_vs_tight_dz": float(np.abs(dense[:, 0] - tight[:, 0]).max()),
+            "stepped_vs_tight_dz": float(np.abs(stepped[:, 0] - tight[:, 0]).max())}
+
+
+# -- the tethered system in libcosim and in our master (README, kaxan validate --system) --------
+@functools.lru_cache(maxsize=1)
+def libcosim_vs_master(fmu: Path) -> dict:
+    """systems/kaxan-tether.xml, full ahead (V1 = V2 = 4 V) for 30 s, in libcosim and in the fmpy
+    master (Jacobi): the worst difference as a fraction of its allowance, the tension at the ROV's
+    difference [N] and the vehicle's x difference [m]."""
+    from ..crosscheck.validate_system import validate_system
+
+    report = validate_system(REPO / "systems" / "kaxan-tether.xml", 3000, {"V1_cmd": 4.0, "V2_cmd": 4.0})
+    if report.problems:
+        raise RuntimeError("; ".join(report.problems))
+    worst = {label: (diff, allowed) for label, diff, allowed, *_ in report.worst}
+    label = max(worst, key=lambda k: worst[k][0] / worst[k][1])
+    return {"worst_fraction": worst[label][0] / worst[label][1], "worst_label": label,
+            "worst_diff": worst[label][0], "tension_rov": worst["tether.tension_rov"][0],
+            "vehicle_x": worst["vehicle.x"][0]}
