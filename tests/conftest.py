@@ -118,3 +118,24 @@ def xvfb():
     finally:
         server.terminate()
         server.wait(timeout=10)
+@pytest.fixture(scope="session")
+def repo() -> Path:
+    return REPO
+
+
+@pytest.fixture(scope="session")
+def rumoca():
+    """Path of the rumoca CLI, or skip the test when it is not on this machine."""
+    from kaxan.runner.build.command import BuildError, find_rumoca
+
+    try:
+        return find_rumoca()
+    except BuildError as exc:
+        pytest.skip(str(exc))
+
+
+def default_sigint() -> None:
+    """preexec_fn for child processes that must react to Ctrl-C: a job started in the
+    background (e.g. CI under a non-interactive shell) inherits SIGINT ignored, and Python
+    then installs no KeyboardInterrupt handler."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
