@@ -32,7 +32,7 @@ def test_same_interface_as_the_fmi2_fmu(fmi2, fmi3):
     assert interface(fmi3) == interface(fmi2)
     md3 = read_model_description(str(fmi3))
     assert md3.fmiVersion == "3.0" and md3.coSimulation.canGetAndSetFMUstate
-    if "Kaxan" in fmi3.name:
+    if fmi3.name.startswith("KaxanROV"):
         assert check_interface(md3, KAXAN_INTERFACE) == []
 
 

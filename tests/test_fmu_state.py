@@ -19,6 +19,15 @@ KAXAN = [REPO / "fmus" / "KaxanROV.fmu", REPO / "fmus" / "KaxanROV-fmi3.fmu"]
 ALL = [REPO / "fmus" / build.fmu_filename(s.name, fmi) for s in build.read_manifest() for fmi in s.fmi]
 DRIVE = dict(depth_hold=True, heading_hold=True, depth_ref=4.0, heading_ref=1.0, V1_cmd=2.5,
              V2_cmd=2.5, current_speed=0.6, current_beta=1.2, thruster_T=0.1)
+#: the controller FMU driven as the runner drives it: a depth and heading error to work on
+DRIVE_CONTROLLER = dict(depth_hold=True, heading_hold=True, depth_ref=4.0, heading_ref=1.0, z=3.99,
+                        psi=0.998, V1_pad=2.5, V2_pad=2.5)
+
+
+def _drive(fmu) -> dict:
+    if "Autopilot" in fmu.name:
+        return DRIVE_CONTROLLER
+    return DRIVE if "Kaxan" in fmu.name else {}
 
 
 def _record(session: FMUSession, steps: int, names) -> np.ndarray:
@@ -39,7 +48,7 @@ def _names(session: FMUSession) -> list[str]:
 
 @pytest.mark.parametrize("fmu", ALL, ids=lambda p: p.name)
 def test_save_step_restore_step_is_bit_identical(fmu):
-    start = DRIVE if "Kaxan" in fmu.name else {}
+    start = _drive(fmu)
     with FMUSession(fmu, step_size=0.01, required=None, start_values=start) as s:
         assert s.can_save_state and s.can_serialize_state
         names = _names(s)
@@ -56,7 +65,7 @@ def test_save_step_restore_step_is_bit_identical(fmu):
 
 @pytest.mark.parametrize("fmu", ALL, ids=lambda p: p.name)
 def test_a_serialized_state_continues_identically_in_a_new_instance(fmu):
-    start = DRIVE if "Kaxan" in fmu.name else {}
+    start = _drive(fmu)
     with FMUSession(fmu, step_size=0.01, required=None, start_values=start) as s:
         names = _names(s)
         _record(s, 250, names)

@@ -16,7 +16,9 @@ FMUS = [build.REPO / "fmus" / build.fmu_filename(s.name, fmi) for s in build.rea
 @pytest.mark.parametrize("fmu", FMUS, ids=lambda p: p.name)
 def test_committed_fmu_validates_in_every_importer(fmu):
     start = ({"depth_hold": True, "depth_ref": 2.0, "V1_cmd": 2.5, "V2_cmd": 2.5, "heading_ref": 0.3,
-              "heading_hold": True, "current_speed": 0.4} if "Kaxan" in fmu.name else {})
+              "heading_hold": True, "current_speed": 0.4} if fmu.name.startswith("KaxanROV") else
+             {"depth_hold": True, "depth_ref": 2.0, "z": 1.9, "heading_hold": True, "heading_ref": 0.3,
+              "psi": 0.29} if "Autopilot" in fmu.name else {})
     report = validate.validate(fmu, steps=50, start_values=start)
     assert report.problems == []
     assert report.fmpy_outputs

@@ -8,11 +8,11 @@ block DepthHold "Depth hold: PID on the depth error drives the vertical thruster
   parameter Types.Voltage umax = 5 "Output voltage limit";
   parameter Real antiWindup(min = 0, max = 1) = 1 "1 = conditional-integration anti-windup, 0 = plain integral (thesis)";
   parameter Types.Position zStart = 0 "Depth at t = 0";
-  Interfaces.RealInput depthRef "Desired depth Z_d (NED z, positive down), m";
-  Interfaces.RealInput z "Measured depth z, m";
-  Interfaces.RealInput enable "> 0.5: depth hold on";
-  Interfaces.RealInput voltageManual "Operator voltage for thruster 4, V";
-  Interfaces.RealOutput voltage "Control voltage for thruster 4, V";
+  KaxanROV.Interfaces.RealInput depthRef "Desired depth Z_d (NED z, positive down), m";
+  KaxanROV.Interfaces.RealInput z "Measured depth z, m";
+  KaxanROV.Interfaces.RealInput enable "> 0.5: depth hold on";
+  KaxanROV.Interfaces.RealInput voltageManual "Operator voltage for thruster 4, V";
+  KaxanROV.Interfaces.RealOutput voltage "Control voltage for thruster 4, V";
   PID controller(Kp = Kp, Ki = Ki, Kd = Kd, Tf = Tf, Ttrack = Ttrack, umax = umax, antiWindup = antiWindup, yStart = zStart) "Depth PID";
 equation
   controller.e = depthRef - z;

@@ -8,11 +8,11 @@ block HeadingHold "Heading hold: PID on the wrapped heading error drives the lat
   parameter Types.Voltage umax = 5 "Output voltage limit";
   parameter Real antiWindup(min = 0, max = 1) = 1 "1 = conditional-integration anti-windup, 0 = plain integral (thesis)";
   parameter Types.Angle psiStart = 0 "Heading at t = 0";
-  Interfaces.RealInput headingRef "Desired heading psi_d, rad";
-  Interfaces.RealInput psi "Measured heading psi (not wrapped), rad";
-  Interfaces.RealInput enable "> 0.5: heading hold on";
-  Interfaces.RealInput voltageManual "Operator voltage for thruster 3, V";
-  Interfaces.RealOutput voltage "Control voltage for thruster 3, V";
+  KaxanROV.Interfaces.RealInput headingRef "Desired heading psi_d, rad";
+  KaxanROV.Interfaces.RealInput psi "Measured heading psi (not wrapped), rad";
+  KaxanROV.Interfaces.RealInput enable "> 0.5: heading hold on";
+  KaxanROV.Interfaces.RealInput voltageManual "Operator voltage for thruster 3, V";
+  KaxanROV.Interfaces.RealOutput voltage "Control voltage for thruster 3, V";
   PID controller(Kp = Kp, Ki = Ki, Kd = Kd, Tf = Tf, Ttrack = Ttrack, umax = umax, antiWindup = antiWindup, yStart = psiStart) "Heading PID";
 equation
   controller.e = Functions.wrapAngle(headingRef - psi);

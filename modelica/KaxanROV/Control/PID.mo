@@ -10,11 +10,11 @@ block PID "PID with output limit, conditional-integration anti-windup, filtered 
   parameter Real manualLimit(min = 0) = 5 "Limit of the manual value (the thrusters' +-5 V input range)";
   parameter Real windupBand(min = 1e-9) = 0.05 "Width of the band above umax over which the anti-windup fades the integration out (output units)";
   parameter Real yStart = 0 "Measurement at t = 0 (start value of the derivative filter)";
-  Interfaces.RealInput e "Control error (reference - measurement, possibly wrapped)";
-  Interfaces.RealInput y "Measurement (for the derivative term)";
-  Interfaces.RealInput enable "Enable signal: > 0.5 = PID drives the output, else the manual value passes through";
-  Interfaces.RealInput uManual "Manual (operator) output used while disabled";
-  Interfaces.RealOutput u "Output: PID output limited to [-umax, umax], or the manual value limited to [-manualLimit, manualLimit]";
+  KaxanROV.Interfaces.RealInput e "Control error (reference - measurement, possibly wrapped)";
+  KaxanROV.Interfaces.RealInput y "Measurement (for the derivative term)";
+  KaxanROV.Interfaces.RealInput enable "Enable signal: > 0.5 = PID drives the output, else the manual value passes through";
+  KaxanROV.Interfaces.RealInput uManual "Manual (operator) output used while disabled";
+  KaxanROV.Interfaces.RealOutput u "Output: PID output limited to [-umax, umax], or the manual value limited to [-manualLimit, manualLimit]";
   Real I(start = 0.0, fixed = true) "Integral (and tracking) state";
   Real y_f(start = yStart, fixed = true) "Filtered measurement";
   Real D "Derivative term -Kd*der(y_f)";
