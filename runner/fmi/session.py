@@ -799,6 +799,37 @@ class FMUSession:
         record.names = names
         return record
 
+    def exchanger(self, inputs, outputs):
+        """``exchange = fmu.exchanger(inputs, outputs); y = exchange(u, h)``: set the Real
+        ``inputs`` to ``u``, read the Real ``outputs`` at this communication point, then take one
+        step of ``h`` -- a controller FMU's whole share of a closed-loop step in three calls into
+        the binary with nothing around them (see :meth:`step` for the clock).  FMUStepError if the
+        step fails; fmpy's FMICallException for a failed set or get."""
+        in_vr, in_buf, n_in = self._real_buffer(inputs, "exchanger")
+        out_vr, out_buf, n_out = self._real_buffer(outputs, "exchanger")
+        fmi3 = self.fmi == 3
+        set_real = self._cfunc("fmi3SetFloat64" if fmi3 else "fmi2SetReal")
+        get_real = self._cfunc("fmi3GetFloat64" if fmi3 else "fmi2GetReal")
+        failed = self._call_exception
+        step = self.step
+        set_name, get_name = ("fmi3SetFloat64", "fmi3GetFloat64") if fmi3 else ("fmi2SetReal", "fmi2GetReal")
+
+        def exchange(values, h):
+            comp = self._fmu.component
+            in_buf[:] = values
+            status = set_real(comp, in_vr, n_in, in_buf, n_in) if fmi3 else set_real(comp, in_vr, n_in, in_buf)
+            if status > _WARNING:
+                raise failed(set_name, status)
+            status = (get_real(comp, out_vr, n_out, out_buf, n_out) if fmi3
+                      else get_real(comp, out_vr, n_out, out_buf))
+            if status > _WARNING:
+                raise failed(get_name, status)
+            result = out_buf[:]
+            step(h)
+            return result
+
+        return exchange
+
     # -- stepping --------------------------------------------------------------------
     def step(self, h: float | None = None) -> float:
         """Advance one communication step from self.time; return the new time.
