@@ -1,19 +1,24 @@
-"""The trainee's simulator loop: input -> FMU step -> telemetry + stream, paced in real time.
+"""The trainee's simulator loop, paced in real time: a few parts, each one concern.
 
 Usage::
 
     sim = Simulator(RunConfig(fmu="fmus/KaxanROV.fmu", scenario=default_scenario("test")))
     result = sim.run()            # RunResult: stop reason, pacing stats, final outputs
 
-One iteration, split into three methods (input / model / output):
+One step of the loop, part by part::
 
-* ``_process_events()`` -- operator input: the application window's pad and keyboard over
-  the control channel (:mod:`.remote`), or pygame events read here (pads, scripted pads)
-* ``_update()``         -- operator command -> set-points and voltages (thesis App. C.2),
-  faults, NaN/Inf guard, ``fmi2DoStep`` of one communication step, outputs, the exercise
-  judged on the new sample (:mod:`kaxan.runner.training`), telemetry row with its events
-* ``_draw()``           -- state datagram to the viewer (runner/formats/stream.py), exercise
-  status to the window (about 10 Hz)
+    operator input  -- the pad, the keyboard, the window (.remote) or a scripted pad -> .operator.Operator:
+                       voltages, Z_d, psi_d, holds, camera, winch, failsafe (thesis App. C.2)
+    controller      -- .control.ControllerStage: the vehicle's built-in holds, a controller FMU
+                       (kaxan.runner.fmi.controller) or the failsafe decide the thrusters
+    plant           -- .plant.Plant: the vehicle's inputs (the instructor's current and faults,
+                       .injects), one fmi2DoStep (a system: every FMU), its outputs, the state guard
+    judge           -- .judge.Judge: the exercise on the new sample, the session's events, marks
+    recorder        -- .recorder.Recorder: the telemetry row
+    stream          -- the viewer's state datagram (formats/stream.py), the window's status (10 Hz),
+                       the instructor's consoles (.instructor)
+
+:class:`Simulator` owns the parts and what spans them: the modes, pause, checkpoints and rewind.
 
 Modes (thesis §3.6.5): *test* holds the scenario's commands (default Z_d = 5 m,
 psi_d = 0, V1 = V2 = 2.5 V at 100 Hz) for ``duration``; *normal* runs until stopped (or
@@ -22,10 +27,11 @@ at all, from the scenario (thesis: 2.5 V on thrusters 1-3).  Depth hold is on in
 modes; heading hold is on by default (§3.6.4) and toggled by button 1, psi_d becoming the
 current heading at switch-on.  With heading hold on the lateral stick / A-D turn psi_d at
 :data:`kaxan.runner.controls.keymap.YAW_RATE` deg/s; with it off they are V3 (App. C.2).
-Unplugging the driving pad is a *failsafe*: operator voltages 0 and depth hold at the
-depth of that instant, until a pad is plugged in again (or Enter is pressed to drive with
-the keyboard).  *Pause* stops simulated time; on resume the pacer re-anchors its deadlines,
-so there is no burst of catch-up steps.
+Unplugging the driving pad is a *failsafe*: operator voltages 0 and depth hold at the depth
+of that instant, until a pad is plugged in again (or Enter is pressed to drive with
+the keyboard).  A controller FMU that fails is a failsafe too (.control).  *Pause* stops
+simulated time; on resume the pacer re-anchors its deadlines, so there is no burst of
+catch-up steps.
 
 Checkpoints (FMUs with canGetAndSetFMUstate): the loop saves the FMU state and the
 operator's set-points at t = 0 and every ``checkpoint_every`` seconds of simulated time;
@@ -51,44 +57,32 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..common.angles import compass_deg, wrap_pi
-from ..controls.keymap import VOLT_MAX, YAW_RATE
-from ..fmi.session import (BOOLEAN_INPUTS, CONTACT_OUTPUTS, FAULT_BOOLEAN_INPUTS, FAULT_REAL_INPUTS,
-                           KAXAN_INTERFACE, OUTPUTS, REAL_INPUTS, VOLTAGES, FMUSession, FMUStepError)
-from ..fmi.guard import StateGuard
+from ..controls.keymap import YAW_RATE
+from ..fmi.controller import ControllerFault
+from ..fmi.session import KAXAN_INTERFACE, OUTPUTS, VOLTAGES, FMUSession, FMUStepError
 from .realtime import Pacer, PacingStats
-from ..formats.exercise import ROV_HALF_HEIGHT
 from ..formats.instructor import CommandError
 from ..formats.scenario import Scenario
-from ..formats.telemetry import CONTACT_COLUMNS, format_events
 from .injects import Injects, apply as apply_inject
-from ..training.exercise import REWIND_EVENT_PREFIX, ExerciseRun, describe_current
-from .tether import TetherLink
+from ..training.exercise import REWIND_EVENT_PREFIX, describe_current
 from ..formats.stream import (FLAG_CAMERA_RESET, FLAG_DEPTH_HOLD, FLAG_FAILSAFE,
                            FLAG_HEADING_HOLD, FLAG_PAD_CONNECTED, FLAG_TEST_MODE,
                            StateMessage, StreamSender)
+from .control import ControllerStage
+from .judge import Judge
+from .operator import CAMERA_ANGLE0, CAMERA_HEIGHT0, Operator  # noqa: F401 (re-exported)
+from .plant import FAULT_INPUTS, INPUT_NAMES, Plant  # noqa: F401 (re-exported)
+from .recorder import Recorder
 
-CAMERA_ANGLE0 = 45.0    # deg, thesis App. C.2 reset: eye_angle = 45
-CAMERA_HEIGHT0 = -3.0   # m (NED z of the camera relative to the ROV), App. C.2 eye_z = -3
 CHECKPOINT_EVERY = 10.0  # s of simulated time between checkpoints
 MAX_CHECKPOINTS = 30    # kept (5 min at 10 s); the oldest is dropped, t = 0 is kept
 REWIND_MIN_AGE = 2.0    # s: a rewind goes to a checkpoint at least this old
-
-#: the FMU inputs in the order the loop sets them (= telemetry's INPUT_COLUMNS); an FMU with
-#: the fault inputs gets FAULT_INPUTS after them
-INPUT_NAMES = REAL_INPUTS + BOOLEAN_INPUTS
-FAULT_INPUTS = FAULT_REAL_INPUTS + FAULT_BOOLEAN_INPUTS
-_NAN = math.nan
-#: contact marks kept for the window (where the ROV touched)
-MAX_MARKS = 20
 _V0 = OUTPUTS.index(VOLTAGES[0])
 _Z = OUTPUTS.index("z")
 _PSI = OUTPUTS.index("psi")
-_isfinite = math.isfinite
 #: Z_d may go this far below the touch-down depth, so that a landing touches down [m]
 SEABED_SETPOINT_MARGIN = 0.05
 STATUS_PERIOD = 0.1      # s of wall time between exercise status messages to the window
-
-
 # the viewer draws at the display rate, interpolating 60 ms behind the newest state
 # (viewer/live.py): 50 states a second give it three in that window; more is CPU for nothing
 DEFAULT_STREAM_RATE = 50.0    # Hz (a slower step rate: every step)
@@ -127,6 +121,7 @@ class RunResult:
     exercise_state: str = "running"       # running | passed | failed (ExerciseRun.state)
     next: str = ""                        # what the operator asked for: restart, menu_list
     rewinds: int = 0
+    controller: str = ""                  # what drove the thrusters at the end (ControllerStage.label)
 
     def summary(self) -> str:
         o = self.outputs
@@ -148,6 +143,8 @@ class RunResult:
             lines.append(f"tether: {o['tether.paid_out']:.2f} m paid out, ends {o['tether.distance']:.2f} m "
                          f"apart, tension {o['tether.tension_top']:.1f} N at the surface, "
                          f"{o['tether.tension_rov']:.1f} N at the ROV")
+        if self.controller and self.controller != "built-in holds":
+            lines.append(f"thrusters driven by: {self.controller}")
         if self.rejected_inputs:
             lines.append(f"rejected {self.rejected_inputs} non-finite input value(s)")
         if self.rewinds:
@@ -155,6 +152,12 @@ class RunResult:
         if self.telemetry:
             lines.append(f"telemetry: {self.telemetry}")
         return "\n".join(lines)
+
+
+def _operator_field(name: str):
+    """A Simulator attribute that is the operator's (the loop's parts own their state)."""
+    return property(lambda self: getattr(self.operator, name),
+                    lambda self, value: setattr(self.operator, name, value))
 
 
 class Simulator:
@@ -177,6 +180,7 @@ class Simulator:
         self.session = session
         self.pacer = pacer or Pacer(self.h, config.speed)
         self.wall_clock = wall_clock
+        # -- operator input
         self.gamepad = gamepad
         self.remote = config.remote
         self._pygame = None
@@ -190,63 +194,29 @@ class Simulator:
             import pygame
 
             self._pygame = pygame
-        # operator / set-point state
-        inputs = sc.inputs
-        self.V_cmd = [float(inputs["V1_cmd"]), float(inputs["V2_cmd"]),
-                      float(inputs["V3_cmd"]), float(inputs["V4_cmd"])]
-        self.depth_ref = float(inputs["depth_ref"])
-        self.heading_ref = float(inputs["heading_ref"])
-        self.depth_hold = bool(inputs["depth_hold"])
-        self.heading_hold = bool(inputs["heading_hold"])
-        if self.gamepad is not None and self.gamepad.keyboard:
-            self.V_cmd = [0.0, 0.0, 0.0, 0.0]   # the keyboard drives: nothing pressed yet
-        self.camera_angle = CAMERA_ANGLE0
-        self.camera_height = CAMERA_HEIGHT0
-        self.camera_reset = False
-        self.failsafe = False
-        self.failsafe_reason = ""
-        self.keyboard_takeover = False
+        self.judge = Judge(sc, say=self.say)
+        self.max_depth_ref = self.judge.env.touchdown_depth + SEABED_SETPOINT_MARGIN
+        self.operator = Operator(sc.inputs, self.max_depth_ref,
+                                 keyboard=self.gamepad is not None and self.gamepad.keyboard,
+                                 log=self.log, say=self.say)
+        # -- controller and plant
+        self.stage = ControllerStage(session)
+        self.plant = Plant(session, log=self.log)
+        self.injects = Injects(sc, self.plant.fault_inputs)
+        self._faults = sc.exercise.faults if sc.exercise is not None else []
+        self.instructor = config.instructor
+        # -- session state
         self.paused = False
         self.stop_reason: str | None = None
         self.next = ""
         self.notice = ""                   # a line for the window's HUD (rewind, ...)
-        self.exercise = ExerciseRun(sc)
-        self.max_depth_ref = self.exercise.env.touchdown_depth + SEABED_SETPOINT_MARGIN
-        self._faults = sc.exercise.faults if sc.exercise is not None else []
-        # the optional interface (fmus/KaxanROV.md "Contact", "Faults"): used when the FMU has it
-        md = getattr(self.session, "model_description", None)
-        names = {v.name for v in md.modelVariables} if md is not None else set()
-        self.contact_outputs = CONTACT_OUTPUTS if all(n in names for n in CONTACT_OUTPUTS) else ()
-        self.fault_inputs = all(n in names for n in FAULT_INPUTS)
-        self.output_names = OUTPUTS + self.contact_outputs
-        self.input_names = INPUT_NAMES + (FAULT_INPUTS if self.fault_inputs else ())
-        self.injects = Injects(sc, self.fault_inputs)
-        self.instructor = config.instructor
-        self.marks: list = []              # (t, obstacle, x, y, z) of the touches, for the window
-        self._touches_seen = 0
-        self._session_events: list = []
-        self._recent: list = []            # the last events (t, kind, text) for the HUD
         self._last_status = -1.0
-        self.rejected = 0
-        self._rejected_names: set[str] = set()
-        self._last_reals = [0.0] * len(REAL_INPUTS)
-        # fast path: value references resolved once, outputs as a list in output_names order
-        # (OUTPUTS first, the contact outputs after them)
-        self._set_inputs = self.session.setter(self.input_names)
-        self.read_outputs = self.session.reader(self.output_names)
-        self.guard = StateGuard(self.output_names)      # a diverging model stops the run (exit 1)
-        self.out: list[float] = self.read_outputs()
-        self.tether = TetherLink.find(self.session, log=self.say)   # None: no umbilical
-        self.winch = 0.0                   # +1 paying out, -1 paying in
-        self.telemetry = None
+        # -- recorder and stream
+        self.recorder = None
         if config.telemetry:
-            from ..formats.telemetry import COLUMNS, TelemetryWriter
-
-            assert COLUMNS[1:1 + len(OUTPUTS) + len(INPUT_NAMES)] == OUTPUTS + INPUT_NAMES
-            self.telemetry = TelemetryWriter(config.telemetry, columns=COLUMNS + (
-                self.tether.columns if self.tether is not None else ()))
-        # checkpoints: (FMU state, operator set-points), oldest first
-        self.checkpoints: list[tuple] = []
+            tether = self.plant.tether
+            self.recorder = Recorder(config.telemetry, tether.columns if tether is not None else ())
+        self.checkpoints: list[tuple] = []       # (FMU state, set-points), oldest first
         self.rewinds = 0
         self._checkpointing = bool(config.checkpoint_every) and getattr(self.session, "can_save_state", False)
         self._next_checkpoint = 0.0
@@ -257,17 +227,88 @@ class Simulator:
         if sc.source != "<defaults>":
             from ..training.report import start_event_text
 
-            self._session_events.append(("start", start_event_text(sc)))
+            self.judge.note("start", start_event_text(sc))
+        if self.stage.kind == "controller":
+            self.judge.note("controller", f"{self.stage.label} drives "
+                                          f"{', '.join(self.stage.controlled.spec.writes)}")
 
-    # -- state helpers -------------------------------------------------------------------
+    # -- the parts' state, by the names the loop has always had ---------------------------
+    V_cmd = _operator_field("V_cmd")
+    depth_ref = _operator_field("depth_ref")
+    heading_ref = _operator_field("heading_ref")
+    depth_hold = _operator_field("depth_hold")
+    heading_hold = _operator_field("heading_hold")
+    camera_angle = _operator_field("camera_angle")
+    camera_height = _operator_field("camera_height")
+    camera_reset = _operator_field("camera_reset")
+    winch = _operator_field("winch")
+    failsafe = _operator_field("failsafe")
+    failsafe_reason = _operator_field("failsafe_reason")
+
     @property
     def t(self) -> float:
         return self.session.time
 
     @property
+    def out(self) -> list:
+        return self.plant.out
+
+    @out.setter
+    def out(self, values) -> None:
+        self.plant.out = values
+
+    @property
+    def read_outputs(self):
+        return self.plant.read
+
+    @property
+    def output_names(self):
+        return self.plant.output_names
+
+    @property
+    def input_names(self):
+        return self.plant.input_names
+
+    @property
+    def contact_outputs(self):
+        return self.plant.contact_outputs
+
+    @property
+    def fault_inputs(self) -> bool:
+        return self.plant.fault_inputs
+
+    @property
+    def tether(self):
+        return self.plant.tether
+
+    @property
+    def guard(self):
+        return self.plant.guard
+
+    @property
+    def rejected(self) -> int:
+        return self.plant.rejected
+
+    @property
+    def exercise(self):
+        return self.judge.run
+
+    @property
+    def marks(self) -> list:
+        return self.judge.marks
+
+    @property
+    def telemetry(self):
+        return self.recorder.writer if self.recorder is not None else None
+
+    @property
+    def _session_events(self) -> list:
+        return self.judge.pending
+
+    @property
     def outputs(self) -> dict:
         """The last outputs by name (built on demand; the loop works on ``self.out``)."""
-        return dict(zip(self.output_names, self.out))
+        return dict(zip(self.plant.output_names, self.plant.out))
 
     @property
     def exercise_faults(self) -> list:
@@ -276,7 +317,7 @@ class Simulator:
     @property
     def recent_events(self) -> list:
         """The last events (t, kind, text) of the run."""
-        return self._recent
+        return self.judge.recent
 
     @property
     def pad_connected(self) -> bool:
@@ -286,7 +327,7 @@ class Simulator:
     def input_source(self) -> str:
         if self.test_mode:
             return "test"
-        if self.failsafe:
+        if self.operator.failsafe:
             return "failsafe"
         if self.pad_connected:
             return "pad"
@@ -298,29 +339,25 @@ class Simulator:
         if not self.config.quiet:
             self.log(msg)
 
+    # -- operator actions that span the parts ---------------------------------------------
     def enter_failsafe(self, why: str) -> None:
         """Operator voltages 0, depth hold at the current depth (thesis: Z_d >= 0)."""
-        self.failsafe = True
-        self.failsafe_reason = why
-        self.V_cmd = [0.0, 0.0, 0.0, 0.0]
-        self.depth_hold = True
-        self.depth_ref = min(max(0.0, self.out[_Z]), self.max_depth_ref)
-        self.log(f"FAILSAFE at t = {self.t:.2f} s: {why}; operator voltages 0 V, holding depth "
-                 f"Z_d = {self.depth_ref:.2f} m" + (", heading hold on" if self.heading_hold else ""))
+        self.operator.enter_failsafe(why, self.plant.out[_Z], self.t)
 
     def leave_failsafe(self, why: str) -> None:
-        if self.failsafe and self.injects.pad_loss:
+        if self.operator.failsafe and self.injects.pad_loss:
             self.say(f"failsafe stays: the instructor took the pad link away ({why})")
             return
-        if self.failsafe:
-            self.failsafe = False
-            self.log(f"failsafe cleared at t = {self.t:.2f} s: {why}")
+        if self.stage.take_over():
+            self.judge.note("controller", f"the trainee took over at t = {self.t:.2f} s "
+                                          "(the vehicle's own holds)")
+        self.operator.leave_failsafe(why, self.t)
 
     def toggle_heading_hold(self) -> None:
-        self.heading_hold = not self.heading_hold
-        if self.heading_hold:
-            self.heading_ref = wrap_pi(self.out[_PSI])   # thesis §3.6.4: psi_d := current heading
-        self.say(f"heading hold {'ON, psi_d = %03.0f deg' % compass_deg(self.heading_ref) if self.heading_hold else 'OFF'}")
+        self.operator.toggle_heading_hold(self.plant.out[_PSI])
+
+    def reset_camera(self) -> None:
+        self.operator.reset_camera()
 
     def start_paused(self) -> None:
         """Begin paused on the briefing (the window shows it); the first resume starts the clock."""
@@ -344,23 +381,18 @@ class Simulator:
         if on:
             self._paused_at = self.wall_clock()
             if event:
-                self._session_events.append(("pause", f"paused at t = {self.t:.2f} s"))
+                self.judge.note("pause", f"paused at t = {self.t:.2f} s")
         else:
             if event:
-                self._session_events.append(("resume", f"resumed after {self.wall_clock() - self._paused_at:.1f} s"))
+                self.judge.note("resume", f"resumed after {self.wall_clock() - self._paused_at:.1f} s")
             self.pacer.resume()
         self.say("paused" if on else "resumed")
-
-    def reset_camera(self) -> None:
-        self.camera_angle, self.camera_height = CAMERA_ANGLE0, CAMERA_HEIGHT0
-        self.camera_reset = True
 
     # -- checkpoints ---------------------------------------------------------------------
     def _setpoints(self) -> tuple:
         """What goes back with the FMU state: the operator's set-points and the exercise judge
         (objectives reached, timers, score records), so a rewound exercise is judged as flown."""
-        return (list(self.V_cmd), self.depth_ref, self.heading_ref, self.depth_hold,
-                self.heading_hold, list(self._last_reals), self.exercise.snapshot())
+        return (self.operator.snapshot(), list(self.plant.last_reals), self.judge.run.snapshot())
 
     def checkpoint(self) -> None:
         """Save the FMU state and the set-points now (kept: the last MAX_CHECKPOINTS and t = 0)."""
@@ -397,20 +429,17 @@ class Simulator:
         for state, _ in self.checkpoints[keep + 1:]:
             self.session.free_state(state)
         del self.checkpoints[keep + 1:]
-        state, setpoints = self.checkpoints[keep]
+        state, (operator, last_reals, judge) = self.checkpoints[keep]
         self.session.restore_state(state)
-        V, self.depth_ref, self.heading_ref, self.depth_hold, self.heading_hold, last, judge = setpoints
-        self.V_cmd, self._last_reals = list(V), list(last)
-        self.exercise = judge.snapshot()         # a copy: the checkpoint can be returned to again
-        self.out = self.read_outputs()
-        if self.tether is not None:
-            self.tether.restored()
+        self.operator.restore(operator)
+        self.plant.last_reals = last_reals
+        self.judge.rewound(judge)         # a copy: the checkpoint can be returned to again
+        self.plant.refresh(restored=True)
         self._schedule_checkpoint()
         self.injects.rewound(self.t)
-        self._touches_seen = self.exercise.contacts.count
         self.rewinds += 1
         # in the next telemetry row; kaxan report reads the target time from it
-        self._session_events.append(("rewind", f"{REWIND_EVENT_PREFIX}{self.t:.9g} s from t = {now:.2f} s"))
+        self.judge.note("rewind", f"{REWIND_EVENT_PREFIX}{self.t:.9g} s from t = {now:.2f} s")
         self.say(f"rewound from t = {now:.2f} s to the checkpoint at t = {self.t:.2f} s "
                  f"({len(self.checkpoints) - 1} earlier checkpoint(s) left)")
 
@@ -421,14 +450,14 @@ class Simulator:
 
     def note_inject(self, kind: str, text: str) -> None:
         """An inject's event: on the next telemetry row (the first step that runs with it)."""
-        self._session_events.append((kind, text))
+        self.judge.note(kind, text)
         self.say(f"t = {self.t:7.2f} s  {kind}: {text}")
 
     def contact_state(self) -> dict:
         """Altitude and contact now, from the FMU's contact outputs (else as the exercise computes them)."""
         s = self.outputs
-        env = self.exercise.env
-        alt = getattr(self, "_altitude", None)
+        env = self.judge.env
+        alt = self.judge.altitude
         out = {"altitude": alt if alt is not None and math.isfinite(alt) else None, "fmu": bool(self.contact_outputs)}
         if self.contact_outputs:
             out.update(seabed=s["seabed_contact"] > 0.5, structure=s["structure_contact"] > 0.5,
@@ -443,30 +472,7 @@ class Simulator:
                 out["structure"] = out["clearance"] <= 0.0
         return out
 
-    def _mark_touches(self) -> None:
-        """New touches of the judge's contact tracker become marks: where the ROV touched."""
-        tracker = self.exercise.contacts
-        if tracker.count < self._touches_seen:          # a rewound judge
-            self._touches_seen = tracker.count
-        if tracker.count == self._touches_seen:
-            return
-        self._touches_seen = tracker.count
-        s = self.outputs
-        env = self.exercise.env
-        for name in sorted(tracker.touching):
-            if any(m[1] == name and self.t - m[0] < 0.5 for m in self.marks):
-                continue
-            if name == "seabed":
-                point = (s["x"], s["y"], env.seabed_depth)
-            else:
-                lx, ly = env.legs[env.nearest_leg(s) - 1]
-                d = math.hypot(s["x"] - lx, s["y"] - ly) or 1.0
-                r = env.leg_radius
-                point = (lx + (s["x"] - lx) * r / d, ly + (s["y"] - ly) * r / d, s["z"])
-            self.marks.append((self.t, name, *point))
-        del self.marks[:-MAX_MARKS]
-
-    # -- loop parts ----------------------------------------------------------------------
+    # -- operator input ------------------------------------------------------------------
     def _process_events(self) -> None:
         if self.instructor is not None:
             self.instructor.poll(self)
@@ -512,8 +518,10 @@ class Simulator:
         elif action == "pad_added":
             self.leave_failsafe(f"gamepad {self.gamepad.pad_name} connected")
         elif action == "resume":
-            if self.failsafe and self.gamepad is not None and self.gamepad.keyboard:
-                self.leave_failsafe("keyboard takes over")
+            if self.failsafe and (self.stage.kind == "failsafe"
+                                  or (self.gamepad is not None and self.gamepad.keyboard)):
+                self.leave_failsafe("the trainee takes over" if self.stage.kind == "failsafe"
+                                    else "keyboard takes over")
         elif action == "reset_camera":
             self.reset_camera()
         elif action == "toggle_heading_hold" and not self.test_mode:
@@ -521,79 +529,38 @@ class Simulator:
 
     def _operator(self) -> None:
         """Normal mode: turn the operator's command into voltages and set-points (App. C.2)."""
+        op = self.operator
         source = self.input_source
-        self.winch = 0.0
+        op.winch = 0.0
         if source == "failsafe":
-            self.V_cmd = [0.0, 0.0, 0.0, 0.0]
+            op.V_cmd = [0.0, 0.0, 0.0, 0.0]
             return
         if source not in ("pad", "keyboard"):
             return  # scenario commands stay as they are
         cmd = self.gamepad.command()
-        winch = getattr(cmd, "winch", 0.0)
-        self.winch = max(-1.0, min(1.0, winch)) if math.isfinite(winch) else 0.0
-        values = (cmd.surge, cmd.sway, cmd.depth_rate, cmd.orbit_rate, cmd.height_rate)
-        if not all(math.isfinite(v) for v in values):
-            self._reject("operator command", values)
-            return
-        if self.heading_hold:
-            # lateral stick turns psi_d (module docstring); thruster 3 belongs to the PID
-            rate = math.radians(YAW_RATE) * max(-1.0, min(1.0, cmd.sway / VOLT_MAX))
-            self.heading_ref = wrap_pi(self.heading_ref + rate * self.h)
-            self.V_cmd = [cmd.surge, cmd.surge, 0.0, 0.0]
-        else:
-            self.V_cmd = [cmd.surge, cmd.surge, cmd.sway, 0.0]
-        # Z_d between the surface (thesis: Z_d >= 0) and just below touch-down on the seabed
-        self.depth_ref = min(max(0.0, self.depth_ref + cmd.depth_rate * self.h), self.max_depth_ref)
-        self.camera_angle = (self.camera_angle + cmd.orbit_rate * self.h) % 360.0
-        self.camera_height += cmd.height_rate * self.h
+        if not op.apply(cmd, self.h):
+            self.plant.reject("operator command", (cmd.surge, cmd.sway, cmd.depth_rate, cmd.orbit_rate,
+                                                   cmd.height_rate), self.t)
 
     def _reject(self, name: str, value) -> None:
-        self.rejected += 1
-        if name not in self._rejected_names:
-            self._rejected_names.add(name)
-            self.log(f"rejected non-finite {name} = {value} at t = {self.t:.3f} s "
-                     "(previous value kept; further rejections counted silently)")
+        self.plant.reject(name, value, self.t)
 
+    # -- controller and plant ------------------------------------------------------------
     def input_values(self) -> list:
         """The FMU inputs for the next step in :attr:`input_names` order (:data:`INPUT_NAMES`,
         then with an FMU that has them the fault inputs), every Real finite (a non-finite one is
         replaced by its last good value and counted)."""
         t = self.t
-        speed, alpha, beta = self.injects.current_at(t, self.h)
-        V = self.V_cmd
-        if self.fault_inputs:
+        op = self.operator
+        V, holds = self.stage.commands(op)
+        if self.plant.fault_inputs:
             faults = self.injects.fault_values(t, self._faults)
+        elif self._faults or self.injects.count:
+            faults = self.injects.dead(t, self._faults)
         else:
-            faults = None
-            if self._faults or self.injects.count:
-                dead = self.injects.dead(t, self._faults)
-                if dead:            # an FMU without fault inputs: a failed thruster gets 0 V
-                    V = list(V)
-                    for k in dead:
-                        V[k - 1] = 0.0
-        reals = [V[0], V[1], V[2], V[3], self.depth_ref, self.heading_ref, speed, alpha, beta]
-        try:
-            ok = all(map(_isfinite, reals))           # the one finiteness check per step
-        except TypeError:
-            ok = False
-        if not ok:
-            reals = self._repair(reals)
-        self._last_reals = reals
-        values = reals + [bool(self.depth_hold), bool(self.heading_hold)]
-        return values + faults if faults is not None else values
-
-    def _repair(self, reals: list) -> list:
-        fixed = []
-        for name, v, last in zip(REAL_INPUTS, reals, self._last_reals):
-            try:
-                good = _isfinite(float(v))
-            except (TypeError, ValueError):
-                good = False
-            if not good:
-                self._reject(name, v)
-                v = last
-            fixed.append(v)
-        return fixed
+            faults = []
+        return self.plant.inputs(V, holds, op.depth_ref, op.heading_ref, self.injects.current_at(t, self.h),
+                                 faults, t)
 
     def fmu_inputs(self) -> dict:
         """:meth:`input_values` by name (for inspection; the loop uses the list)."""
@@ -608,15 +575,17 @@ class Simulator:
                     self.log(f"scheduled inject at t = {self.t:.2f} s not done: {exc}")
         if not self.test_mode:
             self._operator()
+        self._sync_sensor_bias()
         values = self.input_values()
-        self._set_inputs(values)
-        if self.tether is not None:
-            self.tether.before_step(self.winch, self.h, self._last_reals[6:9])   # current_*
-        self.session.step(self.h)
-        out = self.out = self.read_outputs()
-        if self.tether is not None:
-            self.tether.after_step()
-        problem = self.guard.check(out)           # also NaN and infinity
+        self.plant.set(values)
+        try:
+            out = self.plant.step(self.h, self.operator.winch)
+        except ControllerFault as fault:       # the plant has not stepped: fly the step failsafe
+            self._controller_failed(fault)
+            values = self.input_values()
+            self.plant.set(values)
+            out = self.plant.step(self.h, self.operator.winch)
+        problem = self.plant.guard.check(out)           # also NaN and infinity
         if problem:
             said = getattr(self.session, "last_error", lambda: "")()
             self.stop_reason = (f"FMU produced a diverging state at t = {self.t:.3f} s: {problem}"
@@ -626,67 +595,61 @@ class Simulator:
             return
         self._record(values, self._judge(values))
 
+    def _sync_sensor_bias(self) -> None:
+        controlled = self.stage.controlled
+        if controlled is not None and self.stage.kind == "controller":
+            controlled.sensor_bias["z"] = self.injects.depth_bias
+            controlled.sensor_bias["psi"] = self.injects.heading_bias
+
+    def _controller_failed(self, fault: ControllerFault) -> None:
+        text = self.stage.trip(fault)
+        self.judge.note("controller", text)
+        self.enter_failsafe(f"controller failed: {fault.reason}")
+        self.notice, self._notice_until = "controller failed: take over with the pad (Enter / Start)", \
+            self.wall_clock() + 10.0
+
+    # -- judge ---------------------------------------------------------------------------
     def sample(self, values: list) -> dict:
         """The state the exercise is judged on: outputs, FMU inputs, status (as in the telemetry)."""
-        s = dict(zip(self.output_names, self.out))
+        s = dict(zip(self.plant.output_names, self.plant.out))
         s.update(zip(INPUT_NAMES, values))
         s["t"] = self.t
-        s["failsafe"] = int(self.failsafe)
+        s["failsafe"] = int(self.operator.failsafe)
         s["pad_connected"] = int(self.pad_connected)
         return s
 
     def _judge(self, values: list) -> list:
         """Feed the exercise this step's sample; returns its events (plus pending session events)."""
-        s = self._sample = self.sample(values)
-        self._altitude = self.exercise.env.altitude(s)
-        events = self._session_events
-        if any(k == "inject" and x.startswith("teleport to ") for k, x in events):
-            self.exercise.jump()        # (again: kaxan report does it on this row too)
-        events = events + self.exercise.update(s)
-        self._session_events = []
-        self._mark_touches()
-        if events:
-            for kind, text in events:
-                if kind not in ("start",):
-                    self._recent.append((self.t, kind, text))
-                    if kind in ("objective", "pass", "fail", "gate", "touchdown", "contact", "fault", "look"):
-                        self.say(f"t = {self.t:7.2f} s  {kind}: {text}")
-            del self._recent[:-6]
-        if self.exercise.finished and self.stop_reason is None:
-            self.stop_reason = f"exercise {self.exercise.state}: {self.exercise.reason}"
+        events = self.judge.update(self.sample(values), self.t)
+        if self.judge.finished and self.stop_reason is None:
+            run = self.judge.run
+            self.stop_reason = f"exercise {run.state}: {run.reason}"
         return events
 
+    # -- recorder ------------------------------------------------------------------------
     def _record(self, values: list, events: list) -> None:
-        """One telemetry row in kaxan.runner.formats.telemetry.COLUMNS order: time, outputs,
-        inputs, status, altitude, events."""
-        if self.telemetry is None:
+        """One telemetry row in kaxan.runner.formats.telemetry.COLUMNS order."""
+        if self.recorder is None:
             return
-        n_in = len(INPUT_NAMES)
-        row = [self.t]
-        row += self.out[:len(OUTPUTS)]
-        row += values[:n_in]
-        row[-2:] = (int(values[n_in - 2]), int(values[n_in - 1]))     # booleans as 0/1
-        row += (int(self.pad_connected), int(self.failsafe), self.camera_angle,
-                self.camera_height, self.wall_clock())
-        if self.contact_outputs:
-            row += self.out[len(OUTPUTS) + 1:]           # CONTACT_COLUMNS: the outputs after altitude
-        else:
-            row += [_NAN] * len(CONTACT_COLUMNS)
-        faults = values[n_in:] if self.fault_inputs else self.injects.fault_values(self.t, self._faults)
-        row += faults[:6]
-        row += [int(b) for b in faults[6:]]
-        row += (getattr(self, "_altitude", math.nan), format_events(events))
-        if self.tether is not None:
-            row += self.tether.row()
-        self.telemetry.write_row(row)
+        op = self.operator
+        faults = (values[len(INPUT_NAMES):] if self.plant.fault_inputs
+                  else self.injects.fault_values(self.t, self._faults))
+        tether = self.plant.tether
+        self.recorder.row(self.t, self.plant.out, values,
+                          (int(self.pad_connected), int(op.failsafe), op.camera_angle, op.camera_height,
+                           self.wall_clock()),
+                          bool(self.plant.contact_outputs), faults, self.judge.altitude, events,
+                          tether.row() if tether is not None else None)
 
+    # -- stream --------------------------------------------------------------------------
     def flags(self) -> int:
+        op = self.operator
         f = 0
-        f |= FLAG_DEPTH_HOLD if self.depth_hold else 0
-        f |= FLAG_HEADING_HOLD if self.heading_hold else 0
-        f |= FLAG_CAMERA_RESET if self.camera_reset else 0
+        f |= FLAG_DEPTH_HOLD if op.depth_hold else 0
+        f |= FLAG_HEADING_HOLD if op.heading_hold else 0
+        f |= FLAG_CAMERA_RESET if op.camera_reset else 0
         f |= FLAG_PAD_CONNECTED if self.pad_connected else 0
-        f |= FLAG_FAILSAFE if self.failsafe else 0
+        f |= FLAG_FAILSAFE if op.failsafe else 0
         f |= FLAG_TEST_MODE if self.test_mode else 0
         return f
 
@@ -703,13 +666,15 @@ class Simulator:
             self.remote.send(self.status())
 
     def message(self) -> StateMessage:
-        o = self.out       # OUTPUTS order: eta, nu, ..., voltages
+        o = self.plant.out       # OUTPUTS order: eta, nu, ..., voltages
+        op = self.operator
+        tether = self.plant.tether
         return StateMessage(t=self.t, eta=tuple(o[0:6]), nu=tuple(o[6:12]),
                             voltages=tuple(o[_V0:_V0 + 4]),
-                            depth_ref=self.depth_ref, heading_ref=self.heading_ref,
-                            camera_angle=self.camera_angle, camera_height=self.camera_height,
+                            depth_ref=op.depth_ref, heading_ref=op.heading_ref,
+                            camera_angle=op.camera_angle, camera_height=op.camera_height,
                             wall_time=self.wall_clock(), flags=self.flags(),
-                            tether=self.tether.message(self.t) if self.tether is not None else None)
+                            tether=tether.message(self.t) if tether is not None else None)
 
     def _draw(self) -> None:
         period, due = self._stream_period, self._next_stream
@@ -717,7 +682,7 @@ class Simulator:
         # unless the steps are longer than the period (then every step)
         if self.sender is not None and (self.t + 1e-9 >= due or self.t + period < due - 1e-9):
             self.sender.send(self.message())
-            self.camera_reset = False
+            self.operator.camera_reset = False
             following = due + period
             self._next_stream = (following if self.t < following <= self.t + period + 1e-9
                                  else self.t + period)
@@ -731,35 +696,37 @@ class Simulator:
 
     def status(self) -> dict:
         """The exercise status for the window's HUD (formats/control.py ``status``)."""
-        s = getattr(self, "_sample", None)
-        speed, alpha, beta = self._last_reals[6:9]          # the current the FMU got last
-        ex = self.exercise.status(s)
-        if self.scenario.exercise is not None and not self.exercise.finished:
+        s = self.judge.sample
+        speed, alpha, beta = self.plant.current          # the current the FMU got last
+        run = self.judge.run
+        ex = run.status(s)
+        if self.scenario.exercise is not None and not run.finished:
             from ..training.scoring import score
 
             if self.wall_clock() - getattr(self, "_score_at", -10.0) >= 2.0:
                 self._score_at = self.wall_clock()
-                values = self.exercise.metric_values()
+                values = run.metric_values()
                 est = score(self.scenario.exercise, values, True)
                 self._score_estimate = (est.total, est.max_points)
             ex["score_estimate"] = getattr(self, "_score_estimate", None)
+        op = self.operator
         return {"type": "status", "t": self.t, "name": self.scenario.name,
-                "state": "paused" if self.paused else ("running" if not self.exercise.finished
-                                                       else self.exercise.state),
+                "state": "paused" if self.paused else ("running" if not run.finished else run.state),
                 "input": self.input_source, "pad": self.gamepad.pad_name if self.pad_connected else "",
-                "failsafe": self.failsafe, "failsafe_reason": self.failsafe_reason,
-                "heading_hold": self.heading_hold, "yaw_rate": YAW_RATE,
-                "altitude": getattr(self, "_altitude", None), "seabed": self.exercise.env.seabed_depth,
+                "failsafe": op.failsafe, "failsafe_reason": op.failsafe_reason,
+                "heading_hold": op.heading_hold, "yaw_rate": YAW_RATE,
+                "controller": self.stage.label,
+                "altitude": self.judge.altitude, "seabed": self.judge.env.seabed_depth,
                 "current": {"speed": speed, "text": describe_current(speed, alpha, beta),
                             "towards": compass_deg(math.atan2(math.sin(beta), math.cos(alpha) * math.cos(beta)))},
                 "exercise": ex if self.scenario.exercise is not None else None,
-                "events": [list(e) for e in self._recent],
+                "events": [list(e) for e in self.judge.recent],
                 "message": self.notice if self.wall_clock() < getattr(self, "_notice_until", 0.0) else "",
                 "thruster_failed": [f.thruster for f in self._faults if self.t >= f.t - 1e-9
                                     and f.efficiency == 0.0 and not (f.stuck or f.reversed)],
                 # the briefed faults by thruster (the instructor's injects are not the trainee's to see)
                 "thruster_faults": {str(f.thruster): _fault_label(f) for f in self._faults if self.t >= f.t - 1e-9},
-                "contact": self.contact_state(), "marks": [list(m) for m in self.marks],
+                "contact": self.contact_state(), "marks": [list(m) for m in self.judge.marks],
                 "fog": self.injects.fog,
                 "sensor_bias": {"depth": self.injects.depth_bias, "heading": self.injects.heading_bias}}
 
@@ -784,13 +751,15 @@ class Simulator:
             self.say(f"{'test' if self.test_mode else 'normal'} mode, step {self.h * 1e3:g} ms, "
                      f"speed {self.config.speed:g}" + (f", {self.duration:g} s" if self.duration else
                                                        ", until stopped")
-                     + f", input: {self.input_source}")
+                     + f", input: {self.input_source}"
+                     + (f", {self.stage.label}" if self.stage.kind == "controller" else ""))
             self._process_events()
+            self._sync_sensor_bias()
             values = self.input_values()
             # the t = 0 row's outputs follow the inputs it records, not the FMU's own start
             # values (a system file's depth_ref = 5 m showed V4 = 5 V for a 0.5 m set-point)
-            self._set_inputs(values)
-            self.out = self.read_outputs()
+            self.plant.set(values)
+            self.plant.refresh()
             self._record(values, self._judge(values))    # the initial state, t = 0
             if self._checkpointing:
                 self.checkpoint()                # t = 0 (judged): the first place to rewind to
@@ -823,17 +792,18 @@ class Simulator:
         finally:
             for s, h in previous.items():
                 signal.signal(s, h)
-            if self.telemetry is not None:
-                self.telemetry.close()
+            if self.recorder is not None:
+                self.recorder.close()
         outputs = self.outputs
-        outputs.update(depth_ref=self.depth_ref, heading_ref=self.heading_ref)
-        if self.tether is not None:
-            outputs.update(self.tether.final())
+        outputs.update(depth_ref=self.operator.depth_ref, heading_ref=self.operator.heading_ref)
+        if self.plant.tether is not None:
+            outputs.update(self.plant.tether.final())
         return RunResult(reason=self.stop_reason, ok=ok, time=self.t, steps=steps,
-                         pacing=self.pacer.stats(), outputs=outputs, rejected_inputs=self.rejected,
+                         pacing=self.pacer.stats(), outputs=outputs, rejected_inputs=self.plant.rejected,
                          telemetry=str(self.config.telemetry) if self.config.telemetry else None,
                          stream_sent=self.sender.sent if self.sender else 0,
-                         exercise_state=self.exercise.state, next=self.next, rewinds=self.rewinds)
+                         exercise_state=self.judge.run.state, next=self.next, rewinds=self.rewinds,
+                         controller=self.stage.label)
 
     def close(self) -> None:
         for state, _ in self.checkpoints:
@@ -841,8 +811,8 @@ class Simulator:
         self.checkpoints.clear()
         if self.sender is not None:
             self.sender.close()
-        if self.telemetry is not None:
-            self.telemetry.close()
+        if self.recorder is not None:
+            self.recorder.close()
         self.session.close()
 
 
