@@ -71,16 +71,42 @@ def _kaxan_imports(module: str, path):
     return [f for f in found if f.startswith("kaxan.")], absolute
 
 
+#: the data folders of the checkout and their packages (kaxan.runner.common.paths reads them)
+DATA_PACKAGES = {"fmus": "kaxan.data.fmus", "scenarios": "kaxan.data.scenarios",
+                 "systems": "kaxan.data.systems", "sweeps": "kaxan.data.sweeps"}
+
+
 def test_pyproject_lists_every_package_folder():
     with open(REPO / "pyproject.toml", "rb") as f:
         setuptools = tomllib.load(f)["tool"]["setuptools"]
-    assert setuptools["package-dir"] == {"kaxan.runner": "runner", "kaxan.viewer": "viewer"}
-    folders = set()
+    assert setuptools["package-dir"] == {"kaxan.runner": "runner", "kaxan.viewer": "viewer",
+                                         **{package: folder for folder, package in DATA_PACKAGES.items()}}
+    folders = set(DATA_PACKAGES.values())
     for folder, package in (("runner", "kaxan.runner"), ("viewer", "kaxan.viewer")):
         for init in (REPO / folder).rglob("__init__.py"):
             rel = init.parent.relative_to(REPO / folder)
             folders.add(".".join([package, *rel.parts]))
     assert set(setuptools["packages"]) == folders
+
+
+def test_data_folders_are_packages_of_data_only_shipped_whole():
+    """Each data folder is a regular package (an __init__.py that says so: importlib.resources
+    cannot read a namespace package of an editable install on Python 3.11) holding no code, and
+    its package-data glob takes every file in it, sub-folders included, so a new FMU, exercise
+    or system file ships without an edit of pyproject.toml."""
+    from kaxan.runner.common import paths
+
+    with open(REPO / "pyproject.toml", "rb") as f:
+        setuptools = tomllib.load(f)["tool"]["setuptools"]
+    assert setuptools["include-package-data"] is False      # package data = the globs, nothing else
+    for folder, package in DATA_PACKAGES.items():
+        init = REPO / folder / "__init__.py"
+        doc = ast.get_docstring(ast.parse(init.read_text(encoding="utf-8")))
+        assert doc and "Imports nothing" in doc and "no code" in doc, init
+        assert [p.name for p in (REPO / folder).rglob("*.py")] == ["__init__.py"], folder
+        assert setuptools["package-data"][package] == ["**/*"], package
+        assert getattr(paths, folder.upper()) == REPO / folder      # the checkout's, used in place
+    assert paths.DATA == REPO and paths.CHECKOUT == REPO
 
 
 def test_every_sub_package_says_what_it_is_for_and_may_import():

@@ -19,7 +19,7 @@ import os
 import sys
 from pathlib import Path
 
-from ..runner.common.cliargs import number
+from ..runner.common.cliargs import input_path, number
 from . import INTERRUPTED  # exit status after Ctrl-C (130)
 
 os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")  # also when `viewer` resolves as a namespace package
@@ -128,7 +128,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     look = parser.add_argument_group("scene and view")
     look.add_argument("--view", choices=("orbit", "front", "split"), default="orbit", help="initial view")
     look.add_argument("--size", type=_size, default=(1280, 720), metavar="WxH", help="window / image size")
-    look.add_argument("--scenario", type=Path, default=None, metavar="TOML",
+    look.add_argument("--scenario", type=input_path, default=None, metavar="TOML",
                       help="read the scene from the scenario's [viewer] section "
                            "(platform = true, platform_x, platform_y [m], seabed_depth [m]); options below override")
     look.add_argument("--seabed", type=number(above=0, at_most=1e5), default=None, metavar="M",

@@ -34,7 +34,9 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-DEFAULT_FMU = "fmus/KaxanROV.fmu"
+from ..common.paths import KAXAN_FMU, shown
+
+DEFAULT_FMU = KAXAN_FMU      # the shipped one, wherever the package is installed
 
 
 def bench_inputs() -> dict:
@@ -46,7 +48,7 @@ def bench_inputs() -> dict:
 
 @dataclass
 class BenchContext:
-    fmu: str = DEFAULT_FMU
+    fmu: str | Path = DEFAULT_FMU
     seconds: float = 10.0      # simulated seconds per stepping measurement
     realtime_seconds: float = 5.0
     step: float = 0.01         # thesis test mode: 10 ms communication steps
@@ -78,7 +80,7 @@ def _resolve(target: str):
 
 
 def fmu_path(ctx: BenchContext) -> Path:
-    """ctx.fmu as given, else relative to the repository; FileNotFoundError if absent."""
+    """ctx.fmu as given, else the shipped file it names; FileNotFoundError if absent."""
     from ..common.paths import existing_fmu
 
     return existing_fmu(ctx.fmu)
@@ -298,11 +300,13 @@ def measure_realtime_lateness(ctx: BenchContext) -> dict:
 
 
 def add_arguments(p) -> None:
+    from ..common.cliargs import input_path, integer, number
+
     p.epilog = ("exit status: the number of failed or unknown measurements, at most 255 "
                 "(0 = all ran)")
-    p.add_argument("--fmu", default=DEFAULT_FMU, help=f"FMU to step (default {DEFAULT_FMU})")
+    p.add_argument("--fmu", type=input_path, default=DEFAULT_FMU,
+                   help=f"FMU to step (default: the shipped {shown(DEFAULT_FMU)})")
     p.add_argument("--only", nargs="+", metavar="NAME", help="run only these measurements")
-    from ..common.cliargs import integer, number
 
     p.add_argument("--seconds", type=number(above=0, at_most=1e6), default=10.0,
                    help="simulated seconds per stepping measurement (default 10)")
@@ -310,7 +314,7 @@ def add_arguments(p) -> None:
                    help="wall seconds of the 100 Hz real-time loop (default 5)")
     p.add_argument("--csv-rows", type=integer(at_least=1000, at_most=100_000_000), default=1_000_000,
                    help="rows of the telemetry CSV that big_telemetry plots and replays (default 1e6)")
-    p.add_argument("--baseline-fmu", metavar="FMU",
+    p.add_argument("--baseline-fmu", type=input_path, metavar="FMU",
                    help="fmu_speed also measures this FMU and prints new/old ratios, trajectory "
                         "compares with it too "
                         "(e.g. the FMU of an earlier commit: git show REV:fmus/KaxanROV.fmu > old.fmu)")

@@ -228,10 +228,15 @@ def measure_trajectory(ctx) -> dict:
     """max |dz|, |dpsi| of the shipped FMU against the unpatched and the implicit-form builds."""
     import tempfile
 
-    from ..fmi import build
+    from ..build import command as build
+    from ..common.paths import CHECKOUT
     from . import fmu_path
 
     path = fmu_path(ctx)
+    if CHECKOUT is None:       # an installed package: no Modelica sources to build the references
+        print("  the reference builds need the Modelica sources of a checkout (an installed "
+              "package has none): trajectory skipped", flush=True)
+        return {}
     rumoca = build.find_rumoca()
     n = int(round(25.0 / ctx.step))
     fig = {}

@@ -29,9 +29,9 @@ import time
 
 import numpy as np
 
-from ..common.paths import REPO
+from ..common.paths import SYSTEMS
 
-SYSTEM = REPO / "systems" / "kaxan-tether.xml"
+SYSTEM = SYSTEMS / "kaxan-tether.xml"
 MANOEUVRE = {"V1_cmd": 4.0, "V2_cmd": 4.0}
 COUPLINGS = ("jacobi", "gauss-seidel")
 POSITION = ("x", "y", "z")

@@ -34,9 +34,12 @@ import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..common.paths import REPO
+from ..common.paths import CHECKOUT, DATA, GET_CHECKOUT
 from . import binaries, patches
 
+#: the checkout the package is installed editable from: modelica/ and fmus/ side by side (an
+#: installed wheel has the FMUs and the manifest under DATA, but no modelica/: main says so)
+REPO = CHECKOUT if CHECKOUT is not None else DATA
 MANIFEST = REPO / "fmus" / "manifest.toml"
 RUMOCA_VERSION = "0.10.2"
 TOOL_NAME = "kaxan-build"
@@ -98,19 +101,22 @@ def read_manifest(path: Path = MANIFEST) -> list[FmuSpec]:
 
 
 def find_rumoca() -> Path:
-    """$RUMOCA, then ../shared/bin/rumoca beside the repository, then PATH."""
+    """$RUMOCA, then ../shared/bin/rumoca beside the checkout, then PATH."""
     candidates = []
     if os.environ.get("RUMOCA"):
         candidates.append(Path(os.environ["RUMOCA"]))
-    candidates.append(REPO.parent / "shared" / "bin" / "rumoca")
+    shared = REPO.parent / "shared" / "bin" / "rumoca"
+    if (REPO / "modelica").is_dir():
+        candidates.append(shared)
     on_path = shutil.which("rumoca")
     if on_path:
         candidates.append(Path(on_path))
     for candidate in candidates:
         if candidate.is_file() and os.access(candidate, os.X_OK):
             return candidate
+    looked = f"$RUMOCA, {shared}, PATH" if (REPO / "modelica").is_dir() else "$RUMOCA, PATH"
     raise BuildError(
-        f"rumoca {RUMOCA_VERSION} CLI not found (looked at $RUMOCA, {REPO.parent / 'shared/bin/rumoca'}, PATH). "
+        f"rumoca {RUMOCA_VERSION} CLI not found (looked at {looked}). "
         "The PyPI wheel lacks FMI export: build the CLI with tools/build-rumoca "
         "(about 35 min) and put it on PATH or point $RUMOCA at it.")
 
@@ -511,7 +517,25 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              f"{','.join(binaries.DEFAULT_PLATFORMS)}; win64 needs mingw-w64)")
 
 
+def missing_sources() -> str | None:
+    """None in a checkout; else one line saying what `kaxan build` lacks here and how to get it
+    (an installed package carries the built FMUs, not the Modelica sources)."""
+    if (REPO / "modelica").is_dir():
+        return None
+    try:
+        rumoca = f"rumoca {RUMOCA_VERSION} is at {find_rumoca()}"
+    except BuildError:
+        rumoca = f"rumoca {RUMOCA_VERSION} is not found either ($RUMOCA, PATH; the repository's tools/build-rumoca builds it)"
+    return (f"needs the Modelica sources (modelica/ beside fmus/, fmus/manifest.toml's sources), and "
+            f"this package is installed without them ({REPO} has the built FMUs only); {rumoca}. "
+            f"To rebuild the FMUs, {GET_CHECKOUT} and run `make fmus`")
+
+
 def main(args: argparse.Namespace) -> int:
+    missing = missing_sources()
+    if missing is not None:
+        print(f"kaxan build: {missing}", file=sys.stderr)
+        return 2
     try:
         specs = read_manifest()
         unknown = set(args.names) - {s.name for s in specs}

@@ -1,8 +1,8 @@
 """Building blocks shared by every part of the simulator: OS helpers (``osutil``), the one
 reader of input files (``config``), the error types and exit statuses every command uses
-(``errors``), finite-number CLI argument types (``cliargs``), locked and atomic output
-files (``outputs``), repository paths (``paths``), the thesis' step-response metrics and
-the path deviation (``metrics``), wrapped angles (``angles``).
+(``errors``), CLI argument types: finite numbers, input files (``cliargs``), locked and atomic
+output files (``outputs``), where the shipped data and the checkout are (``paths``), the
+thesis' step-response metrics and the path deviation (``metrics``), wrapped angles (``angles``).
 
 Imports nothing else of kaxan.
 """

@@ -1,9 +1,11 @@
-"""Argument types for every number on the command line: finite, and within a stated range.
+"""Argument types for every number on the command line (finite, and within a stated range)
+and for every input file (relative to the current folder, else a shipped file).
 
 Usage::
 
-    from kaxan.runner.common.cliargs import number, integer
+    from kaxan.runner.common.cliargs import input_path, number, integer
 
+    p.add_argument("--scenario", type=input_path)                      # ./x.toml or scenarios/...
     p.add_argument("--duration", type=number(above=0))                 # 0 < x < inf
     p.add_argument("--speed", type=number(at_least=0, at_most=1e6))    # 0 <= x <= 1e6
     p.add_argument("--workers", type=integer(at_least=0, at_most=64))
@@ -12,11 +14,16 @@ Usage::
 option's name (argparse prefixes it) and the range: ``argument --duration: expected a
 finite number > 0, got 'nan'``.  :func:`harden` replaces any plain ``type=float`` left
 in a parser by a finite :func:`number`, so no float option can let a NaN through.
+:func:`input_path` gives ``scenarios/exercises/01-descend-hold.toml`` its meaning from any
+folder of an installed package (:func:`kaxan.runner.common.paths.shipped`).
 """
 from __future__ import annotations
 
 import argparse
 import math
+from pathlib import Path
+
+from .paths import shipped
 
 
 def _describe(above, at_least, below, at_most) -> str:
@@ -70,6 +77,15 @@ def integer(*, at_least: int | None = None, at_most: int | None = None):
 
     parse.__name__ = "integer"
     return parse
+
+
+def input_path(text: str) -> Path:
+    """An argparse ``type=`` for an input file: ``text`` relative to the current folder, or the
+    shipped file it names when there is no such file here (:func:`paths.shipped`).  Whether it
+    exists is for the command's reader to say (one line naming the file)."""
+    if not text:
+        raise argparse.ArgumentTypeError("expected a file name, got ''")
+    return shipped(text)
 
 
 #: any finite float (what ``type=float`` becomes under :func:`harden`)

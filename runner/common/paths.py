@@ -1,28 +1,98 @@
-"""Where the checkout keeps what the code reads and writes besides its own package: the FMUs,
-the Modelica sources, the sweep specs.  (The package is installed editable from the checkout;
-a command given a relative FMU path also looks for it here.)"""
+"""Where the simulator's own files are: the shipped data and, when there is one, the checkout.
+
+Usage::
+
+    from kaxan.runner.common.paths import KAXAN_FMU, EXERCISES, shipped, shown
+
+    fmu = shipped(args.fmu) if args.fmu else KAXAN_FMU   # a user's path, or the default
+    print(f"flying {shown(fmu)}")                         # fmus/KaxanROV.fmu, wherever installed
+
+**Shipped data.**  The FMUs, the scenarios and exercises (with their scripted pads), the system
+files and the sweep specs are the data packages ``kaxan.data.fmus``, ``kaxan.data.scenarios``,
+``kaxan.data.systems`` and ``kaxan.data.sweeps`` (pyproject.toml), found with
+``importlib.resources``.  Installed editable (``make setup``) they are the checkout's folders
+``fmus/``, ``scenarios/``, ``systems/``, ``sweeps/`` themselves; installed from the wheel they
+are its copies under ``site-packages/kaxan/data/``.  Either way the four sit side by side in
+:data:`DATA`, so the relative paths between them (a sweep spec's ``../fmus/KaxanROV.fmu``, a
+system file's ``source="../fmus/Tether.fmu"``) hold.
+
+**A path a user types** is relative to the current folder.  Only when there is no such file
+there and the path names a shipped file (``fmus/KaxanROV.fmu``,
+``scenarios/exercises/01-descend-hold.toml``: one of the four folders first) does it mean the
+shipped file (:func:`shipped`), so the README's commands work from any folder.  Nothing is
+ever written into :data:`DATA`: outputs go to the current folder (``runs/``,
+``sweep-results/``) or where the user says.
+
+**The checkout** (:data:`CHECKOUT`): the repository the package is installed editable from,
+or None for an installed wheel.  Only what works on the sources needs it: `kaxan build` (the
+Modelica sources in ``modelica/``), `kaxan calibrate --write`, regenerating
+``sweeps/RESULTS.md``.
+"""
 from __future__ import annotations
 
+from importlib import resources
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[2]
-FMUS = REPO / "fmus"
+#: folder name in the checkout (and under DATA) -> its data package
+DATA_PACKAGES = {"fmus": "kaxan.data.fmus", "scenarios": "kaxan.data.scenarios",
+                 "systems": "kaxan.data.systems", "sweeps": "kaxan.data.sweeps"}
+
+
+def _folder(package: str) -> Path:
+    root = resources.files(package)
+    if not isinstance(root, Path):      # imported from a zip: pip and pipx always unpack wheels
+        raise ImportError(f"{package} is not a folder on disk ({root}); install the kaxan wheel "
+                          "with pip or pipx")
+    return root
+
+
+FMUS = _folder(DATA_PACKAGES["fmus"])
+SCENARIOS = _folder(DATA_PACKAGES["scenarios"])
+SYSTEMS = _folder(DATA_PACKAGES["systems"])
+SWEEPS = _folder(DATA_PACKAGES["sweeps"])
+#: the folder holding the four (the checkout, or site-packages/kaxan/data)
+DATA = FMUS.parent
+EXERCISES = SCENARIOS / "exercises"
+PAD_SCRIPTS = SCENARIOS / "pad-scripts"
 KAXAN_FMU = FMUS / "KaxanROV.fmu"
+#: the repository checkout (Modelica sources beside the FMUs), None for an installed wheel
+CHECKOUT: Path | None = DATA if (DATA / "modelica").is_dir() else None
+#: what an installed wheel lacks, for messages: how to get a checkout
+GET_CHECKOUT = "clone the simulator's repository and run `make setup` there"
+
+
+def shipped(path: str | Path) -> Path:
+    """``path`` as given when it is absolute or exists (relative: to the current folder); else,
+    when it names a shipped file (``fmus/...``, ``scenarios/...``, ``systems/...``,
+    ``sweeps/...``), that file; else ``path`` as given (so an error names what the user typed)."""
+    p = Path(path)
+    if p.is_absolute() or p.exists():
+        return p
+    if p.parts and p.parts[0] in DATA_PACKAGES and ".." not in p.parts and (DATA / p).exists():
+        return DATA / p
+    return p
+
+
+def shown(path: str | Path) -> str:
+    """A shipped file by its place in the data (``fmus/KaxanROV.fmu``), any other path as given."""
+    p = Path(path)
+    try:
+        rel = p.resolve().relative_to(DATA.resolve())
+    except (OSError, ValueError):
+        return str(path)
+    return rel.as_posix() if rel.parts and rel.parts[0] in DATA_PACKAGES else str(path)
 
 
 def resolve_fmu(path: str | Path) -> Path:
-    """``path`` as given when it exists (or is absolute), else relative to the checkout
-    (so ``fmus/KaxanROV.fmu`` works from any working directory), else as given."""
-    p = Path(path)
-    if p.exists() or p.is_absolute():
-        return p
-    alt = REPO / p
-    return alt if alt.exists() else p
+    """An FMU path a user gave: :func:`shipped`."""
+    return shipped(path)
 
 
 def existing_fmu(path: str | Path) -> Path:
-    """:func:`resolve_fmu`, and FileNotFoundError when there is no such file."""
-    p = resolve_fmu(path)
+    """:func:`shipped`, and FileNotFoundError when there is no such file."""
+    p = shipped(path)
     if not p.is_file():
-        raise FileNotFoundError(f"FMU not found: {p} (build it with `kaxan build`)")
+        hint = "build it with `kaxan build`" if CHECKOUT is not None else \
+            f"the shipped FMUs are in {FMUS}"
+        raise FileNotFoundError(f"FMU not found: {p} ({hint})")
     return p

@@ -36,9 +36,9 @@ import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..common.cliargs import integer, number
+from ..common.cliargs import input_path, integer, number
 from ..common.osutil import redirected_output
-from ..common.paths import REPO
+from ..common.paths import CHECKOUT
 
 DEFAULT_STEPS = 100
 # Same FMU, same steps, same (default) tolerance in both importers: outputs should agree closely.
@@ -48,7 +48,8 @@ AGREEMENT_RTOL = 1e-9
 ME_TOLERANCE = 1e-8
 REFERENCE_TOLERANCE = 1e-10
 ME_AGREEMENT = 1e-4
-SHARED_BIN = REPO.parent / "shared" / "bin"
+#: the team's tool folder beside a checkout (fmuCheck, fmusim); an installed package: PATH only
+SHARED_BIN = CHECKOUT.parent / "shared" / "bin" if CHECKOUT is not None else None
 
 
 @dataclass
@@ -80,12 +81,17 @@ def _is_fmi3(model_description) -> bool:
 
 
 def shared_tool(name: str) -> Path | None:
-    """../shared/bin/<name> beside the repository, else <name> on PATH, else None."""
-    candidate = SHARED_BIN / name
-    if candidate.is_file() and os.access(candidate, os.X_OK):
+    """../shared/bin/<name> beside the checkout, else <name> on PATH, else None."""
+    candidate = SHARED_BIN / name if SHARED_BIN is not None else None
+    if candidate is not None and candidate.is_file() and os.access(candidate, os.X_OK):
         return candidate
     found = shutil.which(name)
     return Path(found) if found else None
+
+
+def _where(name: str) -> str:
+    """Where :func:`shared_tool` looked, for a message."""
+    return f"at {SHARED_BIN / name} or on PATH" if SHARED_BIN is not None else "on PATH"
 
 
 def _compare(report: Report, importer: str, values: dict[str, float], rtol: float = AGREEMENT_RTOL,
@@ -376,7 +382,7 @@ def run_fmucheck(path: Path, model_description, step_size: float, steps: int, re
     """The FMU Compliance Checker (FMI Library): warnings and errors in CS and ME, CS trajectory."""
     tool = shared_tool("fmuCheck.linux64")
     if tool is None:
-        report.skipped.append(f"fmuCheck: skipped (not found at {SHARED_BIN / 'fmuCheck.linux64'} or on PATH)")
+        report.skipped.append(f"fmuCheck: skipped (not found {_where('fmuCheck.linux64')})")
         return
     if _is_fmi3(model_description):
         report.skipped.append("fmuCheck: skipped (FMI 3.0; the FMU Compliance Checker reads FMI 1.0 and 2.0)")
@@ -456,7 +462,7 @@ def run_fmusim(path: Path, model_description, step_size: float, steps: int, repo
     """Reference-FMUs' fmusim: CS against fmpy, ME with CVODE (loosely), serialized-state round trip."""
     tool = shared_tool("fmusim")
     if tool is None:
-        report.skipped.append(f"fmusim: skipped (not found at {SHARED_BIN / 'fmusim'} or on PATH)")
+        report.skipped.append(f"fmusim: skipped (not found {_where('fmusim')})")
         return
     stop = steps * step_size
     starts = [a for n, v in report.start_values.items()
@@ -550,8 +556,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                      "(0 = all clean)")
     from .validate_system import DEFAULT_STEPS as SYSTEM_STEPS, RTOL
 
-    parser.add_argument("fmus", nargs="*", type=Path, help="FMU files to check")
-    parser.add_argument("--system", action="append", default=[], type=Path, metavar="FILE",
+    parser.add_argument("fmus", nargs="*", type=input_path, help="FMU files to check "
+                        "(fmus/KaxanROV.fmu: the shipped one when there is no such file here)")
+    parser.add_argument("--system", action="append", default=[], type=input_path, metavar="FILE",
                         help="an OSP-IS system file (systems/kaxan-tether.xml): run it in OSP libcosim "
                              "and in the fmpy master (Jacobi coupling) and compare every output and "
                              f"connected input at every step (agreement: {RTOL:g} x (1 + max |value|)); "

@@ -46,12 +46,12 @@ import sys
 import time
 from pathlib import Path
 
-from ..common.cliargs import number
+from ..common.cliargs import input_path, number
 from ..common.errors import InputError
 from ..common.osutil import display_available
-from ..common.paths import REPO, resolve_fmu
+from ..common.paths import KAXAN_FMU, shown
 
-DEFAULT_FMU = "fmus/KaxanROV.fmu"
+DEFAULT_FMU = KAXAN_FMU     # the shipped one, wherever the package is installed
 #: Gauss-Seidel: the vehicle steps first, then the tether with the vehicle's new position; at
 #: the same cost (one step of each FMU) its coupling error is smaller than Jacobi's (kaxan
 #: bench: the tethered manoeuvre at 10 ms).  Jacobi is libcosim's algorithm, the one
@@ -71,14 +71,16 @@ def add_arguments(p) -> None:
         line[4:] for line in (__doc__ or "").split("::", 1)[1].split("\n\n")[1].strip("\n").splitlines()) + \
         "\n\nkeys and gamepad mapping: README.md (key map), runner/README.md"
     p.formatter_class = argparse.RawDescriptionHelpFormatter
-    p.add_argument("--fmu", default=None, help=f"FMU with the interface of fmus/KaxanROV.md (default {DEFAULT_FMU})")
-    p.add_argument("--system", metavar="XML", help="fly an OSP-IS system file instead of one FMU "
+    p.add_argument("--fmu", type=input_path, default=None, help=f"FMU with the interface of fmus/KaxanROV.md (default: the shipped {shown(DEFAULT_FMU)})")
+    p.add_argument("--system", type=input_path, metavar="XML", help="fly an OSP-IS system file instead of one FMU "
                    "(systems/kaxan-tether.xml: the ROV on its umbilical); its first simulator is the vehicle")
     p.add_argument("--coupling", choices=("jacobi", "gauss-seidel"), default=None,
                    help=f"co-simulation master of --system (default {DEFAULT_COUPLING}: smaller coupling "
                         "error at the same cost; jacobi is libcosim's algorithm)")
-    p.add_argument("--scenario", help="scenario or exercise TOML (scenarios/, scenarios/exercises/); "
+    p.add_argument("--scenario", type=input_path, help="scenario or exercise TOML (scenarios/, scenarios/exercises/); "
                    "default with a display: the exercise picker, else thesis mode defaults")
+    p.add_argument("--list", action="store_true",
+                   help="print the exercises (the window's list) with their files and exit")
     p.add_argument("--test", action="store_true",
                    help="test mode (thesis §3.6.5): fixed commands, 10 ms steps, for --duration")
     p.add_argument("--duration", type=number(above=0, at_most=1e9),
@@ -115,7 +117,7 @@ def add_arguments(p) -> None:
     p.add_argument("--no-card", action="store_true", help="no report card files (it is still printed)")
     p.add_argument("--mapping", default=None, metavar="NAME|TOML",
                    help="gamepad mapping: xbox360 (default), dualshock, thesis-directinput, or a file")
-    p.add_argument("--pad-script", metavar="TOML",
+    p.add_argument("--pad-script", type=input_path, metavar="TOML",
                    help="replay timed pad events (scenarios/pad-scripts/*.toml) as if a pad were used")
     p.add_argument("--deadzone", type=number(at_least=0, below=1),
                    help="override the mapping's dead zone (0..1)")
@@ -147,7 +149,7 @@ def start_viewer(host: str, port: int, log=print, scenario: str | Path | None = 
     if scenario is not None:
         cmd += ["--scenario", str(Path(scenario).resolve())]
     try:
-        return subprocess.Popen(cmd, cwd=str(REPO), start_new_session=True)
+        return subprocess.Popen(cmd, start_new_session=True)     # in the user's folder: F12 saves there
     except OSError as exc:
         log(f"cannot start the viewer: {exc}")
         return None
@@ -214,6 +216,8 @@ def main(args) -> int:
         if not args.quiet:
             print(msg, file=sys.stderr)
 
+    if args.list:
+        return _list_exercises(log)
     mode = "test" if args.test else None
     headless = args.headless or not display_available()
     with_window = not headless and not args.no_viewer and not args.no_stream
@@ -275,10 +279,10 @@ def main(args) -> int:
         if args.coupling:
             print("error: --coupling needs --system", file=sys.stderr)
             return 2
-        fmu_path = resolve_fmu(args.fmu or DEFAULT_FMU)
+        fmu_path = Path(args.fmu) if args.fmu else DEFAULT_FMU
     if not fmu_path.is_file():
-        print(f"error: FMU not found: {fmu_path}\nhint: build it with `kaxan build` (make fmus)",
-              file=sys.stderr)
+        hint = " (build it with `kaxan build`)" if fmu_path == DEFAULT_FMU else ""
+        print(f"error: FMU not found: {fmu_path}{hint}", file=sys.stderr)
         return 2
     try:
         from ..fmi.archive import check_fmu
@@ -311,6 +315,21 @@ def main(args) -> int:
     finally:
         if instructor is not None:
             instructor.close("the run ended")
+
+
+def _list_exercises(log) -> int:
+    """`kaxan run --list`: the picker's entries, each with the file to give --scenario."""
+    from ..common.paths import PAD_SCRIPTS
+    from ..training.catalog import exercises
+
+    entries = exercises(log=log)
+    width = max(len(shown(e["path"])) for e in entries)
+    for e in entries:
+        limit = f"{e['time_limit']:g} s" if e["time_limit"] is not None else "no limit"
+        print(f"{shown(e['path']):<{width}}  {e['name']} ({limit})")
+    print(f"fly one: kaxan run --scenario FILE; scripted pilots (--pad-script): "
+          f"{shown(PAD_SCRIPTS / 'exercises')}/<exercise>-good.toml, -bad.toml")
+    return 0
 
 
 def _open_instructor(args, log):

@@ -52,10 +52,12 @@ from pathlib import Path
 import numpy as np
 
 from ..common.cliargs import integer, number
-from ..common.paths import KAXAN_FMU, REPO
+from ..common.cliargs import input_path
+from ..common.paths import CHECKOUT, GET_CHECKOUT, KAXAN_FMU, SWEEPS, shown
 
-SPEC_DIR = REPO / "sweeps"
-DATA_RECORD = REPO / "modelica" / "KaxanROV" / "Data" / "Kaxan.mo"
+SPEC_DIR = SWEEPS              # the shipped table specs, wherever installed
+#: the parameter record --write edits: in the checkout's sources (None for an installed wheel)
+DATA_RECORD = CHECKOUT / "modelica" / "KaxanROV" / "Data" / "Kaxan.mo" if CHECKOUT else None
 STEP = 0.01          # [s] communication step of the fit runs (the specs: 0.001)
 
 # Acceptance tolerances of issue 10, used as the residual scale: heading undershoot 5 % of the
@@ -491,8 +493,8 @@ def checks(fmu: Path, values: dict[str, float]) -> list[str]:
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--fit", choices=("all", *FITS), default="all",
                         help="which fit to run (default: all)")
-    parser.add_argument("--fmu", type=Path, default=None,
-                        help=f"KaxanROV FMU (default {KAXAN_FMU.relative_to(REPO)})")
+    parser.add_argument("--fmu", type=input_path, default=None,
+                        help=f"KaxanROV FMU (default: the shipped {shown(KAXAN_FMU)})")
     parser.add_argument("--step", type=number(above=0, at_most=0.1), default=STEP,
                         help=f"communication step of the runs [s] (default {STEP})")
     parser.add_argument("--workers", type=integer(at_least=0, at_most=64), default=0, metavar="N",
@@ -509,6 +511,11 @@ def main(args: argparse.Namespace) -> int:
     from ..common.paths import existing_fmu
     from .spec import SpecError
 
+    if args.write and DATA_RECORD is None:        # before minutes of fitting, not after
+        print("kaxan calibrate: --write edits modelica/KaxanROV/Data/Kaxan.mo, the Modelica "
+              f"sources, which an installed package does not carry: {GET_CHECKOUT}",
+              file=sys.stderr)
+        return 2
     try:
         fmu = existing_fmu(args.fmu or KAXAN_FMU)       # the numbers: bounded by their types
     except (FileNotFoundError, ValueError) as exc:
@@ -543,5 +550,5 @@ def main(args: argparse.Namespace) -> int:
             print(line)
     if args.write:
         for line in write_record(calibrated):
-            print(f"{DATA_RECORD.relative_to(REPO)}: {line}")
+            print(f"{DATA_RECORD.relative_to(CHECKOUT)}: {line}")
     return 0

@@ -10,7 +10,8 @@ Examples::
     kaxan sweep SPEC --plot                             # + metric-vs-parameter PNGs
 
 Spec format: ``sweeps/README.md`` and :mod:`kaxan.runner.sweep.spec`.  Results go to
-``--out STEM`` (default ``sweep-results/<spec name>``): ``STEM.csv``,
+``--out STEM`` (default ``sweep-results/<spec name>`` in the current folder, also for a
+shipped spec): ``STEM.csv``,
 ``STEM.parquet``, ``STEM.meta.json``, plots in ``STEM-plots/``.
 
 Exit status: 0 when every run finished with status ok, 1 when some runs
@@ -24,7 +25,7 @@ import os
 import sys
 from pathlib import Path
 
-from ..common.cliargs import integer, number
+from ..common.cliargs import input_path, integer, number
 
 #: --workers beyond this would start a process per worker for nothing (and exhaust the machine)
 MAX_WORKERS = max(64, 4 * (os.cpu_count() or 1))
@@ -33,7 +34,8 @@ MAX_WORKERS = max(64, 4 * (os.cpu_count() or 1))
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.formatter_class = argparse.RawDescriptionHelpFormatter
     p.epilog = "examples:" + __doc__.split("Examples::", 1)[1].split("Spec format", 1)[0]
-    p.add_argument("spec", help="sweep spec (TOML), e.g. sweeps/table_4_1.toml")
+    p.add_argument("spec", type=input_path, help="sweep spec (TOML), e.g. sweeps/table_4_1.toml "
+                   "(the shipped one when there is no such file here)")
     p.add_argument("--out", metavar="STEM", help="result files STEM.csv/.parquet/.meta.json "
                    "(default sweep-results/<spec name>)")
     p.add_argument("--workers", type=integer(at_least=0, at_most=MAX_WORKERS), default=1, metavar="N",
@@ -52,7 +54,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=integer(at_least=0), help="override the spec's seed")
     p.add_argument("--stop-time", type=number(above=0), help="override the spec's stop_time [s]")
     p.add_argument("--step", type=number(above=0), help="override the spec's communication step [s]")
-    p.add_argument("--fmu", metavar="PATH", help="run this FMU instead of the spec's (FMI 2.0 "
+    p.add_argument("--fmu", type=input_path, metavar="PATH", help="run this FMU instead of the spec's (FMI 2.0 "
                    "or 3.0, e.g. fmus/KaxanROV-fmi3.fmu)")
     p.add_argument("--plot", action="store_true",
                    help="draw metric-vs-parameter PNGs (thesis Figs 4.1/4.3/4.5/5.1/5.3/5.5 style)")

@@ -19,9 +19,9 @@ import sys
 import tempfile
 from pathlib import Path
 
-from ..common.paths import KAXAN_FMU, REPO
+from ..common.paths import CHECKOUT, GET_CHECKOUT, KAXAN_FMU, SWEEPS
 
-RESULTS = REPO / "sweeps" / "RESULTS.md"
+RESULTS = SWEEPS / "RESULTS.md"     # rewritten in a checkout only (never in site-packages)
 SPECS = ("table_4_1", "table_4_2", "table_4_3", "table_4_4_old", "table_4_4_new",
          "table_5_1", "table_5_2", "table_5_3")
 MARKER = "## Tables"
@@ -45,7 +45,7 @@ def tables(workers: int = 2) -> tuple[str, bool]:
     try:
         with tempfile.TemporaryDirectory(prefix="kaxan-results-") as tmp:
             for name in SPECS:
-                spec = load_spec(REPO / "sweeps" / f"{name}.toml")
+                spec = load_spec(SWEEPS / f"{name}.toml")
                 result = run_sweep(spec, Path(tmp) / name, backend, progress=False)
                 ok &= set(result.counts) <= {"ok"}
                 counts = ", ".join(f"{k} {v}" for k, v in sorted(result.counts.items()))
@@ -70,6 +70,10 @@ def main(argv: list[str] | None = None) -> int:
     if args.workers < 0:
         print(f"results: --workers must be >= 0, got {args.workers}", file=sys.stderr)
         return 2
+    if CHECKOUT is None:
+        print(f"results: rewrites the checkout's sweeps/RESULTS.md; this is an installed package: "
+              f"{GET_CHECKOUT}", file=sys.stderr)
+        return 2
     if not RESULTS.is_file() or not KAXAN_FMU.is_file():
         print(f"results: {RESULTS if not RESULTS.is_file() else KAXAN_FMU} not found", file=sys.stderr)
         return 2
@@ -77,7 +81,7 @@ def main(argv: list[str] | None = None) -> int:
     head = text.split("\n" + MARKER, 1)[0].rstrip("\n")
     section, ok = tables(args.workers)
     RESULTS.write_text(head + "\n\n" + section, encoding="utf-8")
-    print(f"wrote {RESULTS.relative_to(REPO)}")
+    print(f"wrote {RESULTS.relative_to(CHECKOUT)}")
     return 0 if ok else 1
 
 

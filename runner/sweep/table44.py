@@ -26,12 +26,11 @@ import sys
 import tempfile
 from pathlib import Path
 
-from ..common.cliargs import integer, number
+from ..common.cliargs import input_path, integer, number
+from ..common.paths import KAXAN_FMU, SWEEPS, shown
 
-from ..common.paths import KAXAN_FMU, REPO
-
-SPECS = {"old": REPO / "sweeps" / "table_4_4_old.toml",
-         "new": REPO / "sweeps" / "table_4_4_new.toml"}
+SPECS = {"old": SWEEPS / "table_4_4_old.toml",      # the shipped specs, wherever installed
+         "new": SWEEPS / "table_4_4_new.toml"}
 THESIS = "thesis_table_4_4.csv"      # in runner/thesis/data/
 FMU = KAXAN_FMU
 METRICS = ("rise_time", "settling_time", "overshoot")
@@ -137,8 +136,8 @@ def format_table(rows: list[dict]) -> str:
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--fmu", type=Path, default=None,
-                        help=f"KaxanROV FMU (default: the specs', {FMU.relative_to(REPO)})")
+    parser.add_argument("--fmu", type=input_path, default=None,
+                        help=f"KaxanROV FMU (default: the specs', {shown(FMU)})")
     parser.add_argument("--stop-time", type=number(above=0), help="record length [s] (spec/thesis: 25)")
     parser.add_argument("--step", "--interval", dest="step", type=number(above=0),
                         help="communication/sampling step [s] (spec/thesis: 0.001)")
@@ -202,7 +201,7 @@ def main(args: argparse.Namespace) -> int:
         print(f"kaxan table44: {exc}", file=sys.stderr)
         return 2
     hold = load_specs(args.fmu, sets)["new"].start.get("heading_hold", False)
-    print(f"Thesis table 4.4 vs {args.fmu or FMU.relative_to(REPO)} (V1 = V2 = 2.5 V, heading hold "
+    print(f"Thesis table 4.4 vs {args.fmu or shown(FMU)} (V1 = V2 = 2.5 V, heading hold "
           f"{'on' if hold else 'off'}, rise time 0->100 %, settling +-5 % of Zd)")
     print(format_table(rows))
     if args.csv:

@@ -18,7 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..common.paths import FMUS
+from ..common.cliargs import input_path
+from ..common.paths import FMUS, shown
 from .tables import read_table
 
 DATA = Path(__file__).resolve().parent / "data" / "thesis_msd_tables.csv"
@@ -176,7 +177,8 @@ def plot(fmu: Path, path: Path) -> None:
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--fmu", type=Path, default=FMU, help="MassSpringDamper FMU (default fmus/)")
+    parser.add_argument("--fmu", type=input_path, default=FMU,
+                        help=f"MassSpringDamper FMU (default: the shipped {shown(FMU)})")
     parser.add_argument("--plot", type=Path, help="also write x(t) of the four cases to this PNG")
 
 

@@ -9,11 +9,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..common.paths import REPO
+from ..common.paths import EXERCISES, SCENARIOS
 from ..formats.scenario import ScenarioError, load_scenario
 
-EXERCISES_DIR = REPO / "scenarios" / "exercises"
-FREE_FLIGHT = REPO / "scenarios" / "normal-mode.toml"
+EXERCISES_DIR = EXERCISES          # the shipped ones (kaxan.data.scenarios), wherever installed
+FREE_FLIGHT = SCENARIOS / "normal-mode.toml"
 
 
 def entry(path: Path) -> dict:

@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..common.angles import compass_deg
-from ..common.paths import REPO
+from ..common.paths import shipped
 from ..formats.scenario import ScenarioError, load_scenario
 from ..formats.telemetry import EVENT_COLORS, TIME_COLUMN, read_events, read_telemetry
 from .exercise import REWIND_EVENT_PREFIX, SESSION_KINDS, ExerciseRun
@@ -89,14 +89,6 @@ class Card:
         return "\n".join(lines)
 
 
-def _resolve(path: str) -> Path:
-    p = Path(path)
-    if p.is_file() or p.is_absolute():
-        return p
-    alt = REPO / p
-    return alt if alt.is_file() else p
-
-
 def _rewind_target(text: str):
     """The checkpoint time of a rewind event's text, or None."""
     if not text.startswith(REWIND_EVENT_PREFIX):
@@ -133,7 +125,7 @@ def judge(csv_path, scenario_path=None):
     path = scenario_path or recorded
     if path is None:
         raise ReportError(f"{csv_path}: the recording names no scenario (no start event); give --scenario")
-    path = _resolve(str(path))
+    path = shipped(path)        # recorded in a checkout: scenarios/... is the shipped file
     try:
         sc = load_scenario(path)
     except ScenarioError as exc:
