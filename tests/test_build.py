@@ -158,3 +158,42 @@ def test_every_example_compiles(tmp_path, rumoca):
                                f"KaxanROV.Examples.{name}", "--target", "fmi2", "--output",
                                str(tmp_path / name)], capture_output=True, text=True)
         assert proc.returncode == 0, f"KaxanROV.Examples.{name}:\n{proc.stdout}{proc.stderr}"
+
+
+def _package(tmp_path, annotation: str):
+    """A one-file library whose package.mo carries ``annotation``; its FmuSpec."""
+    folder = tmp_path / "Lib"
+    folder.mkdir()
+    (folder / "package.mo").write_text(f'within;\npackage Lib "a library"\n  {annotation}\nend Lib;\n')
+    return build.FmuSpec("Lib", "Lib.Model", folder / "package.mo")
+
+
+@pytest.mark.parametrize("annotation,version", [
+    ('annotation(version="1.2.3", versionDate="2025-01-31");', "1.2.3"),
+    ('annotation(Documentation(info="<html>see version=\\"9.9\\" // not a comment</html>"),\n'
+     '           uses(Other(version="4.0.0")), version = "0.2.0");', "0.2.0"),
+    ('// annotation(version="7.0.0");\n  annotation(preferredView="info", version="0.3.0");', "0.3.0"),
+])
+def test_library_version_is_the_packages_own_version_annotation(tmp_path, annotation, version):
+    """MSL style: the package's top-level version modifier; one inside a string, a comment or
+    a nested uses(...) is not it."""
+    assert build.library_version(_package(tmp_path, annotation)) == version
+
+
+def test_a_library_without_a_version_stops_the_build_naming_the_file(tmp_path):
+    spec = _package(tmp_path, 'annotation(Documentation(info="version=\\"1\\""), uses(X(version="2")));')
+    with pytest.raises(BuildError, match=r"package\.mo: the package has no version annotation"):
+        build.library_version(spec)
+
+
+@pytest.mark.parametrize("spec,fmi", VARIANTS, ids=VARIANT_IDS)
+def test_fmu_version_is_the_modelica_library_version(spec, fmi):
+    """modelDescription's version is the version annotation of modelica/KaxanROV/package.mo
+    (read here with a plain pattern over the first annotation line)."""
+    import re
+
+    text = (spec.package_dir / "package.mo").read_text(encoding="utf-8")
+    annotated = re.search(r'^\s*annotation\(version="([^"]+)"', text, re.M).group(1)
+    with zipfile.ZipFile(build.REPO / "fmus" / build.fmu_filename(spec.name, fmi)) as zf:
+        root = zf.read("modelDescription.xml").decode().split("<fmiModelDescription", 1)[1].split(">", 1)[0]
+    assert f'version="{annotated}"' in root

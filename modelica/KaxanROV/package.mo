@@ -1,6 +1,6 @@
 within;
 package KaxanROV "Dynamics, thrusters and control of CIDESI's KAXAN ROV (thesis eq. 2.18) for FMI export"
-  annotation(Documentation(info="<html>
+  annotation(version="0.1.0", versionDate="2026-12-23", Documentation(info="<html>
 <p>Self-contained Modelica library of the KAXAN remotely operated vehicle, written from the
 thesis <i>Towards the development of a virtual environment for operators training for the ROV
 KAXAN from CIDESI</i> (Hochschule Aachen) and Fossen's <i>Guidance and Control of Ocean
@@ -10,5 +10,8 @@ Vehicles</i>. It does not use the Modelica Standard Library: the SI types it nee
 mass-spring-damper benchmark), and the vehicle model (see <code>package.order</code>).
 The signal-only models under <code>Export</code> are the top levels compiled into the FMUs in
 <code>fmus/</code>.</p>
+<p>Version: the <code>version</code> annotation of this package (MSL style), which
+<code>kaxan build</code> writes into each FMU's modelDescription <code>version</code>; raise it
+when the model changes, and note it in the repository's CHANGELOG.md.</p>
 </html>"));
 end KaxanROV;

@@ -4,7 +4,8 @@ For every model in ``fmus/manifest.toml`` and every FMI version it lists::
 
     rumoca compile <source> --model <model> --target fmi2|fmi3   (source FMU, C only)
     normalise  -> reproducible GUID / instantiationToken, modelIdentifier = name, units,
-                  DefaultExperiment, source hash recorded in VendorAnnotations / Annotations
+                  DefaultExperiment, version = the library's version annotation,
+                  source hash recorded in VendorAnnotations / Annotations
     patch      -> runner/build/patches.py: logging, init-only parameters, substep budget,
                   settle cache, derivative reuse, last-stage settle, batch record,
                   API guard, FMU state (each checks its anchor in rumoca's output)
@@ -217,6 +218,45 @@ def experiment_annotation(spec: FmuSpec) -> dict[str, str]:
     return {fmi: repr(float(values[key])) for key, fmi in _EXPERIMENT_KEYS.items() if key in values}
 
 
+def library_version(spec: FmuSpec) -> str:
+    """The ``version="..."`` of the library's top-level annotation in its package.mo (MSL
+    style: ``annotation(version="0.1.0", versionDate="...", Documentation(...))``); it becomes
+    the FMU's modelDescription ``version``.  A ``version`` nested deeper (``uses(Lib(version=
+    ...))``) or inside a string or comment is not it."""
+    path = spec.package_dir / "package.mo"
+    shown = path.relative_to(REPO) if path.is_relative_to(REPO) else path
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise BuildError(f"{shown}: {exc.strerror or exc}") from exc
+    strings: list[str] = []
+
+    def hold(match) -> str:           # strings first: a URL in the Documentation holds '//'
+        strings.append(match.group(1))
+        return f'"{len(strings) - 1}"'
+
+    plain = re.sub(r'"((?:[^"\\]|\\.)*)"', hold, text)
+    plain = re.sub(r"//[^\n]*|/\*.*?\*/", " ", plain, flags=re.S)
+    for match in re.finditer(r"\bannotation\s*\(", plain):
+        depth, start, arguments = 1, match.end(), []
+        for i in range(match.end(), len(plain)):
+            if plain[i] == "(":
+                depth += 1
+            elif plain[i] == ")":
+                depth -= 1
+            if depth == 1 and plain[i] == "," or depth == 0:
+                arguments.append(plain[start:i])
+                start = i + 1
+            if depth == 0:
+                break
+        for argument in arguments:
+            found = re.fullmatch(r'\s*version\s*=\s*"(\d+)"\s*', argument)
+            if found:
+                return strings[int(found.group(1))]
+    raise BuildError(f'{shown}: the package has no version annotation (MSL style: '
+                     f'annotation(version="1.0.0", versionDate="2025-01-31", ...))')
+
+
 def normalise(fmu_dir: Path, spec: FmuSpec, digest: str, variables: dict[str, dict],
               experiment: dict[str, str]) -> None:
     """Rewrite rumoca's output in place so it is reproducible and self-describing."""
@@ -235,6 +275,7 @@ def normalise(fmu_dir: Path, spec: FmuSpec, digest: str, variables: dict[str, di
     _drop_independent_time(root)
     root.set("modelName", spec.model)
     root.set("generationTool", f"Rumoca {RUMOCA_VERSION} + {TOOL_NAME}")
+    root.set("version", library_version(spec))
     units = set()
     for sv in root.iter("ScalarVariable"):
         real = sv.find("Real")
@@ -291,6 +332,7 @@ def normalise_fmi3(fmu_dir: Path, spec: FmuSpec, digest: str, variables: dict[st
     root = ET.parse(md_path).getroot()
     root.set("modelName", spec.model)
     root.set("generationTool", f"Rumoca {RUMOCA_VERSION} + {TOOL_NAME}")
+    root.set("version", library_version(spec))
     units = set()
     for node in root.find("ModelVariables"):
         info = variables.get(node.get("name"), {})
