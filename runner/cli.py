@@ -51,6 +51,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
 }
 
 EPILOG = """examples:
+  kaxan --version --verbose           the package version, each shipped FMU's GUID, the Modelica library
+  kaxan run --list                    the exercises and their files (any folder: they ship with kaxan)
   kaxan build                         rebuild every FMU listed in fmus/manifest.toml
   kaxan validate fmus/KaxanROV.fmu    exit status = number of problems (at most 255)
   kaxan msd --plot msd.png            thesis tables 3.1-3.15 beside this FMU
@@ -76,6 +78,11 @@ def build_parser() -> argparse.ArgumentParser:
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--debug", action="store_true",
                         help="show the Python traceback of an error (also $KAXAN_DEBUG=1)")
+    parser.add_argument("--version", action="store_true",
+                        help="print the package version and exit (with --verbose: each shipped "
+                             "FMU's FMI version and GUID, the Modelica library version, the FMU "
+                             "interface digest)")
+    parser.add_argument("--verbose", action="store_true", help="with --version: the details")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for verb, (module, help_text) in COMMANDS.items():
         p = sub.add_parser(verb, help=help_text, description=help_text)
@@ -117,7 +124,14 @@ def main(argv: list[str] | None = None) -> int:
     try:
         parser = build_parser()
         args = parser.parse_args(argv)
-        if not getattr(args, "command", None):
+        if args.version:
+            from .fmi.interface import version_text
+
+            print(version_text(verbose=args.verbose))
+            status = errors.EXIT_OK
+        elif args.verbose:
+            parser.error("--verbose goes with --version")
+        elif not getattr(args, "command", None):
             parser.print_help()
             status = errors.EXIT_INPUT
         else:
