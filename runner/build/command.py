@@ -570,7 +570,7 @@ def missing_sources() -> str | None:
         rumoca = f"rumoca {RUMOCA_VERSION} is not found either ($RUMOCA, PATH; the repository's tools/build-rumoca builds it)"
     return (f"needs the Modelica sources (modelica/ beside fmus/, fmus/manifest.toml's sources), and "
             f"this package is installed without them ({REPO} has the built FMUs only); {rumoca}. "
-            f"To rebuild the FMUs, {GET_CHECKOUT} and run `make fmus`")
+            f"To rebuild the FMUs: {GET_CHECKOUT}, then `make fmus`")
 
 
 def main(args: argparse.Namespace) -> int:

@@ -58,7 +58,7 @@ KAXAN_FMU = FMUS / "KaxanROV.fmu"
 #: the repository checkout (Modelica sources beside the FMUs), None for an installed wheel
 CHECKOUT: Path | None = DATA if (DATA / "modelica").is_dir() else None
 #: what an installed wheel lacks, for messages: how to get a checkout
-GET_CHECKOUT = "clone the simulator's repository and run `make setup` there"
+GET_CHECKOUT = "clone the simulator's repository and run `make setup` in it"
 
 
 def shipped(path: str | Path) -> Path:
