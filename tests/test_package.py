@@ -94,3 +94,21 @@ def test_an_empty_file_name_is_one_line_and_exit_2(argv, tmp_path):
     proc = _kaxan(*argv, cwd=tmp_path, timeout=60)
     assert proc.returncode == 2 and "expected a file name, got ''" in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_a_users_own_spec_and_system_file_name_the_shipped_fmus(tmp_path):
+    """Paths inside a file are relative to it; fmus/... with no such file there is the shipped
+    one, so a spec or system file of the user's own works in any folder."""
+    from kaxan.runner.fmi.system import load_system
+    from kaxan.runner.sweep.spec import load_spec
+
+    system = (REPO / "systems" / "kaxan-tether.xml").read_text().replace('source="../fmus/', 'source="fmus/')
+    (tmp_path / "mine.xml").write_text(system)
+    loaded = load_system(tmp_path / "mine.xml")
+    assert [s.source for s in loaded.simulators] == [REPO / "fmus" / "KaxanROV.fmu", REPO / "fmus" / "Tether.fmu"]
+    spec = (REPO / "sweeps" / "table_4_1.toml").read_text().replace('"../fmus/', '"fmus/')
+    (tmp_path / "mine.toml").write_text(spec)
+    assert load_spec(tmp_path / "mine.toml").fmu == REPO / "fmus" / "KaxanROV.fmu"
+    (tmp_path / "fmus").mkdir()
+    shutil.copy(REPO / "fmus" / "KaxanROV.fmu", tmp_path / "fmus" / "KaxanROV.fmu")
+    assert load_spec(tmp_path / "mine.toml").fmu == tmp_path / "fmus" / "KaxanROV.fmu"    # theirs first

@@ -19,7 +19,9 @@ system file's ``source="../fmus/Tether.fmu"``) hold.
 **A path a user types** is relative to the current folder.  Only when there is no such file
 there and the path names a shipped file (``fmus/KaxanROV.fmu``,
 ``scenarios/exercises/01-descend-hold.toml``: one of the four folders first) does it mean the
-shipped file (:func:`shipped`), so the README's commands work from any folder.  Nothing is
+shipped file (:func:`shipped`), so the README's commands work from any folder.  A path inside a
+file (a sweep spec's ``fmu``, a system file's ``source``) is relative to that file, with the
+same fall-back: a spec of the user's own may say ``fmu = "fmus/KaxanROV.fmu"``.  Nothing is
 ever written into :data:`DATA`: outputs go to the current folder (``runs/``,
 ``sweep-results/``) or where the user says.
 
@@ -61,16 +63,18 @@ CHECKOUT: Path | None = DATA if (DATA / "modelica").is_dir() else None
 GET_CHECKOUT = "clone the simulator's repository and run `make setup` in it"
 
 
-def shipped(path: str | Path) -> Path:
-    """``path`` as given when it is absolute or exists (relative: to the current folder); else,
-    when it names a shipped file (``fmus/...``, ``scenarios/...``, ``systems/...``,
-    ``sweeps/...``), that file; else ``path`` as given (so an error names what the user typed)."""
+def shipped(path: str | Path, relative_to: str | Path | None = None) -> Path:
+    """``path`` as given when it is absolute or exists, relative to the current folder (or to
+    ``relative_to``: the folder of the file that names it, e.g. a sweep spec); else, when it
+    names a shipped file (``fmus/...``, ``scenarios/...``, ``systems/...``, ``sweeps/...``),
+    that file; else ``path`` as given (so an error names what the user wrote)."""
     p = Path(path)
-    if p.is_absolute() or p.exists():
-        return p
+    here = p if p.is_absolute() or relative_to is None else Path(relative_to) / p
+    if p.is_absolute() or here.exists():
+        return here
     if p.parts and p.parts[0] in DATA_PACKAGES and ".." not in p.parts and (DATA / p).exists():
         return DATA / p
-    return p
+    return here
 
 
 def shown(path: str | Path) -> str:

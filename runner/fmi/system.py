@@ -44,6 +44,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..common.errors import InputError
+from ..common.paths import shipped
 from .session import FMUParameterError, FMUSession, FMUStepError
 
 NAMESPACE = "http://opensimulationplatform.com/MSMI/OSPSystemStructure"
@@ -157,7 +158,7 @@ def load_system(path: str | Path) -> SystemStructure:
                 raise SystemStructureError(f"{where}: needs name and source attributes")
             if any(s.name == name for s in simulators):
                 raise SystemStructureError(f"{where}: the name is used twice")
-            fmu = (path.parent / source).resolve()
+            fmu = shipped(source, path.parent).resolve()     # beside the file, else a shipped FMU
             if not fmu.is_file():
                 raise SystemStructureError(f"{where}: source {source} does not exist ({fmu})")
             sim_step = (_number(el.get("stepSize"), f"{where} stepSize", positive=True)

@@ -77,6 +77,7 @@ from ..common import metrics as _metrics
 from ..thesis import tables as _thesis_data
 from ..common.errors import InputError
 from ..common.osutil import read_toml
+from ..common.paths import shipped
 
 #: a sweep of more runs is refused up front (the runs and their rows are held in memory)
 MAX_RUNS = 1_000_000
@@ -218,7 +219,7 @@ def parse_spec(raw: dict, path: str | Path | None = None) -> SweepSpec:
         if not isinstance(raw["system"], str) or not raw["system"] or "\0" in raw["system"]:
             raise err("system", f"must be the path of an OSP-IS system file (a string), got {raw['system']!r}")
         system = Path(raw["system"])
-        system = system if system.is_absolute() else (base / system).resolve()
+        system = shipped(system, base).resolve()      # beside the spec, else a shipped file
         from ..fmi.system import SystemStructureError, load_system
 
         try:
@@ -242,9 +243,7 @@ def parse_spec(raw: dict, path: str | Path | None = None) -> SweepSpec:
                           or ".." in raw["name"]):
         raise err("name", f"must be a plain file name (letters, digits, _ . -), got {raw['name']!r}:"
                           " it names the result files")
-    fmu = Path(raw["fmu"])
-    if not fmu.is_absolute():
-        fmu = (base / fmu).resolve()
+    fmu = shipped(raw["fmu"], base).resolve()         # beside the spec, else a shipped file
 
     base_start, base_events, scenario_digest = {}, [], None
     if "scenario_file" in raw:
@@ -398,8 +397,7 @@ def _training_scenario(value, base: Path, err):
     events, its duration/step the default stop_time/step."""
     from ..formats.scenario import ScenarioError, load_scenario
 
-    path = Path(value)
-    path = path if path.is_absolute() else (base / path).resolve()
+    path = shipped(value, base).resolve()             # beside the spec, else a shipped file
     try:
         sc = load_scenario(path, mode="test")
     except ScenarioError as exc:
