@@ -180,10 +180,10 @@ def test_library_version_is_the_packages_own_version_annotation(tmp_path, annota
     assert build.library_version(_package(tmp_path, annotation)) == version
 
 
-def test_a_library_without_a_version_stops_the_build_naming_the_file(tmp_path):
+def test_a_library_without_a_version_annotation_has_none(tmp_path):
+    """(its FMUs then have no modelDescription version; the shipped ones all have: below)"""
     spec = _package(tmp_path, 'annotation(Documentation(info="version=\\"1\\""), uses(X(version="2")));')
-    with pytest.raises(BuildError, match=r"package\.mo: the package has no version annotation"):
-        build.library_version(spec)
+    assert build.library_version(spec) is None
 
 
 @pytest.mark.parametrize("spec,fmi", VARIANTS, ids=VARIANT_IDS)

@@ -218,10 +218,11 @@ def experiment_annotation(spec: FmuSpec) -> dict[str, str]:
     return {fmi: repr(float(values[key])) for key, fmi in _EXPERIMENT_KEYS.items() if key in values}
 
 
-def library_version(spec: FmuSpec) -> str:
+def library_version(spec: FmuSpec) -> str | None:
     """The ``version="..."`` of the library's top-level annotation in its package.mo (MSL
-    style: ``annotation(version="0.1.0", versionDate="...", Documentation(...))``); it becomes
-    the FMU's modelDescription ``version``.  A ``version`` nested deeper (``uses(Lib(version=
+    style: ``annotation(version="0.1.0", versionDate="...", Documentation(...))``), or None;
+    it becomes the FMU's modelDescription ``version`` (an optional attribute: a library without
+    the annotation gives FMUs without it).  A ``version`` nested deeper (``uses(Lib(version=
     ...))``) or inside a string or comment is not it."""
     path = spec.package_dir / "package.mo"
     shown = path.relative_to(REPO) if path.is_relative_to(REPO) else path
@@ -253,8 +254,15 @@ def library_version(spec: FmuSpec) -> str:
             found = re.fullmatch(r'\s*version\s*=\s*"(\d+)"\s*', argument)
             if found:
                 return strings[int(found.group(1))]
-    raise BuildError(f'{shown}: the package has no version annotation (MSL style: '
-                     f'annotation(version="1.0.0", versionDate="2025-01-31", ...))')
+    return None
+
+
+def _set_version(root: ET.Element, spec: FmuSpec) -> None:
+    version = library_version(spec)
+    if version is not None:
+        root.set("version", version)
+    elif "version" in root.attrib:
+        del root.attrib["version"]
 
 
 def normalise(fmu_dir: Path, spec: FmuSpec, digest: str, variables: dict[str, dict],
@@ -275,7 +283,7 @@ def normalise(fmu_dir: Path, spec: FmuSpec, digest: str, variables: dict[str, di
     _drop_independent_time(root)
     root.set("modelName", spec.model)
     root.set("generationTool", f"Rumoca {RUMOCA_VERSION} + {TOOL_NAME}")
-    root.set("version", library_version(spec))
+    _set_version(root, spec)
     units = set()
     for sv in root.iter("ScalarVariable"):
         real = sv.find("Real")
@@ -332,7 +340,7 @@ def normalise_fmi3(fmu_dir: Path, spec: FmuSpec, digest: str, variables: dict[st
     root = ET.parse(md_path).getroot()
     root.set("modelName", spec.model)
     root.set("generationTool", f"Rumoca {RUMOCA_VERSION} + {TOOL_NAME}")
-    root.set("version", library_version(spec))
+    _set_version(root, spec)
     units = set()
     for node in root.find("ModelVariables"):
         info = variables.get(node.get("name"), {})

@@ -3,6 +3,7 @@
 Examples::
 
     kaxan run                                   # with a display: pick an exercise in the window
+    kaxan run --list                            # the exercises and their files (shipped with kaxan)
     kaxan run --scenario scenarios/exercises/01-descend-hold.toml
     kaxan run --test --duration 25 --headless   # thesis test mode, no display: CSV + plots
     kaxan run --fmu other/KaxanROV.fmu          # any FMU with the fmus/KaxanROV.md interface
@@ -323,12 +324,12 @@ def _list_exercises(log) -> int:
     from ..training.catalog import exercises
 
     entries = exercises(log=log)
-    width = max(len(shown(e["path"])) for e in entries)
+    width = max((len(shown(e["path"])) for e in entries), default=0)
     for e in entries:
         limit = f"{e['time_limit']:g} s" if e["time_limit"] is not None else "no limit"
         print(f"{shown(e['path']):<{width}}  {e['name']} ({limit})")
-    print(f"fly one: kaxan run --scenario FILE; scripted pilots (--pad-script): "
-          f"{shown(PAD_SCRIPTS / 'exercises')}/<exercise>-good.toml, -bad.toml")
+    print(f"fly one from any folder: kaxan run --scenario FILE (scripted pilots for --pad-script: "
+          f"{shown(PAD_SCRIPTS / 'exercises')}/<exercise>-good.toml, -bad.toml)")
     return 0
 
 
