@@ -169,6 +169,13 @@ def test_a_station_flies_from_an_empty_folder(station, tmp_path):
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert re.search(r"^result: PASS", proc.stdout, re.M), proc.stdout[-2000:]
     assert len(list((tmp_path / "runs").glob(f"{exercise}-*_report.html"))) == 1
+    recording = next((tmp_path / "runs").glob(f"{exercise}-*[0-9].csv"))
+    assert f"scenario=scenarios/exercises/{exercise}.toml " in recording.read_text()   # not site-packages
+    elsewhere = tmp_path.parent / "instructor-desk"          # the card rebuilt from another folder
+    elsewhere.mkdir()
+    proc = _kaxan(station, "report", str(recording), "--no-files", cwd=elsewhere)
+    assert proc.returncode == 0 and re.search(r"^result: PASS", proc.stdout, re.M), proc.stderr[-2000:]
+    assert "changed since the recording" not in proc.stdout + proc.stderr
 
     proc = _kaxan(station, "build", cwd=tmp_path)
     assert proc.returncode == 2 and "needs the Modelica sources" in proc.stderr, proc.stderr

@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..common.angles import compass_deg
-from ..common.paths import shipped
+from ..common.paths import shipped, shown
 from ..formats.scenario import ScenarioError, load_scenario
 from ..formats.telemetry import EVENT_COLORS, TIME_COLUMN, read_events, read_telemetry
 from .exercise import REWIND_EVENT_PREFIX, SESSION_KINDS, ExerciseRun
@@ -36,10 +36,12 @@ class ReportError(ValueError):
 
 
 def start_event_text(scenario) -> str:
-    """The text of the ``start`` event the runner writes at t = 0 (names the scenario file)."""
+    """The text of the ``start`` event the runner writes at t = 0 (names the scenario file; a
+    shipped one by its place in the data, ``scenarios/exercises/...``, so `kaxan report` finds
+    it on any station, wherever kaxan is installed there)."""
     src = Path(scenario.source)
     digest = hashlib.sha256(src.read_bytes()).hexdigest()[:12] if src.is_file() else "-"
-    return f"scenario={src} sha256={digest} name={scenario.name}"
+    return f"scenario={shown(src)} sha256={digest} name={scenario.name}"
 
 
 def _parse_start(text: str):
