@@ -35,12 +35,11 @@ import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..common.paths import CHECKOUT, DATA, GET_CHECKOUT
+from ..common.paths import GET_CHECKOUT, REPO
 from . import binaries, patches
 
-#: the checkout the package is installed editable from: modelica/ and fmus/ side by side (an
-#: installed wheel has the FMUs and the manifest under DATA, but no modelica/: main says so)
-REPO = CHECKOUT if CHECKOUT is not None else DATA
+# REPO: the checkout, modelica/ and fmus/ side by side (an installed wheel has the FMUs and the
+# manifest under paths.DATA, but no modelica/: main says so); tests point it elsewhere
 MANIFEST = REPO / "fmus" / "manifest.toml"
 RUMOCA_VERSION = "0.10.2"
 TOOL_NAME = "kaxan-build"

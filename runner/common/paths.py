@@ -59,6 +59,9 @@ PAD_SCRIPTS = SCENARIOS / "pad-scripts"
 KAXAN_FMU = FMUS / "KaxanROV.fmu"
 #: the repository checkout (Modelica sources beside the FMUs), None for an installed wheel
 CHECKOUT: Path | None = DATA if (DATA / "modelica").is_dir() else None
+#: code from before the data packages: the checkout, else DATA (which has fmus/, scenarios/,
+#: systems/, sweeps/ but no modelica/ or README.md).  New code: the folders above and CHECKOUT.
+REPO = CHECKOUT if CHECKOUT is not None else DATA
 #: what an installed wheel lacks, for messages: how to get a checkout
 GET_CHECKOUT = "clone the simulator's repository and run `make setup` in it"
 
