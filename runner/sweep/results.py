@@ -19,9 +19,9 @@ import sys
 import tempfile
 from pathlib import Path
 
-from ..common.paths import CHECKOUT, GET_CHECKOUT, KAXAN_FMU, SWEEPS
+from ..common.paths import CHECKOUT, GET_CHECKOUT, KAXAN_FMU, REPO
 
-RESULTS = SWEEPS / "RESULTS.md"     # rewritten in a checkout only (never in site-packages)
+RESULTS = REPO / "sweeps" / "RESULTS.md"
 SPECS = ("table_4_1", "table_4_2", "table_4_3", "table_4_4_old", "table_4_4_new",
          "table_5_1", "table_5_2", "table_5_3")
 MARKER = "## Tables"
@@ -45,7 +45,7 @@ def tables(workers: int = 2) -> tuple[str, bool]:
     try:
         with tempfile.TemporaryDirectory(prefix="kaxan-results-") as tmp:
             for name in SPECS:
-                spec = load_spec(SWEEPS / f"{name}.toml")
+                spec = load_spec(REPO / "sweeps" / f"{name}.toml")
                 result = run_sweep(spec, Path(tmp) / name, backend, progress=False)
                 ok &= set(result.counts) <= {"ok"}
                 counts = ", ".join(f"{k} {v}" for k, v in sorted(result.counts.items()))
@@ -70,7 +70,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.workers < 0:
         print(f"results: --workers must be >= 0, got {args.workers}", file=sys.stderr)
         return 2
-    if CHECKOUT is None:
+    if CHECKOUT is None:        # never rewrite the installed package's copy
         print(f"results: rewrites the checkout's sweeps/RESULTS.md; this is an installed package: "
               f"{GET_CHECKOUT}", file=sys.stderr)
         return 2
@@ -81,7 +81,7 @@ def main(argv: list[str] | None = None) -> int:
     head = text.split("\n" + MARKER, 1)[0].rstrip("\n")
     section, ok = tables(args.workers)
     RESULTS.write_text(head + "\n\n" + section, encoding="utf-8")
-    print(f"wrote {RESULTS.relative_to(CHECKOUT)}")
+    print(f"wrote {RESULTS.relative_to(REPO)}")
     return 0 if ok else 1
 
 
