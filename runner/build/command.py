@@ -4,7 +4,8 @@ For every model in ``fmus/manifest.toml`` and every FMI version it lists::
 
     rumoca compile <source> --model <model> --target fmi2|fmi3   (source FMU, C only)
     normalise  -> reproducible GUID / instantiationToken, modelIdentifier = name, units,
-                  DefaultExperiment, source hash recorded in VendorAnnotations / Annotations
+                  DefaultExperiment, version = the library's version annotation,
+                  source hash recorded in VendorAnnotations / Annotations
     patch      -> runner/build/patches.py: logging, init-only parameters, substep budget,
                   settle cache, derivative reuse, last-stage settle, batch record,
                   API guard, FMU state (each checks its anchor in rumoca's output)
@@ -34,9 +35,11 @@ import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..common.paths import REPO
+from ..common.paths import GET_CHECKOUT, REPO
 from . import binaries, patches
 
+# REPO: the checkout, modelica/ and fmus/ side by side (an installed wheel has the FMUs and the
+# manifest under paths.DATA, but no modelica/: main says so); tests point it elsewhere
 MANIFEST = REPO / "fmus" / "manifest.toml"
 RUMOCA_VERSION = "0.10.2"
 TOOL_NAME = "kaxan-build"
@@ -98,19 +101,22 @@ def read_manifest(path: Path = MANIFEST) -> list[FmuSpec]:
 
 
 def find_rumoca() -> Path:
-    """$RUMOCA, then ../shared/bin/rumoca beside the repository, then PATH."""
+    """$RUMOCA, then ../shared/bin/rumoca beside the checkout, then PATH."""
     candidates = []
     if os.environ.get("RUMOCA"):
         candidates.append(Path(os.environ["RUMOCA"]))
-    candidates.append(REPO.parent / "shared" / "bin" / "rumoca")
+    shared = REPO.parent / "shared" / "bin" / "rumoca"
+    if (REPO / "modelica").is_dir():
+        candidates.append(shared)
     on_path = shutil.which("rumoca")
     if on_path:
         candidates.append(Path(on_path))
     for candidate in candidates:
         if candidate.is_file() and os.access(candidate, os.X_OK):
             return candidate
+    looked = f"$RUMOCA, {shared}, PATH" if (REPO / "modelica").is_dir() else "$RUMOCA, PATH"
     raise BuildError(
-        f"rumoca {RUMOCA_VERSION} CLI not found (looked at $RUMOCA, {REPO.parent / 'shared/bin/rumoca'}, PATH). "
+        f"rumoca {RUMOCA_VERSION} CLI not found (looked at {looked}). "
         "The PyPI wheel lacks FMI export: build the CLI with tools/build-rumoca "
         "(about 35 min) and put it on PATH or point $RUMOCA at it.")
 
@@ -211,6 +217,53 @@ def experiment_annotation(spec: FmuSpec) -> dict[str, str]:
     return {fmi: repr(float(values[key])) for key, fmi in _EXPERIMENT_KEYS.items() if key in values}
 
 
+def library_version(spec: FmuSpec) -> str | None:
+    """The ``version="..."`` of the library's top-level annotation in its package.mo (MSL
+    style: ``annotation(version="0.1.0", versionDate="...", Documentation(...))``), or None;
+    it becomes the FMU's modelDescription ``version`` (an optional attribute: a library without
+    the annotation gives FMUs without it).  A ``version`` nested deeper (``uses(Lib(version=
+    ...))``) or inside a string or comment is not it."""
+    path = spec.package_dir / "package.mo"
+    shown = path.relative_to(REPO) if path.is_relative_to(REPO) else path
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise BuildError(f"{shown}: {exc.strerror or exc}") from exc
+    strings: list[str] = []
+
+    def hold(match) -> str:           # strings first: a URL in the Documentation holds '//'
+        strings.append(match.group(1))
+        return f'"{len(strings) - 1}"'
+
+    plain = re.sub(r'"((?:[^"\\]|\\.)*)"', hold, text)
+    plain = re.sub(r"//[^\n]*|/\*.*?\*/", " ", plain, flags=re.S)
+    for match in re.finditer(r"\bannotation\s*\(", plain):
+        depth, start, arguments = 1, match.end(), []
+        for i in range(match.end(), len(plain)):
+            if plain[i] == "(":
+                depth += 1
+            elif plain[i] == ")":
+                depth -= 1
+            if depth == 1 and plain[i] == "," or depth == 0:
+                arguments.append(plain[start:i])
+                start = i + 1
+            if depth == 0:
+                break
+        for argument in arguments:
+            found = re.fullmatch(r'\s*version\s*=\s*"(\d+)"\s*', argument)
+            if found:
+                return strings[int(found.group(1))]
+    return None
+
+
+def _set_version(root: ET.Element, spec: FmuSpec) -> None:
+    version = library_version(spec)
+    if version is not None:
+        root.set("version", version)
+    elif "version" in root.attrib:
+        del root.attrib["version"]
+
+
 def normalise(fmu_dir: Path, spec: FmuSpec, digest: str, variables: dict[str, dict],
               experiment: dict[str, str]) -> None:
     """Rewrite rumoca's output in place so it is reproducible and self-describing."""
@@ -229,6 +282,7 @@ def normalise(fmu_dir: Path, spec: FmuSpec, digest: str, variables: dict[str, di
     _drop_independent_time(root)
     root.set("modelName", spec.model)
     root.set("generationTool", f"Rumoca {RUMOCA_VERSION} + {TOOL_NAME}")
+    _set_version(root, spec)
     units = set()
     for sv in root.iter("ScalarVariable"):
         real = sv.find("Real")
@@ -285,6 +339,7 @@ def normalise_fmi3(fmu_dir: Path, spec: FmuSpec, digest: str, variables: dict[st
     root = ET.parse(md_path).getroot()
     root.set("modelName", spec.model)
     root.set("generationTool", f"Rumoca {RUMOCA_VERSION} + {TOOL_NAME}")
+    _set_version(root, spec)
     units = set()
     for node in root.find("ModelVariables"):
         info = variables.get(node.get("name"), {})
@@ -511,7 +566,25 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              f"{','.join(binaries.DEFAULT_PLATFORMS)}; win64 needs mingw-w64)")
 
 
+def missing_sources() -> str | None:
+    """None in a checkout; else one line saying what `kaxan build` lacks here and how to get it
+    (an installed package carries the built FMUs, not the Modelica sources)."""
+    if (REPO / "modelica").is_dir():
+        return None
+    try:
+        rumoca = f"rumoca {RUMOCA_VERSION} is at {find_rumoca()}"
+    except BuildError:
+        rumoca = f"rumoca {RUMOCA_VERSION} is not found either ($RUMOCA, PATH; the repository's tools/build-rumoca builds it)"
+    return (f"needs the Modelica sources (modelica/ beside fmus/, fmus/manifest.toml's sources), and "
+            f"this package is installed without them ({REPO} has the built FMUs only); {rumoca}. "
+            f"To rebuild the FMUs: {GET_CHECKOUT}, then `make fmus`")
+
+
 def main(args: argparse.Namespace) -> int:
+    missing = missing_sources()
+    if missing is not None:
+        print(f"kaxan build: {missing}", file=sys.stderr)
+        return 2
     try:
         specs = read_manifest()
         unknown = set(args.names) - {s.name for s in specs}

@@ -20,7 +20,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from ..common.paths import KAXAN_FMU, REPO
+from ..common.paths import CHECKOUT, GET_CHECKOUT, KAXAN_FMU, REPO
 
 RESULTS = REPO / "sweeps" / "RESULTS.md"
 SPECS = ("table_4_1", "table_4_2", "table_4_3", "table_4_4_old", "table_4_4_new",
@@ -90,6 +90,10 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.workers < 0:
         print(f"results: --workers must be >= 0, got {args.workers}", file=sys.stderr)
+        return 2
+    if CHECKOUT is None:        # never rewrite the installed package's copy
+        print(f"results: rewrites the checkout's sweeps/RESULTS.md; this is an installed package: "
+              f"{GET_CHECKOUT}", file=sys.stderr)
         return 2
     if not RESULTS.is_file() or not KAXAN_FMU.is_file():
         print(f"results: {RESULTS if not RESULTS.is_file() else KAXAN_FMU} not found", file=sys.stderr)
