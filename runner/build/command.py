@@ -62,6 +62,9 @@ class FmuSpec:
     model: str
     source: Path
     fmi: tuple[str, ...] = FMI_VERSIONS
+    #: libraries the source uses beyond its own package (rumoca --source-root): a student's
+    #: controller extends KaxanROV.Control.Interfaces.Controller from modelica/KaxanROV
+    libraries: tuple[Path, ...] = ()
 
     @property
     def package_dir(self) -> Path:
@@ -128,13 +131,20 @@ def source_files(package_dir: Path) -> list[Path]:
     return sorted(files, key=lambda p: p.relative_to(package_dir).as_posix())
 
 
-def source_hash(package_dir: Path) -> str:
-    """sha256 over the relative paths and contents of the package's sources."""
+def source_hash(package_dir: Path, libraries: tuple[Path, ...] = ()) -> str:
+    """sha256 over the relative paths and contents of the package's sources (and of the
+    libraries it uses: a controller built on KaxanROV changes with it)."""
     digest = hashlib.sha256()
-    for path in source_files(package_dir):
-        rel = path.relative_to(REPO).as_posix()
-        digest.update(rel.encode() + b"\0" + path.read_bytes() + b"\0")
+    for folder in (package_dir, *libraries):
+        base = REPO if folder.resolve().is_relative_to(REPO.resolve()) else folder.parent
+        for path in source_files(folder):
+            rel = path.resolve().relative_to(base.resolve()).as_posix()
+            digest.update(rel.encode() + b"\0" + path.read_bytes() + b"\0")
     return digest.hexdigest()
+
+
+def _roots(spec: FmuSpec) -> list[str]:
+    return [arg for library in spec.libraries for arg in ("--source-root", str(library))]
 
 
 def _strip_ansi(text: str) -> str:
@@ -161,7 +171,7 @@ def _summarise_rumoca_error(output: str) -> str:
 
 def run_rumoca(rumoca: Path, spec: FmuSpec, out_dir: Path, fmi: str = FMI2) -> Path:
     """Compile one model to an unpacked source FMU of that FMI version; return its directory."""
-    command = [str(rumoca), "compile", str(spec.source), "--model", spec.model,
+    command = [str(rumoca), "compile", str(spec.source), "--model", spec.model, *_roots(spec),
                "--target", "fmi2" if fmi == FMI2 else "fmi3", "--output", str(out_dir)]
     result = subprocess.run(command, capture_output=True, text=True,
                             env={**os.environ, "NO_COLOR": "1"})
@@ -180,7 +190,7 @@ def flat_model(rumoca: Path, spec: FmuSpec) -> dict:
 
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "flat.json"
-        command = [str(rumoca), "compile", str(spec.source), "--model", spec.model,
+        command = [str(rumoca), "compile", str(spec.source), "--model", spec.model, *_roots(spec),
                    "--emit", "flat-json", "--output", str(out)]
         result = subprocess.run(command, capture_output=True, text=True,
                                 env={**os.environ, "NO_COLOR": "1"})
@@ -438,7 +448,7 @@ def compile_sources(spec: FmuSpec, work: Path, rumoca: Path | None = None, fmi: 
     """rumoca + normalisation + patches (but ``skip_patches``): the reproducible unpacked
     source FMU under work/."""
     rumoca = rumoca or find_rumoca()
-    digest = source_hash(spec.package_dir)
+    digest = source_hash(spec.package_dir, spec.libraries)
     flat = flat if flat is not None else flat_model(rumoca, spec)
     fmu_dir = run_rumoca(rumoca, spec, work / f"rumoca-fmi{fmi[0]}", fmi)
     (normalise if fmi == FMI2 else normalise_fmi3)(fmu_dir, spec, digest, flat["variables"],
@@ -548,7 +558,14 @@ def check_one(spec: FmuSpec, fmu_dir: Path, rumoca: Path | None, fmi: str = FMI2
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("names", nargs="*", help="FMU names from fmus/manifest.toml (default: all)")
-    parser.add_argument("--out", type=Path, default=REPO / "fmus", help="output folder (default fmus/)")
+    parser.add_argument("--out", type=Path, default=None,
+                        help="output folder (default fmus/; with --source the current folder)")
+    parser.add_argument("--source", type=Path, metavar="PACKAGE.mo",
+                        help="build your own model instead of the manifest's: a package.mo (or .mo file) "
+                             "whose classes may use the KaxanROV library, e.g. a controller extending "
+                             "KaxanROV.Control.Interfaces.Controller (README \"Controllers\")")
+    parser.add_argument("--model", metavar="CLASS", help="with --source: the class to export, e.g. MyControllers.Depth")
+    parser.add_argument("--name", help="with --source: the FMU's name (default: the class's last name)")
     parser.add_argument("--check", action="store_true",
                         help="build nothing; report FMUs that are stale or differ from a rebuild")
     parser.add_argument("--no-rumoca", action="store_true",
@@ -564,6 +581,44 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--platforms", default=",".join(binaries.DEFAULT_PLATFORMS),
                         help="comma-separated binary platforms (default "
                              f"{','.join(binaries.DEFAULT_PLATFORMS)}; win64 needs mingw-w64)")
+
+
+LIBRARY = REPO / "modelica" / "KaxanROV"
+
+
+def _build_own(args) -> int:
+    """``kaxan build --source FILE --model CLASS``: one FMU of the user's own model, built as the
+    shipped ones are (normalised, patched, linux64 and win64 binaries), with the KaxanROV library
+    on rumoca's source path."""
+    if args.source is None or args.model is None:
+        print("kaxan build: --source and --model go together (the .mo file and the class to export)",
+              file=sys.stderr)
+        return 2
+    if args.names or args.check:
+        print("kaxan build: --source builds one model of yours: no manifest names, no --check", file=sys.stderr)
+        return 2
+    source = args.source.resolve()
+    if not source.is_file() or source.suffix != ".mo":
+        print(f"kaxan build: --source {args.source}: no such Modelica file (.mo)", file=sys.stderr)
+        return 2
+    if not re.fullmatch(r"[A-Za-z_]\w*(\.[A-Za-z_]\w*)*", args.model):
+        print(f"kaxan build: --model {args.model!r}: not a Modelica class name (Package.Model)", file=sys.stderr)
+        return 2
+    name = args.name or args.model.rsplit(".", 1)[-1]
+    if not re.fullmatch(r"[A-Za-z_]\w*", name):
+        print(f"kaxan build: --name {name!r}: an FMU name is letters, digits and _ (it is its modelIdentifier)",
+              file=sys.stderr)
+        return 2
+    spec = FmuSpec(name, args.model, source, tuple(args.fmi or FMI_VERSIONS), (LIBRARY,))
+    out = Path(args.out or ".").resolve()
+    platforms = tuple(p for p in args.platforms.split(",") if p)
+    rumoca = find_rumoca()
+    flat = flat_model(rumoca, spec)
+    for fmi in spec.fmi:
+        print(f"[{name}] rumoca compile {spec.model} (FMI {fmi}) ...", flush=True)
+        target = build(spec, out, rumoca, fmi, platforms, flat)
+        print(f"[{name}] wrote {target}", flush=True)
+    return 0
 
 
 def missing_sources() -> str | None:
@@ -586,6 +641,10 @@ def main(args: argparse.Namespace) -> int:
         print(f"kaxan build: {missing}", file=sys.stderr)
         return 2
     try:
+        if args.source is not None or args.model is not None:
+            return _build_own(args)
+        if args.out is None:
+            args.out = REPO / "fmus"
         specs = read_manifest()
         unknown = set(args.names) - {s.name for s in specs}
         if unknown:        # bad input (exit 2), not a failed build

@@ -571,5 +571,15 @@ def check_fmu(path, validate: bool = True, probe: bool = True):
             so = Path(tmp).joinpath(*PurePosixPath(name).parts)     # as laid out in the FMU
             so.parent.mkdir(parents=True)
             _copy_entry(zf, info, path, so, min(info.file_size, MAX_UNPACKED_BYTES))
+            if probe:
+                # the binary's resources too: an FMU may load them when instantiated (a
+                # pythonfmu FMU its Python code; without them its binary crashes)
+                budget = MAX_UNPACKED_BYTES - info.file_size
+                for entry in zf.infolist():
+                    if entry.filename.startswith("resources/") and not entry.is_dir() and entry.file_size <= budget:
+                        target = Path(tmp).joinpath(*PurePosixPath(entry.filename).parts)
+                        target.parent.mkdir(parents=True, exist_ok=True)
+                        _copy_entry(zf, entry, path, target, entry.file_size)
+                        budget -= entry.file_size
             check_binary(so, md.fmiVersion, where=where, probe=probe, model_description=md)
     return md

@@ -130,8 +130,8 @@ def load_controller(path: str | Path, vehicle_md, vehicle_name: str = "the vehic
                 spec.vehicle_inputs.append((v.name, source))
                 continue
             if source in vehicle:
-                raise ControllerError(f"{where}: input {v.name!r}: {source} is a {vehicle[source].causality} "
-                                      f"of {vehicle_name}, not an output a controller can read")
+                raise ControllerError(f"{where}: input {v.name!r}: {source} is the {vehicle[source].causality} "
+                                      f"{source} of {vehicle_name}, not an output a controller can read")
             raise ControllerError(f"{where}: input {v.name!r} is neither an output of {vehicle_name} nor "
                                   "an operator set-point (depth_ref, heading_ref, depth_hold, heading_hold, "
                                   "V1_pad .. V4_pad, V1_cmd .. V4_cmd): nothing can drive it")
@@ -227,12 +227,13 @@ class ControlledSession:
     ``Vk_cmd`` as ``Vk_pad``) too. ``isolate``: the controller runs in a process of its own
     (:mod:`.isolated`), so that a crash or a hang of it is a ControllerFault, not the runner's end.
     ``slot``: the wall time [s] a controller step may take (None: :data:`DEFAULT_TIMEOUT` in
-    its own process, unlimited in this one).
+    its own process, unlimited in this one).  ``controller_values``: start values of the
+    controller's own names on top (a system file's initial values, a scenario's parameters).
     """
 
     def __init__(self, plant, spec: ControllerSpec, step_size: float | None = None,
                  start_values: dict | None = None, tolerance: float | None = None,
-                 isolate: bool = False, slot: float | None = None):
+                 isolate: bool = False, slot: float | None = None, controller_values: dict | None = None):
         self.plant = plant
         self.spec = spec
         self.step_size = step_size or getattr(plant, "step_size", None)
@@ -248,7 +249,10 @@ class ControlledSession:
         self._operator.update(depth_hold=False, heading_hold=False)
         self._operator_changed = True
         self._take_operator(start)
-        self._controller_start = self._controller_values(start)
+        # its own: routed from the plant's start values, then a system file's or a scenario's
+        self._controller_start = {**self._controller_values(start), **(controller_values or {})}
+        self._take_operator({OPERATOR_INPUTS[k]: v for k, v in (controller_values or {}).items()
+                             if k in OPERATOR_INPUTS})
         if isolate:
             from .isolated import IsolatedController
 

@@ -539,3 +539,42 @@ class CoSimulation:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def split_controller(system: SystemStructure) -> tuple[SystemStructure, Simulator | None, dict]:
+    """A system file's controller, taken out of it: (the rest of the system, the controller's
+    Simulator or None, its wiring {controller variable: vehicle variable}).
+
+    A controller is a simulator other than the first (the vehicle) with an output connected to one
+    of the vehicle's thruster inputs ``V1_cmd .. V4_cmd``; every connection it has must be with the
+    vehicle.  The runner then steps it as :class:`~kaxan.runner.fmi.controller.ControlledSession`
+    does any controller FMU (the operator's set-points, the failsafe, its own process), the rest
+    of the file with this master."""
+    from .controller import CONTROLLER_OUTPUTS
+
+    vehicle = system.simulators[0].name
+    found = [s for s in system.simulators[1:]
+             if any(c.source[0] == s.name and c.target == (vehicle, c.target[1]) and c.target[1] in CONTROLLER_OUTPUTS
+                    for c in system.connections)]
+    if not found:
+        return system, None, {}
+    if len(found) > 1:
+        raise SystemStructureError(f"{system.path}: {', '.join(s.name for s in found)} all drive the vehicle's "
+                                   "thrusters: one controller at a time")
+    controller = found[0]
+    wiring = {}
+    for c in system.connections:
+        ends = {c.source[0], c.target[0]}
+        if controller.name not in ends:
+            continue
+        if ends != {controller.name, vehicle}:
+            raise SystemStructureError(f"{system.path}: {c.source[0]}.{c.source[1]} -> {c.target[0]}.{c.target[1]}: "
+                                       f"the controller {controller.name} may be connected to the vehicle only")
+        if c.source[0] == controller.name:
+            wiring[c.source[1]] = c.target[1]           # controller output -> vehicle input
+        else:
+            wiring[c.target[1]] = c.source[1]           # controller input <- vehicle output
+    rest = SystemStructure(system.path, system.start_time, system.step_size,
+                           [s for s in system.simulators if s is not controller],
+                           [c for c in system.connections if controller.name not in (c.source[0], c.target[0])])
+    return rest, controller, wiring

@@ -29,6 +29,10 @@ File layout (every section optional; angles in rad, or with a ``_deg`` suffix in
                  [parameters] may not set them too
     [exercise]   a training exercise: briefing, time limit, objectives, score, faults
                  (:mod:`kaxan.runner.formats.exercise`)
+    [controller] a controller FMU in place of the vehicle's built-in holds (README
+                 "Controllers"): fmu = "path" (relative to this file, or a shipped
+                 fmus/...), isolate = true|false (in a process of its own), and
+                 [controller.parameters]: its own start values by name (e.g. gains)
     [[inject]]   the instructor's commands at set times: t [s] plus the fields of a
                  command of :mod:`kaxan.runner.formats.instructor` (current, fault, bias,
                  pad_loss, teleport, fog, mark), e.g. ``t = 30.0, command = "fault",
@@ -75,7 +79,7 @@ GAIN_LOOPS = ("depth", "heading")
 GAIN_TERMS = ("Kp", "Ki", "Kd")
 CURRENT_KEYS = ("speed", "alpha", "beta")
 SECTIONS = ("scenario", "initial", "inputs", "current", "gains", "parameters", "viewer", "exercise",
-            "inject")
+            "inject", "controller")
 DEFAULT_SEABED_DEPTH = 20.0   # m, when [viewer] seabed_depth is not given
 DEFAULT_PLATFORM_POSITION = (20.0, 8.0)   # m (NED x, y of the platform centre)
 #: the oil platform's legs (viewer/assets/make_models.py draws the same jacket): vertical
@@ -120,6 +124,10 @@ class Scenario:
     viewer: dict = field(default_factory=dict)            # [viewer] keys given in the file
     exercise: Exercise | None = None                      # [exercise]: a training exercise
     injects: list = field(default_factory=list)           # [[inject]]: ScheduledInject, by time
+    controller: dict | None = None                        # [controller]: fmu (Path), isolate, parameters
+    #: what the file itself set ("step", FMU input names, "current"): a system file's values may
+    #: fill in the rest (``kaxan run --system`` honours the file's step and start values)
+    explicit: set = field(default_factory=set)
 
     @property
     def seabed_depth(self) -> float:
@@ -450,6 +458,13 @@ def load_scenario(path: str | Path, mode: str | None = None) -> Scenario:
                 problems.append(f"{source}: [[inject]] at t = {inject.t:g} s: after the end "
                                 f"of the scenario ({sc.duration:g} s)")
 
+    if "controller" in doc:
+        sc.controller = _controller_section(doc["controller"], path, problems)
+
+    sc.explicit = ({"step"} if "step" in doc.get("scenario", {}) else set()) | \
+        {INPUT_KEYS[k.removesuffix("_deg")] for k in doc.get("inputs", {}) if k.removesuffix("_deg") in INPUT_KEYS} | \
+        ({"current"} if "current" in doc else set())
+
     if "exercise" in doc:
         sc.exercise = parse_exercise(doc["exercise"], source, problems)
         if sc.exercise is not None and sc.mode != "normal":
@@ -458,3 +473,27 @@ def load_scenario(path: str | Path, mode: str | None = None) -> Scenario:
     if problems:
         raise ScenarioError("\n".join(problems))
     return sc
+
+
+def _controller_section(table, path: Path, problems: list) -> dict | None:
+    """[controller]: fmu (a path relative to the scenario, or a shipped fmus/...), isolate,
+    [controller.parameters] (checked against the controller FMU when it is loaded)."""
+    from ..common.paths import shipped
+
+    section = _Section(str(path), "controller", table, problems)
+    fmu = section.string("fmu")
+    isolate = section.boolean("isolate", False)
+    parameters = section.table.get("parameters", {})
+    section.used.add("parameters")
+    section.finish()
+    if not isinstance(parameters, dict) or any(isinstance(v, (dict, list)) for v in parameters.values()):
+        problems.append(f"{path}: [controller.parameters] must be a table of values")
+        parameters = {}
+    if fmu is None:
+        if section.table:
+            problems.append(f"{section.where('fmu')}: missing (the controller FMU's path)")
+        return None
+    if not fmu.strip():
+        problems.append(f"{section.where('fmu')}: empty")
+        return None
+    return {"fmu": shipped(fmu, relative_to=path.parent), "isolate": bool(isolate), "parameters": dict(parameters)}

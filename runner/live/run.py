@@ -57,8 +57,9 @@ DEFAULT_FMU = KAXAN_FMU     # the shipped one, wherever the package is installed
 #: the same cost (one step of each FMU) its coupling error is smaller than Jacobi's (kaxan
 #: bench: the tethered manoeuvre at 10 ms).  Jacobi is libcosim's algorithm, the one
 #: `kaxan validate --system` compares.
-DEFAULT_COUPLING = "gauss-seidel"
+from .flight import DEFAULT_COUPLING, DEFAULT_TIMEOUT, Flight  # noqa: E402
 WINDOW_TIMEOUT = 60.0     # s for the window to open (shader compilation on llvmpipe is slow)
+
 
 
 def add_arguments(p) -> None:
@@ -78,6 +79,16 @@ def add_arguments(p) -> None:
     p.add_argument("--coupling", choices=("jacobi", "gauss-seidel"), default=None,
                    help=f"co-simulation master of --system (default {DEFAULT_COUPLING}: smaller coupling "
                         "error at the same cost; jacobi is libcosim's algorithm)")
+    p.add_argument("--controller", type=input_path, metavar="FMU",
+                   help="a controller FMU in place of the vehicle's built-in depth and heading holds "
+                        "(README \"Controllers\": fmus/KaxanAutopilot.fmu is the thesis' PIDs)")
+    p.add_argument("--isolate-controller", action="store_true",
+                   help="run the controller FMU in a process of its own: its crash or hang trips the "
+                        "failsafe instead of ending the run (a few hundred us a step more)")
+    p.add_argument("--controller-timeout", type=number(above=0, at_most=60.0), metavar="S",
+                   help="wall time one controller step may take before the failsafe trips (default: the "
+                        "step's real-time slot, step / speed, at least 50 ms in its own process; "
+                        f"{DEFAULT_TIMEOUT:g} s at --speed 0)")
     p.add_argument("--scenario", type=input_path, help="scenario or exercise TOML (scenarios/, scenarios/exercises/); "
                    "default with a display: the exercise picker, else thesis mode defaults")
     p.add_argument("--list", action="store_true",
@@ -210,7 +221,9 @@ class _Window:
 
 def main(args) -> int:
     from ..fmi.archive import FMUError
+    from ..fmi.controller import ControllerError
     from ..fmi.session import FMUInterfaceError, require_interface
+    from ..fmi.system import SystemStructureError
     from ..formats.scenario import ScenarioError, default_scenario, load_scenario
 
     def log(msg):
@@ -262,16 +275,17 @@ def main(args) -> int:
         if args.deadzone is not None:            # in [0, 1): its argument type
             mapping.deadzone = args.deadzone
 
-    system = None
+    system = system_controller = None
+    wiring: dict = {}
     if args.system:
-        from ..fmi.system import SystemStructureError, load_system
+        from ..fmi.system import load_system, split_controller
 
         if args.fmu:
             print("error: --fmu and --system: the system file names the vehicle's FMU "
                   "(its first simulator)", file=sys.stderr)
             return 2
         try:
-            system = load_system(args.system)
+            system, system_controller, wiring = split_controller(load_system(args.system))
         except SystemStructureError as exc:
             print(f"error: {exc}", file=sys.stderr)
             return 2
@@ -294,11 +308,14 @@ def main(args) -> int:
             check_fmu(other.source)
         if scenario is not None:
             scenario.validate(md)
+        flight = Flight(args, md, system, system_controller, wiring)
+        if scenario is not None:
+            flight.prepare(scenario)
         if not args.no_stream:       # an unresolvable --stream host fails now, not silently
             from ..formats.stream import resolve_address
 
             resolve_address(*args.stream)
-    except (FMUInterfaceError, ScenarioError, FMUError) as exc:
+    except (FMUInterfaceError, ScenarioError, FMUError, ControllerError, SystemStructureError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except Exception as exc:  # not a zip, broken modelDescription, missing binary ...
@@ -312,7 +329,7 @@ def main(args) -> int:
             return 2
     try:
         return _run(args, scenario, md, mapping, pad_script, fmu_path, with_window, picker, load, log,
-                    instructor, system)
+                    instructor, flight)
     finally:
         if instructor is not None:
             instructor.close("the run ended")
@@ -369,7 +386,7 @@ def _default_instructor():
 
 
 def _run(args, scenario, md, mapping, pad_script, fmu_path, with_window, picker, load, log, instructor,
-         system=None):
+         flight):
     from .app import RunConfig, Simulator
     from ..fmi.session import FMUParameterError, FMUSession
 
@@ -419,7 +436,7 @@ def _run(args, scenario, md, mapping, pad_script, fmu_path, with_window, picker,
             attempt += 1
             result, card, status = _attempt(args, scenario, attempt, fmu_path, md, mapping, pad_script,
                                             remote, window, log, RunConfig, Simulator, FMUSession,
-                                            FMUParameterError, instructor, system)
+                                            FMUParameterError, instructor, flight)
             if result is None or window is None or not window.alive:
                 break
             nxt = result.next
@@ -474,21 +491,16 @@ def _after_debrief(window) -> str:
 
 
 def _attempt(args, scenario, attempt, fmu_path, md, mapping, pad_script, remote, window, log,
-             RunConfig, Simulator, FMUSession, FMUParameterError, instructor=None, system=None):
+             RunConfig, Simulator, FMUSession, FMUParameterError, instructor=None, flight=None):
     """One run of a scenario: (RunResult or None, report card or None, exit status)."""
     test_mode = scenario.mode == "test"
-    try:   # the site of the scenario becomes the FMU's contact parameters (when it has them)
-        if system is not None:
-            from ..fmi.system import CoSimulation
+    from ..fmi.controller import ControllerError
 
-            session = CoSimulation(system, coupling=args.coupling or DEFAULT_COUPLING,
-                                   step_size=scenario.step, start_values=scenario.fmu_start_values(md))
-            log(f"system {system.path.name}: {', '.join(s.name for s in system.simulators)}, "
-                f"{session.coupling} coupling, step {scenario.step * 1e3:g} ms")
-        else:
-            session = FMUSession(fmu_path, step_size=scenario.step, start_values=scenario.fmu_start_values(md),
-                                 required=None, model_description=md)   # interface checked in main
-    except (FMUParameterError, InputError) as exc:     # names its culprit (a system file's: the file)
+    system = flight.system
+    try:   # the site of the scenario becomes the FMU's contact parameters (when it has them)
+        flight.prepare(scenario)
+        session = flight.session(scenario, fmu_path, log)
+    except (FMUParameterError, InputError, ControllerError) as exc:   # names its culprit
         print(f"error: {exc}", file=sys.stderr)
         return None, None, 2
     except Exception as exc:
@@ -501,6 +513,8 @@ def _attempt(args, scenario, attempt, fmu_path, md, mapping, pad_script, remote,
         refuse_inputs(telemetry, {"--fmu": fmu_path, "--scenario": args.scenario,
                                   "--mapping": getattr(mapping, "source", None),
                                   "--pad-script": args.pad_script, "--system": args.system,
+                                  "--controller": getattr(args, "controller", None) or (
+                                      flight.system_controller.source if flight.system_controller else None),
                                   **{f"--system {s.name}": s.source for s in (system.simulators if system else ())}},
                       what="telemetry")
     except BaseException:          # also Ctrl-C / SIGTERM: the extracted FMU goes with it
@@ -530,7 +544,7 @@ def _attempt(args, scenario, attempt, fmu_path, md, mapping, pad_script, remote,
             sim.close()
         else:
             session.close()
-    print(f"{scenario.name} ({system.path if system is not None else fmu_path}):")
+    print(f"{scenario.name} ({args.system if system is not None else fmu_path}):")
     print(result.summary())
     if result.stream_sent:
         print(f"stream: {result.stream_sent} messages to {args.stream[0]}:{args.stream[1]}")

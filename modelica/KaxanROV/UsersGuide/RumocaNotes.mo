@@ -25,7 +25,7 @@ bound to <code>z_start</code>/<code>psi_start</code>).</li>
 <li><b>No jumps on a sliding surface:</b> without events, a right-hand side that jumps where
 the solution slides along the switching surface cannot be integrated: rumoca's error-controlled
 co-simulation step shrinks its substeps to 10<sup>-7</sup> s and gives up, CVODE stops with
-"mxstep steps taken". The PID's conditional-integration anti-windup did this (heading hold
+\"mxstep steps taken\". The PID's conditional-integration anti-windup did this (heading hold
 with the lateral thruster saturated, tolerance &le; 10<sup>-8</sup>); its switch is now
 <code>Functions.smoothStep</code> over 0.05 V past the limit (<code>Control.PID</code>).</li>
 <li><b>Explicit where a tool would iterate:</b> rumoca compiles every coupled algebraic block
