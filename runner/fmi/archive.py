@@ -424,6 +424,11 @@ else:
                     break
             fn("fmi2FreeInstance", c_void, restype=None)(comp)
 sys.stdout.write("\nKAXAN-PROBE " + json.dumps(out) + "\n")
+sys.stdout.flush()
+# the verdict is out: leave without the exit handlers, which a binary may have registered for its
+# own teardown (pythonfmu's finalizePythonInterpreter reads freed memory at exit: PythonFMU #229)
+import os
+os._exit(0)
 """
 
 

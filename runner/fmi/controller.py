@@ -233,9 +233,11 @@ class ControlledSession:
 
     def __init__(self, plant, spec: ControllerSpec, step_size: float | None = None,
                  start_values: dict | None = None, tolerance: float | None = None,
-                 isolate: bool = False, slot: float | None = None, controller_values: dict | None = None):
+                 isolate: bool = False, slot: float | None = None, controller_values: dict | None = None,
+                 name: str = "controller"):
         self.plant = plant
         self.spec = spec
+        self.name = name                      # "<name>.<variable>" names its own variables
         self.step_size = step_size or getattr(plant, "step_size", None)
         self.isolated = isolate
         self.slot = slot
@@ -279,9 +281,11 @@ class ControlledSession:
 
     def _controller_values(self, values: dict) -> dict:
         """The start values of the controller's own names: parameters and inputs it has, the
-        operator's voltages also under the pad's names."""
+        operator's voltages also under the pad's names, and ``<name>.<variable>`` for it alone."""
         names = self._controller_names
         out = {k: v for k, v in values.items() if k in names and k not in self.spec.writes}
+        prefix = self.name + "."
+        out.update({k[len(prefix):]: v for k, v in values.items() if k.startswith(prefix)})
         for pad, cmd in zip(PAD_INPUTS, CONTROLLER_OUTPUTS):
             if pad in names and cmd in values:
                 out[pad] = values[cmd]
@@ -533,9 +537,17 @@ class ControlledSession:
     def reinstantiate(self, start_values: dict | None = None, **experiment) -> None:
         self._restart("reinstantiate", start_values, experiment)
 
+    def _plant_values(self, values):
+        """The start values that are not the controller's alone (``<name>.x``, or a name only it has)."""
+        if values is None:
+            return None
+        prefix = self.name + "."
+        return {k: v for k, v in values.items() if not k.startswith(prefix)
+                and (k in self._vehicle_names or k not in self._controller_names or "." in k)}
+
     def _restart(self, how: str, start_values, experiment) -> None:
         self._pending, self._seen_at = None, -1
-        getattr(self.plant, how)(start_values, **experiment)
+        getattr(self.plant, how)(self._plant_values(start_values), **experiment)
         values = start_values if start_values is not None else self.plant.start_values
         self._take_operator(values)
         self.controller.reset({**self._controller_start, **self._controller_values(values)},

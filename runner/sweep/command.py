@@ -56,6 +56,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--step", type=number(above=0), help="override the spec's communication step [s]")
     p.add_argument("--fmu", type=input_path, metavar="PATH", help="run this FMU instead of the spec's (FMI 2.0 "
                    "or 3.0, e.g. fmus/KaxanROV-fmi3.fmu)")
+    p.add_argument("--controller", type=input_path, metavar="FMU",
+                   help="fly every run with this controller FMU in place of the vehicle's built-in holds "
+                        "(as the spec's controller = ...; README \"Controllers\")")
     p.add_argument("--plot", action="store_true",
                    help="draw metric-vs-parameter PNGs (thesis Figs 4.1/4.3/4.5/5.1/5.3/5.5 style)")
     p.add_argument("--plot-dir", metavar="DIR", help="where the PNGs go (default STEM-plots/)")
@@ -85,13 +88,21 @@ def main(args: argparse.Namespace) -> int:
             print(f"kaxan sweep: --fmu {args.fmu}: no such file", file=sys.stderr)
             return 2
         spec = dataclasses.replace(spec, fmu=fmu)
+    if args.controller:
+        import dataclasses
+
+        controller = Path(args.controller).resolve()
+        if not controller.is_file():
+            print(f"kaxan sweep: --controller {args.controller}: no such file", file=sys.stderr)
+            return 2
+        spec = dataclasses.replace(spec, controller=controller)
     if args.retry_failed and not args.resume:
         print("kaxan sweep: --retry-failed needs --resume", file=sys.stderr)
         return 2
     out = Path(args.out) if args.out else Path("sweep-results") / spec.name
     from ..common.outputs import refuse_inputs
 
-    inputs = {"the spec": spec.path, "the FMU": spec.fmu,
+    inputs = {"the spec": spec.path, "the FMU": spec.fmu, "the controller": spec.controller,
               "the reference table": (spec.reference or {}).get("file")}
     for suffix in (".csv", ".parquet", ".meta.json", ".lock"):
         refuse_inputs(out.with_name(out.name + suffix), inputs, what="sweep results")

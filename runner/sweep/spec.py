@@ -51,7 +51,14 @@ Instead of ``fmu`` a spec may name a co-simulation system, an OSP-IS file
     "tether.EA" = [5e4, 1e5, 2e5]   # "<simulator>.<name>": another FMU of the file
     x_start = [2.0, 4.0]            # unqualified: the first simulator (the vehicle)
 
-and then every name (start, vary, events, metric signals) may be qualified the same way.  Everything is checked against the
+and then every name (start, vary, events, metric signals) may be qualified the same way.
+
+``controller = "../fmus/KaxanAutopilot.fmu"`` (with ``fmu`` or ``system``) flies every run with a
+controller FMU in place of the vehicle's built-in holds, connected by name as ``kaxan run
+--controller`` connects it (kaxan.runner.fmi.controller): the operator's names (``depth_ref``,
+``depth_hold``, ``V1_cmd`` ...) and the names the vehicle and the controller share (``depth_Kp``,
+``z_start``) reach it; a name only it has is ``"controller.<name>"`` (``"controller.lambda"``).  A system file that couples a controller to its vehicle
+(systems/kaxan-autopilot.xml) is flown the same way.  Everything is checked against the
 FMU's modelDescription before a single run starts; bad input raises
 :class:`SpecError` naming the file and the key.
 
@@ -93,7 +100,7 @@ DISTRIBUTIONS = {
     "randint": ("low", "high"),  # inclusive integers
 }
 COUPLINGS = ("gauss-seidel", "jacobi")
-_TOP_KEYS = {"fmu", "system", "coupling", "name", "description", "scenario_file", "sampling", "samples", "seed",
+_TOP_KEYS = {"fmu", "system", "coupling", "controller", "name", "description", "scenario_file", "sampling", "samples", "seed",
              "start", "vary",
              "scenario", "event", "metric", "reference", "diverge_limit", "run_timeout",
              "batch", "record", "recording", *RUN_SETTINGS}
@@ -174,6 +181,7 @@ class SweepSpec:
     raw: dict
     system: Path | None = None    # an OSP-IS system file instead of one FMU
     coupling: str = COUPLINGS[0]
+    controller: Path | None = None  # a controller FMU in place of the vehicle's built-in holds
     recording: str = RECORDINGS[0]   # "dense": samples from the integrator's continuous extension
 
     @property
@@ -229,6 +237,13 @@ def parse_spec(raw: dict, path: str | Path | None = None) -> SweepSpec:
         raw = {**raw, "fmu": str(structure.simulators[0].source)}
     elif "coupling" in raw:
         raise err("coupling", "needs system = '<OSP-IS file>'")
+    controller = None
+    if "controller" in raw:
+        if not isinstance(raw["controller"], str) or not raw["controller"] or "\0" in raw["controller"]:
+            raise err("controller", f"must be the path of a controller FMU (a string), got {raw['controller']!r}")
+        controller = shipped(Path(raw["controller"]), base).resolve()
+        if not controller.is_file():
+            raise err("controller", f"{raw['controller']}: no such file ({controller})")
     coupling = raw.get("coupling", COUPLINGS[0])
     if coupling not in COUPLINGS:
         raise err("coupling", f"must be one of {', '.join(COUPLINGS)}, got {coupling!r}")
@@ -387,7 +402,7 @@ def parse_spec(raw: dict, path: str | Path | None = None) -> SweepSpec:
         diverge_limit=diverge_limit, run_timeout=run_timeout,
         batch=batch, reference=reference,
         raw=raw if scenario_digest is None else {**raw, "scenario_sha256": scenario_digest},
-        system=system, coupling=coupling, recording=recording)
+        system=system, coupling=coupling, recording=recording, controller=controller)
 
 
 def _training_scenario(value, base: Path, err):

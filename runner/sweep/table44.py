@@ -50,7 +50,7 @@ def load_thesis(name_or_path: str | Path = THESIS) -> list[dict]:
 
 def load_specs(fmu: str | Path | None = None, sets: dict | None = None, *,
                stop_time: float | None = None, step: float | None = None,
-               tolerance: float | None = None) -> dict:
+               tolerance: float | None = None, controller: str | Path | None = None) -> dict:
     """The two table-4.4 sweep specs ({"old": spec, "new": spec}) with the command-line
     overrides applied: ``fmu`` (a path relative to the working directory), ``sets``
     (extra/replaced [start] values) and the run settings.  Raises SpecError."""
@@ -63,6 +63,8 @@ def load_specs(fmu: str | Path | None = None, sets: dict | None = None, *,
         raw = read_toml(path, SpecError, missing="the table 4.4 sweep spec is missing")
         if fmu is not None:
             raw["fmu"] = str(Path(fmu).resolve())
+        if controller is not None:
+            raw["controller"] = str(Path(controller).resolve())
         for key, value in (("stop_time", stop_time), ("step", step), ("tolerance", tolerance)):
             if value is not None:
                 raw[key] = value
@@ -80,14 +82,14 @@ def load_specs(fmu: str | Path | None = None, sets: dict | None = None, *,
 def run_table(fmu: str | Path | None = None, *, sets: dict | None = None,
               stop_time: float | None = None, step: float | None = None,
               tolerance: float | None = None, workers: int = 0, progress: bool = False,
-              thesis: str | Path = THESIS) -> list[dict]:
+              thesis: str | Path = THESIS, controller: str | Path | None = None) -> list[dict]:
     """Every row of table 4.4 with the thesis values and the FMU's (keys '<metric>_fmu',
     'status', 'error').  ``workers`` = 0 runs in this process, N a local pool of N."""
     from .backends import make_backend
     from .engine import run_sweep
     from .worker import make_job, release_job
 
-    specs = load_specs(fmu, sets, stop_time=stop_time, step=step, tolerance=tolerance)
+    specs = load_specs(fmu, sets, stop_time=stop_time, step=step, tolerance=tolerance, controller=controller)
     for spec in specs.values():          # every name against the modelDescription, before a run
         release_job(make_job(spec))
     ref = load_thesis(thesis)
@@ -138,6 +140,9 @@ def format_table(rows: list[dict]) -> str:
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--fmu", type=input_path, default=None,
                         help=f"KaxanROV FMU (default: the specs', {shown(FMU)})")
+    parser.add_argument("--controller", type=input_path, default=None, metavar="FMU",
+                        help="a controller FMU in place of the vehicle's built-in depth hold, gains by the "
+                             "same names (fmus/KaxanAutopilot.fmu: the thesis' PIDs)")
     parser.add_argument("--stop-time", type=number(above=0), help="record length [s] (spec/thesis: 25)")
     parser.add_argument("--step", "--interval", dest="step", type=number(above=0),
                         help="communication/sampling step [s] (spec/thesis: 0.001)")
@@ -178,6 +183,8 @@ def _option_error(exc, sets: dict) -> str:
         return f"--set {key[len('start.'):]}: {exc.detail}"
     if key == "fmu":
         return f"--fmu: {exc.detail}"
+    if key == "controller":
+        return f"--controller: {exc.detail}"
     return str(exc)
 
 
@@ -193,7 +200,7 @@ def main(args: argparse.Namespace) -> int:
             raise ValueError(f"--workers must be >= 0, got {args.workers}")
         rows = run_table(args.fmu, sets=sets, stop_time=args.stop_time, step=args.step,
                          tolerance=args.tolerance, workers=args.workers,
-                         progress=sys.stderr.isatty())
+                         progress=sys.stderr.isatty(), controller=args.controller)
     except SpecError as exc:
         print(f"kaxan table44: {_option_error(exc, sets)}", file=sys.stderr)
         return 2

@@ -88,6 +88,8 @@ def make_job(spec: SweepSpec) -> Job:
     def err(key: str, msg: str) -> SpecError:
         return SpecError(f"{where}: {key}: {msg}", key=key, detail=msg)
 
+    if spec.controller is not None:
+        spec = _with_controller(spec, err)
     if spec.system is not None:
         return _system_job(spec, err)
     if not spec.fmu.is_file():
@@ -159,6 +161,61 @@ def _system_job(spec: SweepSpec, err) -> Job:
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
+
+
+def _with_controller(spec: SweepSpec, err) -> SweepSpec:
+    """The spec with its controller FMU as a system: the vehicle (or the spec's system) and the
+    controller, connected by name (kaxan.runner.fmi.controller.load_controller checks it); the
+    worker takes the controller out again and steps it as a ControlledSession."""
+    import dataclasses
+    import xml.etree.ElementTree as ET
+
+    from ..fmi.archive import FMUError, read_model
+    from ..fmi.controller import ControllerError, load_controller
+    from ..fmi.system import NAMESPACE, SystemStructureError, load_system, split_controller
+
+    if spec.system is not None:
+        try:
+            if split_controller(load_system(spec.system))[1] is not None:
+                raise err("controller", f"{spec.system} has a controller of its own: one at a time")
+        except SystemStructureError as exc:
+            raise err("system", str(exc)) from None
+    try:
+        vehicle_md = read_model(spec.fmu)
+        ctrl = load_controller(spec.controller, vehicle_md, spec.fmu.name)
+    except (FMUError, ControllerError) as exc:
+        raise err("controller", str(exc)) from None
+    folder = private_tempdir("kaxan-sweep-controlled-")
+    atexit.register(shutil.rmtree, folder, True)
+    if spec.system is not None:
+        root = ET.parse(spec.system).getroot()
+        base = spec.system.parent
+        for el in root.iter():                  # the sources as absolute paths: this file moves
+            if el.tag.rsplit("}", 1)[-1] == "Simulator":
+                el.set("source", str((base / el.get("source")).resolve()))
+    else:
+        root = ET.fromstring(f'<OspSystemStructure xmlns="{NAMESPACE}" version="0.1"><Simulators>'
+                             f'<Simulator name="vehicle" source="{spec.fmu.resolve()}"/></Simulators>'
+                             "<Connections/></OspSystemStructure>")
+    ns = "{" + NAMESPACE + "}"
+    vehicle = root.find(f"{ns}Simulators/{ns}Simulator").get("name")
+    sims = root.find(f"{ns}Simulators")
+    ET.SubElement(sims, f"{ns}Simulator", name="controller", source=str(spec.controller))
+    connections = root.find(f"{ns}Connections")
+    if connections is None:
+        connections = ET.SubElement(root, f"{ns}Connections")
+
+    def connect(a, b):
+        c = ET.SubElement(connections, f"{ns}VariableConnection")
+        ET.SubElement(c, f"{ns}Variable", simulator=a[0], name=a[1])
+        ET.SubElement(c, f"{ns}Variable", simulator=b[0], name=b[1])
+    for name, source in ctrl.vehicle_inputs:
+        connect((vehicle, source), ("controller", name))
+    for name, target in ctrl.outputs:
+        connect(("controller", name), (vehicle, target))
+    path = Path(folder) / "controlled.xml"
+    ET.ElementTree(root).write(path, encoding="utf-8", xml_declaration=True)
+    return dataclasses.replace(spec, system=path, controller=None)
 
 
 def _rewrite_sources(text: str, structure, folder: str) -> str:
@@ -389,7 +446,7 @@ def _open(job: Job) -> _Worker:
 
 def _open_system(job: Job, tmp: str):
     """The job's CoSimulation (from the shipped bytes: a zip of the snapshot folder)."""
-    from ..fmi.system import CoSimulation, load_system
+    from ..fmi.system import CoSimulation, load_system, split_controller
 
     path = job.system_path
     if job.fmu_bytes is not None:
@@ -404,8 +461,25 @@ def _open_system(job: Job, tmp: str):
         path = os.path.join(tmp, "system", "system.xml")
     elif not os.path.isfile(path):
         raise FileNotFoundError(f"{path} not found on worker {socket.gethostname()}")
-    return CoSimulation(load_system(path), coupling=job.coupling, required=None, default_tolerance=False,
-                        validate=False, initialize=False)
+    options = dict(required=None, default_tolerance=False, validate=False, initialize=False)
+    structure, controller, wiring = split_controller(load_system(path))
+    if controller is None:
+        return CoSimulation(structure, coupling=job.coupling, **options)
+    # a controller FMU drives the vehicle (spec `controller = ...`, or the system file's own)
+    from ..fmi.controller import ControlledSession, load_controller
+
+    if len(structure.simulators) > 1:
+        plant = CoSimulation(structure, coupling=job.coupling, **options)
+    else:
+        vehicle = structure.simulators[0]
+        plant = FMUSession(vehicle.source, start_values=vehicle.initial_values, instance_name=vehicle.name,
+                           **options)
+    try:
+        spec = load_controller(controller.source, plant.model_description, connections=wiring)
+        return ControlledSession(plant, spec, controller_values=controller.initial_values, name=controller.name)
+    except BaseException:
+        plant.close()
+        raise
 
 
 def job_payload(job: Job) -> bytes:
