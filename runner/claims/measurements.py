@@ -290,3 +290,58 @@ def libcosim_vs_master(fmu: Path) -> dict:
     return {"worst_fraction": worst[label][0] / worst[label][1], "worst_label": label,
             "worst_diff": worst[label][0], "tension_rov": worst["tether.tension_rov"][0],
             "vehicle_x": worst["vehicle.x"][0]}
+
+
+# -- the thesis' PIDs as a controller FMU against the built-in holds (fmus/KaxanAutopilot.md) ----
+@functools.lru_cache(maxsize=2)
+def autopilot_test_mode(fmu: Path) -> dict:
+    """Thesis test mode (25 s, 10 ms) flown by the built-in holds and by KaxanAutopilot.fmu: the
+    largest differences of z [m] and psi [deg], and the 5 m step's overshoot [%] of each."""
+    from ..common import metrics
+    from ..fmi.archive import read_model
+    from ..fmi.controller import ControlledSession, load_controller
+    from ..fmi.session import FMUSession
+
+    names = ("V1_cmd", "V2_cmd", "V3_cmd", "V4_cmd", "depth_ref", "heading_ref", "depth_hold", "heading_hold")
+
+    def fly(session):
+        setter, read = session.setter(names), session.reader(("z", "psi"))
+        rows = []
+        for _ in range(2500):
+            setter([2.5, 2.5, 0.0, 0.0, 5.0, 0.0, True, True])
+            session.step(0.01)
+            rows.append(read())
+        return np.array(rows)
+
+    autopilot = Path(fmu).with_name("KaxanAutopilot.fmu")
+    with FMUSession(fmu, step_size=0.01, required=None) as alone:
+        builtin = fly(alone)
+    with ControlledSession(FMUSession(fmu, step_size=0.01, required=None),
+                           load_controller(autopilot, read_model(fmu)), step_size=0.01) as controlled:
+        flown = fly(controlled)
+    t = 0.01 * np.arange(1, 2501)
+    return {"dz": float(np.abs(flown[:, 0] - builtin[:, 0]).max()),
+            "dpsi": math.degrees(float(np.abs(flown[:, 1] - builtin[:, 1]).max())),
+            "overshoot": metrics.overshoot(t, flown[:, 0], 5.0, 0.0),
+            "builtin_overshoot": metrics.overshoot(t, builtin[:, 0], 5.0, 0.0)}
+
+
+@functools.lru_cache(maxsize=2)
+def autopilot_table44(fmu: Path) -> list[dict]:
+    """Table 4.4 at its 1 ms step flown by KaxanAutopilot.fmu: the rows of table44.run_table."""
+    from ..sweep import table44
+
+    return table44.run_table(fmu, workers=2, controller=Path(fmu).with_name("KaxanAutopilot.fmu"))
+
+
+def autopilot_vs_builtin(fmu, metric: str, stat: str = "mean") -> float:
+    """mean or max |autopilot - built-in| of ``metric`` over Table 4.4's rows (1 ms)."""
+    flown = autopilot_table44(Path(fmu))
+    builtin = tables(fmu)["table44"]
+    diffs = [abs(a[f"{metric}_fmu"] - b[f"{metric}_fmu"]) for a, b in zip(flown, builtin)]
+    return max(diffs) if stat == "max" else sum(diffs) / len(diffs)
+
+
+def autopilot_row(fmu, controller: str, zd: float, metric: str) -> float:
+    r = next(r for r in autopilot_table44(Path(fmu)) if r["controller"] == controller and r["Zd"] == zd)
+    return r[f"{metric}_fmu"]

@@ -48,7 +48,7 @@ ACTIONS = ("surge", "sway", "depth", "camera_orbit", "camera_height")
 #: what a pad button may do ("quit" ends a run without a window at once; with the window
 #: the Start button is bound to "menu", which offers quit)
 BUTTON_ACTIONS = ("reset_camera", "heading_hold", "rewind", "next_view", "help", "menu", "quit",
-                  "winch_out", "winch_in")
+                  "winch_out", "winch_in", "resume")
 #: buttons that act while held (not one action per press)
 HELD_BUTTON_ACTIONS = ("winch_out", "winch_in")
 #: keyboard actions GamepadInput reports (flight and camera); the window handles the rest
