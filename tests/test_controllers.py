@@ -440,3 +440,20 @@ def test_compare_writes_the_table_the_csv_and_the_plot(tmp_path):
     assert rows[0] == "controller,test,result,score,rise_time,settling_time,overshoot,energy" and len(rows) == 5
     from PIL import Image
     assert Image.open(tmp_path / "compare.png").size[0] > 1000
+
+
+@pytest.mark.slow
+def test_the_examples_comparison_is_what_kaxan_compare_measures(rumoca, tmp_path):
+    """examples/controllers/README.md's table: the three examples built as it says, flown by
+    `kaxan compare` with every exercise, give the table it prints (to the last printed digit)."""
+    fmu = pythonfmu_build((EXAMPLES / "python" / "lqr_autopilot.py").read_text(), tmp_path)
+    proc = kaxan("build", "--source", EXAMPLES / "modelica" / "StudentControllers" / "package.mo", "--model",
+                 "StudentControllers.SlidingModeDepth", "--out", tmp_path, "--fmi", "2.0")
+    assert proc.returncode == 0, proc.stderr
+    proc = kaxan("compare", "--controller", AUTOPILOT, "--controller", fmu, "--controller",
+                 tmp_path / "SlidingModeDepth.fmu", "--out", tmp_path / "compare")
+    assert proc.returncode == 0, proc.stderr
+    measured = [ln for ln in proc.stdout.splitlines() if ln.startswith("| ")]
+    published = [ln for ln in (EXAMPLES / "README.md").read_text().splitlines() if ln.startswith("| ")
+                 and (" step " in ln or "| controller |" in ln or ln.split("|")[2].strip()[:2].isdigit())]
+    assert len(measured) == 1 + 4 * 8 and published == measured

@@ -418,6 +418,9 @@ register("realtime_lateness", "kaxan.runner.bench:measure_realtime_lateness",
          "real-time loop at 100 Hz: late steps, wake-up lateness p50/p99")
 register("sweep_throughput", "kaxan.runner.sweep.bench:measure_sweep_throughput",
          "kaxan sweep runs/s, 1 and 2 workers, local process pool and Dask LocalCluster")
+register("controller_step_cost", "kaxan.runner.bench.controller:measure_controller_step_cost",
+         "the runner's set + step + get with KaxanAutopilot.fmu in place of the built-in holds, in this "
+         "process (CPU) and in its own (wall), beside the vehicle alone, interleaved")
 register("system_step_cost", "kaxan.runner.bench.system:measure_step_cost",
          "systems/kaxan-tether.xml steps/s (Jacobi, Gauss-Seidel) vs the vehicle FMU alone, same run")
 register("coupling_difference", "kaxan.runner.bench.system:measure_coupling_difference",

@@ -353,20 +353,24 @@ class ControlledSession:
         set_all = self.plant.setter([names[i] for i in plant_all], check_finite) if plant_all else None
         operator = self._operator
         biases = {name: sensor for sensor, name in SENSORS.items()}
+        pick_operator = _picker(operator_idx)
+        pick_active, pick_all = _picker(plant_active, list), _picker(plant_all, list)
+        operator_names = [names[i] for i in operator_idx]
+        last = [None]                     # the operator's values of the last call: set-points change seldom
 
         def set_values(values) -> None:
-            for i in operator_idx:
-                n = names[i]
-                if operator[n] != values[i]:
-                    operator[n] = values[i]
-                    self._operator_changed = True
+            now = pick_operator(values)
+            if now != last[0]:
+                last[0] = now
+                operator.update(zip(operator_names, now))
+                self._operator_changed = True
             for i, n in sensor_idx:
                 self.sensor_bias[biases[n]] = values[i]
             if self.active:
                 if set_active is not None:
-                    self._pending = (merged, set_active, [values[i] for i in plant_active])
+                    self._pending = (merged, set_active, pick_active(values))
             elif set_all is not None:
-                set_all([values[i] for i in plant_all])
+                set_all(pick_all(values))
 
         set_values.names = names
         return set_values
@@ -408,19 +412,19 @@ class ControlledSession:
         inner = self.plant.reader(names, numpy=numpy)
         sources = self._vehicle_sources
         keep = [names.index(src) for src in sources if src in names]
-        if numpy or not self._sources_are_states or len(keep) != len(sources):
+        if numpy or not self._sources_are_states or len(keep) != len(sources) or not keep:
             def read():
                 if self._pending is not None:
                     self._flush()
                 return inner()
             return read
-        picks = keep
+        pick = _picker(keep, list)
 
         def read_and_keep():
             if self._pending is not None:
                 self._flush()
             values = inner()
-            self._seen = [values[i] for i in picks]
+            self._seen = pick(values)
             self._seen_at = self._steps
             return values
         return read_and_keep
@@ -566,6 +570,19 @@ class ControlledSession:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def _picker(indices: list, kind=tuple):
+    """values -> the items at ``indices`` (a tuple, or ``kind``): operator.itemgetter, as it should
+    be for 0 and 1 of them too."""
+    import operator
+
+    if not indices:
+        return lambda values: kind()
+    get = operator.itemgetter(*indices)
+    if len(indices) == 1:
+        return (lambda values: kind((get(values),))) if kind is not tuple else (lambda values: (get(values),))
+    return get if kind is tuple else (lambda values: kind(get(values)))
 
 
 @dataclass

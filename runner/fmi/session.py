@@ -813,22 +813,44 @@ class FMUSession:
         failed = self._call_exception
         step = self.step
         set_name, get_name = ("fmi3SetFloat64", "fmi3GetFloat64") if fmi3 else ("fmi2SetReal", "fmi2GetReal")
+        if fmi3:
+            def exchange(values, h):
+                comp = self._fmu.component
+                in_buf[:] = values
+                status = set_real(comp, in_vr, n_in, in_buf, n_in)
+                if status > _WARNING:
+                    raise failed(set_name, status)
+                status = get_real(comp, out_vr, n_out, out_buf, n_out)
+                if status > _WARNING:
+                    raise failed(get_name, status)
+                result = out_buf[:]
+                step(h)
+                return result
+            return exchange
+        do_step = self._cfunc("fmi2DoStep")
 
-        def exchange(values, h):
+        def exchange2(values, h):
             comp = self._fmu.component
             in_buf[:] = values
-            status = set_real(comp, in_vr, n_in, in_buf, n_in) if fmi3 else set_real(comp, in_vr, n_in, in_buf)
+            status = set_real(comp, in_vr, n_in, in_buf)
             if status > _WARNING:
                 raise failed(set_name, status)
-            status = (get_real(comp, out_vr, n_out, out_buf, n_out) if fmi3
-                      else get_real(comp, out_vr, n_out, out_buf))
+            status = get_real(comp, out_vr, n_out, out_buf)
             if status > _WARNING:
                 raise failed(get_name, status)
             result = out_buf[:]
-            step(h)
+            # self.step(h) without the call around it: fmi2DoStep, the clock on its grid
+            if h != self._grid_h:
+                step(h)             # a new step size: the full path
+                return result
+            status = do_step(comp, self.time, h, 1)
+            if status > _WARNING:
+                raise self._step_error(status, h)
+            self._grid_k += 1
+            self.time = self._grid_t0 + self._grid_k * h
             return result
 
-        return exchange
+        return exchange2
 
     # -- stepping --------------------------------------------------------------------
     def step(self, h: float | None = None) -> float:
@@ -845,15 +867,20 @@ class FMUSession:
         else:
             status = self._cfunc("fmi2DoStep")(comp, self.time, h, 1)
         if status > _WARNING:
-            label = _STATUS_LABEL.get(status, str(status))
-            raise FMUStepError(self.time, status, self._with_log(
-                f"fmi{self.fmi}DoStep at t = {self.time:.6g} s (h = {h} s) returned {label}")) from \
-                self._call_exception(f"fmi{self.fmi}DoStep", status)
+            raise self._step_error(status, h)
         if h != self._grid_h:
             self._grid_t0, self._grid_h, self._grid_k = self.time, h, 0
         self._grid_k += 1
         self.time = self._grid_t0 + self._grid_k * h
         return self.time
+
+    def _step_error(self, status: int, h: float) -> "FMUStepError":
+        """The FMUStepError of a failed doStep at self.time (with the FMU's own last words)."""
+        label = _STATUS_LABEL.get(status, str(status))
+        error = FMUStepError(self.time, status, self._with_log(
+            f"fmi{self.fmi}DoStep at t = {self.time:.6g} s (h = {h} s) returned {label}"))
+        error.__cause__ = self._call_exception(f"fmi{self.fmi}DoStep", status)
+        return error
 
     # -- FMU state -------------------------------------------------------------------
     @property
