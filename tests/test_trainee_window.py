@@ -1,6 +1,7 @@
 """The one window under a real X server (Xvfb): keys typed into it with xdotool, a pad that is
 plugged in, moved and pulled out of it (SDL's virtual joystick, through pygame's real event
-path), and closing it ends the run with complete telemetry."""
+path), and quitting it ends the run with complete telemetry (a window that dies instead is
+restarted: tests/test_window_supervision.py)."""
 from __future__ import annotations
 
 import json
@@ -43,7 +44,7 @@ def _window_id(env, title="KAXAN ROV trainer"):
 
 def test_keys_typed_into_the_one_window_fly_the_rov_and_closing_it_ends_the_run(display, tmp_path):
     """`kaxan run` opens one window; F (deeper), D (turn psi_d right 20 deg/s), W (ahead) typed
-    there reach the FMU; killing the window ends the run cleanly, telemetry complete."""
+    there reach the FMU; quitting in the window ends the run cleanly, telemetry complete."""
     fmu = require_kaxan_fmu()
     csv = tmp_path / "keys.csv"
     proc = subprocess.Popen([sys.executable, "-m", "kaxan.runner.cli", "run", "--fmu", str(fmu),
@@ -74,14 +75,17 @@ def test_keys_typed_into_the_one_window_fly_the_rov_and_closing_it_ends_the_run(
             time.sleep(seconds)
             xdo("keyup", "--window", wid, key)
         time.sleep(0.5)
-        xdo("windowkill", wid)                     # the window goes away (as if closed or crashed)
+        xdo("key", "--window", wid, "Escape")      # the menu: Resume ... Quit
+        time.sleep(1.0)
+        xdo("key", "--window", wid, "Up")          # (wraps round to Quit)
+        xdo("key", "--window", wid, "Return")      # closed on purpose (a crash: test_window_supervision)
         out, err = proc.communicate(timeout=30)
     finally:
         if proc.poll() is None:
             proc.kill()
             proc.communicate()
     assert proc.returncode == 0, err[-2000:]
-    assert "stopped: window closed" in out, out
+    assert "stopped: stopped by the operator" in out, out
     d = read_telemetry(csv)
     t = d["time"]
     assert (t[1:] > t[:-1]).all() and t[-1] > 5.0

@@ -350,8 +350,28 @@ class GamepadInput:
                                winch=winch("winch"))
 
 
+#: what init_pygame_input found in the environment before it set its SDL variables
+_ENV_BEFORE: dict[str, str | None] = {}
+_ENV_SET = ("PYGAME_HIDE_SUPPORT_PROMPT", "SDL_JOYSTICK_ALLOW_BACKGROUND_EVENTS", "SDL_VIDEODRIVER")
+
+
+def child_environment() -> dict:
+    """The environment for a process this one starts (the window): the user's, without the
+    variables :func:`init_pygame_input` set for this process's own headless pygame (a window
+    started with SDL_VIDEODRIVER=dummy has no display)."""
+    env = dict(os.environ)
+    for name, value in _ENV_BEFORE.items():
+        if value is None:
+            env.pop(name, None)
+        else:
+            env[name] = value
+    return env
+
+
 def init_pygame_input(headless: bool) -> None:
     """Initialise pygame's event system and joysticks (dummy video when headless)."""
+    if not _ENV_BEFORE:
+        _ENV_BEFORE.update({name: os.environ.get(name) for name in _ENV_SET})
     os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
     # Pads keep working while the viewer window, not ours, has the focus.
     os.environ.setdefault("SDL_JOYSTICK_ALLOW_BACKGROUND_EVENTS", "1")

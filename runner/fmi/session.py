@@ -631,7 +631,13 @@ class FMUSession:
             comp = self._fmu.component
             for func, vr_array, n, array, pick, conv in parts:
                 vals = pick(values)
-                array[:] = vals if conv is None else [conv(v) for v in vals]
+                if conv is None:
+                    array[:] = vals
+                else:
+                    try:
+                        array[:] = vals              # bools and ints go in as they are
+                    except TypeError:
+                        array[:] = [conv(v) for v in vals]
                 status = (cfunc(func)(comp, vr_array, n, array, n) if fmi3
                           else cfunc(func)(comp, vr_array, n, array))
                 if status > _WARNING:

@@ -461,8 +461,11 @@ def load_scenario(path: str | Path, mode: str | None = None) -> Scenario:
     if "controller" in doc:
         sc.controller = _controller_section(doc["controller"], path, problems)
 
-    sc.explicit = ({"step"} if "step" in doc.get("scenario", {}) else set()) | \
-        {INPUT_KEYS[k.removesuffix("_deg")] for k in doc.get("inputs", {}) if k.removesuffix("_deg") in INPUT_KEYS} | \
+    section = doc.get("scenario", {})       # (a section of the wrong type is one of the problems)
+    inputs = doc.get("inputs", {})
+    sc.explicit = ({"step"} if isinstance(section, dict) and "step" in section else set()) | \
+        ({INPUT_KEYS[k.removesuffix("_deg")] for k in inputs if k.removesuffix("_deg") in INPUT_KEYS}
+         if isinstance(inputs, dict) else set()) | \
         ({"current"} if "current" in doc else set())
 
     if "exercise" in doc:

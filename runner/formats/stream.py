@@ -267,13 +267,32 @@ class StreamSender:
         self._seq = (self._seq + 1) & 0xFFFFFFFF
         if msg.tether is not None:           # first: the receiver attaches it to the state
             msg.tether.seq = msg.seq
-            try:
-                self._sock.sendto(encode_tether(msg.tether), self._sockaddr)
-                self.tethers_sent += 1
-            except (BlockingIOError, ConnectionRefusedError, OSError):
-                self.dropped += 1
+            self._send_tether(msg.tether)
+        self._send(encode(msg))
+
+    def send_state(self, t: float, eta_nu, voltages, depth_ref: float, heading_ref: float,
+                   camera_angle: float, camera_height: float, wall_time: float, flags: int,
+                   tether: TetherMessage | None = None) -> None:
+        """:meth:`send` of a StateMessage with these fields, without making one (the loop's
+        path, 50 times a second): ``eta_nu`` the 12 values eta then nu, ``voltages`` 4."""
+        seq = self._seq
+        self._seq = (seq + 1) & 0xFFFFFFFF
+        if tether is not None:
+            tether.seq = seq
+            self._send_tether(tether)
+        self._send(_FORMAT.pack(MAGIC, VERSION, flags & 0xFFFF, seq, t, *eta_nu, *voltages, depth_ref,
+                                heading_ref, camera_angle, camera_height, wall_time))
+
+    def _send_tether(self, tether: TetherMessage) -> None:
         try:
-            self._sock.sendto(encode(msg), self._sockaddr)
+            self._sock.sendto(encode_tether(tether), self._sockaddr)
+            self.tethers_sent += 1
+        except (BlockingIOError, ConnectionRefusedError, OSError):
+            self.dropped += 1
+
+    def _send(self, datagram: bytes) -> None:
+        try:
+            self._sock.sendto(datagram, self._sockaddr)
             self.sent += 1
         except (BlockingIOError, ConnectionRefusedError, OSError):
             # Full socket buffer or ICMP port-unreachable: drop, never stall the loop.

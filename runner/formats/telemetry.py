@@ -26,7 +26,8 @@ a write error (full disk) is a :class:`TelemetryWriteError` saying what is on di
 Column names are the FMI variable names of fmus/KaxanROV.md: ``time`` for the
 simulated time, the outputs, and the inputs -- the set-points Z_d and psi_d are
 the FMU inputs ``depth_ref`` and ``heading_ref`` (Z_d/psi_d are only plot labels).
-Booleans are written as 0/1; floats with ``repr`` (exact round trip).
+Booleans are written as 0/1; floats with the shortest digits that read back exactly (the digits
+``repr`` gives).
 
 The FMU's contact outputs (``seabed_force``, ``seabed_contact``, ``structure_clearance``,
 ``structure_force``, ``structure_contact``: NaN from an FMU without them) and its fault inputs
@@ -87,7 +88,8 @@ EVENT_COLORS = {"objective": "#1a9850", "pass": "#1a9850", "fail": "#d73027", "g
                 "look": "#4575b4", "touchdown": "#762a83", "current": "#35978f", "hold": "#fdae61",
                 "failsafe": "#d73027", "contact": "#f46d43", "fault": "#a50026", "pause": "#999999",
                 "resume": "#999999", "start": "#555555", "band": "#fee08b", "station": "#fee08b",
-                "circle": "#4575b4", "rewind": "#999999", "inject": "#e7298a", "mark": "#7570b3"}
+                "circle": "#4575b4", "rewind": "#999999", "inject": "#e7298a", "mark": "#7570b3",
+                "window": "#d73027"}
 
 
 def format_events(events) -> str:
@@ -134,74 +136,182 @@ class TelemetryWriteError(OutputError):
 class TelemetryWriter:
     """Streaming CSV writer with periodic flushes (see module docstring).
 
+    Rows are kept as numbers (every column but the text ones, :data:`TEXT_COLUMNS`) and
+    written a block at a time: pyarrow formats a block (shortest round-trip digits, the same
+    numbers ``repr`` gives) in a thread of the writer, without Python's lock, so a fast loop
+    pays for keeping a row and the formatting runs beside it.  A block goes out every
+    ``flush_rows`` rows and every ``flush_interval`` s of wall time, in order; :meth:`flush`
+    waits until everything written is with the OS (and on disk with ``fsync``).
+
     ``inputs`` ({label: path}): files the run reads, which the telemetry must not replace."""
+
+    #: blocks waiting for the writing thread before a writer waits for it (bounded memory)
+    MAX_QUEUED = 8
 
     def __init__(self, path: str | Path, columns=COLUMNS, flush_interval: float = 0.2,
                  flush_rows: int = 100, fsync: bool = False, clock=time.monotonic,
                  inputs: dict | None = None):
         self.path = Path(path)
-        self._failed = False
+        self._failed: str | None = None
         self.columns = tuple(columns)
         self.flush_interval = flush_interval
         self.flush_rows = flush_rows
         self.fsync = fsync
         self.clock = clock
-        self.rows = 0
-        self._pending = 0
+        self.rows = 0                 # rows given to the writer
+        self._written = 0             # rows the thread has handed to the OS
+        self._text_at = [i for i, c in enumerate(self.columns) if c in TEXT_COLUMNS]
+        self._numeric_names = [c for c in self.columns if c not in TEXT_COLUMNS]
+        self._numbers: list = []      # the block being filled: one tuple of numbers a row
+        self._texts: list = []        # ... and its text cells (one tuple a row when there are text columns)
         self._file = open_locked(self.path, inputs)    # OutputError: taken, an input, unwritable
-        self._writer = csv.writer(self._file)
+        self._queue = None
+        self._thread = None
+        import pyarrow.csv  # noqa: F401  (imported here, not by the first block of a running loop)
+        self._guarded(csv.writer(self._file).writerow, self.columns)
+        self._guarded(self._file.flush)
         self._last_flush = clock()
-        self._guarded(self._writer.writerow, self.columns)
-        self.flush()
+
+    # -- rows ---------------------------------------------------------------------------
+    def write(self, row: dict) -> None:
+        """Write one row given by name (convenience; a missing number is NaN, a missing text empty)."""
+        self.write_row([row.get(c, "" if c in TEXT_COLUMNS else math.nan) for c in self.columns])
+
+    def write_row(self, values) -> None:
+        """Write one row given as a sequence in ``self.columns`` order.  Numbers (bools as
+        0/1) in the numeric columns, str in the text columns."""
+        if len(values) != len(self.columns):
+            raise ValueError(f"{self.path}: a telemetry row of {len(values)} values for "
+                             f"{len(self.columns)} columns")
+        if self._text_at:
+            texts = tuple(values[i] for i in self._text_at)
+            numbers = tuple(v for i, v in enumerate(values) if i not in self._text_at)
+        else:
+            texts, numbers = (), tuple(values)
+        self.write_numbers(numbers, texts)
+
+    def write_numbers(self, numbers, texts=()) -> None:
+        """The loop's fast path: one row as its numeric cells (every column but the text ones,
+        in order) and its text cells; both are kept until the block is written."""
+        if self._failed:
+            raise TelemetryWriteError(self._failed)
+        self._numbers.append(numbers)
+        self._texts.append(texts)
+        self.rows += 1
+        if len(self._numbers) >= self.flush_rows or self.clock() - self._last_flush >= self.flush_interval:
+            self._send()
+
+    # -- blocks -------------------------------------------------------------------------
+    def _send(self) -> None:
+        """Hand the block to the writing thread (started on the first block)."""
+        self._last_flush = self.clock()
+        if not self._numbers:
+            return
+        numbers, texts, self._numbers, self._texts = self._numbers, self._texts, [], []
+        table = self._table(numbers, texts)
+        if self._thread is None:
+            import queue
+            import threading
+
+            self._queue = queue.Queue(self.MAX_QUEUED)
+            self._thread = threading.Thread(target=self._write_blocks, name="telemetry-writer",
+                                            daemon=True)
+            self._thread.start()
+        self._queue.put((table, len(numbers)))
+
+    def _table(self, numbers: list, texts: list):
+        """A pyarrow table of the block: the numbers as float64 columns, the texts as strings
+        (empty: null, written as an empty cell)."""
+        import numpy as np
+        import pyarrow as pa
+
+        try:
+            block = np.array(numbers, dtype=np.float64, order="F")
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"{self.path}: a telemetry row has a value that is not a number ({exc})") from None
+        if block.ndim != 2 or block.shape[1] != len(self._numeric_names):
+            raise ValueError(f"{self.path}: telemetry rows of {block.shape[-1] if block.ndim else 0} "
+                             f"numbers for {len(self._numeric_names)} numeric columns")
+        k = len(numbers)
+        flat = pa.array(block.ravel(order="F"))        # the numbers, column after column (no copy)
+        arrays = [flat.slice(j * k, k) for j in range(block.shape[1])]
+        for k, i in enumerate(self._text_at):
+            arrays.insert(i, pa.array([row[k] or None for row in texts], type=pa.string()))
+        return pa.Table.from_arrays(arrays, names=[str(j) for j in range(len(arrays))])
+
+    def _write_blocks(self) -> None:
+        """The writing thread: format each block (pyarrow, without the interpreter lock) and
+        give it to the OS, in order; the first error is kept and said by the next call."""
+        import pyarrow as pa
+        import pyarrow.csv as pacsv
+
+        options = pacsv.WriteOptions(include_header=False, quoting_style="needed")
+        raw = self._file.buffer
+        while True:
+            item = self._queue.get()
+            try:
+                if item is None:
+                    return
+                table, n = item
+                if self._failed:
+                    continue
+                sink = pa.BufferOutputStream()
+                pacsv.write_csv(table, sink, options)
+                try:
+                    raw.write(sink.getvalue())
+                    raw.flush()
+                    if self.fsync:
+                        os.fsync(raw.fileno())
+                except OSError as exc:
+                    self._failed = self._describe(exc)
+                    continue
+                self._written += n
+            finally:
+                self._queue.task_done()
+
+    def _describe(self, exc: OSError) -> str:
+        reason = exc.strerror or str(exc)
+        if exc.errno == 28:
+            reason += " (the disk is full)"
+        return (f"{self.path}: cannot write telemetry: {reason}; the rows flushed before "
+                f"(about {self._written} of {self.rows}) are on disk")
 
     def _guarded(self, call, *args):
         try:
             return call(*args)
         except OSError as exc:
-            self._failed = True
-            reason = exc.strerror or str(exc)
-            if exc.errno == 28:
-                reason += " (the disk is full)"
-            raise TelemetryWriteError(
-                f"{self.path}: cannot write telemetry: {reason}; the rows flushed before "
-                f"(about {max(0, self.rows - self._pending)} of {self.rows}) are on disk") from None
+            self._failed = self._describe(exc)
+            raise TelemetryWriteError(self._failed) from None
 
-    def write(self, row: dict) -> None:
-        """Write one row given by name (convenience; missing columns are left empty)."""
-        self.write_row([int(v) if isinstance(v, bool) else v
-                        for v in (row.get(c, "") for c in self.columns)])
+    @property
+    def failed(self) -> bool:
+        """A write failed (said once, by the call that raised)."""
+        return bool(self._failed)
 
-    def write_row(self, values) -> None:
-        """Write one row given as a sequence in ``self.columns`` order (the loop's fast path).
-
-        Floats are written by the csv module with ``repr`` (nan/inf as such); pass
-        booleans as 0/1 ints -- ``True`` would be written as the word.
-        """
-        self._guarded(self._writer.writerow, values)
-        self.rows += 1
-        self._pending += 1
-        if self._pending >= self.flush_rows or self.clock() - self._last_flush >= self.flush_interval:
-            self.flush()
+    def tick(self) -> None:
+        """Without a new row: the block goes out if the flush interval is up (a paused run)."""
+        if self._numbers and self.clock() - self._last_flush >= self.flush_interval:
+            self._send()
 
     def flush(self) -> None:
-        self._guarded(self._file.flush)
-        if self.fsync:
-            self._guarded(os.fsync, self._file.fileno())
-        self._pending = 0
-        self._last_flush = self.clock()
+        """Everything written so far to the OS (and the disk with ``fsync``); waits for it."""
+        self._send()
+        if self._queue is not None:
+            self._queue.join()
+        if self._failed:
+            raise TelemetryWriteError(self._failed)
 
     def close(self) -> None:
         if self._file.closed:
             return
-        if self._failed:       # the error was reported once; drop what cannot be written
-            try:
-                self._file.close()
-            except OSError:
-                pass
-            return
         try:
-            self.flush()
+            if not self._failed:
+                self.flush()
         finally:
+            if self._thread is not None:
+                self._queue.put(None)
+                self._thread.join()
+                self._thread = None
             try:
                 self._file.close()
             except OSError:
@@ -392,11 +502,13 @@ def read_telemetry(path: str | Path, columns=None, dtype=None) -> dict:
     at = 0
     for block in iter_telemetry(path, wanted):
         k = len(next(iter(block.values())))
-        if at + k > n_rows:      # the file grew while it was read (a run still writing it)
-            break
+        grew = at + k > n_rows       # the file grew while it was read (a run still writing it)
+        k = min(k, n_rows - at)      # ... the rows counted first
         for n, a in block.items():
-            out[n][at:at + k] = a
+            out[n][at:at + k] = a[:k]
         at += k
+        if grew:
+            break
     _release_heap()
     return {n: a[:at] for n, a in out.items()}
 

@@ -80,6 +80,7 @@ REWIND_MIN_AGE = 2.0    # s: a rewind goes to a checkpoint at least this old
 _V0 = OUTPUTS.index(VOLTAGES[0])
 _Z = OUTPUTS.index("z")
 _PSI = OUTPUTS.index("psi")
+_N_INPUTS = len(INPUT_NAMES)
 #: Z_d may go this far below the touch-down depth, so that a landing touches down [m]
 SEABED_SETPOINT_MARGIN = 0.05
 STATUS_PERIOD = 0.1      # s of wall time between exercise status messages to the window
@@ -103,6 +104,7 @@ class RunConfig:
     pad_script: object = None             # gamepad.PadScript: timed pad events to replay
     remote: object = None                 # remote.RemoteInput: the application window's input
     instructor: object = None             # instructor.InstructorPort: the instructor's consoles
+    window: object = None                 # window.WindowSupervisor: restarts a window that died
     quiet: bool = False
     checkpoint_every: float | None = CHECKPOINT_EVERY   # None: no checkpoints, no rewind
 
@@ -211,6 +213,8 @@ class Simulator:
         self.next = ""
         self.notice = ""                   # a line for the window's HUD (rewind, ...)
         self._last_status = -1.0
+        self._sample_keys = None           # sample(): the judge's names (the plant's outputs may change)
+        self.window_failed = False         # the window kept dying: the run ended without one
         # -- recorder and stream
         self.recorder = None
         if config.telemetry:
@@ -493,7 +497,13 @@ class Simulator:
             # without a window there is no menu: the pad's Start button stops the run
             self.stop_reason = self.stop_reason or "stopped by the operator"
         elif action == "window_closed":
-            self.stop_reason = self.stop_reason or "window closed"
+            window = self.config.window
+            if window is None or self.stop_reason or window.on_purpose():
+                self.stop_reason = self.stop_reason or "window closed"
+            else:
+                self.window_lost(window)
+        elif action == "window_opened" and self.config.window is not None:
+            self.config.window.greet()           # a restarted window: straight into this attempt
         elif action in ("restart", "menu_list"):
             self.next = action
             self.stop_reason = self.stop_reason or ("restart requested" if action == "restart"
@@ -526,6 +536,26 @@ class Simulator:
             self.reset_camera()
         elif action == "toggle_heading_hold" and not self.test_mode:
             self.toggle_heading_hold()
+
+    def window_lost(self, window) -> None:
+        """The window died (not closed on purpose): pause here (simulated time stands still, the
+        pad's thrust is zero), say so in the telemetry, and start a new window, which comes
+        straight into this attempt; the trainee resumes with P / Start.  Too many deaths in a
+        short time end the run (not ok: exit status 1)."""
+        how = window.ended() or "its control channel closed"
+        was_paused = self.paused
+        self.pause(True, event=False)
+        self.log(f"the window ended ({how}) at t = {self.t:.2f} s")
+        restarted = window.restart()
+        self.judge.note("window", f"the window ended ({how}) at t = {self.t:.2f} s; "
+                                  + ("simulation paused, a new window is starting" if restarted
+                                     else window.gave_up))
+        if not restarted:
+            self.stop_reason = f"the window ended ({how}): {window.gave_up}"
+            self.window_failed = True
+            return
+        self.notice, self._notice_until = ("the window restarted: P / Start resumes" if not was_paused
+                                           else "the window restarted"), self.wall_clock() + 30.0
 
     def _operator(self) -> None:
         """Normal mode: turn the operator's command into voltages and set-points (App. C.2)."""
@@ -611,12 +641,11 @@ class Simulator:
     # -- judge ---------------------------------------------------------------------------
     def sample(self, values: list) -> dict:
         """The state the exercise is judged on: outputs, FMU inputs, status (as in the telemetry)."""
-        s = dict(zip(self.plant.output_names, self.plant.out))
-        s.update(zip(INPUT_NAMES, values))
-        s["t"] = self.t
-        s["failsafe"] = int(self.operator.failsafe)
-        s["pad_connected"] = int(self.pad_connected)
-        return s
+        keys = self._sample_keys
+        if keys is None:
+            keys = self._sample_keys = self.plant.output_names + INPUT_NAMES + ("t", "failsafe", "pad_connected")
+        return dict(zip(keys, (*self.plant.out, *values[:_N_INPUTS], self.session.time,
+                               int(self.operator.failsafe), int(self.pad_connected))))
 
     def _judge(self, values: list) -> list:
         """Feed the exercise this step's sample; returns its events (plus pending session events)."""
@@ -641,6 +670,12 @@ class Simulator:
                           bool(self.plant.contact_outputs), faults, self.judge.altitude, events,
                           tether.row() if tether is not None else None)
 
+    def _record_pending(self) -> None:
+        """Session events noted after the last step (the run ended paused: a window that died,
+        a pause) join the last row, so the telemetry and the card have them."""
+        events, self.judge.pending = self.judge.pending, []
+        self.recorder.amend(events)
+
     # -- stream --------------------------------------------------------------------------
     def flags(self) -> int:
         op = self.operator
@@ -656,6 +691,8 @@ class Simulator:
     def _keep_alive(self) -> None:
         """While paused: the same state at 10 Hz, so the viewer's link stays up, and the status."""
         now = self.wall_clock()
+        if self.recorder is not None:
+            self.recorder.tick()
         if self.instructor is not None:
             self.instructor.publish(self)
         if self.sender is not None and now - getattr(self, "_last_alive", -1.0) >= 0.1:
@@ -680,12 +717,16 @@ class Simulator:
         period, due = self._stream_period, self._next_stream
         # due, or simulated time went back (a rewind): send, and keep to the grid t = k*period
         # unless the steps are longer than the period (then every step)
-        if self.sender is not None and (self.t + 1e-9 >= due or self.t + period < due - 1e-9):
-            self.sender.send(self.message())
-            self.operator.camera_reset = False
+        t = self.session.time
+        if self.sender is not None and (t + 1e-9 >= due or t + period < due - 1e-9):
+            o, op, tether = self.plant.out, self.operator, self.plant.tether    # = self.message()
+            self.sender.send_state(t, o[:12], o[_V0:_V0 + 4], op.depth_ref, op.heading_ref,
+                                   op.camera_angle, op.camera_height, self.wall_clock(), self.flags(),
+                                   tether.message(t) if tether is not None else None)
+            op.camera_reset = False
             following = due + period
-            self._next_stream = (following if self.t < following <= self.t + period + 1e-9
-                                 else self.t + period)
+            self._next_stream = (following if t < following <= t + period + 1e-9
+                                 else t + period)
         if self.remote is not None:
             now = self.wall_clock()
             if now - self._last_status >= STATUS_PERIOD:
@@ -787,12 +828,13 @@ class Simulator:
                     self.checkpoint()
                 self._draw()
                 self.pacer.wait()
-            if self.stop_reason and self.stop_reason.startswith("FMU produced"):
+            if (self.stop_reason and self.stop_reason.startswith("FMU produced")) or self.window_failed:
                 ok = False
         finally:
             for s, h in previous.items():
                 signal.signal(s, h)
             if self.recorder is not None:
+                self._record_pending()
                 self.recorder.close()
         outputs = self.outputs
         outputs.update(depth_ref=self.operator.depth_ref, heading_ref=self.operator.heading_ref)

@@ -67,6 +67,8 @@ class Injects:
         self.schedule = list(getattr(scenario, "injects", []) or [])
         self._next = 0
         self.count = 0                   # injects applied
+        self._fault_key = None           # fault_values' cache: (count, active exercise faults, faults)
+        self._fault_values: list = []
 
     # -- time ---------------------------------------------------------------------------------
     def due(self, t: float) -> list[Command]:
@@ -113,9 +115,18 @@ class Injects:
         return eff, stuck, rev
 
     def fault_values(self, t: float, exercise_faults=()) -> list:
-        """The fault inputs in FAULT_REAL_INPUTS + FAULT_BOOLEAN_INPUTS order."""
-        eff, stuck, rev = self.thruster_state(t, exercise_faults)
-        return eff + [self.depth_bias, self.heading_bias] + stuck + rev
+        """The fault inputs in FAULT_REAL_INPUTS + FAULT_BOOLEAN_INPUTS order (the same list
+        until an inject or an exercise fault changes them: do not modify it)."""
+        active = 0
+        for f in exercise_faults:
+            if t >= f.t - 1e-9:
+                active += 1
+        key = (self.count, active, id(exercise_faults))     # every change goes through apply()
+        if key != self._fault_key:
+            eff, stuck, rev = self.thruster_state(t, exercise_faults)
+            self._fault_values = eff + [self.depth_bias, self.heading_bias] + stuck + rev
+            self._fault_key = key
+        return self._fault_values
 
     def dead(self, t: float, exercise_faults=()) -> list[int]:
         """Thrusters without thrust now (efficiency 0): an FMU without fault inputs gets 0 V on them."""

@@ -21,7 +21,7 @@ from ..training.exercise import ExerciseRun
 #: contact marks kept for the window (where the ROV touched)
 MAX_MARKS = 20
 #: events the runner's log says as they happen
-SAID = ("objective", "pass", "fail", "gate", "touchdown", "contact", "fault", "look", "controller")
+SAID = ("objective", "pass", "fail", "gate", "touchdown", "contact", "fault", "look", "controller", "window")
 
 
 class Judge:

@@ -7,8 +7,11 @@ every frame and each action as it happens (:mod:`kaxan.runner.formats.control`).
 (``connected``, ``keyboard``, ``pad_name``, ``command()``) plus ``poll()`` for the actions.
 
 Actions it adds of its own: ``window_closed`` (the connection ended: the window was closed
-or died), ``input_lost`` (no input message for ``watchdog`` seconds: a frozen window must
-not keep the thrusters running; the runner goes failsafe) and ``input_back``.
+or died; ``quit_requested`` tells which: a window closed on purpose says ``quit`` first),
+``window_opened`` (a new window said hello after :meth:`RemoteInput.expect_window`: a restart,
+:mod:`.window`), ``input_lost`` (no input message for ``watchdog`` seconds: a frozen window must
+not keep the thrusters running; the runner goes failsafe) and ``input_back``.  When the window
+goes, its last command goes with it: the pad's thrust is zero until a new window sends one.
 """
 from __future__ import annotations
 
@@ -41,7 +44,15 @@ class RemoteInput:
         self._rejected = 0
         self.last_input: float | None = None
         self.stale = False
+        self.quit_requested = False     # the window said "quit" (closed on purpose)
         self._said: set[str] = set()
+
+    def expect_window(self) -> None:
+        """A new window is coming (the old one died): its hello makes it the window."""
+        self.window = None
+        self.closed = False
+        self.ready = False
+        self.quit_requested = False
 
     @property
     def rejected(self) -> int:
@@ -59,12 +70,14 @@ class RemoteInput:
         for pid, msg in self.server.poll():
             kind = msg["type"]
             if kind == "hello":
-                if self.window is None and msg.get("role") == "window":
+                if self.window is None and msg.get("role") == "window" and not self.closed:
                     self.window = pid
+                    actions.append("window_opened")
                 continue
             if kind == "closed":
                 if pid == self.window:
                     self.closed = True
+                    self._window_gone()
                     actions.append("window_closed")
                 continue
             if pid != self.window:
@@ -84,6 +97,8 @@ class RemoteInput:
                         self._bad("pick without a scenario path")
                         continue
                     self.picked = scenario
+                if action == "quit":
+                    self.quit_requested = True
                 actions.append(action)
             else:
                 self._bad(f"message type {kind!r}")
@@ -109,6 +124,14 @@ class RemoteInput:
         self.connected = bool(msg.get("connected", False))
         self.pad_name = str(msg.get("pad", ""))[:80]
         self.last_input = self.clock()
+
+    def _window_gone(self) -> None:
+        """The window's pad goes with it: no thrust, no pad, no watchdog until a new one talks."""
+        self.cmd = OperatorCommand()
+        self.connected = False
+        self.pad_name = ""
+        self.last_input = None
+        self.stale = False
 
     def command(self) -> OperatorCommand:
         return self.cmd

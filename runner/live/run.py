@@ -58,6 +58,7 @@ DEFAULT_FMU = KAXAN_FMU     # the shipped one, wherever the package is installed
 #: bench: the tethered manoeuvre at 10 ms).  Jacobi is libcosim's algorithm, the one
 #: `kaxan validate --system` compares.
 from .flight import DEFAULT_COUPLING, DEFAULT_TIMEOUT, Flight  # noqa: E402
+from .window import WindowSupervisor  # noqa: E402
 WINDOW_TIMEOUT = 60.0     # s for the window to open (shader compilation on llvmpipe is slow)
 
 
@@ -160,8 +161,10 @@ def start_viewer(host: str, port: int, log=print, scenario: str | Path | None = 
         cmd += ["--mapping", str(mapping)]
     if scenario is not None:
         cmd += ["--scenario", str(Path(scenario).resolve())]
-    try:
-        return subprocess.Popen(cmd, start_new_session=True)     # in the user's folder: F12 saves there
+    from ..controls.gamepad import child_environment
+
+    try:    # in the user's folder (F12 saves there), with the user's display
+        return subprocess.Popen(cmd, start_new_session=True, env=child_environment())
     except OSError as exc:
         log(f"cannot start the viewer: {exc}")
         return None
@@ -188,35 +191,6 @@ def _attempt_telemetry(args, scenario, attempt: int) -> str:
         path = path.with_name(f"{stem}-{time.strftime('%Y%m%d-%H%M%S')}-{k}.csv")
         k += 1
     return str(path)
-
-
-class _Window:
-    """The application window seen from here: the viewer process and its control peer (and the
-    instructor port, answered while the window shows a menu)."""
-
-    def __init__(self, proc, remote, log, instructor=None):
-        self.proc, self.remote, self.log = proc, remote, log
-        self.instructor = instructor
-
-    @property
-    def alive(self) -> bool:
-        return not self.remote.closed and (self.proc is None or self.proc.poll() is None)
-
-    def wait(self, want, timeout: float, keep_alive=None):
-        """Poll until ``want(actions)`` is true; returns the actions, or None (window gone/timeout)."""
-        t0 = time.monotonic()
-        while time.monotonic() - t0 < timeout:
-            actions = self.remote.poll()
-            if "window_closed" in actions or "quit" in actions or not self.alive:
-                return None
-            if want(actions):
-                return actions
-            if keep_alive is not None:
-                keep_alive()
-            if self.instructor is not None:
-                self.instructor.idle()
-            time.sleep(0.02)
-        return None
 
 
 def main(args) -> int:
@@ -405,11 +379,11 @@ def _run(args, scenario, md, mapping, pad_script, fmu_path, with_window, picker,
             server = ControlServer(args.control[0], 0)
             log(f"control port {args.control[1]} busy ({exc.strerror}); using {server.address[1]}")
         remote = RemoteInput(server, log=log)
-        proc = start_viewer(*args.stream, log=log, scenario=args.scenario, control=server.address,
-                            mapping=args.mapping)
-        window = _Window(proc, remote, log, instructor)
-        if proc is None or window.wait(lambda a: remote.ready, WINDOW_TIMEOUT) is None:
-            stop_viewer(proc)
+        window = WindowSupervisor(lambda: start_viewer(*args.stream, log=log, scenario=args.scenario,
+                                                       control=server.address, mapping=args.mapping),
+                                  remote, log=log, instructor=instructor)
+        if not window.open() or window.wait(lambda a: remote.ready, WINDOW_TIMEOUT, restart=False) is None:
+            window.stop()
             server.close()
             print("error: the application window did not open (see its messages above); "
                   "`--headless` runs without one", file=sys.stderr)
@@ -438,6 +412,8 @@ def _run(args, scenario, md, mapping, pad_script, fmu_path, with_window, picker,
                                             remote, window, log, RunConfig, Simulator, FMUSession,
                                             FMUParameterError, instructor, flight)
             if result is None or window is None or not window.alive:
+                if window is not None and window.gave_up and status == 0:
+                    status = 1
                 break
             nxt = result.next
             if not nxt and card is not None and result.exercise_state != "running":
@@ -452,7 +428,7 @@ def _run(args, scenario, md, mapping, pad_script, fmu_path, with_window, picker,
             break
     finally:
         if window is not None:
-            stop_viewer(window.proc)
+            window.stop()
             server.close()
     return status
 
@@ -469,7 +445,7 @@ def _pick(window, md, load, log):
     from ..training.catalog import exercises
 
     entries = exercises(log=log)
-    window.remote.send({"type": "catalog", "entries": entries})
+    window.show({"type": "catalog", "entries": entries})
     while True:
         window.remote.picked = None
         if window.wait(lambda a: "pick" in a, timeout=24 * 3600.0) is None:
@@ -480,7 +456,7 @@ def _pick(window, md, load, log):
             return sc
         except ScenarioError as exc:
             window.remote.send({"type": "error", "text": str(exc).splitlines()[0]})
-            window.remote.send({"type": "catalog", "entries": entries})
+            window.show({"type": "catalog", "entries": entries})
 
 
 def _after_debrief(window) -> str:
@@ -524,12 +500,12 @@ def _attempt(args, scenario, attempt, fmu_path, md, mapping, pad_script, remote,
                        telemetry=telemetry, stream=None if args.no_stream else args.stream,
                        stream_rate=args.stream_rate, use_input=not test_mode,
                        keyboard=False, mapping=mapping, pad_script=pad_script, remote=remote,
-                       quiet=args.quiet, instructor=instructor)
+                       quiet=args.quiet, instructor=instructor, window=window)
     sim = None
     try:
         sim = Simulator(config, session=session, log=log)
         if window is not None:
-            remote.send({"type": "started", "scenario": scenario.source, "name": scenario.name,
+            window.show({"type": "started", "scenario": scenario.source, "name": scenario.name,
                          "attempt": attempt})
             # the window loads this scenario's scene and says ready; the exercise starts
             # paused on its briefing there
@@ -558,7 +534,7 @@ def _attempt(args, scenario, attempt, fmu_path, md, mapping, pad_script, remote,
         except ReportError as exc:
             print(f"report card: {exc}", file=sys.stderr)
         if card is not None and remote is not None and window.alive:
-            remote.send({"type": "debrief", "card": _card_message(card)})
+            window.show({"type": "debrief", "card": _card_message(card)})
     plots_dir = args.plots
     if plots_dir is None and test_mode and not args.no_plots:
         plots_dir = str(Path(telemetry).with_suffix("")) + "_plots"

@@ -20,18 +20,22 @@ from __future__ import annotations
 
 import copy
 import math
+import operator
 
-from ..common.angles import bearing, compass_deg, wrap_pi
+from ..common.angles import bearing, compass_deg
 from .environment import ContactTracker, Environment
 from .objectives import make_objective
 
-SESSION_KINDS = ("start", "pause", "resume", "restart", "rewind", "quit", "note", "inject", "mark")
+SESSION_KINDS = ("start", "pause", "resume", "restart", "rewind", "quit", "note", "inject", "mark", "window")
 #: an "inject" event whose text starts with this moved the vehicle (the judge forgets the
 #: sample before it: :meth:`ExerciseRun.jump`)
 TELEPORT_EVENT_PREFIX = "teleport to "
 #: a "rewind" event's text starts with this and the time of the checkpoint the run went back to
 REWIND_EVENT_PREFIX = "back to t = "
 VOLTAGES = ("V1", "V2", "V3", "V4")
+#: what the judge keeps of each sample for the score (ExerciseRun.rec)
+HISTORY = ("t", "x", "y", "z", "depth_ref", "heading_ref", "psi", "heading_hold") + VOLTAGES
+_history_row = operator.itemgetter(*HISTORY)
 
 
 def describe_current(speed: float, alpha: float, beta: float) -> str:
@@ -62,15 +66,35 @@ class ExerciseRun:
         self._faults_done: set[int] = set()
         self._told_current = None
         self.penalty_contacts = 0
-        # per-sample records for the score (kaxan.runner.training.scoring)
-        self.rec = {k: [] for k in ("t", "x", "y", "z", "depth_ref", "heading_error_deg", "effort")}
+        # per-sample records for the score (:attr:`rec`): one tuple of HISTORY a sample, in a
+        # list that only grows; a snapshot shares it and keeps its own length, so a checkpoint
+        # costs the same at t = 10 s and after an hour
+        self._history: list[tuple] = []
+        self._history_len = 0
 
     def snapshot(self) -> "ExerciseRun":
         """An independent copy of the judge as it is now (a rewind checkpoint); the scenario,
-        the exercise and the environment are shared, they do not change."""
+        the exercise and the environment are shared, they do not change, and so are the samples
+        recorded so far (the copy's are the first ``_history_len``)."""
         shared = {id(self.scenario): self.scenario, id(self.exercise): self.exercise,
-                  id(self.env): self.env}
+                  id(self.env): self.env, id(self._history): self._history}
         return copy.deepcopy(self, shared)
+
+    @property
+    def rec(self) -> dict:
+        """The per-sample records for the score: {t, x, y, z, depth_ref, heading_error_deg
+        (|psi_d - psi| while heading hold is on, else 0), effort (sum |V|)} as float arrays."""
+        import numpy as np
+
+        n = self._history_len
+        h = np.array(self._history[:n], dtype=float).reshape(n, len(HISTORY))
+        col = {name: h[:, i] for i, name in enumerate(HISTORY)}
+        error = np.fmod(col["heading_ref"] - col["psi"] + math.pi, 2.0 * math.pi)   # wrap_pi, vectorised
+        error[error <= 0.0] += 2.0 * math.pi
+        error = np.abs(np.degrees(error - math.pi))
+        return {"t": col["t"], "x": col["x"], "y": col["y"], "z": col["z"], "depth_ref": col["depth_ref"],
+                "heading_error_deg": np.where(col["heading_hold"] != 0.0, error, 0.0),
+                "effort": np.abs(h[:, HISTORY.index("V1"):HISTORY.index("V4") + 1]).sum(axis=1)}
 
     def jump(self) -> None:
         """The vehicle was teleported: the next sample does not continue from the last one."""
@@ -166,15 +190,11 @@ class ExerciseRun:
         events.append(("pass" if state == "passed" else "fail", reason))
 
     def _record(self, s) -> None:
-        r = self.rec
-        r["t"].append(s["t"])
-        r["x"].append(s["x"])
-        r["y"].append(s["y"])
-        r["z"].append(s["z"])
-        r["depth_ref"].append(s["depth_ref"])
-        r["heading_error_deg"].append(abs(math.degrees(wrap_pi(s["heading_ref"] - s["psi"])))
-                                      if s["heading_hold"] else 0.0)
-        r["effort"].append(sum(abs(s[v]) for v in VOLTAGES))
+        history = self._history
+        if len(history) > self._history_len:      # a rewound run: the samples after its checkpoint go
+            del history[self._history_len:]
+        history.append(_history_row(s))
+        self._history_len += 1
 
     # -- what the HUD and the card show -----------------------------------------------------
     def objective_metrics(self) -> dict:
