@@ -1,0 +1,25 @@
+"""Alembic's environment for the records (run by kaxan.runner.records.db, never by an alembic.ini):
+the connection and the models' metadata come in ``config.attributes``."""
+from alembic import context
+
+config = context.config
+connection = config.attributes.get("connection")
+metadata = config.attributes["metadata"]
+
+if connection is None:          # offline SQL (alembic upgrade --sql) is not used by kaxan
+    raise RuntimeError("the records' migrations run through kaxan.runner.records.db.upgrade")
+
+
+
+def render_item(kind, obj, autogen_context):
+    """Migrations spell the models' UTC timestamps as plain SQL types (they must not import kaxan)."""
+    if kind == "type" and type(obj).__name__ == "UTCDateTime":
+        return "sa.DateTime(timezone=True)"
+    return False
+
+
+# batch mode: SQLite alters a table by copying it (ALTER TABLE is limited there)
+context.configure(connection=connection, target_metadata=metadata, render_as_batch=True,
+                  compare_type=True, render_item=render_item)
+with context.begin_transaction():
+    context.run_migrations()
