@@ -42,6 +42,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "run": ("kaxan.runner.live.run", "the trainee's simulator: FMU + gamepad + telemetry + viewer stream"),
     "instructor": ("kaxan.runner.instructor.command", "the instructor's console for a running simulation: "
                    "live state, faults, current, freeze ... (or one command)"),
+    "server": ("kaxan.runner.centre.command", "the training centre's server: trainee records, progress, "
+               "the instructor's pages, live stations and their injects"),
     "report": ("kaxan.runner.training.report", "report card of an exercise attempt from its telemetry CSV (score, events, plots)"),
     "plot": ("kaxan.runner.live.plot", "thesis figure set (PNG) from a `kaxan run` telemetry CSV"),
     "bench": ("kaxan.runner.bench", "FMU speed vs numpy/numba RK4 and solve_ivp, C harness, real-time lateness and CPU"),

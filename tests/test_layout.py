@@ -20,7 +20,9 @@ ALLOWED = {
     "controls": {"common"},
     "training": {"common", "formats"},
     "instructor": {"common", "formats"},
-    "live": {"common", "fmi", "formats", "controls", "training"},
+    "records": {"common", "formats"},
+    "centre": {"common", "formats", "records", "instructor"},
+    "live": {"common", "fmi", "formats", "controls", "training", "centre"},
     "viewer": {"common", "formats", "thesis", "controls"},
 }
 TOP_LEVEL_TOOLS = {"cli", "bench", "__main__"}   # runner/cli.py, bench/, __main__.py: anything

@@ -13,6 +13,9 @@ File layout (lengths in m, times in s of simulated time, angles in degrees)::
     order = 1                   # position in the picker (default 100)
     area_radius = 60.0          # optional: leaving this horizontal radius around the start fails
     max_contacts = 2            # optional: more contacts (seabed, platform legs) fail
+    competences = ["depth-control"]   # optional: the skills it assesses, ids of the centre's
+                                # competence list (scenarios/competences.toml; formats/competences.py):
+                                # a passed attempt shows them in the trainee's logbook
 
     [[exercise.objective]]      # done one after the other
     type = "hold_depth"         # depth, tolerance, duration (continuously inside the band)
@@ -47,6 +50,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+
+from .competences import is_competence_id
 
 #: the metrics a score term may use (definitions: kaxan.runner.training.scoring)
 SCORE_METRICS = ("time", "iae_depth", "iae_heading", "path_deviation", "effort", "contacts",
@@ -132,6 +137,7 @@ class Exercise:
     order: int = 100
     area_radius: float | None = None
     max_contacts: int | None = None
+    competences: tuple = ()       # ids of the centre's competence list (formats/competences.py)
 
     @property
     def max_points(self) -> float:
@@ -186,7 +192,7 @@ def parse_exercise(table, source: str, problems: list) -> Exercise | None:
         problems.append(f"{where} must be a table")
         return None
     known = {"briefing", "time_limit", "order", "area_radius", "max_contacts", "objective", "score",
-             "fault"}
+             "fault", "competences"}
     for key in table:
         if key not in known:
             problems.append(f"{where} {key}: unknown key (known: {', '.join(sorted(known))})")
@@ -211,6 +217,12 @@ def parse_exercise(table, source: str, problems: list) -> Exercise | None:
                                      or max_contacts < 0):
         problems.append(f"{where} max_contacts: expected an integer >= 0, got {max_contacts!r}")
         max_contacts = None
+    competences = table.get("competences", [])
+    if not isinstance(competences, list) or not all(is_competence_id(c) for c in competences) \
+            or len(set(competences)) != len(competences) or len(competences) > 32:
+        problems.append(f"{where} competences: expected a list of distinct competence ids (a-z, 0-9, "
+                        f"'-'; scenarios/competences.toml), got {competences!r}"[:300])
+        competences = []
 
     objectives = []
     entries = table.get("objective", [])
@@ -276,7 +288,7 @@ def parse_exercise(table, source: str, problems: list) -> Exercise | None:
         faults.append(Fault(float(t), int(thruster), float(efficiency), *flags))
     return Exercise(briefing=briefing.strip(), time_limit=float(time_limit), objectives=objectives,
                     score=score, faults=faults, order=order, area_radius=area,
-                    max_contacts=max_contacts)
+                    max_contacts=max_contacts, competences=tuple(competences))
 
 
 def _objective(entry, where: str, problems: list) -> ObjectiveSpec | None:

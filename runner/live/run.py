@@ -120,6 +120,9 @@ def add_arguments(p) -> None:
     p.add_argument("--deadzone", type=number(at_least=0, below=1),
                    help="override the mapping's dead zone (0..1)")
     p.add_argument("--quiet", action="store_true", help="only the final summary")
+    from ..centre.station import add_arguments as add_records_arguments
+
+    add_records_arguments(p)       # --trainee, --server, --station, --db: the training centre's records
     p.epilog += ("\n\nexit status: 0 done, 1 FMU failure (an FMU call failed or the state "
                  "diverged) or no window, 2 bad input (arguments, files, FMU, an unwritable or "
                  "taken telemetry file, a full disk, an unknown --stream host), 130 interrupted "
@@ -305,10 +308,16 @@ def main(args) -> int:
         instructor = _open_instructor(args, log)
         if instructor is None:
             return 2
+    from ..centre.station import open_station
+
+    station = None
     try:
+        station = open_station(args, instructor, log)      # None without --trainee
         return _run(args, scenario, md, mapping, pad_script, fmu_path, with_window, picker, load, log,
-                    instructor, system)
+                    instructor, system, station)
     finally:
+        if station is not None:
+            station.close()
         if instructor is not None:
             instructor.close("the run ended")
 
@@ -349,7 +358,7 @@ def _default_instructor():
 
 
 def _run(args, scenario, md, mapping, pad_script, fmu_path, with_window, picker, load, log, instructor,
-         system=None):
+         system=None, station=None):
     from .app import RunConfig, Simulator
     from ..fmi.session import FMUParameterError, FMUSession
 
@@ -399,7 +408,7 @@ def _run(args, scenario, md, mapping, pad_script, fmu_path, with_window, picker,
             attempt += 1
             result, card, status = _attempt(args, scenario, attempt, fmu_path, md, mapping, pad_script,
                                             remote, window, log, RunConfig, Simulator, FMUSession,
-                                            FMUParameterError, instructor, system)
+                                            FMUParameterError, instructor, system, station)
             if result is None or window is None or not window.alive:
                 break
             nxt = result.next
@@ -454,7 +463,7 @@ def _after_debrief(window) -> str:
 
 
 def _attempt(args, scenario, attempt, fmu_path, md, mapping, pad_script, remote, window, log,
-             RunConfig, Simulator, FMUSession, FMUParameterError, instructor=None, system=None):
+             RunConfig, Simulator, FMUSession, FMUParameterError, instructor=None, system=None, station=None):
     """One run of a scenario: (RunResult or None, report card or None, exit status)."""
     test_mode = scenario.mode == "test"
     try:   # the site of the scenario becomes the FMU's contact parameters (when it has them)
@@ -525,6 +534,8 @@ def _attempt(args, scenario, attempt, fmu_path, md, mapping, pad_script, remote,
             print(f"report card: {exc}", file=sys.stderr)
         if card is not None and remote is not None and window.alive:
             remote.send({"type": "debrief", "card": _card_message(card)})
+        if station is not None:        # the records (runner/centre): a finished or interrupted attempt
+            station.hand_over(card, scenario, telemetry)
     plots_dir = args.plots
     if plots_dir is None and test_mode and not args.no_plots:
         plots_dir = str(Path(telemetry).with_suffix("")) + "_plots"
