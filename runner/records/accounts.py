@@ -38,7 +38,7 @@ def add_instructor(db, name: str, password: str, replace: bool = False) -> str:
     if not isinstance(password, str) or not PASSWORD_MIN <= len(password) <= PASSWORD_MAX:
         raise RecordError(f"password: {PASSWORD_MIN}..{PASSWORD_MAX} characters")
     digest = _hasher().hash(password)
-    with db.session() as s, s.begin():
+    with db.session(write=True) as s, s.begin():
         row = s.scalars(select(Instructor).where(Instructor.key == name_key(name))).first()
         if row is not None and not replace:
             raise RecordError(f"instructor {name!r}: already there (--replace to set a new password)")
@@ -64,10 +64,11 @@ def check_instructor(db, name, password) -> str | None:
             hasher.verify(row.password_hash, password)
         except (VerificationError, InvalidHashError):
             return None
-        if hasher.check_needs_rehash(row.password_hash):
-            with s.begin():
-                s.get(Instructor, row.id).password_hash = hasher.hash(password)
-        return row.name
+        name, rid, stale = row.name, row.id, hasher.check_needs_rehash(row.password_hash)
+    if stale:                    # made with older parameters: made again with today's
+        with db.session(write=True) as s, s.begin():
+            s.get(Instructor, rid).password_hash = hasher.hash(password)
+    return name
 
 
 def instructors(db) -> list[str]:
@@ -83,7 +84,7 @@ def add_station(db, name: str) -> str:
     """A new token for the station ``name`` (made when missing; an old token stops working)."""
     name = check_name(name, "station")
     token = secrets.token_hex(24)
-    with db.session() as s, s.begin():
+    with db.session(write=True) as s, s.begin():
         row = s.scalars(select(Station).where(Station.key == name_key(name))).first()
         if row is None:
             s.add(Station(name=name, key=name_key(name), token_hash=_token_hash(token), created=utcnow()))
@@ -111,7 +112,7 @@ def session_secret(db) -> str:
     from sqlalchemy.exc import IntegrityError
 
     try:
-        with db.session() as s, s.begin():
+        with db.session(write=True) as s, s.begin():
             s.add(Setting(key="session_secret", value=secrets.token_hex(32)))
     except IntegrityError:
         pass

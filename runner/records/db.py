@@ -80,12 +80,23 @@ def shown(url) -> str:
 
 
 def _sqlite_pragmas(dbapi_conn, _record):
+    # the driver's own transaction handling issues BEGIN late and lets a RELEASE SAVEPOINT
+    # commit: SQLAlchemy begins the transactions itself instead (_sqlite_begin), so a failed
+    # attempt rolls back whole, savepoints included
+    dbapi_conn.isolation_level = None
     cur = dbapi_conn.cursor()
     cur.execute("PRAGMA foreign_keys=ON")
     cur.execute("PRAGMA journal_mode=WAL")        # readers do not wait for the writer
     cur.execute("PRAGMA synchronous=NORMAL")
     cur.execute("PRAGMA busy_timeout=30000")      # a second writer waits, it does not fail
     cur.close()
+
+
+def _sqlite_begin(conn):
+    # a writing session takes the write lock at once (waiting for it up to busy_timeout): a
+    # transaction that read first and writes later could not wait for it, only fail
+    immediate = conn.get_execution_options().get("kaxan_write")
+    conn.exec_driver_sql("BEGIN IMMEDIATE" if immediate else "BEGIN")
 
 
 class Database:
@@ -106,16 +117,19 @@ class Database:
             self.engine = create_engine(url, connect_args={"timeout": 30, "check_same_thread": False},
                                         pool_size=8, max_overflow=16)
             event.listen(self.engine, "connect", _sqlite_pragmas)
+            event.listen(self.engine, "begin", _sqlite_begin)
         else:
             self.engine = create_engine(url, pool_size=10, max_overflow=20, pool_pre_ping=True)
         self.Session = sessionmaker(self.engine, expire_on_commit=False)
+        self.WriteSession = sessionmaker(self.engine.execution_options(kaxan_write=True), expire_on_commit=False)
 
     @property
     def name(self) -> str:
         return shown(self.url)
 
-    def session(self):
-        return self.Session()
+    def session(self, write: bool = False):
+        """A session; ``write``: one that will write (on SQLite it takes the write lock first)."""
+        return self.WriteSession() if write else self.Session()
 
     def close(self) -> None:
         self.engine.dispose()

@@ -63,7 +63,7 @@ def store_attempt(db, rec: AttemptRecord, files: dict, station: str | None = Non
     digest = rec.content_hash(files)
     station_name = station or rec.station
     try:
-        with db.session() as s, s.begin():
+        with db.session(write=True) as s, s.begin():
             existing = s.get(Attempt, rec.id)
             if existing is not None:
                 return _same_or_conflict(existing, digest, rec.id)
