@@ -69,7 +69,7 @@ class LiveLink(threading.Thread):
             except InvalidStatus as exc:
                 self._down(f"refused ({exc.response.status_code})")
             except (OSError, TimeoutError, WebSocketException, ValueError, ConnectionError) as exc:
-                why = getattr(exc, "reason", "") or str(exc) or type(exc).__name__
+                why = str(exc) or type(exc).__name__
                 self._down(why)
             self.connected.clear()
             self._halt.wait(backoff)
