@@ -51,7 +51,7 @@ def trend_mark(scores) -> Markup:
 def sparkline(scores, max_points: float = 100.0, width: int = 80, height: int = 18) -> Markup:
     """The attempts' scores in time order as a small inline SVG (a failed attempt is 0)."""
     ys = [float(s) for s in scores][-20:]
-    if not ys:
+    if len(ys) < 2:               # one attempt: no line to draw
         return Markup("")
     top = max(max_points, max(ys), 1.0)
     n = len(ys)
