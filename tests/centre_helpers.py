@@ -12,6 +12,7 @@ import os
 import re
 import subprocess
 import sys
+import threading
 import time
 import uuid
 from pathlib import Path
@@ -145,6 +146,8 @@ class ServerProcess:
             if m:
                 self.port = int(m.group(2))
                 self.url = f"http://127.0.0.1:{self.port}"
+                self.lines = []         # read on in a thread: a full pipe would stop the server
+                threading.Thread(target=lambda: self.lines.extend(self.proc.stderr), daemon=True).start()
                 return
             if self.proc.poll() is not None:
                 break
@@ -159,8 +162,5 @@ class ServerProcess:
             except subprocess.TimeoutExpired:
                 self.proc.kill()
                 self.proc.wait()
-        try:
-            rest = self.proc.stderr.read()
-        except ValueError:
-            rest = ""
-        return rest or ""
+        time.sleep(0.1)
+        return "".join(getattr(self, "lines", []))

@@ -52,6 +52,8 @@ class BenchContext:
     step: float = 0.01         # thesis test mode: 10 ms communication steps
     csv_rows: int = 1_000_000  # rows of the telemetry file of measure_big_telemetry
     baseline_fmu: str | None = None   # fmu_speed: the same figures of this FMU, and the ratios
+    load_seconds: float = 60.0  # centre_load: wall seconds of the stations' load
+    postgres_url: str | None = None   # centre_load: a PostgreSQL server (else $KAXAN_TEST_POSTGRES_URL)
 
 
 # name -> (target "module:function", description, unit of a single-number result)
@@ -314,6 +316,10 @@ def add_arguments(p) -> None:
                    help="fmu_speed also measures this FMU and prints new/old ratios, trajectory "
                         "compares with it too "
                         "(e.g. the FMU of an earlier commit: git show REV:fmus/KaxanROV.fmu > old.fmu)")
+    p.add_argument("--load-seconds", type=number(above=0, at_most=1e5), default=60.0,
+                   help="centre_load: seconds of 20 stations' load on one kaxan server (default 60)")
+    p.add_argument("--postgres", metavar="URL", help="centre_load: a PostgreSQL server to measure beside "
+                   "SQLite (default $KAXAN_TEST_POSTGRES_URL; tools/postgres-test-server starts one)")
     p.add_argument("--json", metavar="FILE", help="write the figures as JSON")
     p.add_argument("--list", action="store_true", help="list the registered measurements")
 
@@ -349,7 +355,8 @@ def main(args) -> int:
             print(f"{name:22s} {target:40s} {desc}")
         return 0
     ctx = BenchContext(fmu=args.fmu, seconds=args.seconds, realtime_seconds=args.realtime_seconds,
-                       csv_rows=args.csv_rows, baseline_fmu=args.baseline_fmu)
+                       csv_rows=args.csv_rows, baseline_fmu=args.baseline_fmu,
+                       load_seconds=args.load_seconds, postgres_url=args.postgres)
     figures, failures = run_measurements(ctx, args.only)
     if args.json:
         from ..common.outputs import write_atomic
@@ -422,3 +429,6 @@ register("big_telemetry", "kaxan.runner.bench:measure_big_telemetry",
          "peak memory of kaxan plot / view --replay on a 1e6-row telemetry CSV (vs 1000 rows)")
 register("viewer_fps", "kaxan.viewer.bench:orbit_fps",
          "viewer frames/s, scripted orbit rendered offscreen at 1280x720", unit="frames/s")
+register("centre_load", "kaxan.runner.centre.bench:centre_load",
+         "kaxan server with 1e4 attempts, 20 stations uploading and reporting state for 60 s: p99 latency, "
+         "uploads lost (SQLite, PostgreSQL)")

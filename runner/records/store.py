@@ -53,7 +53,10 @@ def _get_or_create(session, model, name: str):
             session.flush()
         return row
     except IntegrityError:
-        return session.scalars(select(model).where(model.key == key)).one()
+        row = session.scalars(select(model).where(model.key == key)).first()
+        if row is None:          # not the name's key that clashed: a real error
+            raise
+        return row
 
 
 def store_attempt(db, rec: AttemptRecord, files: dict, station: str | None = None) -> str:
