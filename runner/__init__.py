@@ -19,8 +19,13 @@ Sub-packages, lowest layer first; each imports only from the layers above it in 
 * ``instructor`` -- ``kaxan instructor``: the instructor's console (terminal UI and one-shot
   commands) for a running simulation (common, formats)
 * ``sweep``   -- ``kaxan sweep`` and ``kaxan table44``: batch runs, metrics, results, reports
+* ``records`` -- trainee records: the attempts' database (SQLAlchemy, Alembic migrations), the
+                 checks of what a station sends, the centre's questions, accounts (common, formats)
+* ``centre``  -- ``kaxan server``: the API and the instructor's pages, the stations' live link;
+                 the station's side of ``kaxan run --trainee`` (common, formats, records, instructor)
 * ``live``    -- ``kaxan run`` and ``kaxan plot``: the trainee's real-time loop, the exercise
-  picker, restarts and the report card at the end, the instructor port and its injects
+  picker, restarts and the report card at the end, the instructor port and its injects; it hands
+  each attempt to ``centre`` (a few lines in ``live/run.py``)
 
 ``cli`` maps each ``kaxan`` verb to the module that implements it; ``bench`` measures all of
 them and may import anything. Nothing imports ``live`` but ``cli`` and ``bench``.
