@@ -42,7 +42,7 @@ def add_arguments(p) -> None:
     p.add_argument("--port", type=int, default=DEFAULT_PORT, help=f"TCP port (default {DEFAULT_PORT}; 0 = any free one)")
     p.add_argument("--auth", action="store_true", help="require logins and tokens on a loopback address too")
     p.add_argument("--competences", metavar="TOML", help="the centre's competence list "
-                   "(default scenarios/competences.toml)")
+                   "(default scenarios/centre/competences.toml)")
     p.add_argument("--max-upload", type=number(above=0, at_most=4096), default=64, metavar="MB",
                    help="largest request body in MB (default 64: an exercise's compressed telemetry is ~1 MB)")
     p.add_argument("--add-instructor", metavar="NAME", help="add an instructor (password from "

@@ -1,6 +1,6 @@
 """A training centre's list of competences, and the skills an exercise assesses.
 
-File (``scenarios/competences.toml`` is the shipped list; a centre passes its own to
+File (``scenarios/centre/competences.toml`` is the shipped list; a centre passes its own to
 ``kaxan server --competences FILE``)::
 
     [[competence]]
@@ -23,7 +23,7 @@ from ..common.config import read_toml, tables
 from ..common.errors import InputError
 from ..common.paths import REPO
 
-DEFAULT_FILE = REPO / "scenarios" / "competences.toml"
+DEFAULT_FILE = REPO / "scenarios" / "centre" / "competences.toml"
 ID_PATTERN = re.compile(r"[a-z0-9](?:[a-z0-9-]{0,62}[a-z0-9])?\Z")
 MAX_COMPETENCES = 200
 

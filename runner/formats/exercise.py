@@ -14,7 +14,7 @@ File layout (lengths in m, times in s of simulated time, angles in degrees)::
     area_radius = 60.0          # optional: leaving this horizontal radius around the start fails
     max_contacts = 2            # optional: more contacts (seabed, platform legs) fail
     competences = ["depth-control"]   # optional: the skills it assesses, ids of the centre's
-                                # competence list (scenarios/competences.toml; formats/competences.py):
+                                # competence list (scenarios/centre/competences.toml; formats/competences.py):
                                 # a passed attempt shows them in the trainee's logbook
 
     [[exercise.objective]]      # done one after the other
@@ -221,7 +221,7 @@ def parse_exercise(table, source: str, problems: list) -> Exercise | None:
     if not isinstance(competences, list) or not all(is_competence_id(c) for c in competences) \
             or len(set(competences)) != len(competences) or len(competences) > 32:
         problems.append(f"{where} competences: expected a list of distinct competence ids (a-z, 0-9, "
-                        f"'-'; scenarios/competences.toml), got {competences!r}"[:300])
+                        f"'-'; scenarios/centre/competences.toml), got {competences!r}"[:300])
         competences = []
 
     objectives = []

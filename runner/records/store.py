@@ -115,15 +115,13 @@ def trainee(db, name: str):
 def roster(db) -> list[dict]:
     """Every trainee, by name: attempts, distinct exercises passed, last attempt's time."""
     with db.session() as s:
-        passed = (select(Attempt.trainee_id, func.count(func.distinct(Attempt.exercise)).label("passed"))
-                  .where(Attempt.result == "PASS").group_by(Attempt.trainee_id).subquery())
-        rows = s.execute(
-            select(Trainee.name, func.count(Attempt.id), func.max(Attempt.started),
-                   func.coalesce(passed.c.passed, 0))
-            .outerjoin(Attempt, Attempt.trainee_id == Trainee.id)
-            .outerjoin(passed, passed.c.trainee_id == Trainee.id)
-            .group_by(Trainee.id, Trainee.name, passed.c.passed)).all()
-    out = [{"name": n, "attempts": k, "last": last, "passed": p} for n, k, last, p in rows]
+        names = dict(s.execute(select(Trainee.id, Trainee.name)).all())
+        stats = {tid: (k, last) for tid, k, last in s.execute(
+            select(Attempt.trainee_id, func.count(), func.max(Attempt.started)).group_by(Attempt.trainee_id))}
+        passed = dict(s.execute(select(Attempt.trainee_id, func.count(func.distinct(Attempt.exercise)))
+                                .where(Attempt.result == "PASS").group_by(Attempt.trainee_id)).all())
+    out = [{"name": n, "attempts": stats.get(tid, (0, None))[0], "last": stats.get(tid, (0, None))[1],
+            "passed": passed.get(tid, 0)} for tid, n in names.items()]
     out.sort(key=lambda r: name_key(r["name"]))
     return out
 
@@ -150,7 +148,7 @@ class Cell:
     attempts: int
     best: float | None          # best counted score (passed attempts), None if none passed
     passed: bool
-    scores: list                # every attempt's score in time order (a failed one scores 0)
+    scores: list                # the latest attempts' scores, oldest first (a failed one scores 0)
     last: str                   # result of the latest attempt
 
     @property
@@ -158,28 +156,45 @@ class Cell:
         return trend(self.scores)
 
 
+#: attempts per cell whose scores the matrix shows (the sparkline; the trend takes TREND_WINDOW)
+RECENT = 8
+
+
 def progress(db, trainee_name: str | None = None) -> dict:
-    """{"exercises": [...], "rows": [{"trainee": name, "cells": {exercise: Cell}}]}."""
-    q = (select(Trainee.name, Attempt.exercise, Attempt.result, Attempt.score, Attempt.started)
-         .join(Attempt, Attempt.trainee_id == Trainee.id).order_by(Attempt.started, Attempt.id))
-    if trainee_name is not None:
-        q = q.where(Trainee.key == name_key(trainee_name))
+    """{"exercises": [...], "rows": [{"trainee": name, "cells": {exercise: Cell}}]}: the counts
+    and best scores aggregated by the database, the scores of the RECENT latest attempts of
+    each cell (oldest first) for the trend."""
+    from sqlalchemy import case
+
+    where = [] if trainee_name is None else [Trainee.key == name_key(trainee_name)]
+    passed = case((Attempt.result == "PASS", 1), else_=0)
+    agg = (select(Attempt.trainee_id, Attempt.exercise, func.count(), func.max(passed),
+                  func.max(case((Attempt.result == "PASS", Attempt.score), else_=None)))
+           .join(Trainee, Trainee.id == Attempt.trainee_id).where(*where)
+           .group_by(Attempt.trainee_id, Attempt.exercise))
+    rank = func.row_number().over(partition_by=(Attempt.trainee_id, Attempt.exercise),
+                                  order_by=(Attempt.started.desc(), Attempt.id.desc())).label("rank")
+    ranked = (select(Attempt.trainee_id, Attempt.exercise, Attempt.score, Attempt.result, rank)
+              .join(Trainee, Trainee.id == Attempt.trainee_id).where(*where).subquery())
+    recent = select(ranked.c.trainee_id, ranked.c.exercise, ranked.c.score, ranked.c.result, ranked.c.rank) \
+        .where(ranked.c.rank <= RECENT)
     with db.session() as s:
-        rows = s.execute(q).all()
-        names = [n for n in s.scalars(select(Trainee.name)).all()] if trainee_name is None else []
+        names = dict(s.execute(select(Trainee.id, Trainee.name).where(*where)).all())
+        counts = s.execute(agg).all()
+        latest = s.execute(recent).all()
     cells: dict = {}
-    for name, exercise, result, score, _ in rows:
-        c = cells.setdefault(name, {}).setdefault(exercise, Cell(0, None, False, [], ""))
-        c.attempts += 1
-        c.scores.append(score if score is not None else 0.0)
-        c.last = result
-        if result == "PASS":
-            c.passed = True
-            if score is not None and (c.best is None or score > c.best):
-                c.best = score
-    all_names = sorted(set(names) | set(cells), key=name_key)
-    return {"exercises": sorted({r[1] for r in rows}),
-            "rows": [{"trainee": n, "cells": cells.get(n, {})} for n in all_names]}
+    for tid, exercise, k, was_passed, best in counts:
+        cells.setdefault(tid, {})[exercise] = Cell(k, best, bool(was_passed), [None] * min(k, RECENT), "")
+    for tid, exercise, score, result, r in latest:
+        c = cells[tid][exercise]
+        c.scores[len(c.scores) - r] = score if score is not None else 0.0
+        if r == 1:
+            c.last = result
+    rows = sorted(names.items(), key=lambda kv: name_key(kv[1]))
+    if trainee_name is not None:
+        rows = [kv for kv in rows if kv[0] in cells]
+    return {"exercises": sorted({e for _, e, *_ in counts}),
+            "rows": [{"trainee": n, "cells": cells.get(tid, {})} for tid, n in rows]}
 
 
 def _summary(a: Attempt, trainee_name: str, station_name: str | None) -> dict:
