@@ -19,6 +19,15 @@ if "KAXAN_RUNTIME_DIR" not in os.environ:
     os.environ["KAXAN_RUNTIME_DIR"] = tempfile.mkdtemp(prefix="kaxan-test-runtime-")
     atexit.register(shutil.rmtree, os.environ["KAXAN_RUNTIME_DIR"], True)
 
+# ... and the records and upload queues of `kaxan run --trainee` go here, not to the user's data folder
+if "KAXAN_DATA_DIR" not in os.environ:
+    import atexit
+    import shutil
+    import tempfile
+
+    os.environ["KAXAN_DATA_DIR"] = tempfile.mkdtemp(prefix="kaxan-test-data-")
+    atexit.register(shutil.rmtree, os.environ["KAXAN_DATA_DIR"], True)
+
 REPO = Path(__file__).resolve().parent.parent
 FMUS = REPO / "fmus"
 

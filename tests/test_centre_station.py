@@ -300,3 +300,22 @@ def test_a_server_others_can_reach_needs_an_instructor_first(tmp_path):
         assert httpx.get(f"{server.url}/api/attempts", auth=("maria", "correct horse")).json()[0]["station"] == "sim-1"
     finally:
         server.stop()
+
+
+@pytest.mark.parametrize("sig, status, says", [("SIGTERM", 143, "terminated"), ("SIGINT", 130, "interrupted")])
+def test_the_server_stops_cleanly_on_a_signal(tmp_path, sig, status, says):
+    import signal
+
+    from conftest import default_sigint
+
+    proc = subprocess.Popen(KAXAN + ["server", "--db", f"sqlite:///{tmp_path / 's.sqlite'}", "--port", "0"],
+                            env=_env(tmp_path, "server"), stderr=subprocess.PIPE, text=True, preexec_fn=default_sigint)
+    try:
+        assert "kaxan server: http://127.0.0.1:" in proc.stderr.readline()
+        proc.send_signal(getattr(signal, sig))
+        proc.wait(timeout=20)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == status
+    assert proc.stderr.read().strip().splitlines()[-1] == says
