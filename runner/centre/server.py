@@ -137,9 +137,14 @@ class Principal:
 
 
 class Denied(Exception):
+    """A request refused for who sent it (401: no or wrong credentials, 403: not allowed)."""
+
     def __init__(self, status: int, message: str):
-        super().__init__(message)
+        super().__init__(status, message)          # both in args: it pickles
         self.status, self.message = status, message
+
+    def __str__(self) -> str:
+        return self.message
 
 
 class Access:

@@ -1,14 +1,7 @@
 """Alembic's environment for the records (run by kaxan.runner.records.db, never by an alembic.ini):
-the connection and the models' metadata come in ``config.attributes``."""
+the connection and the models' metadata come in ``config.attributes``.  Imported by anything
+else (a tool that imports every module of the package) it does nothing."""
 from alembic import context
-
-config = context.config
-connection = config.attributes.get("connection")
-metadata = config.attributes["metadata"]
-
-if connection is None:          # offline SQL (alembic upgrade --sql) is not used by kaxan
-    raise RuntimeError("the records' migrations run through kaxan.runner.records.db.upgrade")
-
 
 
 def render_item(kind, obj, autogen_context):
@@ -18,8 +11,21 @@ def render_item(kind, obj, autogen_context):
     return False
 
 
-# batch mode: SQLite alters a table by copying it (ALTER TABLE is limited there)
-context.configure(connection=connection, target_metadata=metadata, render_as_batch=True,
-                  compare_type=True, render_item=render_item)
-with context.begin_transaction():
-    context.run_migrations()
+def run() -> None:
+    config = context.config
+    connection = config.attributes.get("connection")
+    if connection is None:      # offline SQL (alembic upgrade --sql) is not used by kaxan
+        raise RuntimeError("the records' migrations run through kaxan.runner.records.db.upgrade")
+    # batch mode: SQLite alters a table by copying it (ALTER TABLE is limited there)
+    context.configure(connection=connection, target_metadata=config.attributes["metadata"],
+                      render_as_batch=True, compare_type=True, render_item=render_item)
+    with context.begin_transaction():
+        context.run_migrations()
+
+
+try:
+    context.config
+except AttributeError:          # not run by Alembic
+    pass
+else:
+    run()
