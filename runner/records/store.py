@@ -182,18 +182,23 @@ def progress(db, trainee_name: str | None = None) -> dict:
         names = dict(s.execute(select(Trainee.id, Trainee.name).where(*where)).all())
         counts = s.execute(agg).all()
         latest = s.execute(recent).all()
+    # the two queries may see different attempts (an upload between them, on a database that
+    # reads committed rows): each cell is made from what its own query saw
+    recent_of: dict = {}
+    for tid, exercise, score, result, r in latest:
+        recent_of.setdefault((tid, exercise), []).append((r, score if score is not None else 0.0, result))
     cells: dict = {}
     for tid, exercise, k, was_passed, best in counts:
-        cells.setdefault(tid, {})[exercise] = Cell(k, best, bool(was_passed), [None] * min(k, RECENT), "")
-    for tid, exercise, score, result, r in latest:
-        c = cells[tid][exercise]
-        c.scores[len(c.scores) - r] = score if score is not None else 0.0
-        if r == 1:
-            c.last = result
+        cells.setdefault(tid, {})[exercise] = Cell(k, best, bool(was_passed), [], "")
+    for (tid, exercise), ranked_rows in recent_of.items():
+        ranked_rows.sort(reverse=True)                        # oldest first
+        c = cells.setdefault(tid, {}).setdefault(exercise, Cell(len(ranked_rows), None, False, [], ""))
+        c.scores = [score for _, score, _ in ranked_rows]
+        c.last = ranked_rows[-1][2]
     rows = sorted(names.items(), key=lambda kv: name_key(kv[1]))
     if trainee_name is not None:
         rows = [kv for kv in rows if kv[0] in cells]
-    return {"exercises": sorted({e for _, e, *_ in counts}),
+    return {"exercises": sorted({e for c in cells.values() for e in c}),
             "rows": [{"trainee": n, "cells": cells.get(tid, {})} for tid, n in rows]}
 
 
