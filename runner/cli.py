@@ -44,6 +44,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
                    "live state, faults, current, freeze ... (or one command)"),
     "compare": ("kaxan.runner.live.compare", "controller FMUs side by side: step tests and exercises -> "
                 "a table (score, rise, settling, overshoot, energy) and a plot"),
+    "server": ("kaxan.runner.centre.command", "the training centre's server: trainee records, progress, "
+               "the instructor's pages, live stations and their injects"),
     "report": ("kaxan.runner.training.report", "report card of an exercise attempt from its telemetry CSV (score, events, plots)"),
     "plot": ("kaxan.runner.live.plot", "thesis figure set (PNG) from a `kaxan run` telemetry CSV"),
     "bench": ("kaxan.runner.bench", "FMU speed vs numpy/numba RK4 and solve_ivp, C harness, real-time lateness and CPU"),
