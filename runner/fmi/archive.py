@@ -80,17 +80,18 @@ class FMUError(InputError, ValueError):
 
 
 # ---------------------------------------------------------------------------------- archive
-def _zip(path) -> zipfile.ZipFile:
-    regular_file(path, FMUError, missing="no such FMU file", what="FMU file")
+def _zip(path, error: type[Exception] = None, kind: str = "FMU") -> zipfile.ZipFile:
+    error = error or FMUError
+    regular_file(path, error, missing=f"no such {kind} file", what=f"{kind} file")
     try:
         return zipfile.ZipFile(path)
     except (zipfile.BadZipFile, zipfile.LargeZipFile, EOFError, ValueError, OverflowError) as exc:
-        raise FMUError(f"{path}: not an FMU: not a zip archive ({exc})") from None
+        raise error(f"{path}: not an {kind}: not a zip archive ({exc})") from None
     except OSError as exc:
-        raise FMUError(f"{path}: cannot read: {exc.strerror or exc}") from None
+        raise error(f"{path}: cannot read: {exc.strerror or exc}") from None
 
 
-def _entry_problem(info: zipfile.ZipInfo) -> str | None:
+def _entry_problem(info: zipfile.ZipInfo, kind: str = "FMU") -> str | None:
     name = info.filename
     if not name:
         return "an entry without a name"
@@ -101,7 +102,7 @@ def _entry_problem(info: zipfile.ZipInfo) -> str | None:
     if "\\" in name:
         return f"unsafe archive entry {name!r} (a backslash; FMI paths use '/')"
     if ".." in name.split("/"):
-        return f"unsafe archive entry {name!r} (a path outside the FMU)"
+        return f"unsafe archive entry {name!r} (a path outside the {kind})"
     if stat.S_ISLNK(info.external_attr >> 16):
         return f"unsafe archive entry {name!r} (a symbolic link)"
     if info.flag_bits & 0x1:
@@ -109,36 +110,56 @@ def _entry_problem(info: zipfile.ZipInfo) -> str | None:
     return None
 
 
-def check_archive(path) -> list[zipfile.ZipInfo]:
-    """The entries of the FMU at ``path`` after the checks of the module docstring."""
-    with _zip(path) as zf:
+def check_archive(path, error: type[Exception] = None, kind: str = "FMU",
+                  required: str = DESCRIPTION) -> list[zipfile.ZipInfo]:
+    """The entries of the archive at ``path`` (an FMU, or an SSP with ``kind="SSP"`` and its
+    own ``error`` and ``required`` top-level entry) after the checks of the module docstring."""
+    error = error or FMUError
+    with _zip(path, error, kind) as zf:
         infos = zf.infolist()
     if len(infos) > MAX_ENTRIES:
-        raise FMUError(f"{path}: {len(infos)} archive entries, more than {MAX_ENTRIES}: not an FMU")
+        raise error(f"{path}: {len(infos)} archive entries, more than {MAX_ENTRIES}: not an {kind}")
     seen, total = set(), 0
     for info in infos:
-        problem = _entry_problem(info)
+        problem = _entry_problem(info, kind)
         if problem:
-            raise FMUError(f"{path}: {problem}")
+            raise error(f"{path}: {problem}")
         key = "/".join(p for p in info.filename.split("/") if p not in ("", "."))
         if key in seen:
-            raise FMUError(f"{path}: archive entry {info.filename!r} appears twice")
+            raise error(f"{path}: archive entry {info.filename!r} appears twice")
         seen.add(key)
         total += info.file_size
     if total > MAX_UNPACKED_BYTES:
-        raise FMUError(f"{path}: unpacks to {total / 1024 ** 3:.1f} GiB, more than "
-                       f"{MAX_UNPACKED_BYTES / 1024 ** 3:.0f} GiB (a zip bomb?)")
-    md = next((i for i in infos if i.filename == DESCRIPTION), None)
+        raise error(f"{path}: unpacks to {total / 1024 ** 3:.1f} GiB, more than "
+                    f"{MAX_UNPACKED_BYTES / 1024 ** 3:.0f} GiB (a zip bomb?)")
+    md = next((i for i in infos if i.filename == required), None)
     if md is None:
-        raise FMUError(f"{path}: not an FMU: no {DESCRIPTION} at the top of the archive")
+        raise error(f"{path}: not an {kind}: no {required} at the top of the archive")
     if md.file_size > MAX_DESCRIPTION_BYTES:
-        raise FMUError(f"{path}: {DESCRIPTION} is {md.file_size / 1024 ** 2:.0f} MiB, more than "
-                       f"{MAX_DESCRIPTION_BYTES // 1024 ** 2} MiB")
+        raise error(f"{path}: {required} is {md.file_size / 1024 ** 2:.0f} MiB, more than "
+                    f"{MAX_DESCRIPTION_BYTES // 1024 ** 2} MiB")
     return infos
 
 
-def _copy_entry(zf: zipfile.ZipFile, info: zipfile.ZipInfo, path, target: Path, limit: int) -> int:
+def unpack(path, infos: list[zipfile.ZipInfo], dest: Path, error: type[Exception] = None) -> None:
+    """Copy the checked entries ``infos`` of the archive ``path`` into the folder ``dest``, one
+    by one and at most their stated size (and :data:`MAX_UNPACKED_BYTES` in all)."""
+    error = error or FMUError
+    budget = MAX_UNPACKED_BYTES
+    with _zip(path, error) as zf:
+        for info in infos:
+            target = dest.joinpath(*PurePosixPath(info.filename).parts)
+            if info.is_dir():
+                target.mkdir(parents=True, exist_ok=True)
+                continue
+            target.parent.mkdir(parents=True, exist_ok=True)
+            budget -= _copy_entry(zf, info, path, target, min(info.file_size, budget), error)
+
+
+def _copy_entry(zf: zipfile.ZipFile, info: zipfile.ZipInfo, path, target: Path, limit: int,
+                error: type[Exception] = None) -> int:
     """Stream one entry into the file ``target``, at most ``limit`` bytes; the bytes written."""
+    error = error or FMUError
     done = 0
     try:
         with zf.open(info) as src, open(target, "wb") as dst:
@@ -148,31 +169,33 @@ def _copy_entry(zf: zipfile.ZipFile, info: zipfile.ZipInfo, path, target: Path, 
                     break
                 done += len(chunk)
                 if done > limit:
-                    raise FMUError(f"{path}: archive entry {info.filename} is larger than its "
+                    raise error(f"{path}: archive entry {info.filename} is larger than its "
                                    "directory says (or than the unpack limit)")
                 dst.write(chunk)
-    except FMUError:
+    except error:
         raise
     except OSError as exc:
         if exc.filename is not None or isinstance(exc, PermissionError):   # writing the target
             raise
-        raise FMUError(f"{path}: archive entry {info.filename} is damaged ({exc})") from None
+        raise error(f"{path}: archive entry {info.filename} is damaged ({exc})") from None
     except Exception as exc:  # CRC error, truncated data, zlib.error, unknown compression ...
-        raise FMUError(f"{path}: archive entry {info.filename} is damaged ({exc})") from None
+        raise error(f"{path}: archive entry {info.filename} is damaged ({exc})") from None
     return done
 
 
-def _read_entry(zf: zipfile.ZipFile, info: zipfile.ZipInfo, path, limit: int) -> bytes:
+def _read_entry(zf: zipfile.ZipFile, info: zipfile.ZipInfo, path, limit: int,
+                error: type[Exception] = None) -> bytes:
+    error = error or FMUError
     try:
         with zf.open(info) as f:
             data = f.read(limit + 1)
     except (zipfile.BadZipFile, EOFError, OSError, RuntimeError, NotImplementedError,
             ValueError) as exc:       # CRC error, truncated data, unknown compression ...
-        raise FMUError(f"{path}: archive entry {info.filename} is damaged ({exc})") from None
+        raise error(f"{path}: archive entry {info.filename} is damaged ({exc})") from None
     except Exception as exc:  # zlib.error and the like: a damaged stream
-        raise FMUError(f"{path}: archive entry {info.filename} is damaged ({exc})") from None
+        raise error(f"{path}: archive entry {info.filename} is damaged ({exc})") from None
     if len(data) > limit:
-        raise FMUError(f"{path}: archive entry {info.filename} is larger than its directory says")
+        raise error(f"{path}: archive entry {info.filename} is larger than its directory says")
     return data
 
 
@@ -528,15 +551,7 @@ def extract(path, unzipdir: str | Path | None = None, model_description=None, *,
         raise FMUError(f"{path}: cannot create a folder to unpack it: {exc.strerror or exc}") from None
     try:
         dest.mkdir(parents=True, exist_ok=True)
-        budget = MAX_UNPACKED_BYTES
-        with _zip(path) as zf:
-            for info in infos:
-                target = dest.joinpath(*PurePosixPath(info.filename).parts)
-                if info.is_dir():
-                    target.mkdir(parents=True, exist_ok=True)
-                    continue
-                target.parent.mkdir(parents=True, exist_ok=True)
-                budget -= _copy_entry(zf, info, path, target, min(info.file_size, budget))
+        unpack(path, infos, dest)
         name = binary_name(md)
         if name is not None:
             check_binary(dest / name, md.fmiVersion, where=f"{path}: {name}", probe=probe,

@@ -13,7 +13,10 @@ Usage::
 The file format is the Open Simulation Platform's ``OspSystemStructure.xml`` (OSP-IS, the format
 libcosim reads, so ``kaxan validate --system`` can run the same file there): ``<Simulators>``
 with ``source`` (an FMU path relative to the file), optional ``stepSize`` and
-``<InitialValues>``, and ``<Connections>`` of ``<VariableConnection>`` pairs (output, input).
+``<InitialValues>``, and ``<Connections>`` of ``<VariableConnection>`` pairs (output, input);
+or an SSP 1.0 archive (``.ssp``, :mod:`kaxan.runner.fmi.ssp`), read into the same
+:class:`SystemStructure`.  A file without a step takes the first FMU's DefaultExperiment
+stepSize (:func:`resolve_step`); :func:`write_osp` writes a structure back as OSP-IS.
 
 The master steps every FMU with the same fixed communication step ``h`` and holds each
 connected input constant over a step (zero-order hold), so the coupling is first-order accurate
@@ -85,6 +88,8 @@ class SystemStructure:
     step_size: float
     simulators: list[Simulator]
     connections: list[Connection]
+    #: the default experiment's stop time (an SSP's; OSP-IS has none)
+    stop_time: float | None = None
 
     def simulator(self, name: str) -> Simulator:
         for s in self.simulators:
@@ -131,9 +136,14 @@ def _initial_value(element, where: str):
 
 
 def load_system(path: str | Path) -> SystemStructure:
-    """Read and check an OSP-IS ``OspSystemStructure.xml``; SystemStructureError names the file
-    and the element of any mistake."""
+    """Read and check an OSP-IS ``OspSystemStructure.xml`` or an SSP archive (``.ssp``:
+    :func:`kaxan.runner.fmi.ssp.read_ssp`); SystemStructureError names the file and the element
+    of any mistake."""
     path = Path(path)
+    from .ssp import is_ssp, read_ssp
+
+    if is_ssp(path):
+        return read_ssp(path)
     try:
         root = ET.parse(path).getroot()
     except OSError as exc:
@@ -173,14 +183,7 @@ def load_system(path: str | Path) -> SystemStructure:
             simulators.append(Simulator(name, fmu, sim_step, values))
     if not simulators:
         raise SystemStructureError(f"{path}: no <Simulators><Simulator .../></Simulators>")
-    steps = {s.step_size for s in simulators if s.step_size is not None}
-    if step_size is None:
-        if len(steps) > 1:
-            raise SystemStructureError(f"{path}: simulators have different stepSize and there is no <BaseStepSize>")
-        step_size = steps.pop() if steps else 0.01
-    if any(abs(s - step_size) > 1e-12 * step_size for s in steps):
-        raise SystemStructureError(f"{path}: every simulator must step with the base step "
-                                   f"{step_size} s (multi-rate coupling is not supported)")
+    step_size = resolve_step(path, step_size, simulators)
     names = {s.name for s in simulators}
     connections: list[Connection] = []
     for block in _children(root, "Connections"):
@@ -201,11 +204,74 @@ def load_system(path: str | Path) -> SystemStructure:
     dupes = sorted({f"{s}.{v}" for s, v in targets if targets.count((s, v)) > 1})
     if dupes:
         raise SystemStructureError(f"{path}: inputs connected twice: {', '.join(dupes)}")
-    _check_interfaces(path, simulators, connections)
+    check_interfaces(path, simulators, connections)
     return SystemStructure(path, start_time, step_size, simulators, connections)
 
 
-def _check_interfaces(path: Path, simulators: list[Simulator], connections: list[Connection]) -> None:
+def resolve_step(path: Path, step_size: float | None, simulators: list[Simulator]) -> float:
+    """The system's communication step: the file's, else the simulators' common stepSize,
+    else the first FMU's DefaultExperiment stepSize (the model's own default, not one of the
+    runner's); every simulator must step with it (multi-rate coupling is not supported)."""
+    steps = {s.step_size for s in simulators if s.step_size is not None}
+    if step_size is None:
+        if len(steps) > 1:
+            raise SystemStructureError(f"{path}: simulators have different step sizes and the file gives "
+                                       "no base step")
+        if steps:
+            step_size = steps.pop()
+        else:
+            from .archive import read_model
+
+            experiment = read_model(simulators[0].source).defaultExperiment
+            step_size = getattr(experiment, "stepSize", None)
+            if step_size is None:
+                raise SystemStructureError(f"{path}: no step size: the file gives none and "
+                                           f"{simulators[0].source.name} has no DefaultExperiment stepSize")
+            step_size = float(step_size)
+    if any(abs(s - step_size) > 1e-12 * step_size for s in steps):
+        raise SystemStructureError(f"{path}: every simulator must step with the base step "
+                                   f"{step_size} s (multi-rate coupling is not supported)")
+    return step_size
+
+
+def write_osp(system: SystemStructure, path: str | Path, sources: dict[str, str] | None = None) -> Path:
+    """Write ``system`` as an OSP-IS file at ``path``; ``sources``: simulator -> the ``source``
+    to write (default: each FMU's absolute path).  The sweeps snapshot any system this way."""
+    root = ET.Element("OspSystemStructure", xmlns=NAMESPACE, version="0.1")
+    ET.SubElement(root, "StartTime").text = repr(float(system.start_time))
+    ET.SubElement(root, "BaseStepSize").text = repr(float(system.step_size))
+    ET.SubElement(root, "Algorithm").text = "fixedStep"
+    sims = ET.SubElement(root, "Simulators")
+    for sim in system.simulators:
+        el = ET.SubElement(sims, "Simulator", name=sim.name,
+                           source=(sources or {}).get(sim.name, str(sim.source)))
+        if sim.step_size is not None:
+            el.set("stepSize", repr(float(sim.step_size)))
+        if sim.initial_values:
+            block = ET.SubElement(el, "InitialValues")
+            for var, value in sim.initial_values.items():
+                iv = ET.SubElement(block, "InitialValue", variable=var)
+                if isinstance(value, bool):
+                    ET.SubElement(iv, "Boolean", value="true" if value else "false")
+                elif isinstance(value, int):
+                    ET.SubElement(iv, "Integer", value=str(value))
+                elif isinstance(value, float):
+                    ET.SubElement(iv, "Real", value=repr(value))
+                else:
+                    ET.SubElement(iv, "String", value=str(value))
+    if system.connections:
+        conns = ET.SubElement(root, "Connections")
+        for c in system.connections:
+            vc = ET.SubElement(conns, "VariableConnection")
+            for sim, var in (c.source, c.target):
+                ET.SubElement(vc, "Variable", simulator=sim, name=var)
+    ET.indent(root)
+    path = Path(path)
+    ET.ElementTree(root).write(path, encoding="utf-8", xml_declaration=True)
+    return path
+
+
+def check_interfaces(path: Path, simulators: list[Simulator], connections: list[Connection]) -> None:
     """Every name of the file against its FMU's model description, before anything is loaded:
     initial values name variables, connections go from a Real output to a Real input (FMI 2.0
     sets only inputs while stepping)."""
@@ -240,6 +306,9 @@ class CoSimulation:
                   ``rov_x0 ..``) starts at the connected output's initial value (False: as the
                   file and ``start_values`` say, as libcosim runs it)
     ``initialize``  False: instantiate only; the first :meth:`reset` initialises (the sweeps)
+    ``initial_exchange``  False: the connected inputs start at 0.0 instead of the connected
+                  outputs' initial values (FMPy's ``simulate_ssp`` does this; ``kaxan validate``
+                  compares it with the same rule)
     Other keyword arguments (``tolerance``, ``default_tolerance``, ``validate``) go to every
     :class:`FMUSession`.
     """
@@ -247,7 +316,7 @@ class CoSimulation:
     def __init__(self, system: SystemStructure, coupling: str = "jacobi",
                  step_size: float | None = None, start_values: dict | None = None,
                  required=None, match_initial: bool = True, initialize: bool = True,
-                 **session_options):
+                 initial_exchange: bool = True, **session_options):
         if coupling not in COUPLINGS:
             raise ValueError(f"coupling must be one of {', '.join(COUPLINGS)}, not {coupling!r}")
         self.system = system
@@ -276,6 +345,7 @@ class CoSimulation:
         #: (after the exchange an output with direct feedthrough reflects the new inputs)
         self.observer = None
         self.match_initial = match_initial
+        self.initial_exchange = initial_exchange
         if initialize:
             self._exchange_all()
             if match_initial:
@@ -374,7 +444,12 @@ class CoSimulation:
 
     def _exchange_all(self) -> None:
         """Initial values of the connected inputs: one pass in the file's order (the outputs
-        right after initialisation, as libcosim's initialisation iteration gives them)."""
+        right after initialisation, as libcosim's initialisation iteration gives them); 0.0
+        without ``initial_exchange``."""
+        if not getattr(self, "initial_exchange", True):
+            for _, readers, setter in self._transfers:
+                setter([0.0] * len(setter.names))
+            return
         for sim in self._order:
             self._exchange(sim)
 
