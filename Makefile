@@ -13,7 +13,7 @@ $(STAMP): pyproject.toml tools/system-packages.txt
 	tools/install-system-deps
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
-	$(BIN)/pip install --quiet -e '.[test,bench]'
+	$(BIN)/pip install --quiet -e '.[test,bench,crosscheck]'
 	touch $(STAMP)
 
 # With a display: the interactive simulator (normal mode, gamepad or keyboard, 3D viewer).

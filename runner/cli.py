@@ -47,6 +47,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "bench": ("kaxan.runner.bench", "FMU speed vs numpy/numba RK4 and solve_ivp, C harness, real-time lateness and CPU"),
     "view": ("kaxan.viewer.view", "3D view of the ROV: live stream, --replay RUN.csv, --screenshot(s) offscreen"),
     "table44": ("kaxan.runner.sweep.table44", "thesis table 4.4: depth-step rise/settling/overshoot of KaxanROV.fmu vs the thesis"),
+    "export": ("kaxan.runner.export.command", "a system file as an SSP 1.0 archive (--ssp) or as one co-simulation FMU (--fmu)"),
     "claims": ("kaxan.runner.claims.command", "the numbers the docs publish (README, RESULTS.md, fmus/*.md) measured "
                "again from the FMUs; exit status = number that disagree"),
     "calibrate": ("kaxan.runner.sweep.calibrate", "fit the yaw, roll, pitch and heave coefficients to thesis tables 4.1-5.3 (scipy)"),

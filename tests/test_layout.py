@@ -14,6 +14,7 @@ ALLOWED = {
     "fmi": {"common"},
     "build": {"common"},
     "crosscheck": {"common", "fmi", "build"},
+    "export": {"common", "fmi"},
     "thesis": {"common", "fmi"},
     "formats": {"common", "fmi"},
     "sweep": {"common", "fmi", "thesis", "formats"},

@@ -174,8 +174,10 @@ def exclusive(lock_path: str | Path):
 
 
 @contextlib.contextmanager
-def atomic_output(path: str | Path, inputs: dict | None = None):
-    """Yield a temporary path beside ``path`` (same suffix); rename it onto ``path`` on success.
+def atomic_output(path: str | Path, inputs: dict | None = None, shared: bool = False):
+    """Yield a temporary path beside ``path`` (same suffix); rename it onto ``path`` on success
+    (``shared``: with the permissions a new file gets under the umask, not the temporary
+    file's 0600: a file made to be handed on, as ``kaxan export``'s).
 
     On any exception the temporary file is removed and ``path`` is untouched; an
     ``OSError`` (full disk, read-only folder ...) becomes :class:`OutputError` naming ``path``."""
@@ -206,6 +208,10 @@ def atomic_output(path: str | Path, inputs: dict | None = None):
         raise OutputError(f"{path}: cannot write: {describe_os_error(exc, path.parent)}") from None
     try:
         yield Path(tmp)
+        if shared:
+            umask = os.umask(0)
+            os.umask(umask)
+            os.chmod(tmp, 0o666 & ~umask)
         os.replace(tmp, path)
     except OSError as exc:
         with contextlib.suppress(OSError):

@@ -159,6 +159,19 @@ def run_host(fmu: Path, *, steps: int = 100, step_size: float | None = None,
             binary = Path(tmp) / Path(member).name
             binary.write_bytes(zf.read(member))
             args = [str(binary), fmi, guid, repr(step_size), str(steps), "--name", instance_name]
+            resources = [i for i in zf.infolist() if i.filename.startswith("resources/")]
+            if resources:       # an FMU that reads its resources (a container FMU: its FMUs)
+                from ..fmi.archive import check_archive, unpack
+
+                check_archive(fmu)
+                unpack(fmu, resources, Path(tmp) / "fmu")
+                folder = Path(tmp) / "fmu" / "resources"
+                if platform == "win64":
+                    where = "Z:" + str(folder).replace("/", "\\") + "\\"
+                    location = where if fmi == "3" else "file:///" + where.replace("\\", "/")
+                else:
+                    location = str(folder) + "/" if fmi == "3" else folder.as_uri()
+                args += ["--resources", location]
             for name, value in (start_values or {}).items():
                 if name not in info:
                     raise HostError(f"{fmu.name} has no variable {name!r}")

@@ -300,7 +300,7 @@ def write_ssp(system: SystemStructure, path: str | Path, name: str | None = None
     if problems:           # what we write must be valid: a bug of ours, not the user's input
         raise RuntimeError(f"the SSD written for {system.path} breaks the SSP 1.0 schema: {problems[0]}")
     data = etree.tostring(tree, xml_declaration=True, encoding="UTF-8", pretty_print=True)
-    with atomic_output(path, inputs) as tmp:
+    with atomic_output(path, inputs, shared=True) as tmp:
         with zipfile.ZipFile(tmp, "w") as zf:
             stamp = (1980, 1, 1, 0, 0, 0)       # reproducible bytes
             zf.writestr(zipfile.ZipInfo(SSD_NAME, stamp), data, compress_type=zipfile.ZIP_DEFLATED)

@@ -43,6 +43,7 @@ typedef struct { unsigned vr; int value; } BoolStart;
 static struct {
     const char* binary; int fmi; const char* guid; double step; long steps;
     double tolerance; int tolerance_defined; const char* name; int logging; int state;
+    const char* resources;   /* fmi2: the resources folder's URI; fmi3: its path ("": none) */
     RealStart reals[MAX_VALUES]; int nreals;
     BoolStart bools[MAX_VALUES]; int nbools;
     unsigned outs[MAX_VALUES]; int nouts;
@@ -89,7 +90,7 @@ static struct {
 } f2;
 
 static fmi2Component start2(const char* name, fmi2CallbackFunctions* callbacks) {
-    fmi2Component c = f2.instantiate(name, fmi2CoSimulation, opt.guid, "", callbacks, fmi2False, opt.logging);
+    fmi2Component c = f2.instantiate(name, fmi2CoSimulation, opt.guid, opt.resources, callbacks, fmi2False, opt.logging);
     if (!c) { printf("fail fmi2Instantiate NULL\n"); failures++; return NULL; }
     if (!check("fmi2SetupExperiment", f2.setup(c, opt.tolerance_defined, opt.tolerance, 0.0, fmi2False, 0.0))) return c;
     for (int k = 0; k < opt.nreals; ++k) {
@@ -183,7 +184,7 @@ static struct {
 } f3;
 
 static fmi3Instance start3(const char* name) {
-    fmi3Instance c = f3.instantiate(name, opt.guid, "", fmi3False, opt.logging ? fmi3True : fmi3False, fmi3False, fmi3False,
+    fmi3Instance c = f3.instantiate(name, opt.guid, opt.resources, fmi3False, opt.logging ? fmi3True : fmi3False, fmi3False, fmi3False,
                                     NULL, 0, (fmi3InstanceEnvironment)name, log3, NULL);
     if (!c) { printf("fail fmi3InstantiateCoSimulation NULL\n"); failures++; return NULL; }
     for (int k = 0; k < opt.nreals; ++k) {
@@ -275,14 +276,14 @@ static int libm_loaded(void) {
 
 static void usage(void) {
     fprintf(stderr, "usage: fmu_host BINARY 2|3 GUID STEP_SIZE STEPS [--real VR=X] [--bool VR=0|1] [--out VR] "
-                    "[--tolerance TOL] [--name NAME] [--log] [--state]\n");
+                    "[--tolerance TOL] [--name NAME] [--resources URI_OR_PATH] [--log] [--state]\n");
     exit(2);
 }
 
 int main(int argc, char** argv) {
     if (argc < 6) usage();
     opt.binary = argv[1]; opt.fmi = atoi(argv[2]); opt.guid = argv[3];
-    opt.step = strtod(argv[4], NULL); opt.steps = strtol(argv[5], NULL, 10); opt.name = "host";
+    opt.step = strtod(argv[4], NULL); opt.steps = strtol(argv[5], NULL, 10); opt.name = "host"; opt.resources = "";
     if ((opt.fmi != 2 && opt.fmi != 3) || !(opt.step > 0.0) || opt.steps < 0) usage();
     for (int k = 6; k < argc; ++k) {
         const char* a = argv[k];
@@ -290,6 +291,7 @@ int main(int argc, char** argv) {
         else if (!strcmp(a, "--state")) opt.state = 1;
         else if (k + 1 >= argc) usage();
         else if (!strcmp(a, "--name")) opt.name = argv[++k];
+        else if (!strcmp(a, "--resources")) opt.resources = argv[++k];
         else if (!strcmp(a, "--tolerance")) { opt.tolerance = strtod(argv[++k], NULL); opt.tolerance_defined = 1; }
         else if (!strcmp(a, "--out") && opt.nouts < MAX_VALUES) opt.outs[opt.nouts++] = (unsigned)strtoul(argv[++k], NULL, 10);
         else if (!strcmp(a, "--real") && opt.nreals < MAX_VALUES) {
