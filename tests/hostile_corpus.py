@@ -242,3 +242,62 @@ def snapshot(folder: Path) -> dict[str, tuple]:
         for name in dirs:
             out[str((Path(root) / name).relative_to(folder)) + "/"] = ("dir",)
     return out
+
+
+# ------------------------------------------------------------------------------------ SSPs
+SSD_NAME = "SystemStructure.ssd"
+
+
+def good_ssp(folder: Path) -> Path:
+    """systems/kaxan-tether.xml exported as an SSP archive (kaxan export --ssp)."""
+    from kaxan.runner.fmi.ssp import write_ssp
+    from kaxan.runner.fmi.system import load_system
+
+    return write_ssp(load_system(REPO / "systems" / "kaxan-tether.xml"), folder / "good.ssp")
+
+
+def ssp_variant(folder: Path, name: str, src: Path, ssd_change=None, drop: str | None = None,
+                extra=()) -> Path:
+    """A copy of the SSP ``src``: its SSD text changed by ``ssd_change`` (which must change
+    it), the entry ``drop`` left out, ``extra`` entries added."""
+    def change(entry, data):
+        if entry == drop:
+            return None
+        if entry == SSD_NAME and ssd_change:
+            new = ssd_change(data.decode())
+            assert new != data.decode(), "the corpus change did not apply: the SSD changed shape"
+            return new.encode()
+        return data
+    return rezip(src, folder / name, change, extra)
+
+
+def ssp_classes(folder: Path) -> dict[str, tuple[Path, str]]:
+    """Hostile SSPs: {class: (path, what the one line must name)}."""
+    good = good_ssp(folder)
+    escape = zipfile.ZipInfo("../../" + ESCAPE_NAMES[0])
+    return {
+        "zip-slip": (ssp_variant(folder, "slip.ssp", good, extra=[(escape, b"x")]), "unsafe archive entry"),
+        "fmu-missing": (ssp_variant(folder, "nofmu.ssp", good, drop="resources/Tether.fmu"),
+                        "<ssd:Component name='tether'>: source 'resources/Tether.fmu' is not in the archive"),
+        "source-outside": (ssp_variant(folder, "outside.ssp", good, lambda t: t.replace(
+            'source="resources/Tether.fmu"', 'source="../fmus/Tether.fmu"')), "points outside the SSP"),
+        "missing-variable": (ssp_variant(folder, "novar.ssp", good, lambda t: t.replace(
+            'endConnector="rov_x"', 'endConnector="rov_q"')), "tether has no connector 'rov_q'"),
+        "unit-mismatch": (ssp_variant(folder, "units.ssp", good, lambda t: t.replace(
+            'startConnector="attach_x" endElement="tether" endConnector="rov_x"',
+            'startConnector="attach_x" endElement="tether" endConnector="rov_vx"').replace(
+            'startConnector="attach_vx" endElement="tether" endConnector="rov_vx"',
+            'startConnector="attach_vx" endElement="tether" endConnector="rov_x"')),
+            "unit mismatch: vehicle.attach_x is in 'm', tether.rov_vx in 'm/s'"),
+        "connector-unit": (ssp_variant(folder, "conunit.ssp", good, lambda t: t.replace(
+            '<ssd:Connector name="rov_x" kind="input">\n            <ssc:Real unit="m"/>',
+            '<ssd:Connector name="rov_x" kind="input">\n            <ssc:Real unit="N"/>')),
+            "<ssd:Connector name='rov_x'>: unit 'N', but Tether.fmu's rov_x is in 'm'"),
+        "schema": (ssp_variant(folder, "schema.ssp", good, lambda t: t.replace(
+            'endConnector="rov_y"', 'endKonnector="rov_y"')), "(the SSP 1.0 schema)"),
+        "malformed-ssd": (ssp_variant(folder, "xml.ssp", good, lambda t: t[:200]), "not well-formed XML"),
+        "no-ssd": (ssp_variant(folder, "nossd.ssp", good, drop=SSD_NAME), "no SystemStructure.ssd"),
+        "not-a-zip": (write(folder, "text.ssp", "not an archive\n"), "not a zip archive"),
+        "directory": (directory(folder, "folder.ssp"), "folder.ssp"),
+        "missing": (folder / "missing.ssp", "missing.ssp"),
+    }

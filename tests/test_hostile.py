@@ -867,3 +867,28 @@ def test_zip_bomb_is_refused_from_its_directory(corpus, sandbox, capfd, monkeypa
     bomb = hc.zip_bomb_directory(sandbox.work)
     err = check(sandbox, corpus, RUN + ["--fmu", bomb], 2, "bomb.fmu", capfd)
     assert "zip bomb" in err
+
+
+# --------------------------------------------------------------------------- SSP x command
+SSP_CLASSES = ["zip-slip", "fmu-missing", "source-outside", "missing-variable", "unit-mismatch",
+               "connector-unit", "schema", "malformed-ssd", "no-ssd", "not-a-zip", "directory",
+               "missing"]
+
+
+@pytest.fixture(scope="module")
+def ssp_corpus(tmp_path_factory) -> dict:
+    d = tmp_path_factory.mktemp("hostile-ssp")
+    return {"dir": d, "ssp": hc.ssp_classes(d)}
+
+
+@pytest.mark.parametrize("command", ["run", "export", "validate"])
+@pytest.mark.parametrize("kind", SSP_CLASSES)
+def test_hostile_ssp(command, kind, ssp_corpus, sandbox, capfd):
+    """A bad SSP archive is one line naming the element (and the archive) and exit 2, whatever
+    reads it; nothing unpacked is left behind and no entry escapes (the FMU archive rules)."""
+    path, culprit = ssp_corpus["ssp"][kind]
+    argv = {"run": RUN + ["--system", path], "export": ["export", path, "--ssp", "out.ssp"],
+            "validate": ["validate", "--system", path, "--steps", "5"]}[command]
+    err = check(sandbox, ssp_corpus, argv, 2, culprit, capfd)
+    assert path.name in err, err
+    assert not Path("out.ssp").exists()

@@ -559,7 +559,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("fmus", nargs="*", type=input_path, help="FMU files to check "
                         "(fmus/KaxanROV.fmu: the shipped one when there is no such file here)")
     parser.add_argument("--system", action="append", default=[], type=input_path, metavar="FILE",
-                        help="an OSP-IS system file (systems/kaxan-tether.xml): run it in OSP libcosim "
+                        help="a system file, OSP-IS (systems/kaxan-tether.xml) or SSP (.ssp: also in Ecos and FMPy's SSP master): run it in OSP libcosim "
                              "and in the fmpy master (Jacobi coupling) and compare every output and "
                              f"connected input at every step (agreement: {RTOL:g} x (1 + max |value|)); "
                              "repeatable; --start NAME=VALUE may name tether.NAME")

@@ -453,10 +453,25 @@ class _Units:
 def read_ssp(path: str | Path) -> SystemStructure:
     """The :class:`~kaxan.runner.fmi.system.SystemStructure` of the SSP archive ``path``,
     checked as the module docstring says (SystemStructureError names the element)."""
-    from .archive import MAX_DESCRIPTION_BYTES, _read_entry, _zip, read_model
-
     path = Path(path)
     folder, infos = _unpack(path)
+    try:
+        return _read_unpacked(path, folder, infos)
+    except BaseException:       # a bad archive leaves nothing behind
+        _discard(folder)
+        raise
+
+
+def _discard(folder: Path) -> None:
+    for key, f in list(_unpacked.items()):
+        if f == folder:
+            del _unpacked[key]
+    shutil.rmtree(folder, ignore_errors=True)
+
+
+def _read_unpacked(path: Path, folder: Path, infos) -> SystemStructure:
+    from .archive import MAX_DESCRIPTION_BYTES, _read_entry, _zip, read_model
+
     members = {"/".join(p for p in i.filename.split("/") if p not in ("", ".")) for i in infos if not i.is_dir()}
     with _zip(path, SystemStructureError, "SSP") as zf:
         data = _read_entry(zf, zf.getinfo(SSD_NAME), path, MAX_DESCRIPTION_BYTES, SystemStructureError)

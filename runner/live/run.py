@@ -34,7 +34,7 @@ when 47801 is taken, and exists only while a window is open), and it takes only 
 instructor's commands, behind a token, each connection limited, so nothing a console sends
 can pass for the trainee's input.
 
-Systems: ``--system FILE`` (an OSP-IS ``OspSystemStructure.xml``, runner/fmi/system.py) flies
+Systems: ``--system FILE`` (an OSP-IS ``OspSystemStructure.xml`` or an SSP ``.ssp``, runner/fmi/system.py) flies
 the coupled FMUs instead of one: the vehicle is the file's first simulator and takes the
 scenario and the operator's inputs; every FMU steps with the scenario's step.  ``--coupling``
 chooses the master's algorithm (:data:`DEFAULT_COUPLING`, see its comment); with a tether the
@@ -73,7 +73,7 @@ def add_arguments(p) -> None:
         "\n\nkeys and gamepad mapping: README.md (key map), runner/README.md"
     p.formatter_class = argparse.RawDescriptionHelpFormatter
     p.add_argument("--fmu", type=input_path, default=None, help=f"FMU with the interface of fmus/KaxanROV.md (default: the shipped {shown(DEFAULT_FMU)})")
-    p.add_argument("--system", type=input_path, metavar="XML", help="fly an OSP-IS system file instead of one FMU "
+    p.add_argument("--system", type=input_path, metavar="FILE", help="fly a system file (OSP-IS .xml or SSP .ssp) instead of one FMU "
                    "(systems/kaxan-tether.xml: the ROV on its umbilical); its first simulator is the vehicle")
     p.add_argument("--coupling", choices=("jacobi", "gauss-seidel"), default=None,
                    help=f"co-simulation master of --system (default {DEFAULT_COUPLING}: smaller coupling "

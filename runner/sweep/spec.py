@@ -42,7 +42,7 @@ sampling plan, the time grid and the metrics.  Example (the shipped ones are in
 Names in ``[vary]`` may also be run settings (``stop_time``, ``step``,
 ``tolerance``) or ``[scenario]`` fields.
 
-Instead of ``fmu`` a spec may name a co-simulation system, an OSP-IS file
+Instead of ``fmu`` a spec may name a co-simulation system, an OSP-IS file or an SSP archive
 (:mod:`kaxan.runner.fmi.system`)::
 
     system = "../systems/kaxan-tether.xml"
@@ -172,7 +172,7 @@ class SweepSpec:
     batch: int | None
     reference: dict | None        # {"file": Path, "title": str, "label": str}
     raw: dict
-    system: Path | None = None    # an OSP-IS system file instead of one FMU
+    system: Path | None = None    # a system file (OSP-IS or SSP) instead of one FMU
     coupling: str = COUPLINGS[0]
     recording: str = RECORDINGS[0]   # "dense": samples from the integrator's continuous extension
 
@@ -217,7 +217,7 @@ def parse_spec(raw: dict, path: str | Path | None = None) -> SweepSpec:
         if "fmu" in raw:
             raise err("fmu/system", "name either an FMU or a system file, not both")
         if not isinstance(raw["system"], str) or not raw["system"] or "\0" in raw["system"]:
-            raise err("system", f"must be the path of an OSP-IS system file (a string), got {raw['system']!r}")
+            raise err("system", f"must be the path of a system file (OSP-IS .xml or SSP .ssp, a string), got {raw['system']!r}")
         system = Path(raw["system"])
         system = shipped(system, base).resolve()      # beside the spec, else a shipped file
         from ..fmi.system import SystemStructureError, load_system

@@ -137,7 +137,6 @@ def _system_job(spec: SweepSpec, err) -> Job:
     atexit.register(shutil.rmtree, tmp, True)
     try:
         digest = hashlib.sha256(spec.system.read_bytes())
-        text = spec.system.read_text(encoding="utf-8")
         models = []
         for i, sim in enumerate(structure.simulators):
             copy = os.path.join(tmp, f"{i}-{sim.source.name}")
@@ -150,7 +149,7 @@ def _system_job(spec: SweepSpec, err) -> Job:
             except FMUError as exc:
                 raise err("system", f"{spec.system}: {sim.name}: {sim.source}: "
                                     f"{str(exc).split(': ', 1)[-1]}") from None
-        snapshot = _rewrite_sources(text, structure, tmp)
+        snapshot = _rewrite_sources(structure, tmp)
         job = _check(spec, os.path.join(tmp, f"0-{structure.simulators[0].source.name}"),
                      digest.hexdigest(), _SystemModel(structure, models), err)
         job.system_path = snapshot
@@ -161,19 +160,13 @@ def _system_job(spec: SweepSpec, err) -> Job:
         raise
 
 
-def _rewrite_sources(text: str, structure, folder: str) -> str:
-    """The system file with each simulator's source naming its snapshot copy."""
-    import xml.etree.ElementTree as ET
+def _rewrite_sources(structure, folder: str) -> str:
+    """The system (an OSP-IS file or an SSP archive, as loaded) as an OSP-IS file whose
+    simulators' sources name their snapshot copies."""
+    from ..fmi.system import write_osp
 
-    root = ET.fromstring(text)
-    names = {s.name: i for i, s in enumerate(structure.simulators)}
-    for el in root.iter():
-        if el.tag.rsplit("}", 1)[-1] == "Simulator" and el.get("name") in names:
-            i = names[el.get("name")]
-            el.set("source", f"{i}-{structure.simulators[i].source.name}")
-    path = os.path.join(folder, "system.xml")
-    ET.ElementTree(root).write(path, encoding="utf-8", xml_declaration=True)
-    return path
+    sources = {s.name: f"{i}-{s.source.name}" for i, s in enumerate(structure.simulators)}
+    return str(write_osp(structure, os.path.join(folder, "system.xml"), sources))
 
 
 def _check(spec: SweepSpec, fmu_path: str, fmu_sha: str, md, err) -> Job:
