@@ -38,7 +38,7 @@ Thesis mapping:
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -76,13 +76,21 @@ def fog_params(depth: float) -> tuple[float, float, tuple[float, float, float]]:
     return FOG_START * s, FOG_END * s, tuple(c * k for c in FOG_COLOR)
 
 
+def _site() -> dict:
+    from ..runner.formats.scenario import site_defaults
+
+    return site_defaults()
+
+
 @dataclass
 class SceneConfig:
     """What the scene contains."""
 
-    seabed_depth: float = 30.0       # m, NED z of the sea bottom
-    platform: bool = False           # show the oil platform (thesis "Buildings")
-    platform_position: tuple[float, float] = (20.0, 8.0)  # NED x, y of its centre [m]
+    # the site's defaults are the vehicle FMU's start values (formats.scenario.site_defaults)
+    seabed_depth: float = field(default_factory=lambda: _site()["seabed_depth"])  # m, NED z of the sea bottom
+    platform: bool = field(default_factory=lambda: _site()["platform"])  # the oil platform (thesis "Buildings")
+    platform_position: tuple[float, float] = field(          # NED x, y of its centre [m]
+        default_factory=lambda: (_site()["platform_x"], _site()["platform_y"]))
     sand_tile: float = 2.0           # m per repetition of the sand texture
     sea_tile: float = 8.0            # m per repetition of the sea texture
     plane_extent: float = 200.0      # half-size of the seabed / surface planes [m]

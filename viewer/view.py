@@ -132,7 +132,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                       help="read the scene from the scenario's [viewer] section "
                            "(platform = true, platform_x, platform_y [m], seabed_depth [m]); options below override")
     look.add_argument("--seabed", type=number(above=0, at_most=1e5), default=None, metavar="M",
-                      help="sea-bottom depth [m] (default 20)")
+                      help="sea-bottom depth [m] (default: fmus/KaxanROV.fmu's seabed_depth)")
     look.add_argument("--platform", action="store_true", default=None,
                       help="show the oil platform (thesis 'Buildings')")
     look.add_argument("--platform-at", type=number(at_least=-1e5, at_most=1e5), nargs=2, default=None,
@@ -186,18 +186,19 @@ def scenario_scene(path: Path) -> dict:
 
 def scene_config_of(path, seabed=None) -> "SceneConfig":
     """The scene of one scenario file (its [viewer] section and exercise markers)."""
-    from ..runner.formats.scenario import DEFAULT_SEABED_DEPTH
+    from ..runner.formats.scenario import site_defaults
     from .scene import SceneConfig
     kw = scenario_scene(Path(path))
     if seabed is not None:
         kw["seabed_depth"] = seabed
-    kw.setdefault("seabed_depth", DEFAULT_SEABED_DEPTH)
+    kw.setdefault("seabed_depth", site_defaults()["seabed_depth"])
     return SceneConfig(**kw)
 
 
 def scene_config(args):
     """The scene the parsed options describe: --scenario's [viewer] section, then
-    --seabed, --platform, --platform-at on top (default sea bottom 20 m); a SceneConfig."""
+    --seabed, --platform, --platform-at on top (default sea bottom: the shipped FMU's
+    seabed_depth); a SceneConfig."""
     from .scene import SceneConfig
     kw = scenario_scene(args.scenario) if args.scenario is not None else {}
     if args.seabed is not None:
@@ -206,8 +207,8 @@ def scene_config(args):
         kw["platform"] = True
     if args.platform_at is not None:
         kw["platform_position"] = tuple(args.platform_at)
-    from ..runner.formats.scenario import DEFAULT_SEABED_DEPTH
-    kw.setdefault("seabed_depth", DEFAULT_SEABED_DEPTH)
+    from ..runner.formats.scenario import site_defaults
+    kw.setdefault("seabed_depth", site_defaults()["seabed_depth"])
     return SceneConfig(**kw)
 
 

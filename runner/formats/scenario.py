@@ -22,7 +22,8 @@ File layout (every section optional; angles in rad, or with a ``_deg`` suffix in
     [viewer]     the site the 3D viewer draws and the FMU's contact model feels:
                  platform = true|false (thesis §3.6.1 oil platform), platform_x,
                  platform_y [m] (NED position of its centre), seabed_depth [m] > 0 (NED
-                 z of the sea bottom, default 20 m).  With an FMU that has the contact
+                 z of the sea bottom); where the file says nothing, the FMU's own start
+                 values (:func:`site_defaults`).  With an FMU that has the contact
                  model (fmus/KaxanROV.md "Contact") these become its parameters
                  seabed_depth, platform, platform_x/y, leg_x/leg_y/leg_radius[1..4]
                  (:meth:`Scenario.site_values`), so the physics and the picture agree;
@@ -40,6 +41,7 @@ Defaults are the thesis' test mode (§3.6.5: 100 Hz, Z_d = 5 m, psi_d = 0, V1 = 
 from __future__ import annotations
 
 import bisect
+import functools
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -76,10 +78,10 @@ GAIN_TERMS = ("Kp", "Ki", "Kd")
 CURRENT_KEYS = ("speed", "alpha", "beta")
 SECTIONS = ("scenario", "initial", "inputs", "current", "gains", "parameters", "viewer", "exercise",
             "inject")
-DEFAULT_SEABED_DEPTH = 20.0   # m, when [viewer] seabed_depth is not given
-DEFAULT_PLATFORM_POSITION = (20.0, 8.0)   # m (NED x, y of the platform centre)
 #: the oil platform's legs (viewer/assets/make_models.py draws the same jacket): vertical
-#: cylinders at these offsets [m] from the platform centre, radius PLATFORM_LEG_RADIUS
+#: cylinders at these offsets [m] from the platform centre, radius PLATFORM_LEG_RADIUS; the
+#: FMU's leg_x/leg_y/leg_radius start values (site_defaults) are the same, and
+#: tests/test_defaults.py holds the two together
 PLATFORM_LEG_OFFSETS = ((-6.0, -6.0), (6.0, -6.0), (6.0, 6.0), (-6.0, 6.0))
 PLATFORM_LEG_RADIUS = 0.6
 #: the FMU parameters of the site (fmus/KaxanROV.md "Contact"); :meth:`Scenario.site_values`.
@@ -92,6 +94,56 @@ SITE_PARAMETERS = SITE_SCALARS + SITE_LEGS
 
 class ScenarioError(InputError, ValueError):
     """A scenario file that cannot be used; the message names file and key of each problem."""
+
+
+def _start(v):
+    """A model variable's start value as Python (a list for an FMI 3.0 array)."""
+    from ..fmi.session import fmi2_type
+
+    raw = v.start
+    if raw is None:
+        return None
+    kind = fmi2_type(v.type)
+    items = raw.split() if isinstance(raw, str) and getattr(v, "dimensions", None) else [raw]
+    convert = (lambda x: str(x).strip().lower() in ("true", "1")) if kind == "Boolean" else float
+    values = [x if isinstance(x, (bool, float, int)) and kind != "Boolean" else convert(x) for x in items]
+    return values if getattr(v, "dimensions", None) else values[0]
+
+
+def site_defaults(model_description=None) -> dict:
+    """The site an FMU starts with where a scenario says nothing: the start values of its
+    :data:`SITE_SCALARS` (seabed depth, platform on/off, its centre) and legs
+    (``leg_x[i]`` ..., FMI 3.0 arrays element by element), from ``model_description``; for
+    None or an FMU without the contact model, the shipped fmus/KaxanROV.fmu's.  The one
+    source of these defaults: the runner, the judge and the viewer take them from here."""
+    if model_description is not None:
+        found = _site_of(model_description)
+        if found:
+            return found
+    return dict(_shipped_site())
+
+
+def _site_of(md) -> dict:
+    variables = {v.name: v for v in md.modelVariables}
+    if not all(n in variables for n in SITE_SCALARS):
+        return {}
+    out = {n: _start(variables[n]) for n in SITE_SCALARS}
+    for name in ("leg_x", "leg_y", "leg_radius"):
+        if name in variables:                                   # FMI 3.0: one array each
+            for i, value in enumerate(_start(variables[name]) or [], start=1):
+                out[f"{name}[{i}]"] = value
+        for i in range(1, 5):
+            if f"{name}[{i}]" in variables:
+                out[f"{name}[{i}]"] = _start(variables[f"{name}[{i}]"])
+    return out
+
+
+@functools.lru_cache(maxsize=1)
+def _shipped_site() -> tuple:
+    from ..common.paths import KAXAN_FMU
+    from ..fmi.archive import read_model
+
+    return tuple(_site_of(read_model(KAXAN_FMU)).items())
 
 
 def default_inputs(mode: str) -> dict:
@@ -120,27 +172,34 @@ class Scenario:
     viewer: dict = field(default_factory=dict)            # [viewer] keys given in the file
     exercise: Exercise | None = None                      # [exercise]: a training exercise
     injects: list = field(default_factory=list)           # [[inject]]: ScheduledInject, by time
+    #: the site where [viewer] says nothing: the FMU's (:func:`site_defaults`; set by
+    #: :meth:`validate` and :meth:`fmu_site_values` from the FMU flown), else the shipped one's
+    site_defaults: dict = field(default_factory=dict)
+
+    def _site(self, key: str):
+        return (self.site_defaults or site_defaults())[key]
 
     @property
     def seabed_depth(self) -> float:
-        """NED z of the sea bottom [m] ([viewer] seabed_depth, default 20 m)."""
-        return float(self.viewer.get("seabed_depth", DEFAULT_SEABED_DEPTH))
+        """NED z of the sea bottom [m] ([viewer] seabed_depth, default the FMU's seabed_depth)."""
+        return float(self.viewer.get("seabed_depth", self._site("seabed_depth")))
 
     @property
     def platform_legs(self) -> list[tuple[float, float]]:
         """NED (x, y) of the oil platform's legs [m]; empty without the platform."""
-        if not self.viewer.get("platform"):
+        if not self.viewer.get("platform", self._site("platform")):
             return []
-        px = self.viewer.get("platform_x", DEFAULT_PLATFORM_POSITION[0])
-        py = self.viewer.get("platform_y", DEFAULT_PLATFORM_POSITION[1])
+        px = self.viewer.get("platform_x", self._site("platform_x"))
+        py = self.viewer.get("platform_y", self._site("platform_y"))
         return [(px + dx, py + dy) for dx, dy in PLATFORM_LEG_OFFSETS]
 
     def site_values(self) -> dict:
         """The FMU parameters of the site this scenario shows (:data:`SITE_PARAMETERS`):
         seabed depth, platform on/off, its centre and the legs the viewer draws."""
-        px = float(self.viewer.get("platform_x", DEFAULT_PLATFORM_POSITION[0]))
-        py = float(self.viewer.get("platform_y", DEFAULT_PLATFORM_POSITION[1]))
-        out = {"seabed_depth": self.seabed_depth, "platform": bool(self.viewer.get("platform", False)),
+        px = float(self.viewer.get("platform_x", self._site("platform_x")))
+        py = float(self.viewer.get("platform_y", self._site("platform_y")))
+        out = {"seabed_depth": self.seabed_depth,
+               "platform": bool(self.viewer.get("platform", self._site("platform"))),
                "platform_x": px, "platform_y": py}
         for i, (dx, dy) in enumerate(PLATFORM_LEG_OFFSETS, start=1):
             out[f"leg_x[{i}]"], out[f"leg_y[{i}]"] = float(dx), float(dy)
@@ -158,10 +217,12 @@ class Scenario:
         return {**self.parameters, **self.gains, **self.initial}
 
     def fmu_site_values(self, model_description) -> dict:
-        """The part of :meth:`site_values` this FMU has as parameters ({} without the contact model)."""
+        """The part of :meth:`site_values` this FMU has as parameters ({} without the contact
+        model); the FMU's own site becomes the defaults (:attr:`site_defaults`)."""
         names = {v.name for v in model_description.modelVariables}
         if not all(n in names for n in SITE_SCALARS):
             return {}
+        self.site_defaults = site_defaults(model_description)
         return {k: v for k, v in self.site_values().items() if k in names}
 
     def fmu_start_values(self, model_description) -> dict:
@@ -171,7 +232,9 @@ class Scenario:
 
     def validate(self, model_description) -> None:
         """Check every FMU parameter override against the model description, and that the
-        faults and injects it asks for can be done by this FMU (its fault inputs)."""
+        faults and injects it asks for can be done by this FMU (its fault inputs); the FMU's
+        own site becomes the defaults where [viewer] says nothing."""
+        self.site_defaults = site_defaults(model_description)
         problems = []
         for section, values in (("[parameters]", self.parameters), ("[gains]", self.gains),
                                 ("[initial]", self.initial)):
