@@ -8,7 +8,8 @@ Sub-packages, lowest layer first; each imports only from the layers above it in 
                  session, the state guard, the co-simulation master
 * ``build``   -- ``kaxan build``: rumoca, normalisation, patches of the generated C, binaries (common)
 * ``crosscheck`` -- ``kaxan validate``: the FMUs and systems in fmpy, libcosim, the plain-C host,
-                 fmuCheck, fmusim (common, fmi, build)
+                 fmuCheck, fmusim, an SSP in Ecos and FMPy (common, fmi, build)
+* ``export``  -- ``kaxan export``: a system as an SSP archive or as one container FMU (common, fmi)
 * ``thesis``  -- what the thesis says: its transcribed tables, an independent numpy model, its MSD tables
 * ``formats`` -- what the parts exchange: scenario and exercise files, telemetry CSV, the
   viewer's UDP stream, the window's control channel, the instructor's commands
