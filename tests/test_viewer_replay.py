@@ -241,7 +241,10 @@ def test_scenario_viewer_section(tmp_path, capsys):
     with pytest.raises(ValueError, match=r"s\.toml: \[viewer\] platfrom: unknown key"):
         scene_config(build_parser().parse_args(["--scenario", str(sc)]))
     cfg = scene_config(build_parser().parse_args([]))
-    assert not cfg.platform and cfg.seabed_depth == 20.0
+    from conftest import REPO
+    from fmpy import read_model_description          # the default site is the FMU's (issue 22)
+    starts = {v.name: v.start for v in read_model_description(str(REPO / "fmus" / "KaxanROV.fmu")).modelVariables}
+    assert not cfg.platform and cfg.seabed_depth == float(starts["seabed_depth"])
     # through the CLI: a clear error naming file and key, exit status 2
     sc.write_text("[viewer]\nseabed_depth = true\n")
     assert main(["view", "--screenshot", str(tmp_path / "x.png"), "--scenario", str(sc)]) == 2
