@@ -202,3 +202,26 @@ def test_run_and_sweep_take_an_ssp_where_they_take_a_system_file(exported, tmp_p
         csv[kind] = [line.split(",")[:40] for line in out.read_text().splitlines()]
     assert csv["xml"][1:] and [r[:-1] for r in csv["xml"]] != [] and \
         [r[1:12] for r in csv["xml"]] == [r[1:12] for r in csv["ssp"]]
+
+
+@pytest.mark.slow
+def test_the_trainees_runner_flies_the_one_fmu_as_it_flies_the_system(exported, tmp_path):
+    """`kaxan run --fmu Kaxan_tether.fmu` (the container has the vehicle's interface) repeats
+    `kaxan run --system systems/kaxan-tether.xml --coupling jacobi` (its own process: one
+    container per process, test_the_one_fmu_flies_the_system_as_its_file_says)."""
+    import csv
+    import subprocess
+    import sys
+
+    common = ["--test", "--headless", "--speed", "0", "--duration", "2", "--no-plots", "--no-viewer",
+              "--no-stream", "--no-instructor", "--quiet"]
+    one, two = tmp_path / "container.csv", tmp_path / "system.csv"
+    done = subprocess.run([sys.executable, "-m", "kaxan.runner.cli", "run", "--fmu", str(exported["tether"][1]),
+                           *common, "--telemetry", str(one)], capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert cli.main(["run", "--system", str(TETHER), "--coupling", "jacobi", *common, "--telemetry", str(two)]) == 0
+    a, b = list(csv.DictReader(one.open())), list(csv.DictReader(two.open()))
+    assert len(a) == len(b) == 201
+    for name in ("x", "y", "z", "psi", "u", "V3", "V4"):
+        worst = max(abs(float(r[name]) - float(q[name])) for r, q in zip(a, b))
+        assert worst <= 1e-4 * (1 + max(abs(float(q[name])) for q in b)), (name, worst)
