@@ -213,15 +213,18 @@ def test_the_trainees_runner_flies_the_one_fmu_as_it_flies_the_system(exported, 
     import subprocess
     import sys
 
-    common = ["--test", "--headless", "--speed", "0", "--duration", "2", "--no-plots", "--no-viewer",
-              "--no-stream", "--no-instructor", "--quiet"]
+    ahead = tmp_path / "ahead.toml"          # full ahead: the cable goes taut at about 5.4 s
+    ahead.write_text('[scenario]\nmode = "test"\n[inputs]\nV1 = 4.0\nV2 = 4.0\n')
+    common = ["--scenario", str(ahead), "--test", "--headless", "--speed", "0", "--duration", "8",
+              "--no-plots", "--no-viewer", "--no-stream", "--no-instructor", "--quiet"]
     one, two = tmp_path / "container.csv", tmp_path / "system.csv"
     done = subprocess.run([sys.executable, "-m", "kaxan.runner.cli", "run", "--fmu", str(exported["tether"][1]),
                            *common, "--telemetry", str(one)], capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr[-2000:]
     assert cli.main(["run", "--system", str(TETHER), "--coupling", "jacobi", *common, "--telemetry", str(two)]) == 0
     a, b = list(csv.DictReader(one.open())), list(csv.DictReader(two.open()))
-    assert len(a) == len(b) == 201
+    assert len(a) == len(b) == 801
+    assert max(float(q["tether.tension_rov"]) for q in b) > 50.0      # the coupling mattered
     for name in ("x", "y", "z", "psi", "u", "V3", "V4"):
         worst = max(abs(float(r[name]) - float(q[name])) for r, q in zip(a, b))
         assert worst <= 1e-4 * (1 + max(abs(float(q[name])) for q in b)), (name, worst)
