@@ -228,3 +228,19 @@ def test_the_trainees_runner_flies_the_one_fmu_as_it_flies_the_system(exported, 
     for name in ("x", "y", "z", "psi", "u", "V3", "V4"):
         worst = max(abs(float(r[name]) - float(q[name])) for r, q in zip(a, b))
         assert worst <= 1e-4 * (1 + max(abs(float(q[name])) for q in b)), (name, worst)
+
+
+@pytest.mark.parametrize("unit, exponents, factor", [
+    # SI definitions (BIPM SI Brochure, Table 4): (kg, m, s, A, K, mol, cd, rad)
+    ("N", (1, 1, -2, 0, 0, 0, 0, 0), 1.0), ("V", (1, 2, -3, -1, 0, 0, 0, 0), 1.0),
+    ("N.m.s2/rad2", (1, 2, 0, 0, 0, 0, 0, -2), 1.0), ("V/(m.s)", (1, 1, -4, -1, 0, 0, 0, 0), 1.0),
+    ("1/s", (0, 0, -1, 0, 0, 0, 0, 0), 1.0), ("kg/m3", (1, -3, 0, 0, 0, 0, 0, 0), 1.0),
+    ("km/h", (0, 1, -1, 0, 0, 0, 0, 0), 1000.0 / 3600.0), ("mol", (0, 0, 0, 0, 0, 1, 0, 0), 1.0),
+    ("min", (0, 0, 1, 0, 0, 0, 0, 0), 60.0)])
+def test_unit_strings_read_as_their_si_base_units(unit, exponents, factor):
+    from kaxan.runner.fmi.units import base_unit, same_unit
+
+    u = base_unit(unit)
+    assert u.exponents == exponents and u.factor == pytest.approx(factor)
+    assert same_unit("N.m", "J") and not same_unit("m", "m/s") and not same_unit("km", "m")
+    assert base_unit("furlong") is None and same_unit("furlong", "furlong") and not same_unit("furlong", "m")
