@@ -139,7 +139,6 @@ def _system_job(spec: SweepSpec, err) -> Job:
     atexit.register(shutil.rmtree, tmp, True)
     try:
         digest = hashlib.sha256(spec.system.read_bytes())
-        text = spec.system.read_text(encoding="utf-8")
         models = []
         for i, sim in enumerate(structure.simulators):
             copy = os.path.join(tmp, f"{i}-{sim.source.name}")
@@ -152,7 +151,7 @@ def _system_job(spec: SweepSpec, err) -> Job:
             except FMUError as exc:
                 raise err("system", f"{spec.system}: {sim.name}: {sim.source}: "
                                     f"{str(exc).split(': ', 1)[-1]}") from None
-        snapshot = _rewrite_sources(text, structure, tmp)
+        snapshot = _rewrite_sources(structure, tmp)
         job = _check(spec, os.path.join(tmp, f"0-{structure.simulators[0].source.name}"),
                      digest.hexdigest(), _SystemModel(structure, models), err)
         job.system_path = snapshot
@@ -164,19 +163,22 @@ def _system_job(spec: SweepSpec, err) -> Job:
 
 
 def _with_controller(spec: SweepSpec, err) -> SweepSpec:
-    """The spec with its controller FMU as a system: the vehicle (or the spec's system) and the
-    controller, connected by name (kaxan.runner.fmi.controller.load_controller checks it); the
-    worker takes the controller out again and steps it as a ControlledSession."""
+    """The spec with its controller FMU as a system: the vehicle (or the spec's system, an OSP-IS
+    file or an SSP archive) and the controller, connected by name
+    (kaxan.runner.fmi.controller.load_controller checks it); the worker takes the controller out
+    again and steps it as a ControlledSession."""
     import dataclasses
-    import xml.etree.ElementTree as ET
 
     from ..fmi.archive import FMUError, read_model
     from ..fmi.controller import ControllerError, load_controller
-    from ..fmi.system import NAMESPACE, SystemStructureError, load_system, split_controller
+    from ..fmi.system import (Connection, Simulator, SystemStructure, SystemStructureError, load_system,
+                              split_controller, write_osp)
 
+    structure = None
     if spec.system is not None:
         try:
-            if split_controller(load_system(spec.system))[1] is not None:
+            structure = load_system(spec.system)
+            if split_controller(structure)[1] is not None:
                 raise err("controller", f"{spec.system} has a controller of its own: one at a time")
         except SystemStructureError as exc:
             raise err("system", str(exc)) from None
@@ -185,52 +187,27 @@ def _with_controller(spec: SweepSpec, err) -> SweepSpec:
         ctrl = load_controller(spec.controller, vehicle_md, spec.fmu.name)
     except (FMUError, ControllerError) as exc:
         raise err("controller", str(exc)) from None
+    if structure is None:
+        structure = SystemStructure(path=spec.fmu, start_time=0.0, step_size=spec.settings["step"],
+                                    simulators=[Simulator("vehicle", spec.fmu.resolve())], connections=[])
+    vehicle = structure.simulators[0].name
+    structure.simulators.append(Simulator("controller", Path(spec.controller).resolve()))
+    structure.connections += [Connection((vehicle, source), ("controller", name))
+                              for name, source in ctrl.vehicle_inputs]
+    structure.connections += [Connection(("controller", name), (vehicle, target)) for name, target in ctrl.outputs]
     folder = private_tempdir("kaxan-sweep-controlled-")
     atexit.register(shutil.rmtree, folder, True)
-    if spec.system is not None:
-        root = ET.parse(spec.system).getroot()
-        base = spec.system.parent
-        for el in root.iter():                  # the sources as absolute paths: this file moves
-            if el.tag.rsplit("}", 1)[-1] == "Simulator":
-                el.set("source", str((base / el.get("source")).resolve()))
-    else:
-        root = ET.fromstring(f'<OspSystemStructure xmlns="{NAMESPACE}" version="0.1"><Simulators>'
-                             f'<Simulator name="vehicle" source="{spec.fmu.resolve()}"/></Simulators>'
-                             "<Connections/></OspSystemStructure>")
-    ns = "{" + NAMESPACE + "}"
-    vehicle = root.find(f"{ns}Simulators/{ns}Simulator").get("name")
-    sims = root.find(f"{ns}Simulators")
-    ET.SubElement(sims, f"{ns}Simulator", name="controller", source=str(spec.controller))
-    connections = root.find(f"{ns}Connections")
-    if connections is None:
-        connections = ET.SubElement(root, f"{ns}Connections")
-
-    def connect(a, b):
-        c = ET.SubElement(connections, f"{ns}VariableConnection")
-        ET.SubElement(c, f"{ns}Variable", simulator=a[0], name=a[1])
-        ET.SubElement(c, f"{ns}Variable", simulator=b[0], name=b[1])
-    for name, source in ctrl.vehicle_inputs:
-        connect((vehicle, source), ("controller", name))
-    for name, target in ctrl.outputs:
-        connect(("controller", name), (vehicle, target))
-    path = Path(folder) / "controlled.xml"
-    ET.ElementTree(root).write(path, encoding="utf-8", xml_declaration=True)
+    path = write_osp(structure, Path(folder) / "controlled.xml")
     return dataclasses.replace(spec, system=path, controller=None)
 
 
-def _rewrite_sources(text: str, structure, folder: str) -> str:
-    """The system file with each simulator's source naming its snapshot copy."""
-    import xml.etree.ElementTree as ET
+def _rewrite_sources(structure, folder: str) -> str:
+    """The system (an OSP-IS file or an SSP archive, as loaded) as an OSP-IS file whose
+    simulators' sources name their snapshot copies."""
+    from ..fmi.system import write_osp
 
-    root = ET.fromstring(text)
-    names = {s.name: i for i, s in enumerate(structure.simulators)}
-    for el in root.iter():
-        if el.tag.rsplit("}", 1)[-1] == "Simulator" and el.get("name") in names:
-            i = names[el.get("name")]
-            el.set("source", f"{i}-{structure.simulators[i].source.name}")
-    path = os.path.join(folder, "system.xml")
-    ET.ElementTree(root).write(path, encoding="utf-8", xml_declaration=True)
-    return path
+    sources = {s.name: f"{i}-{s.source.name}" for i, s in enumerate(structure.simulators)}
+    return str(write_osp(structure, os.path.join(folder, "system.xml"), sources))
 
 
 def _check(spec: SweepSpec, fmu_path: str, fmu_sha: str, md, err) -> Job:
