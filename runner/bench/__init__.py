@@ -54,6 +54,9 @@ class BenchContext:
     step: float = 0.01         # thesis test mode: 10 ms communication steps
     csv_rows: int = 1_000_000  # rows of the telemetry file of measure_big_telemetry
     baseline_fmu: str | None = None   # fmu_speed: the same figures of this FMU, and the ratios
+    soak_steps: int = 1_000_000        # soak: paced steps (a day of training)
+    soak_speed: float = 20.0           # soak: times real time
+    soak_stand_in: bool = False        # soak: a stand-in window even with a display
     load_seconds: float = 60.0  # centre_load: wall seconds of the stations' load
     postgres_url: str | None = None   # centre_load: a PostgreSQL server (else $KAXAN_TEST_POSTGRES_URL)
 
@@ -324,6 +327,10 @@ def add_arguments(p) -> None:
                    help="centre_load: seconds of 20 stations' load on one kaxan server (default 60)")
     p.add_argument("--postgres", metavar="URL", help="centre_load: a PostgreSQL server to measure beside "
                    "SQLite (default $KAXAN_TEST_POSTGRES_URL; tools/postgres-test-server starts one)")
+    p.add_argument("--soak-steps", type=integer(at_least=1000, at_most=100_000_000), default=1_000_000,
+                   help="soak: paced steps of the trainee's loop with everything on (default 1e6: 4.4 h of flying)")
+    p.add_argument("--soak-speed", type=number(above=0, at_most=1000), default=20.0,
+                   help="soak: pacing, times real time (default 20: 1e6 steps in about 15 min)")
     p.add_argument("--json", metavar="FILE", help="write the figures as JSON")
     p.add_argument("--list", action="store_true", help="list the registered measurements")
 
@@ -360,7 +367,8 @@ def main(args) -> int:
         return 0
     ctx = BenchContext(fmu=args.fmu, seconds=args.seconds, realtime_seconds=args.realtime_seconds,
                        csv_rows=args.csv_rows, baseline_fmu=args.baseline_fmu,
-                       load_seconds=args.load_seconds, postgres_url=args.postgres)
+                       load_seconds=args.load_seconds, postgres_url=args.postgres,
+                       soak_steps=args.soak_steps, soak_speed=args.soak_speed)
     figures, failures = run_measurements(ctx, args.only)
     if args.json:
         from ..common.outputs import write_atomic
@@ -425,6 +433,9 @@ register("realtime_lateness", "kaxan.runner.bench:measure_realtime_lateness",
          "real-time loop at 100 Hz: late steps, wake-up lateness p50/p99")
 register("sweep_throughput", "kaxan.runner.sweep.bench:measure_sweep_throughput",
          "kaxan sweep runs/s, 1 and 2 workers, local process pool and Dask LocalCluster")
+register("soak", "kaxan.runner.bench.soak:measure_soak",
+         "a day of training: 1e6 paced steps with telemetry, stream, window and instructor console; "
+         "memory, fds, threads and p99 lateness at the start vs the end")
 register("controller_step_cost", "kaxan.runner.bench.controller:measure_controller_step_cost",
          "the runner's set + step + get with KaxanAutopilot.fmu in place of the built-in holds, in this "
          "process (CPU) and in its own (wall), beside the vehicle alone, interleaved")

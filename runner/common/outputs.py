@@ -104,8 +104,9 @@ def _open_for_writing(path) -> int:
     return fd
 
 
-def open_locked(path: str | Path, inputs: dict | None = None):
-    """Open ``path`` for writing text (UTF-8, newline='') under an exclusive lock, truncated.
+def open_locked(path: str | Path, inputs: dict | None = None, keep: int | None = None):
+    """Open ``path`` for writing text (UTF-8, newline='') under an exclusive lock, truncated
+    (``keep``: to its first ``keep`` bytes, the file positioned at its end: appending).
 
     The lock lives as long as the returned file is open.  Refuses inputs (see
     :func:`refuse_inputs`) and a file another process holds open this way."""
@@ -123,7 +124,8 @@ def open_locked(path: str | Path, inputs: dict | None = None):
     try:
         if stat.S_ISREG(os.fstat(fd).st_mode):     # a device (/dev/null) is neither locked nor cut
             _lock(fd, path)
-            os.ftruncate(fd, 0)
+            os.ftruncate(fd, keep or 0)
+            os.lseek(fd, 0, os.SEEK_END)
         return os.fdopen(fd, "w", newline="", encoding="utf-8")
     except OSError as exc:
         os.close(fd)

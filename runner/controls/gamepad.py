@@ -435,28 +435,38 @@ class PadScript:
 
     def due(self, t: float) -> int:
         """Post every event with time <= t (to the pygame queue); return how many."""
-        import pygame
-
         n = 0
         while self._next < len(self.events) and self.events[self._next][0] <= t + 1e-9:
-            _, kind, v = self.events[self._next]
+            self._post(*self.events[self._next][1:])
             self._next += 1
-            iid = SCRIPT_INSTANCE_ID
-            if kind == "connect":
-                pygame.event.post(pygame.event.Event(pygame.JOYDEVICEADDED, device_index=SCRIPT_DEVICE_INDEX))
-            elif kind == "disconnect":
-                pygame.event.post(pygame.event.Event(pygame.JOYDEVICEREMOVED, instance_id=iid))
-            elif kind == "axis":
-                pygame.event.post(pygame.event.Event(pygame.JOYAXISMOTION, instance_id=iid, joy=iid,
-                                                     axis=v["axis"], value=v["value"]))
-            elif kind == "button":
-                for etype in (pygame.JOYBUTTONDOWN, pygame.JOYBUTTONUP):
-                    pygame.event.post(pygame.event.Event(etype, instance_id=iid, joy=iid, button=v["button"]))
-            elif kind in ("button_down", "button_up"):
-                etype = pygame.JOYBUTTONDOWN if kind == "button_down" else pygame.JOYBUTTONUP
-                pygame.event.post(pygame.event.Event(etype, instance_id=iid, joy=iid, button=v["button"]))
             n += 1
         return n
+
+    def replay(self, count: int) -> None:
+        """Post the first ``count`` events again, from the start (a resumed attempt: the pad as it
+        was at its checkpoint; the caller drops what the buttons did, which it restores itself)."""
+        self._next = 0
+        while self._next < min(count, len(self.events)):
+            self._post(*self.events[self._next][1:])
+            self._next += 1
+
+    def _post(self, kind: str, v: dict) -> None:
+        import pygame
+
+        iid = SCRIPT_INSTANCE_ID
+        if kind == "connect":
+            pygame.event.post(pygame.event.Event(pygame.JOYDEVICEADDED, device_index=SCRIPT_DEVICE_INDEX))
+        elif kind == "disconnect":
+            pygame.event.post(pygame.event.Event(pygame.JOYDEVICEREMOVED, instance_id=iid))
+        elif kind == "axis":
+            pygame.event.post(pygame.event.Event(pygame.JOYAXISMOTION, instance_id=iid, joy=iid,
+                                                 axis=v["axis"], value=v["value"]))
+        elif kind == "button":
+            for etype in (pygame.JOYBUTTONDOWN, pygame.JOYBUTTONUP):
+                pygame.event.post(pygame.event.Event(etype, instance_id=iid, joy=iid, button=v["button"]))
+        elif kind in ("button_down", "button_up"):
+            etype = pygame.JOYBUTTONDOWN if kind == "button_down" else pygame.JOYBUTTONUP
+            pygame.event.post(pygame.event.Event(etype, instance_id=iid, joy=iid, button=v["button"]))
 
 
 def load_pad_script(path: str | Path) -> PadScript:

@@ -89,7 +89,7 @@ EVENT_COLORS = {"objective": "#1a9850", "pass": "#1a9850", "fail": "#d73027", "g
                 "failsafe": "#d73027", "contact": "#f46d43", "fault": "#a50026", "pause": "#999999",
                 "resume": "#999999", "start": "#555555", "band": "#fee08b", "station": "#fee08b",
                 "circle": "#4575b4", "rewind": "#999999", "inject": "#e7298a", "mark": "#7570b3",
-                "window": "#d73027"}
+                "window": "#d73027", "recover": "#d73027"}
 
 
 def format_events(events) -> str:
@@ -150,7 +150,9 @@ class TelemetryWriter:
 
     def __init__(self, path: str | Path, columns=COLUMNS, flush_interval: float = 0.2,
                  flush_rows: int = 100, fsync: bool = False, clock=time.monotonic,
-                 inputs: dict | None = None):
+                 inputs: dict | None = None, append: tuple[int, int] | None = None):
+        """``append``: (bytes, rows) -- go on writing the file after its first ``bytes`` (which
+        hold its header and ``rows`` rows, e.g. at a checkpoint), its header checked."""
         self.path = Path(path)
         self._failed: str | None = None
         self.columns = tuple(columns)
@@ -160,16 +162,30 @@ class TelemetryWriter:
         self.clock = clock
         self.rows = 0                 # rows given to the writer
         self._written = 0             # rows the thread has handed to the OS
+        self.bytes_written = 0        # ... and their bytes, with the header
         self._text_at = [i for i, c in enumerate(self.columns) if c in TEXT_COLUMNS]
         self._numeric_names = [c for c in self.columns if c not in TEXT_COLUMNS]
         self._numbers: list = []      # the block being filled: one tuple of numbers a row
         self._texts: list = []        # ... and its text cells (one tuple a row when there are text columns)
-        self._file = open_locked(self.path, inputs)    # OutputError: taken, an input, unwritable
+        if append is not None:
+            names, header_bytes, _ = _header(self.path)
+            if tuple(names) != self.columns:
+                raise TelemetryError(f"{self.path}: its columns are not this run's: cannot append")
+            if append[0] < header_bytes:
+                raise TelemetryError(f"{self.path}: cannot append after byte {append[0]}: the header is longer")
+        self._file = open_locked(self.path, inputs, keep=append[0] if append else None)
         self._queue = None
         self._thread = None
         import pyarrow.csv  # noqa: F401  (imported here, not by the first block of a running loop)
-        self._guarded(csv.writer(self._file).writerow, self.columns)
-        self._guarded(self._file.flush)
+        if append is None:
+            header = io.StringIO()
+            csv.writer(header).writerow(self.columns)
+            self._guarded(self._file.write, header.getvalue())
+            self._guarded(self._file.flush)
+            self.bytes_written = len(header.getvalue().encode("utf-8"))
+        else:
+            self.bytes_written, self.rows = append
+            self._written = self.rows
         self._last_flush = clock()
 
     # -- rows ---------------------------------------------------------------------------
@@ -258,7 +274,8 @@ class TelemetryWriter:
                 sink = pa.BufferOutputStream()
                 pacsv.write_csv(table, sink, options)
                 try:
-                    raw.write(sink.getvalue())
+                    data = sink.getvalue()
+                    raw.write(data)
                     raw.flush()
                     if self.fsync:
                         os.fsync(raw.fileno())
@@ -266,6 +283,7 @@ class TelemetryWriter:
                     self._failed = self._describe(exc)
                     continue
                 self._written += n
+                self.bytes_written += data.size
             finally:
                 self._queue.task_done()
 
@@ -282,6 +300,11 @@ class TelemetryWriter:
         except OSError as exc:
             self._failed = self._describe(exc)
             raise TelemetryWriteError(self._failed) from None
+
+    @property
+    def rows_written(self) -> int:
+        """Rows handed to the OS (all of them after :meth:`flush`)."""
+        return self._written
 
     @property
     def failed(self) -> bool:

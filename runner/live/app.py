@@ -105,6 +105,8 @@ class RunConfig:
     remote: object = None                 # remote.RemoteInput: the application window's input
     instructor: object = None             # instructor.InstructorPort: the instructor's consoles
     window: object = None                 # window.WindowSupervisor: restarts a window that died
+    checkpoint_file: str | Path | None = None   # crash-safe checkpoints on disk (.recovery), this path
+    resume: dict | None = None            # a checkpoint (recovery.load_checkpoint) to go on from
     quiet: bool = False
     checkpoint_every: float | None = CHECKPOINT_EVERY   # None: no checkpoints, no rewind
 
@@ -217,9 +219,28 @@ class Simulator:
         self.window_failed = False         # the window kept dying: the run ended without one
         # -- recorder and stream
         self.recorder = None
+        resume = config.resume
+        if resume is not None:              # before the recorder cuts the telemetry back
+            from .recovery import restore_fmu
+
+            restore_fmu(session, resume)
         if config.telemetry:
             tether = self.plant.tether
-            self.recorder = Recorder(config.telemetry, tether.columns if tether is not None else ())
+            self.recorder = Recorder(config.telemetry, tether.columns if tether is not None else (),
+                                     append=(resume["telemetry"]["bytes"], resume["telemetry"]["rows"])
+                                     if resume else None)
+        self.steps = 0                           # steps flown (a resumed attempt: since its start)
+        self._disk = None                        # where the crash-safe checkpoints go
+        if config.checkpoint_file and self.recorder is not None:
+            from .recovery import can_checkpoint, file_sha256
+
+            if can_checkpoint(session) and Path(sc.source).is_file():
+                self._disk = Path(config.checkpoint_file)
+                self.fmu_sha256 = file_sha256(config.fmu)
+            else:
+                self.say("crash-safe checkpoints: off (only a run of one FMU that serializes its "
+                         "state, from a scenario file, is checkpointed on disk; rewind still works)")
+        self._next_disk = 0.0
         self.checkpoints: list[tuple] = []       # (FMU state, set-points), oldest first
         self.rewinds = 0
         self._checkpointing = bool(config.checkpoint_every) and getattr(self.session, "can_save_state", False)
@@ -228,7 +249,16 @@ class Simulator:
         rate = DEFAULT_STREAM_RATE if config.stream_rate is None else config.stream_rate
         self._stream_period = 1.0 / rate if rate else 0.0
         self._next_stream = 0.0
-        if sc.source != "<defaults>":
+        if resume is not None:
+            from .recovery import restore
+
+            restore(self, resume)
+            self.notice, self._notice_until = "resumed after an interruption", self.wall_clock() + 10.0
+            self.judge.note("recover", f"resumed from the checkpoint at t = {self.t:.2f} s after an "
+                                       "interruption (kaxan run --resume)"
+                            + (f"; the {resume['redone']} row(s) after it are flown again"
+                               if resume.get("redone") else ""))
+        elif sc.source != "<defaults>":
             from ..training.report import start_event_text
 
             self.judge.note("start", start_event_text(sc))
@@ -408,7 +438,32 @@ class Simulator:
 
     def _schedule_checkpoint(self) -> None:
         every = self.config.checkpoint_every    # on the grid k * every, not drifting by steps
-        self._next_checkpoint = (math.floor(self.t / every + 1e-9) + 1) * every
+        if every:
+            self._next_checkpoint = (math.floor(self.t / every + 1e-9) + 1) * every
+        if self._disk is not None:
+            from .recovery import DISK_CHECKPOINT_EVERY as every
+            self._next_disk = (math.floor(self.t / every + 1e-9) + 1) * every
+
+    def write_checkpoint(self) -> None:
+        """A crash-safe checkpoint on disk now (:mod:`.recovery`); scheduled every few seconds."""
+        from .recovery import write_checkpoint
+
+        write_checkpoint(self, self._disk)
+        self._schedule_checkpoint()
+
+    def _attempt_over(self) -> bool:
+        """The attempt ended (passed, failed, the duration, the trainee quit or restarted); not
+        an interruption (Ctrl-C, SIGTERM, the window lost for good), which can be resumed."""
+        reason = self.stop_reason or ""
+        return not (reason.startswith(("interrupted", "terminated")) or self.window_failed)
+
+    def replay_pad(self, pad, count: int) -> None:
+        """The scripted pad as it was after its first ``count`` events (a resumed attempt): the
+        events go through the pad reader, what its buttons did is the checkpoint's already."""
+        pad.replay(count)
+        if self._pygame is not None:
+            for event in self._pygame.event.get():
+                self.gamepad.handle(event)
 
     def rewind(self) -> None:
         """Back to the newest checkpoint at least REWIND_MIN_AGE old (else the first one)."""
@@ -786,7 +841,7 @@ class Simulator:
         n_end = None
         if self.duration is not None:
             n_end = int(round(self.duration / self.h))
-        steps = 0
+        steps = first = self.steps       # a resumed attempt counts its duration from its start
         ok = True
         try:
             self.say(f"{'test' if self.test_mode else 'normal'} mode, step {self.h * 1e3:g} ms, "
@@ -804,10 +859,11 @@ class Simulator:
             self._record(values, self._judge(values))    # the initial state, t = 0
             if self._checkpointing:
                 self.checkpoint()                # t = 0 (judged): the first place to rewind to
+            self._schedule_checkpoint()          # (and the first one on disk)
             self._draw()
             self.pacer.restart()
             while self.stop_reason is None:
-                if (n_end is not None and steps >= n_end) or (max_steps is not None and steps >= max_steps):
+                if (n_end is not None and steps >= n_end) or (max_steps is not None and steps - first >= max_steps):
                     self.stop_reason = "duration reached"
                     break
                 self._process_events()
@@ -824,8 +880,11 @@ class Simulator:
                     ok = False
                     break
                 steps += 1
+                self.steps = steps
                 if self._checkpointing and self.t >= self._next_checkpoint - 1e-9:
                     self.checkpoint()
+                if self._disk is not None and self.t >= self._next_disk - 1e-9:
+                    self.write_checkpoint()
                 self._draw()
                 self.pacer.wait()
             if (self.stop_reason and self.stop_reason.startswith("FMU produced")) or self.window_failed:
@@ -836,6 +895,8 @@ class Simulator:
             if self.recorder is not None:
                 self._record_pending()
                 self.recorder.close()
+            if self._disk is not None and self._attempt_over():
+                self._disk.unlink(missing_ok=True)      # nothing left to resume
         outputs = self.outputs
         outputs.update(depth_ref=self.operator.depth_ref, heading_ref=self.operator.heading_ref)
         if self.plant.tether is not None:

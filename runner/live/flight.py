@@ -36,6 +36,7 @@ class Flight:
         self.system = system                        # without its controller
         self.system_controller = system_controller  # its Simulator, or None
         self.wiring = wiring or {}
+        self.resume = None                          # a checkpoint to go on from (--resume)
         self._given = getattr(args, "controller", None)
         if self._given and system_controller is not None:
             raise ControllerError(f"--controller {self._given} and {system.path}'s controller "

@@ -70,6 +70,48 @@ class Injects:
         self._fault_key = None           # fault_values' cache: (count, active exercise faults, faults)
         self._fault_values: list = []
 
+    # -- checkpoints on disk (.recovery) ----------------------------------------------------------
+    STATE = {"efficiency": "numbers4", "stuck": "bools4", "reversed": "bools4", "depth_bias": "number",
+             "heading_bias": "number", "pad_loss": "bool", "frozen": "bool", "fog": "number?",
+             "next": "integer", "count": "integer"}
+
+    def state(self) -> dict:
+        return {"efficiency": list(self.efficiency), "stuck": list(self.stuck), "reversed": list(self.reversed),
+                "depth_bias": self.depth_bias, "heading_bias": self.heading_bias, "pad_loss": self.pad_loss,
+                "frozen": self.frozen, "fog": self.fog, "next": self._next, "count": self.count,
+                "ramp": None if self.ramp is None else [self.ramp[0], self.ramp[1], list(self.ramp[2]),
+                                                        list(self.ramp[3])],
+                "current_target": None if self.current_target is None else list(self.current_target)}
+
+    def load_state(self, state: dict) -> None:
+        self.efficiency, self.stuck, self.reversed = (list(state[k]) for k in ("efficiency", "stuck", "reversed"))
+        self.depth_bias, self.heading_bias = state["depth_bias"], state["heading_bias"]
+        self.pad_loss, self.frozen, self.fog = state["pad_loss"], state["frozen"], state["fog"]
+        self._next, self.count = state["next"], state["count"]
+        r = state.get("ramp")
+        self.ramp = None if r is None else (r[0], r[1], tuple(r[2]), tuple(r[3]))
+        c = state.get("current_target")
+        self.current_target = None if c is None else tuple(c)
+        self._fault_key = None
+
+    @classmethod
+    def check_state(cls, state: dict, where: str, error) -> dict:
+        from .operator import check_fields
+
+        check_fields(state, cls.STATE, where, error)
+        r = state.get("ramp")
+
+        def finite(v):
+            return not isinstance(v, bool) and isinstance(v, (int, float)) and math.isfinite(v)
+        if r is not None and not (isinstance(r, list) and len(r) == 4 and finite(r[0]) and finite(r[1])
+                                  and all(isinstance(x, list) and len(x) == 3 and all(map(finite, x))
+                                          for x in r[2:])):
+            raise error(f"{where}ramp: not [t0, t1, [n, e, d], [n, e, d]] or null ({r!r})")
+        c = state.get("current_target")
+        if c is not None and not (isinstance(c, list) and len(c) == 2 and all(map(finite, c))):
+            raise error(f"{where}current_target: not [speed, towards] or null ({c!r})")
+        return state
+
     # -- time ---------------------------------------------------------------------------------
     def due(self, t: float) -> list[Command]:
         """The scheduled commands whose time has come (each once)."""

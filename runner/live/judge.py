@@ -21,7 +21,7 @@ from ..training.exercise import ExerciseRun
 #: contact marks kept for the window (where the ROV touched)
 MAX_MARKS = 20
 #: events the runner's log says as they happen
-SAID = ("objective", "pass", "fail", "gate", "touchdown", "contact", "fault", "look", "controller", "window")
+SAID = ("objective", "pass", "fail", "gate", "touchdown", "contact", "fault", "look", "controller", "window", "recover")
 
 
 class Judge:
@@ -64,6 +64,11 @@ class Judge:
                         self.say(f"t = {t:7.2f} s  {kind}: {text}")
             del self.recent[:-6]
         return events
+
+    def resumed(self, run: ExerciseRun) -> None:
+        """The judge of a recording up to a checkpoint takes over (``kaxan run --resume``)."""
+        self.run = run
+        self._touches_seen = run.contacts.count
 
     def rewound(self, run: ExerciseRun) -> None:
         """The judge of a checkpoint takes over (a copy, so the checkpoint can be returned to)."""

@@ -93,9 +93,45 @@ class Operator:
             self.log(f"failsafe cleared at t = {t:.2f} s: {why}")
 
     # -- checkpoints ---------------------------------------------------------------------
+    #: what a checkpoint on disk keeps (:mod:`.recovery`): name -> kind
+    STATE = {"V_cmd": "numbers4", "depth_ref": "number", "heading_ref": "number", "depth_hold": "bool",
+             "heading_hold": "bool", "camera_angle": "number", "camera_height": "number",
+             "failsafe": "bool", "failsafe_reason": "text"}
+
+    def state(self) -> dict:
+        return {name: (list(getattr(self, name)) if kind == "numbers4" else getattr(self, name))
+                for name, kind in self.STATE.items()}
+
+    def load_state(self, state: dict) -> None:
+        for name, kind in self.STATE.items():
+            setattr(self, name, list(state[name]) if kind == "numbers4" else state[name])
+
+    @classmethod
+    def check_state(cls, state: dict, where: str, error) -> dict:
+        """``state`` if it has every field of :data:`STATE` of the right kind; else ``error``."""
+        return check_fields(state, cls.STATE, where, error)
+
     def snapshot(self) -> tuple:
         return (list(self.V_cmd), self.depth_ref, self.heading_ref, self.depth_hold, self.heading_hold)
 
     def restore(self, saved: tuple) -> None:
         V, self.depth_ref, self.heading_ref, self.depth_hold, self.heading_hold = saved
         self.V_cmd = list(V)
+
+
+def check_fields(state: dict, fields: dict, where: str, error) -> dict:
+    """``state`` if every name of ``fields`` is there with its kind (number, numbers4 [four],
+    bool, bools4, text, optional number); else ``error`` naming the field."""
+    def number(v):
+        return not isinstance(v, bool) and isinstance(v, (int, float)) and math.isfinite(v)
+
+    kinds = {"number": number, "bool": lambda v: isinstance(v, bool), "text": lambda v: isinstance(v, str),
+             "numbers4": lambda v: isinstance(v, list) and len(v) == 4 and all(map(number, v)),
+             "bools4": lambda v: isinstance(v, list) and len(v) == 4 and all(isinstance(b, bool) for b in v),
+             "integer": lambda v: isinstance(v, int) and not isinstance(v, bool) and v >= 0,
+             "number?": lambda v: v is None or number(v)}
+    for name, kind in fields.items():
+        if name not in state or not kinds[kind](state[name]):
+            raise error(f"{where}{name}: missing or not {kind.rstrip('?4')}{' (or null)' if kind.endswith('?') else ''}"
+                        f"{' x 4' if kind.endswith('4') else ''} ({state.get(name)!r})")
+    return state

@@ -70,12 +70,76 @@ def percentile(values: list[float], q: float) -> float:
     return s[k]
 
 
+class LatenessRecord:
+    """Every step's lateness in bounded memory, whatever the length of the run (a training day
+    is millions of steps): the last ``keep`` samples as they were, and a histogram of all of them
+    (log-spaced bins, :data:`BIN_RATIO` wide, from 1 us to 10 s; a zero lateness is its own bin).
+    Percentiles are exact while the run has at most ``keep`` samples, then read from the
+    histogram (within 1 % of the value)."""
+
+    BIN_RATIO = 1.02
+    LOWEST = 1e-6                  # s: the first bin's lower edge (below: the first bin)
+    BINS = 1 + math.ceil(math.log(10.0 / LOWEST) / math.log(BIN_RATIO)) + 1   # zero, ..., beyond 10 s
+
+    def __init__(self, keep: int = 1 << 16):
+        from array import array
+
+        self.keep = max(1, int(keep))
+        self._ring = array("d", bytes(8 * self.keep))
+        self.count = 0
+        self.max = 0.0
+        self.histogram = [0] * self.BINS
+        self._log_ratio = math.log(self.BIN_RATIO)
+
+    def add(self, lateness: float) -> None:
+        self._ring[self.count % self.keep] = lateness
+        self.count += 1
+        if lateness > self.max:
+            self.max = lateness
+        self.histogram[self.bin(lateness)] += 1
+
+    def bin(self, lateness: float) -> int:
+        if lateness <= 0.0:
+            return 0
+        if lateness < self.LOWEST:
+            return 1
+        return min(self.BINS - 1, 1 + int(math.log(lateness / self.LOWEST) / self._log_ratio))
+
+    def samples(self) -> list[float]:
+        """The last ``keep`` samples, oldest first."""
+        n = min(self.count, self.keep)
+        start = self.count - n
+        return [self._ring[(start + i) % self.keep] for i in range(n)]
+
+    def percentile(self, q: float, histogram: list[int] | None = None) -> float:
+        """Of the whole run (or of ``histogram``, e.g. a window's: the difference of two
+        :attr:`histogram` copies)."""
+        if histogram is None and self.count <= self.keep:
+            return percentile(self.samples(), q)
+        return self.histogram_percentile(histogram or self.histogram, q)
+
+    @classmethod
+    def histogram_percentile(cls, histogram: list[int], q: float) -> float:
+        total = sum(histogram)
+        if not total:
+            return 0.0
+        rank = max(1, math.ceil(q / 100.0 * total))
+        seen = 0
+        for i, n in enumerate(histogram):
+            seen += n
+            if seen >= rank:
+                if i == 0:
+                    return 0.0
+                return cls.LOWEST * cls.BIN_RATIO ** (i - 0.5)    # the bin's geometric middle
+        return math.inf
+
+
 class Pacer:
     """Absolute-deadline pacer (see module docstring)."""
 
     def __init__(self, step: float, speed: float = 1.0, clock=time.perf_counter,
                  sleep=time.sleep, max_lag: float = 0.5, spin: float = 0.0,
-                 keep_samples: int = 1_000_000, timer_slack: float | None = 1e-6):
+                 keep_samples: int = 1 << 16, timer_slack: float | None = 1e-6):
         if step <= 0:
             raise ValueError(f"step must be > 0, got {step}")
         if speed < 0:
@@ -86,11 +150,10 @@ class Pacer:
         self.sleep = sleep
         self.max_lag = max_lag
         self.spin = spin
-        self.keep_samples = keep_samples
         self.steps = 0
         self.late = 0
         self.resyncs = 0
-        self.lateness: list[float] = []
+        self.record = LatenessRecord(keep_samples)     # bounded: a day of steps costs no memory
         self._t0 = clock()
         self._k = 0
         self._start = self._t0
@@ -138,13 +201,16 @@ class Pacer:
                 if not self.spin:
                     self.sleep(deadline - now)
             lateness = now - deadline
-        if len(self.lateness) < self.keep_samples:
-            self.lateness.append(lateness)
+        self.record.add(lateness)
         return lateness
 
+    @property
+    def lateness(self) -> list[float]:
+        """The last steps' lateness [s] (at most ``keep_samples`` of them), oldest first."""
+        return self.record.samples()
+
     def stats(self) -> PacingStats:
-        lat = self.lateness
+        rec = self.record
         return PacingStats(steps=self.steps, late=self.late, resyncs=self.resyncs,
-                           lateness_p50=percentile(lat, 50), lateness_p99=percentile(lat, 99),
-                           lateness_max=max(lat) if lat else 0.0,
-                           wall_time=self.clock() - self._start)
+                           lateness_p50=rec.percentile(50), lateness_p99=rec.percentile(99),
+                           lateness_max=rec.max, wall_time=self.clock() - self._start)

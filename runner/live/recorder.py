@@ -33,10 +33,11 @@ _NO_TEXT = ("",)
 
 
 class Recorder:
-    def __init__(self, path, tether_columns=()):
+    def __init__(self, path, tether_columns=(), append: tuple[int, int] | None = None):
+        """``append``: (bytes, rows) of the file to go on after (a resumed attempt)."""
         assert COLUMNS[1:1 + _N_OUT + _N_IN] == OUTPUTS + INPUT_NAMES
         assert COLUMNS[-1] == "event"      # the one text column, after the numbers of row() below
-        self.writer = TelemetryWriter(path, columns=COLUMNS + tuple(tether_columns))
+        self.writer = TelemetryWriter(path, columns=COLUMNS + tuple(tether_columns), append=append)
         self._write = self.writer.write_numbers
         self._held = None            # (numbers, texts) of the newest row
 

@@ -135,6 +135,9 @@ def add_arguments(p) -> None:
     p.add_argument("--deadzone", type=number(at_least=0, below=1),
                    help="override the mapping's dead zone (0..1)")
     p.add_argument("--quiet", action="store_true", help="only the final summary")
+    p.add_argument("--resume", metavar="RUN.csv",
+                   help="go on with an interrupted attempt from its last checkpoint (RUN.checkpoint "
+                        "beside it): the same scenario, FMU and pad script, the telemetry appended")
     from ..centre.station import add_arguments as add_records_arguments
 
     add_records_arguments(p)       # --trainee, --server, --station, --db: the training centre's records
@@ -209,6 +212,13 @@ def main(args) -> int:
 
     if args.list:
         return _list_exercises(log)
+    resume = None
+    if args.resume:
+        try:
+            resume = _resume_arguments(args)
+        except InputError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
     mode = "test" if args.test else None
     headless = args.headless or not display_available()
     with_window = not headless and not args.no_viewer and not args.no_stream
@@ -309,6 +319,7 @@ def main(args) -> int:
     station = None
     try:
         station = open_station(args, instructor, log)      # None without --trainee
+        flight.resume = resume
         return _run(args, scenario, md, mapping, pad_script, fmu_path, with_window, picker, load, log,
                     instructor, flight, station)
     finally:
@@ -316,6 +327,27 @@ def main(args) -> int:
             station.close()
         if instructor is not None:
             instructor.close("the run ended")
+
+
+def _resume_arguments(args):
+    """``--resume RUN.csv``: the checkpoint beside it, checked, and the options it implies."""
+    from .recovery import CheckpointError, check_files, checkpoint_path, load_checkpoint
+
+    given = [flag for flag, value in (("--scenario", args.scenario), ("--fmu", args.fmu), ("--system", args.system),
+                                      ("--controller", getattr(args, "controller", None)),
+                                      ("--telemetry", args.telemetry), ("--test", args.test),
+                                      ("--pad-script", args.pad_script), ("--step", args.step)) if value]
+    if given:
+        raise CheckpointError(f"--resume goes on with the attempt as it was flown: not with {', '.join(given)}")
+    telemetry = Path(args.resume)
+    doc = load_checkpoint(checkpoint_path(telemetry))
+    if Path(doc["telemetry"]["path"]) != telemetry.resolve():
+        raise CheckpointError(f"{doc['path']}: the checkpoint of {doc['telemetry']['path']}, not of {telemetry}")
+    check_files(doc, doc["fmu"]["path"])
+    args.scenario, args.fmu, args.telemetry = Path(doc["scenario"]["path"]), Path(doc["fmu"]["path"]), str(telemetry)
+    if doc.get("pad_script"):
+        args.pad_script = Path(doc["pad_script"]["path"])
+    return doc
 
 
 def _list_exercises(log) -> int:
@@ -505,14 +537,31 @@ def _attempt(args, scenario, attempt, fmu_path, md, mapping, pad_script, remote,
     except BaseException:          # also Ctrl-C / SIGTERM: the extracted FMU goes with it
         session.close()
         raise
+    resume = flight.resume if attempt == 1 else None
+    if resume is not None:
+        from .recovery import check_telemetry
+
+        try:
+            resume["redone"] = check_telemetry(resume, telemetry)
+        except InputError as exc:
+            session.close()
+            print(f"error: {exc}", file=sys.stderr)
+            return None, None, 2
+    from .recovery import checkpoint_path
+
     config = RunConfig(fmu=fmu_path, scenario=scenario, speed=args.speed, duration=args.duration,
                        telemetry=telemetry, stream=None if args.no_stream else args.stream,
                        stream_rate=args.stream_rate, use_input=not test_mode,
                        keyboard=False, mapping=mapping, pad_script=pad_script, remote=remote,
-                       quiet=args.quiet, instructor=instructor, window=window)
+                       quiet=args.quiet, instructor=instructor, window=window, resume=resume,
+                       checkpoint_file=None if test_mode else checkpoint_path(telemetry))
     sim = None
     try:
-        sim = Simulator(config, session=session, log=log)
+        try:
+            sim = Simulator(config, session=session, log=log)
+        except InputError as exc:         # a checkpoint that cannot be resumed from
+            print(f"error: {exc}", file=sys.stderr)
+            return None, None, 2
         if window is not None:
             window.show({"type": "started", "scenario": scenario.source, "name": scenario.name,
                          "attempt": attempt})

@@ -26,7 +26,8 @@ from ..common.angles import bearing, compass_deg
 from .environment import ContactTracker, Environment
 from .objectives import make_objective
 
-SESSION_KINDS = ("start", "pause", "resume", "restart", "rewind", "quit", "note", "inject", "mark", "window")
+SESSION_KINDS = ("start", "pause", "resume", "restart", "rewind", "quit", "note", "inject", "mark", "window",
+                 "recover")
 #: an "inject" event whose text starts with this moved the vehicle (the judge forgets the
 #: sample before it: :meth:`ExerciseRun.jump`)
 TELEPORT_EVENT_PREFIX = "teleport to "
@@ -190,6 +191,8 @@ class ExerciseRun:
         events.append(("pass" if state == "passed" else "fail", reason))
 
     def _record(self, s) -> None:
+        if self.exercise is None:         # a free flight has no score: a day of it keeps nothing
+            return
         history = self._history
         if len(history) > self._history_len:      # a rewound run: the samples after its checkpoint go
             del history[self._history_len:]

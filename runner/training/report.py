@@ -159,6 +159,10 @@ def judge(csv_path, scenario_path=None):
     rewinds = sum(1 for _, kind, _ in events if kind == "rewind")
     if rewinds:
         warnings.append(f"rewound to a checkpoint {rewinds} time(s): judged as flown after the last rewind")
+    recovered = [t for t, kind, _ in events if kind == "recover"]
+    if recovered:
+        warnings.append(f"interrupted and resumed from a checkpoint (kaxan run --resume) at t = "
+                        f"{', '.join(f'{t:.2f}' for t in recovered)} s")
     session = [e for e in events if e[1] in SESSION_KINDS]
     merged = sorted(session + judged, key=lambda e: e[0])
     duration = float(data[TIME_COLUMN][-1] - data[TIME_COLUMN][0])
