@@ -94,7 +94,7 @@ def test_hostile_records_get_one_clear_4xx_and_nothing_is_stored(db, change, sta
 @pytest.mark.parametrize("files, says", [
     ({"telemetry": b"time,x\n1,2\n3\n"}, "telemetry"),                            # short row, few columns
     ({"telemetry": b"\x00\x01binary" * 100}, "telemetry"),
-    ({"telemetry": small_telemetry().replace(b"\n0,", b"\nzero,", 1)}, "telemetry"),            # a word for a number
+    ({"telemetry": b"\nzero,".join(small_telemetry().split(b"\n0", 1))}, "telemetry"),          # a word for a number
     ({"telemetry": small_telemetry()[:200]}, "telemetry"),                       # cut inside the header
     ({"telemetry": "BOMB"}, "unpacks to more than"),                             # a gzip bomb
     ({"telemetry": b"\x1f\x8b\x08garbage"}, "gzip"),

@@ -481,6 +481,38 @@ def test_stream_rate_decimates():
     assert [round(m.t, 9) for m in msgs] == [round(0.05 * k, 9) for k in range(21)]
 
 
+def test_stream_wall_rate_caps_datagrams_per_wall_second():
+    """An unpaced run sends at most stream_wall_rate states a wall second (here the wall clock
+    moves 1 ms a reading: 100 steps in well under a second would be 101 datagrams), a rewind's
+    state at once."""
+    wall = [0.0]
+
+    def clock():
+        wall[0] += 0.001
+        return wall[0]
+
+    session = FakeSession()
+    rx = StreamReceiver("127.0.0.1", 0)
+    try:
+        sim = Simulator(RunConfig(fmu="fake", scenario=default_scenario("test"), speed=0.0,
+                                  duration=10.0, use_input=False, stream=rx.address, stream_rate=0,
+                                  stream_wall_rate=50.0),
+                        session=session, log=lambda m: None, wall_clock=clock)
+        sim.run(max_steps=400)
+        spent = wall[0]
+        session.time, sim.stop_reason = 0.5, None      # a rewind
+        sim.run(max_steps=1)
+        time.sleep(0.05)
+        msgs = rx.poll()
+    finally:
+        rx.close()
+    times = [m.t for m in msgs]
+    assert 0 < len(times) - 1 <= 50.0 * spent + 1, (len(times), spent)
+    gaps = [b.wall_time - a.wall_time for a, b in zip(msgs[:-2], msgs[1:-1])]
+    assert min(gaps) >= 1 / 50.0 - 1e-9
+    assert times[-1] == pytest.approx(0.5)             # the rewind's state was not held back
+
+
 def test_cli_scripted_pad_drives_then_unplug_failsafe(tmp_path, capsys):
     fmu = require_kaxan_fmu()
     csv = tmp_path / "pad.csv"

@@ -133,52 +133,88 @@ def measure_fmu_vs_numpy(ctx: BenchContext) -> dict:
 
 
 def measure_loop_overhead(ctx: BenchContext) -> dict:
-    """Wall time per step of the real loop (kaxan.runner.live.app, test mode, unpaced, telemetry and
-    stream on) beside the FMU calls it cannot avoid: fmi2DoStep alone, and set inputs +
-    doStep + read the 34 outputs.  runner_overhead_us = loop - that FMU work."""
+    """Wall time per step of the real loop (kaxan.runner.live.app, test mode, unpaced, telemetry
+    and the stream to a listening socket, as `kaxan run --test --headless --speed 0` has them)
+    beside the FMU calls it cannot avoid, interleaved three times (the medians): fmi2DoStep
+    alone, and set inputs + doStep + read the 34 outputs.  runner_overhead_us = loop - that FMU
+    work; runner_overhead_cpu_us the same in CPU time (this process: with its threads);
+    runner_overhead_full_stream_us with every state of the stream sent (no wall-time cap)."""
+    import socket
+    import statistics
     import tempfile
 
-    from ..live.app import INPUT_NAMES, RunConfig, Simulator
+    from ..live.app import DEFAULT_STREAM_WALL_RATE, INPUT_NAMES, RunConfig, Simulator
     from ..fmi.session import OUTPUTS, FMUSession
     from ..formats.scenario import default_scenario
-    from ..formats.stream import DEFAULT_HOST
 
     path = fmu_path(ctx)
     n = int(round(ctx.seconds / ctx.step))
-    sc = default_scenario("test")
-    sc.step = ctx.step
     inputs = bench_inputs()
     values = [inputs[name] for name in INPUT_NAMES]
-    with FMUSession(path, step_size=ctx.step) as fmu:
-        set_inputs, read = fmu.setter(INPUT_NAMES), fmu.reader(OUTPUTS)
-        set_inputs(values)
-        t0 = time.perf_counter()
-        for _ in range(n):
-            fmu.step()
-        do_step = (time.perf_counter() - t0) / n
-        fmu.reset()
-        t0 = time.perf_counter()
-        for _ in range(n):
+    rx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    rx.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 22)
+    rx.bind(("127.0.0.1", 0))
+    rx.setblocking(False)
+
+    def fmu_calls():
+        with FMUSession(path, step_size=ctx.step) as fmu:
+            set_inputs, read = fmu.setter(INPUT_NAMES), fmu.reader(OUTPUTS)
             set_inputs(values)
-            fmu.step()
-            read()
-        fmu_io = (time.perf_counter() - t0) / n
-    with tempfile.TemporaryDirectory(prefix="kaxan-bench-") as tmp:
-        cfg = RunConfig(fmu=path, scenario=sc, speed=0.0, duration=n * ctx.step,
-                        telemetry=Path(tmp) / "bench.csv", stream=(DEFAULT_HOST, 47899),
-                        use_input=False, quiet=True)
-        sim = Simulator(cfg, log=lambda m: None)
-        try:
             t0 = time.perf_counter()
-            res = sim.run()
-            loop = (time.perf_counter() - t0) / max(res.steps, 1)
-        finally:
-            sim.close()
+            for _ in range(n):
+                fmu.step()
+            do_step = (time.perf_counter() - t0) / n
+            fmu.reset()
+            c0, t0 = time.process_time(), time.perf_counter()
+            for _ in range(n):
+                set_inputs(values)
+                fmu.step()
+                read()
+            return do_step, (time.perf_counter() - t0) / n, (time.process_time() - c0) / n
+
+    def loop(wall_rate):
+        sc = default_scenario("test")
+        sc.step = ctx.step
+        with tempfile.TemporaryDirectory(prefix="kaxan-bench-") as tmp:
+            cfg = RunConfig(fmu=path, scenario=sc, speed=0.0, duration=n * ctx.step,
+                            telemetry=Path(tmp) / "bench.csv", stream=rx.getsockname(),
+                            stream_wall_rate=wall_rate, use_input=False, quiet=True)
+            sim = Simulator(cfg, log=lambda m: None)
+            try:
+                c0, t0 = time.process_time(), time.perf_counter()
+                res = sim.run()
+                wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+            finally:
+                sim.close()
+        try:
+            while True:
+                rx.recv(4096)
+        except BlockingIOError:
+            pass
+        return wall / max(res.steps, 1), cpu / max(res.steps, 1)
+
+    rounds = {"do_step": [], "io": [], "loop": [], "cpu": [], "full": [], "io_cpu": []}
+    try:
+        for _ in range(3):
+            do_step, io, io_cpu = fmu_calls()
+            rounds["io_cpu"].append(io_cpu)
+            rounds["do_step"].append(do_step)
+            rounds["io"].append(io)
+            wall, cpu = loop(DEFAULT_STREAM_WALL_RATE)
+            rounds["loop"].append(wall)
+            rounds["cpu"].append(cpu)
+            rounds["full"].append(loop(None)[0])
+    finally:
+        rx.close()
+    med = {k: statistics.median(v) for k, v in rounds.items()}
     return {
-        "loop_us_per_step": (loop * 1e6, "us/step"),
-        "fmu_do_step_us": (do_step * 1e6, "us/step"),
-        "fmu_set_step_get_us": (fmu_io * 1e6, "us/step"),
-        "runner_overhead_us": ((loop - fmu_io) * 1e6, "us/step"),
+        "loop_us_per_step": (med["loop"] * 1e6, "us/step"),
+        "fmu_do_step_us": (med["do_step"] * 1e6, "us/step"),
+        "fmu_set_step_get_us": (med["io"] * 1e6, "us/step"),
+        "runner_overhead_us": ((med["loop"] - med["io"]) * 1e6, "us/step"),
+        "runner_overhead_cpu_us": ((med["cpu"] - med["io_cpu"]) * 1e6, "us/step"),
+        "runner_overhead_full_stream_us": ((med["full"] - med["io"]) * 1e6, "us/step"),
+        "runner_overhead_x_fmu": ((med["loop"] - med["io"]) / med["io"], "x fmu_set_step_get"),
     }
 
 

@@ -638,8 +638,8 @@ class FMUSession:
                         array[:] = vals              # bools and ints go in as they are
                     except TypeError:
                         array[:] = [conv(v) for v in vals]
-                status = (cfunc(func)(comp, vr_array, n, array, n) if fmi3
-                          else cfunc(func)(comp, vr_array, n, array))
+                call = self._cfuncs.get(func) or cfunc(func)     # (a dict look-up: the hot path)
+                status = call(comp, vr_array, n, array, n) if fmi3 else call(comp, vr_array, n, array)
                 if status > _WARNING:
                     raise failed(func, status)
 
@@ -660,8 +660,9 @@ class FMUSession:
         cfunc, failed = self._cfunc, self._call_exception
 
         def get() -> None:
-            status = (cfunc(fname)(self._fmu.component, vr_array, k, buf, k) if fmi3
-                      else cfunc(fname)(self._fmu.component, vr_array, k, buf))
+            call = self._cfuncs.get(fname) or cfunc(fname)
+            status = (call(self._fmu.component, vr_array, k, buf, k) if fmi3
+                      else call(self._fmu.component, vr_array, k, buf))
             if status > _WARNING:
                 raise failed(fname, status)
 
@@ -871,7 +872,7 @@ class FMUSession:
         if self.fmi == 3:
             status = self._cfunc("fmi3DoStep")(comp, self.time, h, True, *self._step_refs)
         else:
-            status = self._cfunc("fmi2DoStep")(comp, self.time, h, 1)
+            status = (self._cfuncs.get("fmi2DoStep") or self._cfunc("fmi2DoStep"))(comp, self.time, h, 1)
         if status > _WARNING:
             raise self._step_error(status, h)
         if h != self._grid_h:

@@ -27,7 +27,7 @@ Column names are the FMI variable names of fmus/KaxanROV.md: ``time`` for the
 simulated time, the outputs, and the inputs -- the set-points Z_d and psi_d are
 the FMU inputs ``depth_ref`` and ``heading_ref`` (Z_d/psi_d are only plot labels).
 Booleans are written as 0/1; floats with the shortest digits that read back exactly (the digits
-``repr`` gives).
+``repr`` gives), NaN as an empty cell.
 
 The FMU's contact outputs (``seabed_force``, ``seabed_contact``, ``structure_clearance``,
 ``structure_force``, ``structure_contact``: NaN from an FMU without them) and its fault inputs
@@ -136,23 +136,22 @@ class TelemetryWriteError(OutputError):
 class TelemetryWriter:
     """Streaming CSV writer with periodic flushes (see module docstring).
 
-    Rows are kept as numbers (every column but the text ones, :data:`TEXT_COLUMNS`) and
-    written a block at a time: pyarrow formats a block (shortest round-trip digits, the same
-    numbers ``repr`` gives) in a thread of the writer, without Python's lock, so a fast loop
-    pays for keeping a row and the formatting runs beside it.  A block goes out every
-    ``flush_rows`` rows and every ``flush_interval`` s of wall time, in order; :meth:`flush`
-    waits until everything written is with the OS (and on disk with ``fsync``).
+    A row is given as its numbers (every column but the text ones, :data:`TEXT_COLUMNS`) and its
+    text cells.  The numbers are formatted by orjson (its shortest round-trip digits: the value
+    ``repr`` gives, read back exactly; Python's own float formatting is 7x slower, pyarrow's CSV
+    writer 7x too) and kept until a flush: every ``flush_rows`` rows and every ``flush_interval``
+    s of wall time the rows go to the OS in one write (and to the disk with ``fsync``).
 
     ``inputs`` ({label: path}): files the run reads, which the telemetry must not replace."""
-
-    #: blocks waiting for the writing thread before a writer waits for it (bounded memory)
-    MAX_QUEUED = 8
 
     def __init__(self, path: str | Path, columns=COLUMNS, flush_interval: float = 0.2,
                  flush_rows: int = 100, fsync: bool = False, clock=time.monotonic,
                  inputs: dict | None = None, append: tuple[int, int] | None = None):
         """``append``: (bytes, rows) -- go on writing the file after its first ``bytes`` (which
         hold its header and ``rows`` rows, e.g. at a checkpoint), its header checked."""
+        import orjson
+
+        self._dumps = orjson.dumps
         self.path = Path(path)
         self._failed: str | None = None
         self.columns = tuple(columns)
@@ -160,13 +159,23 @@ class TelemetryWriter:
         self.flush_rows = flush_rows
         self.fsync = fsync
         self.clock = clock
-        self.rows = 0                 # rows given to the writer
-        self._written = 0             # rows the thread has handed to the OS
+        self.rows = 0                 # rows written
+        self._written = 0             # ... of them handed to the OS
         self.bytes_written = 0        # ... and their bytes, with the header
         self._text_at = [i for i, c in enumerate(self.columns) if c in TEXT_COLUMNS]
-        self._numeric_names = [c for c in self.columns if c not in TEXT_COLUMNS]
-        self._numbers: list = []      # the block being filled: one tuple of numbers a row
-        self._texts: list = []        # ... and its text cells (one tuple a row when there are text columns)
+        self._n_numbers = len(self.columns) - len(self._text_at)
+        # a row's layout: ("n", first, last) number runs and ("t", k) text cells, in column order
+        layout, first = [], 0
+        for k, i in enumerate(self._text_at):
+            if i - k > first:
+                layout.append(("n", first, i - k))
+            layout.append(("t", k))
+            first = i - k
+        if self._n_numbers > first:
+            layout.append(("n", first, self._n_numbers))
+        self._layout = layout
+        self._simple = [p[0] for p in layout] in (["n"], ["n", "t"])   # the loop's rows: one join
+        self._pending: list[bytes] = []      # the cells of the rows not yet written, in order
         if append is not None:
             names, header_bytes, _ = _header(self.path)
             if tuple(names) != self.columns:
@@ -174,15 +183,14 @@ class TelemetryWriter:
             if append[0] < header_bytes:
                 raise TelemetryError(f"{self.path}: cannot append after byte {append[0]}: the header is longer")
         self._file = open_locked(self.path, inputs, keep=append[0] if append else None)
-        self._queue = None
-        self._thread = None
-        import pyarrow.csv  # noqa: F401  (imported here, not by the first block of a running loop)
+        self._raw = self._file.buffer
         if append is None:
             header = io.StringIO()
             csv.writer(header).writerow(self.columns)
-            self._guarded(self._file.write, header.getvalue())
-            self._guarded(self._file.flush)
-            self.bytes_written = len(header.getvalue().encode("utf-8"))
+            data = header.getvalue().encode("utf-8")
+            self._guarded(self._raw.write, data)
+            self._guarded(self._raw.flush)
+            self.bytes_written = len(data)
         else:
             self.bytes_written, self.rows = append
             self._written = self.rows
@@ -194,98 +202,61 @@ class TelemetryWriter:
         self.write_row([row.get(c, "" if c in TEXT_COLUMNS else math.nan) for c in self.columns])
 
     def write_row(self, values) -> None:
-        """Write one row given as a sequence in ``self.columns`` order.  Numbers (bools as
-        0/1) in the numeric columns, str in the text columns."""
+        """Write one row given as a sequence in ``self.columns`` order: numbers (bools as 0/1)
+        in the numeric columns, str in the text columns."""
         if len(values) != len(self.columns):
             raise ValueError(f"{self.path}: a telemetry row of {len(values)} values for "
                              f"{len(self.columns)} columns")
-        if self._text_at:
-            texts = tuple(values[i] for i in self._text_at)
-            numbers = tuple(v for i, v in enumerate(values) if i not in self._text_at)
-        else:
-            texts, numbers = (), tuple(values)
+        texts = tuple(values[i] for i in self._text_at)
+        numbers = tuple(int(v) if isinstance(v, bool) else v
+                        for i, v in enumerate(values) if i not in self._text_at)
         self.write_numbers(numbers, texts)
 
     def write_numbers(self, numbers, texts=()) -> None:
         """The loop's fast path: one row as its numeric cells (every column but the text ones,
-        in order) and its text cells; both are kept until the block is written."""
+        in order: floats and ints, booleans as 0/1 ints) and its text cells."""
         if self._failed:
             raise TelemetryWriteError(self._failed)
-        self._numbers.append(numbers)
-        self._texts.append(texts)
+        if not self.rows & 1023:                # the contract, checked now and then (it costs)
+            self._check_types(numbers, texts)
+        if self._simple:
+            self._pending += (self._cells(numbers), b"," if texts else b"",
+                              _text_cell(texts[0]) if texts else b"", b"\n")
+        else:
+            self._pending += (b",".join(self._cells(numbers[p[1]:p[2]]) if p[0] == "n" else _text_cell(texts[p[1]])
+                                        for p in self._layout), b"\n")
         self.rows += 1
-        if len(self._numbers) >= self.flush_rows or self.clock() - self._last_flush >= self.flush_interval:
+        if self.rows - self._written >= self.flush_rows or self.clock() - self._last_flush >= self.flush_interval:
             self._send()
 
-    # -- blocks -------------------------------------------------------------------------
+    def _check_types(self, numbers, texts) -> None:
+        if len(numbers) != self._n_numbers or len(texts) != len(self._text_at):
+            raise ValueError(f"{self.path}: a telemetry row of {len(numbers)} numbers and {len(texts)} texts "
+                             f"for {self._n_numbers} numeric and {len(self._text_at)} text columns")
+        bad = [v for v in numbers if isinstance(v, bool) or not isinstance(v, (int, float))]
+        if bad:
+            raise TypeError(f"{self.path}: telemetry numbers must be int or float (booleans as 0/1), "
+                            f"got {bad[0]!r}")
+
+    def _cells(self, numbers) -> bytes:
+        """``numbers`` as comma-separated CSV cells: exact digits, NaN an empty cell."""
+        if math.isfinite(sum(numbers)):        # one pass; NaN and inf spoil the sum
+            return self._dumps(numbers)[1:-1]
+        return ",".join("" if v != v else repr(v) if isinstance(v, float) else str(int(v)) for v in numbers).encode()
+
+    # -- to the OS ----------------------------------------------------------------------
     def _send(self) -> None:
-        """Hand the block to the writing thread (started on the first block)."""
         self._last_flush = self.clock()
-        if not self._numbers:
+        if not self._pending:
             return
-        numbers, texts, self._numbers, self._texts = self._numbers, self._texts, [], []
-        table = self._table(numbers, texts)
-        if self._thread is None:
-            import queue
-            import threading
-
-            self._queue = queue.Queue(self.MAX_QUEUED)
-            self._thread = threading.Thread(target=self._write_blocks, name="telemetry-writer",
-                                            daemon=True)
-            self._thread.start()
-        self._queue.put((table, len(numbers)))
-
-    def _table(self, numbers: list, texts: list):
-        """A pyarrow table of the block: the numbers as float64 columns, the texts as strings
-        (empty: null, written as an empty cell)."""
-        import numpy as np
-        import pyarrow as pa
-
-        try:
-            block = np.array(numbers, dtype=np.float64, order="F")
-        except (TypeError, ValueError) as exc:
-            raise ValueError(f"{self.path}: a telemetry row has a value that is not a number ({exc})") from None
-        if block.ndim != 2 or block.shape[1] != len(self._numeric_names):
-            raise ValueError(f"{self.path}: telemetry rows of {block.shape[-1] if block.ndim else 0} "
-                             f"numbers for {len(self._numeric_names)} numeric columns")
-        k = len(numbers)
-        flat = pa.array(block.ravel(order="F"))        # the numbers, column after column (no copy)
-        arrays = [flat.slice(j * k, k) for j in range(block.shape[1])]
-        for k, i in enumerate(self._text_at):
-            arrays.insert(i, pa.array([row[k] or None for row in texts], type=pa.string()))
-        return pa.Table.from_arrays(arrays, names=[str(j) for j in range(len(arrays))])
-
-    def _write_blocks(self) -> None:
-        """The writing thread: format each block (pyarrow, without the interpreter lock) and
-        give it to the OS, in order; the first error is kept and said by the next call."""
-        import pyarrow as pa
-        import pyarrow.csv as pacsv
-
-        options = pacsv.WriteOptions(include_header=False, quoting_style="needed")
-        raw = self._file.buffer
-        while True:
-            item = self._queue.get()
-            try:
-                if item is None:
-                    return
-                table, n = item
-                if self._failed:
-                    continue
-                sink = pa.BufferOutputStream()
-                pacsv.write_csv(table, sink, options)
-                try:
-                    data = sink.getvalue()
-                    raw.write(data)
-                    raw.flush()
-                    if self.fsync:
-                        os.fsync(raw.fileno())
-                except OSError as exc:
-                    self._failed = self._describe(exc)
-                    continue
-                self._written += n
-                self.bytes_written += data.size
-            finally:
-                self._queue.task_done()
+        data = b"".join(self._pending)
+        self._pending = []
+        self._guarded(self._raw.write, data)
+        self._guarded(self._raw.flush)
+        if self.fsync:
+            self._guarded(os.fsync, self._raw.fileno())
+        self._written = self.rows
+        self.bytes_written += len(data)
 
     def _describe(self, exc: OSError) -> str:
         reason = exc.strerror or str(exc)
@@ -312,17 +283,15 @@ class TelemetryWriter:
         return bool(self._failed)
 
     def tick(self) -> None:
-        """Without a new row: the block goes out if the flush interval is up (a paused run)."""
-        if self._numbers and self.clock() - self._last_flush >= self.flush_interval:
+        """Without a new row: the rows go out if the flush interval is up (a paused run)."""
+        if self._pending and self.clock() - self._last_flush >= self.flush_interval:
             self._send()
 
     def flush(self) -> None:
-        """Everything written so far to the OS (and the disk with ``fsync``); waits for it."""
-        self._send()
-        if self._queue is not None:
-            self._queue.join()
+        """Everything written so far to the OS (and the disk with ``fsync``)."""
         if self._failed:
             raise TelemetryWriteError(self._failed)
+        self._send()
 
     def close(self) -> None:
         if self._file.closed:
@@ -331,10 +300,6 @@ class TelemetryWriter:
             if not self._failed:
                 self.flush()
         finally:
-            if self._thread is not None:
-                self._queue.put(None)
-                self._thread.join()
-                self._thread = None
             try:
                 self._file.close()
             except OSError:
@@ -345,6 +310,15 @@ class TelemetryWriter:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def _text_cell(text: str) -> bytes:
+    """A text cell as the csv module writes it (quoted when it has a comma, quote or newline)."""
+    if not text:
+        return b""
+    if any(c in text for c in ',"\r\n') or text != text.strip():
+        text = '"' + text.replace('"', '""') + '"'
+    return text.encode("utf-8")
 
 
 def _header(path: Path) -> tuple[list[str], int, int]:

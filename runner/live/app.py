@@ -87,6 +87,10 @@ STATUS_PERIOD = 0.1      # s of wall time between exercise status messages to th
 # the viewer draws at the display rate, interpolating 60 ms behind the newest state
 # (viewer/live.py): 50 states a second give it three in that window; more is CPU for nothing
 DEFAULT_STREAM_RATE = 50.0    # Hz (a slower step rate: every step)
+#: `kaxan run`'s cap of the stream per second of wall time: at --speed 0 the simulated 50 Hz are
+#: thousands of datagrams a second, which no window draws (it shows 60 frames a second, three
+#: states behind); in real time the cap is never reached
+DEFAULT_STREAM_WALL_RATE = 200.0   # Hz
 
 
 @dataclass
@@ -98,6 +102,7 @@ class RunConfig:
     telemetry: str | Path | None = None
     stream: tuple[str, int] | None = None
     stream_rate: float | None = None      # Hz; None: DEFAULT_STREAM_RATE; 0: every step
+    stream_wall_rate: float | None = None  # at most this many states a second of wall time (None: no cap)
     use_input: bool = True                # normal mode: read pads/keyboard
     keyboard: bool = False                # keyboard fallback (needs a focused window)
     mapping: object = None                # gamepad.Mapping
@@ -248,6 +253,8 @@ class Simulator:
         self.sender = StreamSender(*config.stream) if config.stream else None
         rate = DEFAULT_STREAM_RATE if config.stream_rate is None else config.stream_rate
         self._stream_period = 1.0 / rate if rate else 0.0
+        self._wall_gap = 1.0 / config.stream_wall_rate if config.stream_wall_rate else 0.0
+        self._last_sent = -math.inf
         self._next_stream = 0.0
         if resume is not None:
             from .recovery import restore
@@ -635,7 +642,7 @@ class Simulator:
         """The FMU inputs for the next step in :attr:`input_names` order (:data:`INPUT_NAMES`,
         then with an FMU that has them the fault inputs), every Real finite (a non-finite one is
         replaced by its last good value and counted)."""
-        t = self.t
+        t = self.session.time
         op = self.operator
         V, holds = self.stage.commands(op)
         if self.plant.fault_inputs:
@@ -648,8 +655,12 @@ class Simulator:
                                  faults, t)
 
     def fmu_inputs(self) -> dict:
-        """:meth:`input_values` by name (for inspection; the loop uses the list)."""
-        return dict(zip(self.input_names, self.input_values()))
+        """:meth:`input_values` by name, Booleans as bool (for inspection; the loop uses the
+        list, with the Booleans as 0/1 as the telemetry has them)."""
+        from ..fmi.session import BOOLEAN_INPUTS, FAULT_BOOLEAN_INPUTS
+
+        booleans = set(BOOLEAN_INPUTS + FAULT_BOOLEAN_INPUTS)
+        return {n: bool(v) if n in booleans else v for n, v in zip(self.input_names, self.input_values())}
 
     def _update(self) -> None:
         if self.injects.schedule:
@@ -704,7 +715,7 @@ class Simulator:
 
     def _judge(self, values: list) -> list:
         """Feed the exercise this step's sample; returns its events (plus pending session events)."""
-        events = self.judge.update(self.sample(values), self.t)
+        events = self.judge.update(self.sample(values), self.session.time)
         if self.judge.finished and self.stop_reason is None:
             run = self.judge.run
             self.stop_reason = f"exercise {run.state}: {run.reason}"
@@ -716,8 +727,7 @@ class Simulator:
         if self.recorder is None:
             return
         op = self.operator
-        faults = (values[len(INPUT_NAMES):] if self.plant.fault_inputs
-                  else self.injects.fault_values(self.t, self._faults))
+        faults = self.injects.fault_numbers(self.session.time, self._faults)   # = the FMU's, as 0/1
         tether = self.plant.tether
         self.recorder.row(self.t, self.plant.out, values,
                           (int(self.pad_connected), int(op.failsafe), op.camera_angle, op.camera_height,
@@ -774,11 +784,16 @@ class Simulator:
         # unless the steps are longer than the period (then every step)
         t = self.session.time
         if self.sender is not None and (t + 1e-9 >= due or t + period < due - 1e-9):
-            o, op, tether = self.plant.out, self.operator, self.plant.tether    # = self.message()
-            self.sender.send_state(t, o[:12], o[_V0:_V0 + 4], op.depth_ref, op.heading_ref,
-                                   op.camera_angle, op.camera_height, self.wall_clock(), self.flags(),
-                                   tether.message(t) if tether is not None else None)
-            op.camera_reset = False
+            now = self.wall_clock()
+            # at most stream_wall_rate a second of wall time (an unpaced run would send thousands
+            # a second, more than any display draws); a rewind's state goes at once
+            if now - self._last_sent >= self._wall_gap or t + period < due - 1e-9:
+                self._last_sent = now
+                o, op, tether = self.plant.out, self.operator, self.plant.tether    # = self.message()
+                self.sender.send_state(t, o[:12], o[_V0:_V0 + 4], op.depth_ref, op.heading_ref,
+                                       op.camera_angle, op.camera_height, now, self.flags(),
+                                       tether.message(t) if tether is not None else None)
+                op.camera_reset = False
             following = due + period
             self._next_stream = (following if t < following <= t + period + 1e-9
                                  else t + period)
@@ -881,9 +896,10 @@ class Simulator:
                     break
                 steps += 1
                 self.steps = steps
-                if self._checkpointing and self.t >= self._next_checkpoint - 1e-9:
+                t = self.session.time
+                if self._checkpointing and t >= self._next_checkpoint - 1e-9:
                     self.checkpoint()
-                if self._disk is not None and self.t >= self._next_disk - 1e-9:
+                if self._disk is not None and t >= self._next_disk - 1e-9:
                     self.write_checkpoint()
                 self._draw()
                 self.pacer.wait()

@@ -167,8 +167,14 @@ class Injects:
         if key != self._fault_key:
             eff, stuck, rev = self.thruster_state(t, exercise_faults)
             self._fault_values = eff + [self.depth_bias, self.heading_bias] + stuck + rev
+            self._fault_numbers = tuple(eff + [self.depth_bias, self.heading_bias] + [int(b) for b in stuck + rev])
             self._fault_key = key
         return self._fault_values
+
+    def fault_numbers(self, t: float, exercise_faults=()) -> tuple:
+        """:meth:`fault_values` as the telemetry's numbers (the Booleans 0/1)."""
+        self.fault_values(t, exercise_faults)
+        return self._fault_numbers
 
     def dead(self, t: float, exercise_faults=()) -> list[int]:
         """Thrusters without thrust now (efficiency 0): an FMU without fault inputs gets 0 V on them."""

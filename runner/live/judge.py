@@ -51,10 +51,12 @@ class Judge:
         self.sample = s
         self.altitude = self.run.env.altitude(s)
         events = self.pending
-        if any(k == "inject" and x.startswith("teleport to ") for k, x in events):
+        if events and any(k == "inject" and x.startswith("teleport to ") for k, x in events):
             self.run.jump()        # (again: kaxan report does it on this row too)
-        events = events + self.run.update(s)
-        self.pending = []
+        judged = self.run.update(s)
+        if judged or events:
+            events = events + judged
+            self.pending = []
         self._mark_touches(s, t)
         if events:
             for kind, text in events:

@@ -44,9 +44,10 @@ class Recorder:
     def row(self, t: float, out: list, values: list, status: tuple, contact: bool, faults: list,
             altitude, events: list, tether_row=None) -> None:
         """``status``: (pad connected, failsafe, camera angle, camera height, wall clock);
-        ``contact``: the FMU has the contact outputs (after ``altitude`` in ``out``).  Booleans
-        go as they are (the writer's numbers: 0/1)."""
-        numbers = (t, *out[:_N_OUT], *values[:_N_IN], *status,
+        ``contact``: the FMU has the contact outputs (after ``altitude`` in ``out``); ``faults``
+        the fault inputs as numbers (Booleans 0/1: Injects.fault_numbers)."""
+        numbers = (t, *out[:_N_OUT], *values[:_N_IN - 2], 1 if values[_N_IN - 2] else 0, 1 if values[_N_IN - 1] else 0,
+                   *status,
                    *(out[_N_OUT + 1:] if contact else _NO_CONTACT),    # CONTACT_COLUMNS: after altitude
                    *faults[:_N_FAULTS], _NAN if altitude is None else altitude)
         if tether_row is not None:

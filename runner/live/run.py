@@ -121,8 +121,9 @@ def add_arguments(p) -> None:
     p.add_argument("--no-instructor", action="store_true", help="no instructor port")
     p.add_argument("--no-stream", action="store_true", help="send no UDP state messages (no window)")
     p.add_argument("--stream-rate", type=number(at_least=0, at_most=1e6), metavar="HZ",
-                   help="state messages per second (default 50: the viewer interpolates at the "
-                        "display rate; at most one per step; 0 = every step)")
+                   help="state messages per second of simulated time (default 50: the viewer interpolates "
+                        "at the display rate; at most one per step; 0 = every step), and at most "
+                        "200 per second of wall time")
     p.add_argument("--telemetry", metavar="CSV", help="telemetry file (default runs/<scenario>-<time>.csv)")
     p.add_argument("--plots", metavar="DIR", help="write the thesis figure set here at the end "
                    "(default in test mode: next to the CSV)")
@@ -547,11 +548,13 @@ def _attempt(args, scenario, attempt, fmu_path, md, mapping, pad_script, remote,
             session.close()
             print(f"error: {exc}", file=sys.stderr)
             return None, None, 2
+    from .app import DEFAULT_STREAM_WALL_RATE
     from .recovery import checkpoint_path
 
     config = RunConfig(fmu=fmu_path, scenario=scenario, speed=args.speed, duration=args.duration,
                        telemetry=telemetry, stream=None if args.no_stream else args.stream,
-                       stream_rate=args.stream_rate, use_input=not test_mode,
+                       stream_rate=args.stream_rate, stream_wall_rate=DEFAULT_STREAM_WALL_RATE,
+                       use_input=not test_mode,
                        keyboard=False, mapping=mapping, pad_script=pad_script, remote=remote,
                        quiet=args.quiet, instructor=instructor, window=window, resume=resume,
                        checkpoint_file=None if test_mode else checkpoint_path(telemetry))

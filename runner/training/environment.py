@@ -110,6 +110,11 @@ class ContactTracker:
 
     def update(self, s) -> list[tuple[str, str, str]]:
         """Events of this sample as (kind, obstacle, text); kind "contact"."""
+        if not self.touching:          # the common case, from an FMU's contact flags: nothing
+            seabed, structure = s.get("seabed_contact"), s.get("structure_contact", 0.0)
+            if seabed is not None and seabed <= 0.5 and (structure is None or structure <= 0.5):
+                self._prev = s         # (NaN flags fail the comparisons: the full path)
+                return []
         events = []
         prev, self._prev = self._prev, s
         for name, touching, gap in self.env.touches(s):
