@@ -75,6 +75,23 @@ def test_every_text_stays_inside_its_panel(ctx, size):
     assert not any("-0.00" in t for _, t in hud.last_texts)
 
 
+def test_headings_just_west_of_north_read_000(ctx):
+    """psi = -0.2 deg, psi_d = -0.3 deg, the target bearing 359.6 deg, the current towards
+    359.7 deg: every reading is 000, none 360 (the README: 000-359)."""
+    from kaxan.viewer.hud import Hud
+    st = StateMessage(t=1.0, eta=(0.0, 0.0, 5.0, 0.0, 0.0, math.radians(-0.2)), depth_ref=5.0,
+                      heading_ref=math.radians(-0.3), flags=FLAG_DEPTH_HOLD | FLAG_HEADING_HOLD)
+    ses = session()
+    ses["exercise"]["bearing"] = 359.6
+    ses["current"] = {"speed": 0.3, "towards": 359.7, "text": ""}
+    hud = Hud(ctx, (1280, 720))
+    hud.render_surface(info(state=st, session=ses))
+    texts = [t for _, t in hud.last_texts]
+    assert "HDG 000°" in texts, texts
+    assert not any("360°" in t for t in texts), [t for t in texts if "360°" in t]
+    assert any("brg 000°" in t for t in texts) and any("m/s 000°" in t for t in texts), texts
+
+
 def _render(ctx, size, hud_info):
     from kaxan.viewer.offscreen import Offscreen
     from kaxan.viewer.render import ViewSettings

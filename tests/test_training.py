@@ -67,6 +67,19 @@ def test_angles_are_wrapped():
     assert "towards 090°" in describe_current(0.3, 0.0, math.radians(90.0))
 
 
+@pytest.mark.parametrize("degrees,reads", [(-0.2, "000"), (359.5, "000"), (359.99, "000"), (360.0, "000"),
+                                           (0.49, "000"), (0.5, "001"), (2.5, "003"), (-0.51, "359"),
+                                           (359.49, "359"), (90.0, "090"), (389.1, "029")])
+def test_a_compass_reads_000_to_359(degrees, reads):
+    """The README's 000-359: compass_deg is in [0, 360), but its '03.0f' text rounded 359.5 ..
+    360 up to '360' (the HUD showed HDG 360° for psi = -0.2°)."""
+    from kaxan.runner.common.angles import compass_reading, compass_text
+
+    assert compass_reading(degrees) == reads
+    assert compass_text(math.radians(degrees)) == reads
+    assert "towards 000°" in describe_current(0.3, 0.0, math.radians(-0.2))
+
+
 def test_path_deviation_against_hand_computed_distances():
     t = np.linspace(0.0, 10.0, 101)
     # parallel to the segment (0,0)-(10,0) at 2 m: 2 m

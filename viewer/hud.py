@@ -40,7 +40,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..runner.common.angles import compass_deg, relative_deg
+from ..runner.common.angles import compass_deg, compass_reading, compass_text, relative_deg
 
 LED_ON = (0, 210, 0)
 LED_OFF = (220, 0, 0)
@@ -152,7 +152,7 @@ def _f(v: float, spec: str) -> str:
 
 
 def _hdg(a: float) -> str:
-    return f"{compass_deg(a):03.0f}°"
+    return f"{compass_text(a)}°"
 
 
 def contact_text(contact: dict) -> str:
@@ -359,7 +359,7 @@ class Hud:
                        align="center")
             return
         psi = compass_deg(self._heading(st, ses))
-        self._text(f"HDG {psi:03.0f}°", (r.x, r.y + self.px(3)), TEXT, self._font, panel="tape", width=r.w,
+        self._text(f"HDG {compass_reading(psi)}°", (r.x, r.y + self.px(3)), TEXT, self._font, panel="tape", width=r.w,
                    align="center")
         names = {0: "N", 90: "E", 180: "S", 270: "W"}
         first = int(math.floor((psi - span / 2) / 10.0)) * 10
@@ -465,7 +465,7 @@ class Hud:
             if self._psi is not None:
                 d = relative_deg(math.radians(self._psi), math.radians(ex["bearing"]))
                 rel = f" ({'R' if d >= 0 else 'L'} {abs(d):.0f}°)"
-            self._text(f"TARGET {ex['distance']:5.1f} m  brg {ex['bearing']:03.0f}°{rel}", (x, y), TARGET,
+            self._text(f"TARGET {ex['distance']:5.1f} m  brg {compass_reading(ex['bearing'])}°{rel}", (x, y), TARGET,
                        panel="exercise", width=width)
             y += line
         if ex.get("depth_to_go") is not None:
@@ -597,7 +597,7 @@ class Hud:
         speed, towards = (cur["speed"], cur["towards"]) if cur else (info.current or (None, None))
         if speed is not None and speed > 0:
             arrow(towards, rad * 0.95, CURRENT, max(2, self.px(3)))
-            text = f"current {speed:.2f} m/s {towards:03.0f}°"
+            text = f"current {speed:.2f} m/s {compass_reading(towards)}°"
         elif speed is not None:
             text = "no current"
         else:
@@ -620,7 +620,10 @@ class Hud:
         y = r.y + self.px(14)
         pg.draw.line(self._surface, DIM, (x0, y), (x1, y), 2)
         span = max(tl["end"] - tl["start"], 1e-9)
-        pos = lambda t: int(x0 + (x1 - x0) * (t - tl["start"]) / span)  # noqa: E731
+
+        def pos(t: float) -> int:     # a time on the bar; outside the run (or not a number): its ends
+            f = (t - tl["start"]) / span if math.isfinite(t) else 0.0
+            return int(x0 + (x1 - x0) * min(max(f, 0.0), 1.0))
         near = None
         for t, kind, text in tl.get("events", []):
             if kind == "start":

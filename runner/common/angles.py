@@ -2,6 +2,10 @@
 
 * :func:`wrap_pi` -- an angle [rad] in (-pi, pi] (the heading error the PID uses, fmus/KaxanROV.md)
 * :func:`compass_deg` -- a heading [rad] as a compass reading in [0, 360) degrees
+* :func:`compass_text` / :func:`compass_reading` -- the three digits a pilot reads, ``000`` ..
+  ``359``, of a heading [rad] / a compass angle [deg]: every heading, set-point, bearing and
+  current direction the HUD, the events and the consoles print goes through them (rounding
+  359.5 .. 360 reads ``000``, never ``360``)
 * :func:`relative_deg` -- b - a in (-180, 180] degrees (e.g. a bearing relative to the bow)
 """
 from __future__ import annotations
@@ -23,6 +27,21 @@ def compass_deg(angle: float) -> float:
     """Heading [rad] -> compass degrees in [0, 360) (0 = north, 90 = east, NED)."""
     d = math.degrees(angle) % 360.0
     return 0.0 if d >= 359.9999999 else d
+
+
+def compass_reading(degrees: float) -> str:
+    """A compass angle [deg] as the three digits a pilot reads: ``000`` .. ``359`` (whole
+    degrees, 359.5 .. 360 and -0.5 .. 0 read ``000``); ``---`` for no number."""
+    if degrees is None or not math.isfinite(degrees):
+        return "---"
+    return f"{int(math.floor(degrees + 0.5)) % 360:03d}"     # half up (round() would give 2.5 -> 002)
+
+
+def compass_text(angle: float) -> str:
+    """A heading [rad] as the three digits a pilot reads (:func:`compass_reading`)."""
+    if angle is None or not math.isfinite(angle):
+        return "---"
+    return compass_reading(math.degrees(angle))
 
 
 def relative_deg(a: float, b: float) -> float:

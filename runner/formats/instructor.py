@@ -60,6 +60,7 @@ import shlex
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ..common.angles import compass_reading
 from ..common.errors import InputError
 
 VERSION = 1
@@ -140,7 +141,7 @@ class Command:
         v = self.values
         n = self.name
         if n == "current":
-            return (f"current {v['speed']:.2f} m/s towards {v['towards_deg']:03.0f}°"
+            return (f"current {v['speed']:.2f} m/s towards {compass_reading(v['towards_deg'])}°"
                     + (f" over {v['ramp']:g} s" if v["ramp"] > 0 else " at once"))
         if n == "fault":
             mode = v["mode"]
@@ -158,7 +159,7 @@ class Command:
         if n == "freeze":
             return "frozen" if v["on"] else "unfrozen"
         if n == "teleport":
-            head = f", heading {v['heading_deg'] % 360:03.0f}°" if v.get("heading_deg") is not None else ""
+            head = f", heading {compass_reading(v['heading_deg'])}°" if v.get("heading_deg") is not None else ""
             return f"teleport to x {v['x']:.2f} m, y {v['y']:.2f} m, z {v['z']:.2f} m{head}"
         if n == "reset":
             return "reset to the start"

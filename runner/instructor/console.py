@@ -20,6 +20,7 @@ from __future__ import annotations
 import asyncio
 import time
 
+from ..common.angles import compass_reading
 from ..formats.instructor import COMMANDS, CommandError, command_from_words
 from .client import ConsoleError, InstructorClient
 
@@ -46,11 +47,11 @@ def run_lines(s: dict) -> list[tuple[str, str]]:
     z, zb = s.get("z"), bias.get("depth") or 0.0
     hdg, hb = s.get("heading"), bias.get("heading") or 0.0
     lines.append(("", f"depth hold {'ON ' if s.get('depth_hold') else 'off'}  Z_d {_f(s.get('depth_ref'), '6.2f')} m"))
-    lines.append(("", f"heading {_f(hdg, '03.0f')}°  hold {'ON ' if s.get('heading_hold') else 'off'}  "
-                      f"psi_d {_f(s.get('heading_ref'), '03.0f')}°"))
+    lines.append(("", f"heading {compass_reading(hdg)}°  hold {'ON ' if s.get('heading_hold') else 'off'}  "
+                      f"psi_d {compass_reading(s.get('heading_ref'))}°"))
     if zb or hb:
         lines.append(("class:warn", f"the trainee's gauges read depth {_f(None if z is None else z + zb, '.2f')} m, "
-                                    f"heading {_f(None if hdg is None else (hdg + hb) % 360, '03.0f')}° (bias)"))
+                                    f"heading {compass_reading(None if hdg is None else hdg + hb)}° (bias)"))
     c = s.get("contact") or {}
     touching = [w for w, on in (("SEABED", c.get("seabed")), ("PLATFORM LEG", c.get("structure"))) if on]
     force = max((f for f in (c.get("seabed_force"), c.get("structure_force")) if f is not None), default=None)
@@ -62,8 +63,8 @@ def run_lines(s: dict) -> list[tuple[str, str]]:
     cur = s.get("current") or {}
     ramp = cur.get("ramp_left") or 0.0
     target = cur.get("target")
-    tail = f"   -> {target[0]:.2f} m/s {target[1]:03.0f}° in {ramp:.1f} s" if ramp > 0 and target else ""
-    lines.append(("", f"current {_f(cur.get('speed'), '4.2f')} m/s towards {_f(cur.get('towards'), '03.0f')}°{tail}"))
+    tail = f"   -> {target[0]:.2f} m/s {compass_reading(target[1])}° in {ramp:.1f} s" if ramp > 0 and target else ""
+    lines.append(("", f"current {_f(cur.get('speed'), '4.2f')} m/s towards {compass_reading(cur.get('towards'))}°{tail}"))
     ex = s.get("exercise")
     if ex:
         lines.append(("class:title", f"{s.get('name', '')}  [{ex.get('step', '')}]  {ex.get('state', '').upper()}"

@@ -21,7 +21,7 @@ from __future__ import annotations
 import copy
 import math
 
-from ..common.angles import bearing, compass_deg, wrap_pi
+from ..common.angles import bearing, compass_deg, compass_reading, compass_text, wrap_pi
 from .environment import ContactTracker, Environment
 from .objectives import make_objective
 
@@ -41,7 +41,7 @@ def describe_current(speed: float, alpha: float, beta: float) -> str:
     towards = compass_deg(math.atan2(math.sin(beta), math.cos(alpha) * math.cos(beta)))
     down = math.sin(alpha) * math.cos(beta)
     vertical = f", {abs(down) * speed:.2f} m/s {'down' if down > 0 else 'up'}" if abs(down) > 0.01 else ""
-    return f"current {speed:.2f} m/s towards {towards:03.0f}°{vertical}"
+    return f"current {speed:.2f} m/s towards {compass_reading(towards)}°{vertical}"
 
 
 class ExerciseRun:
@@ -148,7 +148,7 @@ class ExerciseRun:
             return []
         events = []
         if bool(s["heading_hold"]) != bool(p["heading_hold"]):
-            events.append(("hold", f"heading hold on, psi_d {compass_deg(s['heading_ref']):03.0f}°"
+            events.append(("hold", f"heading hold on, psi_d {compass_text(s['heading_ref'])}°"
                            if s["heading_hold"] else "heading hold off"))
         if bool(s.get("failsafe", 0)) != bool(p.get("failsafe", 0)):
             events.append(("failsafe", "FAILSAFE: operator voltages 0 V, depth held" if s.get("failsafe")

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 
-from ..common.angles import bearing, compass_deg, relative_deg, wrap_pi
+from ..common.angles import bearing, compass_text, relative_deg, wrap_pi
 
 #: half the front camera's horizontal field of view [deg]: the viewer's front camera has a
 #: 60 deg vertical field of view; at 16:9 that is 2 atan(tan(30 deg) 16/9) = 91.6 deg across
@@ -257,7 +257,7 @@ class Circle(Objective):
                 if complete:
                     self.looked[sector] = True
                     events.append(("look", f"look {sum(self.looked)}/{self.looks} done "
-                                           f"(from {compass_deg(theta):03.0f}°)"))
+                                           f"(from {compass_text(theta)}°)"))
         else:
             self._theta = None                        # progress only counts inside the band
             self._look.update(False, t)
