@@ -13,7 +13,9 @@ $(STAMP): pyproject.toml tools/system-packages.txt
 	tools/install-system-deps
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
-	$(BIN)/pip install --quiet -e '.[test,bench]'
+	# setuptools' one note on every editable install ("Editable installation. Please be
+	# careful with folders ... same name as your package"): ours are runner/ and viewer/
+	PYTHONWARNINGS="ignore:Editable installation" $(BIN)/pip install --quiet -e '.[test,bench]'
 	touch $(STAMP)
 
 # With a display: the interactive simulator (normal mode, gamepad or keyboard, 3D viewer).

@@ -49,8 +49,7 @@ def documented_names(markdown: str) -> set[str]:
 @pytest.mark.parametrize("fmu", sorted(FMUS.glob("*.fmu")), ids=lambda p: p.stem)
 def test_readme_lists_the_whole_interface(fmu):
     readme = _readme(fmu)
-    if not readme.is_file():
-        pytest.skip(f"{fmu.name} has no readme")
+    assert readme.is_file(), f"{fmu.name} has no readme {readme.name} (the README promises one per FMU)"
     md = read_model_description(str(fmu))
     interface = {v.name for v in md.modelVariables
                  if v.causality in INTERFACE and "." not in v.name}   # not the model's internals
@@ -97,8 +96,7 @@ def test_readme_defaults_are_the_fmus_start_values(fmu):
     """A default in the readme that is not the FMU's start value is a stale number (the
     record Data.Kaxan changed, the readme did not)."""
     readme = _readme(fmu)
-    if not readme.is_file():
-        pytest.skip(f"{fmu.name} has no readme")
+    assert readme.is_file(), f"{fmu.name} has no readme"
     start = {v.name: v.start for v in read_model_description(str(fmu)).modelVariables
              if v.causality == "parameter"}
     stale = []

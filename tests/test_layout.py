@@ -72,15 +72,23 @@ def _kaxan_imports(module: str, path):
 
 
 def test_pyproject_lists_every_package_folder():
+    """Every Python package and every data folder inside them (C sources, mappings, the thesis'
+    tables, the viewer's models) is a package of its own: setuptools warns for each data folder
+    it meets as the parent's package data (some 300 lines of `make setup`)."""
     with open(REPO / "pyproject.toml", "rb") as f:
-        setuptools = tomllib.load(f)["tool"]["setuptools"]
+        pyproject = tomllib.load(f)
+    setuptools = pyproject["tool"]["setuptools"]
     assert setuptools["package-dir"] == {"kaxan.runner": "runner", "kaxan.viewer": "viewer"}
     folders = set()
     for folder, package in (("runner", "kaxan.runner"), ("viewer", "kaxan.viewer")):
-        for init in (REPO / folder).rglob("__init__.py"):
-            rel = init.parent.relative_to(REPO / folder)
-            folders.add(".".join([package, *rel.parts]))
+        for path in (REPO / folder).rglob("*"):
+            if not path.is_dir() or "__pycache__" in path.parts:
+                continue
+            if (path / "__init__.py").is_file() or any(p.is_file() for p in path.iterdir()):
+                folders.add(".".join([package, *path.relative_to(REPO / folder).parts]))
+    folders |= {"kaxan.runner", "kaxan.viewer"}
     assert set(setuptools["packages"]) == folders
+    assert isinstance(pyproject["project"]["license"], str)     # SPDX (a table is deprecated)
 
 
 def test_every_sub_package_says_what_it_is_for_and_may_import():
