@@ -10,6 +10,7 @@ re-run the fit (kaxan calibrate); they check what its result does.
 from __future__ import annotations
 
 import math
+import re
 import subprocess
 import sys
 
@@ -143,7 +144,7 @@ def test_write_record_changes_only_the_numbers(tmp_path):
     (["--workers", "-1"], "argument --workers: expected an integer >= 0"),
     (["--step", "0"], "argument --step: expected a finite number > 0"),
     (["--max-evaluations", "0"], "argument --max-evaluations: expected an integer >= 1"),
-    (["--fmu", "no/such.fmu"], "FMU not found"),
+    (["--fmu", "no/such.fmu"], "no/such.fmu: no such FMU"),
 ])
 def test_bad_options_are_one_line_and_exit_2(argv, message):
     proc = subprocess.run([sys.executable, "-m", "kaxan.runner.cli", "calibrate", *argv],
@@ -151,3 +152,36 @@ def test_bad_options_are_one_line_and_exit_2(argv, message):
     assert proc.returncode == 2
     assert proc.stderr.startswith("kaxan calibrate: ") and message in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1
+
+
+def _thesis_entries(keys, metrics) -> int:
+    """Non-blank thesis values of ``metrics`` in the transcribed tables (runner/thesis/data)."""
+    from kaxan.runner.thesis.tables import read_table
+
+    n = 0
+    for key in keys:
+        for row in read_table(REPO / "runner" / "thesis" / "data" / f"thesis_table_{key}.csv"):
+            n += sum(1 for m in metrics if isinstance(row.get(m), float) and not math.isnan(row[m]))
+    return n
+
+
+@pytest.mark.parametrize("fit", ["all", "heading"])
+def test_the_default_fit_runs(fit, capsys):
+    """`kaxan calibrate` (and --fit heading) exited 2 after 1.5 s: the run table filled [start]
+    with zeros the spec check rejects (Iz = 0 is outside its min).  One evaluation per fit runs
+    every table of the fit once at the starting point and its Jacobian: the whole path."""
+    from kaxan.runner import cli
+
+    argv = ["calibrate", "--max-evaluations", "1", "--quiet"] + ([] if fit == "all" else ["--fit", fit])
+    assert cli.main(argv) == 0
+    out = capsys.readouterr().out
+    heading = _thesis_entries(("5_1", "5_2", "5_3"), ("undershoot", "overshoot", "no_error_time"))
+    assert f"fit 'heading': 2 parameters, {heading} residuals (tables 5.1, 5.2, 5.3)" in out, out[:2000]
+    assert "calibrated defaults (Data.Kaxan):" in out
+    if fit == "all":
+        depth = _thesis_entries(("4_1", "4_2", "4_3", "4_4"), ("rise_time", "settling_time", "overshoot"))
+        # Table 4.4 holds the old and the new gains: both fitted; the excluded entries are listed
+        assert re.search(rf"fit 'depth': 3 parameters, (\d+) residuals", out)
+        used = int(re.search(r"fit 'depth': 3 parameters, (\d+) residuals", out).group(1))
+        assert used == depth - len(calibrate.EXCLUDED)
+        assert "full ahead (V1 = V2 = 5 V, depth hold at 5 m, 60 s): pitch" in out

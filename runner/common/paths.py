@@ -5,6 +5,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from .errors import InputError
+
+
+class NoSuchFMU(InputError, FileNotFoundError):
+    """An FMU file that is not there (exit 2): ``PATH: no such FMU (build it ...)``."""
+
 REPO = Path(__file__).resolve().parents[2]
 FMUS = REPO / "fmus"
 KAXAN_FMU = FMUS / "KaxanROV.fmu"
@@ -21,8 +27,10 @@ def resolve_fmu(path: str | Path) -> Path:
 
 
 def existing_fmu(path: str | Path) -> Path:
-    """:func:`resolve_fmu`, and FileNotFoundError when there is no such file."""
+    """:func:`resolve_fmu`, and :class:`NoSuchFMU` (an InputError and a FileNotFoundError)
+    when it is not a file: what every command says of a missing FMU."""
     p = resolve_fmu(path)
     if not p.is_file():
-        raise FileNotFoundError(f"FMU not found: {p} (build it with `kaxan build`)")
+        what = "is a directory, not an FMU" if p.is_dir() else "no such FMU"
+        raise NoSuchFMU(f"{p}: {what} (the FMUs of fmus/ are built by `kaxan build`)")
     return p

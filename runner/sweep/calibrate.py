@@ -1,4 +1,4 @@
-"""`kaxan calibrate`: fit the KAXAN's yaw, roll, pitch and heave coefficients to thesis tables 4.1-5.3.
+"""`kaxan calibrate`: fit the KAXAN's yaw and heave coefficients to thesis tables 4.1-5.3.
 
 The thesis does not publish the hydrodynamic coefficients of its C# plant; its controller tables
 are what is left of them.  This command fits the coefficients those tables depend on, with
@@ -8,6 +8,7 @@ are what is left of them.  This command fits the coefficients those tables depen
 
     kaxan calibrate                    # both fits, report on stdout (about 5 min on one core)
     kaxan calibrate --fit heading      # one fit only
+    kaxan calibrate --max-evaluations 1   # one evaluation per fit: the path, in seconds
     kaxan calibrate --write            # also write the fitted values into Data/Kaxan.mo
 
 Two independent fits (the tables of one hardly depend on the parameters of the other):
@@ -36,7 +37,7 @@ parameter, given this model structure.  The correlation matrix shows which param
 Runs use a 10 ms communication step (``--step``): the FMU integrates with its own error-
 controlled solver (tolerance 1e-6) inside each step and the metrics interpolate crossing
 times; the stationary error averages the last 0.1 s whatever the step.  Exit status: 0 done,
-2 bad options or files.
+1 a table run failed, 2 bad options or files, 130 / 143 Ctrl-C / SIGTERM.
 """
 from __future__ import annotations
 
@@ -52,6 +53,7 @@ from pathlib import Path
 import numpy as np
 
 from ..common.cliargs import integer, number
+from ..common.errors import ModelError
 from ..common.paths import KAXAN_FMU, REPO
 
 SPEC_DIR = REPO / "sweeps"
@@ -156,7 +158,7 @@ RECORD_FIELD = {"Iz": "Iz", "N_rdot": "N_rdot", "N_r": "N_r", "K_p": "K_p", "M_q
 class TableRuns:
     """One table spec turned into a sweep job once; :meth:`rows` runs it with given parameters."""
 
-    def __init__(self, table: Table, fmu: Path, step: float, parameter_names, fixed: dict):
+    def __init__(self, table: Table, fmu: Path, step: float, parameters: dict, fixed: dict):
         from ..thesis.tables import read_table
         from .spec import expand, parse_spec
         from .worker import make_job
@@ -175,8 +177,9 @@ class TableRuns:
                 m["options"] = {**m.get("options", {}), "n": max(1, round(0.1 / step))}
         if table.key == "4_1":
             raw["metric"].append({"name": "rebound", "signal": "z", "setpoint": "depth_ref"})
-        # the fitted names must be in [start] for the job to know them; values set per run
-        raw["start"] = {**raw["start"], **{n: 0.0 for n in parameter_names}, **fixed}
+        # the fitted names must be in [start] for the job to know them (checked against the
+        # FMU's min/max like any start value: the fit's starting points); values set per run
+        raw["start"] = {**raw["start"], **parameters, **fixed}
         self.spec = parse_spec(raw, path)
         self.job = make_job(self.spec)
         self.runs = expand(self.spec)
@@ -206,9 +209,9 @@ class Evaluator:
     def __init__(self, fit: Fit, fmu: Path, step: float, workers: int, fixed: dict):
         from .backends import make_backend
 
-        names = [p.name for p in fit.parameters]
+        starts = {p.name: p.start for p in fit.parameters}
         self.fit = fit
-        self.tables = [TableRuns(t, fmu, step, names, fixed) for t in fit.tables]
+        self.tables = [TableRuns(t, fmu, step, starts, fixed) for t in fit.tables]
         self.backend = make_backend(workers)
         self.workers = max(1, workers)
         self.simulations = 0
@@ -230,7 +233,7 @@ class Evaluator:
             rows = [r for f in futs for r in f.result()]
             bad = [r for r in rows if r["status"] != "ok"]
             if bad:
-                raise RuntimeError(f"table {tr.table.label}: run failed: {bad[0]['error']}")
+                raise ModelError(f"table {tr.table.label}: run failed: {bad[0]['error']}")
             out.append(rows)
             self.simulations += len(rows)
         return out
@@ -336,12 +339,20 @@ class FitResult:
 
 
 def fmu_defaults(fmu: Path) -> dict[str, float]:
-    """Start values of the FMU's Real parameters."""
-    from fmpy import read_model_description
+    """Start values of the FMU's Real parameters (the archive checked first: FMUError); an
+    FMU without the parameters the fits and the roll/pitch damping need is a SpecError."""
+    from ..fmi.archive import check_fmu
+    from .spec import SpecError
 
-    md = read_model_description(str(fmu))
-    return {v.name: float(v.start) for v in md.modelVariables
-            if v.causality == "parameter" and v.type == "Real" and v.start is not None}
+    md = check_fmu(fmu)
+    values = {v.name: float(v.start) for v in md.modelVariables
+              if v.causality == "parameter" and v.type == "Real" and v.start is not None}
+    needed = {p.name for fit in FITS.values() for p in fit.parameters} | {
+        "m", "g", "zG", "zB", "Ix", "Iy", "K_pdot", "M_qdot", *FIXED["heading"]}
+    missing = sorted(needed - set(values))
+    if missing:
+        raise SpecError(f"{fmu}: not a KaxanROV FMU: no Real parameter {', '.join(missing)}")
+    return values
 
 
 def critical_damping(p: dict[str, float], zeta: float = DAMPING_RATIO) -> dict[str, float]:
@@ -498,7 +509,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--workers", type=integer(at_least=0, at_most=64), default=0, metavar="N",
                         help="worker processes (default 0: in this process)")
     parser.add_argument("--max-evaluations", type=integer(at_least=1, at_most=10000), default=60, metavar="N",
-                        help="least_squares max_nfev per fit (default 60)")
+                        help="least_squares max_nfev per fit (default 60; 1 runs each fit's tables "
+                             "once at the starting point and its Jacobian: seconds, not minutes)")
     parser.add_argument("--write", action="store_true",
                         help="write the fitted values into modelica/KaxanROV/Data/Kaxan.mo "
                              "(then `kaxan build`)")
@@ -509,30 +521,27 @@ def main(args: argparse.Namespace) -> int:
     from ..common.paths import existing_fmu
     from .spec import SpecError
 
-    try:
-        fmu = existing_fmu(args.fmu or KAXAN_FMU)       # the numbers: bounded by their types
-    except (FileNotFoundError, ValueError) as exc:
-        print(f"kaxan calibrate: {exc}", file=sys.stderr)
-        return 2
+    fmu = existing_fmu(args.fmu or KAXAN_FMU)       # the numbers: bounded by their types
     progress = None if args.quiet else (lambda line: print(line, file=sys.stderr, flush=True))
     names = list(FITS) if args.fit == "all" else [args.fit]
+    # errors are one line "kaxan calibrate: ..." (common.command): a spec or an FMU that is
+    # bad input (2), a failed run (1), anything else a bug (70)
+    defaults = fmu_defaults(fmu)
     print(f"kaxan calibrate: {fmu.name}, communication step {args.step} s, scipy least_squares (trf)")
+    # roll/pitch damping and N_rdot first: every fit's runs use them
     try:
-        defaults = fmu_defaults(fmu)
-        # roll/pitch damping and N_rdot first: every fit's runs use them
         calibrated = {**FIXED["heading"], **critical_damping(defaults)}
-        print(f"roll/pitch damping ratio {DAMPING_RATIO:g} (z_B = {defaults['zB']:g} m): "
-              + ", ".join(f"{n} = {_sig(v):g}" for n, v in calibrated.items() if n in ("K_p", "M_q")))
-        for name in names:
-            fixed = {**calibrated, **FIXED[name]}
-            res = run_fit(FITS[name], fmu, fixed, step=args.step, workers=args.workers,
-                          max_nfev=args.max_evaluations, progress=progress)
-            calibrated.update(res.values)     # the depth runs use the heading fit (heading hold on)
-            print()
-            print(format_fit(res))
-    except (SpecError, ValueError, OSError, RuntimeError) as exc:
-        print(f"kaxan calibrate: {exc}", file=sys.stderr)
-        return 2
+    except ValueError as exc:
+        raise SpecError(f"{fmu}: {exc}") from None
+    print(f"roll/pitch damping ratio {DAMPING_RATIO:g} (z_B = {defaults['zB']:g} m): "
+          + ", ".join(f"{n} = {_sig(v):g}" for n, v in calibrated.items() if n in ("K_p", "M_q")))
+    for name in names:
+        fixed = {**calibrated, **FIXED[name]}
+        res = run_fit(FITS[name], fmu, fixed, step=args.step, workers=args.workers,
+                      max_nfev=args.max_evaluations, progress=progress)
+        calibrated.update(res.values)     # the depth runs use the heading fit (heading hold on)
+        print()
+        print(format_fit(res))
     calibrated = {n: _sig(v) for n, v in calibrated.items()}
     print()
     print("calibrated defaults (Data.Kaxan): "
