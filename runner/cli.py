@@ -12,9 +12,11 @@ import signal
 import sys
 
 
-def _interrupted_early(signum, frame):       # Ctrl-C before main() is listening: exit as it would
-    os.write(2, b"interrupted\n")
-    os._exit(130)
+def _interrupted_early(signum, frame):       # Ctrl-C / SIGTERM before main() listens: exit as it would
+    mp = sys.modules.get("multiprocessing")
+    if mp is None or mp.parent_process() is None:     # a sweep's worker leaves the word to its parent
+        os.write(2, b"terminated\n" if signum == signal.SIGTERM else b"interrupted\n")
+    os._exit(143 if signum == signal.SIGTERM else 130)
 
 
 def _is_entry_point() -> bool:
@@ -26,9 +28,13 @@ def _is_entry_point() -> bool:
 
 # Installed before the heavier imports below, in the `kaxan` process only (not in a program
 # importing this module): Python's own handler would print a traceback from whatever line a
-# Ctrl-C hits.  A SIGINT ignored by the parent shell stays ignored.
-if _is_entry_point() and signal.getsignal(signal.SIGINT) is signal.default_int_handler:
-    signal.signal(signal.SIGINT, _interrupted_early)
+# Ctrl-C hits, and a SIGTERM would end the process without its exit status 143.  A signal
+# ignored by the parent shell stays ignored.
+if _is_entry_point():
+    if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+        signal.signal(signal.SIGINT, _interrupted_early)
+    if signal.getsignal(signal.SIGTERM) is signal.SIG_DFL:
+        signal.signal(signal.SIGTERM, _interrupted_early)
 
 import argparse  # noqa: E402
 import importlib  # noqa: E402
@@ -47,7 +53,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "bench": ("kaxan.runner.bench", "FMU speed vs numpy/numba RK4 and solve_ivp, C harness, real-time lateness and CPU"),
     "view": ("kaxan.viewer.view", "3D view of the ROV: live stream, --replay RUN.csv, --screenshot(s) offscreen"),
     "table44": ("kaxan.runner.sweep.table44", "thesis table 4.4: depth-step rise/settling/overshoot of KaxanROV.fmu vs the thesis"),
-    "calibrate": ("kaxan.runner.sweep.calibrate", "fit the yaw, roll, pitch and heave coefficients to thesis tables 4.1-5.3 (scipy)"),
+    "calibrate": ("kaxan.runner.sweep.calibrate", "fit the yaw and heave coefficients to thesis tables 4.1-5.3 (scipy; roll and pitch: critical damping)"),
 }
 
 EPILOG = """examples:
@@ -89,119 +95,29 @@ def _module(name: str):
     return importlib.import_module(name)
 
 
-def _terminate(signum, frame):
-    from .common.errors import Terminated
-
-    raise Terminated()
-
-
 def main(argv: list[str] | None = None) -> int:
-    """Run one verb; every error ends here as one line on stderr and an exit status
-    (kaxan.runner.common.errors: 1 model, 2 input, 70 internal, 130 Ctrl-C, 143 SIGTERM)."""
-    from .common import errors
+    """Run one verb; every error ends as one line on stderr and an exit status
+    (:func:`kaxan.runner.common.command.run_command`: 1 model, 2 input, 70 internal,
+    130 Ctrl-C, 143 SIGTERM)."""
+    from .common.command import run_command
 
     argv = sys.argv[1:] if argv is None else list(argv)
     debug = "--debug" in argv[:argv.index("--")] if "--" in argv else "--debug" in argv
     debug = debug or os.environ.get("KAXAN_DEBUG", "") not in ("", "0")
     verb = next((a for a in argv if a in COMMANDS), None)
-    prefix = f"kaxan {verb}" if verb else "kaxan"
-    handlers = {}
-    try:
-        if signal.getsignal(signal.SIGINT) is _interrupted_early:
-            handlers[signal.SIGINT] = signal.signal(signal.SIGINT, signal.default_int_handler)
-        if signal.getsignal(signal.SIGTERM) is signal.SIG_DFL:
-            handlers[signal.SIGTERM] = signal.signal(signal.SIGTERM, _terminate)
-    except ValueError:      # not the main thread (a test calling main in a thread)
-        pass
-    status = errors.EXIT_INTERNAL
-    try:
+    for signum, default in ((signal.SIGINT, signal.default_int_handler), (signal.SIGTERM, signal.SIG_DFL)):
+        if signal.getsignal(signum) is _interrupted_early:     # run_command's from now on
+            signal.signal(signum, default)
+
+    def body() -> int:
         parser = build_parser()
         args = parser.parse_args(argv)
         if not getattr(args, "command", None):
             parser.print_help()
-            status = errors.EXIT_INPUT
-        else:
-            status = int(_module(args._module).main(args) or 0)
-    except SystemExit as exc:             # argparse: --help (0) or a bad option (2, message printed)
-        status = exc.code if isinstance(exc.code, int) else errors.EXIT_INPUT
-    except errors.Terminated:
-        print("terminated", file=sys.stderr)
-        status = errors.EXIT_TERMINATED
-    except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
-        status = errors.EXIT_INTERRUPTED
-    except BrokenPipeError:               # `kaxan ... | head`: the reader left; not an error of ours
-        _silence_stdout()
-        status = errors.EXIT_OK
-    except BaseException as exc:  # noqa: BLE001 - the one place errors become one line
-        status = _report(prefix, exc, debug)
-    finally:
-        for signum, handler in handlers.items():
-            signal.signal(signum, handler)
-    return _flush_stdout(prefix, status)
+            return 2
+        return _module(args._module).main(args)
 
-
-def _report(prefix: str, exc: BaseException, debug: bool) -> int:
-    """Print ``exc`` as ``PREFIX: message`` (plus the traceback with --debug); its status."""
-    from .common import errors
-
-    if debug:
-        import traceback
-
-        traceback.print_exception(exc)
-    if isinstance(exc, errors.KaxanError):
-        status = exc.exit_status
-        message = str(exc)
-    elif isinstance(exc, OSError):
-        status = errors.EXIT_INPUT
-        message = errors.describe_os_error(exc, "standard output" if exc.filename is None
-                                           and _stdout_broken() else None)
-    elif isinstance(exc, MemoryError):
-        status = errors.EXIT_INPUT
-        message = "out of memory (an input asks for too much: a grid, a duration, a file?)"
-    elif isinstance(exc, Exception):
-        status = errors.EXIT_INTERNAL
-        message = (f"internal error: {type(exc).__name__}: {exc}"
-                   + ("" if debug else " (a bug; `kaxan --debug ...` shows where)"))
-    else:
-        raise exc
-    print(f"{prefix}: {message}", file=sys.stderr)
-    return status
-
-
-def _stdout_broken() -> bool:
-    """True when writing to stdout fails (so an OSError without a file name was about it)."""
-    try:
-        sys.stdout.flush()
-        return False
-    except (OSError, ValueError):
-        _silence_stdout()
-        return True
-
-
-def _silence_stdout() -> None:
-    try:
-        devnull = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(devnull, sys.stdout.fileno())
-        os.close(devnull)
-    except (OSError, ValueError):
-        pass
-
-
-def _flush_stdout(prefix: str, status: int) -> int:
-    """Flush stdout now: a full disk or closed pipe behind it is an error of this command,
-    not an 'Exception ignored' at interpreter exit."""
-    try:
-        sys.stdout.flush()
-    except BrokenPipeError:
-        _silence_stdout()
-    except OSError as exc:
-        _silence_stdout()
-        from .common.errors import EXIT_INPUT, describe_os_error
-
-        print(f"{prefix}: standard output: {describe_os_error(exc, '<stdout>')}", file=sys.stderr)
-        return status or EXIT_INPUT
-    return status
+    return run_command(f"kaxan {verb}" if verb else "kaxan", body, debug)
 
 
 if __name__ == "__main__":

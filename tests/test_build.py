@@ -89,8 +89,8 @@ def test_modelica_error_reports_file_and_line(tmp_path, rumoca):
     spec = build.FmuSpec("Broken", "Broken.M", package / "package.mo")
     with pytest.raises(BuildError) as info:
         build.run_rumoca(rumoca, spec, tmp_path / "out")
-    first_line = str(info.value).splitlines()[1]
-    assert "package.mo:6:" in first_line, first_line
+    message = str(info.value)                # one line: the diagnostics joined by "; "
+    assert "\n" not in message and "package.mo:6:" in message.split("; ", 1)[1], message
 
 
 def test_missing_compiler_says_how_to_get_it(monkeypatch, tmp_path):

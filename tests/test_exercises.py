@@ -81,6 +81,7 @@ def test_the_card_is_rebuilt_from_the_recording_exactly(tmp_path, capsys):
     judged = [(round(t, 9), k, x) for t, k, x in card.events if k != "start"]
     recorded = [(round(t, 9), k, x) for t, k, x in read_events(csv) if k != "start"]
     assert judged == recorded
+    _labels_do_not_overlap(card, data, run)
     # the fault exercise: the failed thruster gives no thrust whatever the stick says (the FMU's
     # fault input thruster1_efficiency = 0; an FMU without fault inputs gets V1_cmd = 0 V instead)
     _, _, _, csv6 = fly("06-return-home-thruster-failed", "bad", tmp_path, capsys)
@@ -88,6 +89,29 @@ def test_the_card_is_rebuilt_from_the_recording_exactly(tmp_path, capsys):
     assert set(d["thruster1_efficiency"]) == {0.0} and set(d["thruster2_efficiency"]) == {1.0}
     assert set(d["F1"]) == {0.0} and d["V1_cmd"].max() == pytest.approx(5.0)
     assert d["V2"].max() == pytest.approx(5.0) and d["F2"].max() > 20.0
+
+
+def _labels_do_not_overlap(card, data, run):
+    """The event labels over the card's depth plot, as drawn: no two overlap (the last gate,
+    the objective and "pass" of exercise 02 are one step apart and were three labels on top
+    of each other); every event kind is still named."""
+    import matplotlib.pyplot as plt
+
+    from kaxan.runner.training.report import card_figure
+
+    fig = card_figure(card, data, run)
+    try:
+        fig.canvas.draw()
+        renderer = fig.canvas.get_renderer()
+        labels = [(t.get_text(), t.get_window_extent(renderer)) for t in fig.axes[0].texts]
+        assert len(labels) >= 2
+        for i, (a, ra) in enumerate(labels):
+            for b, rb in labels[i + 1:]:
+                assert not ra.overlaps(rb), f"{a!r} overlaps {b!r}"
+        named = {k.strip() for text, _ in labels for k in text.split(",")}
+        assert named == {k for _, k, _ in card.events if k != "start"}
+    finally:
+        plt.close(fig)
 
 
 def test_report_of_a_bad_file_is_one_line_and_exit_2(tmp_path, capsys):

@@ -144,4 +144,4 @@ def test_sweep_fmu_option_names_a_missing_file(tmp_path, capsys):
     from kaxan.runner.cli import main
 
     assert main(["sweep", str(REPO / "sweeps" / "table_4_1.toml"), "--fmu", str(tmp_path / "none.fmu")]) == 2
-    assert "no such file" in capsys.readouterr().err
+    assert "none.fmu: no such FMU" in capsys.readouterr().err

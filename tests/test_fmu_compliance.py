@@ -382,5 +382,5 @@ def test_a_missing_cross_compiler_names_the_debian_package_and_the_way_around(mo
 def test_kaxan_build_refuses_an_unknown_platform(capsys):
     from kaxan.runner.cli import main
 
-    assert main(["build", "--check", "--no-rumoca", "--platforms", "linux64,amiga"]) == 1
+    assert main(["build", "--check", "--no-rumoca", "--platforms", "linux64,amiga"]) == 2   # bad input
     assert "unknown platform(s) amiga" in capsys.readouterr().err

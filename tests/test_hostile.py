@@ -107,6 +107,8 @@ def csv_classes(d: Path) -> dict[str, Path]:
         "non-numeric": hc.write(d, "text.csv", header + row.replace("0.0", "abc", 3)),
         "huge-line": hc.write(d, "huge.csv", "time," + "x" * (2 * 1024 * 1024) + "\n0,1\n"),
         "duplicate-columns": hc.write(d, "dupe.csv", "time,x,x\n0,1,2\n"),
+        "nan-time": hc.write(d, "nantime.csv", header + row + row.replace("0.0", "nan", 1) + row),
+        "nan-rows": hc.write(d, "nanrows.csv", header + row + ",".join(["nan"] * len(COLUMNS)) + "\n" + row),
         "directory": hc.directory(d, "folder.csv"),
         "dev-zero": Path("/dev/zero"),
         "fifo": hc.fifo(d, "fifo.csv"),
@@ -148,6 +150,8 @@ def check(box: Sandbox, corpus: dict, argv: list, status, culprit: str, capfd, w
     lines = [ln for ln in err.splitlines() if ln.strip()]
     assert len(lines) <= max_lines, f"more than {max_lines} lines on stderr:\n{err}"
     assert any(culprit in ln for ln in text.splitlines()), f"{culprit!r} not named in:\n{text}"
+    if where == "err" and rc != 0:      # the one error line comes from one place: "kaxan VERB: ..."
+        assert lines and lines[-1].startswith(f"kaxan {argv[0]}: "), f"not a `kaxan {argv[0]}:` line:\n{err}"
     assert hc.snapshot(corpus["dir"]) == before, "an input was changed or a file was written beside it"
     assert sorted(os.listdir(box.tmp)) == [], f"left in $TMPDIR: {os.listdir(box.tmp)}"
     assert not _escaped(), "a zip entry escaped its folder"
@@ -168,11 +172,17 @@ RUN = ["run", "--test", "--headless", "--no-viewer", "--no-stream", "--no-plots"
        "--duration", "0.05", "--speed", "0", "--telemetry", "t.csv"]
 
 
+#: not a file at all: bad input for every command (exit 2), `kaxan validate` too (it finds
+#: problems in FMUs; a name that is no file is not one)
+NOT_A_FILE = ("directory", "dev-zero", "fifo", "missing")
+
+
 def _fmu_argv(command: str, corpus: dict, kind: str):
     fmu = corpus["fmu"][kind]
     return {
         "run": (RUN + ["--fmu", fmu], 2, "err"),
-        "validate": (["validate", fmu], 1, "out"),          # exit status = problems found
+        "validate": ((["validate", fmu], 2, "err") if kind in NOT_A_FILE else
+                     (["validate", fmu], 1, "out")),          # exit status = problems found
         "sweep": (["sweep", corpus["fmu_spec"][kind], "--workers", "0", "--no-progress",
                    "--out", "res/x"], 2, "err"),
         "msd": (["msd", "--fmu", fmu], 2, "err"),
@@ -339,8 +349,8 @@ def test_hostile_sweep_spec(body, culprit, corpus, sandbox, capfd):
 
 # --------------------------------------------------------------------------- CSV x reader
 CSV_CLASSES = ["binary", "bad-utf8-header", "nul", "empty", "header-only", "no-time-column",
-               "short-row", "non-numeric", "huge-line", "duplicate-columns", "directory",
-               "dev-zero", "fifo", "missing"]
+               "short-row", "non-numeric", "huge-line", "duplicate-columns", "nan-time", "nan-rows",
+               "directory", "dev-zero", "fifo", "missing"]
 
 
 @pytest.mark.parametrize("kind", CSV_CLASSES)
@@ -401,6 +411,11 @@ ABSURD = [  # integers and ranges out of bounds
     (["run", "--stream", "127.0.0.1:0"], "--stream"),
     (["run", "--stream", "127.0.0.1:99999"], "--stream"),
     (["view", "--size", "100000x100000"], "--size"),
+    (["view", "--screenshot", "x.png", "--replay", "{telemetry}", "--at", "1e308"], "--at"),
+    (["view", "--screenshot", "x.png", "--replay", "{telemetry}", "--at", "1e6"], "--at"),
+    (["run", "--telemetry", ""], "--telemetry"),
+    (["sweep", "{spec}", "--out", ""], "--out"),
+    (["plot", ""], "csv"),
     (["table44", "--set", "Z_ww=nan"], "--set Z_ww"),
     (["table44", "--workers", "-3"], "--workers"),
 ]
@@ -408,8 +423,9 @@ ABSURD = [  # integers and ranges out of bounds
 
 @pytest.mark.parametrize("argv,culprit", ABSURD, ids=[" ".join(a[:1] + a[2:3]) + c for a, c in ABSURD])
 def test_absurd_cli_values(argv, culprit, corpus, sandbox, capfd):
-    argv = [a.format(spec=corpus["msd_spec"]) for a in argv]
+    argv = [a.format(spec=corpus["msd_spec"], telemetry=corpus["telemetry"]) for a in argv]
     check(sandbox, corpus, argv, 2, culprit, capfd, max_lines=1)
+    assert os.listdir(sandbox.work) == [], "an output was written (`--telemetry ''` went to runs/)"
 
 
 # ----------------------------------------------------------------------- output paths
@@ -829,6 +845,12 @@ MISC = [  # other inputs of the commands: (argv, status, culprit)
     (["table44", "--set", "bogus=1", "--workers", "0"], 2, "--set bogus"),
     (["sweep", "{refspec}", "--workers", "0", "--no-progress"], 2, "reference.file"),
     (["run", "--test", "--pad-script", "{scenario}"], 2, "--pad-script"),
+    # a mode that ignores an input still checks it (test mode accepted --mapping foo)
+    (["run", "--test", "--headless", "--mapping", "foo"], 2, "foo"),
+    (["run", "--test", "--headless", "--mapping", "{scenario}"], 2, "ok-scenario.toml"),
+    (["instructor", "--connect", "127.0.0.1:{free_port}", "status"], 2, "no run is listening on 127.0.0.1:"),
+    (["validate", "{msd}", "--start", "no_such_variable=1"], 2, "--start no_such_variable"),
+    (["view", "--screenshot", "x.png", "--replay", "{telemetry}", "--at", "0.5"], 2, "--at 0.5"),
 ]
 
 
@@ -839,9 +861,12 @@ def test_other_hostile_inputs(argv, status, culprit, corpus, sandbox, capfd):
     refspec = sandbox.work / "ref.toml"
     refspec.write_text(f'fmu = "{MSD}"\nstop_time = 0.05\nstep = 0.01\n[[metric]]\n'
                        f'name = "last_value"\nsignal = "x"\n[reference]\nfile = "{ref}"\n')
-    argv = [a.format(spec=corpus["msd_spec"], refspec=refspec, scenario=corpus["scenario"])
-            for a in argv]
-    check(sandbox, corpus, argv, status, culprit, capfd)
+    with socket.socket() as s:              # a port no run listens on (bound, not listening)
+        s.bind(("127.0.0.1", 0))
+        argv = [a.format(spec=corpus["msd_spec"], refspec=refspec, scenario=corpus["scenario"],
+                         telemetry=corpus["telemetry"], msd=MSD, free_port=s.getsockname()[1])
+                for a in argv]
+        check(sandbox, corpus, argv, status, culprit, capfd)
 
 
 def test_zip_bomb_is_refused_from_its_directory(corpus, sandbox, capfd, monkeypatch):

@@ -271,7 +271,27 @@ def test_cli_refuses_an_fmu_without_the_interface(msd, capsys):
 
 def test_cli_missing_fmu(tmp_path, capsys):
     assert cli.main(["run", "--fmu", str(tmp_path / "none.fmu"), "--test", "--headless"]) == 2
-    assert "FMU not found" in capsys.readouterr().err
+    assert capsys.readouterr().err.startswith(f"kaxan run: {tmp_path / 'none.fmu'}: no such FMU")
+
+
+def test_duration_is_simulated_time_across_a_rewind(tmp_path, capsys):
+    """`--duration 8` with a rewind at t = 5 s (back to the t = 0 checkpoint) ended at 2.99 s
+    simulated: the duration counted 500 steps.  It is simulated time: the run ends at t = 8 s,
+    after 5 + 8 s of steps."""
+    fmu = require_kaxan_fmu()
+    script = tmp_path / "rewind.toml"
+    script.write_text("[[event]]\nt = 0.0\nconnect = true\n[[event]]\nt = 5.0\nbutton = 2\n")  # X: rewind
+    csv = tmp_path / "rewind.csv"
+    assert cli.main(["run", "--fmu", str(fmu), "--headless", "--no-stream", "--no-instructor", "--speed", "0",
+                     "--duration", "8", "--pad-script", str(script), "--telemetry", str(csv)]) == 0
+    out = capsys.readouterr().out
+    t = read_telemetry(csv, ["time"])["time"]
+    assert t.max() == pytest.approx(8.0, abs=0.016) and t[-1] == pytest.approx(8.0, abs=0.016)
+    back = int((t[1:] < t[:-1]).sum())
+    assert back == 1, "one rewind"
+    assert "rewound to a checkpoint 1 time(s)" in out
+    h = 0.016                                       # normal mode's step
+    assert len(t) - 1 == pytest.approx((5.0 + 8.0) / h, abs=3)
 
 
 # ---- the loop with a fake session -------------------------------------------------------

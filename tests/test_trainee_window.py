@@ -7,6 +7,7 @@ import json
 import os
 import shutil
 import socket
+import stat
 import subprocess
 import sys
 import textwrap
@@ -198,3 +199,61 @@ def test_a_pad_plugged_into_the_window_drives_and_pulling_it_out_is_failsafe(dis
     assert set(d["failsafe"][after]) == {1.0} and set(d["V1_cmd"][after]) == {0.0}
     kinds = [k for _, k, _ in read_events(csv)]
     assert "hold" in kinds and "failsafe" in kinds
+
+
+def test_f12_saves_a_screenshot_in_the_picker_and_the_briefing_beside_the_runs(display, tmp_path):
+    """F12 wrote kaxan-view-*.png into the viewer's working folder (the checkout's root:
+    untracked, not ignored) and did nothing in the picker or the briefing.  Now it works in
+    every screen and writes into runs/ of the folder `kaxan run` was started in (where its
+    telemetry goes), with the outputs' file mode."""
+    if shutil.which("xdotool") is None or shutil.which("xwininfo") is None:
+        pytest.skip("no xdotool/xwininfo (Debian packages xdotool, x11-utils)")
+    fmu = require_kaxan_fmu()
+    in_checkout = set(REPO.glob("kaxan-view-*.png"))
+    proc = subprocess.Popen([sys.executable, "-m", "kaxan.runner.cli", "run", "--fmu", str(fmu),
+                             "--control", "127.0.0.1:0", "--stream", f"127.0.0.1:{_free_port()}",
+                             "--no-instructor", "--no-card"],
+                            env=display, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: os.umask(0o022))
+    shots = tmp_path / "runs"
+    try:
+        wid = None
+        t0 = time.monotonic()
+        while wid is None and proc.poll() is None and time.monotonic() - t0 < 60:
+            time.sleep(0.3)
+            wid = _window_id(display)
+        if wid is None:
+            out, err = proc.communicate(timeout=20)
+            if "no OpenGL" in err or "cannot open" in err or "GLX" in err:
+                pytest.skip(f"no OpenGL window here: {err[-300:]}")
+            pytest.fail(f"no window: {err[-2000:]}")
+
+        def xdo(*args):
+            subprocess.run(["xdotool", *args], env=display, check=True)
+
+        def wait_for(n):
+            deadline = time.monotonic() + 20
+            while len(list(shots.glob("kaxan-view-*.png"))) < n and time.monotonic() < deadline:
+                time.sleep(0.1)
+            return sorted(shots.glob("kaxan-view-*.png"))
+
+        time.sleep(2.0)                            # the exercise picker is up (no --scenario)
+        xdo("key", "--window", wid, "F12")
+        assert len(wait_for(1)) == 1, proc.stderr.read1(4096) if hasattr(proc.stderr, "read1") else ""
+        xdo("key", "--window", wid, "Return")      # the first exercise: its briefing, paused
+        time.sleep(3.0)
+        xdo("key", "--window", wid, "F12")
+        files = wait_for(2)
+        xdo("windowkill", wid)
+        out, err = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    assert len(files) == 2, err[-2000:]
+    assert set(REPO.glob("kaxan-view-*.png")) == in_checkout, "a screenshot went into the checkout"
+    from PIL import Image
+    for f in files:
+        assert stat.S_IMODE(f.stat().st_mode) == 0o644
+        with Image.open(f) as img:
+            assert img.size[0] > 100 and img.size[1] > 100

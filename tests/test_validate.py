@@ -97,14 +97,15 @@ def test_schema_violation_is_reported(tmp_path):
     assert any(p.startswith("fmpy validation:") and "bogus" in p for p in report.problems), report.problems
 
 
-def test_missing_file_counts_as_problem(tmp_path, capsys):
-    import argparse
+def test_a_missing_file_is_bad_input_not_a_problem_found(tmp_path, capsys):
+    """README: 2 for bad input; it was exit 1 with the path printed twice
+    ("none.fmu: none.fmu: no such file"), and nothing else is validated first."""
+    from kaxan.runner import cli
 
-    parser = argparse.ArgumentParser()
-    validate.add_arguments(parser)
-    status = validate.main(parser.parse_args([str(tmp_path / "none.fmu")]))
-    assert status == 1
-    assert "no such file" in capsys.readouterr().out
+    missing = tmp_path / "none.fmu"
+    assert cli.main(["validate", str(build.REPO / "fmus" / "MassSpringDamper.fmu"), str(missing)]) == 2
+    out, err = capsys.readouterr()
+    assert err == f"kaxan validate: {missing}: no such FMU\n" and out == ""
 
 
 def test_exit_status_is_the_problem_count_capped_at_255(monkeypatch, capsys):
@@ -116,7 +117,8 @@ def test_exit_status_is_the_problem_count_capped_at_255(monkeypatch, capsys):
     monkeypatch.setattr(validate, "validate", many_problems)
     parser = argparse.ArgumentParser()
     validate.add_arguments(parser)
-    assert validate.main(parser.parse_args(["a.fmu"])) == 255     # 300 % 256 would be 44
+    fmu = str(build.REPO / "fmus" / "MassSpringDamper.fmu")
+    assert validate.main(parser.parse_args([fmu])) == 255     # 300 % 256 would be 44
     assert "300 problem(s)" in capsys.readouterr().out
     assert "255" in parser.format_help()                          # documented in --help
 
@@ -135,3 +137,19 @@ def test_an_importer_trajectory_is_compared_at_every_step(tmp_path):
     validate._compare_trajectory(report, "other", bad, 0.5)
     assert report.problems == ["fmpy and other disagree on output x at t = 1 s: 2.0 vs 2.001 "
                                "(largest disagreement over 5 compared steps)"]
+
+
+def test_a_start_value_goes_to_the_fmus_that_have_it(capsys):
+    """`validate fmus/*.fmu --start depth_hold=true` reported 5 problems for every FMU without
+    that variable (exit 20): a start value is set in each FMU that has it and said skipped in
+    the others; one that no FMU has is refused once (a typo)."""
+    from kaxan.runner import cli
+
+    kaxan, msd = build.REPO / "fmus" / "KaxanROV.fmu", build.REPO / "fmus" / "MassSpringDamper.fmu"
+    assert cli.main(["validate", str(kaxan), str(msd), "--start", "depth_hold=true", "--steps", "5"]) == 0
+    out = capsys.readouterr().out
+    assert f"{msd}: --start depth_hold: not set (it has no variable of that name)" in out
+    assert f"{kaxan}: --start" not in out and f"{kaxan}: 0 problem(s)" in out and f"{msd}: 0 problem(s)" in out
+    assert cli.main(["validate", str(kaxan), str(msd), "--start", "depth_holt=true"]) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and err.count("\n") == 1 and err.startswith("kaxan validate: --start depth_holt: ")

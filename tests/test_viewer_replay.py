@@ -70,7 +70,7 @@ def test_replay_unwraps_heading(tmp_path):
 
 def test_replay_errors_name_the_problem(tmp_path):
     from kaxan.viewer.replay import Replay, ReplayError
-    with pytest.raises(ReplayError, match="does not exist"):
+    with pytest.raises(ReplayError, match="missing.csv: no such file$"):
         Replay.load(tmp_path / "missing.csv")
     bad = tmp_path / "bad.csv"
     bad.write_text("time,x,y\n0,1,2\n")
@@ -79,6 +79,45 @@ def test_replay_errors_name_the_problem(tmp_path):
     bad.write_text("t,x,y,z,phi,theta,psi\n0,1,2,3,0,0,0\n")   # the time column is 'time' (FMI name)
     with pytest.raises(ReplayError, match="lacks column\\(s\\) time$"):
         Replay.load(bad)
+
+
+@pytest.mark.parametrize("cell", ["nan", "", "inf"])
+@pytest.mark.parametrize("how", ["--screenshot", "window"])
+def test_a_row_without_a_finite_time_is_named_by_file_and_line(tmp_path, capsys, cell, how, monkeypatch):
+    """A CSV with NaN rows said 'cannot convert float NaN to integer' (no file, no row): the
+    telemetry reader, which every reader of a recording uses, names the file and the line."""
+    from kaxan.runner.cli import main
+    from kaxan.runner.formats.telemetry import read_telemetry
+    run = write_run(tmp_path / "run.csv")
+    lines = run.read_text().splitlines(keepends=True)
+    cells = lines[12].split(",")
+    cells[0] = cell
+    (tmp_path / "nan.csv").write_text("".join(lines[:12]) + ",".join(cells) + "".join(lines[13:]))
+    bad = tmp_path / "nan.csv"
+    with pytest.raises(ValueError, match=r"nan.csv: line 13 \(row 12\): time is "):
+        read_telemetry(bad)
+    argv = ["view", "--replay", str(bad)] + (["--screenshot", str(tmp_path / "x.png"), "--size", "64x64"]
+                                              if how == "--screenshot" else [])
+    monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")       # the window: the file is read first
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"kaxan view: {bad}: line 13 (row 12): time is ") and err.count("\n") == 1, err
+    assert not (tmp_path / "x.png").exists()
+    assert main(["plot", str(bad), "--out", str(tmp_path / "plots")]) == 2
+    assert "nan.csv: line 13" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("at,status", [("1e308", 2), ("-1", 2), ("5.01", 2), ("5.0", 0), ("0", 0)])
+def test_at_must_lie_in_the_recording(tmp_path, capsys, at, status):
+    """`--at 1e308` was an internal error (exit 70): the HUD's timeline overflowed."""
+    from kaxan.runner.cli import main
+    run = write_run(tmp_path / "run.csv")               # t = 0 .. 5 s
+    assert main(["view", "--replay", str(run), "--screenshot", str(tmp_path / "x.png"), "--size", "64x64",
+                 "--at", at]) == status
+    err = capsys.readouterr().err
+    if status:
+        assert err.startswith("kaxan view: ") and "--at" in err and err.count("\n") == 1, err
+        assert not (tmp_path / "x.png").exists()
 
 
 def test_replay_source_pause_speed_seek(tmp_path):
@@ -148,7 +187,7 @@ def test_cli_bad_input_is_a_clear_error(tmp_path, capsys):
     assert main(["view", "--screenshot", str(tmp_path / "x.png"), "--state", "x=1,warp=9"]) == 2
     assert "unknown key 'warp'" in capsys.readouterr().err
     assert main(["view", "--screenshot", str(tmp_path / "x.png"), "--replay", str(tmp_path / "no.csv")]) == 2
-    assert "does not exist" in capsys.readouterr().err
+    assert "no.csv: no such file" in capsys.readouterr().err
     assert main(["view", "--listen", "nohost"]) == 2       # argparse's error, as a status
     assert "expected HOST:PORT" in capsys.readouterr().err
     # kaxan.runner.formats.stream.parse_host_port: ports 1..65535

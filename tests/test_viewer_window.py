@@ -108,12 +108,17 @@ def _port_taken(port: int) -> bool:
     return False
 
 
-def test_ctrl_c_in_the_window_exits_130_without_traceback(display_env):
-    """SIGINT (Ctrl-C; the runner starts the viewer in its own session) while the window runs."""
+@pytest.mark.parametrize("entry", ["python -m kaxan.viewer", "kaxan view"])
+@pytest.mark.parametrize("signum,status", [(signal.SIGINT, 130), (signal.SIGTERM, 143)], ids=["SIGINT", "SIGTERM"])
+def test_ctrl_c_in_the_window_exits_130_and_sigterm_143_without_traceback(display_env, signum, status, entry):
+    """SIGINT (Ctrl-C; the runner starts the viewer in its own session) or SIGTERM (what the
+    runner sends it at the end; SIGTERM exited 130) while the window runs."""
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
-    proc = subprocess.Popen([sys.executable, "-m", "kaxan.viewer", "--listen", f"127.0.0.1:{port}", "--size", "320x180",
+    program = [sys.executable, "-m", "kaxan.viewer"] if entry.startswith("python") else \
+        [sys.executable, "-m", "kaxan.runner.cli", "view"]
+    proc = subprocess.Popen([*program, "--listen", f"127.0.0.1:{port}", "--size", "320x180",
                              "--duration", "60"], env=display_env, stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True, start_new_session=True,
                             preexec_fn=default_sigint)
@@ -123,7 +128,7 @@ def test_ctrl_c_in_the_window_exits_130_without_traceback(display_env):
             time.sleep(0.05)                  # the viewer binds the stream port just before the window opens
         time.sleep(1.5)                       # window open, frames drawn
         assert proc.poll() is None, proc.communicate()[0]
-        proc.send_signal(signal.SIGINT)
+        proc.send_signal(signum)
         out, _ = proc.communicate(timeout=20)
     finally:
         if proc.poll() is None:
@@ -131,7 +136,7 @@ def test_ctrl_c_in_the_window_exits_130_without_traceback(display_env):
             proc.communicate()
     if "cannot open" in out or "no OpenGL" in out or "GLX" in out:
         pytest.skip(f"no OpenGL window here: {out.strip()[-300:]}")
-    assert proc.returncode == 130, out
+    assert proc.returncode == status, out
     assert "Traceback" not in out and "KeyboardInterrupt" not in out, out
     assert "frames/s" in out and f"stream 127.0.0.1:{port}" in out, out   # the normal shutdown summary
 

@@ -13,6 +13,3 @@ May import ``kaxan.runner.formats`` (stream, telemetry, scenario) and the kinema
 import os as _os
 
 _os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
-
-#: Exit status of `kaxan view` / `python -m kaxan.viewer` / App.run after Ctrl-C: 128 + SIGINT.
-INTERRUPTED = 130

@@ -24,22 +24,24 @@ which steps the FMU; P pauses the simulation, Esc pauses and opens the menu, the
 picker, the briefing and the debrief card are shown here.  The runner's status also brings the
 contacts (a red flash round the window when the ROV touches, a mark where it touched) and an
 instructor's fog.  Closing the window ends the run.
-Ctrl-C closes like the window's close button and :meth:`App.run` returns 130
-(:data:`INTERRUPTED`).
+Ctrl-C and SIGTERM close like the window's close button and :meth:`App.run` returns 130 or 143.
 """
 from __future__ import annotations
 
 import math
+import sys
 import time
 
+from ..runner.common.errors import interrupt_status
 from ..runner.controls import keymap
 from ..runner.formats.stream import StateMessage
 
-from . import INTERRUPTED
 from .hud import HudInfo, Overlay
 from .render import MODES, ViewSettings
 from .scene import SceneConfig
 
+#: where F12 writes its PNGs unless told otherwise: the folder `kaxan run` records runs in
+SCREENSHOT_DIR = "runs"
 HELP = "F1 help   Esc menu   V view"
 LIVE_HELP = "F1 help   Esc menu   P pause   V view"
 REPLAY_HELP = "F1 help   Space pause   +/- speed   ,/. seek   N/B events   Esc menu"
@@ -90,8 +92,9 @@ class App:
     def __init__(self, source, size=(1280, 720), config: SceneConfig | None = None,
                  settings: ViewSettings | None = None, fullscreen: bool = False, vsync: bool = True,
                  fps_cap: float = 0.0, title: str = "KAXAN ROV viewer", render_scale: float | None = None,
-                 link=None):
+                 link=None, screenshot_dir=SCREENSHOT_DIR):
         self.source = source
+        self.screenshot_dir = screenshot_dir  # where F12 writes (the runs' folder, not the cwd's root)
         self.link = link                      # TraineeLink: the window is the trainee's application
         self.mode = keymap.REPLAY if hasattr(source, "toggle_pause") else keymap.LIVE
         self.overlay: Overlay | None = None
@@ -172,8 +175,8 @@ class App:
     def run(self, duration: float | None = None, frames: int | None = None, save_on_exit=None) -> int:
         """Run until closed (or `duration` s / `frames` frames); returns an exit status.
 
-        0 when closed (window, Esc/Q, SIGTERM via SDL's quit event, duration/frames),
-        :data:`INTERRUPTED` (130) on Ctrl-C (KeyboardInterrupt); either way the window,
+        0 when closed (window, Esc/Q, duration/frames), 130 on Ctrl-C and 143 on SIGTERM
+        (:func:`kaxan.runner.common.errors.interrupt_status`); either way the window,
         the GL context and the source are closed.  `save_on_exit`: PNG path for the last
         frame shown.
         """
@@ -212,8 +215,8 @@ class App:
                     break
                 if frames is not None and self.frames >= frames:
                     break
-        except KeyboardInterrupt:             # Ctrl-C: close as Esc does, no traceback
-            status = INTERRUPTED
+        except KeyboardInterrupt as exc:      # Ctrl-C / SIGTERM: close as Esc does, no traceback
+            status = interrupt_status(exc)
         finally:
             self.running = False
             end = time.monotonic()
@@ -249,6 +252,9 @@ class App:
             if ev.type == pg.VIDEORESIZE or ev.type == getattr(pg, "WINDOWSIZECHANGED", -1):
                 self.size = pg.display.get_window_size()
                 self.frame.resize(self.size)
+                continue
+            if ev.type == pg.KEYDOWN and self._keys.get(ev.key) == "screenshot":
+                self.act("screenshot")        # in every screen: the picker, a briefing, a menu too
                 continue
             modal = self.overlay is not None and self.overlay.kind != "help"
             if self.link is not None:
@@ -292,9 +298,7 @@ class App:
         elif action == "toggle_hud":
             self.show_hud = not self.show_hud
         elif action == "screenshot":
-            path = self.save_screenshot(time.strftime("kaxan-view-%Y%m%d-%H%M%S.png"))
-            print(f"wrote {path}")
-            self.say(f"screenshot {path}")
+            self.take_screenshot()
         elif action == "next_view":
             s.next_mode()
         elif action in ("view_orbit", "view_front", "view_split"):
@@ -485,18 +489,43 @@ class App:
         try:
             config = scene_config_of(path)
         except ValueError as exc:
-            print(f"kaxan view: {exc}")
+            print(f"kaxan view: {exc}", file=sys.stderr)
             return
         self.config = config
         self.frame.scene.set_config(config)
 
     def save_screenshot(self, path) -> str:
-        """Write what the window shows now as a PNG."""
+        """Write what the window shows now as a PNG (an output like any other:
+        :func:`kaxan.runner.common.outputs.save_image`, atomic, the outputs' file mode)."""
         import numpy as np
         from PIL import Image
+
+        from ..runner.common.outputs import save_image
         w, h = self.size
         data = self.ctx.screen.read(viewport=(0, 0, w, h), components=3, alignment=1)
-        Image.fromarray(np.frombuffer(data, np.uint8).reshape(h, w, 3)[::-1]).save(path)
+        save_image(Image.fromarray(np.frombuffer(data, np.uint8).reshape(h, w, 3)[::-1]), path)
+        return str(path)
+
+    def take_screenshot(self) -> str | None:
+        """F12: ``kaxan-view-<date>-<time>.png`` in :attr:`screenshot_dir` (created), said on
+        the HUD; a folder that cannot be written is said there too (the window goes on)."""
+        from pathlib import Path
+
+        from ..runner.common.errors import KaxanError
+        from ..runner.common.outputs import writable_dir
+        stem = time.strftime("kaxan-view-%Y%m%d-%H%M%S")
+        try:
+            folder = writable_dir(Path(self.screenshot_dir))
+            path, k = folder / f"{stem}.png", 2
+            while path.exists():
+                path, k = folder / f"{stem}-{k}.png", k + 1
+            self.save_screenshot(path)
+        except (KaxanError, OSError) as exc:
+            print(f"kaxan view: screenshot not written: {exc}", file=sys.stderr)
+            self.say(f"screenshot not written: {exc}", 6.0)
+            return None
+        print(f"wrote {path}")
+        self.say(f"screenshot {path}")
         return str(path)
 
     def reset_camera(self) -> None:

@@ -106,9 +106,8 @@ class Replay:
     def load(cls, path) -> "Replay":
         from ..runner.formats.telemetry import read_events, read_telemetry, telemetry_columns
         path = Path(path)
-        if not path.is_file():
-            raise ReplayError(f"replay file {path} does not exist")
-        try:
+        try:                 # the telemetry reader names the file: missing, a folder, not a CSV
+
             tether = tuple(c for c in telemetry_columns(path) if c.startswith("tether."))
         except ValueError as exc:
             raise ReplayError(str(exc)) from None
@@ -132,6 +131,13 @@ class Replay:
         from ..runner.common.angles import compass_deg
         speed, alpha, beta = (self._step(k, t) for k in ("current_speed", "current_alpha", "current_beta"))
         return speed, compass_deg(math.atan2(math.sin(beta), math.cos(alpha) * math.cos(beta)))
+
+    def check_time(self, t: float, option: str = "--at") -> float:
+        """``t`` when it lies within the recording, else a ReplayError naming ``option``."""
+        if not (math.isfinite(t) and self.start <= t <= self.end):
+            raise ReplayError(f"{option} {t:g}: outside the recording {self.name} "
+                              f"(t = {self.start:g} .. {self.end:g} s)")
+        return t
 
     @property
     def start(self) -> float:

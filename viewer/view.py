@@ -16,11 +16,10 @@ from __future__ import annotations
 import argparse
 import math
 import os
-import sys
 from pathlib import Path
 
 from ..runner.common.cliargs import number
-from . import INTERRUPTED  # exit status after Ctrl-C (130)
+from ..runner.common.errors import InputError, KaxanError, SetupError
 
 os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")  # also when `viewer` resolves as a namespace package
 
@@ -28,6 +27,11 @@ STATE_KEYS = ("t", "x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q"
               "V1", "V2", "V3", "V4", "depth_ref", "heading_ref", "depth_hold", "heading_hold",
               "camera_angle", "camera_height")
 ANGLE_KEYS = ("phi", "theta", "psi", "p", "q", "r", "heading_ref")
+STATE_LIMIT = 1e6       # |value| of a --state key (metres, rad, V, s): the scene's far plane is 2 km
+
+
+class StateError(InputError, ValueError):
+    """A --state that cannot be read (exit 2, naming the key)."""
 
 
 def _size(text: str) -> tuple[int, int]:
@@ -70,20 +74,21 @@ def parse_state(text: str):
         key, sep, raw = item.partition("=")
         key = key.strip()
         if not sep:
-            raise ValueError(f"--state: {item!r} is not KEY=VALUE")
+            raise StateError(f"--state: {item!r} is not KEY=VALUE")
         if key not in STATE_KEYS:
-            raise ValueError(f"--state: unknown key {key!r} (known: {', '.join(STATE_KEYS)})")
+            raise StateError(f"--state: unknown key {key!r} (known: {', '.join(STATE_KEYS)})")
         raw = raw.strip()
         deg = raw.endswith("deg")
         try:
             v = float(raw[:-3] if deg else raw)
         except ValueError:
-            raise ValueError(f"--state: value of {key} is not a number: {raw!r}") from None
-        if not math.isfinite(v):
-            raise ValueError(f"--state: value of {key} must be finite")
+            raise StateError(f"--state: value of {key} is not a number: {raw!r}") from None
+        if not math.isfinite(v) or abs(v) > STATE_LIMIT:
+            raise StateError(f"--state: value of {key} must be a finite number within "
+                             f"+-{STATE_LIMIT:g}, got {raw!r}")
         if deg:
             if key not in ANGLE_KEYS:
-                raise ValueError(f"--state: {key} is not an angle, 'deg' does not apply")
+                raise StateError(f"--state: {key} is not an angle, 'deg' does not apply")
             v = math.radians(v)
         values[key] = v
     msg = StateMessage()
@@ -122,7 +127,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     out.add_argument("--state", default=None, metavar="K=V,...",
                      help="state for --screenshot: x,y,z,phi,theta,psi,V1..V4,depth_ref,heading_ref,"
                           "depth_hold,heading_hold,camera_angle,camera_height,t (SI; '30deg' for angles)")
-    out.add_argument("--at", type=number(), default=None, metavar="T", help="replay time for --screenshot [s]")
+    out.add_argument("--at", type=number(at_least=-1e9, at_most=1e9), default=None, metavar="T",
+                     help="replay time [s]: the frame for --screenshot, where a window's replay starts "
+                          "(within the recording)")
     out.add_argument("--screenshots", type=Path, metavar="DIR",
                      help="write orbit/front/split views, shallow and deep, into DIR")
     look = parser.add_argument_group("scene and view")
@@ -157,6 +164,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                      help="'no signal' after this many s without data")
     win.add_argument("--save-on-exit", type=Path, default=None, metavar="PNG",
                      help="write the last frame shown to PNG (F12 saves one any time)")
+    win.add_argument("--screenshot-dir", type=Path, default=None, metavar="DIR",
+                     help="where F12 writes kaxan-view-<date>-<time>.png (default runs/, where "
+                          "`kaxan run` records; with `kaxan run`: the folder of its telemetry)")
 
 
 def scenario_scene(path: Path) -> dict:
@@ -214,7 +224,7 @@ def scene_config(args):
 def _settings(args):
     from .render import ViewSettings
     if not (math.isfinite(args.zoom) and args.zoom > 0):
-        raise ValueError(f"--zoom must be positive, got {args.zoom}")
+        raise InputError(f"--zoom must be positive, got {args.zoom}")
     return ViewSettings(mode=args.view, zoom=args.zoom, orbit_center=args.orbit_center)
 
 
@@ -224,14 +234,14 @@ def screenshot(args) -> int:
     if args.replay is not None:
         from .replay import Replay
         run = Replay.load(args.replay)
-        t = run.start if args.at is None else args.at
+        t = run.start if args.at is None else run.check_time(args.at, "--at")
         msg = run.at(t)
         link = f"REPLAY {args.replay.name}  t={t:g} s"
         timeline = {"start": run.start, "end": run.end, "t": t, "events": run.events}
         current = run.current_at(t)
     else:
         if args.at is not None:
-            raise ValueError("--at needs --replay")
+            raise InputError("--at needs --replay")
         msg = parse_state(args.state or "")
         link = "STATE"
         timeline = current = None
@@ -283,7 +293,8 @@ def screenshots(directory: Path, size=(1280, 720), platform: bool = True) -> lis
 
 
 def main(args) -> int:
-    """Run `kaxan view`; exit status 0, 1 (no OpenGL / window), 2 (bad input), 130 (Ctrl-C)."""
+    """Run `kaxan view`; exit status 0, 1 (no OpenGL / window here), 2 (bad input), 130 (Ctrl-C),
+    143 (SIGTERM): errors are reported by the commands' one ending (common.command)."""
     try:
         if args.screenshots is not None:
             for p in screenshots(args.screenshots, args.size, platform=True):
@@ -292,17 +303,10 @@ def main(args) -> int:
         if args.screenshot is not None:
             return screenshot(args)
         return window(args)
-    except (ValueError, OSError) as exc:
-        from ..runner.common.errors import KaxanError, describe_os_error
-
-        plain_os = isinstance(exc, OSError) and not isinstance(exc, KaxanError)
-        print(f"kaxan view: {describe_os_error(exc) if plain_os else exc}", file=sys.stderr)
-        return 2
-    except RuntimeError as exc:  # e.g. no OpenGL context
-        print(f"kaxan view: {exc}", file=sys.stderr)
-        return 1
-    except KeyboardInterrupt:     # Ctrl-C outside the window loop (App.run returns 130 itself)
-        return INTERRUPTED
+    except RuntimeError as exc:  # no OpenGL context (offscreen.NoContextError), no window
+        if isinstance(exc, KaxanError):     # already says what kind it is
+            raise
+        raise SetupError(str(exc)) from None
 
 
 def window(args) -> int:
@@ -312,7 +316,9 @@ def window(args) -> int:
     link = None
     if args.replay is not None:
         from .replay import Replay, ReplaySource
-        source = ReplaySource(Replay.load(args.replay), speed=args.speed, start=args.at, loop=args.loop)
+        run = Replay.load(args.replay)
+        start = None if args.at is None else run.check_time(args.at, "--at")
+        source = ReplaySource(run, speed=args.speed, start=start, loop=args.loop)
     elif args.demo:
         source = DemoSource()
     else:
@@ -323,27 +329,28 @@ def window(args) -> int:
     if not display_available():        # after the source: a bad file or address is reported first
         if hasattr(source, "close"):
             source.close()
-        raise RuntimeError("no display ($DISPLAY/$WAYLAND_DISPLAY unset, or SDL_VIDEODRIVER=dummy): "
+        raise SetupError("no display ($DISPLAY/$WAYLAND_DISPLAY unset, or SDL_VIDEODRIVER=dummy): "
                            "use --screenshot/--screenshots, or run under xvfb-run")
     if args.control is not None:
         from ..runner.controls.gamepad import MappingError
         from .trainee import TraineeLink
         try:
             link = TraineeLink(*args.control, mapping=args.mapping)
-        except MappingError as exc:
-            raise ValueError(str(exc)) from None
+        except MappingError:
+            raise
         except OSError as exc:
-            raise OSError(f"cannot reach the runner's control channel {args.control[0]}:{args.control[1]}: "
-                          f"{exc.strerror or exc}") from None
+            raise InputError(f"cannot reach the runner's control channel {args.control[0]}:{args.control[1]}: "
+                             f"{exc.strerror or exc}") from None
     app = App(source, args.size, scene_config(args), _settings(args), fullscreen=args.fullscreen,
-              vsync=not args.no_vsync, fps_cap=args.fps_cap, render_scale=args.render_scale, link=link)
+              vsync=not args.no_vsync, fps_cap=args.fps_cap, render_scale=args.render_scale, link=link,
+              **({} if args.screenshot_dir is None else {"screenshot_dir": args.screenshot_dir}))
     app.show_hud = not args.no_hud
     try:
         status = app.run(duration=args.duration, save_on_exit=args.save_on_exit)
     except Exception as exc:
         import pygame
         if isinstance(exc, pygame.error):
-            raise RuntimeError(f"cannot open the viewer window: {exc}") from None
+            raise SetupError(f"cannot open the viewer window: {exc}") from None
         raise
     scale = "auto" if app.render_scale is None else f"{app.render_scale:g}"  # None: no window opened
     print(f"{app.frames} frames, {app.measured_fps:.1f} frames/s at {app.size[0]}x{app.size[1]}, "

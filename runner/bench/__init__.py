@@ -34,6 +34,8 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..common.osutil import temporary_folder
+
 DEFAULT_FMU = "fmus/KaxanROV.fmu"
 
 
@@ -129,7 +131,6 @@ def measure_loop_overhead(ctx: BenchContext) -> dict:
     """Wall time per step of the real loop (kaxan.runner.live.app, test mode, unpaced, telemetry and
     stream on) beside the FMU calls it cannot avoid: fmi2DoStep alone, and set inputs +
     doStep + read the 34 outputs.  runner_overhead_us = loop - that FMU work."""
-    import tempfile
 
     from ..live.app import INPUT_NAMES, RunConfig, Simulator
     from ..fmi.session import OUTPUTS, FMUSession
@@ -156,7 +157,7 @@ def measure_loop_overhead(ctx: BenchContext) -> dict:
             fmu.step()
             read()
         fmu_io = (time.perf_counter() - t0) / n
-    with tempfile.TemporaryDirectory(prefix="kaxan-bench-") as tmp:
+    with temporary_folder("kaxan-bench-") as tmp:
         cfg = RunConfig(fmu=path, scenario=sc, speed=0.0, duration=n * ctx.step,
                         telemetry=Path(tmp) / "bench.csv", stream=(DEFAULT_HOST, 47899),
                         use_input=False, quiet=True)
@@ -298,11 +299,12 @@ def measure_realtime_lateness(ctx: BenchContext) -> dict:
 
 
 def add_arguments(p) -> None:
+    from ..common.cliargs import integer, number, path
+
     p.epilog = ("exit status: the number of failed or unknown measurements, at most 255 "
                 "(0 = all ran)")
-    p.add_argument("--fmu", default=DEFAULT_FMU, help=f"FMU to step (default {DEFAULT_FMU})")
+    p.add_argument("--fmu", type=path(), default=DEFAULT_FMU, help=f"FMU to step (default {DEFAULT_FMU})")
     p.add_argument("--only", nargs="+", metavar="NAME", help="run only these measurements")
-    from ..common.cliargs import integer, number
 
     p.add_argument("--seconds", type=number(above=0, at_most=1e6), default=10.0,
                    help="simulated seconds per stepping measurement (default 10)")
@@ -310,11 +312,11 @@ def add_arguments(p) -> None:
                    help="wall seconds of the 100 Hz real-time loop (default 5)")
     p.add_argument("--csv-rows", type=integer(at_least=1000, at_most=100_000_000), default=1_000_000,
                    help="rows of the telemetry CSV that big_telemetry plots and replays (default 1e6)")
-    p.add_argument("--baseline-fmu", metavar="FMU",
+    p.add_argument("--baseline-fmu", type=path(), metavar="FMU",
                    help="fmu_speed also measures this FMU and prints new/old ratios, trajectory "
                         "compares with it too "
                         "(e.g. the FMU of an earlier commit: git show REV:fmus/KaxanROV.fmu > old.fmu)")
-    p.add_argument("--json", metavar="FILE", help="write the figures as JSON")
+    p.add_argument("--json", type=path(), metavar="FILE", help="write the figures as JSON")
     p.add_argument("--list", action="store_true", help="list the registered measurements")
 
 
@@ -381,12 +383,11 @@ def measure_big_telemetry(ctx: BenchContext) -> dict:
     """Peak memory and wall time of `kaxan plot` and `kaxan view --replay` (one offscreen
     frame) on a telemetry CSV of ctx.csv_rows rows, beside the same commands on a 1000-row
     file in the same run (the fixed cost of the interpreter, matplotlib, OpenGL)."""
-    import tempfile
 
     from ..formats.telemetry import write_synthetic
 
     figures = {}
-    with tempfile.TemporaryDirectory(prefix="kaxan-bench-") as tmp:
+    with temporary_folder("kaxan-bench-") as tmp:
         for label, rows in (("small", 1000), ("big", ctx.csv_rows)):
             csv_file = write_synthetic(Path(tmp) / f"{label}.csv", rows)
             mb, wall = _peak_rss(["plot", str(csv_file), "--out", str(Path(tmp) / f"{label}-plots")], tmp)

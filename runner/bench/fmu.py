@@ -33,6 +33,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..common.osutil import temporary_folder
+
 
 ROUNDS = 3
 
@@ -226,7 +228,6 @@ def z_psi(path: Path, n: int, h: float = 0.01) -> np.ndarray:
 
 def measure_trajectory(ctx) -> dict:
     """max |dz|, |dpsi| of the shipped FMU against the unpatched and the implicit-form builds."""
-    import tempfile
 
     from ..fmi import build
     from . import fmu_path
@@ -236,7 +237,7 @@ def measure_trajectory(ctx) -> dict:
     n = int(round(25.0 / ctx.step))
     fig = {}
     shipped = z_psi(path, n, ctx.step)
-    with tempfile.TemporaryDirectory(prefix="kaxan-bench-ref-") as tmp:
+    with temporary_folder("kaxan-bench-ref-") as tmp:
         unpatched = build.build_reference("KaxanROV", Path(tmp) / "unpatched", rumoca)
         implicit = build.build_reference("KaxanROV", Path(tmp) / "implicit", rumoca,
                                          rewrite=implicit_rigid_body)

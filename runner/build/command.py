@@ -25,8 +25,6 @@ import os
 import re
 import shutil
 import subprocess
-import sys
-import tempfile
 import tomllib
 import uuid
 import xml.etree.ElementTree as ET
@@ -34,6 +32,8 @@ import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..common.errors import EXIT_MODEL, InputError, KaxanError
+from ..common.osutil import temporary_folder
 from ..common.paths import REPO
 from . import binaries, patches
 
@@ -47,8 +47,10 @@ FMI2, FMI3 = patches.FMI2, patches.FMI3
 FMI_VERSIONS = (FMI2, FMI3)
 
 
-class BuildError(RuntimeError):
-    """A build step failed; the message says which and why."""
+class BuildError(KaxanError, RuntimeError):
+    """A build step failed; the message says which and why (exit 1)."""
+
+    exit_status = EXIT_MODEL
 
 
 @dataclass(frozen=True)
@@ -172,7 +174,7 @@ def flat_model(rumoca: Path, spec: FmuSpec) -> dict:
     """rumoca's flattened model (--emit flat-json): variables with their attributes, equations."""
     import json
 
-    with tempfile.TemporaryDirectory() as tmp:
+    with temporary_folder("kaxan-build-") as tmp:
         out = Path(tmp) / "flat.json"
         command = [str(rumoca), "compile", str(spec.source), "--model", spec.model,
                    "--emit", "flat-json", "--output", str(out)]
@@ -402,7 +404,7 @@ def build(spec: FmuSpec, out_dir: Path, rumoca: Path | None = None, fmi: str = F
           skip_patches=()) -> Path:
     """Build fmus/<name>.fmu (FMI 2.0) or fmus/<name>-fmi3.fmu (sources + binaries);
     ``skip_patches``: names of runner/build/patches.py patches to leave out (a reference build)."""
-    with tempfile.TemporaryDirectory() as tmp:
+    with temporary_folder("kaxan-build-") as tmp:
         fmu_dir = compile_sources(spec, Path(tmp), rumoca, fmi, flat, skip_patches)
         build_binary(fmu_dir, platforms)
         out_dir.mkdir(parents=True, exist_ok=True)
@@ -425,7 +427,7 @@ def build_reference(name: str, out_dir: Path, rumoca: Path | None = None, rewrit
     skip = tuple(patches.patch_names()) if skip_patches is None else tuple(skip_patches)
     if rewrite is None:
         return build(spec, out_dir, rumoca, fmi, ("linux64",), skip_patches=skip)
-    with tempfile.TemporaryDirectory(prefix="kaxan-build-ref-") as tmp:
+    with temporary_folder("kaxan-build-ref-") as tmp:
         root = Path(tmp)
         package = root / spec.package_dir.relative_to(REPO)
         shutil.copytree(spec.package_dir, package)
@@ -478,7 +480,7 @@ def check_one(spec: FmuSpec, fmu_dir: Path, rumoca: Path | None, fmi: str = FMI2
                         f"{spec.package_dir.relative_to(REPO)} (recorded {recorded_hash(fmu)}, "
                         f"now {current}): run `kaxan build`")
     if rumoca is not None:
-        with tempfile.TemporaryDirectory() as tmp:
+        with temporary_folder("kaxan-build-") as tmp:
             fresh = compile_sources(spec, Path(tmp), rumoca, fmi, flat)
             with zipfile.ZipFile(fmu) as zf:
                 committed = {n: zf.read(n) for n in zf.namelist()
@@ -512,46 +514,40 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
-    try:
-        specs = read_manifest()
-        unknown = set(args.names) - {s.name for s in specs}
-        if unknown:        # bad input (exit 2), not a failed build
-            print(f"kaxan build: not in {MANIFEST.relative_to(REPO)}: {', '.join(sorted(unknown))}",
-                  file=sys.stderr)
-            return 2
-        args.out = Path(args.out).resolve()
-        specs = [s for s in specs if not args.names or s.name in args.names]
-        platforms = tuple(p for p in args.platforms.split(",") if p)
-        unknown = set(platforms) - set(binaries.PLATFORMS)
-        if unknown:
-            raise BuildError(f"unknown platform(s) {', '.join(sorted(unknown))} "
-                             f"(known: {', '.join(binaries.PLATFORMS)})")
-        versions = {s.name: [v for v in s.fmi if not args.fmi or v in args.fmi] for s in specs}
-        skip = tuple(patches.patch_names()) if args.no_patches else tuple(args.skip_patch)
-        if skip and (args.check or args.out == (REPO / "fmus").resolve()):
-            print("kaxan build: --no-patches / --skip-patch build reference FMUs: give --out "
-                  "(fmus/ holds the patched ones) and no --check", file=sys.stderr)
-            return 2
-        if args.check:
-            rumoca = None if args.no_rumoca else find_rumoca()
-            problems, checked = [], 0
-            for spec in specs:
-                flat = flat_model(rumoca, spec) if rumoca is not None else None
-                for fmi in versions[spec.name]:
-                    checked += 1
-                    problems += check_one(spec, args.out, rumoca, fmi, platforms, flat)
-            for p in problems:
-                print(p)
-            print(f"{checked} FMU(s) checked, {len(problems)} problem(s)")
-            return min(len(problems), 255)   # an exit status wraps at 256
-        rumoca = find_rumoca()
+    """Errors are one line "kaxan build: ..." (common.command): bad input 2, a failed build 1."""
+    specs = read_manifest()
+    unknown = set(args.names) - {s.name for s in specs}
+    if unknown:        # bad input (exit 2), not a failed build
+        raise InputError(f"not in {MANIFEST.relative_to(REPO)}: {', '.join(sorted(unknown))}")
+    args.out = Path(args.out).resolve()
+    specs = [s for s in specs if not args.names or s.name in args.names]
+    platforms = tuple(p for p in args.platforms.split(",") if p)
+    unknown = set(platforms) - set(binaries.PLATFORMS)
+    if unknown:
+        raise InputError(f"--platforms: unknown platform(s) {', '.join(sorted(unknown))} "
+                         f"(known: {', '.join(binaries.PLATFORMS)})")
+    versions = {s.name: [v for v in s.fmi if not args.fmi or v in args.fmi] for s in specs}
+    skip = tuple(patches.patch_names()) if args.no_patches else tuple(args.skip_patch)
+    if skip and (args.check or args.out == (REPO / "fmus").resolve()):
+        raise InputError("--no-patches / --skip-patch build reference FMUs: give --out "
+                         "(fmus/ holds the patched ones) and no --check")
+    if args.check:
+        rumoca = None if args.no_rumoca else find_rumoca()
+        problems, checked = [], 0
         for spec in specs:
-            flat = flat_model(rumoca, spec)
+            flat = flat_model(rumoca, spec) if rumoca is not None else None
             for fmi in versions[spec.name]:
-                print(f"[{spec.name}] rumoca compile {spec.model} (FMI {fmi}) ...", flush=True)
-                target = build(spec, args.out, rumoca, fmi, platforms, flat, skip)
-                print(f"[{spec.name}] wrote {target}", flush=True)
-        return 0
-    except BuildError as exc:
-        print(f"kaxan build: {exc}", file=sys.stderr)
-        return 1
+                checked += 1
+                problems += check_one(spec, args.out, rumoca, fmi, platforms, flat)
+        for p in problems:
+            print(p)
+        print(f"{checked} FMU(s) checked, {len(problems)} problem(s)")
+        return min(len(problems), 255)   # an exit status wraps at 256
+    rumoca = find_rumoca()
+    for spec in specs:
+        flat = flat_model(rumoca, spec)
+        for fmi in versions[spec.name]:
+            print(f"[{spec.name}] rumoca compile {spec.model} (FMI {fmi}) ...", flush=True)
+            target = build(spec, args.out, rumoca, fmi, platforms, flat, skip)
+            print(f"[{spec.name}] wrote {target}", flush=True)
+    return 0

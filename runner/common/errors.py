@@ -7,9 +7,11 @@ Usage::
     raise InputError(f"{path}: not a telemetry CSV (no 'time' column)")   # exit 2
     raise ModelError(f"model diverged at t = {t:g} s: p = {p:g} rad/s")  # exit 1
 
-:func:`kaxan.runner.cli.main` is the one place that turns a :class:`KaxanError` (and an
-``OSError``, see :func:`describe_os_error`) into ``kaxan VERB: message`` on stderr and
-:attr:`KaxanError.exit_status`; a module's own exception classes derive from these
+:func:`kaxan.runner.common.command.run_command` (which ``kaxan`` and ``python -m
+kaxan.viewer`` run every command through) is the one place that turns a :class:`KaxanError`
+(and an ``OSError``, see :func:`describe_os_error`) into ``kaxan VERB: message`` on stderr and
+:attr:`KaxanError.exit_status`, and a Ctrl-C or SIGTERM into 130 or 143
+(:func:`interrupt_status`); a module's own exception classes derive from these
 (``class ScenarioError(InputError, ValueError)``), so callers that catch ValueError keep
 working.  Every subclass pickles, whatever its ``__init__`` takes, so an error raised in a
 worker process reaches the parent as itself (not as ``BrokenProcessPool``).
@@ -75,10 +77,24 @@ class ModelError(KaxanError):
     exit_status = EXIT_MODEL
 
 
+class SetupError(KaxanError):
+    """This machine cannot do what was asked: no OpenGL context, no display for a window,
+    a tool that is not installed (exit 1, like a failure that is not the input's fault)."""
+
+    exit_status = EXIT_MODEL
+
+
 class Terminated(KeyboardInterrupt):
     """SIGTERM, raised in the main thread so ``finally`` blocks run (exit 143).
 
     A KeyboardInterrupt, so the code that already cleans up after Ctrl-C does so here too."""
+
+
+def interrupt_status(exc: BaseException) -> int:
+    """The exit status of a command stopped by ``exc``: 143 for :class:`Terminated` (SIGTERM),
+    130 for any other KeyboardInterrupt (Ctrl-C).  Code that catches KeyboardInterrupt to
+    return a status returns this one, so a SIGTERM never reads as a Ctrl-C."""
+    return EXIT_TERMINATED if isinstance(exc, Terminated) else EXIT_INTERRUPTED
 
 
 def describe_os_error(exc: OSError, path=None) -> str:

@@ -5,6 +5,12 @@
 * :func:`display_available` -- can SDL probably open a window here?
 * :func:`private_tempdir` -- a temporary folder named after this process, after removing
   those left by killed processes (SIGKILL, a crash: no cleanup ran);
+* :func:`temporary_folder` -- the one way a command makes a temporary folder: a
+  :func:`private_tempdir` that a ``with`` block removes on every way out (an error,
+  Ctrl-C, SIGTERM: :mod:`kaxan.runner.common.command` raises those as exceptions), and
+  that the next command removes if the process was killed;
+* :func:`cache_dir` -- the folder for what is worth keeping between commands (a compiled
+  host, the wine prefix of the win64 checks), outside the temporary folder;
 * :func:`read_toml` -- a TOML file as a dict, errors naming the file
   (:func:`kaxan.runner.common.config.read_toml`, the one config reader).
 """
@@ -13,6 +19,7 @@ from __future__ import annotations
 import contextlib
 import os
 import sys
+from pathlib import Path
 
 from .config import read_toml  # noqa: F401  (re-exported: the readers import it from here)
 
@@ -75,3 +82,28 @@ def private_tempdir(prefix: str) -> str:
         except OSError:
             pass
     return tempfile.mkdtemp(prefix=f"{prefix}{os.getpid()}-")
+
+
+@contextlib.contextmanager
+def temporary_folder(prefix: str = "kaxan-"):
+    """``with temporary_folder("kaxan-probe-") as tmp:`` -- a :func:`private_tempdir`
+    (``str``), removed with everything in it when the block ends, however it ends."""
+    import shutil
+
+    folder = private_tempdir(prefix)
+    try:
+        yield folder
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
+
+
+def cache_dir(name: str) -> Path:
+    """``$KAXAN_CACHE_DIR/<name>`` (else ``$XDG_CACHE_HOME/kaxan``, else ``~/.cache/kaxan``),
+    created: kept between commands, never in the temporary folder."""
+    root = os.environ.get("KAXAN_CACHE_DIR")
+    if not root:
+        xdg = os.environ.get("XDG_CACHE_HOME")
+        root = os.path.join(xdg, "kaxan") if xdg else os.path.join(os.path.expanduser("~"), ".cache", "kaxan")
+    folder = Path(root) / name
+    folder.mkdir(parents=True, exist_ok=True)
+    return folder

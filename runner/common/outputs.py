@@ -19,7 +19,11 @@ Usage::
   leaves the previous file (or none), never half a file, and no temporary file;
 * :func:`refuse_inputs` compares an output with the command's inputs by identity
   (same inode, or the same path once resolved), so ``--telemetry X --fmu X`` is an error;
-* every ``OSError`` becomes :class:`OutputError` naming the file and the reason.
+* every ``OSError`` becomes :class:`OutputError` naming the file and the reason;
+* every output file gets one mode, :func:`output_mode`: what a plain ``open()`` gives
+  (``0o666`` less the umask, 0644 under the usual umask 022), whether it was streamed,
+  renamed into place from a private temporary file, or written by a library (a PNG, a
+  Parquet file); only a secret says otherwise itself (the instructor's token file, 0600).
 """
 from __future__ import annotations
 
@@ -36,6 +40,25 @@ from .errors import InputError, describe_os_error
 
 class OutputError(InputError, OSError):
     """An output file that cannot be written (full disk, read-only, taken, an input)."""
+
+
+def _umask() -> int:
+    """This process' umask, read without changing it (``os.umask`` would, for every thread)."""
+    try:
+        with open("/proc/self/status", encoding="ascii") as f:
+            for line in f:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError, IndexError):
+        pass
+    old = os.umask(0o022)
+    os.umask(old)
+    return old
+
+
+def output_mode() -> int:
+    """The permission bits of every output file: 0o666 less the umask (as ``open()`` makes)."""
+    return 0o666 & ~_umask()
 
 
 def _same(a: Path, b: Path) -> bool:
@@ -201,7 +224,13 @@ def atomic_output(path: str | Path, inputs: dict | None = None):
     try:
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=f".tmp{path.suffix}",
                                    dir=path.parent)
-        os.close(fd)
+        try:
+            os.fchmod(fd, output_mode())     # mkstemp makes 0600: the file gets the outputs' mode
+        except OSError:
+            os.unlink(tmp)
+            raise
+        finally:
+            os.close(fd)
     except OSError as exc:
         raise OutputError(f"{path}: cannot write: {describe_os_error(exc, path.parent)}") from None
     try:

@@ -126,6 +126,9 @@ def load_mapping(name_or_path: str | Path = DEFAULT_MAPPING) -> Mapping:
     """Read a mapping TOML (a shipped name such as ``xbox360`` or a path); see mappings/README."""
     path = _mapping_path(name_or_path)
     src = str(path)
+    if path.parent == MAPPINGS_DIR and Path(name_or_path) != path and not path.exists():
+        raise MappingError(f"{name_or_path}: no such mapping: not a file, nor a shipped mapping "
+                           f"({', '.join(available_mappings())})")
     doc = read_toml(path, MappingError,
                     missing=f"no such mapping (shipped: {', '.join(available_mappings())})")
     problems = []

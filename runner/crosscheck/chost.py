@@ -21,13 +21,13 @@ import os
 import re
 import shutil
 import subprocess
-import tempfile
 import xml.etree.ElementTree as ET
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..build import binaries
+from ..common.osutil import cache_dir, temporary_folder
 
 HOST_SOURCE = Path(__file__).parent / "csrc" / "host" / "fmu_host.c"
 BENCH_SOURCE = Path(__file__).parent / "csrc" / "host" / "fmu_bench.c"
@@ -74,6 +74,15 @@ def wine_command() -> str | None:
     return None
 
 
+def wine_environment() -> dict[str, str]:
+    """WINEPREFIX and TMPDIR for wine: both in the cache folder (:func:`cache_dir`), not in
+    the temporary folder.  The prefix (about 700 MB, 6 s to make) is kept for the next
+    command; wine's server folder (``wine-XXXXXX``, made in its $TMPDIR and left behind when
+    the server exits) goes beside it, one fixed place, so every command finds the one
+    wineserver of the prefix instead of starting a second."""
+    return {"WINEPREFIX": str(cache_dir("wine-prefix")), "TMPDIR": str(cache_dir("wine-tmp"))}
+
+
 @functools.lru_cache(maxsize=None)
 def compile_host(platform: str = "linux64", source: Path = HOST_SOURCE) -> Path:
     """Build fmu_host (fmu_host.exe for win64), or another host ``source`` of csrc/host, once
@@ -84,7 +93,7 @@ def compile_host(platform: str = "linux64", source: Path = HOST_SOURCE) -> Path:
     except binaries.BinaryError as exc:
         raise HostError(str(exc)) from exc
     digest = hashlib.sha256(source.read_bytes() + platform.encode()).hexdigest()[:16]
-    folder = Path(tempfile.gettempdir()) / f"kaxan-fmu-host-{os.getuid() if hasattr(os, 'getuid') else 0}-{digest}"
+    folder = cache_dir("fmu-host") / digest       # kept between commands, not in $TMPDIR
     folder.mkdir(parents=True, exist_ok=True)
     exe = folder / (source.stem + (".exe" if platform == "win64" else ""))
     if exe.is_file():
@@ -155,7 +164,7 @@ def run_host(fmu: Path, *, steps: int = 100, step_size: float | None = None,
         experiment = root.find("DefaultExperiment")
         if step_size is None:
             step_size = float(experiment.get("stepSize")) if experiment is not None and experiment.get("stepSize") else 0.01
-        with tempfile.TemporaryDirectory() as tmp:
+        with temporary_folder("kaxan-host-") as tmp:
             binary = Path(tmp) / Path(member).name
             binary.write_bytes(zf.read(member))
             args = [str(binary), fmi, guid, repr(step_size), str(steps), "--name", instance_name]
@@ -187,8 +196,7 @@ def run_host(fmu: Path, *, steps: int = 100, step_size: float | None = None,
                     raise HostError("wine64 is not installed (Debian package wine64): the win64 binary cannot run here")
                 args[0] = "Z:" + str(binary).replace("/", "\\")
                 command = [wine, str(exe), *args]
-                env.update(WINEDEBUG="-all", WINEDLLOVERRIDES="mscoree,mshtml=",
-                           WINEPREFIX=str(Path(tempfile.gettempdir()) / f"kaxan-wine-{os.getuid()}"))
+                env.update(WINEDEBUG="-all", WINEDLLOVERRIDES="mscoree,mshtml=", **wine_environment())
             else:
                 command = [str(exe), *args]
             try:
@@ -237,7 +245,7 @@ def time_steps(fmu: Path, *, steps: int = 500, rounds: int = 10, step_size: floa
         experiment = root.find("DefaultExperiment")
         if tolerance is None and experiment is not None and experiment.get("tolerance"):
             tolerance = float(experiment.get("tolerance"))
-        with tempfile.TemporaryDirectory() as tmp:
+        with temporary_folder("kaxan-host-") as tmp:
             binary = Path(tmp) / Path(member).name
             binary.write_bytes(zf.read(member))
             args = [str(binary), fmi, guid, repr(step_size), str(steps), str(rounds)]

@@ -37,7 +37,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..common.cliargs import integer, number
-from ..common.osutil import redirected_output
+from ..common.config import regular_file
+from ..common.errors import InputError
+from ..common.osutil import redirected_output, temporary_folder
 from ..common.paths import REPO
 
 DEFAULT_STEPS = 100
@@ -391,7 +393,7 @@ def run_fmucheck(path: Path, model_description, step_size: float, steps: int, re
         report.skipped.append("fmuCheck: trajectory not compared (it cannot set the parameter start "
                               "values given; it sets inputs only)")
     for kind in kinds:
-        with tempfile.TemporaryDirectory() as tmp:
+        with temporary_folder("kaxan-validate-") as tmp:
             out = Path(tmp) / "out.csv"
             command = [str(tool), "-k", kind, "-l", "3", "-h", repr(step_size), "-s", repr(stop), "-n", "0",
                        "-o", str(out), "-t", tmp]
@@ -462,7 +464,7 @@ def run_fmusim(path: Path, model_description, step_size: float, steps: int, repo
     starts = [a for n, v in report.start_values.items()
               for a in ("--start-value", n, str(int(v)) if isinstance(v, bool) else repr(float(v)))]
     grid = ["--output-interval", repr(step_size), "--stop-time", repr(stop), *starts]
-    with tempfile.TemporaryDirectory() as tmp:
+    with temporary_folder("kaxan-validate-") as tmp:
         tmp = Path(tmp)
         if model_description.coSimulation is not None:
             status, text = _fmusim(tool, path, tmp / "cs.csv", "--interface-type", "cs", *grid)
@@ -520,9 +522,7 @@ def validate(path: Path, steps: int = DEFAULT_STEPS, step_size: float | None = N
     from ..fmi.archive import FMUError, check_fmu
 
     report = Report(start_values=dict(start_values or {}))
-    if not path.is_file() and not path.exists():
-        report.problems.append(f"{path}: no such file")
-        return report
+    regular_file(path, InputError, missing="no such FMU", what="FMU")   # bad input, not a finding
     try:
         model_description = check_fmu(path, validate=False)
     except FMUError as exc:          # unsafe, corrupt or unloadable: no importer may see it
@@ -581,24 +581,64 @@ def _start_value(text: str) -> tuple[str, object]:
     return name, number
 
 
+def variable_names(path: Path) -> set[str] | None:
+    """The variable names of an FMU's model description, or None when it cannot be read (the
+    archive check reports that FMU as a problem)."""
+    from ..fmi.archive import FMUError, check_fmu
+
+    try:
+        return {v.name for v in check_fmu(path, validate=False).modelVariables}
+    except FMUError:
+        return None
+
+
+def start_values_for(paths: list[Path], start: dict, system: bool = False) -> dict[Path, tuple[dict, list[str]]]:
+    """{path: (the --start values that FMU has, a line for each it has not)}.
+
+    A start value goes to every FMU that has a variable of its name (``kaxan validate
+    fmus/*.fmu --start depth_hold=true`` sets it where it exists); a name that none of them
+    has is an InputError (a typo), unless a ``--system`` may have it."""
+    if not start:
+        return {p: ({}, []) for p in paths}
+    names = {p: variable_names(p) for p in paths}
+    readable = [n for n in names.values() if n is not None]
+    if not system and readable:
+        unknown = [k for k in start if not any(k in n for n in readable)]
+        if unknown:
+            raise InputError(f"--start {unknown[0]}: no variable of that name in "
+                             f"{', '.join(p.name for p, n in names.items() if n is not None)}")
+    out = {}
+    for p, n in names.items():
+        given = {k: v for k, v in start.items() if n is None or k in n}
+        skipped = [f"--start {k}: not set (it has no variable of that name)" for k in start if k not in given]
+        out[p] = (given, skipped)
+    return out
+
+
 def main(args: argparse.Namespace) -> int:
+    """Every input is checked first (exit 2, one line naming it); then the exit status is the
+    number of problems the importers found, at most 255."""
     if not args.fmus and not args.system:
-        print("kaxan validate: error: name FMU files or --system FILE (see kaxan validate --help)")
-        return 2
+        raise InputError("name FMU files or --system FILE (see kaxan validate --help)")
+    if args.system and args.step_size is not None:
+        raise InputError(f"--step-size does not apply to --system (the file's BaseStepSize is "
+                         f"used: {args.system[0]})")
+    for path in args.fmus:                # a missing file, a folder, a device: bad input (exit 2)
+        regular_file(path, InputError, missing="no such FMU", what="FMU")
+    for path in args.system:
+        regular_file(path, InputError, missing="no such system file", what="system file")
+    starts = start_values_for(args.fmus, dict(args.start), system=bool(args.system))
     total = 0
     for path in args.system:
         from .validate_system import DEFAULT_STEPS as SYSTEM_STEPS, print_report, validate_system
 
-        if args.step_size is not None:
-            print(f"kaxan validate: error: --step-size does not apply to --system (the file's "
-                  f"BaseStepSize is used: {path})")
-            return 2
         report = validate_system(path, args.steps or SYSTEM_STEPS, dict(args.start))
         print_report(report)
         total += len(report.problems)
     for path in args.fmus:
-        report = validate(path, args.steps or DEFAULT_STEPS, args.step_size, dict(args.start))
-        for line in report.skipped:
+        given, skipped = starts[path]
+        report = validate(path, args.steps or DEFAULT_STEPS, args.step_size, given)
+        for line in skipped + report.skipped:
             print(f"{path}: {line}")
         for problem in report.problems:
             print(f"{path}: {problem}")

@@ -47,13 +47,12 @@ import signal
 import stat
 import subprocess
 import sys
-import tempfile
 import zipfile
 from pathlib import Path, PurePosixPath
 
 from ..common.config import regular_file
-from ..common.osutil import private_tempdir
 from ..common.errors import InputError
+from ..common.osutil import private_tempdir, temporary_folder
 
 MAX_ENTRIES = 100_000
 MAX_UNPACKED_BYTES = 2 * 1024 ** 3          # 2 GiB: far above any real FMU
@@ -567,7 +566,7 @@ def check_fmu(path, validate: bool = True, probe: bool = True):
             raise FMUError(f"{path}: {name}: missing (no binary for this platform; a source-only "
                            "FMU must be compiled first)") from None
         where = f"{path}: {name}"
-        with tempfile.TemporaryDirectory(prefix="kaxan-probe-") as tmp:
+        with temporary_folder("kaxan-probe-") as tmp:
             so = Path(tmp).joinpath(*PurePosixPath(name).parts)     # as laid out in the FMU
             so.parent.mkdir(parents=True)
             _copy_entry(zf, info, path, so, min(info.file_size, MAX_UNPACKED_BYTES))

@@ -18,7 +18,9 @@ Reading is streamed (pyarrow's CSV reader, one block at a time, only the columns
 for), so memory is the arrays returned, not the text: :func:`iter_telemetry` yields blocks,
 :func:`read_telemetry` fills preallocated arrays (``dtype`` per column, e.g. float32 for
 display).  Anything that is not a telemetry CSV -- binary, bad UTF-8, a directory, a line
-too long, a non-numeric cell, a short row -- is a :class:`TelemetryError` naming the file.
+too long, a non-numeric cell, a short row -- is a :class:`TelemetryError` naming the file,
+and a row whose ``time`` is empty, nan or infinite one naming the file and the line (every
+reader of a recording, `kaxan plot`, `kaxan report`, `kaxan view --replay`, reads it here).
 Writing goes through :func:`kaxan.runner.common.outputs.open_locked`: a second process
 writing the same file is refused, an input of the run (``--fmu``) is never overwritten, and
 a write error (full disk) is a :class:`TelemetryWriteError` saying what is on disk.
@@ -216,7 +218,7 @@ class TelemetryWriter:
 
 def _header(path: Path) -> tuple[list[str], int, int]:
     """(column names, bytes of the header line, bytes up to the last complete line)."""
-    regular_file(path, TelemetryError, missing="no such telemetry file", what="telemetry CSV")
+    regular_file(path, TelemetryError, missing="no such file", what="telemetry CSV")
     try:
         with open(path, "rb") as f:
             first = f.readline(MAX_LINE + 1)
@@ -332,10 +334,30 @@ def iter_telemetry(path: str | Path, columns=None):
     wanted = [n for n in names if n not in TEXT_COLUMNS and (columns is None or n in set(columns))]
     if end <= start or not wanted:
         return
+    row = 0
     for batch in _batches(path, names, start, end, {n: pa.float64() for n in wanted},
                           ["", "nan", "NaN", "-nan"], strings_can_be_null=False):
-        yield {n: batch.column(i).to_numpy(zero_copy_only=False)
-               for i, n in enumerate(batch.schema.names)}
+        block = {n: batch.column(i).to_numpy(zero_copy_only=False)
+                 for i, n in enumerate(batch.schema.names)}
+        if TIME_COLUMN in block:
+            _check_times(path, block[TIME_COLUMN], row)
+        row += batch.num_rows
+        yield block
+
+
+def _check_times(path: Path, times, first_row: int) -> None:
+    """TelemetryError naming the file, line and row of the first time that is not a finite
+    number (empty, nan, inf): a row without a time cannot be placed on the run's time axis
+    (rows may go back in time, after a rewind, but every one has a time)."""
+    import numpy as np
+
+    bad = np.flatnonzero(~np.isfinite(np.asarray(times, dtype=float)))
+    if len(bad):
+        row = first_row + int(bad[0]) + 1              # 1 = the first row after the header
+        value = float(times[bad[0]])
+        shown = "empty or nan" if math.isnan(value) else f"{value!r}"
+        raise TelemetryError(f"{path}: line {row + 1} (row {row}): {TIME_COLUMN} is {shown}, "
+                             "not a finite number of seconds")
 
 
 def _batches(path: Path, names: list[str], start: int, end: int, column_types: dict,
@@ -422,9 +444,13 @@ def read_events(path: str | Path) -> list[tuple[float, str, str]]:
     if "event" not in names or TIME_COLUMN not in names or end <= start:
         return []
     out = []
+    row = 0
     for batch in _batches(path, names, start, end, {TIME_COLUMN: pa.float64(), "event": pa.string()},
-                          [""], strings_can_be_null=True):
-        times = batch.column(batch.schema.get_field_index(TIME_COLUMN)).to_pylist()
+                          ["", "nan", "NaN", "-nan"], strings_can_be_null=True):
+        column = batch.column(batch.schema.get_field_index(TIME_COLUMN))
+        _check_times(path, column.to_numpy(zero_copy_only=False), row)
+        row += batch.num_rows
+        times = column.to_pylist()
         cells = batch.column(batch.schema.get_field_index("event")).to_pylist()
         for t, cell in zip(times, cells):
             if cell:

@@ -56,9 +56,8 @@ class InstructorClient:
     @classmethod
     def connect(cls, host: str = DEFAULT_HOST, port: int = DEFAULT_PORT, token: str | None = None,
                 timeout: float = REPLY_TIMEOUT) -> "InstructorClient":
-        token = find_token(port, token)
         where = f"{host}:{port}"
-        try:
+        try:                 # first whether a run listens there: that is what is wrong when none does
             client = ControlClient(host, port, timeout=timeout)
         except ConnectionRefusedError:
             raise ConsoleError(f"no run is listening on {where} (start one with `kaxan run`; "
@@ -67,6 +66,11 @@ class InstructorClient:
             raise ConsoleError(f"{where}: no answer within {timeout:g} s") from None
         except OSError as exc:
             raise ConsoleError(f"cannot connect to {where}: {exc.strerror or exc}") from None
+        try:
+            token = find_token(port, token)
+        except ConsoleError:
+            client.close()
+            raise
         client.send({"type": "hello", "version": VERSION, "role": "instructor", "token": token})
         backlog: list = []
         t0 = time.monotonic()

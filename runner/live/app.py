@@ -50,7 +50,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..common.angles import compass_deg, wrap_pi
+from ..common.angles import compass_deg, compass_text, wrap_pi
 from ..controls.keymap import VOLT_MAX, YAW_RATE
 from ..fmi.session import (BOOLEAN_INPUTS, CONTACT_OUTPUTS, FAULT_BOOLEAN_INPUTS, FAULT_REAL_INPUTS,
                            KAXAN_INTERFACE, OUTPUTS, REAL_INPUTS, VOLTAGES, FMUSession, FMUStepError)
@@ -320,7 +320,7 @@ class Simulator:
         self.heading_hold = not self.heading_hold
         if self.heading_hold:
             self.heading_ref = wrap_pi(self.out[_PSI])   # thesis §3.6.4: psi_d := current heading
-        self.say(f"heading hold {'ON, psi_d = %03.0f deg' % compass_deg(self.heading_ref) if self.heading_hold else 'OFF'}")
+        self.say(f"heading hold {'ON, psi_d = ' + compass_text(self.heading_ref) + ' deg' if self.heading_hold else 'OFF'}")
 
     def start_paused(self) -> None:
         """Begin paused on the briefing (the window shows it); the first resume starts the clock."""
@@ -797,7 +797,9 @@ class Simulator:
             self._draw()
             self.pacer.restart()
             while self.stop_reason is None:
-                if (n_end is not None and steps >= n_end) or (max_steps is not None and steps >= max_steps):
+                # the duration is simulated time (a rewind takes it back), not a count of steps
+                if (n_end is not None and self.t >= (n_end - 0.5) * self.h) or \
+                        (max_steps is not None and steps >= max_steps):
                     self.stop_reason = "duration reached"
                     break
                 self._process_events()

@@ -27,8 +27,9 @@ Exit status: 0, or 2 when the CSV is missing or unusable.
 """
 from __future__ import annotations
 
-import sys
 from pathlib import Path
+
+from ..common.cliargs import path
 
 #: slices per curve for long runs (the figures are 1000 px wide)
 PLOT_BUCKETS = 2000
@@ -40,8 +41,8 @@ PLOT_COLUMNS = ("time", "x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p"
 
 
 def add_arguments(p) -> None:
-    p.add_argument("csv", help="telemetry CSV written by `kaxan run`")
-    p.add_argument("--out", help="output folder (default: <csv without .csv>_plots)")
+    p.add_argument("csv", type=path(), help="telemetry CSV written by `kaxan run`")
+    p.add_argument("--out", type=path(), help="output folder (default: <csv without .csv>_plots)")
     p.add_argument("--title", help="title prefix of every figure")
 
 
@@ -220,10 +221,7 @@ def plot_run(csv_path: str | Path, out_dir: str | Path | None = None, title: str
 
 
 def main(args) -> int:
-    if not Path(args.csv).exists():
-        print(f"kaxan plot: {args.csv}: no such file", file=sys.stderr)
-        return 2
-    files = plot_run(args.csv, args.out, args.title)   # errors: one line via kaxan.runner.cli
+    files = plot_run(args.csv, args.out, args.title)   # errors: one line via common.command
     for f in files:
         print(f)
     return 0

@@ -46,10 +46,10 @@ import sys
 import time
 from pathlib import Path
 
-from ..common.cliargs import number
-from ..common.errors import InputError
+from ..common.cliargs import number, path
+from ..common.errors import InputError, SetupError
 from ..common.osutil import display_available
-from ..common.paths import REPO, resolve_fmu
+from ..common.paths import REPO, existing_fmu
 
 DEFAULT_FMU = "fmus/KaxanROV.fmu"
 #: Gauss-Seidel: the vehicle steps first, then the tether with the vehicle's new position; at
@@ -58,6 +58,7 @@ DEFAULT_FMU = "fmus/KaxanROV.fmu"
 #: `kaxan validate --system` compares.
 DEFAULT_COUPLING = "gauss-seidel"
 WINDOW_TIMEOUT = 60.0     # s for the window to open (shader compilation on llvmpipe is slow)
+RUNS_DIR = "runs"         # the default telemetry folder (of the current directory), F12's too
 
 
 def add_arguments(p) -> None:
@@ -71,13 +72,13 @@ def add_arguments(p) -> None:
         line[4:] for line in (__doc__ or "").split("::", 1)[1].split("\n\n")[1].strip("\n").splitlines()) + \
         "\n\nkeys and gamepad mapping: README.md (key map), runner/README.md"
     p.formatter_class = argparse.RawDescriptionHelpFormatter
-    p.add_argument("--fmu", default=None, help=f"FMU with the interface of fmus/KaxanROV.md (default {DEFAULT_FMU})")
-    p.add_argument("--system", metavar="XML", help="fly an OSP-IS system file instead of one FMU "
+    p.add_argument("--fmu", type=path(), default=None, help=f"FMU with the interface of fmus/KaxanROV.md (default {DEFAULT_FMU})")
+    p.add_argument("--system", type=path(), metavar="XML", help="fly an OSP-IS system file instead of one FMU "
                    "(systems/kaxan-tether.xml: the ROV on its umbilical); its first simulator is the vehicle")
     p.add_argument("--coupling", choices=("jacobi", "gauss-seidel"), default=None,
                    help=f"co-simulation master of --system (default {DEFAULT_COUPLING}: smaller coupling "
                         "error at the same cost; jacobi is libcosim's algorithm)")
-    p.add_argument("--scenario", help="scenario or exercise TOML (scenarios/, scenarios/exercises/); "
+    p.add_argument("--scenario", type=path(), help="scenario or exercise TOML (scenarios/, scenarios/exercises/); "
                    "default with a display: the exercise picker, else thesis mode defaults")
     p.add_argument("--test", action="store_true",
                    help="test mode (thesis §3.6.5): fixed commands, 10 ms steps, for --duration")
@@ -108,14 +109,14 @@ def add_arguments(p) -> None:
     p.add_argument("--stream-rate", type=number(at_least=0, at_most=1e6), metavar="HZ",
                    help="state messages per second (default 50: the viewer interpolates at the "
                         "display rate; at most one per step; 0 = every step)")
-    p.add_argument("--telemetry", metavar="CSV", help="telemetry file (default runs/<scenario>-<time>.csv)")
-    p.add_argument("--plots", metavar="DIR", help="write the thesis figure set here at the end "
+    p.add_argument("--telemetry", type=path(), metavar="CSV", help="telemetry file (default runs/<scenario>-<time>.csv)")
+    p.add_argument("--plots", type=path(), metavar="DIR", help="write the thesis figure set here at the end "
                    "(default in test mode: next to the CSV)")
     p.add_argument("--no-plots", action="store_true", help="no plots at the end")
     p.add_argument("--no-card", action="store_true", help="no report card files (it is still printed)")
     p.add_argument("--mapping", default=None, metavar="NAME|TOML",
                    help="gamepad mapping: xbox360 (default), dualshock, thesis-directinput, or a file")
-    p.add_argument("--pad-script", metavar="TOML",
+    p.add_argument("--pad-script", type=path(), metavar="TOML",
                    help="replay timed pad events (scenarios/pad-scripts/*.toml) as if a pad were used")
     p.add_argument("--deadzone", type=number(at_least=0, below=1),
                    help="override the mapping's dead zone (0..1)")
@@ -127,9 +128,11 @@ def add_arguments(p) -> None:
 
 
 def start_viewer(host: str, port: int, log=print, scenario: str | Path | None = None,
-                 control: tuple[str, int] | None = None, mapping: str | None = None):
-    """Start `python -m kaxan.viewer --listen HOST:PORT [--control H:P] [--scenario PATH]`;
-    None if it cannot.
+                 control: tuple[str, int] | None = None, mapping: str | None = None,
+                 screenshots: str | Path | None = None):
+    """Start `python -m kaxan.viewer --listen HOST:PORT [--control H:P] [--scenario PATH]
+    [--screenshot-dir DIR]`; None if it cannot.  It runs in the checkout (``cwd``), so the
+    folders it is given are absolute.
 
     The viewer runs in its own session (process group), so a Ctrl-C in the terminal
     reaches only the runner, which then stops the viewer with :func:`stop_viewer`.
@@ -146,6 +149,8 @@ def start_viewer(host: str, port: int, log=print, scenario: str | Path | None = 
         cmd += ["--mapping", str(mapping)]
     if scenario is not None:
         cmd += ["--scenario", str(Path(scenario).resolve())]
+    if screenshots is not None:
+        cmd += ["--screenshot-dir", str(Path(screenshots).resolve())]
     try:
         return subprocess.Popen(cmd, cwd=str(REPO), start_new_session=True)
     except OSError as exc:
@@ -168,7 +173,7 @@ def _attempt_telemetry(args, scenario, attempt: int) -> str:
         p = Path(args.telemetry)
         return str(p if attempt == 1 else p.with_name(f"{p.stem}-{attempt}{p.suffix}"))
     stem = Path(scenario.source).stem if scenario.source != "<defaults>" else scenario.mode
-    path = Path("runs") / f"{stem}-{time.strftime('%Y%m%d-%H%M%S')}.csv"
+    path = Path(RUNS_DIR) / f"{stem}-{time.strftime('%Y%m%d-%H%M%S')}.csv"
     k = 2
     while path.exists():
         path = path.with_name(f"{stem}-{time.strftime('%Y%m%d-%H%M%S')}-{k}.csv")
@@ -225,61 +230,37 @@ def main(args) -> int:
             sc.step = args.step
         return sc
 
+    # Every input given is checked before anything runs, also one this mode does not use
+    # (a --mapping in test mode): errors are one line "kaxan run: ..." (common.command).
     scenario = None
     if not picker:
-        try:
-            scenario = load(args.scenario)
-        except ScenarioError as exc:
-            print(f"error: {exc}", file=sys.stderr)
-            return 2
+        scenario = load(args.scenario)           # ScenarioError names the file and key
     test_mode = scenario is not None and scenario.mode == "test"
 
-    mapping = pad_script = None
+    from ..controls.gamepad import load_mapping, load_pad_script
+
+    mapping = load_mapping(args.mapping) if args.mapping else load_mapping()   # MappingError
     if args.pad_script and test_mode:
-        print("error: --pad-script needs normal mode (test mode ignores the pad)", file=sys.stderr)
-        return 2
-    if not test_mode:
-        from ..controls.gamepad import MappingError, load_mapping
-
-        try:
-            mapping = load_mapping(args.mapping) if args.mapping else load_mapping()
-        except MappingError as exc:
-            print(f"error: {exc}", file=sys.stderr)
-            return 2
-        if args.pad_script:
-            from ..controls.gamepad import load_pad_script
-
-            try:
-                pad_script = load_pad_script(args.pad_script)
-            except MappingError as exc:
-                print(f"error: {exc}", file=sys.stderr)
-                return 2
-        if args.deadzone is not None:            # in [0, 1): its argument type
-            mapping.deadzone = args.deadzone
+        raise InputError("--pad-script needs normal mode (test mode ignores the pad)")
+    pad_script = load_pad_script(args.pad_script) if args.pad_script else None
+    if args.deadzone is not None:                # in [0, 1): its argument type
+        mapping.deadzone = args.deadzone
+    if test_mode:
+        mapping = None                           # checked above; test mode reads no pad
 
     system = None
     if args.system:
-        from ..fmi.system import SystemStructureError, load_system
+        from ..fmi.system import load_system
 
         if args.fmu:
-            print("error: --fmu and --system: the system file names the vehicle's FMU "
-                  "(its first simulator)", file=sys.stderr)
-            return 2
-        try:
-            system = load_system(args.system)
-        except SystemStructureError as exc:
-            print(f"error: {exc}", file=sys.stderr)
-            return 2
+            raise InputError("--fmu and --system: the system file names the vehicle's FMU "
+                             "(its first simulator)")
+        system = load_system(args.system)        # SystemStructureError names the file
         fmu_path = system.simulators[0].source
     else:
         if args.coupling:
-            print("error: --coupling needs --system", file=sys.stderr)
-            return 2
-        fmu_path = resolve_fmu(args.fmu or DEFAULT_FMU)
-    if not fmu_path.is_file():
-        print(f"error: FMU not found: {fmu_path}\nhint: build it with `kaxan build` (make fmus)",
-              file=sys.stderr)
-        return 2
+            raise InputError("--coupling needs --system")
+        fmu_path = existing_fmu(args.fmu or DEFAULT_FMU)
     try:
         from ..fmi.archive import check_fmu
 
@@ -293,18 +274,14 @@ def main(args) -> int:
             from ..formats.stream import resolve_address
 
             resolve_address(*args.stream)
-    except (FMUInterfaceError, ScenarioError, FMUError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    except Exception as exc:  # not a zip, broken modelDescription, missing binary ...
-        print(f"error: cannot load {fmu_path}: {exc}", file=sys.stderr)
-        return 2
+    except (FMUInterfaceError, ScenarioError, FMUError, InputError):
+        raise
+    except Exception as exc:  # fmpy's reader on a model description the archive check passed
+        raise FMUError(f"{fmu_path}: cannot load: {exc}") from None
 
     instructor = None
     if not args.no_instructor:
         instructor = _open_instructor(args, log)
-        if instructor is None:
-            return 2
     try:
         return _run(args, scenario, md, mapping, pad_script, fmu_path, with_window, picker, load, log,
                     instructor, system)
@@ -314,7 +291,7 @@ def main(args) -> int:
 
 
 def _open_instructor(args, log):
-    """The instructor port (a free one if the default is taken); None after an error message."""
+    """The instructor port (a free one if the default is taken); InputError if none opens."""
     from .instructor import InstructorPort
 
     host, port = args.instructor
@@ -322,14 +299,11 @@ def _open_instructor(args, log):
         instructor = InstructorPort(host, port, log=log)
     except OSError as exc:
         if port == 0 or (host, port) != _default_instructor():
-            print(f"error: cannot open the instructor port {host}:{port}: {exc.strerror or exc}",
-                  file=sys.stderr)
-            return None
+            raise InputError(f"cannot open the instructor port {host}:{port}: {exc.strerror or exc}") from None
         try:
             instructor = InstructorPort(host, 0, log=log)
         except OSError as exc2:
-            print(f"error: cannot open the instructor port {host}: {exc2.strerror or exc2}", file=sys.stderr)
-            return None
+            raise InputError(f"cannot open the instructor port {host}: {exc2.strerror or exc2}") from None
         log(f"instructor port {port} busy ({exc.strerror}); using {instructor.address[1]}")
     h, p = instructor.address
     where = "" if (h, p) == _default_instructor() else f" --connect {h}:{p}"
@@ -363,20 +337,20 @@ def _run(args, scenario, md, mapping, pad_script, fmu_path, with_window, picker,
             server = ControlServer(*args.control)
         except OSError as exc:
             if args.control[1] == 0:
-                print(f"error: cannot open the control channel {args.control[0]}: {exc}", file=sys.stderr)
-                return 2
+                raise InputError(f"cannot open the control channel {args.control[0]}: "
+                                 f"{exc.strerror or exc}") from None
             server = ControlServer(args.control[0], 0)
             log(f"control port {args.control[1]} busy ({exc.strerror}); using {server.address[1]}")
         remote = RemoteInput(server, log=log)
         proc = start_viewer(*args.stream, log=log, scenario=args.scenario, control=server.address,
-                            mapping=args.mapping)
+                            mapping=args.mapping,     # F12 beside the telemetry, not in the checkout
+                            screenshots=Path(args.telemetry).parent if args.telemetry else RUNS_DIR)
         window = _Window(proc, remote, log, instructor)
         if proc is None or window.wait(lambda a: remote.ready, WINDOW_TIMEOUT) is None:
             stop_viewer(proc)
             server.close()
-            print("error: the application window did not open (see its messages above); "
-                  "`--headless` runs without one", file=sys.stderr)
-            return 1
+            raise SetupError("the application window did not open (see its messages above); "
+                             "`--headless` runs without one")
         log(f"window open; control channel {server.address[0]}:{server.address[1]}")
         if pad_script is not None:       # a scripted pad is replayed here, through pygame's queue
             from ..controls.gamepad import init_pygame_input
@@ -456,6 +430,8 @@ def _after_debrief(window) -> str:
 def _attempt(args, scenario, attempt, fmu_path, md, mapping, pad_script, remote, window, log,
              RunConfig, Simulator, FMUSession, FMUParameterError, instructor=None, system=None):
     """One run of a scenario: (RunResult or None, report card or None, exit status)."""
+    from ..fmi.archive import FMUError
+
     test_mode = scenario.mode == "test"
     try:   # the site of the scenario becomes the FMU's contact parameters (when it has them)
         if system is not None:
@@ -468,12 +444,10 @@ def _attempt(args, scenario, attempt, fmu_path, md, mapping, pad_script, remote,
         else:
             session = FMUSession(fmu_path, step_size=scenario.step, start_values=scenario.fmu_start_values(md),
                                  required=None, model_description=md)   # interface checked in main
-    except (FMUParameterError, InputError) as exc:     # names its culprit (a system file's: the file)
-        print(f"error: {exc}", file=sys.stderr)
-        return None, None, 2
+    except (FMUParameterError, InputError):     # names its culprit (a system file's: the file)
+        raise
     except Exception as exc:
-        print(f"error: cannot load {fmu_path}: {exc}", file=sys.stderr)
-        return None, None, 2
+        raise FMUError(f"{fmu_path}: cannot load: {exc}") from None
     telemetry = _attempt_telemetry(args, scenario, attempt)
     from ..common.outputs import refuse_inputs
 

@@ -27,7 +27,8 @@ from __future__ import annotations
 import concurrent.futures as cf
 import dataclasses
 import multiprocessing
-from pathlib import Path
+
+from ..common.errors import InputError
 
 
 class LocalBackend:
@@ -37,7 +38,7 @@ class LocalBackend:
 
     def __init__(self, workers: int = 1):
         if workers < 1:
-            raise ValueError(f"--workers must be >= 1 for the process pool, got {workers}")
+            raise InputError(f"--workers must be >= 1 for the process pool, got {workers}")
         self.workers = workers
         self._ctx = multiprocessing.get_context("spawn")  # safe next to threads (tqdm, Dask)
         self._pool = cf.ProcessPoolExecutor(max_workers=workers, mp_context=self._ctx)
@@ -77,7 +78,7 @@ class DaskBackend:
         self.cluster = None
         if address == "local":
             if workers < 1:
-                raise ValueError(f"--workers must be >= 1 with --dask local, got {workers}")
+                raise InputError(f"--workers must be >= 1 with --dask local, got {workers}")
             # the workers' statistical profiler (a stack sample every 10 ms) and GIL monitor
             # slow a Python stepping loop by ~10 %: off for our own cluster
             with dask.config.set({"distributed.worker.profile.enabled": False,
@@ -88,9 +89,12 @@ class DaskBackend:
                                             silence_logs=40)
             self.client = Client(self.cluster)
         elif address.startswith(("tcp://", "tls://", "inproc://", "ws://", "wss://")):
-            self.client = Client(address, timeout="20s")
+            try:
+                self.client = Client(address, timeout="20s")
+            except OSError as exc:
+                raise InputError(f"--dask {address}: cannot reach the scheduler: {exc}") from None
         else:
-            raise ValueError(f"--dask must be 'local' or a scheduler address like "
+            raise InputError(f"--dask must be 'local' or a scheduler address like "
                              f"tcp://127.0.0.1:8786, got {address!r}")
         self.address = address
         self.workers = len(self.client.scheduler_info()["workers"])

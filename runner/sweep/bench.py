@@ -20,9 +20,10 @@ parameters Kp, Kd and output x).
 """
 from __future__ import annotations
 
-import tempfile
 import time
 from pathlib import Path
+
+from ..common.osutil import temporary_folder
 
 CONFIGS = (("local", 1), ("local", 2), ("dask", 1), ("dask", 2))
 
@@ -74,7 +75,7 @@ def sweep_throughput(fmu: str | Path = "fmus/KaxanROV.fmu", runs: int = 40, stop
     if not fmu.is_file():
         raise FileNotFoundError(f"FMU not found: {fmu} (build it with `kaxan build`)")
     figures: dict = {"sweep_runs": (runs, "runs"), "sweep_run_seconds": (stop_time, "s")}
-    with tempfile.TemporaryDirectory(prefix="kaxan-sweep-bench-") as tmp:
+    with temporary_folder("kaxan-sweep-bench-") as tmp:
         for kind, workers in configs:
             t0 = time.perf_counter()
             backend = make_backend(workers, "local" if kind == "dask" else None)

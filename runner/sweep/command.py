@@ -21,10 +21,10 @@ from __future__ import annotations
 
 import argparse
 import os
-import sys
 from pathlib import Path
 
-from ..common.cliargs import integer, number
+from ..common.cliargs import integer, number, path
+from ..common.errors import InputError
 
 #: --workers beyond this would start a process per worker for nothing (and exhaust the machine)
 MAX_WORKERS = max(64, 4 * (os.cpu_count() or 1))
@@ -33,8 +33,8 @@ MAX_WORKERS = max(64, 4 * (os.cpu_count() or 1))
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.formatter_class = argparse.RawDescriptionHelpFormatter
     p.epilog = "examples:" + __doc__.split("Examples::", 1)[1].split("Spec format", 1)[0]
-    p.add_argument("spec", help="sweep spec (TOML), e.g. sweeps/table_4_1.toml")
-    p.add_argument("--out", metavar="STEM", help="result files STEM.csv/.parquet/.meta.json "
+    p.add_argument("spec", type=path(), help="sweep spec (TOML), e.g. sweeps/table_4_1.toml")
+    p.add_argument("--out", type=path(), metavar="STEM", help="result files STEM.csv/.parquet/.meta.json "
                    "(default sweep-results/<spec name>)")
     p.add_argument("--workers", type=integer(at_least=0, at_most=MAX_WORKERS), default=1, metavar="N",
                    help="worker processes (default 1; 0 = run in this process)")
@@ -48,15 +48,16 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="with --resume: run again the rows whose status is not ok")
     p.add_argument("--batch", type=integer(at_least=1, at_most=100_000), metavar="K",
                    help="runs per task (default: automatic)")
-    p.add_argument("--samples", type=integer(at_least=1), help="override the spec's samples (random sampling)")
-    p.add_argument("--seed", type=integer(at_least=0), help="override the spec's seed")
-    p.add_argument("--stop-time", type=number(above=0), help="override the spec's stop_time [s]")
-    p.add_argument("--step", type=number(above=0), help="override the spec's communication step [s]")
-    p.add_argument("--fmu", metavar="PATH", help="run this FMU instead of the spec's (FMI 2.0 "
+    p.add_argument("--samples", type=integer(at_least=1, at_most=1_000_000),   # spec.MAX_RUNS
+                   help="override the spec's samples (random sampling)")
+    p.add_argument("--seed", type=integer(at_least=0, at_most=2 ** 128 - 1), help="override the spec's seed")
+    p.add_argument("--stop-time", type=number(above=0, at_most=1e9), help="override the spec's stop_time [s]")
+    p.add_argument("--step", type=number(above=0, at_most=1e6), help="override the spec's communication step [s]")
+    p.add_argument("--fmu", type=path(), metavar="PATH", help="run this FMU instead of the spec's (FMI 2.0 "
                    "or 3.0, e.g. fmus/KaxanROV-fmi3.fmu)")
     p.add_argument("--plot", action="store_true",
                    help="draw metric-vs-parameter PNGs (thesis Figs 4.1/4.3/4.5/5.1/5.3/5.5 style)")
-    p.add_argument("--plot-dir", metavar="DIR", help="where the PNGs go (default STEM-plots/)")
+    p.add_argument("--plot-dir", type=path(), metavar="DIR", help="where the PNGs go (default STEM-plots/)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--no-table", action="store_true", help="do not print the result table")
 
@@ -65,27 +66,22 @@ def main(args: argparse.Namespace) -> int:
     from .backends import make_backend
     from .engine import run_sweep
     from .report import format_stats, format_table, summary
-    from .spec import SpecError, load_spec
-    from .store import StoreError
+    from .spec import load_spec
 
+    # errors are one line "kaxan sweep: ..." (common.command): SpecError, StoreError, ... (2)
     overrides = {"samples": args.samples, "seed": args.seed, "stop_time": args.stop_time,
                  "step": args.step}
-    try:
-        spec = load_spec(args.spec, overrides)
-    except SpecError as exc:
-        print(f"kaxan sweep: {exc}", file=sys.stderr)
-        return 2
+    spec = load_spec(args.spec, overrides)
     if args.fmu:
         import dataclasses
 
+        from ..common.config import regular_file
+
         fmu = Path(args.fmu).resolve()
-        if not fmu.is_file():
-            print(f"kaxan sweep: --fmu {args.fmu}: no such file", file=sys.stderr)
-            return 2
+        regular_file(fmu, InputError, missing="no such FMU", what="FMU")
         spec = dataclasses.replace(spec, fmu=fmu)
     if args.retry_failed and not args.resume:
-        print("kaxan sweep: --retry-failed needs --resume", file=sys.stderr)
-        return 2
+        raise InputError("--retry-failed needs --resume")
     out = Path(args.out) if args.out else Path("sweep-results") / spec.name
     from ..common.outputs import refuse_inputs
 
@@ -93,19 +89,12 @@ def main(args: argparse.Namespace) -> int:
               "the reference table": (spec.reference or {}).get("file")}
     for suffix in (".csv", ".parquet", ".meta.json", ".lock"):
         refuse_inputs(out.with_name(out.name + suffix), inputs, what="sweep results")
-    try:
-        backend = make_backend(args.workers, args.dask)
-    except (ValueError, OSError) as exc:
-        print(f"kaxan sweep: {exc}", file=sys.stderr)
-        return 2
+    backend = make_backend(args.workers, args.dask)      # InputError: --dask, --workers
     try:
         result = run_sweep(spec, out, backend, resume=args.resume, overwrite=args.overwrite,
                            retry_failed=args.retry_failed, batch=args.batch,
                            progress=not args.no_progress)
         description = backend.describe()
-    except (SpecError, StoreError) as exc:
-        print(f"kaxan sweep: {exc}", file=sys.stderr)
-        return 2
     finally:
         backend.close()
     if not args.no_table:
@@ -119,6 +108,6 @@ def main(args: argparse.Namespace) -> int:
         from .plot import plot_sweep
 
         plotdir = Path(args.plot_dir) if args.plot_dir else out.with_name(out.name + "-plots")
-        for path in plot_sweep(spec, result.rows, plotdir):
-            print(f"figure: {path}")
+        for figure in plot_sweep(spec, result.rows, plotdir):
+            print(f"figure: {figure}")
     return 0 if set(result.counts) <= {"ok"} else 1

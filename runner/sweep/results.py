@@ -16,9 +16,9 @@ import argparse
 import datetime
 import hashlib
 import sys
-import tempfile
 from pathlib import Path
 
+from ..common.osutil import temporary_folder
 from ..common.paths import KAXAN_FMU, REPO
 
 RESULTS = REPO / "sweeps" / "RESULTS.md"
@@ -43,7 +43,7 @@ def tables(workers: int = 2) -> tuple[str, bool]:
     ok = True
     backend = make_backend(workers)
     try:
-        with tempfile.TemporaryDirectory(prefix="kaxan-results-") as tmp:
+        with temporary_folder("kaxan-results-") as tmp:
             for name in SPECS:
                 spec = load_spec(REPO / "sweeps" / f"{name}.toml")
                 result = run_sweep(spec, Path(tmp) / name, backend, progress=False)

@@ -23,10 +23,11 @@ import csv
 import io
 import math
 import sys
-import tempfile
 from pathlib import Path
 
 from ..common.cliargs import integer, number
+from ..common.errors import InputError
+from ..common.osutil import temporary_folder
 
 from ..common.paths import KAXAN_FMU, REPO
 
@@ -95,7 +96,7 @@ def run_table(fmu: str | Path | None = None, *, sets: dict | None = None,
     out = []
     backend = make_backend(workers)
     try:
-        with tempfile.TemporaryDirectory(prefix="kaxan-table44-") as tmp:
+        with temporary_folder("kaxan-table44-") as tmp:
             for label, spec in specs.items():
                 result = run_sweep(spec, Path(tmp) / spec.name, backend, progress=progress)
                 for run in result.rows:
@@ -139,8 +140,8 @@ def format_table(rows: list[dict]) -> str:
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--fmu", type=Path, default=None,
                         help=f"KaxanROV FMU (default: the specs', {FMU.relative_to(REPO)})")
-    parser.add_argument("--stop-time", type=number(above=0), help="record length [s] (spec/thesis: 25)")
-    parser.add_argument("--step", "--interval", dest="step", type=number(above=0),
+    parser.add_argument("--stop-time", type=number(above=0, at_most=1e9), help="record length [s] (spec/thesis: 25)")
+    parser.add_argument("--step", "--interval", dest="step", type=number(above=0, at_most=1e6),
                         help="communication/sampling step [s] (spec/thesis: 0.001)")
     parser.add_argument("--tolerance", type=number(above=0, below=1),
                         help="FMU integrator tolerance (spec: 1e-6)")
@@ -159,16 +160,16 @@ def _parse_sets(items: list[str]) -> dict:
         name, sep, value = item.partition("=")
         name, value = name.strip(), value.strip()
         if not sep or not name:
-            raise ValueError(f"--set expects NAME=VALUE, got {item!r}")
+            raise InputError(f"--set expects NAME=VALUE, got {item!r}")
         if value.lower() in ("true", "false"):
             values[name] = value.lower() == "true"
             continue
         try:
             values[name] = float(value)
         except ValueError:
-            raise ValueError(f"--set {name}: {value!r} is not a number (or true/false)") from None
+            raise InputError(f"--set {name}: {value!r} is not a number (or true/false)") from None
         if not math.isfinite(values[name]):
-            raise ValueError(f"--set {name}: {value!r} is not a finite number")
+            raise InputError(f"--set {name}: {value!r} is not a finite number")
     return values
 
 
@@ -184,23 +185,16 @@ def _option_error(exc, sets: dict) -> str:
 
 def main(args: argparse.Namespace) -> int:
     from .spec import SpecError
-    from .store import StoreError
 
+    sets = _parse_sets(args.set)                 # InputError naming the --set
+    if args.no_heading_hold:
+        sets["heading_hold"] = False
     try:
-        sets = _parse_sets(args.set)
-        if args.no_heading_hold:
-            sets["heading_hold"] = False
-        if args.workers < 0:
-            raise ValueError(f"--workers must be >= 0, got {args.workers}")
         rows = run_table(args.fmu, sets=sets, stop_time=args.stop_time, step=args.step,
-                         tolerance=args.tolerance, workers=args.workers,
+                         tolerance=args.tolerance, workers=args.workers,   # --workers >= 0: its type
                          progress=sys.stderr.isatty())
-    except SpecError as exc:
-        print(f"kaxan table44: {_option_error(exc, sets)}", file=sys.stderr)
-        return 2
-    except (FileNotFoundError, ValueError, StoreError, OSError) as exc:
-        print(f"kaxan table44: {exc}", file=sys.stderr)
-        return 2
+    except SpecError as exc:                     # in this command's words: the option, not the spec
+        raise InputError(_option_error(exc, sets)) from None
     hold = load_specs(args.fmu, sets)["new"].start.get("heading_hold", False)
     print(f"Thesis table 4.4 vs {args.fmu or FMU.relative_to(REPO)} (V1 = V2 = 2.5 V, heading hold "
           f"{'on' if hold else 'off'}, rise time 0->100 %, settling +-5 % of Zd)")

@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -181,19 +180,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
-    if not args.fmu.is_file():
-        print(f"kaxan msd: {args.fmu}: no such FMU (build it with `kaxan build MassSpringDamper`)",
-              file=sys.stderr)
-        return 2
-    from ..fmi.archive import check_fmu
+    from ..common.paths import existing_fmu
+    from ..fmi.archive import FMUError, check_fmu
 
-    md = check_fmu(args.fmu)          # FMUError (exit 2) before fmpy loads anything
+    fmu = existing_fmu(args.fmu)      # NoSuchFMU (exit 2)
+    md = check_fmu(fmu)               # FMUError (exit 2) before fmpy loads anything
     names = {v.name for v in md.modelVariables}
     missing = sorted({"x", "v", "a", "F", "controllerType"} - names)
     if missing or md.coSimulation is None:
-        print(f"kaxan msd: {args.fmu}: not the mass-spring-damper FMU (no co-simulation, or no "
-              f"{', '.join(missing)})", file=sys.stderr)
-        return 2
+        raise FMUError(f"{args.fmu}: not the mass-spring-damper FMU (no co-simulation, or no "
+                       f"{', '.join(missing)})")
     comparisons = compare(args.fmu)
     print(format_tables(comparisons))
     failures = 0

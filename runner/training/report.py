@@ -2,7 +2,7 @@
 
 Examples::
 
-    kaxan report runs/descend-and-hold-20250101-120000.csv
+    kaxan report runs/01-descend-hold-20250101-120000.csv    # what `kaxan run` names an attempt
     kaxan report RUN.csv --scenario scenarios/exercises/01-descend-hold.toml   # another file
     kaxan report RUN.csv --out cards/                                          # elsewhere
 
@@ -20,18 +20,19 @@ import hashlib
 import html
 import math
 import re
-import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..common.angles import compass_deg
+from ..common.cliargs import path
+from ..common.errors import InputError
 from ..common.paths import REPO
 from ..formats.scenario import ScenarioError, load_scenario
 from ..formats.telemetry import EVENT_COLORS, TIME_COLUMN, read_events, read_telemetry
 from .exercise import REWIND_EVENT_PREFIX, SESSION_KINDS, ExerciseRun
 from .scoring import score
 
-class ReportError(ValueError):
+class ReportError(InputError, ValueError):
     """A recording or scenario the report cannot use (one line naming the file)."""
 
 
@@ -183,30 +184,70 @@ def build_card(csv_path, scenario_path=None, out_dir=None, files: bool = True) -
     """Judge a recording and (``files``) write its PNG and HTML pages; returns the card."""
     card, data, run = judge(csv_path, scenario_path)
     if files:
+        from ..common.outputs import write_atomic, writable_dir
+
         stem = Path(csv_path).stem
-        out = Path(out_dir) if out_dir else Path(csv_path).parent
-        out.mkdir(parents=True, exist_ok=True)
+        out = writable_dir(Path(out_dir) if out_dir else Path(csv_path).parent)
         png = out / f"{stem}_report.png"
         page = out / f"{stem}_report.html"
-        plot_card(card, data, run, png)
-        page.write_text(card_html(card, png), encoding="utf-8")
+        inputs = {"the telemetry": csv_path, "--scenario": scenario_path}
+        plot_card(card, data, run, png, inputs)
+        write_atomic(page, card_html(card, png), inputs)
         card.files = [str(png), str(page)]
     return card
 
 
 # -- figures ------------------------------------------------------------------------------------
-def _mark_events(ax, events, ymax_frac=0.97, labels=True):
+LABEL_POINTS = 6.5      # font size of the event labels over the depth plot
+
+
+def _mark_events(ax, events):
     for t, kind, text in events:
         if kind in ("start",):
             continue
         color = EVENT_COLORS.get(kind, "#777777")
         ax.axvline(t, color=color, lw=0.9, alpha=0.8, ls="--" if kind in ("pause", "resume", "hold") else "-")
-        if labels:
-            ax.text(t, ymax_frac, f" {kind}", transform=ax.get_xaxis_transform(), rotation=90, va="top",
-                    ha="left", fontsize=6.5, color=color)
 
 
-def plot_card(card, data, run, path) -> None:
+def _label_events(ax, events, ymax_frac=0.97) -> None:
+    """The kinds of the events over ``ax``, one vertical label per group of events closer
+    than a label's width on the drawn axis (the objective, the last gate and "pass" of the
+    same step were three labels on top of each other): "gate, objective, pass".  Call it
+    when the figure's layout is final."""
+    shown = sorted(((t, kind) for t, kind, _ in events if kind != "start"), key=lambda e: e[0])
+    if not shown:
+        return
+    fig = ax.figure
+    width = LABEL_POINTS * fig.dpi / 72.0 * 1.4          # px across a rotated line of text
+    x_px = ax.transData.transform([(t, 0.0) for t, _ in shown])[:, 0]
+    groups: list[list] = []
+    for (t, kind), x in zip(shown, x_px):
+        if groups and x - groups[-1][0] < width:
+            if kind not in groups[-1][2]:
+                groups[-1][2].append(kind)
+        else:
+            groups.append([x, t, [kind]])
+    for _, t, kinds in groups:
+        ax.text(t, ymax_frac, " " + ", ".join(kinds), transform=ax.get_xaxis_transform(), rotation=90,
+                va="top", ha="left", fontsize=LABEL_POINTS, color=EVENT_COLORS.get(kinds[0], "#777777"))
+
+
+def plot_card(card, data, run, path, inputs: dict | None = None) -> None:
+    """The card's figure (:func:`card_figure`) written to ``path``."""
+    import matplotlib.pyplot as plt
+
+    from ..common.outputs import save_figure
+
+    fig = card_figure(card, data, run)
+    try:
+        save_figure(fig, path, inputs)       # atomic, the outputs' file mode, never over an input
+    finally:
+        plt.close(fig)
+
+
+def card_figure(card, data, run):
+    """The report card's figure: depth, heading and voltages over time with the events
+    marked (and labelled over the depth), and the track in plan view."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -246,7 +287,7 @@ def plot_card(card, data, run, path) -> None:
     ax.set_yticks(np.arange(low, low + 361, 90))
     ax.set_ylabel("heading [°]")
     ax.legend(fontsize=7, loc="lower right")
-    _mark_events(ax, ev, labels=False)
+    _mark_events(ax, ev)
     ax = fig.add_subplot(gs[2, 0], sharex=fig.axes[0])
     for i in range(1, 5):
         ax.plot(t, data[f"V{i}"], lw=0.9, label=f"V{i}")
@@ -254,7 +295,7 @@ def plot_card(card, data, run, path) -> None:
     ax.set_ylabel("applied voltage [V]")
     ax.set_xlabel("time [s]")
     ax.legend(fontsize=7, ncol=4, loc="lower right")
-    _mark_events(ax, ev, labels=False)
+    _mark_events(ax, ev)
     # plan view: east to the right, north up (NED x north, y east)
     ax = fig.add_subplot(gs[:, 1])
     ax.plot(data["y"], data["x"], color="#08519c", lw=1.2, label="track")
@@ -285,8 +326,8 @@ def plot_card(card, data, run, path) -> None:
     ax.legend(fontsize=7, loc="best")
     ax.grid(alpha=0.3)
     fig.tight_layout(rect=(0, 0, 1, 0.96))
-    fig.savefig(path)
-    plt.close(fig)
+    _label_events(fig.axes[0], ev)
+    return fig
 
 
 def card_html(card: Card, png: Path) -> str:
@@ -328,17 +369,13 @@ def add_arguments(p) -> None:
     p.formatter_class = argparse.RawDescriptionHelpFormatter
     p.epilog = "examples:\n" + "\n".join(line[4:] for line in (__doc__ or "").split("::", 1)[1]
                                           .split("\n\n")[1].splitlines())
-    p.add_argument("telemetry", metavar="RUN.csv", help="a `kaxan run` telemetry CSV")
-    p.add_argument("--scenario", metavar="TOML", help="judge by this exercise instead of the recorded one")
-    p.add_argument("--out", metavar="DIR", help="write the PNG/HTML here (default: beside the CSV)")
+    p.add_argument("telemetry", type=path(), metavar="RUN.csv", help="a `kaxan run` telemetry CSV")
+    p.add_argument("--scenario", type=path(), metavar="TOML", help="judge by this exercise instead of the recorded one")
+    p.add_argument("--out", type=path(), metavar="DIR", help="write the PNG/HTML here (default: beside the CSV)")
     p.add_argument("--no-files", action="store_true", help="print the card only")
 
 
 def main(args) -> int:
-    try:
-        card = build_card(args.telemetry, args.scenario, args.out, files=not args.no_files)
-    except (ReportError, OSError) as exc:
-        print(f"kaxan report: {exc}", file=sys.stderr)
-        return 2
+    card = build_card(args.telemetry, args.scenario, args.out, files=not args.no_files)  # ReportError: 2
     print(card.text())
     return 0
