@@ -9,12 +9,12 @@ STAMP := $(VENV)/.installed
 
 setup: $(STAMP)
 
+# PYTHONWARNINGS: setuptools' note on every editable install ("Editable installation. Please be
+# careful with folders ... with the same name as your package"); ours are runner/ and viewer/.
 $(STAMP): pyproject.toml tools/system-packages.txt
 	tools/install-system-deps
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
-	# setuptools' one note on every editable install ("Editable installation. Please be
-	# careful with folders ... same name as your package"): ours are runner/ and viewer/
 	PYTHONWARNINGS="ignore:Editable installation" $(BIN)/pip install --quiet -e '.[test,bench]'
 	touch $(STAMP)
 
