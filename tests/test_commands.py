@@ -114,9 +114,12 @@ LONG = {
     "run": (lambda w: ["run", "--test", "--headless", "--no-viewer", "--no-stream", "--no-plots",
                        "--no-instructor", "--duration", "60", "--speed", "1", "--telemetry", "t.csv"],
             lambda w, err: _telemetry_rows(w / "t.csv") > 20),
-    "sweep": (lambda w: ["sweep", str(_slow_spec(w)), "--workers", "1", "--batch", "1", "--no-progress",
+    "sweep": (lambda w: ["sweep", str(_slow_spec(w)), "--workers", "2", "--batch", "1", "--no-progress",
                          "--out", "r/s"],
               lambda w, err: _telemetry_rows(w / "r" / "s.csv") >= 2),
+    "sweep-dask": (lambda w: ["sweep", str(_slow_spec(w)), "--dask", "local", "--workers", "2", "--batch", "1",
+                              "--no-progress", "--out", "r/d"],
+                   lambda w, err: _telemetry_rows(w / "r" / "d.csv") >= 2),
     "validate": (lambda w: ["validate", str(KAXAN_FMU), "--steps", "30000"],
                  lambda w, err: _has_child(w)),
     "table44": (lambda w: ["table44", "--workers", "0", "--stop-time", "3000", "--step", "0.001"],
@@ -150,12 +153,32 @@ def _has_child(work: Path) -> bool:
     return False
 
 
-@pytest.mark.parametrize("signum,status", [(signal.SIGINT, 130), (signal.SIGTERM, 143)], ids=["SIGINT", "SIGTERM"])
-@pytest.mark.parametrize("command", list(LONG))
-def test_every_command_exits_130_on_ctrl_c_and_143_on_sigterm_and_cleans_up(command, signum, status, box):
+#: who gets the signal: Ctrl-C in a terminal reaches the whole process group (a sweep's
+#: workers, validate's libcosim child, bench's commands); `kill PID` the command only; a
+#: service manager stopping it, the group (systemd, docker stop)
+SIGNALS = [(signal.SIGINT, "group", 130), (signal.SIGTERM, "process", 143), (signal.SIGTERM, "group", 143)]
+
+
+def _group_and_default_sigint():
+    os.setsid()                    # its own process group, as a terminal's foreground job
+    default_sigint()
+
+
+#: commands whose children are their own processes: the group's SIGTERM reaches those too
+CHILDREN = {"sweep", "sweep-dask", "validate", "bench"}
+CASES = [pytest.param(c, *sig, id=f"{c}-{name}") for c in LONG
+         for sig, name in zip(SIGNALS, ("Ctrl-C", "SIGTERM", "SIGTERM-group"))
+         if name != "SIGTERM-group" or c in CHILDREN]
+
+
+@pytest.mark.parametrize("command,signum,target,status", CASES)
+def test_every_command_exits_130_on_ctrl_c_and_143_on_sigterm_and_cleans_up(command, signum, target, status, box):
+    """The exit status, no traceback, and nothing left in $TMPDIR (a sweep's workers left their
+    kaxan-sweep-* folders when Ctrl-C reached them, libcosim its libcosim_*, Dask its
+    dask-scratch-space even when nothing went wrong)."""
     argv, running = LONG[command]
     proc = subprocess.Popen(_kaxan() + argv(box.work), cwd=box.work, env=box.env, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, preexec_fn=default_sigint)
+                            stderr=subprocess.PIPE, text=True, preexec_fn=_group_and_default_sigint)
     _PIDS[box.work] = proc.pid
     err_seen = ""
     os.set_blocking(proc.stderr.fileno(), False)
@@ -170,16 +193,21 @@ def test_every_command_exits_130_on_ctrl_c_and_143_on_sigterm_and_cleans_up(comm
             time.sleep(0.05)
         else:
             pytest.fail(f"{command} never got going: {err_seen[-2000:]}")
-        proc.send_signal(signum)
+        if target == "group":
+            os.killpg(proc.pid, signum)
+        else:
+            proc.send_signal(signum)
         os.set_blocking(proc.stderr.fileno(), True)
         out, err = proc.communicate(timeout=60)
     finally:
         if proc.poll() is None:
-            proc.kill()
+            os.killpg(proc.pid, signal.SIGKILL)
             proc.communicate()
     err = err_seen + err
     assert proc.returncode == status, (proc.returncode, err[-2000:], out[-2000:])
     assert "Traceback" not in err and "KeyboardInterrupt" not in err, err[-3000:]
+    word = "terminated" if status == 143 else "interrupted"
+    assert err.strip().splitlines()[-1] == word or f"stopped: {word}" in out, err[-2000:] + out[-2000:]
     assert _left_in(box.tmp) == [], "temporary folders left behind"
 
 

@@ -197,11 +197,21 @@ def run_libcosim(path: Path, model_description, step_size: float, steps: int,
     variables = {v.name: v for v in model_description.modelVariables}
     starts = [(variables[n].valueReference, variables[n].type, value)
               for n, value in report.start_values.items() if n in variables]
-    child = context.Process(target=_libcosim_child, args=(str(path), outputs, step_size, steps, queue, starts))
-    child.start()
-    child.join(timeout=600)
-    if child.is_alive():
-        child.kill()
+    # libcosim unpacks the FMU into $TMPDIR (libcosim_<uuid>) and removes it only if the child
+    # ends normally: the child's $TMPDIR is a folder of ours, removed whatever ends it (a crash,
+    # a Ctrl-C that reached it too)
+    with temporary_folder("kaxan-libcosim-") as scratch:
+        child = context.Process(target=_libcosim_child,
+                                args=(str(path), outputs, step_size, steps, queue, starts, scratch))
+        child.start()
+        try:
+            child.join(timeout=600)
+            timed_out = child.is_alive()
+        finally:
+            if child.is_alive():          # the timeout, or this process interrupted
+                child.kill()
+                child.join(timeout=10)
+    if timed_out:
         report.problems.append("libcosim: did not finish within 600 s")
         return
     if child.exitcode != 0 or queue.empty():
@@ -217,7 +227,10 @@ def run_libcosim(path: Path, model_description, step_size: float, steps: int,
 
 
 def _libcosim_child(path: str, outputs: list[tuple[str, int]], step_size: float, steps: int,
-                    queue, starts: list = ()) -> None:
+                    queue, starts: list = (), scratch: str | None = None) -> None:
+    if scratch is not None:           # before libcosim is loaded: it reads $TMPDIR once
+        os.environ["TMPDIR"] = scratch
+        tempfile.tempdir = None
     child_report = Report()
     with tempfile.TemporaryFile(mode="w+") as log:
         with redirected_output(log):

@@ -26,9 +26,12 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import dataclasses
+import logging
 import multiprocessing
+import shutil
 
 from ..common.errors import InputError
+from ..common.osutil import private_tempdir
 
 
 class LocalBackend:
@@ -41,7 +44,13 @@ class LocalBackend:
             raise InputError(f"--workers must be >= 1 for the process pool, got {workers}")
         self.workers = workers
         self._ctx = multiprocessing.get_context("spawn")  # safe next to threads (tqdm, Dask)
-        self._pool = cf.ProcessPoolExecutor(max_workers=workers, mp_context=self._ctx)
+        self._pool = self._new_pool()
+
+    def _new_pool(self):
+        from .worker import stop_on_signals     # Ctrl-C: a worker removes its folder and ends
+
+        return cf.ProcessPoolExecutor(max_workers=self.workers, mp_context=self._ctx,
+                                      initializer=stop_on_signals)
 
     def share(self, job):
         return job
@@ -52,7 +61,7 @@ class LocalBackend:
         except cf.process.BrokenProcessPool:
             # a worker died (e.g. the FMU crashed the process): start a fresh pool
             self._pool.shutdown(wait=False, cancel_futures=True)
-            self._pool = cf.ProcessPoolExecutor(max_workers=self.workers, mp_context=self._ctx)
+            self._pool = self._new_pool()
             return self._pool.submit(fn, *args)
 
     @staticmethod
@@ -76,18 +85,34 @@ class DaskBackend:
         from distributed import Client, LocalCluster
 
         self.cluster = None
+        self._scratch = None
         if address == "local":
             if workers < 1:
                 raise InputError(f"--workers must be >= 1 with --dask local, got {workers}")
-            # the workers' statistical profiler (a stack sample every 10 ms) and GIL monitor
-            # slow a Python stepping loop by ~10 %: off for our own cluster
-            with dask.config.set({"distributed.worker.profile.enabled": False,
-                                  "distributed.admin.system-monitor.gil.enabled": False}):
-                self.cluster = LocalCluster(n_workers=workers, threads_per_worker=1,
-                                            processes=True, host="127.0.0.1",
-                                            dashboard_address=None, scheduler_port=0,
-                                            silence_logs=40)
-            self.client = Client(self.cluster)
+            # every temporary file of our cluster -- its dask-scratch-space, each worker's
+            # extracted FMU -- goes into one folder of ours, removed at close however the
+            # workers ended (a Ctrl-C reaches them too and ends them before their cleanup)
+            self._scratch = private_tempdir("kaxan-dask-")
+            try:
+                # the workers' statistical profiler (a stack sample every 10 ms) and GIL monitor
+                # slow a Python stepping loop by ~10 %: off for our own cluster
+                with dask.config.set({"distributed.worker.profile.enabled": False,
+                                      "distributed.admin.system-monitor.gil.enabled": False,
+                                      "temporary-directory": self._scratch}):
+                    self.cluster = LocalCluster(n_workers=workers, threads_per_worker=1,
+                                                processes=True, host="127.0.0.1",
+                                                dashboard_address="127.0.0.1:0", scheduler_port=0,
+                                                local_directory=self._scratch,
+                                                env={"TMPDIR": self._scratch},
+                                                # its log is not ours to print (lost workers
+                                                # after a Ctrl-C); failed runs are in the rows
+                                                silence_logs=logging.CRITICAL)
+                self.client = Client(self.cluster)
+            except BaseException:
+                if self.cluster is not None:
+                    self.cluster.close()
+                shutil.rmtree(self._scratch, ignore_errors=True)
+                raise
         elif address.startswith(("tcp://", "tls://", "inproc://", "ws://", "wss://")):
             try:
                 self.client = Client(address, timeout="20s")
@@ -120,8 +145,12 @@ class DaskBackend:
         try:
             self.client.close()
         finally:
-            if self.cluster is not None:
-                self.cluster.close()
+            try:
+                if self.cluster is not None:
+                    self.cluster.close()
+            finally:
+                if self._scratch is not None:
+                    shutil.rmtree(self._scratch, ignore_errors=True)
 
     def describe(self) -> str:
         where = "LocalCluster on 127.0.0.1" if self.cluster is not None else self.address

@@ -29,6 +29,7 @@ import hashlib
 import math
 import os
 import shutil
+import signal
 import socket
 import time
 from dataclasses import dataclass, field
@@ -344,6 +345,7 @@ class _Worker:
 
 
 _SESSIONS: dict[str, _Worker] = {}
+_OPENING: set[str] = set()          # temporary folders of a worker being opened
 
 
 def run_batch(job: Job, runs: list[dict]) -> list[dict]:
@@ -364,6 +366,7 @@ def _open(job: Job) -> _Worker:
     """Extract the job's FMU once into a private temp dir and instantiate it (not yet
     initialised: each run's reset() sets its experiment and start values)."""
     tmp = private_tempdir("kaxan-sweep-")
+    _OPENING.add(tmp)               # a signal now removes it too (stop_on_signals)
     try:
         fmu_file = job.fmu_path
         if job.fmu_bytes is not None:  # shipped to a (possibly remote) Dask worker
@@ -384,6 +387,8 @@ def _open(job: Job) -> _Worker:
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
+    finally:
+        _OPENING.discard(tmp)
     return _Worker(fmu, tmp, f"{socket.gethostname()}:{os.getpid()}")
 
 
@@ -431,6 +436,25 @@ def _close_sessions() -> None:
 
 
 atexit.register(_close_sessions)
+
+
+def stop_on_signals() -> None:
+    """A pool worker's initializer (:class:`kaxan.runner.sweep.backends.LocalBackend`): Ctrl-C
+    (a terminal sends it to the whole process group, the workers too) or SIGTERM ends this
+    worker at once, its extracted FMU removed first.  Its parent, interrupted as well, stops the
+    sweep with 130 / 143 (the journal keeps every finished run); a worker that alone is killed
+    is a crashed worker to it.  Without this the `kaxan` script's own early handler ended the
+    worker with os._exit, and its kaxan-sweep-* folder stayed in $TMPDIR until the next sweep."""
+    def stop(signum, frame):
+        for w in list(_SESSIONS.values()):
+            shutil.rmtree(w.tmp, ignore_errors=True)
+        for folder in list(_OPENING):
+            shutil.rmtree(folder, ignore_errors=True)
+        os._exit(128 + signum)
+
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        if signal.getsignal(signum) is not signal.SIG_IGN:
+            signal.signal(signum, stop)
 
 
 def _run(w: _Worker, job: Job, run: dict) -> dict:
