@@ -18,7 +18,6 @@ import contextlib
 import math
 import os
 import signal
-import socket
 import stat
 import subprocess
 import sys
