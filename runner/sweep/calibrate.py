@@ -6,7 +6,7 @@ are what is left of them.  This command fits the coefficients those tables depen
 (``sweeps/table_4_*.toml``, ``sweeps/table_5_*.toml``: the test conditions of
 ``sweeps/RESULTS.md``) on ``fmus/KaxanROV.fmu`` with the parameters as start values::
 
-    kaxan calibrate                    # both fits, report on stdout (about 5 min on one core)
+    kaxan calibrate                    # both fits, report on stdout (about 2 min on one core)
     kaxan calibrate --fit heading      # one fit only
     kaxan calibrate --max-evaluations 1   # one evaluation per fit: the path, in seconds
     kaxan calibrate --write            # also write the fitted values into Data/Kaxan.mo
