@@ -181,7 +181,7 @@ def test_the_default_fit_runs(fit, capsys):
     if fit == "all":
         depth = _thesis_entries(("4_1", "4_2", "4_3", "4_4"), ("rise_time", "settling_time", "overshoot"))
         # Table 4.4 holds the old and the new gains: both fitted; the excluded entries are listed
-        assert re.search(rf"fit 'depth': 3 parameters, (\d+) residuals", out)
+        assert re.search(r"fit 'depth': 3 parameters, (\d+) residuals", out)
         used = int(re.search(r"fit 'depth': 3 parameters, (\d+) residuals", out).group(1))
         assert used == depth - len(calibrate.EXCLUDED)
         assert "full ahead (V1 = V2 = 5 V, depth hold at 5 m, 60 s): pitch" in out
