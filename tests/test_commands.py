@@ -326,3 +326,16 @@ def test_every_output_file_has_the_mode_the_umask_gives(umask, box, ctx):
     wrong = [(str(p.relative_to(box.work)), oct(stat.S_IMODE(p.stat().st_mode))) for p in files
              if stat.S_IMODE(p.stat().st_mode) != want]
     assert wrong == [], f"expected {oct(want)}"
+
+
+def test_a_file_name_that_is_not_utf8_is_printed_not_a_crash(box, ctx):
+    """Linux file names are bytes: one that is not UTF-8 reaches Python as surrogates, and
+    printing it ("wrote ...") in a strict UTF-8 locale was an internal error after the work."""
+    name = b"\xfcber.png"
+    proc = subprocess.run([os.fsencode(a) for a in _kaxan()] + [b"view", b"--screenshot", name, b"--state",
+                                                                 b"x=1", b"--size", b"64x64"],
+                          cwd=box.work, env={**box.env, "PYTHONIOENCODING": "utf-8:strict"},
+                          capture_output=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr.decode(errors="replace")
+    assert (os.fsencode(box.work) + b"/" + name) in [os.fsencode(p) for p in box.work.iterdir()]
+    assert b"wrote \\udcfcber.png" in proc.stdout

@@ -21,7 +21,8 @@ run their body through :func:`run_command`, so every command behaves the same:
   callback that drops it, a command that returned 0 after cleaning up) still makes the
   exit status 130 or 143: the handler records every signal it sees;
 * stdout is flushed before the status is returned, so a full disk or a closed pipe behind
-  it is this command's error, not an "Exception ignored" at interpreter exit.
+  it is this command's error, not an "Exception ignored" at interpreter exit; a name that
+  is not UTF-8 is printed escaped there, as on stderr.
 
 A SIGINT or SIGTERM that the parent ignores (a job started in the background) stays ignored.
 """
@@ -74,6 +75,7 @@ def run_command(prefix: str, body: Callable[[], int | None], debug: bool = False
     reporting any error as one line ``PREFIX: message`` (see the module docstring)."""
     signals = _Signals()
     status = errors.EXIT_INTERNAL
+    _printable_stdout()
     try:
         signals.install()
         status = int(body() or 0)
@@ -121,6 +123,17 @@ def report_error(prefix: str, exc: BaseException, debug: bool = False) -> int:
         raise exc
     print(f"{prefix}: {errors.one_line(message)}", file=sys.stderr)
     return status
+
+
+def _printable_stdout() -> None:
+    """A file name that is not UTF-8 (its bytes kept as surrogates) is printed escaped, as
+    stderr does it, not an internal error of the line that names it (strict in a UTF-8 locale)."""
+    stream = sys.stdout
+    if getattr(stream, "errors", None) == "strict" and hasattr(stream, "reconfigure"):
+        try:
+            stream.reconfigure(errors="backslashreplace")
+        except (OSError, ValueError):
+            pass
 
 
 def _stdout_broken() -> bool:

@@ -560,7 +560,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                           "(../shared/bin), whose outputs must agree with fmpy's; importers not "
                           "installed are skipped with a line saying so.")
     parser.epilog = ("exit status: the number of problems found over all FMUs, capped at 255 "
-                     "(0 = all clean)")
+                     "(0 = all clean); 2 bad input, before anything runs (a name that is not a "
+                     "file, a --start that no FMU has)")
     from .validate_system import DEFAULT_STEPS as SYSTEM_STEPS, RTOL
 
     parser.add_argument("fmus", nargs="*", type=Path, help="FMU files to check")
