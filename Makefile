@@ -5,7 +5,7 @@ BIN := $(VENV)/bin
 PYTHON ?= python3
 STAMP := $(VENV)/.installed
 
-.PHONY: setup run test fmus check-fmus validate clean
+.PHONY: setup run test test-fast fmus check-fmus validate clean
 
 setup: $(STAMP)
 
@@ -15,7 +15,7 @@ $(STAMP): pyproject.toml tools/system-packages.txt
 	tools/install-system-deps
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
-	PYTHONWARNINGS="ignore:Editable installation" $(BIN)/pip install --quiet -e '.[test,bench]'
+	PYTHONWARNINGS="ignore:Editable installation" $(BIN)/pip install --quiet -e '.[test,bench,crosscheck]'
 	touch $(STAMP)
 
 # With a display: the interactive simulator (normal mode, gamepad or keyboard, 3D viewer).
@@ -27,8 +27,16 @@ run: setup
 		$(BIN)/kaxan run --test --duration 25 --headless --speed 0 --telemetry out/test-mode.csv; \
 	fi
 
+TEST_ENV := SDL_VIDEODRIVER=dummy SDL_AUDIODRIVER=dummy MPLBACKEND=Agg
+
+# The whole suite (CI: .ci/run). A skip prints its reason (-rs); with KAXAN_STRICT_SKIPS=1 (CI)
+# any skip not in tests/skips-allowed.txt fails the run.
 test: setup
-	SDL_VIDEODRIVER=dummy SDL_AUDIODRIVER=dummy MPLBACKEND=Agg $(BIN)/pytest -q
+	$(TEST_ENV) $(BIN)/pytest -q -rs
+
+# What a developer runs on every change: everything but the tests marked slow (and window), < 2 min.
+test-fast: setup
+	$(TEST_ENV) $(BIN)/pytest -q -rs -m "not slow and not window"
 
 fmus: setup
 	$(BIN)/kaxan build

@@ -48,15 +48,24 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "run": ("kaxan.runner.live.run", "the trainee's simulator: FMU + gamepad + telemetry + viewer stream"),
     "instructor": ("kaxan.runner.instructor.command", "the instructor's console for a running simulation: "
                    "live state, faults, current, freeze ... (or one command)"),
+    "compare": ("kaxan.runner.live.compare", "controller FMUs side by side: step tests and exercises -> "
+                "a table (score, rise, settling, overshoot, energy) and a plot"),
+    "server": ("kaxan.runner.centre.command", "the training centre's server: trainee records, progress, "
+               "the instructor's pages, live stations and their injects"),
     "report": ("kaxan.runner.training.report", "report card of an exercise attempt from its telemetry CSV (score, events, plots)"),
     "plot": ("kaxan.runner.live.plot", "thesis figure set (PNG) from a `kaxan run` telemetry CSV"),
     "bench": ("kaxan.runner.bench", "FMU speed vs numpy/numba RK4 and solve_ivp, C harness, real-time lateness and CPU"),
     "view": ("kaxan.viewer.view", "3D view of the ROV: live stream, --replay RUN.csv, --screenshot(s) offscreen"),
     "table44": ("kaxan.runner.sweep.table44", "thesis table 4.4: depth-step rise/settling/overshoot of KaxanROV.fmu vs the thesis"),
+    "export": ("kaxan.runner.export.command", "a system file as an SSP 1.0 archive (--ssp) or as one co-simulation FMU (--fmu)"),
+    "claims": ("kaxan.runner.claims.command", "the numbers the docs publish (README, RESULTS.md, fmus/*.md) measured "
+               "again from the FMUs; exit status = number that disagree"),
     "calibrate": ("kaxan.runner.sweep.calibrate", "fit the yaw and heave coefficients to thesis tables 4.1-5.3 (scipy; roll and pitch: critical damping)"),
 }
 
 EPILOG = """examples:
+  kaxan --version --verbose           the package version, each shipped FMU's GUID, the Modelica library
+  kaxan run --list                    the exercises and their files (any folder: they ship with kaxan)
   kaxan build                         rebuild every FMU listed in fmus/manifest.toml
   kaxan validate fmus/KaxanROV.fmu    exit status = number of problems (at most 255)
   kaxan msd --plot msd.png            thesis tables 3.1-3.15 beside this FMU
@@ -82,6 +91,11 @@ def build_parser() -> argparse.ArgumentParser:
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--debug", action="store_true",
                         help="show the Python traceback of an error (also $KAXAN_DEBUG=1)")
+    parser.add_argument("--version", action="store_true",
+                        help="print the package version and exit (with --verbose: each shipped "
+                             "FMU's FMI version and GUID, the Modelica library version, the FMU "
+                             "interface digest)")
+    parser.add_argument("--verbose", action="store_true", help="with --version: the details")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for verb, (module, help_text) in COMMANDS.items():
         p = sub.add_parser(verb, help=help_text, description=help_text)
@@ -112,7 +126,14 @@ def main(argv: list[str] | None = None) -> int:
     def body() -> int:
         parser = build_parser()
         args = parser.parse_args(argv)
-        if not getattr(args, "command", None):
+        if args.version:
+            from .fmi.interface import version_text
+
+            print(version_text(verbose=args.verbose))
+            status = errors.EXIT_OK
+        elif args.verbose:
+            parser.error("--verbose goes with --version")
+        elif not getattr(args, "command", None):
             parser.print_help()
             return 2
         return _module(args._module).main(args)

@@ -23,6 +23,7 @@ def test_committed_fmu_records_current_sources(spec, fmi):
         f"{fmu.name} is stale: modelica/ changed since it was built; run `kaxan build`"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("spec", SPECS, ids=lambda s: s.name)
 def test_rebuild_is_byte_identical(spec, rumoca):
     assert build.check(spec, build.REPO / "fmus", rumoca) == []
@@ -52,6 +53,7 @@ def test_fmu_identity_is_normalised(spec, fmi):
         assert f'kaxan-build patch "{patch}"' in sources, patch
 
 
+@pytest.mark.slow
 def test_binary_rebuilt_from_fmu_sources_gives_same_trajectory(tmp_path):
     from fmpy import simulate_fmu
 
@@ -120,6 +122,7 @@ def test_source_hash_follows_every_modelica_file(tmp_path):
         build.REPO = monkey_repo
 
 
+@pytest.mark.slow
 def test_one_edit_of_the_vehicle_data_changes_the_fmu(tmp_path, rumoca, monkeypatch):
     """Data.Kaxan is the one home of the vehicle's numbers: editing a value there (and nothing
     else) changes the exported FMU's start value, and derived defaults (volume = m/rho) follow."""
@@ -146,6 +149,7 @@ def test_one_edit_of_the_vehicle_data_changes_the_fmu(tmp_path, rumoca, monkeypa
     assert float(start["Ix"]) == 6.05                      # the rest unchanged
 
 
+@pytest.mark.slow
 def test_every_example_compiles(tmp_path, rumoca):
     """The library's Examples are its documentation: each one must still translate."""
     import subprocess
@@ -158,3 +162,42 @@ def test_every_example_compiles(tmp_path, rumoca):
                                f"KaxanROV.Examples.{name}", "--target", "fmi2", "--output",
                                str(tmp_path / name)], capture_output=True, text=True)
         assert proc.returncode == 0, f"KaxanROV.Examples.{name}:\n{proc.stdout}{proc.stderr}"
+
+
+def _package(tmp_path, annotation: str):
+    """A one-file library whose package.mo carries ``annotation``; its FmuSpec."""
+    folder = tmp_path / "Lib"
+    folder.mkdir()
+    (folder / "package.mo").write_text(f'within;\npackage Lib "a library"\n  {annotation}\nend Lib;\n')
+    return build.FmuSpec("Lib", "Lib.Model", folder / "package.mo")
+
+
+@pytest.mark.parametrize("annotation,version", [
+    ('annotation(version="1.2.3", versionDate="2025-01-31");', "1.2.3"),
+    ('annotation(Documentation(info="<html>see version=\\"9.9\\" // not a comment</html>"),\n'
+     '           uses(Other(version="4.0.0")), version = "0.2.0");', "0.2.0"),
+    ('// annotation(version="7.0.0");\n  annotation(preferredView="info", version="0.3.0");', "0.3.0"),
+])
+def test_library_version_is_the_packages_own_version_annotation(tmp_path, annotation, version):
+    """MSL style: the package's top-level version modifier; one inside a string, a comment or
+    a nested uses(...) is not it."""
+    assert build.library_version(_package(tmp_path, annotation)) == version
+
+
+def test_a_library_without_a_version_annotation_has_none(tmp_path):
+    """(its FMUs then have no modelDescription version; the shipped ones all have: below)"""
+    spec = _package(tmp_path, 'annotation(Documentation(info="version=\\"1\\""), uses(X(version="2")));')
+    assert build.library_version(spec) is None
+
+
+@pytest.mark.parametrize("spec,fmi", VARIANTS, ids=VARIANT_IDS)
+def test_fmu_version_is_the_modelica_library_version(spec, fmi):
+    """modelDescription's version is the version annotation of modelica/KaxanROV/package.mo
+    (read here with a plain pattern over the first annotation line)."""
+    import re
+
+    text = (spec.package_dir / "package.mo").read_text(encoding="utf-8")
+    annotated = re.search(r'^\s*annotation\(version="([^"]+)"', text, re.M).group(1)
+    with zipfile.ZipFile(build.REPO / "fmus" / build.fmu_filename(spec.name, fmi)) as zf:
+        root = zf.read("modelDescription.xml").decode().split("<fmiModelDescription", 1)[1].split(">", 1)[0]
+    assert f'version="{annotated}"' in root

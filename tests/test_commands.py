@@ -127,6 +127,8 @@ LONG = {
                   lambda w, err: "heading: Iz=" in err),
     "bench": (lambda w: ["bench", "--only", "fmu_vs_numpy", "--seconds", "100000"],
               lambda w, err: _loaded(w, "KaxanROV", 1.0)),
+    "server": (lambda w: ["server", "--db", f"sqlite:///{w / 'records.sqlite'}", "--port", "0", "--quiet"],
+               lambda w, err: "kaxan server: http://" in err),
 }
 _PIDS: dict = {}
 
@@ -139,6 +141,14 @@ def _loaded(work: Path, marker: str, then: float) -> bool:
     except OSError:
         return False
     if marker not in maps:
+        return False
+    first = _PIDS.setdefault((work, marker), time.monotonic())
+    return time.monotonic() - first >= then
+
+
+def _after(work: Path, marker: str, err: str, then: float) -> bool:
+    """The command printed ``marker`` on stderr ``then`` s ago."""
+    if marker not in err:
         return False
     first = _PIDS.setdefault((work, marker), time.monotonic())
     return time.monotonic() - first >= then
@@ -211,6 +221,20 @@ def test_every_command_exits_130_on_ctrl_c_and_143_on_sigterm_and_cleans_up(comm
 
 
 # ------------------------------------------------------------------- temporary folders
+@pytest.mark.parametrize("argv", [
+    ["export", "systems/kaxan-tether.xml", "--ssp", "t.ssp", "--fmu", "T.fmu"],
+    ["compare", "--controller", "fmus/KaxanAutopilot.fmu", "--no-exercises", "--out", "c"],
+    ["claims", "--only", "msd"],
+], ids=["export", "compare", "claims"])
+def test_the_newer_commands_leave_nothing_in_the_temporary_folder(argv, box):
+    """What export (the container's build folder), compare (its flights' telemetry) and claims
+    (their sweeps) unpack is removed when they end (the shipped files, from an empty folder)."""
+    proc = subprocess.run(_kaxan() + argv, cwd=box.work, env=box.env, capture_output=True, text=True,
+                          timeout=600)
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
+    assert _left_in(box.tmp) == []
+
+
 def test_validate_leaves_nothing_in_the_temporary_folder(box):
     """Every importer, the win64 binary under wine included: its prefix and its server's
     folder are in the cache folder, not in $TMPDIR (they were kaxan-wine-*, wine-*)."""
@@ -248,7 +272,7 @@ def _options():
 
 
 def test_every_argument_has_a_checked_type():
-    unchecked = [(v, o) for v, o, a in _options() if a.type in (None, str, float, Path)]
+    unchecked = [(v, o) for v, o, a in _options() if a.type in (None, str, float, int, Path)]
     assert unchecked == []
 
 
@@ -263,13 +287,17 @@ def test_every_number_is_bounded_on_both_sides():
     assert loose == []
 
 
-PATHS = [(v, o) for v, o, a in _options() if getattr(a.type, "__name__", "") == "path"]
-NEEDS = {"validate": [str(MSD_FMU)], "plot": ["t.csv"], "report": ["t.csv"], "sweep": ["s.toml"]}
+#: a path, or an input file that may be a shipped one (cliargs.input_path: the same checks)
+PATHS = [(v, o) for v, o, a in _options() if getattr(a.type, "__name__", "") in ("path", "input_path")]
+NEEDS = {"validate": [str(MSD_FMU)], "plot": ["t.csv"], "report": ["t.csv"], "sweep": ["s.toml"],
+         "export": ["systems/kaxan-tether.xml"]}
 
 
 def test_the_paths_are_all_there():
-    assert {("run", "--telemetry"), ("run", "--fmu"), ("sweep", "spec"), ("plot", "csv"),
-            ("view", "--replay"), ("validate", "fmus"), ("bench", "--json")} <= set(PATHS)
+    assert {("run", "--telemetry"), ("run", "--fmu"), ("run", "--controller"), ("sweep", "spec"),
+            ("plot", "csv"), ("view", "--replay"), ("validate", "fmus"), ("bench", "--json"),
+            ("server", "--competences"), ("export", "system"), ("export", "--ssp"), ("export", "--fmu"),
+            ("compare", "--fmu"), ("compare", "--out"), ("claims", "--fmu")} <= set(PATHS)
 
 
 @pytest.mark.parametrize("value", ["", "   ", "a\nb.csv"], ids=["empty", "blank", "newline"])

@@ -40,6 +40,7 @@ from kaxan.runner import cli
 REPO = hc.REPO
 MSD = hc.MSD_FMU
 KAXAN = hc.KAXAN_FMU
+AUTOPILOT = REPO / "fmus" / "KaxanAutopilot.fmu"
 pytestmark = pytest.mark.skipif(not (MSD.is_file() and KAXAN.is_file()),
                                 reason="fmus/*.fmu not built")
 
@@ -189,11 +190,19 @@ def _fmu_argv(command: str, corpus: dict, kind: str):
         "table44": (["table44", "--fmu", fmu, "--workers", "0", "--stop-time", "0.05",
                      "--step", "0.01"], 2, "err"),
         "bench": (["bench", "--fmu", fmu, "--only", "fmu_vs_numpy", "--seconds", "0.05"], 1, "out"),
+        "run --controller": (RUN + ["--controller", fmu], 2, "err"),
+        "compare": (["compare", "--fmu", fmu, "--no-builtin", "--controller", AUTOPILOT, "--no-exercises",
+                     "--out", "c"], 2, "err"),
+        "compare --controller": (["compare", "--controller", fmu, "--no-exercises", "--out", "c"], 2, "err"),
+        "claims": (["claims", "--fmu", fmu, "--only", "data.Iz"], 2, "err"),
+        "sweep --controller": (["sweep", corpus["msd_spec"], "--controller", fmu, "--workers", "0",
+                                "--no-progress", "--out", "res/x"], 2, "err"),
     }[command]
 
 
 @pytest.mark.parametrize("kind", FMU_CLASSES)
-@pytest.mark.parametrize("command", ["run", "validate", "sweep", "msd", "table44", "bench"])
+@pytest.mark.parametrize("command", ["run", "validate", "sweep", "msd", "table44", "bench", "run --controller",
+                                     "compare", "compare --controller", "claims", "sweep --controller"])
 def test_hostile_fmu(command, kind, corpus, sandbox, capfd):
     argv, status, where = _fmu_argv(command, corpus, kind)
     if kind == "missing" and command == "sweep":
@@ -252,12 +261,14 @@ def _toml_argv(reader: str, corpus: dict, kind: str):
         "sweep scenario_file": ["sweep", corpus["scenario_file_spec"][kind], "--workers", "0",
                                 "--no-progress", "--out", "res/x"],
         "view --scenario": ["view", "--screenshot", "x.png", "--state", "x=1", "--scenario", p],
+        "server --competences": ["server", "--db", "sqlite:///records.sqlite", "--port", "0", "--competences", p],
     }[reader]
 
 
 @pytest.mark.parametrize("kind", TOML_CLASSES)
 @pytest.mark.parametrize("reader", ["run --scenario", "run --mapping", "run --pad-script",
-                                    "sweep spec", "sweep scenario_file", "view --scenario"])
+                                    "sweep spec", "sweep scenario_file", "view --scenario",
+                                    "server --competences"])
 def test_hostile_toml(reader, kind, corpus, sandbox, capfd):
     check(sandbox, corpus, _toml_argv(reader, corpus, kind), 2, _name(corpus["toml"][kind]), capfd)
 
@@ -378,7 +389,7 @@ def _number_options():
 
 
 NEEDS = {"validate": lambda c: [MSD], "plot": lambda c: [c["telemetry"]],
-         "sweep": lambda c: [c["msd_spec"]]}
+         "sweep": lambda c: [c["msd_spec"]], "export": lambda c: [REPO / "systems" / "kaxan-tether.xml"]}
 
 
 def test_no_command_takes_a_plain_float():
@@ -418,12 +429,26 @@ ABSURD = [  # integers and ranges out of bounds
     (["plot", ""], "csv"),
     (["table44", "--set", "Z_ww=nan"], "--set Z_ww"),
     (["table44", "--workers", "-3"], "--workers"),
+    (["server", "--port", "65536"], "--port"),
+    (["server", "--port", "-1"], "--port"),
+    (["server", "--host", ""], "--host"),
+    (["server", "--db", ""], "--db"),
+    (["server", "--competences", ""], "--competences"),
+    (["run", "--trainee", ""], "--trainee"),
+    (["run", "--trainee", "a\nb"], "--trainee"),
+    (["run", "--controller-timeout", "1e9"], "--controller-timeout"),
+    (["export", "{system}", "--ssp", ""], "--ssp"),
+    (["export", "{system}", "--fmu", "a\tb.fmu"], "--fmu"),
+    (["export", ""], "system"),
+    (["compare", "--out", ""], "--out"),
+    (["claims", "--fmu", ""], "--fmu"),
 ]
 
 
 @pytest.mark.parametrize("argv,culprit", ABSURD, ids=[" ".join(a[:1] + a[2:3]) + c for a, c in ABSURD])
 def test_absurd_cli_values(argv, culprit, corpus, sandbox, capfd):
-    argv = [a.format(spec=corpus["msd_spec"], telemetry=corpus["telemetry"]) for a in argv]
+    argv = [a.format(spec=corpus["msd_spec"], telemetry=corpus["telemetry"],
+                     system=REPO / "systems" / "kaxan-tether.xml") for a in argv]
     check(sandbox, corpus, argv, 2, culprit, capfd, max_lines=1)
     assert os.listdir(sandbox.work) == [], "an output was written (`--telemetry ''` went to runs/)"
 
@@ -450,10 +475,14 @@ def _outputs(corpus, box):
         (RUN[:-1] + [hc.fifo(box.work, "pipe.csv")], "pipe.csv"),
         (["view", "--screenshot", hc.fifo(box.work, "pipe.png"), "--state", "x=1",
           "--size", "64x64"], "pipe.png"),
+        (["export", REPO / "systems" / "kaxan-tether.xml", "--ssp", afile / "t.ssp"], "afile"),
+        (["export", REPO / "systems" / "kaxan-tether.xml", "--fmu", "/dev/full/T.fmu"], "/dev/full"),
+        (["export", REPO / "systems" / "kaxan-tether.xml", "--fmu", KAXAN], "KaxanROV.fmu"),
+        (["compare", "--controller", AUTOPILOT, "--no-exercises", "--out", afile], "afile"),
     ]
 
 
-@pytest.mark.parametrize("index", range(16))
+@pytest.mark.parametrize("index", range(20))
 def test_unwritable_outputs(index, corpus, sandbox, capfd):
     argv, culprit = _outputs(corpus, sandbox)[index]
     check(sandbox, corpus, argv, 2, culprit, capfd)
@@ -512,9 +541,10 @@ def test_full_disk_for_plots_leaves_no_partial_file(tmpfs, corpus, sandbox, capf
 
 
 def test_sweep_on_a_filling_disk_resumes_without_loss(tmpfs, corpus, sandbox, capfd):
+    RUNS = 8000             # ~0.7 MB of results: the 256 KiB disk fills whatever a row's width
     spec = sandbox.work / "many.toml"
     spec.write_text(f'fmu = "{MSD}"\nstop_time = 0.02\nstep = 0.01\n'
-                    '[vary]\nKp = {from = 1, to = 3000, step = 1}\n'
+                    f'[vary]\nKp = {{from = 1, to = {RUNS}, step = 1}}\n'
                     '[[metric]]\nname = "last_value"\nsignal = "x"\n')
     out = tmpfs / "res"
     argv = ["sweep", spec, "--workers", "0", "--no-progress", "--no-table", "--out", out]
@@ -524,7 +554,9 @@ def test_sweep_on_a_filling_disk_resumes_without_loss(tmpfs, corpus, sandbox, ca
     capfd.readouterr()
     with open(out.with_name("res.csv"), newline="") as f:
         ids = [int(r["run_id"]) for r in csv.DictReader(f)]
-    assert sorted(ids) == list(range(3000))                    # nothing lost, nothing twice
+    assert sorted(ids) == list(range(RUNS))                    # nothing lost, nothing twice
+    # the premise: the whole result is well beyond the 256 KiB the disk had at first
+    assert sum(p.stat().st_size for p in tmpfs.iterdir()) > 2 * 256 * 1024
 
 
 # ------------------------------------------------------------------ damaged journals
@@ -591,27 +623,34 @@ def _kaxan() -> list[str]:
     return [str(script)] if script.is_file() else [sys.executable, "-m", "kaxan.runner.cli"]
 
 
+@pytest.mark.slow
 def test_second_runner_on_the_same_telemetry_is_refused(sandbox, corpus, capfd):
     from kaxan.runner.formats.telemetry import read_telemetry
 
     tel = sandbox.work / "same.csv"
-    first = subprocess.Popen(_kaxan() + RUN[:-1] + [str(tel), "--duration", "4", "--speed", "1"],
+    # the first runner flies until it is told to stop (no race against a duration): the second
+    # is refused while it writes, and the first's file is complete when it stops
+    first = subprocess.Popen(_kaxan() + RUN[:-1] + [str(tel), "--duration", "3600", "--speed", "1"],
                              cwd=sandbox.work, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                              text=True, env={**os.environ, "TMPDIR": str(sandbox.work)})
     try:
-        deadline = time.monotonic() + 30
+        deadline = time.monotonic() + 60
         while (not tel.exists() or tel.stat().st_size < 2000) and time.monotonic() < deadline:
             assert first.poll() is None, first.communicate()
             time.sleep(0.05)
         err = check(sandbox, corpus, RUN[:-1] + [tel], 2, "same.csv", capfd)
         assert "another process" in err
+        assert first.poll() is None              # still writing: the refusal was the lock's
+        first.send_signal(signal.SIGTERM)
     finally:
         out, err = first.communicate(timeout=60)
-    assert first.returncode == 0, err
+    assert first.returncode == 143, err
     data = read_telemetry(tel)
-    assert len(data["time"]) == 401 and data["time"][-1] == pytest.approx(4.0)
+    assert f"simulated {data['time'][-1]:.3f} s" in out          # every step that ran is in the file
+    assert (data["time"][1:] > data["time"][:-1]).all()
 
 
+@pytest.mark.slow
 def test_second_sweep_on_the_same_out_is_refused(sandbox, corpus, capfd):
     spec = sandbox.work / "slow.toml"
     spec.write_text(f'fmu = "{MSD}"\nstop_time = 2\nstep = 0.0001\n[vary]\nKp = [1, 2, 3, 4, 5, 6]\n'
@@ -637,6 +676,7 @@ def test_second_sweep_on_the_same_out_is_refused(sandbox, corpus, capfd):
         assert sorted(int(r["run_id"]) for r in csv.DictReader(f)) == list(range(6))
 
 
+@pytest.mark.slow
 def test_sigterm_mid_sweep_then_resume(sandbox, corpus, capfd):
     spec = sandbox.work / "slow.toml"
     n = 30
@@ -680,6 +720,7 @@ def _wait_until_loaded(pid: int, marker: str = "_multiarray_umath", timeout: flo
     raise AssertionError(f"{marker} never loaded")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("delay", [0.0, 0.05, 0.2, 0.5])
 def test_ctrl_c_early_is_a_clean_130(delay, sandbox):
     """Ctrl-C while the command still imports its modules and opens the FMU (issue 15: 'the
@@ -754,6 +795,7 @@ def test_every_kaxan_error_survives_pickling():
         assert vars(back) == vars(exc), cls
 
 
+@pytest.mark.slow
 def test_worker_errors_reach_the_parent_and_leave_no_temp_folders(corpus, sandbox, capfd):
     import re
 
@@ -823,6 +865,7 @@ def test_folders_of_killed_runs_are_cleaned_up(corpus, sandbox, capfd):
     alive.rmdir()
 
 
+@pytest.mark.slow
 def test_big_telemetry_memory_does_not_follow_the_file(tmp_path):
     """`kaxan plot` and `kaxan view --replay` stream the CSV: 2e5 rows cost the plot almost
     nothing over 1000 rows, and the replay about 110 bytes a row (float32 signals), where
@@ -851,6 +894,21 @@ MISC = [  # other inputs of the commands: (argv, status, culprit)
     (["instructor", "--connect", "127.0.0.1:{free_port}", "status"], 2, "no run is listening on 127.0.0.1:"),
     (["validate", "{msd}", "--start", "no_such_variable=1"], 2, "--start no_such_variable"),
     (["view", "--screenshot", "x.png", "--replay", "{telemetry}", "--at", "0.5"], 2, "--at 0.5"),
+    (["server", "--db", "mysql://nowhere/x", "--port", "0"], 2, "mysql"),
+    (["server", "--db", "sqlite:///{afile}/x.sqlite", "--port", "0"], 2, "afile"),
+    (["server", "--db", "sqlite:///records.sqlite", "--host", "no-such-host.invalid", "--port", "0"], 2,
+     "no-such-host.invalid"),
+    (["server", "--db", "sqlite:///records.sqlite", "--host", "0.0.0.0", "--port", "0"], 2, "--add-instructor"),
+    (["run", "--test", "--headless", "--server", "http://127.0.0.1:9/"], 2, "--server"),
+    (["export", "{scenario}", "--ssp", "x.ssp"], 2, "ok-scenario.toml"),
+    (["export", "{system}"], 2, "--ssp"),
+    (["export", "{system}", "--ssp", "x.zip"], 2, "x.zip"),
+    (["compare", "--no-builtin"], 2, "--controller"),
+    (["compare", "--controller", "{msd}", "--no-exercises"], 2, "MassSpringDamper.fmu"),
+    (["compare", "--controller", "{autopilot}", "--exercise", "99", "--out", "c"], 2, "99"),
+    (["claims", "--only", "no.such.claim"], 2, "no.such.claim"),
+    (["build", "--source", "{scenario}", "--model", "A.B"], 2, "--source"),
+    (["build", "--source", "{afile}", "--model", "not a class"], 2, "--source"),
 ]
 
 
@@ -864,7 +922,9 @@ def test_other_hostile_inputs(argv, status, culprit, corpus, sandbox, capfd):
     with socket.socket() as s:              # a port no run listens on (bound, not listening)
         s.bind(("127.0.0.1", 0))
         argv = [a.format(spec=corpus["msd_spec"], refspec=refspec, scenario=corpus["scenario"],
-                         telemetry=corpus["telemetry"], msd=MSD, free_port=s.getsockname()[1])
+                         telemetry=corpus["telemetry"], msd=MSD, free_port=s.getsockname()[1],
+                         afile=corpus["afile"], system=REPO / "systems" / "kaxan-tether.xml",
+                         autopilot=AUTOPILOT)
                 for a in argv]
         check(sandbox, corpus, argv, status, culprit, capfd)
 
@@ -878,3 +938,28 @@ def test_zip_bomb_is_refused_from_its_directory(corpus, sandbox, capfd, monkeypa
     bomb = hc.zip_bomb_directory(sandbox.work)
     err = check(sandbox, corpus, RUN + ["--fmu", bomb], 2, "bomb.fmu", capfd)
     assert "zip bomb" in err
+
+
+# --------------------------------------------------------------------------- SSP x command
+SSP_CLASSES = ["zip-slip", "fmu-missing", "source-outside", "missing-variable", "unit-mismatch",
+               "connector-unit", "schema", "malformed-ssd", "no-ssd", "not-a-zip", "directory",
+               "missing"]
+
+
+@pytest.fixture(scope="module")
+def ssp_corpus(tmp_path_factory) -> dict:
+    d = tmp_path_factory.mktemp("hostile-ssp")
+    return {"dir": d, "ssp": hc.ssp_classes(d)}
+
+
+@pytest.mark.parametrize("command", ["run", "export", "validate"])
+@pytest.mark.parametrize("kind", SSP_CLASSES)
+def test_hostile_ssp(command, kind, ssp_corpus, sandbox, capfd):
+    """A bad SSP archive is one line naming the element (and the archive) and exit 2, whatever
+    reads it; nothing unpacked is left behind and no entry escapes (the FMU archive rules)."""
+    path, culprit = ssp_corpus["ssp"][kind]
+    argv = {"run": RUN + ["--system", path], "export": ["export", path, "--ssp", "out.ssp"],
+            "validate": ["validate", "--system", path, "--steps", "5"]}[command]
+    err = check(sandbox, ssp_corpus, argv, 2, culprit, capfd)
+    assert path.name in err, err
+    assert not Path("out.ssp").exists()

@@ -14,16 +14,19 @@ ALLOWED = {
     "fmi": {"common"},
     "build": {"common"},
     "crosscheck": {"common", "fmi", "build"},
+    "export": {"common", "fmi"},
     "thesis": {"common", "fmi"},
     "formats": {"common", "fmi"},
     "sweep": {"common", "fmi", "thesis", "formats"},
     "controls": {"common"},
     "training": {"common", "formats"},
     "instructor": {"common", "formats"},
-    "live": {"common", "fmi", "formats", "controls", "training"},
+    "records": {"common", "formats"},
+    "centre": {"common", "formats", "records", "instructor"},
+    "live": {"common", "fmi", "formats", "controls", "training", "centre"},
     "viewer": {"common", "formats", "thesis", "controls"},
 }
-TOP_LEVEL_TOOLS = {"cli", "bench", "__main__"}   # runner/cli.py, bench/, __main__.py: anything
+TOP_LEVEL_TOOLS = {"cli", "bench", "claims", "__main__"}   # runner/cli.py, bench/, claims/, __main__.py: anything
 
 
 def _part(module: str) -> str | None:
@@ -71,24 +74,72 @@ def _kaxan_imports(module: str, path):
     return [f for f in found if f.startswith("kaxan.")], absolute
 
 
+#: the data folders of the checkout and their packages (kaxan.runner.common.paths reads them)
+DATA_PACKAGES = {"fmus": "kaxan.data.fmus", "scenarios": "kaxan.data.scenarios",
+                 "systems": "kaxan.data.systems", "sweeps": "kaxan.data.sweeps"}
+
+
+def _package_folders(root, package: str, data_only: bool = False) -> set[str]:
+    """The packages setuptools sees under ``root`` (as ``package``): every folder with an
+    importable name holding an __init__.py or any file (a data folder setuptools would take
+    for a package and warn about); ``data_only``: a data folder's sub-folders only."""
+    found = set()
+    for path in root.rglob("*"):
+        if not path.is_dir() or "__pycache__" in path.parts:
+            continue
+        parts = path.relative_to(root).parts
+        if not all(p.isidentifier() for p in parts):      # pad-scripts/: the parent's package data
+            continue
+        if (path / "__init__.py").is_file() or any(p.is_file() for p in path.iterdir()):
+            found.add(".".join([package, *parts]))
+    return found
+
+
 def test_pyproject_lists_every_package_folder():
     """Every Python package and every data folder inside them (C sources, mappings, the thesis'
-    tables, the viewer's models) is a package of its own: setuptools warns for each data folder
-    it meets as the parent's package data (some 300 lines of `make setup`)."""
+    tables, the viewer's models, the centre's pages, the migrations, the exercises) is a package
+    of its own: setuptools warns for each data folder it meets as the parent's package data
+    (some 300 lines of `make setup`)."""
     with open(REPO / "pyproject.toml", "rb") as f:
         pyproject = tomllib.load(f)
     setuptools = pyproject["tool"]["setuptools"]
-    assert setuptools["package-dir"] == {"kaxan.runner": "runner", "kaxan.viewer": "viewer"}
-    folders = set()
-    for folder, package in (("runner", "kaxan.runner"), ("viewer", "kaxan.viewer")):
-        for path in (REPO / folder).rglob("*"):
-            if not path.is_dir() or "__pycache__" in path.parts:
-                continue
-            if (path / "__init__.py").is_file() or any(p.is_file() for p in path.iterdir()):
-                folders.add(".".join([package, *path.relative_to(REPO / folder).parts]))
-    folders |= {"kaxan.runner", "kaxan.viewer"}
+    assert setuptools["package-dir"] == {"kaxan.runner": "runner", "kaxan.viewer": "viewer",
+                                         **{package: folder for folder, package in DATA_PACKAGES.items()}}
+    folders = {"kaxan.runner", "kaxan.viewer", *DATA_PACKAGES.values()}
+    for folder, package in (("runner", "kaxan.runner"), ("viewer", "kaxan.viewer"), *DATA_PACKAGES.items()):
+        folders |= _package_folders(REPO / folder, package)
     assert set(setuptools["packages"]) == folders
     assert isinstance(pyproject["project"]["license"], str)     # SPDX (a table is deprecated)
+
+
+def _globbed(folder, patterns) -> set:
+    return {p for pattern in patterns for p in folder.glob(pattern) if p.is_file()}
+
+
+def test_data_folders_are_packages_of_data_only_shipped_whole():
+    """Each data folder is a regular package (an __init__.py that says so: importlib.resources
+    cannot read a namespace package of an editable install on Python 3.11) holding no code, and
+    the package-data globs of it and its sub-packages take every file in it, sub-folders
+    included, so a new FMU, exercise, pad script or system file ships without an edit of
+    pyproject.toml."""
+    from kaxan.runner.common import paths
+
+    with open(REPO / "pyproject.toml", "rb") as f:
+        setuptools = tomllib.load(f)["tool"]["setuptools"]
+    assert setuptools["include-package-data"] is False      # package data = the globs, nothing else
+    data = setuptools["package-data"]
+    for folder, package in DATA_PACKAGES.items():
+        init = REPO / folder / "__init__.py"
+        doc = ast.get_docstring(ast.parse(init.read_text(encoding="utf-8")))
+        assert doc and "Imports nothing" in doc and "no code" in doc, init
+        assert [p.name for p in (REPO / folder).rglob("*.py")] == ["__init__.py"], folder
+        files = {p for p in (REPO / folder).rglob("*") if p.is_file() and "__pycache__" not in p.parts}
+        shipped = _globbed(REPO / folder, data[package])
+        for sub in _package_folders(REPO / folder, package):
+            shipped |= _globbed(REPO / folder / sub[len(package) + 1:].replace(".", "/"), data[sub])
+        assert files - shipped == set(), package
+        assert getattr(paths, folder.upper()) == REPO / folder      # the checkout's, used in place
+    assert paths.DATA == REPO and paths.CHECKOUT == REPO
 
 
 def test_every_sub_package_says_what_it_is_for_and_may_import():

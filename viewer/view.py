@@ -18,7 +18,7 @@ import math
 import os
 from pathlib import Path
 
-from ..runner.common.cliargs import number
+from ..runner.common.cliargs import input_path, number
 from ..runner.common.errors import InputError, KaxanError, SetupError
 
 os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")  # also when `viewer` resolves as a namespace package
@@ -135,11 +135,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     look = parser.add_argument_group("scene and view")
     look.add_argument("--view", choices=("orbit", "front", "split"), default="orbit", help="initial view")
     look.add_argument("--size", type=_size, default=(1280, 720), metavar="WxH", help="window / image size")
-    look.add_argument("--scenario", type=Path, default=None, metavar="TOML",
+    look.add_argument("--scenario", type=input_path, default=None, metavar="TOML",
                       help="read the scene from the scenario's [viewer] section "
                            "(platform = true, platform_x, platform_y [m], seabed_depth [m]); options below override")
     look.add_argument("--seabed", type=number(above=0, at_most=1e5), default=None, metavar="M",
-                      help="sea-bottom depth [m] (default 20)")
+                      help="sea-bottom depth [m] (default: fmus/KaxanROV.fmu's seabed_depth)")
     look.add_argument("--platform", action="store_true", default=None,
                       help="show the oil platform (thesis 'Buildings')")
     look.add_argument("--platform-at", type=number(at_least=-1e5, at_most=1e5), nargs=2, default=None,
@@ -196,18 +196,19 @@ def scenario_scene(path: Path) -> dict:
 
 def scene_config_of(path, seabed=None) -> "SceneConfig":
     """The scene of one scenario file (its [viewer] section and exercise markers)."""
-    from ..runner.formats.scenario import DEFAULT_SEABED_DEPTH
+    from ..runner.formats.scenario import site_defaults
     from .scene import SceneConfig
     kw = scenario_scene(Path(path))
     if seabed is not None:
         kw["seabed_depth"] = seabed
-    kw.setdefault("seabed_depth", DEFAULT_SEABED_DEPTH)
+    kw.setdefault("seabed_depth", site_defaults()["seabed_depth"])
     return SceneConfig(**kw)
 
 
 def scene_config(args):
     """The scene the parsed options describe: --scenario's [viewer] section, then
-    --seabed, --platform, --platform-at on top (default sea bottom 20 m); a SceneConfig."""
+    --seabed, --platform, --platform-at on top (default sea bottom: the shipped FMU's
+    seabed_depth); a SceneConfig."""
     from .scene import SceneConfig
     kw = scenario_scene(args.scenario) if args.scenario is not None else {}
     if args.seabed is not None:
@@ -216,8 +217,8 @@ def scene_config(args):
         kw["platform"] = True
     if args.platform_at is not None:
         kw["platform_position"] = tuple(args.platform_at)
-    from ..runner.formats.scenario import DEFAULT_SEABED_DEPTH
-    kw.setdefault("seabed_depth", DEFAULT_SEABED_DEPTH)
+    from ..runner.formats.scenario import site_defaults
+    kw.setdefault("seabed_depth", site_defaults()["seabed_depth"])
     return SceneConfig(**kw)
 
 
@@ -312,7 +313,7 @@ def main(args) -> int:
 def window(args) -> int:
     from ..runner.common.osutil import display_available
 
-    from .app import App, DemoSource
+    from .app import App, DemoSource, WindowOpenError
     link = None
     if args.replay is not None:
         from .replay import Replay, ReplaySource
@@ -347,10 +348,12 @@ def window(args) -> int:
     app.show_hud = not args.no_hud
     try:
         status = app.run(duration=args.duration, save_on_exit=args.save_on_exit)
+    except WindowOpenError:
+        raise                      # "cannot open the viewer window: ...": no display or no GL here
     except Exception as exc:
         import pygame
-        if isinstance(exc, pygame.error):
-            raise SetupError(f"cannot open the viewer window: {exc}") from None
+        if isinstance(exc, pygame.error):     # once open: the window failed, it did not "not open"
+            raise RuntimeError(f"the viewer window failed while running: {exc}") from None
         raise
     scale = "auto" if app.render_scale is None else f"{app.render_scale:g}"  # None: no window opened
     print(f"{app.frames} frames, {app.measured_fps:.1f} frames/s at {app.size[0]}x{app.size[1]}, "
@@ -361,6 +364,9 @@ def window(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from ..runner.common.cliargs import harden
+
     parser = argparse.ArgumentParser(prog="python -m kaxan.viewer", description="3D view of the KAXAN ROV")
     add_arguments(parser)
+    harden(parser)      # the same checked types as `kaxan view`
     return parser

@@ -35,8 +35,9 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..common.osutil import temporary_folder
+from ..common.paths import KAXAN_FMU, shown
 
-DEFAULT_FMU = "fmus/KaxanROV.fmu"
+DEFAULT_FMU = KAXAN_FMU      # the shipped one, wherever the package is installed
 
 
 def bench_inputs() -> dict:
@@ -48,12 +49,14 @@ def bench_inputs() -> dict:
 
 @dataclass
 class BenchContext:
-    fmu: str = DEFAULT_FMU
+    fmu: str | Path = DEFAULT_FMU
     seconds: float = 10.0      # simulated seconds per stepping measurement
     realtime_seconds: float = 5.0
     step: float = 0.01         # thesis test mode: 10 ms communication steps
     csv_rows: int = 1_000_000  # rows of the telemetry file of measure_big_telemetry
     baseline_fmu: str | None = None   # fmu_speed: the same figures of this FMU, and the ratios
+    load_seconds: float = 60.0  # centre_load: wall seconds of the stations' load
+    postgres_url: str | None = None   # centre_load: a PostgreSQL server (else $KAXAN_TEST_POSTGRES_URL)
 
 
 # name -> (target "module:function", description, unit of a single-number result)
@@ -80,7 +83,7 @@ def _resolve(target: str):
 
 
 def fmu_path(ctx: BenchContext) -> Path:
-    """ctx.fmu as given, else relative to the repository; FileNotFoundError if absent."""
+    """ctx.fmu as given, else the shipped file it names; FileNotFoundError if absent."""
     from ..common.paths import existing_fmu
 
     return existing_fmu(ctx.fmu)
@@ -299,11 +302,12 @@ def measure_realtime_lateness(ctx: BenchContext) -> dict:
 
 
 def add_arguments(p) -> None:
-    from ..common.cliargs import integer, number, path
+    from ..common.cliargs import input_path, integer, number, path
 
     p.epilog = ("exit status: the number of failed or unknown measurements, at most 255 "
                 "(0 = all ran)")
-    p.add_argument("--fmu", type=path(), default=DEFAULT_FMU, help=f"FMU to step (default {DEFAULT_FMU})")
+    p.add_argument("--fmu", type=input_path, default=DEFAULT_FMU,
+                   help=f"FMU to step (default: the shipped {shown(DEFAULT_FMU)})")
     p.add_argument("--only", nargs="+", metavar="NAME", help="run only these measurements")
 
     p.add_argument("--seconds", type=number(above=0, at_most=1e6), default=10.0,
@@ -312,10 +316,14 @@ def add_arguments(p) -> None:
                    help="wall seconds of the 100 Hz real-time loop (default 5)")
     p.add_argument("--csv-rows", type=integer(at_least=1000, at_most=100_000_000), default=1_000_000,
                    help="rows of the telemetry CSV that big_telemetry plots and replays (default 1e6)")
-    p.add_argument("--baseline-fmu", type=path(), metavar="FMU",
+    p.add_argument("--baseline-fmu", type=input_path, metavar="FMU",
                    help="fmu_speed also measures this FMU and prints new/old ratios, trajectory "
                         "compares with it too "
                         "(e.g. the FMU of an earlier commit: git show REV:fmus/KaxanROV.fmu > old.fmu)")
+    p.add_argument("--load-seconds", type=number(above=0, at_most=1e5), default=60.0,
+                   help="centre_load: seconds of 20 stations' load on one kaxan server (default 60)")
+    p.add_argument("--postgres", metavar="URL", help="centre_load: a PostgreSQL server to measure beside "
+                   "SQLite (default $KAXAN_TEST_POSTGRES_URL; tools/postgres-test-server starts one)")
     p.add_argument("--json", type=path(), metavar="FILE", help="write the figures as JSON")
     p.add_argument("--list", action="store_true", help="list the registered measurements")
 
@@ -351,7 +359,8 @@ def main(args) -> int:
             print(f"{name:22s} {target:40s} {desc}")
         return 0
     ctx = BenchContext(fmu=args.fmu, seconds=args.seconds, realtime_seconds=args.realtime_seconds,
-                       csv_rows=args.csv_rows, baseline_fmu=args.baseline_fmu)
+                       csv_rows=args.csv_rows, baseline_fmu=args.baseline_fmu,
+                       load_seconds=args.load_seconds, postgres_url=args.postgres)
     figures, failures = run_measurements(ctx, args.only)
     if args.json:
         from ..common.outputs import write_atomic
@@ -415,6 +424,9 @@ register("realtime_lateness", "kaxan.runner.bench:measure_realtime_lateness",
          "real-time loop at 100 Hz: late steps, wake-up lateness p50/p99")
 register("sweep_throughput", "kaxan.runner.sweep.bench:measure_sweep_throughput",
          "kaxan sweep runs/s, 1 and 2 workers, local process pool and Dask LocalCluster")
+register("controller_step_cost", "kaxan.runner.bench.controller:measure_controller_step_cost",
+         "the runner's set + step + get with KaxanAutopilot.fmu in place of the built-in holds, in this "
+         "process (CPU) and in its own (wall), beside the vehicle alone, interleaved")
 register("system_step_cost", "kaxan.runner.bench.system:measure_step_cost",
          "systems/kaxan-tether.xml steps/s (Jacobi, Gauss-Seidel) vs the vehicle FMU alone, same run")
 register("coupling_difference", "kaxan.runner.bench.system:measure_coupling_difference",
@@ -423,3 +435,6 @@ register("big_telemetry", "kaxan.runner.bench:measure_big_telemetry",
          "peak memory of kaxan plot / view --replay on a 1e6-row telemetry CSV (vs 1000 rows)")
 register("viewer_fps", "kaxan.viewer.bench:orbit_fps",
          "viewer frames/s, scripted orbit rendered offscreen at 1280x720", unit="frames/s")
+register("centre_load", "kaxan.runner.centre.bench:centre_load",
+         "kaxan server with 1e4 attempts, 20 stations uploading and reporting state for 60 s: p99 latency, "
+         "uploads lost (SQLite, PostgreSQL)")

@@ -4,7 +4,8 @@ For every model in ``fmus/manifest.toml`` and every FMI version it lists::
 
     rumoca compile <source> --model <model> --target fmi2|fmi3   (source FMU, C only)
     normalise  -> reproducible GUID / instantiationToken, modelIdentifier = name, units,
-                  DefaultExperiment, source hash recorded in VendorAnnotations / Annotations
+                  DefaultExperiment, version = the library's version annotation,
+                  source hash recorded in VendorAnnotations / Annotations
     patch      -> runner/build/patches.py: logging, init-only parameters, substep budget,
                   settle cache, derivative reuse, last-stage settle, batch record,
                   API guard, FMU state (each checks its anchor in rumoca's output)
@@ -34,9 +35,11 @@ from pathlib import Path
 
 from ..common.errors import EXIT_MODEL, InputError, KaxanError
 from ..common.osutil import temporary_folder
-from ..common.paths import REPO
+from ..common.paths import GET_CHECKOUT, REPO
 from . import binaries, patches
 
+# REPO: the checkout, modelica/ and fmus/ side by side (an installed wheel has the FMUs and the
+# manifest under paths.DATA, but no modelica/: main says so); tests point it elsewhere
 MANIFEST = REPO / "fmus" / "manifest.toml"
 RUMOCA_VERSION = "0.10.2"
 TOOL_NAME = "kaxan-build"
@@ -61,6 +64,9 @@ class FmuSpec:
     model: str
     source: Path
     fmi: tuple[str, ...] = FMI_VERSIONS
+    #: libraries the source uses beyond its own package (rumoca --source-root): a student's
+    #: controller extends KaxanROV.Control.Interfaces.Controller from modelica/KaxanROV
+    libraries: tuple[Path, ...] = ()
 
     @property
     def package_dir(self) -> Path:
@@ -100,19 +106,22 @@ def read_manifest(path: Path = MANIFEST) -> list[FmuSpec]:
 
 
 def find_rumoca() -> Path:
-    """$RUMOCA, then ../shared/bin/rumoca beside the repository, then PATH."""
+    """$RUMOCA, then ../shared/bin/rumoca beside the checkout, then PATH."""
     candidates = []
     if os.environ.get("RUMOCA"):
         candidates.append(Path(os.environ["RUMOCA"]))
-    candidates.append(REPO.parent / "shared" / "bin" / "rumoca")
+    shared = REPO.parent / "shared" / "bin" / "rumoca"
+    if (REPO / "modelica").is_dir():
+        candidates.append(shared)
     on_path = shutil.which("rumoca")
     if on_path:
         candidates.append(Path(on_path))
     for candidate in candidates:
         if candidate.is_file() and os.access(candidate, os.X_OK):
             return candidate
+    looked = f"$RUMOCA, {shared}, PATH" if (REPO / "modelica").is_dir() else "$RUMOCA, PATH"
     raise BuildError(
-        f"rumoca {RUMOCA_VERSION} CLI not found (looked at $RUMOCA, {REPO.parent / 'shared/bin/rumoca'}, PATH). "
+        f"rumoca {RUMOCA_VERSION} CLI not found (looked at {looked}). "
         "The PyPI wheel lacks FMI export: build the CLI with tools/build-rumoca "
         "(about 35 min) and put it on PATH or point $RUMOCA at it.")
 
@@ -124,13 +133,20 @@ def source_files(package_dir: Path) -> list[Path]:
     return sorted(files, key=lambda p: p.relative_to(package_dir).as_posix())
 
 
-def source_hash(package_dir: Path) -> str:
-    """sha256 over the relative paths and contents of the package's sources."""
+def source_hash(package_dir: Path, libraries: tuple[Path, ...] = ()) -> str:
+    """sha256 over the relative paths and contents of the package's sources (and of the
+    libraries it uses: a controller built on KaxanROV changes with it)."""
     digest = hashlib.sha256()
-    for path in source_files(package_dir):
-        rel = path.relative_to(REPO).as_posix()
-        digest.update(rel.encode() + b"\0" + path.read_bytes() + b"\0")
+    for folder in (package_dir, *libraries):
+        base = REPO if folder.resolve().is_relative_to(REPO.resolve()) else folder.parent
+        for path in source_files(folder):
+            rel = path.resolve().relative_to(base.resolve()).as_posix()
+            digest.update(rel.encode() + b"\0" + path.read_bytes() + b"\0")
     return digest.hexdigest()
+
+
+def _roots(spec: FmuSpec) -> list[str]:
+    return [arg for library in spec.libraries for arg in ("--source-root", str(library))]
 
 
 def _strip_ansi(text: str) -> str:
@@ -157,7 +173,7 @@ def _summarise_rumoca_error(output: str) -> str:
 
 def run_rumoca(rumoca: Path, spec: FmuSpec, out_dir: Path, fmi: str = FMI2) -> Path:
     """Compile one model to an unpacked source FMU of that FMI version; return its directory."""
-    command = [str(rumoca), "compile", str(spec.source), "--model", spec.model,
+    command = [str(rumoca), "compile", str(spec.source), "--model", spec.model, *_roots(spec),
                "--target", "fmi2" if fmi == FMI2 else "fmi3", "--output", str(out_dir)]
     result = subprocess.run(command, capture_output=True, text=True,
                             env={**os.environ, "NO_COLOR": "1"})
@@ -176,7 +192,7 @@ def flat_model(rumoca: Path, spec: FmuSpec) -> dict:
 
     with temporary_folder("kaxan-build-") as tmp:
         out = Path(tmp) / "flat.json"
-        command = [str(rumoca), "compile", str(spec.source), "--model", spec.model,
+        command = [str(rumoca), "compile", str(spec.source), "--model", spec.model, *_roots(spec),
                    "--emit", "flat-json", "--output", str(out)]
         result = subprocess.run(command, capture_output=True, text=True,
                                 env={**os.environ, "NO_COLOR": "1"})
@@ -213,6 +229,53 @@ def experiment_annotation(spec: FmuSpec) -> dict[str, str]:
     return {fmi: repr(float(values[key])) for key, fmi in _EXPERIMENT_KEYS.items() if key in values}
 
 
+def library_version(spec: FmuSpec) -> str | None:
+    """The ``version="..."`` of the library's top-level annotation in its package.mo (MSL
+    style: ``annotation(version="0.1.0", versionDate="...", Documentation(...))``), or None;
+    it becomes the FMU's modelDescription ``version`` (an optional attribute: a library without
+    the annotation gives FMUs without it).  A ``version`` nested deeper (``uses(Lib(version=
+    ...))``) or inside a string or comment is not it."""
+    path = spec.package_dir / "package.mo"
+    shown = path.relative_to(REPO) if path.is_relative_to(REPO) else path
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise BuildError(f"{shown}: {exc.strerror or exc}") from exc
+    strings: list[str] = []
+
+    def hold(match) -> str:           # strings first: a URL in the Documentation holds '//'
+        strings.append(match.group(1))
+        return f'"{len(strings) - 1}"'
+
+    plain = re.sub(r'"((?:[^"\\]|\\.)*)"', hold, text)
+    plain = re.sub(r"//[^\n]*|/\*.*?\*/", " ", plain, flags=re.S)
+    for match in re.finditer(r"\bannotation\s*\(", plain):
+        depth, start, arguments = 1, match.end(), []
+        for i in range(match.end(), len(plain)):
+            if plain[i] == "(":
+                depth += 1
+            elif plain[i] == ")":
+                depth -= 1
+            if depth == 1 and plain[i] == "," or depth == 0:
+                arguments.append(plain[start:i])
+                start = i + 1
+            if depth == 0:
+                break
+        for argument in arguments:
+            found = re.fullmatch(r'\s*version\s*=\s*"(\d+)"\s*', argument)
+            if found:
+                return strings[int(found.group(1))]
+    return None
+
+
+def _set_version(root: ET.Element, spec: FmuSpec) -> None:
+    version = library_version(spec)
+    if version is not None:
+        root.set("version", version)
+    elif "version" in root.attrib:
+        del root.attrib["version"]
+
+
 def normalise(fmu_dir: Path, spec: FmuSpec, digest: str, variables: dict[str, dict],
               experiment: dict[str, str]) -> None:
     """Rewrite rumoca's output in place so it is reproducible and self-describing."""
@@ -231,6 +294,7 @@ def normalise(fmu_dir: Path, spec: FmuSpec, digest: str, variables: dict[str, di
     _drop_independent_time(root)
     root.set("modelName", spec.model)
     root.set("generationTool", f"Rumoca {RUMOCA_VERSION} + {TOOL_NAME}")
+    _set_version(root, spec)
     units = set()
     for sv in root.iter("ScalarVariable"):
         real = sv.find("Real")
@@ -287,6 +351,7 @@ def normalise_fmi3(fmu_dir: Path, spec: FmuSpec, digest: str, variables: dict[st
     root = ET.parse(md_path).getroot()
     root.set("modelName", spec.model)
     root.set("generationTool", f"Rumoca {RUMOCA_VERSION} + {TOOL_NAME}")
+    _set_version(root, spec)
     units = set()
     for node in root.find("ModelVariables"):
         info = variables.get(node.get("name"), {})
@@ -385,7 +450,7 @@ def compile_sources(spec: FmuSpec, work: Path, rumoca: Path | None = None, fmi: 
     """rumoca + normalisation + patches (but ``skip_patches``): the reproducible unpacked
     source FMU under work/."""
     rumoca = rumoca or find_rumoca()
-    digest = source_hash(spec.package_dir)
+    digest = source_hash(spec.package_dir, spec.libraries)
     flat = flat if flat is not None else flat_model(rumoca, spec)
     fmu_dir = run_rumoca(rumoca, spec, work / f"rumoca-fmi{fmi[0]}", fmi)
     (normalise if fmi == FMI2 else normalise_fmi3)(fmu_dir, spec, digest, flat["variables"],
@@ -495,7 +560,14 @@ def check_one(spec: FmuSpec, fmu_dir: Path, rumoca: Path | None, fmi: str = FMI2
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("names", nargs="*", help="FMU names from fmus/manifest.toml (default: all)")
-    parser.add_argument("--out", type=Path, default=REPO / "fmus", help="output folder (default fmus/)")
+    parser.add_argument("--out", type=Path, default=None,
+                        help="output folder (default fmus/; with --source the current folder)")
+    parser.add_argument("--source", type=Path, metavar="PACKAGE.mo",
+                        help="build your own model instead of the manifest's: a package.mo (or .mo file) "
+                             "whose classes may use the KaxanROV library, e.g. a controller extending "
+                             "KaxanROV.Control.Interfaces.Controller (README \"Controllers\")")
+    parser.add_argument("--model", metavar="CLASS", help="with --source: the class to export, e.g. MyControllers.Depth")
+    parser.add_argument("--name", help="with --source: the FMU's name (default: the class's last name)")
     parser.add_argument("--check", action="store_true",
                         help="build nothing; report FMUs that are stale or differ from a rebuild")
     parser.add_argument("--no-rumoca", action="store_true",
@@ -513,8 +585,64 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              f"{','.join(binaries.DEFAULT_PLATFORMS)}; win64 needs mingw-w64)")
 
 
+LIBRARY = REPO / "modelica" / "KaxanROV"
+
+
+def _build_own(args) -> int:
+    """``kaxan build --source FILE --model CLASS``: one FMU of the user's own model, built as the
+    shipped ones are (normalised, patched, linux64 and win64 binaries), with the KaxanROV library
+    on rumoca's source path."""
+    if args.source is None or args.model is None:
+        raise InputError("--source and --model go together (the .mo file and the class to export)")
+    if args.names or args.check:
+        raise InputError("--source builds one model of yours: no manifest names, no --check")
+    source = args.source.resolve()
+    if not source.is_file() or source.suffix != ".mo":
+        raise InputError(f"--source {args.source}: no such Modelica file (.mo)")
+    if not re.fullmatch(r"[A-Za-z_]\w*(\.[A-Za-z_]\w*)*", args.model):
+        raise InputError(f"--model {args.model!r}: not a Modelica class name (Package.Model)")
+    name = args.name or args.model.rsplit(".", 1)[-1]
+    if not re.fullmatch(r"[A-Za-z_]\w*", name):
+        raise InputError(f"--name {name!r}: an FMU name is letters, digits and _ (it is its modelIdentifier)")
+    spec = FmuSpec(name, args.model, source, tuple(args.fmi or FMI_VERSIONS), (LIBRARY,))
+    out = Path(args.out or ".").resolve()
+    platforms = tuple(p for p in args.platforms.split(",") if p)
+    unknown = set(platforms) - set(binaries.PLATFORMS)
+    if unknown:
+        raise InputError(f"--platforms: unknown platform(s) {', '.join(sorted(unknown))} "
+                         f"(known: {', '.join(binaries.PLATFORMS)})")
+    rumoca = find_rumoca()
+    flat = flat_model(rumoca, spec)
+    for fmi in spec.fmi:
+        print(f"[{name}] rumoca compile {spec.model} (FMI {fmi}) ...", flush=True)
+        target = build(spec, out, rumoca, fmi, platforms, flat)
+        print(f"[{name}] wrote {target}", flush=True)
+    return 0
+
+
+def missing_sources() -> str | None:
+    """None in a checkout; else one line saying what `kaxan build` lacks here and how to get it
+    (an installed package carries the built FMUs, not the Modelica sources)."""
+    if (REPO / "modelica").is_dir():
+        return None
+    try:
+        rumoca = f"rumoca {RUMOCA_VERSION} is at {find_rumoca()}"
+    except BuildError:
+        rumoca = f"rumoca {RUMOCA_VERSION} is not found either ($RUMOCA, PATH; the repository's tools/build-rumoca builds it)"
+    return (f"needs the Modelica sources (modelica/ beside fmus/, fmus/manifest.toml's sources), and "
+            f"this package is installed without them ({REPO} has the built FMUs only); {rumoca}. "
+            f"To rebuild the FMUs: {GET_CHECKOUT}, then `make fmus`")
+
+
 def main(args: argparse.Namespace) -> int:
     """Errors are one line "kaxan build: ..." (common.command): bad input 2, a failed build 1."""
+    missing = missing_sources()
+    if missing is not None:
+        raise InputError(missing)
+    if args.source is not None or args.model is not None:
+        return _build_own(args)
+    if args.out is None:
+        args.out = REPO / "fmus"
     specs = read_manifest()
     unknown = set(args.names) - {s.name for s in specs}
     if unknown:        # bad input (exit 2), not a failed build

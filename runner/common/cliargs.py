@@ -1,9 +1,11 @@
-"""Argument types for every number, path and word on the command line: checked before anything runs.
+"""Argument types for every number, path and word on the command line: checked before anything
+runs; an input file is relative to the current folder, else a shipped file.
 
 Usage::
 
-    from kaxan.runner.common.cliargs import number, integer, path
+    from kaxan.runner.common.cliargs import input_path, number, integer, path
 
+    p.add_argument("--scenario", type=input_path)                      # ./x.toml or scenarios/...
     p.add_argument("--duration", type=number(above=0, at_most=1e9))    # 0 < x <= 1e9
     p.add_argument("--speed", type=number(at_least=0, at_most=1e6))    # 0 <= x <= 1e6
     p.add_argument("--workers", type=integer(at_least=0, at_most=64))
@@ -14,6 +16,9 @@ option's name (argparse prefixes it) and the range: ``argument --duration: expec
 finite number > 0, got 'nan'``.  :func:`path` refuses an empty name (``--telemetry ''``
 would otherwise mean the current folder), one with a control character (a newline would
 split the one-line error that names it) and one longer than the system allows.
+:func:`input_path` is a :func:`path` (the same checks) that gives
+``scenarios/exercises/01-descend-hold.toml`` its meaning from any folder of an installed
+package (:func:`kaxan.runner.common.paths.shipped`).
 :func:`harden` makes the parser keep these rules whatever a module declared: a plain
 ``type=float`` becomes a finite :func:`number`, ``type=Path`` a :func:`path`, and an option
 without a type (a name, an address, a word) a :func:`text`, which refuses the empty string
@@ -26,10 +31,11 @@ import math
 import os
 from pathlib import Path
 
+from .paths import shipped
+
 #: longest path and file name (bytes) any command accepts (Linux' PATH_MAX and NAME_MAX)
 MAX_PATH_BYTES = 4095
 MAX_NAME_BYTES = 255
-
 
 def _describe(above, at_least, below, at_most) -> str:
     parts = []
@@ -104,26 +110,38 @@ def text(value: str) -> str:
     return value
 
 
+def _checked_path(value: str, what: str) -> Path:
+    if not value.strip():
+        raise argparse.ArgumentTypeError(f"expected a {what}, got {value!r} (an empty name)")
+    bad = _control_character(value)
+    if bad:
+        raise argparse.ArgumentTypeError(f"{value!r}: a {what} with the control character {bad}")
+    raw = os.fsencode(value)
+    if len(raw) > MAX_PATH_BYTES or any(len(part) > MAX_NAME_BYTES for part in raw.split(b"/")):
+        raise argparse.ArgumentTypeError(
+            f"{value[:60]!r}...: a {what} longer than this system allows "
+            f"({MAX_PATH_BYTES} bytes, {MAX_NAME_BYTES} a part)")
+    return Path(value)
+
+
 def path(what: str = "path"):
     """An argparse ``type=``: a file or folder name as a :class:`pathlib.Path` -- not empty,
     no control characters, within :data:`MAX_PATH_BYTES` (each part within
     :data:`MAX_NAME_BYTES`).  Whether it exists is the reader's to say (it names the file)."""
 
     def parse(value: str) -> Path:
-        if not value.strip():
-            raise argparse.ArgumentTypeError(f"expected a {what}, got {value!r} (an empty name)")
-        bad = _control_character(value)
-        if bad:
-            raise argparse.ArgumentTypeError(f"{value!r}: a {what} with the control character {bad}")
-        raw = os.fsencode(value)
-        if len(raw) > MAX_PATH_BYTES or any(len(part) > MAX_NAME_BYTES for part in raw.split(b"/")):
-            raise argparse.ArgumentTypeError(
-                f"{value[:60]!r}...: a {what} longer than this system allows "
-                f"({MAX_PATH_BYTES} bytes, {MAX_NAME_BYTES} a part)")
-        return Path(value)
+        return _checked_path(value, what)
 
     parse.__name__ = "path"
     return parse
+
+
+def input_path(value: str) -> Path:
+    """An argparse ``type=`` for an input file: a :func:`path` (the same checks), relative to
+    the current folder, or the shipped file it names when there is no such file here
+    (:func:`paths.shipped`).  Whether it exists is for the command's reader to say (one line
+    naming the file)."""
+    return shipped(_checked_path(value, "file name"))
 
 
 #: any finite float (what ``type=float`` becomes under :func:`harden`)

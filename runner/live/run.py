@@ -3,6 +3,7 @@
 Examples::
 
     kaxan run                                   # with a display: pick an exercise in the window
+    kaxan run --list                            # the exercises and their files (shipped with kaxan)
     kaxan run --scenario scenarios/exercises/01-descend-hold.toml
     kaxan run --test --duration 25 --headless   # thesis test mode, no display: CSV + plots
     kaxan run --fmu other/KaxanROV.fmu          # any FMU with the fmus/KaxanROV.md interface
@@ -33,7 +34,7 @@ when 47801 is taken, and exists only while a window is open), and it takes only 
 instructor's commands, behind a token, each connection limited, so nothing a console sends
 can pass for the trainee's input.
 
-Systems: ``--system FILE`` (an OSP-IS ``OspSystemStructure.xml``, runner/fmi/system.py) flies
+Systems: ``--system FILE`` (an OSP-IS ``OspSystemStructure.xml`` or an SSP ``.ssp``, runner/fmi/system.py) flies
 the coupled FMUs instead of one: the vehicle is the file's first simulator and takes the
 scenario and the operator's inputs; every FMU steps with the scenario's step.  ``--coupling``
 chooses the master's algorithm (:data:`DEFAULT_COUPLING`, see its comment); with a tether the
@@ -46,19 +47,21 @@ import sys
 import time
 from pathlib import Path
 
-from ..common.cliargs import number, path
+from ..common.cliargs import input_path, number, path
 from ..common.errors import InputError, SetupError
 from ..common.osutil import display_available
-from ..common.paths import REPO, existing_fmu
+from ..common.paths import KAXAN_FMU, existing_fmu, shown
 
-DEFAULT_FMU = "fmus/KaxanROV.fmu"
+DEFAULT_FMU = KAXAN_FMU     # the shipped one, wherever the package is installed
 #: Gauss-Seidel: the vehicle steps first, then the tether with the vehicle's new position; at
 #: the same cost (one step of each FMU) its coupling error is smaller than Jacobi's (kaxan
 #: bench: the tethered manoeuvre at 10 ms).  Jacobi is libcosim's algorithm, the one
 #: `kaxan validate --system` compares.
-DEFAULT_COUPLING = "gauss-seidel"
+from .flight import DEFAULT_COUPLING, DEFAULT_TIMEOUT, Flight  # noqa: E402
+from .window import WindowSupervisor  # noqa: E402
 WINDOW_TIMEOUT = 60.0     # s for the window to open (shader compilation on llvmpipe is slow)
 RUNS_DIR = "runs"         # the default telemetry folder (of the current directory), F12's too
+
 
 
 def add_arguments(p) -> None:
@@ -72,14 +75,26 @@ def add_arguments(p) -> None:
         line[4:] for line in (__doc__ or "").split("::", 1)[1].split("\n\n")[1].strip("\n").splitlines()) + \
         "\n\nkeys and gamepad mapping: README.md (key map), runner/README.md"
     p.formatter_class = argparse.RawDescriptionHelpFormatter
-    p.add_argument("--fmu", type=path(), default=None, help=f"FMU with the interface of fmus/KaxanROV.md (default {DEFAULT_FMU})")
-    p.add_argument("--system", type=path(), metavar="XML", help="fly an OSP-IS system file instead of one FMU "
+    p.add_argument("--fmu", type=input_path, default=None, help=f"FMU with the interface of fmus/KaxanROV.md (default: the shipped {shown(DEFAULT_FMU)})")
+    p.add_argument("--system", type=input_path, metavar="FILE", help="fly a system file (OSP-IS .xml or SSP .ssp) instead of one FMU "
                    "(systems/kaxan-tether.xml: the ROV on its umbilical); its first simulator is the vehicle")
     p.add_argument("--coupling", choices=("jacobi", "gauss-seidel"), default=None,
                    help=f"co-simulation master of --system (default {DEFAULT_COUPLING}: smaller coupling "
                         "error at the same cost; jacobi is libcosim's algorithm)")
-    p.add_argument("--scenario", type=path(), help="scenario or exercise TOML (scenarios/, scenarios/exercises/); "
+    p.add_argument("--controller", type=input_path, metavar="FMU",
+                   help="a controller FMU in place of the vehicle's built-in depth and heading holds "
+                        "(README \"Controllers\": fmus/KaxanAutopilot.fmu is the thesis' PIDs)")
+    p.add_argument("--isolate-controller", action="store_true",
+                   help="run the controller FMU in a process of its own: its crash or hang trips the "
+                        "failsafe instead of ending the run (a few hundred us a step more)")
+    p.add_argument("--controller-timeout", type=number(above=0, at_most=60.0), metavar="S",
+                   help="wall time one controller step may take before the failsafe trips (default: the "
+                        "step's real-time slot, step / speed, at least 50 ms in its own process; "
+                        f"{DEFAULT_TIMEOUT:g} s at --speed 0)")
+    p.add_argument("--scenario", type=input_path, help="scenario or exercise TOML (scenarios/, scenarios/exercises/); "
                    "default with a display: the exercise picker, else thesis mode defaults")
+    p.add_argument("--list", action="store_true",
+                   help="print the exercises (the window's list) with their files and exit")
     p.add_argument("--test", action="store_true",
                    help="test mode (thesis §3.6.5): fixed commands, 10 ms steps, for --duration")
     p.add_argument("--duration", type=number(above=0, at_most=1e9),
@@ -116,11 +131,14 @@ def add_arguments(p) -> None:
     p.add_argument("--no-card", action="store_true", help="no report card files (it is still printed)")
     p.add_argument("--mapping", default=None, metavar="NAME|TOML",
                    help="gamepad mapping: xbox360 (default), dualshock, thesis-directinput, or a file")
-    p.add_argument("--pad-script", type=path(), metavar="TOML",
+    p.add_argument("--pad-script", type=input_path, metavar="TOML",
                    help="replay timed pad events (scenarios/pad-scripts/*.toml) as if a pad were used")
     p.add_argument("--deadzone", type=number(at_least=0, below=1),
                    help="override the mapping's dead zone (0..1)")
     p.add_argument("--quiet", action="store_true", help="only the final summary")
+    from ..centre.station import add_arguments as add_records_arguments
+
+    add_records_arguments(p)       # --trainee, --server, --station, --db: the training centre's records
     p.epilog += ("\n\nexit status: 0 done, 1 FMU failure (an FMU call failed or the state "
                  "diverged) or no window, 2 bad input (arguments, files, FMU, an unwritable or "
                  "taken telemetry file, a full disk, an unknown --stream host), 130 interrupted "
@@ -151,8 +169,10 @@ def start_viewer(host: str, port: int, log=print, scenario: str | Path | None = 
         cmd += ["--scenario", str(Path(scenario).resolve())]
     if screenshots is not None:
         cmd += ["--screenshot-dir", str(Path(screenshots).resolve())]
-    try:
-        return subprocess.Popen(cmd, cwd=str(REPO), start_new_session=True)
+    from ..controls.gamepad import child_environment
+
+    try:    # in the user's folder, with the user's display
+        return subprocess.Popen(cmd, start_new_session=True, env=child_environment())
     except OSError as exc:
         log(f"cannot start the viewer: {exc}")
         return None
@@ -181,44 +201,19 @@ def _attempt_telemetry(args, scenario, attempt: int) -> str:
     return str(path)
 
 
-class _Window:
-    """The application window seen from here: the viewer process and its control peer (and the
-    instructor port, answered while the window shows a menu)."""
-
-    def __init__(self, proc, remote, log, instructor=None):
-        self.proc, self.remote, self.log = proc, remote, log
-        self.instructor = instructor
-
-    @property
-    def alive(self) -> bool:
-        return not self.remote.closed and (self.proc is None or self.proc.poll() is None)
-
-    def wait(self, want, timeout: float, keep_alive=None):
-        """Poll until ``want(actions)`` is true; returns the actions, or None (window gone/timeout)."""
-        t0 = time.monotonic()
-        while time.monotonic() - t0 < timeout:
-            actions = self.remote.poll()
-            if "window_closed" in actions or "quit" in actions or not self.alive:
-                return None
-            if want(actions):
-                return actions
-            if keep_alive is not None:
-                keep_alive()
-            if self.instructor is not None:
-                self.instructor.idle()
-            time.sleep(0.02)
-        return None
-
-
 def main(args) -> int:
     from ..fmi.archive import FMUError
+    from ..fmi.controller import ControllerError
     from ..fmi.session import FMUInterfaceError, require_interface
+    from ..fmi.system import SystemStructureError
     from ..formats.scenario import ScenarioError, default_scenario, load_scenario
 
     def log(msg):
         if not args.quiet:
             print(msg, file=sys.stderr)
 
+    if args.list:
+        return _list_exercises(log)
     mode = "test" if args.test else None
     headless = args.headless or not display_available()
     with_window = not headless and not args.no_viewer and not args.no_stream
@@ -248,19 +243,21 @@ def main(args) -> int:
     if test_mode:
         mapping = None                           # checked above; test mode reads no pad
 
-    system = None
+    system = system_controller = None
+    wiring: dict = {}
     if args.system:
-        from ..fmi.system import load_system
+        from ..fmi.system import load_system, split_controller
 
         if args.fmu:
             raise InputError("--fmu and --system: the system file names the vehicle's FMU "
                              "(its first simulator)")
-        system = load_system(args.system)        # SystemStructureError names the file
-        fmu_path = system.simulators[0].source
+        # SystemStructureError names the file
+        system, system_controller, wiring = split_controller(load_system(args.system))
+        fmu_path = existing_fmu(system.simulators[0].source)
     else:
         if args.coupling:
             raise InputError("--coupling needs --system")
-        fmu_path = existing_fmu(args.fmu or DEFAULT_FMU)
+        fmu_path = existing_fmu(args.fmu or DEFAULT_FMU)    # NoSuchFMU: "PATH: no such FMU"
     try:
         from ..fmi.archive import check_fmu
 
@@ -270,11 +267,14 @@ def main(args) -> int:
             check_fmu(other.source)
         if scenario is not None:
             scenario.validate(md)
+        flight = Flight(args, md, system, system_controller, wiring)
+        if scenario is not None:
+            flight.prepare(scenario)
         if not args.no_stream:       # an unresolvable --stream host fails now, not silently
             from ..formats.stream import resolve_address
 
             resolve_address(*args.stream)
-    except (FMUInterfaceError, ScenarioError, FMUError, InputError):
+    except InputError:       # FMUError, FMUInterfaceError, ScenarioError, ControllerError, ...
         raise
     except Exception as exc:  # fmpy's reader on a model description the archive check passed
         raise FMUError(f"{fmu_path}: cannot load: {exc}") from None
@@ -282,12 +282,33 @@ def main(args) -> int:
     instructor = None
     if not args.no_instructor:
         instructor = _open_instructor(args, log)
+    from ..centre.station import open_station
+
+    station = None
     try:
+        station = open_station(args, instructor, log)      # None without --trainee
         return _run(args, scenario, md, mapping, pad_script, fmu_path, with_window, picker, load, log,
-                    instructor, system)
+                    instructor, flight, station)
     finally:
+        if station is not None:
+            station.close()
         if instructor is not None:
             instructor.close("the run ended")
+
+
+def _list_exercises(log) -> int:
+    """`kaxan run --list`: the picker's entries, each with the file to give --scenario."""
+    from ..common.paths import PAD_SCRIPTS
+    from ..training.catalog import exercises
+
+    entries = exercises(log=log)
+    width = max((len(shown(e["path"])) for e in entries), default=0)
+    for e in entries:
+        limit = f"{e['time_limit']:g} s" if e["time_limit"] is not None else "no limit"
+        print(f"{shown(e['path']):<{width}}  {e['name']} ({limit})")
+    print(f"fly one from any folder: kaxan run --scenario FILE (scripted pilots for --pad-script: "
+          f"{shown(PAD_SCRIPTS / 'exercises')}/<exercise>-good.toml, -bad.toml)")
+    return 0
 
 
 def _open_instructor(args, log):
@@ -323,7 +344,7 @@ def _default_instructor():
 
 
 def _run(args, scenario, md, mapping, pad_script, fmu_path, with_window, picker, load, log, instructor,
-         system=None):
+         flight, station=None):
     from .app import RunConfig, Simulator
     from ..fmi.session import FMUParameterError, FMUSession
 
@@ -342,12 +363,13 @@ def _run(args, scenario, md, mapping, pad_script, fmu_path, with_window, picker,
             server = ControlServer(args.control[0], 0)
             log(f"control port {args.control[1]} busy ({exc.strerror}); using {server.address[1]}")
         remote = RemoteInput(server, log=log)
-        proc = start_viewer(*args.stream, log=log, scenario=args.scenario, control=server.address,
-                            mapping=args.mapping,     # F12 beside the telemetry, not in the checkout
-                            screenshots=Path(args.telemetry).parent if args.telemetry else RUNS_DIR)
-        window = _Window(proc, remote, log, instructor)
-        if proc is None or window.wait(lambda a: remote.ready, WINDOW_TIMEOUT) is None:
-            stop_viewer(proc)
+        screenshots = Path(args.telemetry).parent if args.telemetry else RUNS_DIR   # F12, beside the telemetry
+        window = WindowSupervisor(lambda: start_viewer(*args.stream, log=log, scenario=args.scenario,
+                                                       control=server.address, mapping=args.mapping,
+                                                       screenshots=screenshots),
+                                  remote, log=log, instructor=instructor)
+        if not window.open() or window.wait(lambda a: remote.ready, WINDOW_TIMEOUT, restart=False) is None:
+            window.stop()
             server.close()
             raise SetupError("the application window did not open (see its messages above); "
                              "`--headless` runs without one")
@@ -373,8 +395,10 @@ def _run(args, scenario, md, mapping, pad_script, fmu_path, with_window, picker,
             attempt += 1
             result, card, status = _attempt(args, scenario, attempt, fmu_path, md, mapping, pad_script,
                                             remote, window, log, RunConfig, Simulator, FMUSession,
-                                            FMUParameterError, instructor, system)
+                                            FMUParameterError, instructor, flight, station)
             if result is None or window is None or not window.alive:
+                if window is not None and window.gave_up and status == 0:
+                    status = 1
                 break
             nxt = result.next
             if not nxt and card is not None and result.exercise_state != "running":
@@ -389,7 +413,7 @@ def _run(args, scenario, md, mapping, pad_script, fmu_path, with_window, picker,
             break
     finally:
         if window is not None:
-            stop_viewer(window.proc)
+            window.stop()
             server.close()
     return status
 
@@ -406,7 +430,7 @@ def _pick(window, md, load, log):
     from ..training.catalog import exercises
 
     entries = exercises(log=log)
-    window.remote.send({"type": "catalog", "entries": entries})
+    window.show({"type": "catalog", "entries": entries})
     while True:
         window.remote.picked = None
         if window.wait(lambda a: "pick" in a, timeout=24 * 3600.0) is None:
@@ -417,7 +441,7 @@ def _pick(window, md, load, log):
             return sc
         except ScenarioError as exc:
             window.remote.send({"type": "error", "text": str(exc).splitlines()[0]})
-            window.remote.send({"type": "catalog", "entries": entries})
+            window.show({"type": "catalog", "entries": entries})
 
 
 def _after_debrief(window) -> str:
@@ -428,23 +452,16 @@ def _after_debrief(window) -> str:
 
 
 def _attempt(args, scenario, attempt, fmu_path, md, mapping, pad_script, remote, window, log,
-             RunConfig, Simulator, FMUSession, FMUParameterError, instructor=None, system=None):
+             RunConfig, Simulator, FMUSession, FMUParameterError, instructor=None, flight=None, station=None):
     """One run of a scenario: (RunResult or None, report card or None, exit status)."""
     from ..fmi.archive import FMUError
 
     test_mode = scenario.mode == "test"
+    system = flight.system
     try:   # the site of the scenario becomes the FMU's contact parameters (when it has them)
-        if system is not None:
-            from ..fmi.system import CoSimulation
-
-            session = CoSimulation(system, coupling=args.coupling or DEFAULT_COUPLING,
-                                   step_size=scenario.step, start_values=scenario.fmu_start_values(md))
-            log(f"system {system.path.name}: {', '.join(s.name for s in system.simulators)}, "
-                f"{session.coupling} coupling, step {scenario.step * 1e3:g} ms")
-        else:
-            session = FMUSession(fmu_path, step_size=scenario.step, start_values=scenario.fmu_start_values(md),
-                                 required=None, model_description=md)   # interface checked in main
-    except (FMUParameterError, InputError):     # names its culprit (a system file's: the file)
+        flight.prepare(scenario)
+        session = flight.session(scenario, fmu_path, log)
+    except InputError:       # FMUParameterError, ControllerError, a system file's: names its culprit
         raise
     except Exception as exc:
         raise FMUError(f"{fmu_path}: cannot load: {exc}") from None
@@ -455,6 +472,8 @@ def _attempt(args, scenario, attempt, fmu_path, md, mapping, pad_script, remote,
         refuse_inputs(telemetry, {"--fmu": fmu_path, "--scenario": args.scenario,
                                   "--mapping": getattr(mapping, "source", None),
                                   "--pad-script": args.pad_script, "--system": args.system,
+                                  "--controller": getattr(args, "controller", None) or (
+                                      flight.system_controller.source if flight.system_controller else None),
                                   **{f"--system {s.name}": s.source for s in (system.simulators if system else ())}},
                       what="telemetry")
     except BaseException:          # also Ctrl-C / SIGTERM: the extracted FMU goes with it
@@ -464,12 +483,12 @@ def _attempt(args, scenario, attempt, fmu_path, md, mapping, pad_script, remote,
                        telemetry=telemetry, stream=None if args.no_stream else args.stream,
                        stream_rate=args.stream_rate, use_input=not test_mode,
                        keyboard=False, mapping=mapping, pad_script=pad_script, remote=remote,
-                       quiet=args.quiet, instructor=instructor)
+                       quiet=args.quiet, instructor=instructor, window=window)
     sim = None
     try:
         sim = Simulator(config, session=session, log=log)
         if window is not None:
-            remote.send({"type": "started", "scenario": scenario.source, "name": scenario.name,
+            window.show({"type": "started", "scenario": scenario.source, "name": scenario.name,
                          "attempt": attempt})
             # the window loads this scenario's scene and says ready; the exercise starts
             # paused on its briefing there
@@ -484,7 +503,7 @@ def _attempt(args, scenario, attempt, fmu_path, md, mapping, pad_script, remote,
             sim.close()
         else:
             session.close()
-    print(f"{scenario.name} ({system.path if system is not None else fmu_path}):")
+    print(f"{scenario.name} ({args.system if system is not None else fmu_path}):")
     print(result.summary())
     if result.stream_sent:
         print(f"stream: {result.stream_sent} messages to {args.stream[0]}:{args.stream[1]}")
@@ -498,7 +517,9 @@ def _attempt(args, scenario, attempt, fmu_path, md, mapping, pad_script, remote,
         except ReportError as exc:
             print(f"report card: {exc}", file=sys.stderr)
         if card is not None and remote is not None and window.alive:
-            remote.send({"type": "debrief", "card": _card_message(card)})
+            window.show({"type": "debrief", "card": _card_message(card)})
+        if station is not None:        # the records (runner/centre): a finished or interrupted attempt
+            station.hand_over(card, scenario, telemetry)
     plots_dir = args.plots
     if plots_dir is None and test_mode and not args.no_plots:
         plots_dir = str(Path(telemetry).with_suffix("")) + "_plots"

@@ -10,7 +10,8 @@ Examples::
     kaxan sweep SPEC --plot                             # + metric-vs-parameter PNGs
 
 Spec format: ``sweeps/README.md`` and :mod:`kaxan.runner.sweep.spec`.  Results go to
-``--out STEM`` (default ``sweep-results/<spec name>``): ``STEM.csv``,
+``--out STEM`` (default ``sweep-results/<spec name>`` in the current folder, also for a
+shipped spec): ``STEM.csv``,
 ``STEM.parquet``, ``STEM.meta.json``, plots in ``STEM-plots/``.
 
 Exit status: 0 when every run finished with status ok, 1 when some runs
@@ -23,7 +24,7 @@ import argparse
 import os
 from pathlib import Path
 
-from ..common.cliargs import integer, number, path
+from ..common.cliargs import input_path, integer, number, path
 from ..common.errors import InputError
 
 #: --workers beyond this would start a process per worker for nothing (and exhaust the machine)
@@ -33,7 +34,8 @@ MAX_WORKERS = max(64, 4 * (os.cpu_count() or 1))
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.formatter_class = argparse.RawDescriptionHelpFormatter
     p.epilog = "examples:" + __doc__.split("Examples::", 1)[1].split("Spec format", 1)[0]
-    p.add_argument("spec", type=path(), help="sweep spec (TOML), e.g. sweeps/table_4_1.toml")
+    p.add_argument("spec", type=input_path, help="sweep spec (TOML), e.g. sweeps/table_4_1.toml "
+                   "(the shipped one when there is no such file here)")
     p.add_argument("--out", type=path(), metavar="STEM", help="result files STEM.csv/.parquet/.meta.json "
                    "(default sweep-results/<spec name>)")
     p.add_argument("--workers", type=integer(at_least=0, at_most=MAX_WORKERS), default=1, metavar="N",
@@ -53,8 +55,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=integer(at_least=0, at_most=2 ** 128 - 1), help="override the spec's seed")
     p.add_argument("--stop-time", type=number(above=0, at_most=1e9), help="override the spec's stop_time [s]")
     p.add_argument("--step", type=number(above=0, at_most=1e6), help="override the spec's communication step [s]")
-    p.add_argument("--fmu", type=path(), metavar="PATH", help="run this FMU instead of the spec's (FMI 2.0 "
+    p.add_argument("--fmu", type=input_path, metavar="PATH", help="run this FMU instead of the spec's (FMI 2.0 "
                    "or 3.0, e.g. fmus/KaxanROV-fmi3.fmu)")
+    p.add_argument("--controller", type=input_path, metavar="FMU",
+                   help="fly every run with this controller FMU in place of the vehicle's built-in holds "
+                        "(as the spec's controller = ...; README \"Controllers\")")
     p.add_argument("--plot", action="store_true",
                    help="draw metric-vs-parameter PNGs (thesis Figs 4.1/4.3/4.5/5.1/5.3/5.5 style)")
     p.add_argument("--plot-dir", type=path(), metavar="DIR", help="where the PNGs go (default STEM-plots/)")
@@ -80,12 +85,20 @@ def main(args: argparse.Namespace) -> int:
         fmu = Path(args.fmu).resolve()
         regular_file(fmu, InputError, missing="no such FMU", what="FMU")
         spec = dataclasses.replace(spec, fmu=fmu)
+    if args.controller:
+        import dataclasses
+
+        from ..common.config import regular_file
+
+        controller = Path(args.controller).resolve()
+        regular_file(controller, InputError, missing="no such FMU", what="controller FMU")
+        spec = dataclasses.replace(spec, controller=controller)
     if args.retry_failed and not args.resume:
         raise InputError("--retry-failed needs --resume")
     out = Path(args.out) if args.out else Path("sweep-results") / spec.name
     from ..common.outputs import refuse_inputs
 
-    inputs = {"the spec": spec.path, "the FMU": spec.fmu,
+    inputs = {"the spec": spec.path, "the FMU": spec.fmu, "the controller": spec.controller,
               "the reference table": (spec.reference or {}).get("file")}
     for suffix in (".csv", ".parquet", ".meta.json", ".lock"):
         refuse_inputs(out.with_name(out.name + suffix), inputs, what="sweep results")

@@ -42,7 +42,7 @@ sampling plan, the time grid and the metrics.  Example (the shipped ones are in
 Names in ``[vary]`` may also be run settings (``stop_time``, ``step``,
 ``tolerance``) or ``[scenario]`` fields.
 
-Instead of ``fmu`` a spec may name a co-simulation system, an OSP-IS file
+Instead of ``fmu`` a spec may name a co-simulation system, an OSP-IS file or an SSP archive
 (:mod:`kaxan.runner.fmi.system`)::
 
     system = "../systems/kaxan-tether.xml"
@@ -51,7 +51,14 @@ Instead of ``fmu`` a spec may name a co-simulation system, an OSP-IS file
     "tether.EA" = [5e4, 1e5, 2e5]   # "<simulator>.<name>": another FMU of the file
     x_start = [2.0, 4.0]            # unqualified: the first simulator (the vehicle)
 
-and then every name (start, vary, events, metric signals) may be qualified the same way.  Everything is checked against the
+and then every name (start, vary, events, metric signals) may be qualified the same way.
+
+``controller = "../fmus/KaxanAutopilot.fmu"`` (with ``fmu`` or ``system``) flies every run with a
+controller FMU in place of the vehicle's built-in holds, connected by name as ``kaxan run
+--controller`` connects it (kaxan.runner.fmi.controller): the operator's names (``depth_ref``,
+``depth_hold``, ``V1_cmd`` ...) and the names the vehicle and the controller share (``depth_Kp``,
+``z_start``) reach it; a name only it has is ``"controller.<name>"`` (``"controller.lambda"``).  A system file that couples a controller to its vehicle
+(systems/kaxan-autopilot.xml) is flown the same way.  Everything is checked against the
 FMU's modelDescription before a single run starts; bad input raises
 :class:`SpecError` naming the file and the key.
 
@@ -77,6 +84,7 @@ from ..common import metrics as _metrics
 from ..thesis import tables as _thesis_data
 from ..common.errors import InputError
 from ..common.osutil import read_toml
+from ..common.paths import shipped
 
 #: a sweep of more runs is refused up front (the runs and their rows are held in memory)
 MAX_RUNS = 1_000_000
@@ -92,7 +100,7 @@ DISTRIBUTIONS = {
     "randint": ("low", "high"),  # inclusive integers
 }
 COUPLINGS = ("gauss-seidel", "jacobi")
-_TOP_KEYS = {"fmu", "system", "coupling", "name", "description", "scenario_file", "sampling", "samples", "seed",
+_TOP_KEYS = {"fmu", "system", "coupling", "controller", "name", "description", "scenario_file", "sampling", "samples", "seed",
              "start", "vary",
              "scenario", "event", "metric", "reference", "diverge_limit", "run_timeout",
              "batch", "record", "recording", *RUN_SETTINGS}
@@ -171,8 +179,9 @@ class SweepSpec:
     batch: int | None
     reference: dict | None        # {"file": Path, "title": str, "label": str}
     raw: dict
-    system: Path | None = None    # an OSP-IS system file instead of one FMU
+    system: Path | None = None    # a system file (OSP-IS or SSP) instead of one FMU
     coupling: str = COUPLINGS[0]
+    controller: Path | None = None  # a controller FMU in place of the vehicle's built-in holds
     recording: str = RECORDINGS[0]   # "dense": samples from the integrator's continuous extension
 
     @property
@@ -216,9 +225,9 @@ def parse_spec(raw: dict, path: str | Path | None = None) -> SweepSpec:
         if "fmu" in raw:
             raise err("fmu/system", "name either an FMU or a system file, not both")
         if not isinstance(raw["system"], str) or not raw["system"] or "\0" in raw["system"]:
-            raise err("system", f"must be the path of an OSP-IS system file (a string), got {raw['system']!r}")
+            raise err("system", f"must be the path of a system file (OSP-IS .xml or SSP .ssp, a string), got {raw['system']!r}")
         system = Path(raw["system"])
-        system = system if system.is_absolute() else (base / system).resolve()
+        system = shipped(system, base).resolve()      # beside the spec, else a shipped file
         from ..fmi.system import SystemStructureError, load_system
 
         try:
@@ -228,6 +237,13 @@ def parse_spec(raw: dict, path: str | Path | None = None) -> SweepSpec:
         raw = {**raw, "fmu": str(structure.simulators[0].source)}
     elif "coupling" in raw:
         raise err("coupling", "needs system = '<OSP-IS file>'")
+    controller = None
+    if "controller" in raw:
+        if not isinstance(raw["controller"], str) or not raw["controller"] or "\0" in raw["controller"]:
+            raise err("controller", f"must be the path of a controller FMU (a string), got {raw['controller']!r}")
+        controller = shipped(Path(raw["controller"]), base).resolve()
+        if not controller.is_file():
+            raise err("controller", f"{raw['controller']}: no such file ({controller})")
     coupling = raw.get("coupling", COUPLINGS[0])
     if coupling not in COUPLINGS:
         raise err("coupling", f"must be one of {', '.join(COUPLINGS)}, got {coupling!r}")
@@ -242,9 +258,7 @@ def parse_spec(raw: dict, path: str | Path | None = None) -> SweepSpec:
                           or ".." in raw["name"]):
         raise err("name", f"must be a plain file name (letters, digits, _ . -), got {raw['name']!r}:"
                           " it names the result files")
-    fmu = Path(raw["fmu"])
-    if not fmu.is_absolute():
-        fmu = (base / fmu).resolve()
+    fmu = shipped(raw["fmu"], base).resolve()         # beside the spec, else a shipped file
 
     base_start, base_events, scenario_digest = {}, [], None
     if "scenario_file" in raw:
@@ -388,7 +402,7 @@ def parse_spec(raw: dict, path: str | Path | None = None) -> SweepSpec:
         diverge_limit=diverge_limit, run_timeout=run_timeout,
         batch=batch, reference=reference,
         raw=raw if scenario_digest is None else {**raw, "scenario_sha256": scenario_digest},
-        system=system, coupling=coupling, recording=recording)
+        system=system, coupling=coupling, recording=recording, controller=controller)
 
 
 def _training_scenario(value, base: Path, err):
@@ -398,8 +412,7 @@ def _training_scenario(value, base: Path, err):
     events, its duration/step the default stop_time/step."""
     from ..formats.scenario import ScenarioError, load_scenario
 
-    path = Path(value)
-    path = path if path.is_absolute() else (base / path).resolve()
+    path = shipped(value, base).resolve()             # beside the spec, else a shipped file
     try:
         sc = load_scenario(path, mode="test")
     except ScenarioError as exc:

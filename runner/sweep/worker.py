@@ -89,6 +89,8 @@ def make_job(spec: SweepSpec) -> Job:
     def err(key: str, msg: str) -> SpecError:
         return SpecError(f"{where}: {key}: {msg}", key=key, detail=msg)
 
+    if spec.controller is not None:
+        spec = _with_controller(spec, err)
     if spec.system is not None:
         return _system_job(spec, err)
     if not spec.fmu.is_file():
@@ -138,7 +140,6 @@ def _system_job(spec: SweepSpec, err) -> Job:
     atexit.register(shutil.rmtree, tmp, True)
     try:
         digest = hashlib.sha256(spec.system.read_bytes())
-        text = spec.system.read_text(encoding="utf-8")
         models = []
         for i, sim in enumerate(structure.simulators):
             copy = os.path.join(tmp, f"{i}-{sim.source.name}")
@@ -151,7 +152,7 @@ def _system_job(spec: SweepSpec, err) -> Job:
             except FMUError as exc:
                 raise err("system", f"{spec.system}: {sim.name}: {sim.source}: "
                                     f"{str(exc).split(': ', 1)[-1]}") from None
-        snapshot = _rewrite_sources(text, structure, tmp)
+        snapshot = _rewrite_sources(structure, tmp)
         job = _check(spec, os.path.join(tmp, f"0-{structure.simulators[0].source.name}"),
                      digest.hexdigest(), _SystemModel(structure, models), err)
         job.system_path = snapshot
@@ -162,19 +163,52 @@ def _system_job(spec: SweepSpec, err) -> Job:
         raise
 
 
-def _rewrite_sources(text: str, structure, folder: str) -> str:
-    """The system file with each simulator's source naming its snapshot copy."""
-    import xml.etree.ElementTree as ET
+def _with_controller(spec: SweepSpec, err) -> SweepSpec:
+    """The spec with its controller FMU as a system: the vehicle (or the spec's system, an OSP-IS
+    file or an SSP archive) and the controller, connected by name
+    (kaxan.runner.fmi.controller.load_controller checks it); the worker takes the controller out
+    again and steps it as a ControlledSession."""
+    import dataclasses
 
-    root = ET.fromstring(text)
-    names = {s.name: i for i, s in enumerate(structure.simulators)}
-    for el in root.iter():
-        if el.tag.rsplit("}", 1)[-1] == "Simulator" and el.get("name") in names:
-            i = names[el.get("name")]
-            el.set("source", f"{i}-{structure.simulators[i].source.name}")
-    path = os.path.join(folder, "system.xml")
-    ET.ElementTree(root).write(path, encoding="utf-8", xml_declaration=True)
-    return path
+    from ..fmi.archive import FMUError, read_model
+    from ..fmi.controller import ControllerError, load_controller
+    from ..fmi.system import (Connection, Simulator, SystemStructure, SystemStructureError, load_system,
+                              split_controller, write_osp)
+
+    structure = None
+    if spec.system is not None:
+        try:
+            structure = load_system(spec.system)
+            if split_controller(structure)[1] is not None:
+                raise err("controller", f"{spec.system} has a controller of its own: one at a time")
+        except SystemStructureError as exc:
+            raise err("system", str(exc)) from None
+    try:
+        vehicle_md = read_model(spec.fmu)
+        ctrl = load_controller(spec.controller, vehicle_md, spec.fmu.name)
+    except (FMUError, ControllerError) as exc:
+        raise err("controller", str(exc)) from None
+    if structure is None:
+        structure = SystemStructure(path=spec.fmu, start_time=0.0, step_size=spec.settings["step"],
+                                    simulators=[Simulator("vehicle", spec.fmu.resolve())], connections=[])
+    vehicle = structure.simulators[0].name
+    structure.simulators.append(Simulator("controller", Path(spec.controller).resolve()))
+    structure.connections += [Connection((vehicle, source), ("controller", name))
+                              for name, source in ctrl.vehicle_inputs]
+    structure.connections += [Connection(("controller", name), (vehicle, target)) for name, target in ctrl.outputs]
+    folder = private_tempdir("kaxan-sweep-controlled-")
+    atexit.register(shutil.rmtree, folder, True)
+    path = write_osp(structure, Path(folder) / "controlled.xml")
+    return dataclasses.replace(spec, system=path, controller=None)
+
+
+def _rewrite_sources(structure, folder: str) -> str:
+    """The system (an OSP-IS file or an SSP archive, as loaded) as an OSP-IS file whose
+    simulators' sources name their snapshot copies."""
+    from ..fmi.system import write_osp
+
+    sources = {s.name: f"{i}-{s.source.name}" for i, s in enumerate(structure.simulators)}
+    return str(write_osp(structure, os.path.join(folder, "system.xml"), sources))
 
 
 def _check(spec: SweepSpec, fmu_path: str, fmu_sha: str, md, err) -> Job:
@@ -394,7 +428,7 @@ def _open(job: Job) -> _Worker:
 
 def _open_system(job: Job, tmp: str):
     """The job's CoSimulation (from the shipped bytes: a zip of the snapshot folder)."""
-    from ..fmi.system import CoSimulation, load_system
+    from ..fmi.system import CoSimulation, load_system, split_controller
 
     path = job.system_path
     if job.fmu_bytes is not None:
@@ -409,8 +443,25 @@ def _open_system(job: Job, tmp: str):
         path = os.path.join(tmp, "system", "system.xml")
     elif not os.path.isfile(path):
         raise FileNotFoundError(f"{path} not found on worker {socket.gethostname()}")
-    return CoSimulation(load_system(path), coupling=job.coupling, required=None, default_tolerance=False,
-                        validate=False, initialize=False)
+    options = dict(required=None, default_tolerance=False, validate=False, initialize=False)
+    structure, controller, wiring = split_controller(load_system(path))
+    if controller is None:
+        return CoSimulation(structure, coupling=job.coupling, **options)
+    # a controller FMU drives the vehicle (spec `controller = ...`, or the system file's own)
+    from ..fmi.controller import ControlledSession, load_controller
+
+    if len(structure.simulators) > 1:
+        plant = CoSimulation(structure, coupling=job.coupling, **options)
+    else:
+        vehicle = structure.simulators[0]
+        plant = FMUSession(vehicle.source, start_values=vehicle.initial_values, instance_name=vehicle.name,
+                           **options)
+    try:
+        spec = load_controller(controller.source, plant.model_description, connections=wiring)
+        return ControlledSession(plant, spec, controller_values=controller.initial_values, name=controller.name)
+    except BaseException:
+        plant.close()
+        raise
 
 
 def job_payload(job: Job) -> bytes:

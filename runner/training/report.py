@@ -24,9 +24,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..common.angles import compass_deg
-from ..common.cliargs import path
+from ..common.cliargs import input_path, path
 from ..common.errors import InputError
-from ..common.paths import REPO
+from ..common.paths import shipped, shown
 from ..formats.scenario import ScenarioError, load_scenario
 from ..formats.telemetry import EVENT_COLORS, TIME_COLUMN, read_events, read_telemetry
 from .exercise import REWIND_EVENT_PREFIX, SESSION_KINDS, ExerciseRun
@@ -37,10 +37,12 @@ class ReportError(InputError, ValueError):
 
 
 def start_event_text(scenario) -> str:
-    """The text of the ``start`` event the runner writes at t = 0 (names the scenario file)."""
+    """The text of the ``start`` event the runner writes at t = 0 (names the scenario file; a
+    shipped one by its place in the data, ``scenarios/exercises/...``, so `kaxan report` finds
+    it on any station, wherever kaxan is installed there)."""
     src = Path(scenario.source)
     digest = hashlib.sha256(src.read_bytes()).hexdigest()[:12] if src.is_file() else "-"
-    return f"scenario={src} sha256={digest} name={scenario.name}"
+    return f"scenario={shown(src)} sha256={digest} name={scenario.name}"
 
 
 def _parse_start(text: str):
@@ -90,14 +92,6 @@ class Card:
         return "\n".join(lines)
 
 
-def _resolve(path: str) -> Path:
-    p = Path(path)
-    if p.is_file() or p.is_absolute():
-        return p
-    alt = REPO / p
-    return alt if alt.is_file() else p
-
-
 def _rewind_target(text: str):
     """The checkpoint time of a rewind event's text, or None."""
     if not text.startswith(REWIND_EVENT_PREFIX):
@@ -134,7 +128,7 @@ def judge(csv_path, scenario_path=None):
     path = scenario_path or recorded
     if path is None:
         raise ReportError(f"{csv_path}: the recording names no scenario (no start event); give --scenario")
-    path = _resolve(str(path))
+    path = shipped(path)        # recorded in a checkout: scenarios/... is the shipped file
     try:
         sc = load_scenario(path)
     except ScenarioError as exc:
@@ -214,14 +208,14 @@ def _label_events(ax, events, ymax_frac=0.97) -> None:
     than a label's width on the drawn axis (the objective, the last gate and "pass" of the
     same step were three labels on top of each other): "gate, objective, pass".  Call it
     when the figure's layout is final."""
-    shown = sorted(((t, kind) for t, kind, _ in events if kind != "start"), key=lambda e: e[0])
-    if not shown:
+    marks = sorted(((t, kind) for t, kind, _ in events if kind != "start"), key=lambda e: e[0])
+    if not marks:
         return
     fig = ax.figure
     width = LABEL_POINTS * fig.dpi / 72.0 * 1.4          # px across a rotated line of text
-    x_px = ax.transData.transform([(t, 0.0) for t, _ in shown])[:, 0]
+    x_px = ax.transData.transform([(t, 0.0) for t, _ in marks])[:, 0]
     groups: list[list] = []
-    for (t, kind), x in zip(shown, x_px):
+    for (t, kind), x in zip(marks, x_px):
         if groups and x - groups[-1][0] < width:
             if kind not in groups[-1][2]:
                 groups[-1][2].append(kind)
@@ -370,7 +364,7 @@ def add_arguments(p) -> None:
     p.epilog = "examples:\n" + "\n".join(line[4:] for line in (__doc__ or "").split("::", 1)[1]
                                           .split("\n\n")[1].splitlines())
     p.add_argument("telemetry", type=path(), metavar="RUN.csv", help="a `kaxan run` telemetry CSV")
-    p.add_argument("--scenario", type=path(), metavar="TOML", help="judge by this exercise instead of the recorded one")
+    p.add_argument("--scenario", type=input_path, metavar="TOML", help="judge by this exercise instead of the recorded one")
     p.add_argument("--out", type=path(), metavar="DIR", help="write the PNG/HTML here (default: beside the CSV)")
     p.add_argument("--no-files", action="store_true", help="print the card only")
 
