@@ -210,26 +210,34 @@ def rewrite(verdicts: list[Verdict]) -> list[str]:
 
 def check(claims, fmu: Path, files: list[Path] | None = None, log=None) -> list[Verdict]:
     """Measure every claim in ``claims`` and compare it with where it is published."""
+    from ..thesis.agreement import close_runners
+
     places = find_published(files)
     verdicts = []
-    for claim in claims:
-        if log is not None:
-            log(f"measuring {claim.id} ...")
-        measured = float(claim.measure(fmu))
-        v = Verdict(claim, measured, places.get(claim.id, []))
-        if not v.published:
-            v.problems.append("published nowhere (no <!--claim:%s--> marker)" % claim.id)
-        for p in v.published:
-            why = agrees(claim, measured, p.text)
-            if why:
-                v.problems.append(f"{p.where()}: {why}")
-        same_precision: dict[float, set] = {}
-        for p in v.published:           # the same precision twice must be the same text
-            same_precision.setdefault(round(math.log10(unit(p.text))), set()).add(p.text.replace("−", "-"))
-        if any(len(texts) > 1 for texts in same_precision.values()):
-            v.problems.append("printed differently: " + ", ".join(f"{p.text} ({p.where()})" for p in v.published))
-        verdicts.append(v)
+    try:
+        for claim in claims:
+            if log is not None:
+                log(f"measuring {claim.id} ...")
+            verdicts.append(_verdict(claim, float(claim.measure(fmu)), places.get(claim.id, [])))
+    finally:                # also Ctrl-C / SIGTERM: the FMUs the measurements unpacked go
+        close_runners()
     return verdicts
+
+
+def _verdict(claim, measured: float, published: list) -> Verdict:
+    v = Verdict(claim, measured, published)
+    if not v.published:
+        v.problems.append("published nowhere (no <!--claim:%s--> marker)" % claim.id)
+    for p in v.published:
+        why = agrees(claim, measured, p.text)
+        if why:
+            v.problems.append(f"{p.where()}: {why}")
+    same_precision: dict[float, set] = {}
+    for p in v.published:           # the same precision twice must be the same text
+        same_precision.setdefault(round(math.log10(unit(p.text))), set()).add(p.text.replace("−", "-"))
+    if any(len(texts) > 1 for texts in same_precision.values()):
+        v.problems.append("printed differently: " + ", ".join(f"{p.text} ({p.where()})" for p in v.published))
+    return v
 
 
 def unknown_markers(claims, files: list[Path] | None = None) -> list[str]:

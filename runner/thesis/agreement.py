@@ -167,9 +167,22 @@ def random_case(defaults: dict, seed: int, holds: bool) -> tuple[dict, list]:
     return p, inputs
 
 
-@functools.lru_cache(maxsize=None)
+#: one open FMU instance per FMU path, shared by the measurements until close_runners()
+_RUNNERS: dict[str, FmuModelRunner] = {}
+
+
 def _runner(path: str) -> FmuModelRunner:
-    return FmuModelRunner(path)
+    if path not in _RUNNERS:
+        _RUNNERS[path] = FmuModelRunner(path)
+    return _RUNNERS[path]
+
+
+def close_runners() -> None:
+    """Close the FMU instances the measurements keep open (their unpacked FMUs go with them):
+    what a command that measured calls when it ends, however it ends."""
+    while _RUNNERS:
+        _, runner = _RUNNERS.popitem()
+        runner.close()
 
 
 @functools.lru_cache(maxsize=None)
