@@ -129,6 +129,8 @@ LONG = {
               lambda w, err: _loaded(w, "KaxanROV", 1.0)),
     "server": (lambda w: ["server", "--db", f"sqlite:///{w / 'records.sqlite'}", "--port", "0", "--quiet"],
                lambda w, err: "kaxan server: http://" in err),
+    "compare": (lambda w: ["compare", "--controller", str(REPO / "fmus" / "KaxanAutopilot.fmu")],
+                lambda w, err: _after(w, "built-in holds: ", err, 1.0)),
     "claims": (lambda w: ["claims", "--only", "model.parity"],
                lambda w, err: _after(w, "measuring model.parity", err, 1.0)),
 }

@@ -125,6 +125,18 @@ class RunResult:
     rewinds: int = 0
     controller: str = ""                  # what drove the thrusters at the end (ControllerStage.label)
 
+    def interruption(self) -> KeyboardInterrupt | None:
+        """The Ctrl-C (KeyboardInterrupt) or SIGTERM (errors.Terminated) that stopped the run,
+        None if none did: what a caller raises once it has kept what the run made, so the
+        command still ends 130 / 143 (the run's own handler took the signal)."""
+        from ..common.errors import Terminated
+
+        if self.reason.startswith("interrupted"):
+            return KeyboardInterrupt()
+        if self.reason.startswith("terminated"):
+            return Terminated()
+        return None
+
     def summary(self) -> str:
         o = self.outputs
         lines = [f"stopped: {self.reason}",

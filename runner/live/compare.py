@@ -95,9 +95,13 @@ def fly(scenario, fmu: Path, controller: Path | None, telemetry: Path, pad_scrip
                        pad_script=pad_script, quiet=True, checkpoint_every=None)
     sim = Simulator(config, session=session, log=lambda msg: None)
     try:
-        return sim.run()
+        result = sim.run()
     finally:
         sim.close()
+    stopped = result.interruption()
+    if stopped is not None:         # Ctrl-C / SIGTERM: no further flights (exit 130 / 143)
+        raise stopped
+    return result
 
 
 def energy(data: dict) -> float:

@@ -48,7 +48,7 @@ import time
 from pathlib import Path
 
 from ..common.cliargs import input_path, number, path
-from ..common.errors import InputError, SetupError
+from ..common.errors import InputError, SetupError, interrupt_status
 from ..common.osutil import display_available
 from ..common.paths import KAXAN_FMU, existing_fmu, shown
 
@@ -530,10 +530,9 @@ def _attempt(args, scenario, attempt, fmu_path, md, mapping, pad_script, remote,
         print(f"plots: {len(files)} PNG in {plots_dir}/")
     if not result.ok:
         return result, card, 1
-    if result.reason.startswith("interrupted"):
-        return None, card, 130
-    if result.reason.startswith("terminated"):
-        return None, card, 143     # 128 + SIGTERM, as a shell reports a process killed by it
+    stopped = result.interruption()
+    if stopped is not None:        # 130 Ctrl-C, 143 SIGTERM (128 + SIGTERM, as a shell reports it)
+        return None, card, interrupt_status(stopped)
     return result, card, 0
 
 
