@@ -130,10 +130,10 @@ def main(argv: list[str] | None = None) -> int:
             from .fmi.interface import version_text
 
             print(version_text(verbose=args.verbose))
-            status = errors.EXIT_OK
-        elif args.verbose:
+            return 0
+        if args.verbose:
             parser.error("--verbose goes with --version")
-        elif not getattr(args, "command", None):
+        if not getattr(args, "command", None):
             parser.print_help()
             return 2
         return _module(args._module).main(args)
