@@ -5,6 +5,7 @@ restarted: tests/test_window_supervision.py)."""
 from __future__ import annotations
 
 import json
+import os
 import socket
 import stat
 import subprocess
@@ -199,8 +200,6 @@ def test_f12_saves_a_screenshot_in_the_picker_and_the_briefing_beside_the_runs(d
     untracked, not ignored) and did nothing in the picker or the briefing.  Now it works in
     every screen and writes into runs/ of the folder `kaxan run` was started in (where its
     telemetry goes), with the outputs' file mode."""
-    if shutil.which("xdotool") is None or shutil.which("xwininfo") is None:
-        pytest.skip("no xdotool/xwininfo (Debian packages xdotool, x11-utils)")
     fmu = require_kaxan_fmu()
     in_checkout = set(REPO.glob("kaxan-view-*.png"))
     proc = subprocess.Popen([sys.executable, "-m", "kaxan.runner.cli", "run", "--fmu", str(fmu),
@@ -215,10 +214,8 @@ def test_f12_saves_a_screenshot_in_the_picker_and_the_briefing_beside_the_runs(d
         while wid is None and proc.poll() is None and time.monotonic() - t0 < 60:
             time.sleep(0.3)
             wid = _window_id(display)
-        if wid is None:
+        if wid is None:                # the display has GL (probed): our window failed to open
             out, err = proc.communicate(timeout=20)
-            if "no OpenGL" in err or "cannot open" in err or "GLX" in err:
-                pytest.skip(f"no OpenGL window here: {err[-300:]}")
             pytest.fail(f"no window: {err[-2000:]}")
 
         def xdo(*args):
@@ -237,7 +234,7 @@ def test_f12_saves_a_screenshot_in_the_picker_and_the_briefing_beside_the_runs(d
         time.sleep(3.0)
         xdo("key", "--window", wid, "F12")
         files = wait_for(2)
-        xdo("windowkill", wid)
+        proc.terminate()               # the run ends (a killed window would be restarted)
         out, err = proc.communicate(timeout=30)
     finally:
         if proc.poll() is None:
