@@ -33,7 +33,8 @@ def test_input_actions_watchdog_and_closing():
         cl.send({"type": "action", "action": "toggle_heading_hold"})
         cl.send({"type": "action", "action": "format_disk"})
         got = pump(remote, lambda a: "toggle_heading_hold" in a)
-        assert got == ["toggle_heading_hold"] and remote.rejected == 1
+        # the window's hello makes it the window (window_opened), then its action; format_disk dropped
+        assert got == ["window_opened", "toggle_heading_hold"] and remote.rejected == 1
         cmd = remote.command()
         assert (cmd.surge, cmd.sway, cmd.depth_rate) == (5.0, -2.5, 0.3)      # clamped to +-5 V
         assert remote.connected and remote.pad_name == "Pad"
