@@ -129,11 +129,17 @@ def serve(db, competences, host: str, port: int, auth: bool, max_body: int, quie
     app = create_app(db, competences, auth=auth, max_body=max_body)
     config = uvicorn.Config(app, log_level="warning", access_log=not quiet, ws_max_size=MAX_MESSAGE,
                             lifespan="off", timeout_graceful_shutdown=3)
-    server = uvicorn.Server(config)
     shown = f"[{host}]" if ":" in host else host
-    print(f"kaxan server: http://{shown}:{bound}/ (records: {db.name}; "
-          f"{'logins and station tokens required' if auth else 'open to this machine only'})",
-          file=sys.stderr, flush=True)
+
+    class Server(uvicorn.Server):
+        async def startup(self, sockets=None):
+            await super().startup(sockets=sockets)
+            if self.started:      # said once it answers, and uvicorn's signal handlers are in place
+                print(f"kaxan server: http://{shown}:{bound}/ (records: {db.name}; "
+                      f"{'logins and station tokens required' if auth else 'open to this machine only'})",
+                      file=sys.stderr, flush=True)
+
+    server = Server(config)
     try:
         server.run(sockets=[sock])
     finally:
