@@ -66,11 +66,16 @@ def _port_taken(port: int) -> bool:
     return False
 
 
-def test_ctrl_c_in_the_window_exits_130_without_traceback(xvfb):
-    """SIGINT (Ctrl-C; the runner starts the viewer in its own session) while the window runs
-    (a private Xvfb: the viewer is our direct child and gets our signals)."""
+@pytest.mark.parametrize("entry", ["python -m kaxan.viewer", "kaxan view"])
+@pytest.mark.parametrize("signum,status", [(signal.SIGINT, 130), (signal.SIGTERM, 143)], ids=["SIGINT", "SIGTERM"])
+def test_ctrl_c_in_the_window_exits_130_and_sigterm_143_without_traceback(xvfb, signum, status, entry):
+    """SIGINT (Ctrl-C; the runner starts the viewer in its own session) or SIGTERM (what the
+    runner sends it at the end; SIGTERM exited 130) while the window runs (a private Xvfb: the
+    viewer is our direct child and gets our signals)."""
     port = free_port()
-    proc = subprocess.Popen([sys.executable, "-m", "kaxan.viewer", "--listen", f"127.0.0.1:{port}", "--size", "320x180",
+    program = [sys.executable, "-m", "kaxan.viewer"] if entry.startswith("python") else \
+        [sys.executable, "-m", "kaxan.runner.cli", "view"]
+    proc = subprocess.Popen([*program, "--listen", f"127.0.0.1:{port}", "--size", "320x180",
                              "--duration", "60"], env=xvfb, stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True, start_new_session=True,
                             preexec_fn=default_sigint)
@@ -80,13 +85,13 @@ def test_ctrl_c_in_the_window_exits_130_without_traceback(xvfb):
             time.sleep(0.05)                  # the viewer binds the stream port just before the window opens
         time.sleep(1.5)                       # window open, frames drawn
         assert proc.poll() is None, proc.communicate()[0]
-        proc.send_signal(signal.SIGINT)
+        proc.send_signal(signum)
         out, _ = proc.communicate(timeout=20)
     finally:
         if proc.poll() is None:
             proc.kill()
             proc.communicate()
-    assert proc.returncode == 130, out
+    assert proc.returncode == status, out
     assert "Traceback" not in out and "KeyboardInterrupt" not in out, out
     assert "frames/s" in out and f"stream 127.0.0.1:{port}" in out, out   # the normal shutdown summary
 

@@ -34,6 +34,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..common.osutil import temporary_folder
 from ..common.paths import KAXAN_FMU, shown
 
 DEFAULT_FMU = KAXAN_FMU      # the shipped one, wherever the package is installed
@@ -141,7 +142,6 @@ def measure_loop_overhead(ctx: BenchContext) -> dict:
     runner_overhead_full_stream_us with every state of the stream sent (no wall-time cap)."""
     import socket
     import statistics
-    import tempfile
 
     from ..live.app import DEFAULT_STREAM_WALL_RATE, INPUT_NAMES, RunConfig, Simulator
     from ..fmi.session import OUTPUTS, FMUSession
@@ -175,7 +175,7 @@ def measure_loop_overhead(ctx: BenchContext) -> dict:
     def loop(wall_rate):
         sc = default_scenario("test")
         sc.step = ctx.step
-        with tempfile.TemporaryDirectory(prefix="kaxan-bench-") as tmp:
+        with temporary_folder("kaxan-bench-") as tmp:
             cfg = RunConfig(fmu=path, scenario=sc, speed=0.0, duration=n * ctx.step,
                             telemetry=Path(tmp) / "bench.csv", stream=rx.getsockname(),
                             stream_wall_rate=wall_rate, use_input=False, quiet=True)
@@ -341,7 +341,7 @@ def measure_realtime_lateness(ctx: BenchContext) -> dict:
 
 
 def add_arguments(p) -> None:
-    from ..common.cliargs import input_path, integer, number
+    from ..common.cliargs import input_path, integer, number, path
 
     p.epilog = ("exit status: the number of failed or unknown measurements, at most 255 "
                 "(0 = all ran)")
@@ -367,7 +367,7 @@ def add_arguments(p) -> None:
                    help="soak: paced steps of the trainee's loop with everything on (default 1e6: 4.4 h of flying)")
     p.add_argument("--soak-speed", type=number(above=0, at_most=1000), default=20.0,
                    help="soak: pacing, times real time (default 20: 1e6 steps in about 15 min)")
-    p.add_argument("--json", metavar="FILE", help="write the figures as JSON")
+    p.add_argument("--json", type=path(), metavar="FILE", help="write the figures as JSON")
     p.add_argument("--list", action="store_true", help="list the registered measurements")
 
 
@@ -436,12 +436,11 @@ def measure_big_telemetry(ctx: BenchContext) -> dict:
     """Peak memory and wall time of `kaxan plot` and `kaxan view --replay` (one offscreen
     frame) on a telemetry CSV of ctx.csv_rows rows, beside the same commands on a 1000-row
     file in the same run (the fixed cost of the interpreter, matplotlib, OpenGL)."""
-    import tempfile
 
     from ..formats.telemetry import write_synthetic
 
     figures = {}
-    with tempfile.TemporaryDirectory(prefix="kaxan-bench-") as tmp:
+    with temporary_folder("kaxan-bench-") as tmp:
         for label, rows in (("small", 1000), ("big", ctx.csv_rows)):
             csv_file = write_synthetic(Path(tmp) / f"{label}.csv", rows)
             mb, wall = _peak_rss(["plot", str(csv_file), "--out", str(Path(tmp) / f"{label}-plots")], tmp)

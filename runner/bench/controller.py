@@ -80,7 +80,7 @@ def measure_controller_step_cost(ctx) -> dict:
 def _runner_loop(ctx, vehicle, spec) -> float:
     """CPU seconds per step of kaxan run's loop (Simulator, test mode, --speed 0, telemetry and the
     stream on), with the vehicle's holds or with ``spec``'s controller."""
-    import tempfile
+    from ..common.osutil import temporary_folder
 
     from ..fmi.controller import ControlledSession
     from ..fmi.session import FMUSession
@@ -94,7 +94,7 @@ def _runner_loop(ctx, vehicle, spec) -> float:
     session = FMUSession(vehicle, step_size=ctx.step, required=None)
     if spec is not None:
         session = ControlledSession(session, spec, step_size=ctx.step)
-    with tempfile.TemporaryDirectory(prefix="kaxan-bench-") as tmp:
+    with temporary_folder("kaxan-bench-") as tmp:
         cfg = RunConfig(fmu=vehicle, scenario=sc, speed=0.0, duration=n * ctx.step,
                         telemetry=Path(tmp) / "bench.csv", stream=(DEFAULT_HOST, 47899), use_input=False,
                         quiet=True, checkpoint_every=None)

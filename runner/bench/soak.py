@@ -101,9 +101,7 @@ def _count(folder: str) -> int:
 
 
 def measure_soak(ctx) -> dict:
-    import tempfile
-
-    from ..common.osutil import display_available
+    from ..common.osutil import display_available, temporary_folder
     from ..fmi.session import KAXAN_INTERFACE, FMUSession
     from ..formats.control import ControlServer
     from ..common.paths import SCENARIOS
@@ -126,7 +124,7 @@ def measure_soak(ctx) -> dict:
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     real = display_available() and not getattr(ctx, "soak_stand_in", False)
     helpers = []
-    with tempfile.TemporaryDirectory(prefix="kaxan-soak-") as tmp:
+    with temporary_folder("kaxan-soak-") as tmp:
         try:
             if real:
                 win = start_viewer("127.0.0.1", stream_port, log=lambda m: None, control=server.address)

@@ -22,10 +22,11 @@ import random
 import re
 import subprocess
 import sys
-import tempfile
 import time
 import uuid
 from pathlib import Path
+
+from ..common.osutil import temporary_folder
 
 STATIONS = 20
 STORED = 10_000
@@ -88,7 +89,7 @@ def fill(db, n: int, trainees: int = 250, seed: int = 1) -> tuple[list[str], lis
 def _telemetry(rows: int) -> bytes:
     from ..formats.telemetry import write_synthetic
 
-    with tempfile.TemporaryDirectory() as tmp:
+    with temporary_folder("kaxan-bench-centre-") as tmp:
         return gzip.compress(write_synthetic(Path(tmp) / "t.csv", rows, step=0.016).read_bytes(), 6)
 
 
@@ -300,7 +301,7 @@ def centre_load(ctx) -> dict:
               "tools/postgres-test-server start makes one)", flush=True)
     figures = {}
     for backend, server_url in backends:
-        with tempfile.TemporaryDirectory(prefix="kaxan-bench-centre-") as tmp:
+        with temporary_folder("kaxan-bench-centre-") as tmp:
             drop = None
             if backend == "sqlite":
                 url = f"sqlite:///{Path(tmp) / 'records.sqlite'}"

@@ -29,7 +29,7 @@ PASSWORD_ENV = "KAXAN_PASSWORD"
 def add_arguments(p) -> None:
     import argparse
 
-    from ..common.cliargs import number
+    from ..common.cliargs import input_path, integer, number
 
     p.description = (__doc__ or "").split("\n\n")[0]
     p.formatter_class = argparse.RawDescriptionHelpFormatter
@@ -39,9 +39,9 @@ def add_arguments(p) -> None:
                    "(default $KAXAN_DB, else records.sqlite in the user's data folder)")
     p.add_argument("--host", default=DEFAULT_HOST, help=f"address to listen on (default {DEFAULT_HOST}; "
                    "any other needs an instructor account and makes every request authenticate)")
-    p.add_argument("--port", type=int, default=DEFAULT_PORT, help=f"TCP port (default {DEFAULT_PORT}; 0 = any free one)")
+    p.add_argument("--port", type=integer(at_least=0, at_most=65535), default=DEFAULT_PORT, help=f"TCP port (default {DEFAULT_PORT}; 0 = any free one)")
     p.add_argument("--auth", action="store_true", help="require logins and tokens on a loopback address too")
-    p.add_argument("--competences", metavar="TOML", help="the centre's competence list "
+    p.add_argument("--competences", type=input_path, metavar="TOML", help="the centre's competence list "
                    "(default scenarios/centre/competences.toml)")
     p.add_argument("--max-upload", type=number(above=0, at_most=4096), default=64, metavar="MB",
                    help="largest request body in MB (default 64: an exercise's compressed telemetry is ~1 MB)")
@@ -85,9 +85,7 @@ def main(args) -> int:
     from ..records import accounts
     from ..records.db import open_database
 
-    competences = load_competences(args.competences)
-    if not 0 <= args.port <= 65535:
-        raise InputError(f"--port {args.port}: expected 0..65535")
+    competences = load_competences(args.competences)      # the port: 0..65535 by its type
     db = open_database(args.db)
     try:
         if args.add_instructor:
@@ -131,11 +129,17 @@ def serve(db, competences, host: str, port: int, auth: bool, max_body: int, quie
     app = create_app(db, competences, auth=auth, max_body=max_body)
     config = uvicorn.Config(app, log_level="warning", access_log=not quiet, ws_max_size=MAX_MESSAGE,
                             lifespan="off", timeout_graceful_shutdown=3)
-    server = uvicorn.Server(config)
     shown = f"[{host}]" if ":" in host else host
-    print(f"kaxan server: http://{shown}:{bound}/ (records: {db.name}; "
-          f"{'logins and station tokens required' if auth else 'open to this machine only'})",
-          file=sys.stderr, flush=True)
+
+    class Server(uvicorn.Server):
+        async def startup(self, sockets=None):
+            await super().startup(sockets=sockets)
+            if self.started:      # said once it answers, and uvicorn's signal handlers are in place
+                print(f"kaxan server: http://{shown}:{bound}/ (records: {db.name}; "
+                      f"{'logins and station tokens required' if auth else 'open to this machine only'})",
+                      file=sys.stderr, flush=True)
+
+    server = Server(config)
     try:
         server.run(sockets=[sock])
     finally:

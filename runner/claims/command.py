@@ -19,7 +19,8 @@ import argparse
 import sys
 from pathlib import Path
 
-from ..common.paths import KAXAN_FMU, REPO
+from ..common.cliargs import input_path
+from ..common.paths import KAXAN_FMU, shown
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -32,8 +33,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--write", action="store_true",
                    help="rewrite every disagreeing published number from its measurement")
     p.add_argument("--list", action="store_true", help="list the claims, measure nothing")
-    p.add_argument("--fmu", type=Path, default=None,
-                   help=f"vehicle FMU to measure (default {KAXAN_FMU.relative_to(REPO)}; the "
+    p.add_argument("--fmu", type=input_path, default=None,
+                   help=f"vehicle FMU to measure (default {shown(KAXAN_FMU)}; the "
                         "MassSpringDamper and Tether FMUs beside it)")
 
 
@@ -57,9 +58,12 @@ def main(args) -> int:
             where = ", ".join(p.where() for p in places.get(c.id, [])) or "published nowhere"
             print(f"{c.id:28} {c.kind:5} {'slow' if c.slow else '    '} {c.what} [{where}]")
         return 0
-    fmu = args.fmu or KAXAN_FMU
-    if not Path(fmu).is_file():
-        raise InputError(f"{fmu}: no such FMU (kaxan build)")
+    from ..common.paths import existing_fmu
+
+    from ..fmi.archive import check_fmu
+
+    fmu = existing_fmu(args.fmu or KAXAN_FMU)       # NoSuchFMU: "PATH: no such FMU (...)"
+    check_fmu(fmu)          # the archive, its model description and binary (probed): FMUError, exit 2
     problems = unknown_markers(CLAIMS)
     verdicts = check(claims, Path(fmu), log=lambda msg: print(msg, file=sys.stderr))
     for v in verdicts:

@@ -35,6 +35,13 @@ from __future__ import annotations
 from importlib import resources
 from pathlib import Path
 
+from .errors import InputError
+
+
+class NoSuchFMU(InputError, FileNotFoundError):
+    """An FMU file that is not there (exit 2): ``PATH: no such FMU (build it ...)``."""
+
+
 #: folder name in the checkout (and under DATA) -> its data package
 DATA_PACKAGES = {"fmus": "kaxan.data.fmus", "scenarios": "kaxan.data.scenarios",
                  "systems": "kaxan.data.systems", "sweeps": "kaxan.data.sweeps"}
@@ -96,10 +103,12 @@ def resolve_fmu(path: str | Path) -> Path:
 
 
 def existing_fmu(path: str | Path) -> Path:
-    """:func:`shipped`, and FileNotFoundError when there is no such file."""
+    """:func:`shipped`, and :class:`NoSuchFMU` (an InputError and a FileNotFoundError)
+    when it is not a file: what every command says of a missing FMU."""
     p = shipped(path)
     if not p.is_file():
-        hint = "build it with `kaxan build`" if CHECKOUT is not None else \
+        what = "is a directory, not an FMU" if p.is_dir() else "no such FMU"
+        hint = "the FMUs of fmus/ are built by `kaxan build`" if CHECKOUT is not None else \
             f"the shipped FMUs are in {FMUS}"
-        raise FileNotFoundError(f"FMU not found: {p} ({hint})")
+        raise NoSuchFMU(f"{p}: {what} ({hint})")
     return p

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import argparse
 
-from ..common.cliargs import input_path, number
+from ..common.cliargs import input_path, number, path
 from ..common.paths import shown
 
 
@@ -28,8 +28,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.epilog = "examples:\n" + "\n".join(
         line[4:] for line in __doc__.split("::", 1)[1].split("\n\n")[1].strip("\n").splitlines())
     p.add_argument("system", type=input_path, help="a system file: OSP-IS (systems/kaxan-tether.xml) or SSP (.ssp)")
-    p.add_argument("--ssp", metavar="OUT.ssp", help="write the system as an SSP 1.0 archive")
-    p.add_argument("--fmu", metavar="OUT.fmu", help="write the system as one FMI 2.0 co-simulation FMU "
+    p.add_argument("--ssp", type=path(), metavar="OUT.ssp", help="write the system as an SSP 1.0 archive")
+    p.add_argument("--fmu", type=path(), metavar="OUT.fmu", help="write the system as one FMI 2.0 co-simulation FMU "
                    "(its name is the FMU's model identifier: letters, digits, _)")
     p.add_argument("--coupling", choices=("jacobi", "gauss-seidel"), default="jacobi",
                    help="how the one FMU steps its FMUs (default jacobi: every FMU from the outputs of t, "
@@ -46,7 +46,7 @@ def main(args: argparse.Namespace) -> int:
     if not args.ssp and not args.fmu:
         raise InputError("name an output: --ssp OUT.ssp and/or --fmu OUT.fmu")
     for option, out, suffix in (("--ssp", args.ssp, ".ssp"), ("--fmu", args.fmu, ".fmu")):
-        if out and not out.lower().endswith(suffix):
+        if out and out.suffix.lower() != suffix:
             raise InputError(f"{option} {out}: the file name must end in {suffix}")
     system = load_system(args.system)
     inputs = {"SYSTEM": args.system, **{f"{s.name} FMU": s.source for s in system.simulators}}

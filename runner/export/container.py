@@ -30,10 +30,10 @@ from __future__ import annotations
 
 import logging
 import shutil
-import tempfile
 from pathlib import Path
 
 from ..common.errors import InputError
+from ..common.osutil import temporary_folder
 from ..fmi.system import SystemStructure
 
 COUPLINGS = ("jacobi", "gauss-seidel")
@@ -104,7 +104,7 @@ def write_container(system: SystemStructure, path: str | Path, coupling: str = "
                              f"container's binary), e.g. {''.join(c if c.isalnum() else '_' for c in identifier) or 'System'}.fmu")
     plan = container_plan(system)
     stop_time = getattr(read_model(system.simulators[0].source).defaultExperiment, "stopTime", None)
-    with tempfile.TemporaryDirectory(prefix="kaxan-container-") as tmp:
+    with temporary_folder("kaxan-container-") as tmp:
         folder = Path(tmp)
         names = {}
         for i, sim in enumerate(system.simulators):

@@ -132,6 +132,18 @@ class RunResult:
     rewinds: int = 0
     controller: str = ""                  # what drove the thrusters at the end (ControllerStage.label)
 
+    def interruption(self) -> KeyboardInterrupt | None:
+        """The Ctrl-C (KeyboardInterrupt) or SIGTERM (errors.Terminated) that stopped the run,
+        None if none did: what a caller raises once it has kept what the run made, so the
+        command still ends 130 / 143 (the run's own handler took the signal)."""
+        from ..common.errors import Terminated
+
+        if self.reason.startswith("interrupted"):
+            return KeyboardInterrupt()
+        if self.reason.startswith("terminated"):
+            return Terminated()
+        return None
+
     def summary(self) -> str:
         o = self.outputs
         lines = [f"stopped: {self.reason}",
@@ -878,7 +890,9 @@ class Simulator:
             self._draw()
             self.pacer.restart()
             while self.stop_reason is None:
-                if (n_end is not None and steps >= n_end) or (max_steps is not None and steps - first >= max_steps):
+                # the duration is simulated time (a rewind takes it back), not a count of steps
+                if (n_end is not None and self.session.time >= (n_end - 0.5) * self.h) or \
+                        (max_steps is not None and steps - first >= max_steps):
                     self.stop_reason = "duration reached"
                     break
                 self._process_events()

@@ -27,11 +27,11 @@ import csv
 import io
 import math
 import sys
-import tempfile
 from pathlib import Path
 
-from ..common.cliargs import input_path
+from ..common.cliargs import input_path, path
 from ..common.errors import InputError
+from ..common.osutil import temporary_folder
 from ..common.paths import KAXAN_FMU, shown
 
 BUILTIN = "built-in holds"
@@ -51,7 +51,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--exercise", nargs="+", metavar="NAME",
                    help="exercises by file name or its number (01, 05-soft-landing ...; default: all)")
     p.add_argument("--no-exercises", action="store_true", help="the step tests only")
-    p.add_argument("--out", type=Path, default=Path("compare"), help="output folder (default compare/)")
+    p.add_argument("--out", type=path(), default=Path("compare"), help="output folder (default compare/)")
 
 
 # -- the flights ---------------------------------------------------------------------------------
@@ -95,9 +95,13 @@ def fly(scenario, fmu: Path, controller: Path | None, telemetry: Path, pad_scrip
                        pad_script=pad_script, quiet=True, checkpoint_every=None)
     sim = Simulator(config, session=session, log=lambda msg: None)
     try:
-        return sim.run()
+        result = sim.run()
     finally:
         sim.close()
+    stopped = result.interruption()
+    if stopped is not None:         # Ctrl-C / SIGTERM: no further flights (exit 130 / 143)
+        raise stopped
+    return result
 
 
 def energy(data: dict) -> float:
@@ -158,7 +162,7 @@ def compare(controllers: list, fmu: Path, exercises: list, log=print) -> list[di
     from ..training.report import build_card
 
     rows = []
-    with tempfile.TemporaryDirectory(prefix="kaxan-compare-") as tmp:
+    with temporary_folder("kaxan-compare-") as tmp:
         for label, controller in controllers:
             for k, (name, scenario) in enumerate(step_scenarios().items()):
                 log(f"{label}: {name} ...")
@@ -257,7 +261,9 @@ def main(args) -> int:
     from ..fmi.archive import read_model
     from ..fmi.controller import load_controller
 
-    fmu = Path(args.fmu) if args.fmu else KAXAN_FMU
+    from ..common.paths import existing_fmu
+
+    fmu = existing_fmu(args.fmu or KAXAN_FMU)       # NoSuchFMU: "PATH: no such FMU (...)"
     md = read_model(fmu)
     controllers = [] if args.no_builtin else [(BUILTIN, None)]
     for path in args.controller:

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 
-from ..common.angles import compass_deg, wrap_pi
+from ..common.angles import compass_text, wrap_pi
 from ..controls.keymap import VOLT_MAX, YAW_RATE
 
 CAMERA_ANGLE0 = 45.0    # deg, thesis App. C.2 reset: eye_angle = 45
@@ -71,7 +71,7 @@ class Operator:
         self.heading_hold = not self.heading_hold
         if self.heading_hold:
             self.heading_ref = wrap_pi(psi)   # thesis §3.6.4: psi_d := current heading
-        self.say(f"heading hold {'ON, psi_d = %03.0f deg' % compass_deg(self.heading_ref) if self.heading_hold else 'OFF'}")
+        self.say(f"heading hold {'ON, psi_d = ' + compass_text(self.heading_ref) + ' deg' if self.heading_hold else 'OFF'}")
 
     def reset_camera(self) -> None:
         self.camera_angle, self.camera_height = CAMERA_ANGLE0, CAMERA_HEIGHT0

@@ -47,10 +47,10 @@ import sys
 import time
 from pathlib import Path
 
-from ..common.cliargs import input_path, number
-from ..common.errors import InputError
+from ..common.cliargs import input_path, number, path
+from ..common.errors import InputError, SetupError, interrupt_status
 from ..common.osutil import display_available
-from ..common.paths import KAXAN_FMU, shown
+from ..common.paths import KAXAN_FMU, existing_fmu, shown
 
 DEFAULT_FMU = KAXAN_FMU     # the shipped one, wherever the package is installed
 #: Gauss-Seidel: the vehicle steps first, then the tether with the vehicle's new position; at
@@ -60,6 +60,7 @@ DEFAULT_FMU = KAXAN_FMU     # the shipped one, wherever the package is installed
 from .flight import DEFAULT_COUPLING, DEFAULT_TIMEOUT, Flight  # noqa: E402
 from .window import WindowSupervisor  # noqa: E402
 WINDOW_TIMEOUT = 60.0     # s for the window to open (shader compilation on llvmpipe is slow)
+RUNS_DIR = "runs"         # the default telemetry folder (of the current directory), F12's too
 
 
 
@@ -124,8 +125,8 @@ def add_arguments(p) -> None:
                    help="state messages per second of simulated time (default 50: the viewer interpolates "
                         "at the display rate; at most one per step; 0 = every step), and at most "
                         "200 per second of wall time")
-    p.add_argument("--telemetry", metavar="CSV", help="telemetry file (default runs/<scenario>-<time>.csv)")
-    p.add_argument("--plots", metavar="DIR", help="write the thesis figure set here at the end "
+    p.add_argument("--telemetry", type=path(), metavar="CSV", help="telemetry file (default runs/<scenario>-<time>.csv)")
+    p.add_argument("--plots", type=path(), metavar="DIR", help="write the thesis figure set here at the end "
                    "(default in test mode: next to the CSV)")
     p.add_argument("--no-plots", action="store_true", help="no plots at the end")
     p.add_argument("--no-card", action="store_true", help="no report card files (it is still printed)")
@@ -149,9 +150,11 @@ def add_arguments(p) -> None:
 
 
 def start_viewer(host: str, port: int, log=print, scenario: str | Path | None = None,
-                 control: tuple[str, int] | None = None, mapping: str | None = None):
-    """Start `python -m kaxan.viewer --listen HOST:PORT [--control H:P] [--scenario PATH]`;
-    None if it cannot.
+                 control: tuple[str, int] | None = None, mapping: str | None = None,
+                 screenshots: str | Path | None = None):
+    """Start `python -m kaxan.viewer --listen HOST:PORT [--control H:P] [--scenario PATH]
+    [--screenshot-dir DIR]`; None if it cannot.  It runs in the checkout (``cwd``), so the
+    folders it is given are absolute.
 
     The viewer runs in its own session (process group), so a Ctrl-C in the terminal
     reaches only the runner, which then stops the viewer with :func:`stop_viewer`.
@@ -168,9 +171,11 @@ def start_viewer(host: str, port: int, log=print, scenario: str | Path | None = 
         cmd += ["--mapping", str(mapping)]
     if scenario is not None:
         cmd += ["--scenario", str(Path(scenario).resolve())]
+    if screenshots is not None:
+        cmd += ["--screenshot-dir", str(Path(screenshots).resolve())]
     from ..controls.gamepad import child_environment
 
-    try:    # in the user's folder (F12 saves there), with the user's display
+    try:    # in the user's folder, with the user's display
         return subprocess.Popen(cmd, start_new_session=True, env=child_environment())
     except OSError as exc:
         log(f"cannot start the viewer: {exc}")
@@ -192,7 +197,7 @@ def _attempt_telemetry(args, scenario, attempt: int) -> str:
         p = Path(args.telemetry)
         return str(p if attempt == 1 else p.with_name(f"{p.stem}-{attempt}{p.suffix}"))
     stem = Path(scenario.source).stem if scenario.source != "<defaults>" else scenario.mode
-    path = Path("runs") / f"{stem}-{time.strftime('%Y%m%d-%H%M%S')}.csv"
+    path = Path(RUNS_DIR) / f"{stem}-{time.strftime('%Y%m%d-%H%M%S')}.csv"
     k = 2
     while path.exists():
         path = path.with_name(f"{stem}-{time.strftime('%Y%m%d-%H%M%S')}-{k}.csv")
@@ -231,37 +236,23 @@ def main(args) -> int:
             sc.step = args.step
         return sc
 
+    # Every input given is checked before anything runs, also one this mode does not use
+    # (a --mapping in test mode): errors are one line "kaxan run: ..." (common.command).
     scenario = None
     if not picker:
-        try:
-            scenario = load(args.scenario)
-        except ScenarioError as exc:
-            print(f"error: {exc}", file=sys.stderr)
-            return 2
+        scenario = load(args.scenario)           # ScenarioError names the file and key
     test_mode = scenario is not None and scenario.mode == "test"
 
-    mapping = pad_script = None
+    from ..controls.gamepad import load_mapping, load_pad_script
+
+    mapping = load_mapping(args.mapping) if args.mapping else load_mapping()   # MappingError
     if args.pad_script and test_mode:
-        print("error: --pad-script needs normal mode (test mode ignores the pad)", file=sys.stderr)
-        return 2
-    if not test_mode:
-        from ..controls.gamepad import MappingError, load_mapping
-
-        try:
-            mapping = load_mapping(args.mapping) if args.mapping else load_mapping()
-        except MappingError as exc:
-            print(f"error: {exc}", file=sys.stderr)
-            return 2
-        if args.pad_script:
-            from ..controls.gamepad import load_pad_script
-
-            try:
-                pad_script = load_pad_script(args.pad_script)
-            except MappingError as exc:
-                print(f"error: {exc}", file=sys.stderr)
-                return 2
-        if args.deadzone is not None:            # in [0, 1): its argument type
-            mapping.deadzone = args.deadzone
+        raise InputError("--pad-script needs normal mode (test mode ignores the pad)")
+    pad_script = load_pad_script(args.pad_script) if args.pad_script else None
+    if args.deadzone is not None:                # in [0, 1): its argument type
+        mapping.deadzone = args.deadzone
+    if test_mode:
+        mapping = None                           # checked above; test mode reads no pad
 
     system = system_controller = None
     wiring: dict = {}
@@ -269,24 +260,15 @@ def main(args) -> int:
         from ..fmi.system import load_system, split_controller
 
         if args.fmu:
-            print("error: --fmu and --system: the system file names the vehicle's FMU "
-                  "(its first simulator)", file=sys.stderr)
-            return 2
-        try:
-            system, system_controller, wiring = split_controller(load_system(args.system))
-        except SystemStructureError as exc:
-            print(f"error: {exc}", file=sys.stderr)
-            return 2
-        fmu_path = system.simulators[0].source
+            raise InputError("--fmu and --system: the system file names the vehicle's FMU "
+                             "(its first simulator)")
+        # SystemStructureError names the file
+        system, system_controller, wiring = split_controller(load_system(args.system))
+        fmu_path = existing_fmu(system.simulators[0].source)
     else:
         if args.coupling:
-            print("error: --coupling needs --system", file=sys.stderr)
-            return 2
-        fmu_path = Path(args.fmu) if args.fmu else DEFAULT_FMU
-    if not fmu_path.is_file():
-        hint = " (build it with `kaxan build`)" if fmu_path == DEFAULT_FMU else ""
-        print(f"error: FMU not found: {fmu_path}{hint}", file=sys.stderr)
-        return 2
+            raise InputError("--coupling needs --system")
+        fmu_path = existing_fmu(args.fmu or DEFAULT_FMU)    # NoSuchFMU: "PATH: no such FMU"
     try:
         from ..fmi.archive import check_fmu
 
@@ -303,18 +285,14 @@ def main(args) -> int:
             from ..formats.stream import resolve_address
 
             resolve_address(*args.stream)
-    except (FMUInterfaceError, ScenarioError, FMUError, ControllerError, SystemStructureError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    except Exception as exc:  # not a zip, broken modelDescription, missing binary ...
-        print(f"error: cannot load {fmu_path}: {exc}", file=sys.stderr)
-        return 2
+    except InputError:       # FMUError, FMUInterfaceError, ScenarioError, ControllerError, ...
+        raise
+    except Exception as exc:  # fmpy's reader on a model description the archive check passed
+        raise FMUError(f"{fmu_path}: cannot load: {exc}") from None
 
     instructor = None
     if not args.no_instructor:
         instructor = _open_instructor(args, log)
-        if instructor is None:
-            return 2
     from ..centre.station import open_station
 
     station = None
@@ -367,7 +345,7 @@ def _list_exercises(log) -> int:
 
 
 def _open_instructor(args, log):
-    """The instructor port (a free one if the default is taken); None after an error message."""
+    """The instructor port (a free one if the default is taken); InputError if none opens."""
     from .instructor import InstructorPort
 
     host, port = args.instructor
@@ -375,14 +353,11 @@ def _open_instructor(args, log):
         instructor = InstructorPort(host, port, log=log)
     except OSError as exc:
         if port == 0 or (host, port) != _default_instructor():
-            print(f"error: cannot open the instructor port {host}:{port}: {exc.strerror or exc}",
-                  file=sys.stderr)
-            return None
+            raise InputError(f"cannot open the instructor port {host}:{port}: {exc.strerror or exc}") from None
         try:
             instructor = InstructorPort(host, 0, log=log)
         except OSError as exc2:
-            print(f"error: cannot open the instructor port {host}: {exc2.strerror or exc2}", file=sys.stderr)
-            return None
+            raise InputError(f"cannot open the instructor port {host}: {exc2.strerror or exc2}") from None
         log(f"instructor port {port} busy ({exc.strerror}); using {instructor.address[1]}")
     h, p = instructor.address
     where = "" if (h, p) == _default_instructor() else f" --connect {h}:{p}"
@@ -416,20 +391,21 @@ def _run(args, scenario, md, mapping, pad_script, fmu_path, with_window, picker,
             server = ControlServer(*args.control)
         except OSError as exc:
             if args.control[1] == 0:
-                print(f"error: cannot open the control channel {args.control[0]}: {exc}", file=sys.stderr)
-                return 2
+                raise InputError(f"cannot open the control channel {args.control[0]}: "
+                                 f"{exc.strerror or exc}") from None
             server = ControlServer(args.control[0], 0)
             log(f"control port {args.control[1]} busy ({exc.strerror}); using {server.address[1]}")
         remote = RemoteInput(server, log=log)
+        screenshots = Path(args.telemetry).parent if args.telemetry else RUNS_DIR   # F12, beside the telemetry
         window = WindowSupervisor(lambda: start_viewer(*args.stream, log=log, scenario=args.scenario,
-                                                       control=server.address, mapping=args.mapping),
+                                                       control=server.address, mapping=args.mapping,
+                                                       screenshots=screenshots),
                                   remote, log=log, instructor=instructor)
         if not window.open() or window.wait(lambda a: remote.ready, WINDOW_TIMEOUT, restart=False) is None:
             window.stop()
             server.close()
-            print("error: the application window did not open (see its messages above); "
-                  "`--headless` runs without one", file=sys.stderr)
-            return 1
+            raise SetupError("the application window did not open (see its messages above); "
+                             "`--headless` runs without one")
         log(f"window open; control channel {server.address[0]}:{server.address[1]}")
         if pad_script is not None:       # a scripted pad is replayed here, through pygame's queue
             from ..controls.gamepad import init_pygame_input
@@ -511,19 +487,17 @@ def _after_debrief(window) -> str:
 def _attempt(args, scenario, attempt, fmu_path, md, mapping, pad_script, remote, window, log,
              RunConfig, Simulator, FMUSession, FMUParameterError, instructor=None, flight=None, station=None):
     """One run of a scenario: (RunResult or None, report card or None, exit status)."""
-    test_mode = scenario.mode == "test"
-    from ..fmi.controller import ControllerError
+    from ..fmi.archive import FMUError
 
+    test_mode = scenario.mode == "test"
     system = flight.system
     try:   # the site of the scenario becomes the FMU's contact parameters (when it has them)
         flight.prepare(scenario)
         session = flight.session(scenario, fmu_path, log)
-    except (FMUParameterError, InputError, ControllerError) as exc:   # names its culprit
-        print(f"error: {exc}", file=sys.stderr)
-        return None, None, 2
+    except InputError:       # FMUParameterError, ControllerError, a system file's: names its culprit
+        raise
     except Exception as exc:
-        print(f"error: cannot load {fmu_path}: {exc}", file=sys.stderr)
-        return None, None, 2
+        raise FMUError(f"{fmu_path}: cannot load: {exc}") from None
     telemetry = _attempt_telemetry(args, scenario, attempt)
     from ..common.outputs import refuse_inputs
 
@@ -608,10 +582,9 @@ def _attempt(args, scenario, attempt, fmu_path, md, mapping, pad_script, remote,
         print(f"plots: {len(files)} PNG in {plots_dir}/")
     if not result.ok:
         return result, card, 1
-    if result.reason.startswith("interrupted"):
-        return None, card, 130
-    if result.reason.startswith("terminated"):
-        return None, card, 143     # 128 + SIGTERM, as a shell reports a process killed by it
+    stopped = result.interruption()
+    if stopped is not None:        # 130 Ctrl-C, 143 SIGTERM (128 + SIGTERM, as a shell reports it)
+        return None, card, interrupt_status(stopped)
     return result, card, 0
 
 
