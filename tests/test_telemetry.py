@@ -50,6 +50,23 @@ def test_write_row_fast_path_round_trips_non_finite_and_exact_floats(tmp_path):
     assert data["e"][0] == 1e-300 and data["f"][0] == 1.0
 
 
+def test_rows_with_nan_only_and_with_infinity_read_back(tmp_path):
+    """The three ways a row is formatted: all finite, NaN only (an FMU without contact outputs:
+    empty cells), and with an infinity ('inf'); each reads back to the same values."""
+    p = tmp_path / "rows.csv"
+    rows = [(0.0, 0.1, 1e-300, 7), (0.01, math.nan, -0.0, 2), (0.02, math.inf, math.nan, -3),
+            (0.03, -math.inf, 2.5e17, 0)]
+    with TelemetryWriter(p, columns=("time", "a", "b", "c", "event")) as tel:
+        for row in rows:
+            tel.write_numbers(row, ("",))
+    data = read_telemetry(p)
+    for k, row in enumerate(rows):
+        got = tuple(data[c][k] for c in ("time", "a", "b", "c"))
+        assert all((math.isnan(x) and math.isnan(y)) or (x == y and math.copysign(1, x) == math.copysign(1, y))
+                   for x, y in zip(got, row)), (k, got, row)
+    assert "null" not in p.read_text()
+
+
 def test_truncated_last_line_is_ignored(tmp_path):
     p = tmp_path / "run.csv"
     with TelemetryWriter(p, columns=("t", "x")) as tel:

@@ -5,7 +5,7 @@ Usage::
     guard = StateGuard(OUTPUTS)                 # limits of KAXAN_LIMITS for these names
     problem = guard.check(values)               # None, or "p = 1.2e+03 rad/s beyond +-100"
 
-The check is one pass over the values in C (``map``), about 1 us for the 32 KaxanROV outputs,
+The check is a few passes over the values in C (``sum``, then ``max``/``min`` per limit), about 1 us,
 so the runner makes it after every step.  NaN and infinity always fail it.
 
 The limits (:data:`KAXAN_LIMITS`) are two or more orders of magnitude beyond anything the
@@ -43,10 +43,27 @@ class StateGuard:
         self.limits = tuple(limits.get(n, (math.inf, ""))[0] for n in self.names)
         self.units = tuple(limits.get(n, (math.inf, ""))[1] for n in self.names)
         self._le = operator.le
+        # the fast path: the values of one limit at a time, their max and min (C loops, no call
+        # per value); NaN and infinity are caught first by the sum, which they spoil
+        groups: dict[float, list[int]] = {}
+        for i, lim in enumerate(self.limits):
+            if lim != math.inf:
+                groups.setdefault(lim, []).append(i)
+        self._groups = tuple((operator.itemgetter(*idx) if len(idx) > 1 else _one(idx[0]), lim)
+                             for lim, idx in groups.items())
 
     def check(self, values) -> str | None:
         """None when every |value| <= its limit (and is finite); else what is wrong."""
-        if all(map(self._le, map(abs, values), self.limits)):
+        if math.isfinite(sum(values)):
+            for group, lim in self._groups:
+                g = group(values)
+                if max(g) > lim or min(g) < -lim:
+                    break
+            else:
+                return None
+        # (the sum overflowed, or a value is past its limit, NaN or infinite: an infinite value
+        # of a name without a limit passes |v| <= inf, hence isfinite)
+        if all(map(self._le, map(abs, values), self.limits)) and all(map(math.isfinite, values)):
             return None
         bad = []
         for name, v, lim, unit in zip(self.names, values, self.limits, self.units):
@@ -55,3 +72,8 @@ class StateGuard:
             elif abs(v) > lim:
                 bad.append(f"{name} = {v:.3g} {unit} beyond +-{lim:g}".rstrip())
         return ", ".join(bad[:4]) + (f" (and {len(bad) - 4} more)" if len(bad) > 4 else "")
+
+
+def _one(i: int):
+    """itemgetter of one index, as a 1-tuple (itemgetter(i) gives the bare value)."""
+    return lambda values: (values[i],)

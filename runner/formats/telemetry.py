@@ -127,6 +127,9 @@ def tether_points(data: dict):
     return {c: data[c] for c in TETHER_SCALARS}, points
 
 
+_INF = math.inf
+
+
 class TelemetryError(InputError, ValueError):
     """A file that cannot be read as telemetry; the message names it."""
 
@@ -244,6 +247,8 @@ class TelemetryWriter:
         """``numbers`` as comma-separated CSV cells: exact digits, NaN an empty cell."""
         if math.isfinite(sum(numbers)):        # one pass; NaN and inf spoil the sum
             return self._dumps(numbers)[1:-1]
+        if _INF not in numbers and -_INF not in numbers:   # NaN only (no contact outputs): orjson's null
+            return self._dumps(numbers)[1:-1].replace(b"null", b"")
         return ",".join("" if v != v else repr(v) if isinstance(v, float) else str(int(v)) for v in numbers).encode()
 
     # -- to the OS ----------------------------------------------------------------------

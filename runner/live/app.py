@@ -722,8 +722,11 @@ class Simulator:
         keys = self._sample_keys
         if keys is None:
             keys = self._sample_keys = self.plant.output_names + INPUT_NAMES + ("t", "failsafe", "pad_connected")
-        return dict(zip(keys, (*self.plant.out, *values[:_N_INPUTS], self.session.time,
-                               int(self.operator.failsafe), int(self.pad_connected))))
+            self._sample_template = dict.fromkeys(keys)
+        s = self._sample_template.copy()       # already its size: no growing while filled (1/4 of the cost)
+        s.update(zip(keys, (*self.plant.out, *values[:_N_INPUTS], self.session.time,
+                            int(self.operator.failsafe), int(self.pad_connected))))
+        return s
 
     def _judge(self, values: list) -> list:
         """Feed the exercise this step's sample; returns its events (plus pending session events)."""
