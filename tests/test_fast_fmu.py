@@ -33,6 +33,11 @@ BOOLEANS = ("depth_hold", "heading_hold", "thruster1_stuck", "thruster4_reversed
 PARAMETER_RANGES = {"m": (100, 120), "zB": (-0.08, -0.02), "depth_Kp": (20, 120),
                     "heading_Kd": (10, 80), "thruster_T": (0.0, 0.2), "seabed_depth": (4, 30),
                     "contact_stiffness": (1e4, 1e5), "z_start": (0, 3)}
+#: a sheared, varying sea current (issue 25): the derivatives then depend on time and depth
+SEA = {"profile_points": 3, "profile_depth_1": 1.0, "profile_speed_1": 0.4, "profile_beta_1": 1.2,
+       "profile_depth_2": 6.0, "profile_speed_2": 0.2, "profile_depth_3": 20.0, "profile_speed_3": 0.05,
+       "current_speed_sigma": 0.1, "current_beta_sigma": 0.4, "current_alpha_sigma": 0.05,
+       "current_time_constant": 8.0, "current_seed": 5}
 
 
 @pytest.fixture(scope="module")
@@ -115,6 +120,8 @@ def test_speed_patches_change_no_bit_of_what_is_read(references, fmi, seed):
     rng = np.random.default_rng(100 + seed)
     start = {n: float(rng.uniform(*r)) for n, r in PARAMETER_RANGES.items()}
     start.update({n: float(rng.uniform(*r)) for n, r in INPUT_RANGES.items()}, depth_hold=True)
+    if seed == 2:       # the sea of issue 25: explicitly time-dependent derivatives
+        start.update(SEA)
     ops = _script(seed, 400)
     patched = _play(SHIPPED[fmi], start, ops)
     unpatched = _play(references[fmi], start, ops)

@@ -1,6 +1,6 @@
 within;
 package KaxanROV "Dynamics, thrusters and control of CIDESI's KAXAN ROV (thesis eq. 2.18) for FMI export"
-  annotation(version="0.2.0", versionDate="2026-12-23", Documentation(info="<html>
+  annotation(version="0.3.0", versionDate="2026-12-23", Documentation(info="<html>
 <p>Self-contained Modelica library of the KAXAN remotely operated vehicle, written from the
 thesis <i>Towards the development of a virtual environment for operators training for the ROV
 KAXAN from CIDESI</i> (Hochschule Aachen) and Fossen's <i>Guidance and Control of Ocean

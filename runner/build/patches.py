@@ -576,9 +576,9 @@ _PLAN = re.compile(r"static const RmcStep (rmc_steps_refresh_\w+)\[(\d+)\] = \{\
 def explicit_plans(t: Target) -> None:
     """Check that settling is a pure function of (time, states, parameters, inputs): every refresh
     plan of rumoca's output is straight assignments (no algebraic projection, whose iterations
-    start from the values the last settle left), the continuous-time seed is rumoca's no-op, and
-    the derivatives read no time (so a derivative is the same at the same state whatever the
-    caller's clock says). The settle-cache and derivative-reuse patches are only valid then."""
+    start from the values the last settle left) and the continuous-time seed is rumoca's no-op.
+    The settle-cache and derivative-reuse patches are only valid then.  (The derivatives may read
+    the time: it only changes in calls that clear the cache, and derivative-reuse checks it.)"""
     text = t.text(MODEL_C)
     plans = _PLAN.findall(text)
     for what in ("derivative_values", "algebraics"):
@@ -605,13 +605,10 @@ def explicit_plans(t: Target) -> None:
                 "an iterated value, so cached values would not be the unpatched FMU's. Write the "
                 "model without the loop (KaxanROV.UsersGuide.RumocaNotes) or review the patch.")
     t.require(MODEL_C, "static inline void rmc_seed_commit(ModelInstance* m) { (void)m; }")
-    start = text.index(f"static fmi{t.major}Status evaluate_derivatives(ModelInstance* m) {{")
-    body = text[start:_body_end(text, text.index("{", start))]
-    for rel in [MODEL_C] + sorted(r for r in _generated_sources(t) if r != MODEL_C):
-        code = body if rel == MODEL_C else t.text(rel)
-        if "m->time" in code:
-            raise t._fail(rel, "the derivatives read m->time (the model depends on time explicitly): "
-                               "a derivative kept from the last step is only valid at the same time")
+    # The derivatives may read m->time (KaxanROV's Gauss-Markov current is a function of time):
+    # the time changes only in calls that clear the cache (a step, fmi*SetTime, a restored
+    # state), and derivative-reuse keeps a derivative only for a step that starts at the time it
+    # was computed at.
 
 
 def _generated_sources(t: Target) -> list[str]:
@@ -701,21 +698,44 @@ def _settle_cache(t: Target) -> None:
 def _derivative_reuse(t: Target) -> None:
     s = f"fmi{t.major}"
     t.require(MODEL_C, "static void kx_invalidate(ModelInstance* m, bool keep_start);")   # settle-cache first
+    # A model whose equations read the time (KaxanROV's Gauss-Markov current) may only reuse a
+    # derivative at the very time it was computed at; a master's communication point can differ
+    # from the FMU's own time in the last bits (fmpy sessions step at k*h).  The equations' reads
+    # of the time go through kx_read_time, which notes them: a step in which none happened (the
+    # variation off: rumoca evaluates the branch lazily) reuses whatever the master's clock says.
+    start = t.text(MODEL_C).index(f"static {s}Status evaluate_derivatives(ModelInstance* m) {{")
+    body = t.text(MODEL_C)[start:_body_end(t.text(MODEL_C), t.text(MODEL_C).index("{", start))]
+    if "m->time" in body:
+        raise t._fail(MODEL_C, "evaluate_derivatives reads m->time itself: the time reads of the "
+                               "equations are expected in the generated rmc_*.c sources")
+    t.replace(MODEL_H, "double kx_start_derivative[STATE_LEN]; /* kaxan-build settle-cache, derivative-reuse */",
+              "double kx_start_derivative[STATE_LEN]; /* kaxan-build settle-cache, derivative-reuse */ "
+              "bool kx_time_read; bool kx_start_derivative_timed;")
+    t.replace(MODEL_H, "KxEnvironment kx; } ModelInstance;",
+              "KxEnvironment kx; } ModelInstance;\n"
+              "/* kaxan-build patch derivative-reuse: the equations' reads of the time */\n"
+              "static inline double kx_read_time(ModelInstance* m) { m->kx_time_read = true; return m->time; }")
+    for rel in _generated_sources(t):
+        if rel != MODEL_C and "m->time" in t.text(rel):
+            t.texts[rel] = t.text(rel).replace("m->time", "kx_read_time(m)")
     signature = f"static {s}Status integrate_dopri5(ModelInstance* m, double start, double step) {{"
     t.edit_function(MODEL_C, signature, [
         ("    bool start_derivative = false;\n",
          "    bool start_derivative = false;\n"
-         "    if (m->kx_has_start_derivative) {   /* kaxan-build patch derivative-reuse */\n"
+         "    if (m->kx_has_start_derivative && (!m->kx_start_derivative_timed || start == m->time)) {"
+         "   /* kaxan-build patch derivative-reuse */\n"
          "        for (size_t i = 0; i < n; ++i) k[0][i] = m->kx_start_derivative[i];\n"
          "        start_derivative = true;\n"
          "    }\n"
-         "    m->kx_has_start_derivative = false;\n", 1),
+         "    m->kx_has_start_derivative = false;\n"
+         "    m->kx_time_read = false;\n", 1),
         ("            for (size_t i = 0; i < n; ++i) k[0][i] = k[6][i];\n",
          "            for (size_t i = 0; i < n; ++i) k[0][i] = k[6][i];\n", 1),
         ("    m->time = end;\n    kx_step_done(m, start, step, attempt, rejected);\n",
          "    m->time = end;\n    kx_step_done(m, start, step, attempt, rejected);\n"
          "    for (size_t i = 0; i < n; ++i) m->kx_start_derivative[i] = k[0][i];   /* derivative-reuse */\n"
-         "    m->kx_has_start_derivative = true;\n", 1),
+         "    m->kx_has_start_derivative = true;\n"
+         "    m->kx_start_derivative_timed = m->kx_time_read;\n", 1),
     ])
 
 

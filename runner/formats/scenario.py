@@ -14,8 +14,15 @@ File layout (every section optional; angles in rad, or with a ``_deg`` suffix in
     [inputs]     V1 V2 V3 V4 [V], depth_ref [m], heading_ref [rad], depth_hold, heading_hold
                  test mode: held for the whole run; normal mode: the commands used when
                  no input device is present (thesis §3.6.5) and the initial set-points
-    [current]    speed [m/s], alpha, beta [rad]  (thesis §2.4, §3.6.1 Fig. 3.41)
+    [current]    speed [m/s], alpha, beta [rad]  (thesis §2.4, §3.6.1 Fig. 3.41): the uniform
+                 current; speed_sigma [m/s], alpha_sigma, beta_sigma [rad], time_constant [s],
+                 seed: a first-order Gauss-Markov variation of the total's speed and direction
+                 (FMU current_speed_sigma ... current_seed; the same seed, the same sea)
     [[current.schedule]]  t [s] and any of speed/alpha/beta: step change at time t
+    [[current.profile]]   depth [m], speed [m/s], alpha, beta [rad]: up to 8 rows, depths
+                 increasing; the current at the vehicle's depth, interpolated between the rows
+                 and constant beyond them, is added to the uniform one (FMU profile_points,
+                 profile_depth_1 ...; :meth:`Scenario.sea_values`)
     [gains]      depth = {Kp, Ki, Kd}, heading = {Kp, Ki, Kd}  -> depth_Kp ... heading_Kd
     [parameters] any FMU parameter by name (checked against the modelDescription:
                  unknown name, non-tunable or outside [min, max] is an error)
@@ -31,8 +38,13 @@ File layout (every section optional; angles in rad, or with a ``_deg`` suffix in
                  (:mod:`kaxan.runner.formats.exercise`)
     [controller] a controller FMU in place of the vehicle's built-in holds (README
                  "Controllers"): fmu = "path" (relative to this file, or a shipped
-                 fmus/...), isolate = true|false (in a process of its own), and
+                 fmus/...), isolate = true|false (in a process of its own), sensors =
+                 true|false (it reads the pilot's sensors instead of z, psi, altitude,
+                 u, v, w: :mod:`kaxan.runner.training.sensors`), and
                  [controller.parameters]: its own start values by name (e.g. gains)
+    [sensors]    the pilot's instruments (depth, heading, altimeter, DVL): noise, bias,
+                 dropout, ranges, seed, and hud = true to fly by them
+                 (:mod:`kaxan.runner.formats.sensors`)
     [[inject]]   the instructor's commands at set times: t [s] plus the fields of a
                  command of :mod:`kaxan.runner.formats.instructor` (current, fault, bias,
                  pad_loss, teleport, fog, mark), e.g. ``t = 30.0, command = "fault",
@@ -53,6 +65,7 @@ from ..common.errors import InputError
 from ..common.osutil import read_toml
 from .exercise import Exercise, parse_exercise
 from .instructor import CURRENT_MAX, POSITION_MAX, parse_schedule
+from .sensors import SensorConfig, parse_sensors
 
 TEST_STEP = 0.01     # thesis §3.6.5: test mode at 100 Hz
 NORMAL_STEP = 0.016  # thesis §3.6.1/§3.6.6: normal mode updates every 16 ms
@@ -78,8 +91,18 @@ BOOL_INPUTS = {"depth_hold", "heading_hold"}
 GAIN_LOOPS = ("depth", "heading")
 GAIN_TERMS = ("Kp", "Ki", "Kd")
 CURRENT_KEYS = ("speed", "alpha", "beta")
+#: the FMU's sea parameters (fmus/KaxanROV.md "Sea current"): [current]'s variation keys -> names
+SEA_VARIATION_KEYS = {"speed_sigma": "current_speed_sigma", "alpha_sigma": "current_alpha_sigma",
+                      "beta_sigma": "current_beta_sigma", "time_constant": "current_time_constant",
+                      "seed": "current_seed"}
+PROFILE_ROWS = 8            # rows of the FMU's depth profile (profile_depth_1 .. _8)
+PROFILE_KEYS = ("depth", "speed", "alpha", "beta")
+SEED_RANGE = (0, 1_000_000)
+TIME_CONSTANT_RANGE = (0.1, 1e5, "s")
+SIGMA_RANGES = {"speed_sigma": (0.0, 2.0, "m/s"), "alpha_sigma": (0.0, 1.6, "rad"),
+                "beta_sigma": (0.0, 3.2, "rad")}
 SECTIONS = ("scenario", "initial", "inputs", "current", "gains", "parameters", "viewer", "exercise",
-            "inject", "controller")
+            "inject", "controller", "sensors")
 DEFAULT_SEABED_DEPTH = 20.0   # m, when [viewer] seabed_depth is not given
 DEFAULT_PLATFORM_POSITION = (20.0, 8.0)   # m (NED x, y of the platform centre)
 #: the oil platform's legs (viewer/assets/make_models.py draws the same jacket): vertical
@@ -124,6 +147,8 @@ class Scenario:
     viewer: dict = field(default_factory=dict)            # [viewer] keys given in the file
     exercise: Exercise | None = None                      # [exercise]: a training exercise
     injects: list = field(default_factory=list)           # [[inject]]: ScheduledInject, by time
+    sea: dict = field(default_factory=dict)               # FMU names profile_* / current_*_sigma ...
+    sensors: SensorConfig = field(default_factory=SensorConfig)   # [sensors]: the pilot's instruments
     controller: dict | None = None                        # [controller]: fmu (Path), isolate, parameters
     #: what the file itself set ("step", FMU input names, "current"): a system file's values may
     #: fill in the rest (``kaxan run --system`` honours the file's step and start values)
@@ -163,7 +188,13 @@ class Scenario:
 
     def start_values(self) -> dict:
         """All FMU parameter overrides of this scenario."""
-        return {**self.parameters, **self.gains, **self.initial}
+        return {**self.parameters, **self.gains, **self.initial, **self.sea}
+
+    @property
+    def profile(self) -> list[tuple[float, float, float, float]]:
+        """[[current.profile]] as (depth, speed, alpha, beta) rows, depths increasing."""
+        n = int(self.sea.get("profile_points", 0))
+        return [tuple(self.sea[f"profile_{k}_{i}"] for k in PROFILE_KEYS) for i in range(1, n + 1)]
 
     def fmu_site_values(self, model_description) -> dict:
         """The part of :meth:`site_values` this FMU has as parameters ({} without the contact model)."""
@@ -186,6 +217,17 @@ class Scenario:
             problems += check_start_values(model_description, values,
                                            where=f"{self.source}: {section}")
         names = {v.name for v in model_description.modelVariables}
+        missing = [n for n in self.sea if n not in names]
+        if missing:
+            problems.append(f"{self.source}: [current]: {model_description.modelName} has no "
+                            f"{', '.join(missing[:3])}{' ...' if len(missing) > 3 else ''} (a depth profile and a "
+                            "variation need the sea parameters of fmus/KaxanROV.md \"Sea current\", "
+                            "KaxanROV 0.3.0)")
+        else:
+            problems += check_start_values(model_description, self.sea, where=f"{self.source}: [current]")
+        for name in self.sea:
+            if name in self.parameters:
+                problems.append(f"{self.source}: [parameters] {name}: also set by [current]")
         site = self.fmu_site_values(model_description)
         if site:
             problems += check_start_values(model_description, site, where=f"{self.source}: [viewer]")
@@ -406,6 +448,55 @@ def load_scenario(path: str | Path, mode: str | None = None) -> Scenario:
             problems.append(f"{source}: [current.schedule #{i}]: no speed, alpha or beta given")
         s.finish()
         sc.schedule.append((t, change))
+    for key, fmi in SEA_VARIATION_KEYS.items():
+        if key == "seed":
+            v = current.table.get("seed")
+            current.used.add("seed")
+            if v is None:
+                continue
+            if isinstance(v, bool) or not isinstance(v, int) or not SEED_RANGE[0] <= v <= SEED_RANGE[1]:
+                problems.append(f"{current.where('seed')}: expected a whole number within "
+                                f"{SEED_RANGE[0]} .. {SEED_RANGE[1]}, got {v!r}")
+                continue
+        else:
+            v = current.number(key, angle=key in ("alpha_sigma", "beta_sigma"),
+                               within=TIME_CONSTANT_RANGE if key == "time_constant" else SIGMA_RANGES[key])
+            if v is None:
+                continue
+        sc.sea[fmi] = v
+    rows = current.table.get("profile", [])
+    current.used.add("profile")
+    if not isinstance(rows, list):
+        problems.append(f"{source}: [current] profile must be an array of tables [[current.profile]]")
+        rows = []
+    if len(rows) > PROFILE_ROWS:
+        problems.append(f"{source}: [[current.profile]]: at most {PROFILE_ROWS} rows (the FMU's "
+                        f"profile_depth_1 .. _{PROFILE_ROWS}), got {len(rows)}")
+        rows = rows[:PROFILE_ROWS]
+    last_depth = -math.inf
+    good = 0
+    for i, entry in enumerate(rows, start=1):
+        row = _Section(source, f"current.profile #{i}", entry, problems)
+        depth = row.number("depth", within=DEPTH_RANGE)
+        if depth is None:
+            if "depth" not in row.table:
+                problems.append(f"{source}: [current.profile #{i}] depth: missing")
+            row.finish()
+            continue
+        if depth <= last_depth:
+            problems.append(f"{row.where('depth')}: depths must increase from row to row, got "
+                            f"{depth:g} m after {last_depth:g} m")
+        last_depth = depth
+        values = {"depth": depth,
+                  "speed": row.number("speed", 0.0, within=CURRENT_SPEED_RANGE),
+                  "alpha": row.number("alpha", 0.0, angle=True, within=(-math.pi / 2, math.pi / 2, "rad")),
+                  "beta": row.number("beta", 0.0, angle=True, within=(-2 * math.pi, 2 * math.pi, "rad"))}
+        row.finish()
+        good += 1
+        for key, value in values.items():
+            sc.sea[f"profile_{key}_{good}"] = value
+    if good:
+        sc.sea["profile_points"] = good
     current.finish()
 
     gains = _Section(source, "gains", doc.get("gains", {}), problems)
@@ -460,9 +551,12 @@ def load_scenario(path: str | Path, mode: str | None = None) -> Scenario:
 
     if "controller" in doc:
         sc.controller = _controller_section(doc["controller"], path, problems)
+    if "sensors" in doc:
+        sc.sensors = parse_sensors(doc["sensors"], _Section, source, problems)
 
-    sc.explicit = ({"step"} if "step" in doc.get("scenario", {}) else set()) | \
-        {INPUT_KEYS[k.removesuffix("_deg")] for k in doc.get("inputs", {}) if k.removesuffix("_deg") in INPUT_KEYS} | \
+    tables = {k: v if isinstance(v, dict) else {} for k, v in doc.items()}   # a wrong type is a problem above
+    sc.explicit = ({"step"} if "step" in tables.get("scenario", {}) else set()) | \
+        {INPUT_KEYS[k.removesuffix("_deg")] for k in tables.get("inputs", {}) if k.removesuffix("_deg") in INPUT_KEYS} | \
         ({"current"} if "current" in doc else set())
 
     if "exercise" in doc:
@@ -483,6 +577,7 @@ def _controller_section(table, path: Path, problems: list) -> dict | None:
     section = _Section(str(path), "controller", table, problems)
     fmu = section.string("fmu")
     isolate = section.boolean("isolate", False)
+    sensors = section.boolean("sensors", False)
     parameters = section.table.get("parameters", {})
     section.used.add("parameters")
     section.finish()
@@ -496,4 +591,5 @@ def _controller_section(table, path: Path, problems: list) -> dict | None:
     if not fmu.strip():
         problems.append(f"{section.where('fmu')}: empty")
         return None
-    return {"fmu": shipped(fmu, relative_to=path.parent), "isolate": bool(isolate), "parameters": dict(parameters)}
+    return {"fmu": shipped(fmu, relative_to=path.parent), "isolate": bool(isolate), "sensors": bool(sensors),
+            "parameters": dict(parameters)}

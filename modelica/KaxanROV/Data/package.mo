@@ -3,6 +3,7 @@ package Data "Vehicle data: every parameter value once, with its source"
   constant Kaxan kaxan "The KAXAN data set (the defaults of record Kaxan), for parameter bindings";
   constant TrainingSite site "The training site (the defaults of record TrainingSite), for parameter bindings";
   constant Umbilical umbilical "The umbilical (the defaults of record Umbilical), for parameter bindings";
+  constant Sea sea "The sea current's profile and variation (the defaults of record Sea: none), for parameter bindings";
   annotation(Documentation(info="<html>
 <p>The one home of the vehicle's numbers. <code>Kaxan</code> is a parameter record in the style
 of the Modelica Standard Library's parameter records: each field's description says where its

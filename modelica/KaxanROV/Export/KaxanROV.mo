@@ -76,6 +76,44 @@ model KaxanROV "KAXAN ROV for FMI export: operator voltages, holds and sea curre
   parameter Types.Position attach_rx(min = -1, max = 1) = Data.kaxan.attachment[1] "Attachment point of an umbilical, body x coordinate";
   parameter Types.Position attach_ry(min = -1, max = 1) = Data.kaxan.attachment[2] "Attachment point of an umbilical, body y coordinate";
   parameter Types.Position attach_rz(min = -1, max = 1) = Data.kaxan.attachment[3] "Attachment point of an umbilical, body z coordinate";
+  parameter Integer profile_points(min = 0, max = 8) = Data.sea.profilePoints "Rows of the sea current's depth profile in use (0: none; rows 1 .. profile_points, depths increasing)";
+  parameter Types.Position profile_depth_1(min = 0, max = 11000) = Data.sea.profileDepth[1] "Depth profile, row 1: depth (NED z)";
+  parameter Types.Velocity profile_speed_1(min = 0, max = 10) = Data.sea.profileSpeed[1] "Depth profile, row 1: current speed at that depth";
+  parameter Types.Angle profile_alpha_1(min = -7, max = 7) = Data.sea.profileAlpha[1] "Depth profile, row 1: angle of attack of the current";
+  parameter Types.Angle profile_beta_1(min = -7, max = 7) = Data.sea.profileBeta[1] "Depth profile, row 1: sideslip angle (compass direction it flows to)";
+  parameter Types.Position profile_depth_2(min = 0, max = 11000) = Data.sea.profileDepth[2] "Depth profile, row 2: depth (NED z)";
+  parameter Types.Velocity profile_speed_2(min = 0, max = 10) = Data.sea.profileSpeed[2] "Depth profile, row 2: current speed at that depth";
+  parameter Types.Angle profile_alpha_2(min = -7, max = 7) = Data.sea.profileAlpha[2] "Depth profile, row 2: angle of attack of the current";
+  parameter Types.Angle profile_beta_2(min = -7, max = 7) = Data.sea.profileBeta[2] "Depth profile, row 2: sideslip angle (compass direction it flows to)";
+  parameter Types.Position profile_depth_3(min = 0, max = 11000) = Data.sea.profileDepth[3] "Depth profile, row 3: depth (NED z)";
+  parameter Types.Velocity profile_speed_3(min = 0, max = 10) = Data.sea.profileSpeed[3] "Depth profile, row 3: current speed at that depth";
+  parameter Types.Angle profile_alpha_3(min = -7, max = 7) = Data.sea.profileAlpha[3] "Depth profile, row 3: angle of attack of the current";
+  parameter Types.Angle profile_beta_3(min = -7, max = 7) = Data.sea.profileBeta[3] "Depth profile, row 3: sideslip angle (compass direction it flows to)";
+  parameter Types.Position profile_depth_4(min = 0, max = 11000) = Data.sea.profileDepth[4] "Depth profile, row 4: depth (NED z)";
+  parameter Types.Velocity profile_speed_4(min = 0, max = 10) = Data.sea.profileSpeed[4] "Depth profile, row 4: current speed at that depth";
+  parameter Types.Angle profile_alpha_4(min = -7, max = 7) = Data.sea.profileAlpha[4] "Depth profile, row 4: angle of attack of the current";
+  parameter Types.Angle profile_beta_4(min = -7, max = 7) = Data.sea.profileBeta[4] "Depth profile, row 4: sideslip angle (compass direction it flows to)";
+  parameter Types.Position profile_depth_5(min = 0, max = 11000) = Data.sea.profileDepth[5] "Depth profile, row 5: depth (NED z)";
+  parameter Types.Velocity profile_speed_5(min = 0, max = 10) = Data.sea.profileSpeed[5] "Depth profile, row 5: current speed at that depth";
+  parameter Types.Angle profile_alpha_5(min = -7, max = 7) = Data.sea.profileAlpha[5] "Depth profile, row 5: angle of attack of the current";
+  parameter Types.Angle profile_beta_5(min = -7, max = 7) = Data.sea.profileBeta[5] "Depth profile, row 5: sideslip angle (compass direction it flows to)";
+  parameter Types.Position profile_depth_6(min = 0, max = 11000) = Data.sea.profileDepth[6] "Depth profile, row 6: depth (NED z)";
+  parameter Types.Velocity profile_speed_6(min = 0, max = 10) = Data.sea.profileSpeed[6] "Depth profile, row 6: current speed at that depth";
+  parameter Types.Angle profile_alpha_6(min = -7, max = 7) = Data.sea.profileAlpha[6] "Depth profile, row 6: angle of attack of the current";
+  parameter Types.Angle profile_beta_6(min = -7, max = 7) = Data.sea.profileBeta[6] "Depth profile, row 6: sideslip angle (compass direction it flows to)";
+  parameter Types.Position profile_depth_7(min = 0, max = 11000) = Data.sea.profileDepth[7] "Depth profile, row 7: depth (NED z)";
+  parameter Types.Velocity profile_speed_7(min = 0, max = 10) = Data.sea.profileSpeed[7] "Depth profile, row 7: current speed at that depth";
+  parameter Types.Angle profile_alpha_7(min = -7, max = 7) = Data.sea.profileAlpha[7] "Depth profile, row 7: angle of attack of the current";
+  parameter Types.Angle profile_beta_7(min = -7, max = 7) = Data.sea.profileBeta[7] "Depth profile, row 7: sideslip angle (compass direction it flows to)";
+  parameter Types.Position profile_depth_8(min = 0, max = 11000) = Data.sea.profileDepth[8] "Depth profile, row 8: depth (NED z)";
+  parameter Types.Velocity profile_speed_8(min = 0, max = 10) = Data.sea.profileSpeed[8] "Depth profile, row 8: current speed at that depth";
+  parameter Types.Angle profile_alpha_8(min = -7, max = 7) = Data.sea.profileAlpha[8] "Depth profile, row 8: angle of attack of the current";
+  parameter Types.Angle profile_beta_8(min = -7, max = 7) = Data.sea.profileBeta[8] "Depth profile, row 8: sideslip angle (compass direction it flows to)";
+  parameter Types.Velocity current_speed_sigma(min = 0, max = 2) = Data.sea.sigmaSpeed "Gauss-Markov variation of the current's speed: standard deviation (0: none)";
+  parameter Types.Angle current_alpha_sigma(min = 0, max = 1.6) = Data.sea.sigmaAlpha "Gauss-Markov variation of the current's angle of attack: standard deviation (0: none)";
+  parameter Types.Angle current_beta_sigma(min = 0, max = 3.2) = Data.sea.sigmaBeta "Gauss-Markov variation of the current's horizontal direction: standard deviation (0: none)";
+  parameter Types.Time current_time_constant(min = 0.1, max = 1e5) = Data.sea.timeConstant "Time constant (correlation time) of the current's variations";
+  parameter Integer current_seed(min = 0, max = 1000000) = Data.sea.seed "Seed of the current's variations (the same seed, the same sea)";
   parameter Types.Position x_start(min = -1e4, max = 1e4) = 0 "Initial NED x position";
   parameter Types.Position y_start(min = -1e4, max = 1e4) = 0 "Initial NED y position";
   parameter Types.Position z_start(min = -1e4, max = 1e4) = 0 "Initial NED z position (depth, positive down)";
@@ -162,8 +200,11 @@ model KaxanROV "KAXAN ROV for FMI export: operator voltages, holds and sea curre
   output Types.Velocity attach_vx "Attachment point, NED north velocity";
   output Types.Velocity attach_vy "Attachment point, NED east velocity";
   output Types.Velocity attach_vz "Attachment point, NED down velocity";
+  output Types.Velocity current_north "Sea current at the vehicle (uniform + profile + variation), NED north component";
+  output Types.Velocity current_east "Sea current at the vehicle (uniform + profile + variation), NED east component";
+  output Types.Velocity current_down "Sea current at the vehicle (uniform + profile + variation), NED down component";
 
-  Vehicles.Kaxan vehicle(data(m = m, Ix = Ix, Iy = Iy, Iz = Iz, rG = {xG, yG, zG}, rB = {xB, yB, zB}, g = g, rho = rho, volume = volume, X_udot = X_udot, Y_vdot = Y_vdot, Z_wdot = Z_wdot, K_pdot = K_pdot, M_qdot = M_qdot, N_rdot = N_rdot, X_u = X_u, Y_v = Y_v, Z_w = Z_w, K_p = K_p, M_q = M_q, N_r = N_r, X_uu = X_uu, Y_vv = Y_vv, Z_ww = Z_ww, K_pp = K_pp, M_qq = M_qq, N_rr = N_rr, r = {{r1x, r1y, r1z}, {r2x, r2y, r2z}, {r3x, r3y, r3z}, {r4x, r4y, r4z}}, thrusterT = thruster_T, deadBand = {thruster1_deadband, thruster2_deadband, thruster3_deadband, thruster4_deadband}, depthKp = depth_Kp, depthKi = depth_Ki, depthKd = depth_Kd, headingKp = heading_Kp, headingKi = heading_Ki, headingKd = heading_Kd, pidTf = pid_Tf, pidTtrack = pid_Ttrack, pidUmax = pid_umax, pidAntiWindup = pid_antiwindup, attachment = {attach_rx, attach_ry, attach_rz}), site(seabedDepth = seabed_depth, seabedSlope = seabed_slope, seabedSlopeDirection = seabed_slope_direction, platform = platform, platformX = platform_x, platformY = platform_y, legX = leg_x, legY = leg_y, legRadius = leg_radius, contactStiffness = contact_stiffness, seabedDamping = seabed_damping, structureDamping = structure_damping, seabedFriction = seabed_friction, structureFriction = structure_friction), eta1_start = {x_start, y_start, z_start}, eta2_start = {phi_start, theta_start, psi_start}) "The KAXAN vehicle model";
+  Vehicles.Kaxan vehicle(data(m = m, Ix = Ix, Iy = Iy, Iz = Iz, rG = {xG, yG, zG}, rB = {xB, yB, zB}, g = g, rho = rho, volume = volume, X_udot = X_udot, Y_vdot = Y_vdot, Z_wdot = Z_wdot, K_pdot = K_pdot, M_qdot = M_qdot, N_rdot = N_rdot, X_u = X_u, Y_v = Y_v, Z_w = Z_w, K_p = K_p, M_q = M_q, N_r = N_r, X_uu = X_uu, Y_vv = Y_vv, Z_ww = Z_ww, K_pp = K_pp, M_qq = M_qq, N_rr = N_rr, r = {{r1x, r1y, r1z}, {r2x, r2y, r2z}, {r3x, r3y, r3z}, {r4x, r4y, r4z}}, thrusterT = thruster_T, deadBand = {thruster1_deadband, thruster2_deadband, thruster3_deadband, thruster4_deadband}, depthKp = depth_Kp, depthKi = depth_Ki, depthKd = depth_Kd, headingKp = heading_Kp, headingKi = heading_Ki, headingKd = heading_Kd, pidTf = pid_Tf, pidTtrack = pid_Ttrack, pidUmax = pid_umax, pidAntiWindup = pid_antiwindup, attachment = {attach_rx, attach_ry, attach_rz}), site(seabedDepth = seabed_depth, seabedSlope = seabed_slope, seabedSlopeDirection = seabed_slope_direction, platform = platform, platformX = platform_x, platformY = platform_y, legX = leg_x, legY = leg_y, legRadius = leg_radius, contactStiffness = contact_stiffness, seabedDamping = seabed_damping, structureDamping = structure_damping, seabedFriction = seabed_friction, structureFriction = structure_friction), sea(profilePoints = profile_points, profileDepth = {profile_depth_1, profile_depth_2, profile_depth_3, profile_depth_4, profile_depth_5, profile_depth_6, profile_depth_7, profile_depth_8}, profileSpeed = {profile_speed_1, profile_speed_2, profile_speed_3, profile_speed_4, profile_speed_5, profile_speed_6, profile_speed_7, profile_speed_8}, profileAlpha = {profile_alpha_1, profile_alpha_2, profile_alpha_3, profile_alpha_4, profile_alpha_5, profile_alpha_6, profile_alpha_7, profile_alpha_8}, profileBeta = {profile_beta_1, profile_beta_2, profile_beta_3, profile_beta_4, profile_beta_5, profile_beta_6, profile_beta_7, profile_beta_8}, sigmaSpeed = current_speed_sigma, sigmaAlpha = current_alpha_sigma, sigmaBeta = current_beta_sigma, timeConstant = current_time_constant, seed = current_seed), eta1_start = {x_start, y_start, z_start}, eta2_start = {phi_start, theta_start, psi_start}) "The KAXAN vehicle model";
 equation
   vehicle.voltageCommand = {V1_cmd, V2_cmd, V3_cmd, V4_cmd};
   vehicle.depthRef = depth_ref;
@@ -194,13 +235,17 @@ equation
   structure_contact = vehicle.structureContact;
   {attach_x, attach_y, attach_z} = vehicle.attachmentPosition;
   {attach_vx, attach_vy, attach_vz} = vehicle.attachmentVelocity;
+  {current_north, current_east, current_down} = vehicle.seaCurrentNED;
   annotation(experiment(StopTime = 25, Interval = 0.01, Tolerance = 1e-6),
     Documentation(info="<html>
 <p>Signal-only top level of <code>Vehicles.Kaxan</code> (thesis eq. 2.18) with the exact FMI
 variable names of fmus/KaxanROV.md: inputs <code>V1_cmd..V4_cmd</code>, <code>depth_ref</code>,
 <code>heading_ref</code>, <code>depth_hold</code>, <code>heading_hold</code>,
-<code>current_speed/alpha/beta</code>; outputs &eta; = (x, y, z, &phi;, &theta;, &psi;), &nu;,
-&nu;&#775;, &tau;, F1..F4 and the applied voltages V1..V4. Every parameter has a physical
+<code>current_speed/alpha/beta</code> (the uniform current; the depth profile <code>profile_*</code>
+and the Gauss-Markov variation <code>current_*_sigma</code>, <code>current_time_constant</code>,
+<code>current_seed</code> are parameters, <code>Environment.SeaCurrent</code>); outputs &eta; = (x, y, z, &phi;, &theta;, &psi;), &nu;,
+&nu;&#775;, &tau;, F1..F4, the applied voltages V1..V4 and the current the vehicle feels
+(<code>current_north/east/down</code>). Every parameter has a physical
 min/max (hydrodynamic derivatives &le; 0). The experiment annotation (25 s, the thesis' test
 length, 10 ms output interval = the thesis' 100 Hz test mode, tolerance 1e-6) becomes the FMU's
 DefaultExperiment. The interface, equations and parameter sources are tabulated in

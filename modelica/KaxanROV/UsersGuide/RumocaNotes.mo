@@ -40,6 +40,14 @@ output needs (the seabed altitude, the platform clearance) is its own function, 
 derivatives do not compute it; the Coriolis loads are vectors (<code>Functions.coriolisForce</code>),
 not 6&times;6 matrix variables; and the contact functions skip, with a rigorous bound, the
 points that cannot touch.</li>
+<li><b>A parameter that chooses an equation's branch is fixed at translation</b> when the
+branches depend on different variables (<code>x = if p &gt; 0 then f(state) else 0</code>;
+warning WD001, and the parameter becomes a calculatedParameter). Such switches go inside the
+function (<code>Functions.currentProfile</code> returns at once without rows); an <code>if</code>
+whose branches depend on time alone stays tunable and is evaluated lazily, branch by branch
+(<code>Environment.SeaCurrent</code>'s variations). A loop variable may index an array inside a
+function only within an <code>if</code> (\"tensor map\" otherwise; <code>Functions.sumOfCosines</code>),
+and <code>stream</code> is a keyword.</li>
 <li><b>Matrix-valued parameter bindings are evaluated per element:</b>
 <code>Minv = inverse6(M)</code> calls the function 36 times whenever the parameters are applied,
 so a function used there is written in closed form (<code>inverse6</code> by 3&times;3 blocks, no

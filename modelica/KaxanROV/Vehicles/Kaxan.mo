@@ -2,6 +2,7 @@ within KaxanROV.Vehicles;
 model Kaxan "CIDESI's KAXAN ROV: 6-DOF dynamics (thesis eq. 2.18), four Tecnadyne thrusters, sea current, depth and heading hold"
   parameter Data.Kaxan data "Vehicle data (default: the KAXAN, Data.Kaxan)";
   parameter Data.TrainingSite site "Seabed, structures and contact properties (default: Data.TrainingSite)";
+  parameter Data.Sea sea "Depth profile and random variation of the sea current (default: none, the uniform current alone)";
   // Initial state
   parameter Types.Position eta1_start[3] = {0.0, 0.0, 0.0} "Initial position {x, y, z}";
   parameter Types.Angle eta2_start[3] = {0.0, 0.0, 0.0} "Initial attitude {phi, theta, psi}";
@@ -35,13 +36,14 @@ model Kaxan "CIDESI's KAXAN ROV: 6-DOF dynamics (thesis eq. 2.18), four Tecnadyn
   Interfaces.RealOutput structureContact "1 while the vehicle touches a platform leg, else 0";
   Interfaces.RealOutput attachmentPosition[3] "Position of the attachment point, NED, m";
   Interfaces.RealOutput attachmentVelocity[3] "Velocity of the attachment point, NED, m/s";
+  Interfaces.RealOutput seaCurrentNED[3] "Sea current at the vehicle, NED {north, east, down}, m/s";
 
   Mechanics.Kinematics kinematics(eta1_start = eta1_start, eta2_start = eta2_start) "der(eta) = J(eta)*nu";
   Mechanics.RigidBody rigidBody(m = data.m, Ix = data.Ix, Iy = data.Iy, Iz = data.Iz, rG = data.rG, X_udot = data.X_udot, Y_vdot = data.Y_vdot, Z_wdot = data.Z_wdot, K_pdot = data.K_pdot, M_qdot = data.M_qdot, N_rdot = data.N_rdot) "M*der(nu) + C_RB(nu)*nu = loads";
   Hydrodynamics.AddedMassCoriolis addedMassCoriolis(X_udot = data.X_udot, Y_vdot = data.Y_vdot, Z_wdot = data.Z_wdot, K_pdot = data.K_pdot, M_qdot = data.M_qdot, N_rdot = data.N_rdot) "-C_A(nu_r)*nu_r";
   Hydrodynamics.Damping damping(X_u = data.X_u, Y_v = data.Y_v, Z_w = data.Z_w, K_p = data.K_p, M_q = data.M_q, N_r = data.N_r, X_uu = data.X_uu, Y_vv = data.Y_vv, Z_ww = data.Z_ww, K_pp = data.K_pp, M_qq = data.M_qq, N_rr = data.N_rr) "-D(nu_r)*nu_r";
   Hydrodynamics.Restoring restoring(m = data.m, g = data.g, rho = data.rho, volume = data.volume, rG = data.rG, rB = data.rB) "-g(eta)";
-  Environment.SeaCurrent seaCurrent "nu_c and nu_r = nu - nu_c";
+  Environment.SeaCurrent seaCurrent(sea = sea) "nu_c and nu_r = nu - nu_c";
   Thrusters.Tecnadyne520 backLeftThruster(T = data.thrusterT, deadBand = data.deadBand[1]) "Thruster 1, back left";
   Thrusters.Tecnadyne520 backRightThruster(T = data.thrusterT, deadBand = data.deadBand[2]) "Thruster 2, back right";
   Thrusters.Tecnadyne540 lateralThruster(T = data.thrusterT, deadBand = data.deadBand[3]) "Thruster 3, lateral";
@@ -123,6 +125,7 @@ equation
   structureContact = platformLegs.inContact;
   attachmentPosition = attachment.position;
   attachmentVelocity = attachment.velocity;
+  seaCurrentNED = seaCurrent.velocity;
   annotation(Documentation(info="<html>
 <p>The KAXAN ROV of thesis §2.5 (108 kg, 1.1 m &times; 0.65 m &times; 0.5 m, four Tecnadyne
 thrusters), solving thesis eq. 2.18 with Fossen's skew-symmetric Coriolis matrices:</p>
@@ -131,7 +134,8 @@ thrusters), solving thesis eq. 2.18 with Fossen's skew-symmetric Coriolis matric
 <p>Signal flow: <code>voltageCommand</code> &rarr; (thrusters 3/4 through <code>headingControl</code>
 / <code>depthControl</code>, which pass the operator voltage through while their hold is off)
 &rarr; <code>Tecnadyne520/540</code> &rarr; <code>allocation</code> (&tau; = B F) &rarr;
-<code>rigidBody</code> (&nu;) &rarr; <code>kinematics</code> (&eta;). <code>seaCurrent</code> forms
+<code>rigidBody</code> (&nu;) &rarr; <code>kinematics</code> (&eta;). <code>seaCurrent</code> (the
+uniform current of the inputs, the depth profile and variation of <code>sea</code>) forms
 &nu;<sub>r</sub> for <code>addedMassCoriolis</code> and <code>damping</code>; <code>restoring</code>
 uses &eta;.</p>
 <p>All vehicle numbers come from the record <code>data</code> (<code>Data.Kaxan</code>).
