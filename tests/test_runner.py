@@ -438,6 +438,7 @@ def test_stream_messages_parse_back_exactly(tmp_path):
         assert m.voltages == tuple(data[f"V{i}"][k] for i in range(1, 5))
         assert m.depth_ref == 5.0 and m.heading_ref == 0.0
         assert m.has(FLAG_DEPTH_HOLD) and m.has(FLAG_TEST_MODE)
+        assert m.sensors is None            # the instruments' datagram goes to a HUD that shows them only
         assert decode(encode(m)) == m
 
 

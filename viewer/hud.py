@@ -12,7 +12,11 @@ Drawn with pygame into a transparent surface, uploaded and blended over the fram
   with SEABED or LEG and the contact force while it touches), heading psi and
   psi_d as compass readings (always 000-359°), roll/pitch, x/y, the hold LEDs (green on, red
   off; Fig. 3.43b) and what the lateral stick does now.  Depth and heading are what the
-  sensors say: with an instructor's sensor bias they read off by it, as a real gauge would;
+  sensors say: with an instructor's sensor bias they read off by it, as a real gauge would.
+  When the scenario flies by the instruments (``[sensors] hud = true``: the runner's sensor
+  datagram says so) depth, altitude, heading and the compass are the pilot's sensors'
+  readings with their noise and failures (FAIL, no echo, ---), and the DVL's velocity over
+  ground takes the place of x/y, which a pilot does not have;
 * ``tape`` (top centre): heading tape with the set-point psi_d (orange) and the bearing to the
   exercise target (cyan);
 * ``link`` (top right): input source (PAD / KEYBOARD / FAILSAFE in red), link status, time,
@@ -96,6 +100,27 @@ class HudInfo:
     notice: str = ""                     # a line for the banner (screenshot saved, ...)
     flash: float = 0.0                   # 0..1: a contact's red frame (1 just touched)
     flash_text: str = ""                 # what was touched, for the banner while it flashes
+
+
+def sensor_readings(st):
+    """(depth, altitude, (DVL left, right)) texts of the nav panel from the pilot's instruments, when
+    the runner's sensor datagram says the HUD shows them (a scenario's ``[sensors] hud = true``);
+    None otherwise.  A sensor without a reading says why: FAIL (the instructor's), no lock, range."""
+    sensors = getattr(st, "sensors", None) if st is not None else None
+    if sensors is None or not sensors.hud:
+        return None
+    from ..runner.formats.sensors import VALID_BITS
+    failed = lambda name: bool(sensors.failed & VALID_BITS[name]) and not sensors.has(name)  # noqa: E731
+    depth = (f"DEPTH {sensors.depth:6.2f} m" if sensors.has("depth") else
+             "DEPTH  FAIL" if failed("depth") else "DEPTH   ---")
+    alt = (f"ALT   {sensors.altitude:6.2f} m" if sensors.has("altimeter") else
+           "ALT    FAIL" if failed("altimeter") else "ALT  no echo")
+    if sensors.has("dvl"):
+        u, v, _ = sensors.dvl
+        dvl = (f"DVL fwd {u:+5.2f}", f"stbd {v:+5.2f} m/s")
+    else:
+        dvl = ("DVL  FAIL" if failed("dvl") else "DVL  no bottom lock", "")
+    return depth, alt, dvl
 
 
 def layout(width: int, height: int) -> dict[str, tuple[int, int, int, int]]:
@@ -318,12 +343,19 @@ class Hud:
             if alt is None and seabed is not None:
                 alt = seabed - (st.eta[2] + 0.25)
             touching = contact_text(contact)
-            rows = [(f"DEPTH {_f(z, '6.2f')} m", f"Z_d {_f(st.depth_ref, '6.2f')} m"),
-                    (f"ALT   {_f(alt, '6.2f')} m" if alt is not None else "ALT     --",
-                     touching or (f"seabed {seabed:g} m" if seabed is not None else "")),
-                    (f"HDG   {_hdg(self._heading(st, ses))}",
+            instruments = sensor_readings(st)
+            if instruments is not None:                         # fly by the instruments (module docstring)
+                depth_text, alt_text, dvl_text = instruments
+            else:
+                depth_text = f"DEPTH {_f(z, '6.2f')} m"
+                alt_text = f"ALT   {_f(alt, '6.2f')} m" if alt is not None else "ALT     --"
+            rows = [(depth_text, f"Z_d {_f(st.depth_ref, '6.2f')} m"),
+                    (alt_text, touching or (f"seabed {seabed:g} m" if seabed is not None and instruments is None
+                                            else "")),
+                    (f"HDG   {_hdg(self._heading(st, ses))}" if self._heading(st, ses) is not None else "HDG   FAIL",
                      f"psi_d {_hdg(st.heading_ref)}" if heading_on else "psi_d  off"),
                     (f"ROLL {_deg(st.eta[3]):+5.1f}°", f"PITCH {_deg(st.eta[4]):+5.1f}°"),
+                    dvl_text if instruments is not None else
                     (f"x {_f(st.eta[0], '7.2f')} m", f"y {_f(st.eta[1], '7.2f')} m")]
         else:
             rows = [("DEPTH   --", "Z_d  --"), ("ALT     --", ""), ("HDG   ---", "psi_d ---"),
@@ -354,9 +386,9 @@ class Hud:
         span = 120.0                                  # degrees shown across the tape
         k = (r.w - self.px(20)) / span
         top = r.y + self.px(22)
-        if st is None:
-            self._text("HEADING ---", (r.x, r.y + self.px(4)), DIM, self._small, panel="tape", width=r.w,
-                       align="center")
+        if st is None or self._heading(st, ses) is None:
+            self._text("HEADING ---" if st is None else "HEADING FAIL", (r.x, r.y + self.px(4)), DIM if st is None
+                       else BAD, self._small, panel="tape", width=r.w, align="center")
             return
         psi = compass_deg(self._heading(st, ses))
         self._text(f"HDG {psi:03.0f}°", (r.x, r.y + self.px(3)), TEXT, self._font, panel="tape", width=r.w,
@@ -485,8 +517,12 @@ class Hud:
             self._text(f"{t_e:5.1f} s {kind}: {text}", (x, y), DIM, self._small, panel="exercise", width=width)
 
     @staticmethod
-    def _heading(st, ses) -> float:
-        """The heading the compass says [rad]: the true one plus an instructor's sensor bias."""
+    def _heading(st, ses) -> float | None:
+        """The heading the compass says [rad]: the true one plus an instructor's sensor bias, or
+        the heading sensor's reading when the HUD flies by the instruments (None: it gives none)."""
+        sensors = getattr(st, "sensors", None)
+        if sensors is not None and sensors.hud:
+            return sensors.heading if sensors.has("heading") else None
         return st.eta[5] + ((ses.get("sensor_bias") or {}).get("heading") or 0.0)
 
     def _flash(self, strength: float) -> None:
@@ -592,7 +628,9 @@ class Hud:
                                           (tip[0] - dx * head - nx * head * 0.6, tip[1] - dy * head - ny * head * 0.6)])
 
         if st is not None:
-            arrow(compass_deg(st.eta[5]), rad * 0.55, (255, 215, 0), max(2, self.px(4)))
+            heading = self._heading(st, ses) if sensor_readings(st) is not None else st.eta[5]
+            if heading is not None:
+                arrow(compass_deg(heading), rad * 0.55, (255, 215, 0), max(2, self.px(4)))
         cur = ses.get("current")
         speed, towards = (cur["speed"], cur["towards"]) if cur else (info.current or (None, None))
         if speed is not None and speed > 0:

@@ -20,7 +20,8 @@ creep up slowly so clock drift does not freeze the picture.  A message whose
 
 A run with a tether (``kaxan run --system``) sends its datagram with each state; its points
 are interpolated too (when both samples have the same number), and a sample whose tether
-datagram was lost keeps the previous one.
+datagram was lost keeps the previous one.  The pilot's instruments (a run whose HUD flies by
+them) come at 10 Hz: a state without its sensor datagram keeps the last one.
 
 Malformed datagrams are counted and dropped by
 :class:`kaxan.runner.formats.stream.StreamReceiver`; the link is "no signal" when no valid
@@ -133,6 +134,8 @@ class LiveSource:
             else:
                 if msg.tether is None and last.tether is not None:   # its datagram was lost
                     msg.tether = last.tether
+                if msg.sensors is None and last.sensors is not None:  # they come at 10 Hz: the last holds
+                    msg.sensors = last.sensors
                 gap = min(key - last_key, 1.0)
                 self.interval = gap if self.interval is None else 0.95 * self.interval + 0.05 * gap
         if msg.flags & FLAG_CAMERA_RESET:

@@ -421,6 +421,9 @@ register("sweep_throughput", "kaxan.runner.sweep.bench:measure_sweep_throughput"
 register("controller_step_cost", "kaxan.runner.bench.controller:measure_controller_step_cost",
          "the runner's set + step + get with KaxanAutopilot.fmu in place of the built-in holds, in this "
          "process (CPU) and in its own (wall), beside the vehicle alone, interleaved")
+register("sensor_step_cost", "kaxan.runner.bench.sensors:measure_sensor_step_cost",
+         "kaxan run's loop with the pilot's sensors (depth, heading, altimeter, DVL) on and off, "
+         "interleaved; one sensor update alone")
 register("system_step_cost", "kaxan.runner.bench.system:measure_step_cost",
          "systems/kaxan-tether.xml steps/s (Jacobi, Gauss-Seidel) vs the vehicle FMU alone, same run")
 register("coupling_difference", "kaxan.runner.bench.system:measure_coupling_difference",

@@ -130,7 +130,7 @@ def run_host(fmu: Path, *, steps: int = 100, step_size: float | None = None,
     """Extract ``fmu``, run its ``platform`` binary in the host and return what it reported.
 
     ``outputs`` default: every Real output. Start values are set by name before
-    initialisation (Reals and Booleans). win64 runs under wine64 (HostError if absent).
+    initialisation (Reals, Integers and Booleans). win64 runs under wine64 (HostError if absent).
     """
     with zipfile.ZipFile(fmu) as zf:
         root = ET.fromstring(zf.read("modelDescription.xml"))
@@ -167,8 +167,12 @@ def run_host(fmu: Path, *, steps: int = 100, step_size: float | None = None,
                     args += ["--bool", f"{vr}={int(bool(value))}"]
                 elif kind == "Real":
                     args += ["--real", f"{vr}={float(value)!r}"]
+                elif kind in ("Integer", "Int32"):
+                    if float(value) != int(value):
+                        raise HostError(f"{name} is an Integer, got {value!r}")
+                    args += ["--int", f"{vr}={int(value)}"]
                 else:
-                    raise HostError(f"the C host sets only Real and Boolean start values, not {name} ({kind})")
+                    raise HostError(f"the C host sets only Real, Integer and Boolean start values, not {name} ({kind})")
             if outputs is None:
                 outputs = [n for n, (_, kind, causality) in info.items() if causality == "output" and kind == "Real"]
             for name in outputs:

@@ -466,7 +466,7 @@ def run_fmusim(path: Path, model_description, step_size: float, steps: int, repo
         return
     stop = steps * step_size
     starts = [a for n, v in report.start_values.items()
-              for a in ("--start-value", n, str(int(v)) if isinstance(v, bool) else repr(float(v)))]
+              for a in ("--start-value", n, str(int(v)) if isinstance(v, (bool, int)) else repr(float(v)))]
     grid = ["--output-interval", repr(step_size), "--stop-time", repr(stop), *starts]
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
@@ -579,6 +579,10 @@ def _start_value(text: str) -> tuple[str, object]:
         raise argparse.ArgumentTypeError(f"{text!r}: expected NAME=VALUE")
     if value.lower() in ("true", "false"):
         return name, value.lower() == "true"
+    try:
+        return name, int(value)          # an integer literal stays one (an Integer variable: a seed)
+    except ValueError:
+        pass
     try:
         number = float(value)
     except ValueError:

@@ -22,7 +22,8 @@ Anything else a controller declares as an input or output, a wrong causality or 
 
 Stepping (a Gauss-Seidel step, controller first): at t the controller's inputs are set from the
 vehicle's outputs at t (``z`` and ``psi`` with :attr:`ControlledSession.sensor_bias`: the
-instructor's sensor faults) and the operator's values, its outputs at t are read and set on the
+instructor's sensor faults; or, flying on the sensors, :data:`SENSED` from the pilot's
+instruments) and the operator's values, its outputs at t are read and set on the
 vehicle, then both step to t + h with them held.  The vehicle's own holds stay off while the
 controller drives; :meth:`ControlledSession.detach` gives them back (the failsafe's fallback).
 
@@ -51,6 +52,10 @@ OPERATOR_INPUTS = {"depth_ref": "depth_ref", "heading_ref": "heading_ref", "dept
                    **{c: c for c in CONTROLLER_OUTPUTS}}
 #: vehicle outputs the sensor biases act on (the instructor's `bias depth|heading`)
 SENSORS = {"z": "depth_bias", "psi": "heading_bias"}
+#: vehicle outputs a controller reads from the pilot's instruments instead when it flies on the
+#: sensors (``ControlledSession.sensors``; kaxan.runner.training.sensors: depth, heading,
+#: altimeter, DVL)
+SENSED = ("z", "psi", "altitude", "u", "v", "w")
 #: vehicle outputs that are states: unchanged by setting inputs, so the runner's read after a step is
 #: what the controller reads at the next
 STATE_OUTPUTS = frozenset(ETA + NU)
@@ -243,6 +248,11 @@ class ControlledSession:
         self.slot = slot
         self.active = True
         self.sensor_bias = {name: 0.0 for name in SENSORS}
+        #: asked to fly on the pilot's instruments (a scenario's [controller] sensors = true,
+        #: kaxan run --controller-sensors); ``sensors`` is then the run's instruments: anything with
+        #: ``held(name)``, the last good reading standing in for the output ``name`` of SENSED
+        self.read_sensors = False
+        self.sensors = None
         vehicle_names = {v.name for v in plant.model_description.modelVariables}
         self._vehicle_names = vehicle_names
         self._controller_names = spec.variable_names()
@@ -301,6 +311,7 @@ class ControlledSession:
         bias = [(i, sensor) for i, (_, source) in enumerate(spec.vehicle_inputs)
                 for sensor in (source,) if sensor in SENSORS]
         self._biased = bias
+        self._sensed = [(i, source) for i, (_, source) in enumerate(spec.vehicle_inputs) if source in SENSED]
         self._operator_sources = [source for _, source in spec.operator_inputs]
         self._set_commands = self.plant.setter(list(spec.writes))
         self._writes = set(spec.writes)
@@ -447,7 +458,11 @@ class ControlledSession:
             else:
                 inputs = self._read_vehicle()
             bias = self.sensor_bias
-            if self._biased and (bias["z"] or bias["psi"]):
+            if self.sensors is not None:         # the instruments (the bias is in their readings)
+                held = self.sensors.held
+                for i, source in self._sensed:
+                    inputs[i] = held(source)
+            elif self._biased and (bias["z"] or bias["psi"]):
                 for i, sensor in self._biased:
                     inputs[i] += bias[sensor]
             operator = None

@@ -37,6 +37,11 @@ Commands (``command`` and its fields; the words of ``kaxan instructor`` in brack
     reset     back to the start of the attempt (the t = 0 checkpoint)   [reset]
     fog       distance [m] 2..500 (where the fog becomes opaque), or null: the scene's own
               [fog 12] [fog default]
+    sensor    sensor depth | heading | altimeter | dvl, mode fail | stuck | ok (back to the
+              scenario's figures) | bias | noise | dropout | drift (heading, deg/min) | range
+              (altimeter, dvl: m), value for the last five (depth, altimeter [m], heading [deg],
+              dvl [m/s]; dropout 0..1): the pilot's instruments (kaxan.runner.training.sensors)
+              [sensor dvl fail] [sensor heading drift 2] [sensor altimeter range 5]
     mark      text (1..200 characters, no control characters or "|"): a note in the telemetry
               [mark "trainee lost the leg"]
     status    nothing changes: the reply and the next ``state`` message  [status]
@@ -84,6 +89,14 @@ MARK_MAX = 200             # characters
 THRUSTERS = (1, 2, 3, 4)
 FAULT_MODES = ("efficiency", "stuck", "reversed", "clear")
 SENSORS = ("depth", "heading")
+#: the pilot's instruments (kaxan.runner.formats.sensors.SENSORS) and what `sensor` does to them
+INSTRUMENTS = ("depth", "heading", "altimeter", "dvl")
+INSTRUMENT_MODES = ("fail", "stuck", "ok", "bias", "noise", "dropout", "drift", "range")
+INSTRUMENT_UNITS = {"depth": "m", "heading": "deg", "altimeter": "m", "dvl": "m/s"}
+INSTRUMENT_LIMITS = {"bias": {"depth": 100.0, "heading": 180.0, "altimeter": 100.0, "dvl": 10.0},
+                     "noise": {"depth": 10.0, "heading": 180.0, "altimeter": 10.0, "dvl": 10.0}}
+DRIFT_MAX = 60.0           # deg/min
+RANGE_MAX = 1000.0         # m
 
 #: command -> (fields: name -> kind, help line).  Kinds: number, bool, int, str, choice.
 COMMANDS: dict[str, str] = {
@@ -95,6 +108,8 @@ COMMANDS: dict[str, str] = {
     "teleport": "teleport X Y Z [HEADING_DEG]   put the ROV there, at rest",
     "reset": "reset   back to the start of the attempt (t = 0)",
     "fog": "fog METRES | fog default   visibility in the window",
+    "sensor": "sensor depth|heading|altimeter|dvl fail|stuck|ok|bias V|noise V|dropout P|drift DEG_PER_MIN|range M"
+              "   the pilot's instruments",
     "mark": "mark TEXT   a note in the telemetry",
     "status": "status   print the run's state (changes nothing)",
 }
@@ -112,6 +127,7 @@ _FIELDS = {
     "teleport": {"x", "y", "z", "heading_deg"},
     "reset": set(),
     "fog": {"distance"},
+    "sensor": {"sensor", "mode", "value"},
     "mark": {"text"},
     "status": set(),
 }
@@ -164,6 +180,21 @@ class Command:
             return "reset to the start"
         if n == "fog":
             return "fog as the scene has it" if v["distance"] is None else f"fog: {v['distance']:g} m visibility"
+        if n == "sensor":
+            name, mode = v["sensor"], v["mode"]
+            if mode in ("fail", "stuck"):
+                return f"{name} sensor {'failed' if mode == 'fail' else 'stuck'}"
+            if mode == "ok":
+                return f"{name} sensor healthy again"
+            if mode == "dropout":
+                return f"{name} sensor loses {v['value'] * 100:g} % of its samples"
+            if mode == "drift":
+                return f"heading sensor drifts {math.degrees(v['value']) * 60:+g}°/min"
+            if mode == "range":
+                return f"{name} range {v['value']:g} m"
+            unit = INSTRUMENT_UNITS[name]
+            shown = math.degrees(v["value"]) if name == "heading" else v["value"]
+            return f"{name} sensor {mode} {shown:+g} {unit}" if mode == "bias" else f"{name} sensor {mode} {shown:g} {unit}"
         if n == "mark":
             return v["text"]
         return "status"
@@ -176,6 +207,11 @@ class Command:
         for key, value in self.values.items():
             if key == "value" and self.name == "bias" and self.values["sensor"] == "heading":
                 value = math.degrees(value)
+            if key == "value" and self.name == "sensor" and value is not None:
+                if self.values["mode"] == "drift":
+                    value = math.degrees(value) * 60.0
+                elif self.values["sensor"] == "heading" and self.values["mode"] in ("bias", "noise"):
+                    value = math.degrees(value)
             out[key] = value
         return out
 
@@ -263,6 +299,31 @@ def parse_command(msg) -> Command:
     elif name == "fog":
         d = need("distance")
         v["distance"] = None if d is None else _number("distance", name, d, *FOG_RANGE)
+    elif name == "sensor":
+        sensor = need("sensor")
+        if sensor not in INSTRUMENTS:
+            raise CommandError(f"sensor: sensor must be one of {', '.join(INSTRUMENTS)}, got {_show(sensor)}")
+        mode = need("mode")
+        if mode not in INSTRUMENT_MODES:
+            raise CommandError(f"sensor: mode must be one of {', '.join(INSTRUMENT_MODES)}, got {_show(mode)}")
+        v["sensor"], v["mode"] = sensor, mode
+        if mode in ("fail", "stuck", "ok"):
+            if msg.get("value") is not None:
+                raise CommandError(f"sensor: {mode} takes no value")
+        elif mode == "drift":
+            if sensor != "heading":
+                raise CommandError("sensor: only the heading sensor drifts")
+            v["value"] = math.radians(_number("value", name, need("value"), -DRIFT_MAX, DRIFT_MAX)) / 60.0
+        elif mode == "range":
+            if sensor not in ("altimeter", "dvl"):
+                raise CommandError("sensor: only the altimeter and the dvl have a range")
+            v["value"] = _number("value", name, need("value"), 0.0, RANGE_MAX)
+        elif mode == "dropout":
+            v["value"] = _number("value", name, need("value"), 0.0, 1.0)
+        else:                                   # bias, noise
+            limit = INSTRUMENT_LIMITS[mode][sensor]
+            value = _number("value", name, need("value"), 0.0 if mode == "noise" else -limit, limit)
+            v["value"] = math.radians(value) if sensor == "heading" else value
     elif name == "mark":
         text = need("text")
         if not isinstance(text, str):
@@ -355,6 +416,13 @@ def command_from_words(words) -> Command:
         count(1, 1)
         msg["distance"] = None if rest[0].lower() in ("default", "off", "none") else \
             _word_number(rest[0], "distance", name)
+    elif name == "sensor":
+        count(2, 3)
+        msg["sensor"], msg["mode"] = rest[0].lower(), rest[1].lower()
+        if len(rest) == 3:
+            msg["value"] = _word_number(rest[2], "value", name)
+        elif msg["mode"] in ("bias", "noise", "dropout", "drift", "range"):
+            raise CommandError(f"sensor: {msg['mode']} needs a value ({usage})")
     elif name == "mark":
         if not rest:
             raise CommandError(f"mark: {usage}")

@@ -31,7 +31,8 @@ Scenario section (every key optional; the defaults are the figures of small ROV 
 Telemetry columns (:data:`COLUMNS`, after the vehicle's and a tether's): ``sensor.depth`` [m],
 ``sensor.heading`` [rad, not wrapped, like ``psi``], ``sensor.altitude`` [m], ``sensor.dvl_u``,
 ``sensor.dvl_v``, ``sensor.dvl_w`` [m/s, body frame, over ground], each NaN while it gives no
-reading, and ``sensor.valid``: the bits of :data:`VALID_BITS` of the readings there are.
+reading (to 4 decimals: 0.1 mm, 0.1 mm/s, 1e-4 rad), and ``sensor.valid``: the bits of
+:data:`VALID_BITS` of the readings there are.
 
 Sensor datagram, version 1 (little-endian, :data:`SENSOR_SIZE` = 76 bytes), sent just *before*
 the state message it belongs to, with its seq, like the tether's (:mod:`.stream`)::

@@ -46,6 +46,10 @@ Tether datagram, version 1 (``kaxan run --system`` with an umbilical; little-end
 the v1 stream; a viewer that predates the tether counts the tether datagrams as
 rejected ("datagram has 316 bytes, expected 188") and draws the vehicle as before.
 
+Sensor datagram (the pilot's instruments, :mod:`kaxan.runner.formats.sensors`: magic ``KXSE``,
+76 bytes), sent just before the state message it belongs to, with its seq, like the tether's;
+:class:`StreamReceiver` attaches it as ``StateMessage.sensors``.
+
 Addresses are resolved once, up front, with a time limit (:func:`resolve_address`): an
 unknown host or an address this machine cannot listen on is a :class:`NetworkError`
 naming ``HOST:PORT`` and the reason, never a silent stall or a bare errno.
@@ -59,6 +63,7 @@ import threading
 from dataclasses import dataclass, field
 
 from ..common.errors import InputError
+from .sensors import SENSOR_MAGIC, SensorFormatError, decode_sensors, encode_sensors
 
 MAGIC = b"KXAN"
 VERSION = 1
@@ -214,6 +219,7 @@ class StateMessage:
     flags: int = 0
     version: int = field(default=VERSION)
     tether: TetherMessage | None = None   # sent as its own datagram (module docstring)
+    sensors: object = None                # formats.sensors.SensorMessage, its own datagram too
 
     def has(self, flag: int) -> bool:
         """True if the given FLAG_* bit is set."""
@@ -265,6 +271,12 @@ class StreamSender:
         """Stamp the next sequence number on msg and send it; never blocks."""
         msg.seq = self._seq
         self._seq = (self._seq + 1) & 0xFFFFFFFF
+        if msg.sensors is not None:          # first, as the tether's
+            msg.sensors.seq = msg.seq
+            try:
+                self._sock.sendto(encode_sensors(msg.sensors), self._sockaddr)
+            except (BlockingIOError, ConnectionRefusedError, OSError):
+                self.dropped += 1
         if msg.tether is not None:           # first: the receiver attaches it to the state
             msg.tether.seq = msg.seq
             try:
@@ -305,6 +317,8 @@ class StreamReceiver:
         self.tethers = 0                 # tether datagrams taken
         self.last_error = ""
         self._tether: TetherMessage | None = None   # waiting for its state message
+        self._sensors = None                         # likewise (formats.sensors.SensorMessage)
+        self.sensors = 0                             # sensor datagrams taken
 
     def poll(self) -> list[StateMessage]:
         """Return every valid message waiting in the socket (possibly none)."""
@@ -322,12 +336,18 @@ class StreamReceiver:
                     self._tether = decode_tether(data)
                     self.tethers += 1
                     continue
+                if data[:4] == SENSOR_MAGIC:
+                    self._sensors = decode_sensors(data)
+                    self.sensors += 1
+                    continue
                 msg = decode(data)
                 if self._tether is not None and self._tether.seq == msg.seq:
                     msg.tether, self._tether = self._tether, None
+                if self._sensors is not None and self._sensors.seq == msg.seq:
+                    msg.sensors, self._sensors = self._sensors, None
                 messages.append(msg)
                 self.received += 1
-            except StreamFormatError as exc:
+            except (StreamFormatError, SensorFormatError) as exc:
                 self.rejected += 1
                 self.last_error = str(exc)
         return messages

@@ -95,6 +95,10 @@ def inject_lines(s: dict) -> list[tuple[str, str]]:
                   f"   {'FROZEN' if s.get('frozen') else ''}"))
     fog = s.get("fog")
     lines.append(("", f"fog {'as the scene has it' if fog is None else f'{fog:g} m'}"))
+    sensors = s.get("sensors")
+    if sensors:
+        lines.append(("class:bad" if any(v != "ok" for v in sensors.values()) else "",
+                      "sensors " + "  ".join(f"{k} {v}" for k, v in sensors.items())))
     if not s.get("fault_inputs", True):
         lines.append(("class:warn", "this FMU has no fault inputs"))
     lines.append(("class:dim", "* = injected by the instructor"))

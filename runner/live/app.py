@@ -73,6 +73,7 @@ from .judge import Judge
 from .operator import CAMERA_ANGLE0, CAMERA_HEIGHT0, Operator  # noqa: F401 (re-exported)
 from .plant import FAULT_INPUTS, INPUT_NAMES, Plant  # noqa: F401 (re-exported)
 from .recorder import Recorder
+from ..training.sensors import SensorSuite
 
 CHECKPOINT_EVERY = 10.0  # s of simulated time between checkpoints
 MAX_CHECKPOINTS = 30    # kept (5 min at 10 s); the oldest is dropped, t = 0 is kept
@@ -203,6 +204,10 @@ class Simulator:
         self.stage = ControllerStage(session)
         self.plant = Plant(session, log=self.log)
         self.injects = Injects(sc, self.plant.fault_inputs)
+        self.sensors = SensorSuite.for_run(sc, self.plant, self.h)   # the pilot's instruments (None: off)
+        if self.sensors is not None and getattr(self.stage.controlled, "read_sensors", False):
+            self.stage.controlled.sensors = self.sensors            # the controller flies on them
+            self.sensors.track_held = True
         self._faults = sc.exercise.faults if sc.exercise is not None else []
         self.instructor = config.instructor
         # -- session state
@@ -215,7 +220,8 @@ class Simulator:
         self.recorder = None
         if config.telemetry:
             tether = self.plant.tether
-            self.recorder = Recorder(config.telemetry, tether.columns if tether is not None else ())
+            self.recorder = Recorder(config.telemetry, (tether.columns if tether is not None else ())
+                                     + (self.sensors.columns if self.sensors is not None else ()))
         self.checkpoints: list[tuple] = []       # (FMU state, set-points), oldest first
         self.rewinds = 0
         self._checkpointing = bool(config.checkpoint_every) and getattr(self.session, "can_save_state", False)
@@ -629,6 +635,8 @@ class Simulator:
     # -- recorder ------------------------------------------------------------------------
     def _record(self, values: list, events: list) -> None:
         """One telemetry row in kaxan.runner.formats.telemetry.COLUMNS order."""
+        if self.sensors is not None:            # the readings at t, for the row, the stream, a controller
+            self.sensors.update(self.t, self.plant.out, self.injects.depth_bias, self.injects.heading_bias)
         if self.recorder is None:
             return
         op = self.operator
@@ -639,7 +647,8 @@ class Simulator:
                           (int(self.pad_connected), int(op.failsafe), op.camera_angle, op.camera_height,
                            self.wall_clock()),
                           bool(self.plant.contact_outputs), faults, self.judge.altitude, events,
-                          tether.row() if tether is not None else None)
+                          (tether.row() if tether is not None else [])
+                          + (self.sensors.row() if self.sensors is not None else []))
 
     # -- stream --------------------------------------------------------------------------
     def flags(self) -> int:
@@ -674,7 +683,8 @@ class Simulator:
                             depth_ref=op.depth_ref, heading_ref=op.heading_ref,
                             camera_angle=op.camera_angle, camera_height=op.camera_height,
                             wall_time=self.wall_clock(), flags=self.flags(),
-                            tether=tether.message(self.t) if tether is not None else None)
+                            tether=tether.message(self.t) if tether is not None else None,
+                            sensors=self.sensors.message(self.t) if self.sensors is not None else None)
 
     def _draw(self) -> None:
         period, due = self._stream_period, self._next_stream
@@ -698,6 +708,9 @@ class Simulator:
         """The exercise status for the window's HUD (formats/control.py ``status``)."""
         s = self.judge.sample
         speed, alpha, beta = self.plant.current          # the current the FMU got last
+        felt = self.sensors.felt_current() if self.sensors is not None else None
+        if felt is not None:                             # with the profile and the variation: the vehicle's
+            speed, alpha, beta = felt
         run = self.judge.run
         ex = run.status(s)
         if self.scenario.exercise is not None and not run.finished:

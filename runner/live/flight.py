@@ -143,6 +143,9 @@ class Flight:
         except Exception:
             plant.close()
             raise
+        session.read_sensors = bool(getattr(self.args, "controller_sensors", False)
+                                    or (scenario.controller or {}).get("sensors"))
         log(f"controller {spec.name}{' in its own process' if isolate else ''}: drives "
-            f"{', '.join(spec.writes)}; the vehicle's built-in holds are off")
+            f"{', '.join(spec.writes)}; the vehicle's built-in holds are off"
+            + ("; it reads the pilot's sensors, not the true state" if session.read_sensors else ""))
         return session

@@ -1,5 +1,5 @@
-"""The instructor's hand on a run: thruster faults, sensor biases, the current, pad loss, freeze,
-teleport, reset, fog and marks (commands of :mod:`kaxan.runner.formats.instructor`).
+"""The instructor's hand on a run: thruster faults, sensor biases, the pilot's instruments
+(``sensor``: kaxan.runner.training.sensors), the current, pad loss, freeze, teleport, reset, fog and marks (commands of :mod:`kaxan.runner.formats.instructor`).
 
 Usage (the runner loop, :class:`kaxan.runner.live.app.Simulator`)::
 
@@ -191,6 +191,10 @@ def apply(sim, cmd: Command, source: str) -> str:
         sim.reset_to_start()
     elif n == "fog":
         inj.fog = v["distance"]
+    elif n == "sensor":
+        if getattr(sim, "sensors", None) is None:
+            raise CommandError("sensor: this run has no sensors (its scenario says [sensors] on = false)")
+        sim.sensors.inject(v["sensor"], v["mode"], v.get("value"))
     inj.count += 1
     sim.note_inject(cmd.kind, f"{text} ({source})")
     return text

@@ -254,6 +254,8 @@ def state_message(sim) -> dict:
                       for i in range(4)],
         "bias": {"depth": _num(inj.depth_bias, 3), "heading": _num(math.degrees(inj.heading_bias), 2)},
         "pad_loss": inj.pad_loss, "frozen": inj.frozen, "fog": inj.fog,
+        "sensors": ({n: sim.sensors.state(n) for n in ("depth", "heading", "altimeter", "dvl")}
+                    if getattr(sim, "sensors", None) is not None else None),
         "fault_inputs": sim.fault_inputs, "exercise": exercise,
         "events": [[_num(t, 2), k, x] for t, k, x in sim.recent_events[-10:]],
     }

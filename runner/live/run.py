@@ -82,6 +82,9 @@ def add_arguments(p) -> None:
     p.add_argument("--controller", type=input_path, metavar="FMU",
                    help="a controller FMU in place of the vehicle's built-in depth and heading holds "
                         "(README \"Controllers\": fmus/KaxanAutopilot.fmu is the thesis' PIDs)")
+    p.add_argument("--controller-sensors", action="store_true",
+                   help="the controller FMU reads the pilot's sensors (depth, heading, altimeter, DVL: noise, "
+                        "dropouts, failures) instead of the true z, psi, altitude, u, v, w")
     p.add_argument("--isolate-controller", action="store_true",
                    help="run the controller FMU in a process of its own: its crash or hang trips the "
                         "failsafe instead of ending the run (a few hundred us a step more)")

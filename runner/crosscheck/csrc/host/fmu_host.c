@@ -10,7 +10,7 @@
    bit-identical), then serialize the saved state, restore it into a second instance and step
    that one to the end (bit-identical again).
 
-   usage: fmu_host BINARY 2|3 GUID STEP_SIZE STEPS [--real VR=X] [--bool VR=0|1] [--out VR]
+   usage: fmu_host BINARY 2|3 GUID STEP_SIZE STEPS [--real VR=X] [--int VR=N] [--bool VR=0|1] [--out VR]
                    [--tolerance TOL] [--name NAME] [--log] [--state]
    Output lines: "libm-before-load no", "out VR VALUE", "log INSTANCE STATUS CATEGORY: TEXT",
    "state identical N" ...; exit status 0 when every call succeeded. */
@@ -45,6 +45,7 @@ static struct {
     double tolerance; int tolerance_defined; const char* name; int logging; int state;
     RealStart reals[MAX_VALUES]; int nreals;
     BoolStart bools[MAX_VALUES]; int nbools;
+    BoolStart ints[MAX_VALUES]; int nints;
     unsigned outs[MAX_VALUES]; int nouts;
 } opt;
 
@@ -83,7 +84,7 @@ static void log2(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status s
 static struct {
     fmi2InstantiateTYPE* instantiate; fmi2FreeInstanceTYPE* free_instance; fmi2SetupExperimentTYPE* setup;
     fmi2EnterInitializationModeTYPE* enter; fmi2ExitInitializationModeTYPE* exit_init; fmi2SetRealTYPE* set_real;
-    fmi2SetBooleanTYPE* set_boolean; fmi2GetRealTYPE* get_real; fmi2DoStepTYPE* do_step; fmi2TerminateTYPE* terminate;
+    fmi2SetIntegerTYPE* set_integer; fmi2SetBooleanTYPE* set_boolean; fmi2GetRealTYPE* get_real; fmi2DoStepTYPE* do_step; fmi2TerminateTYPE* terminate;
     fmi2GetFMUstateTYPE* get_state; fmi2SetFMUstateTYPE* set_state; fmi2FreeFMUstateTYPE* free_state;
     fmi2SerializedFMUstateSizeTYPE* state_size; fmi2SerializeFMUstateTYPE* serialize; fmi2DeSerializeFMUstateTYPE* deserialize;
 } f2;
@@ -99,6 +100,10 @@ static fmi2Component start2(const char* name, fmi2CallbackFunctions* callbacks) 
     for (int k = 0; k < opt.nbools; ++k) {
         fmi2ValueReference vr = opt.bools[k].vr; fmi2Boolean value = opt.bools[k].value;
         check("fmi2SetBoolean", f2.set_boolean(c, &vr, 1, &value));
+    }
+    for (int k = 0; k < opt.nints; ++k) {
+        fmi2ValueReference vr = opt.ints[k].vr; fmi2Integer value = opt.ints[k].value;
+        check("fmi2SetInteger", f2.set_integer(c, &vr, 1, &value));
     }
     check("fmi2EnterInitializationMode", f2.enter(c));
     check("fmi2ExitInitializationMode", f2.exit_init(c));
@@ -124,6 +129,7 @@ static int main2(void) {
     f2.setup = need("fmi2SetupExperiment"); f2.enter = need("fmi2EnterInitializationMode");
     f2.exit_init = need("fmi2ExitInitializationMode"); f2.set_real = need("fmi2SetReal");
     f2.set_boolean = need("fmi2SetBoolean"); f2.get_real = need("fmi2GetReal"); f2.do_step = need("fmi2DoStep");
+    f2.set_integer = need("fmi2SetInteger");
     f2.terminate = need("fmi2Terminate");
     fmi2CallbackFunctions callbacks = {log2, calloc, free, NULL, NULL};
     fmi2Component c = start2(opt.name, &callbacks);
@@ -177,7 +183,7 @@ static void log3(fmi3InstanceEnvironment env, fmi3Status status, fmi3String cate
 static struct {
     fmi3InstantiateCoSimulationTYPE* instantiate; fmi3FreeInstanceTYPE* free_instance;
     fmi3EnterInitializationModeTYPE* enter; fmi3ExitInitializationModeTYPE* exit_init; fmi3SetFloat64TYPE* set_real;
-    fmi3SetBooleanTYPE* set_boolean; fmi3GetFloat64TYPE* get_real; fmi3DoStepTYPE* do_step; fmi3TerminateTYPE* terminate;
+    fmi3SetInt32TYPE* set_integer; fmi3SetBooleanTYPE* set_boolean; fmi3GetFloat64TYPE* get_real; fmi3DoStepTYPE* do_step; fmi3TerminateTYPE* terminate;
     fmi3GetFMUStateTYPE* get_state; fmi3SetFMUStateTYPE* set_state; fmi3FreeFMUStateTYPE* free_state;
     fmi3SerializedFMUStateSizeTYPE* state_size; fmi3SerializeFMUStateTYPE* serialize; fmi3DeserializeFMUStateTYPE* deserialize;
 } f3;
@@ -193,6 +199,10 @@ static fmi3Instance start3(const char* name) {
     for (int k = 0; k < opt.nbools; ++k) {
         fmi3ValueReference vr = opt.bools[k].vr; fmi3Boolean value = opt.bools[k].value ? fmi3True : fmi3False;
         check("fmi3SetBoolean", f3.set_boolean(c, &vr, 1, &value, 1));
+    }
+    for (int k = 0; k < opt.nints; ++k) {
+        fmi3ValueReference vr = opt.ints[k].vr; fmi3Int32 value = opt.ints[k].value;
+        check("fmi3SetInt32", f3.set_integer(c, &vr, 1, &value, 1));
     }
     check("fmi3EnterInitializationMode", f3.enter(c, opt.tolerance_defined ? fmi3True : fmi3False, opt.tolerance, 0.0, fmi3False, 0.0));
     check("fmi3ExitInitializationMode", f3.exit_init(c));
@@ -216,6 +226,7 @@ static int main3(void) {
     f3.instantiate = need("fmi3InstantiateCoSimulation"); f3.free_instance = need("fmi3FreeInstance");
     f3.enter = need("fmi3EnterInitializationMode"); f3.exit_init = need("fmi3ExitInitializationMode");
     f3.set_real = need("fmi3SetFloat64"); f3.set_boolean = need("fmi3SetBoolean"); f3.get_real = need("fmi3GetFloat64");
+    f3.set_integer = need("fmi3SetInt32");
     f3.do_step = need("fmi3DoStep"); f3.terminate = need("fmi3Terminate");
     fmi3Instance c = start3(opt.name);
     if (!c) return 1;
@@ -274,7 +285,7 @@ static int libm_loaded(void) {
 }
 
 static void usage(void) {
-    fprintf(stderr, "usage: fmu_host BINARY 2|3 GUID STEP_SIZE STEPS [--real VR=X] [--bool VR=0|1] [--out VR] "
+    fprintf(stderr, "usage: fmu_host BINARY 2|3 GUID STEP_SIZE STEPS [--real VR=X] [--int VR=N] [--bool VR=0|1] [--out VR] "
                     "[--tolerance TOL] [--name NAME] [--log] [--state]\n");
     exit(2);
 }
@@ -297,6 +308,11 @@ int main(int argc, char** argv) {
             opt.reals[opt.nreals].vr = (unsigned)strtoul(spec, &end, 10);
             if (*end != '=') usage();
             opt.reals[opt.nreals++].value = strtod(end + 1, NULL);
+        } else if (!strcmp(a, "--int") && opt.nints < MAX_VALUES) {
+            char* end; const char* spec = argv[++k];
+            opt.ints[opt.nints].vr = (unsigned)strtoul(spec, &end, 10);
+            if (*end != '=') usage();
+            opt.ints[opt.nints++].value = atoi(end + 1);
         } else if (!strcmp(a, "--bool") && opt.nbools < MAX_VALUES) {
             char* end; const char* spec = argv[++k];
             opt.bools[opt.nbools].vr = (unsigned)strtoul(spec, &end, 10);
