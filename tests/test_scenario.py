@@ -126,7 +126,10 @@ m = 120.0
     ("[viewer]\nplatform_y = inf\n", "[viewer] platform_y: inf is not finite"),
     ("[viewer]\nseabed_depth = 0\n", "[viewer] seabed_depth: must be > 0"),
     ("[viewer]\nseabed_depth = -30.0\n", "[viewer] seabed_depth: must be > 0"),
-    ("[viewer]\nfog = true\n", "[viewer] fog: unknown key"),
+    ("[viewer]\nhaze = true\n", "[viewer] haze: unknown key"),
+    ("[viewer]\nfog = true\n", "[viewer] fog: expected a number, got True"),
+    ("[viewer]\nfog = 1\n", "[viewer] fog: must be within 2 .. 500 m"),
+    ("[viewer]\nsonar_fov = 200\n", "[viewer] sonar_fov: must be within 10 .. 170 degrees"),
     ("viewer = 3\n", "[viewer] must be a table"),
 ])
 def test_structural_errors_name_file_and_key(tmp_path, text, fragment):

@@ -381,3 +381,33 @@ def test_bad_sensor_commands_say_why(words, fragment):
 
     with pytest.raises(CommandError, match=fragment):
         command_from_words(words)
+
+
+# -- the HUD flies by the instruments when the run says so --------------------------------------
+def _hud_texts(ctx, msg) -> list[str]:
+    from kaxan.viewer.hud import Hud, HudInfo
+
+    hud = Hud(ctx, (1280, 720))
+    hud.render_surface(HudInfo(state=msg, link="TEST", link_ok=True, seabed=20.0))
+    return [text for panel, text in hud.last_texts if panel in ("status", "tape")]
+
+
+def test_the_hud_shows_the_sensors_readings_instead_of_the_truth(ctx):
+    from kaxan.runner.formats.stream import StateMessage
+
+    truth = StateMessage(eta=(3.0, 4.0, 6.0, 0.0, 0.0, math.radians(30.0)), depth_ref=6.0)
+    plain = _hud_texts(ctx, truth)
+    assert any("DEPTH   6.00 m" in t for t in plain) and any("x    3.00 m" in t for t in plain)
+    sensed = StateMessage(eta=truth.eta, depth_ref=6.0,
+                          sensors=SensorMessage(depth=6.42, heading=math.radians(33.0), altitude=11.5,
+                                                dvl=(0.31, -0.05, 0.0), valid=15, flags=1))
+    texts = _hud_texts(ctx, sensed)
+    assert any("DEPTH   6.42 m" in t for t in texts) and any("ALT    11.50 m" in t for t in texts)
+    assert any("HDG   033" in t for t in texts) and any("HDG 033" in t for t in texts)   # nav panel, tape
+    assert any("DVL fwd +0.31" in t for t in texts)
+    assert not any(t.startswith("x ") for t in texts)             # a pilot has no position
+    failed = StateMessage(eta=truth.eta, sensors=SensorMessage(depth=6.4, valid=1 | 2, failed=8, flags=1))
+    texts = _hud_texts(ctx, failed)
+    assert any("DVL  FAIL" in t for t in texts) and any("ALT  no echo" in t for t in texts)
+    off = StateMessage(eta=truth.eta, depth_ref=6.0, sensors=SensorMessage(depth=6.42, valid=15, flags=0))  # hud off
+    assert _hud_texts(ctx, off) == plain

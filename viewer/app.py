@@ -308,7 +308,7 @@ class App:
             self.say(f"screenshot {path}")
         elif action == "next_view":
             s.next_mode()
-        elif action in ("view_orbit", "view_front", "view_split"):
+        elif action in ("view_orbit", "view_front", "view_split", "view_sonar"):
             s.mode = action.split("_")[1]
         elif action == "reset_camera":
             self.reset_camera()
@@ -566,7 +566,7 @@ class App:
                        timeline=timeline, notice=self.notice, flash=flash, flash_text=self._flash_text)
 
     def _draw(self, now: float) -> None:
-        self.frame.render(self.ctx.screen, self.state, self.settings, self.hud_info(now), hud=self.show_hud)
+        self.frame.render(self.ctx.screen, self.state, self.settings, self.hud_info(now), hud=self.show_hud, now=now)
 
 
 SOFTWARE_RENDER_SCALE = 0.5

@@ -75,6 +75,80 @@ def orbit_fps(frames: int = 240, size=(1280, 720), mode: str = "orbit", warmup: 
         off.release()
 
 
+def window_fps(mode: str, size=(1280, 720), seconds: float = 6.0, warmup: int = 5) -> float:
+    """Frames per second of the scripted orbit drawn as the window draws it on this machine: the
+    window's render scale (0.5 for the 3D view on a software rasterizer above 640x360; the sonar
+    fan at full size), its HUD redrawn at 20 Hz and blended every frame, the sonar pinging at its
+    rate against the clock; every frame waits for the GPU (``ctx.finish``)."""
+    from .app import HUD_INTERVAL, SOFTWARE_RENDER_SCALE, is_software
+    from .hud import HudInfo
+    from .offscreen import Offscreen, create_context
+    from .render import ViewSettings
+    from .scene import SceneConfig
+
+    ctx = create_context()
+    scale = SOFTWARE_RENDER_SCALE if is_software(ctx) and size[0] * size[1] > 640 * 360 else 1.0
+    off = Offscreen(size, SceneConfig(seabed_depth=20.0, platform=True), ctx=ctx, render_scale=scale)
+    off.frame.hud.min_interval = HUD_INTERVAL
+    settings = ViewSettings(mode=mode)
+    n = 1000
+    try:
+        for k in range(warmup):
+            off.frame.render(off.fbo, scripted_state(k, n), settings, now=time.perf_counter())
+        off.ctx.finish()
+        done, fps = 0, None
+        start = time.perf_counter()
+        while True:
+            msg = scripted_state(done % n, n)
+            now = time.perf_counter()
+            off.frame.render(off.fbo, msg, settings, HudInfo(state=msg, link="BENCH", link_ok=True, fps=fps), now=now)
+            off.ctx.finish()
+            done += 1
+            elapsed = time.perf_counter() - start
+            fps = done / elapsed
+            if elapsed >= seconds:
+                break
+        return float(fps)
+    finally:
+        off.release()
+
+
+def sonar_fps(seconds: float = 6.0) -> dict:
+    """`kaxan bench --only sonar_fps`: the sonar view beside the orbit view, the window's way
+    (:func:`window_fps`) at 1280x720, interleaved in the same run, and a ping's own cost."""
+    from .offscreen import Offscreen, context_description, create_context
+    from .render import ViewSettings
+    from .scene import SceneConfig
+
+    rounds = {"orbit": [], "sonar": []}
+    for _ in range(2):
+        for mode in rounds:
+            rounds[mode].append(window_fps(mode, seconds=seconds / 2))
+    ctx = create_context()
+    renderer = context_description(ctx)
+    off = Offscreen((1280, 720), SceneConfig(seabed_depth=20.0, platform=True), ctx=ctx)
+    try:
+        off.frame.render(off.fbo, scripted_state(0, 100), ViewSettings(mode="sonar"), hud=False)
+        sonar = off.frame.sonar
+        off.ctx.finish()
+        t0, pings = time.perf_counter(), 0
+        while time.perf_counter() - t0 < 2.0:
+            sonar.ping(scripted_state(pings % 100, 100).eta)
+            off.ctx.finish()
+            pings += 1
+        ping_ms = (time.perf_counter() - t0) / pings * 1e3
+        rate = sonar.config.rate
+    finally:
+        off.release()
+    orbit, son = max(rounds["orbit"]), max(rounds["sonar"])
+    return {
+        "sonar_fps": (son, f"frames/s at 1280x720 ({renderer}; HUD at 20 Hz, {rate:g} pings/s)"),
+        "sonar_orbit_fps": (orbit, "frames/s, the orbit view drawn the same way, same run"),
+        "sonar_x_orbit": (son / orbit, "x"),
+        "sonar_ping_ms": (ping_ms, "ms per ping (insonify, beamform, speckle)"),
+    }
+
+
 if __name__ == "__main__":
     import sys
     from .offscreen import context_description, create_context

@@ -100,6 +100,7 @@ class HudInfo:
     notice: str = ""                     # a line for the banner (screenshot saved, ...)
     flash: float = 0.0                   # 0..1: a contact's red frame (1 just touched)
     flash_text: str = ""                 # what was touched, for the banner while it flashes
+    sonar_labels: list = field(default_factory=list)   # [(text, (x, y))]: the sonar fan's range rings
 
 
 def sensor_readings(st):
@@ -314,6 +315,9 @@ class Hud:
         self._bars(lay["bars"], st, ses)
         self._current(lay["current"], st, ses, info)
         self._footer(lay["footer"], info)
+        for text, (lx, ly) in info.sonar_labels:          # the sonar's ring ranges, on the scene
+            if self._text(text, (int(lx), int(ly)), DIM, self._small, panel="sonar"):
+                self.rects.append(self.text_rects[-1][1])
         if info.flash > 0.0:
             self._flash(info.flash)
         if info.timeline:

@@ -195,7 +195,8 @@ def markers_of(scenario) -> list[dict]:
         elif o.type == "station_keep":
             out.append({"kind": "buoy", "x": v["x"], "y": v["y"], "z": v["z"] - 0.6})
         elif o.type == "reach":
-            out.append({"kind": "buoy", "x": v["x"], "y": v["y"], "z": v.get("z", z_start) - 0.6})
+            if ex.navigation:                # else the trainee finds the place (by sonar)
+                out.append({"kind": "buoy", "x": v["x"], "y": v["y"], "z": v.get("z", z_start) - 0.6})
         elif o.type == "land":
             out.append({"kind": "pad", "x": v["x"], "y": v["y"], "radius": v["radius"]})
         elif o.type == "circle":

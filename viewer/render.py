@@ -7,7 +7,9 @@ Usage::
 
 Views (thesis §3.6.1, Fig. 3.40): ``orbit`` the orthographic orbit camera
 around the ROV, ``front`` the perspective view from the ROV's front camera,
-``split`` both side by side (orbit left, front right).
+``split`` both side by side (orbit left, front right), ``sonar`` the forward-looking
+imaging sonar's fan (:mod:`kaxan.viewer.sonar`; drawn at the window's full size: it costs a
+fraction of a 3D view).
 """
 from __future__ import annotations
 
@@ -21,7 +23,7 @@ from . import camera as cam
 from .hud import Hud, HudInfo
 from .scene import Scene, SceneConfig
 
-MODES = ("orbit", "front", "split")
+MODES = ("orbit", "front", "split", "sonar")
 POSITION_LIMIT = 1.0e5  # m; states beyond this are clamped for drawing
 
 
@@ -68,6 +70,8 @@ def cameras(msg, settings: ViewSettings, size: tuple[int, int]):
     height = float(np.clip(float(msg.camera_height) + settings.height_offset, -100.0, 100.0))
     center = settings.orbit_center if settings.orbit_center is not None else eta[:3]
     out = []
+    if settings.mode == "sonar":          # no 3D camera: the sonar draws its fan (FrameRenderer)
+        return out
     if settings.mode == "split":
         half = w // 2
         vp_o, vp_f = (0, 0, half, h), (half, 0, w - half, h)
@@ -113,6 +117,7 @@ class FrameRenderer:
         self.render_scale = render_scale
         self.scene = Scene(ctx, config)
         self.hud = Hud(ctx, (int(size[0]), int(size[1])))
+        self._sonar = None                 # made when the sonar view is first shown
         self._low = None
         self._upscale = None
         self.resize(size)
@@ -135,11 +140,32 @@ class FrameRenderer:
                 quad = np.array([-1, -1, 1, -1, 1, 1, -1, -1, 1, 1, -1, 1], dtype="f4")
                 self._upscale = self.ctx.vertex_array(prog, [(self.ctx.buffer(quad.tobytes()), "2f", "in_pos")])
 
-    def render(self, fbo, msg, settings: ViewSettings, info: HudInfo | None = None, hud: bool = True) -> None:
+    @property
+    def sonar(self):
+        """The scene's sonar (:class:`kaxan.viewer.sonar.Sonar`), made on first use."""
+        if self._sonar is None:
+            from .sonar import Sonar, SonarConfig
+
+            c = self.scene.config
+            self._sonar = Sonar(self.ctx, self.scene, SonarConfig(range=c.sonar_range, fov=c.sonar_fov))
+        return self._sonar
+
+    def render(self, fbo, msg, settings: ViewSettings, info: HudInfo | None = None, hud: bool = True,
+               now: float | None = None) -> None:
+        """One frame; ``now`` (the window's clock) paces the sonar's pings, without it every frame pings."""
         from ..runner.formats.stream import StateMessage
         if msg is None:
             msg = StateMessage()
         info = info or HudInfo(state=msg)
+        if settings.mode == "sonar":
+            self.scene.set_tether(drawable_tether(msg))
+            sonar = self.sonar
+            sonar.draw(fbo, (0, 0) + self.size, drawable_eta(msg), now=now)
+            c = sonar.config
+            if hud:
+                self.hud.draw(fbo, replace(info, labels=list(info.labels) + [f"SONAR {c.fov:g}° {c.range:g} m"],
+                                           sonar_labels=sonar.labels(self.size)))
+            return
         target, size = fbo, self.size
         if self._low is not None:
             target, size = self._low[0], self._low[1].size

@@ -29,8 +29,9 @@ Thesis mapping:
   fog is fixed; here it thickens with the camera's depth d:
   start, end = (25, 50) / (1 + d / 25 m) and the colour darkens as
   (0, 0, 0.3) * exp(-d / 80 m)  (:func:`fog_params`).  At the surface the
-  thesis values hold exactly.  An instructor's fog (:attr:`Scene.fog_distance`, m) replaces
-  the distances: opaque at that distance, starting at half of it.
+  thesis values hold exactly.  An instructor's fog (:attr:`Scene.fog_distance`, m), else the
+  scenario's (``[viewer] fog``: turbid water, :attr:`SceneConfig.fog_distance`) replaces the
+  distances: opaque at that distance, starting at half of it.
 * §3.6.1 "Buildings": the oil platform of Fig. 3.3 (optional).
 * The umbilical of a ``kaxan run --system`` run: an orange tube through the stream's tether
   points from a float at the surface end to the ROV (:mod:`kaxan.viewer.tether`).
@@ -87,6 +88,9 @@ class SceneConfig:
     sea_tile: float = 8.0            # m per repetition of the sea texture
     plane_extent: float = 200.0      # half-size of the seabed / surface planes [m]
     markers: tuple = ()              # exercise markers (kaxan.viewer.markers)
+    fog_distance: float | None = None  # m: the scenario's visibility ([viewer] fog; None: the thesis' fog)
+    sonar_range: float = 30.0        # m: the sonar view's range ([viewer] sonar_range)
+    sonar_fov: float = 90.0          # deg: its width ([viewer] sonar_fov)
 
     def __post_init__(self):
         if not (math.isfinite(self.seabed_depth) and self.seabed_depth > 0):
@@ -311,8 +315,9 @@ class Scene:
         under = self.underwater_view(camera, eta)
         fbo.clear(*self.clear_color(camera, eta), 1.0, depth=1.0, viewport=viewport)
         start, end, color = fog_params(max(camera.eye[2], 0.0))
-        if self.fog_distance is not None:
-            end = float(self.fog_distance)
+        fog = self.fog_distance if self.fog_distance is not None else self.config.fog_distance
+        if fog is not None:                  # an instructor's, else the scenario's turbid water
+            end = float(fog)
             start = 0.5 * end
         if not under:  # above water: no underwater fog in the air
             start, end = 1e4, 2e4

@@ -126,7 +126,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     out.add_argument("--screenshots", type=Path, metavar="DIR",
                      help="write orbit/front/split views, shallow and deep, into DIR")
     look = parser.add_argument_group("scene and view")
-    look.add_argument("--view", choices=("orbit", "front", "split"), default="orbit", help="initial view")
+    look.add_argument("--view", choices=("orbit", "front", "split", "sonar"), default="orbit",
+                      help="initial view (sonar: the forward-looking imaging sonar's fan)")
     look.add_argument("--size", type=_size, default=(1280, 720), metavar="WxH", help="window / image size")
     look.add_argument("--scenario", type=input_path, default=None, metavar="TOML",
                       help="read the scene from the scenario's [viewer] section "
@@ -181,6 +182,9 @@ def scenario_scene(path: Path) -> dict:
                                       section.get("platform_y", default[1]))
     if "seabed_depth" in section:
         scene["seabed_depth"] = section["seabed_depth"]
+    for key, name in (("fog", "fog_distance"), ("sonar_range", "sonar_range"), ("sonar_fov", "sonar_fov")):
+        if key in section:
+            scene[name] = section[key]
     return scene
 
 

@@ -432,3 +432,6 @@ register("big_telemetry", "kaxan.runner.bench:measure_big_telemetry",
          "peak memory of kaxan plot / view --replay on a 1e6-row telemetry CSV (vs 1000 rows)")
 register("viewer_fps", "kaxan.viewer.bench:orbit_fps",
          "viewer frames/s, scripted orbit rendered offscreen at 1280x720", unit="frames/s")
+register("sonar_fps", "kaxan.viewer.bench:sonar_fps",
+         "the sonar view's frames/s at 1280x720 drawn as the window draws it, beside the orbit view "
+         "(same run); a ping's cost")

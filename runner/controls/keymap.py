@@ -69,11 +69,12 @@ BINDINGS: tuple[Binding, ...] = (
     Binding("reset_camera", ("c",), "reset the camera (45°, 3 m above)", "Camera", "A / cross",
             (LIVE, REPLAY)),
     # the window
-    Binding("next_view", ("v", "tab"), "next view: orbit, front camera, split", "View", "Y / triangle",
+    Binding("next_view", ("v", "tab"), "next view: orbit, front camera, split, sonar", "View", "Y / triangle",
             (LIVE, REPLAY)),
     Binding("view_orbit", ("1",), "orbit view", "View", "", (LIVE, REPLAY)),
     Binding("view_front", ("2",), "front-camera view", "View", "", (LIVE, REPLAY)),
     Binding("view_split", ("3",), "split view", "View", "", (LIVE, REPLAY)),
+    Binding("view_sonar", ("4",), "forward-looking sonar view", "View", "", (LIVE, REPLAY)),
     Binding("help", ("f1",), "this help", "View", "Back / share", (LIVE, REPLAY)),
     Binding("toggle_hud", ("f2",), "HUD on/off", "View", "", (LIVE, REPLAY)),
     Binding("screenshot", ("f12",), "save a screenshot (PNG)", "View", "", (LIVE, REPLAY)),

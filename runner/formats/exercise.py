@@ -13,6 +13,8 @@ File layout (lengths in m, times in s of simulated time, angles in degrees)::
     order = 1                   # position in the picker (default 100)
     area_radius = 60.0          # optional: leaving this horizontal radius around the start fails
     max_contacts = 2            # optional: more contacts (seabed, platform legs) fail
+    navigation = false          # optional: no distance and bearing to the target on the HUD and
+                                #   no target marker (the trainee must find it: by sonar)
 
     [[exercise.objective]]      # done one after the other
     type = "hold_depth"         # depth, tolerance, duration (continuously inside the band)
@@ -132,6 +134,9 @@ class Exercise:
     order: int = 100
     area_radius: float | None = None
     max_contacts: int | None = None
+    #: the HUD shows the target's distance and bearing and the window its marker (false: the
+    #: trainee finds it, e.g. by sonar in turbid water)
+    navigation: bool = True
 
     @property
     def max_points(self) -> float:
@@ -186,7 +191,7 @@ def parse_exercise(table, source: str, problems: list) -> Exercise | None:
         problems.append(f"{where} must be a table")
         return None
     known = {"briefing", "time_limit", "order", "area_radius", "max_contacts", "objective", "score",
-             "fault"}
+             "fault", "navigation"}
     for key in table:
         if key not in known:
             problems.append(f"{where} {key}: unknown key (known: {', '.join(sorted(known))})")
@@ -211,6 +216,10 @@ def parse_exercise(table, source: str, problems: list) -> Exercise | None:
                                      or max_contacts < 0):
         problems.append(f"{where} max_contacts: expected an integer >= 0, got {max_contacts!r}")
         max_contacts = None
+    navigation = table.get("navigation", True)
+    if not isinstance(navigation, bool):
+        problems.append(f"{where} navigation: expected true or false, got {navigation!r}")
+        navigation = True
 
     objectives = []
     entries = table.get("objective", [])
@@ -276,7 +285,7 @@ def parse_exercise(table, source: str, problems: list) -> Exercise | None:
         faults.append(Fault(float(t), int(thruster), float(efficiency), *flags))
     return Exercise(briefing=briefing.strip(), time_limit=float(time_limit), objectives=objectives,
                     score=score, faults=faults, order=order, area_radius=area,
-                    max_contacts=max_contacts)
+                    max_contacts=max_contacts, navigation=navigation)
 
 
 def _objective(entry, where: str, problems: list) -> ObjectiveSpec | None:

@@ -26,7 +26,9 @@ File layout (every section optional; angles in rad, or with a ``_deg`` suffix in
     [gains]      depth = {Kp, Ki, Kd}, heading = {Kp, Ki, Kd}  -> depth_Kp ... heading_Kd
     [parameters] any FMU parameter by name (checked against the modelDescription:
                  unknown name, non-tunable or outside [min, max] is an error)
-    [viewer]     the site the 3D viewer draws and the FMU's contact model feels:
+    [viewer]     fog [m]: turbid water, opaque at that distance (the instructor's `fog` replaces it);
+                 sonar_range [m], sonar_fov [deg]: the sonar view's fan (default 30 m, 90°);
+                 the site the 3D viewer draws and the FMU's contact model feels:
                  platform = true|false (thesis §3.6.1 oil platform), platform_x,
                  platform_y [m] (NED position of its centre), seabed_depth [m] > 0 (NED
                  z of the sea bottom, default 20 m).  With an FMU that has the contact
@@ -64,7 +66,7 @@ from ..fmi.session import FAULT_BOOLEAN_INPUTS, FAULT_REAL_INPUTS, check_start_v
 from ..common.errors import InputError
 from ..common.osutil import read_toml
 from .exercise import Exercise, parse_exercise
-from .instructor import CURRENT_MAX, POSITION_MAX, parse_schedule
+from .instructor import CURRENT_MAX, FOG_RANGE, POSITION_MAX, parse_schedule
 from .sensors import SensorConfig, parse_sensors
 
 TEST_STEP = 0.01     # thesis §3.6.5: test mode at 100 Hz
@@ -537,6 +539,11 @@ def load_scenario(path: str | Path, mode: str | None = None) -> Scenario:
     v = view.number("seabed_depth", positive=True, within=DEPTH_RANGE)
     if v is not None:
         sc.viewer["seabed_depth"] = v
+    for key, within in (("fog", FOG_RANGE + ("m: where the water becomes opaque",)),
+                        ("sonar_range", (1.0, 500.0, "m")), ("sonar_fov", (10.0, 170.0, "degrees"))):
+        v = view.number(key, within=within)
+        if v is not None:
+            sc.viewer[key] = v
     view.finish()
 
     entries = doc.get("inject", [])

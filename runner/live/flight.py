@@ -79,6 +79,9 @@ class Flight:
         """Check the scenario's controller; a system file's step and operator start values where
         the scenario and the command line are silent (module docstring)."""
         path, values, _ = self.controller_of(scenario)
+        if path is None and getattr(self.args, "controller_sensors", False):
+            raise ControllerError("--controller-sensors: there is no controller to fly on the sensors (give "
+                                  "--controller FMU, a scenario's [controller] or a system file with one)")
         if path is not None:
             spec = self.spec_for(path)
             from ..fmi.session import check_start_values

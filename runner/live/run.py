@@ -82,6 +82,8 @@ def add_arguments(p) -> None:
     p.add_argument("--controller", type=input_path, metavar="FMU",
                    help="a controller FMU in place of the vehicle's built-in depth and heading holds "
                         "(README \"Controllers\": fmus/KaxanAutopilot.fmu is the thesis' PIDs)")
+    p.add_argument("--view", choices=("orbit", "front", "split", "sonar"), default=None,
+                   help="the window's first view (V / 1-4 change it): sonar is the forward-looking imaging sonar")
     p.add_argument("--controller-sensors", action="store_true",
                    help="the controller FMU reads the pilot's sensors (depth, heading, altimeter, DVL: noise, "
                         "dropouts, failures) instead of the true z, psi, altitude, u, v, w")
@@ -144,7 +146,7 @@ def add_arguments(p) -> None:
 
 
 def start_viewer(host: str, port: int, log=print, scenario: str | Path | None = None,
-                 control: tuple[str, int] | None = None, mapping: str | None = None):
+                 control: tuple[str, int] | None = None, mapping: str | None = None, view: str | None = None):
     """Start `python -m kaxan.viewer --listen HOST:PORT [--control H:P] [--scenario PATH]`;
     None if it cannot.
 
@@ -163,6 +165,8 @@ def start_viewer(host: str, port: int, log=print, scenario: str | Path | None = 
         cmd += ["--mapping", str(mapping)]
     if scenario is not None:
         cmd += ["--scenario", str(Path(scenario).resolve())]
+    if view is not None:
+        cmd += ["--view", view]
     try:
         return subprocess.Popen(cmd, start_new_session=True)     # in the user's folder: F12 saves there
     except OSError as exc:
@@ -409,7 +413,7 @@ def _run(args, scenario, md, mapping, pad_script, fmu_path, with_window, picker,
             log(f"control port {args.control[1]} busy ({exc.strerror}); using {server.address[1]}")
         remote = RemoteInput(server, log=log)
         proc = start_viewer(*args.stream, log=log, scenario=args.scenario, control=server.address,
-                            mapping=args.mapping)
+                            mapping=args.mapping, view=getattr(args, "view", None))
         window = _Window(proc, remote, log, instructor)
         if proc is None or window.wait(lambda a: remote.ready, WINDOW_TIMEOUT) is None:
             stop_viewer(proc)

@@ -199,8 +199,8 @@ class ExerciseRun:
         if obj is None:
             return out
         out["objective"] = obj.label
-        out["progress"] = obj.progress()
-        target = obj.target()
+        out["progress"] = obj.progress() if ex.navigation or obj.kind != "reach" else obj.progress(navigation=False)
+        target = obj.target() if ex.navigation else None      # navigation = false: the trainee finds it
         if target is not None and s is not None:
             tx, ty, tz = target
             if tx is not None:

@@ -364,8 +364,12 @@ class Reach(Objective):
     def target(self):
         return (self.x, self.y, self.z)
 
-    def progress(self):
-        return f"{self._d:5.1f} m to go" + (f", stopped {self.hold.held(self._t):.1f} s" if self.hold.since else "")
+    def progress(self, navigation: bool = True):
+        """How far and how long; without navigation (the trainee finds the place) only how long."""
+        stopped = f"stopped {self.hold.held(self._t):.1f} s" if self.hold.since else ""
+        if not navigation:
+            return stopped or "not there yet"
+        return f"{self._d:5.1f} m to go" + (f", {stopped}" if stopped else "")
 
     def path(self):
         return [self.start[:2], (self.x, self.y)]
