@@ -272,3 +272,68 @@ def test_parameters_may_not_set_the_sea_too(tmp_path):
     p.write_text("[current]\nseed = 3\n[parameters]\ncurrent_seed = 4\n")
     with pytest.raises(ScenarioError, match=r"\[parameters\] current_seed: also set by \[current\]"):
         load_scenario(p).validate(read_model_description(str(FMU)))
+
+
+# -- the same seed, the same sea: in a sweep and in other FMI tools ------------------------------
+def test_a_sweep_over_seeds_repeats_what_a_session_flies(tmp_path):
+    from kaxan.runner.sweep.backends import make_backend
+    from kaxan.runner.sweep.engine import run_sweep
+    from kaxan.runner.sweep.spec import load_spec
+
+    spec = tmp_path / "seeds.toml"
+    spec.write_text(f"""
+fmu = "{FMU}"
+stop_time = 20.0
+step = 0.01
+[start]
+current_speed = 0.3
+current_speed_sigma = 0.1
+current_beta_sigma = 0.4
+current_time_constant = 10.0
+depth_hold = true
+depth_ref = 3.0
+z_start = 3.0
+[vary]
+current_seed = [3, 4]
+[[metric]]
+name = "last_value"
+signal = "y"
+column = "y_end"
+[[metric]]
+name = "last_value"
+signal = "x"
+column = "x_end"
+""")
+    backend = make_backend(0, None)
+    try:
+        result = run_sweep(load_spec(spec), tmp_path / "out", backend, progress=False)
+    finally:
+        backend.close()
+    rows = {r["current_seed"]: r for r in result.rows}
+    assert result.counts == {"ok": 2}
+    start = {"current_speed_sigma": 0.1, "current_beta_sigma": 0.4, "current_time_constant": 10.0,
+             "z_start": 3.0, "current_seed": 3}
+    with FMUSession(FMU, step_size=0.01, start_values=start, required=None) as f:
+        f.set_inputs({"current_speed": 0.3, "depth_hold": True, "depth_ref": 3.0})
+        for _ in range(2000):
+            f.step()
+        x, y = f.reader(("x", "y"))()
+    assert (rows[3]["x_end"], rows[3]["y_end"]) == (x, y)           # the same sea, bit for bit
+    assert abs(rows[4]["y_end"] - rows[3]["y_end"]) > 0.05            # another seed, another sea
+
+
+@pytest.mark.slow
+def test_other_fmi_tools_see_the_same_varied_sheared_sea():
+    """kaxan validate: libcosim, the plain C host (linux64 and win64 under wine), fmuCheck and
+    fmusim step the FMU with the same seed, profile and variation as fmpy and agree at every step."""
+    import subprocess
+    import sys
+
+    starts = ["current_speed=0.3", "current_speed_sigma=0.1", "current_beta_sigma=0.5",
+              "current_time_constant=5", "current_seed=9", "profile_points=2", "profile_depth_1=0.5",
+              "profile_speed_1=0.4", "profile_depth_2=5", "depth_hold=true", "depth_ref=3"]
+    proc = subprocess.run([sys.executable, "-m", "kaxan.runner.cli", "validate", str(FMU),
+                           *[a for s in starts for a in ("--start", s)]],
+                          capture_output=True, text=True, timeout=900)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "0 problem(s)" in proc.stdout and "output(s) compared with fmpy's" in proc.stdout
