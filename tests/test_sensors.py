@@ -98,6 +98,19 @@ def test_a_gyro_drifts_by_its_rate():
     assert math.degrees(slope) * 60 == pytest.approx(3.0, rel=1e-4)
 
 
+def test_an_instructors_drift_accumulates_from_its_inject_and_ok_realigns():
+    cfg = SensorConfig()
+    cfg.specs["heading"].noise = 0.0
+    suite = SensorSuite(cfg, H, NAMES)
+    out = truth(psi=0.5, altitude=10.0)
+    readings(suite, out, 1000)                                         # 10 s without drift
+    suite.inject("heading", "drift", math.radians(6.0) / 60.0)         # 6 deg/min from t = 9.99 s
+    r = readings(suite, out, 1001, start=1000)
+    assert math.degrees(r[-1, 1] - 0.5) == pytest.approx(6.0 * (20.0 - 9.99) / 60.0, abs=0.01)
+    suite.inject("heading", "ok")
+    assert readings(suite, out, 1, start=2001)[0, 1] == pytest.approx(0.5, abs=1e-4)
+
+
 @pytest.mark.parametrize("altitude, alt_ok, dvl_ok", [(0.1, False, False), (5.0, True, True),
                                                        (40.0, False, True), (60.0, False, False)])
 def test_altimeter_and_dvl_give_readings_only_within_their_range(altitude, alt_ok, dvl_ok):

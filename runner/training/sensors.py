@@ -240,8 +240,8 @@ class SensorSuite:
             self.stuck[sensor] = held if held[0] == held[0] else self.held_values[first:last]
         elif mode == "ok":
             self.failed[sensor], self.stuck[sensor] = False, None
-            if sensor == "heading":
-                self._fold_drift(t)
+            if sensor == "heading":              # healthy again: re-aligned, the drift so far gone
+                self._drift_offset, self._drift_t0 = 0.0, t
             base = self.base.specs[sensor]
             for attr in ("noise", "bias", "dropout", "drift", "min_range", "range", "rate"):
                 setattr(spec, attr, getattr(base, attr))
