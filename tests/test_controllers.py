@@ -456,4 +456,4 @@ def test_the_examples_comparison_is_what_kaxan_compare_measures(rumoca, tmp_path
     measured = [ln for ln in proc.stdout.splitlines() if ln.startswith("| ")]
     published = [ln for ln in (EXAMPLES / "README.md").read_text().splitlines() if ln.startswith("| ")
                  and (" step " in ln or "| controller |" in ln or ln.split("|")[2].strip()[:2].isdigit())]
-    assert len(measured) == 1 + 4 * 8 and published == measured
+    assert len(measured) == 1 + 4 * 10 and published == measured

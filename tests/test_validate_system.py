@@ -48,7 +48,7 @@ def test_the_command_reports_the_comparison(capsys):
                    "--start", "V1_cmd=4", "--start", "tether.EA=2e5"])
     out = capsys.readouterr().out
     assert rc == 0, out
-    assert "0 problem(s); 86 variable(s) compared at every step of 200 x 0.01 s" in out
+    assert "0 problem(s); 89 variable(s) compared at every step of 200 x 0.01 s" in out
     assert "largest differences, libcosim vs the fmpy master (Jacobi)" in out
 
 
@@ -60,4 +60,4 @@ def test_a_bad_system_file_or_start_value_is_one_line_and_exit_2(tmp_path, capsy
     assert "not valid XML" in err and str(bad) in err and len(err.strip().splitlines()) == 1
     assert cli.main(["validate", "--system", str(SYSTEM), "--start", "tether.EA=-5"]) == 2
     err = capsys.readouterr().err
-    assert "tether (Tether.fmu): start values: EA = -5.0 outside" in err and len(err.strip().splitlines()) == 1, err
+    assert "tether (Tether.fmu): start values: EA = -5 outside" in err and len(err.strip().splitlines()) == 1, err
