@@ -14,13 +14,16 @@ ALLOWED = {
     "fmi": {"common"},
     "build": {"common"},
     "crosscheck": {"common", "fmi", "build"},
+    "export": {"common", "fmi"},
     "thesis": {"common", "fmi"},
     "formats": {"common", "fmi"},
     "sweep": {"common", "fmi", "thesis", "formats"},
     "controls": {"common"},
     "training": {"common", "formats"},
     "instructor": {"common", "formats"},
-    "live": {"common", "fmi", "formats", "controls", "training"},
+    "records": {"common", "formats"},
+    "centre": {"common", "formats", "records", "instructor"},
+    "live": {"common", "fmi", "formats", "controls", "training", "centre"},
     "viewer": {"common", "formats", "thesis", "controls"},
 }
 TOP_LEVEL_TOOLS = {"cli", "bench", "claims", "__main__"}   # runner/cli.py, bench/, claims/, __main__.py: anything

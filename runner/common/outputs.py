@@ -104,8 +104,9 @@ def _open_for_writing(path) -> int:
     return fd
 
 
-def open_locked(path: str | Path, inputs: dict | None = None):
-    """Open ``path`` for writing text (UTF-8, newline='') under an exclusive lock, truncated.
+def open_locked(path: str | Path, inputs: dict | None = None, keep: int | None = None):
+    """Open ``path`` for writing text (UTF-8, newline='') under an exclusive lock, truncated
+    (``keep``: to its first ``keep`` bytes, the file positioned at its end: appending).
 
     The lock lives as long as the returned file is open.  Refuses inputs (see
     :func:`refuse_inputs`) and a file another process holds open this way."""
@@ -123,7 +124,8 @@ def open_locked(path: str | Path, inputs: dict | None = None):
     try:
         if stat.S_ISREG(os.fstat(fd).st_mode):     # a device (/dev/null) is neither locked nor cut
             _lock(fd, path)
-            os.ftruncate(fd, 0)
+            os.ftruncate(fd, keep or 0)
+            os.lseek(fd, 0, os.SEEK_END)
         return os.fdopen(fd, "w", newline="", encoding="utf-8")
     except OSError as exc:
         os.close(fd)
@@ -174,8 +176,10 @@ def exclusive(lock_path: str | Path):
 
 
 @contextlib.contextmanager
-def atomic_output(path: str | Path, inputs: dict | None = None):
-    """Yield a temporary path beside ``path`` (same suffix); rename it onto ``path`` on success.
+def atomic_output(path: str | Path, inputs: dict | None = None, shared: bool = False):
+    """Yield a temporary path beside ``path`` (same suffix); rename it onto ``path`` on success
+    (``shared``: with the permissions a new file gets under the umask, not the temporary
+    file's 0600: a file made to be handed on, as ``kaxan export``'s).
 
     On any exception the temporary file is removed and ``path`` is untouched; an
     ``OSError`` (full disk, read-only folder ...) becomes :class:`OutputError` naming ``path``."""
@@ -206,6 +210,10 @@ def atomic_output(path: str | Path, inputs: dict | None = None):
         raise OutputError(f"{path}: cannot write: {describe_os_error(exc, path.parent)}") from None
     try:
         yield Path(tmp)
+        if shared:
+            umask = os.umask(0)
+            os.umask(umask)
+            os.chmod(tmp, 0o666 & ~umask)
         os.replace(tmp, path)
     except OSError as exc:
         with contextlib.suppress(OSError):

@@ -15,6 +15,9 @@ File layout (lengths in m, times in s of simulated time, angles in degrees)::
     max_contacts = 2            # optional: more contacts (seabed, platform legs) fail
     navigation = false          # optional: no distance and bearing to the target on the HUD and
                                 #   no target marker (the trainee must find it: by sonar)
+    competences = ["depth-control"]   # optional: the skills it assesses, ids of the centre's
+                                # competence list (scenarios/centre/competences.toml; formats/competences.py):
+                                # a passed attempt shows them in the trainee's logbook
 
     [[exercise.objective]]      # done one after the other
     type = "hold_depth"         # depth, tolerance, duration (continuously inside the band)
@@ -49,6 +52,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+
+from .competences import is_competence_id
 
 #: the metrics a score term may use (definitions: kaxan.runner.training.scoring)
 SCORE_METRICS = ("time", "iae_depth", "iae_heading", "path_deviation", "effort", "contacts",
@@ -137,6 +142,7 @@ class Exercise:
     #: the HUD shows the target's distance and bearing and the window its marker (false: the
     #: trainee finds it, e.g. by sonar in turbid water)
     navigation: bool = True
+    competences: tuple = ()       # ids of the centre's competence list (formats/competences.py)
 
     @property
     def max_points(self) -> float:
@@ -191,7 +197,7 @@ def parse_exercise(table, source: str, problems: list) -> Exercise | None:
         problems.append(f"{where} must be a table")
         return None
     known = {"briefing", "time_limit", "order", "area_radius", "max_contacts", "objective", "score",
-             "fault", "navigation"}
+             "fault", "navigation", "competences"}
     for key in table:
         if key not in known:
             problems.append(f"{where} {key}: unknown key (known: {', '.join(sorted(known))})")
@@ -220,6 +226,12 @@ def parse_exercise(table, source: str, problems: list) -> Exercise | None:
     if not isinstance(navigation, bool):
         problems.append(f"{where} navigation: expected true or false, got {navigation!r}")
         navigation = True
+    competences = table.get("competences", [])
+    if not isinstance(competences, list) or not all(is_competence_id(c) for c in competences) \
+            or len(set(competences)) != len(competences) or len(competences) > 32:
+        problems.append(f"{where} competences: expected a list of distinct competence ids (a-z, 0-9, "
+                        f"'-'; scenarios/centre/competences.toml), got {competences!r}"[:300])
+        competences = []
 
     objectives = []
     entries = table.get("objective", [])
@@ -285,7 +297,7 @@ def parse_exercise(table, source: str, problems: list) -> Exercise | None:
         faults.append(Fault(float(t), int(thruster), float(efficiency), *flags))
     return Exercise(briefing=briefing.strip(), time_limit=float(time_limit), objectives=objectives,
                     score=score, faults=faults, order=order, area_radius=area,
-                    max_contacts=max_contacts, navigation=navigation)
+                    max_contacts=max_contacts, navigation=navigation, competences=tuple(competences))
 
 
 def _objective(entry, where: str, problems: list) -> ObjectiveSpec | None:

@@ -81,6 +81,7 @@ REWIND_MIN_AGE = 2.0    # s: a rewind goes to a checkpoint at least this old
 _V0 = OUTPUTS.index(VOLTAGES[0])
 _Z = OUTPUTS.index("z")
 _PSI = OUTPUTS.index("psi")
+_N_INPUTS = len(INPUT_NAMES)
 #: Z_d may go this far below the touch-down depth, so that a landing touches down [m]
 SEABED_SETPOINT_MARGIN = 0.05
 STATUS_PERIOD = 0.1      # s of wall time between exercise status messages to the window
@@ -104,6 +105,9 @@ class RunConfig:
     pad_script: object = None             # gamepad.PadScript: timed pad events to replay
     remote: object = None                 # remote.RemoteInput: the application window's input
     instructor: object = None             # instructor.InstructorPort: the instructor's consoles
+    window: object = None                 # window.WindowSupervisor: restarts a window that died
+    checkpoint_file: str | Path | None = None   # crash-safe checkpoints on disk (.recovery), this path
+    resume: dict | None = None            # a checkpoint (recovery.load_checkpoint) to go on from
     quiet: bool = False
     checkpoint_every: float | None = CHECKPOINT_EVERY   # None: no checkpoints, no rewind
 
@@ -216,12 +220,33 @@ class Simulator:
         self.next = ""
         self.notice = ""                   # a line for the window's HUD (rewind, ...)
         self._last_status = -1.0
+        self._sample_keys = None           # sample(): the judge's names (the plant's outputs may change)
+        self.window_failed = False         # the window kept dying: the run ended without one
         # -- recorder and stream
         self.recorder = None
+        resume = config.resume
+        if resume is not None:              # before the recorder cuts the telemetry back
+            from .recovery import restore_fmu
+
+            restore_fmu(session, resume)
         if config.telemetry:
             tether = self.plant.tether
             self.recorder = Recorder(config.telemetry, (tether.columns if tether is not None else ())
-                                     + (self.sensors.columns if self.sensors is not None else ()))
+                                     + (self.sensors.columns if self.sensors is not None else ()),
+                                     append=(resume["telemetry"]["bytes"], resume["telemetry"]["rows"])
+                                     if resume else None)
+        self.steps = 0                           # steps flown (a resumed attempt: since its start)
+        self._disk = None                        # where the crash-safe checkpoints go
+        if config.checkpoint_file and self.recorder is not None:
+            from .recovery import can_checkpoint, file_sha256
+
+            if can_checkpoint(session) and Path(sc.source).is_file():
+                self._disk = Path(config.checkpoint_file)
+                self.fmu_sha256 = file_sha256(config.fmu)
+            else:
+                self.say("crash-safe checkpoints: off (only a run of one FMU that serializes its "
+                         "state, from a scenario file, is checkpointed on disk; rewind still works)")
+        self._next_disk = 0.0
         self.checkpoints: list[tuple] = []       # (FMU state, set-points), oldest first
         self.rewinds = 0
         self._checkpointing = bool(config.checkpoint_every) and getattr(self.session, "can_save_state", False)
@@ -230,7 +255,16 @@ class Simulator:
         rate = DEFAULT_STREAM_RATE if config.stream_rate is None else config.stream_rate
         self._stream_period = 1.0 / rate if rate else 0.0
         self._next_stream = 0.0
-        if sc.source != "<defaults>":
+        if resume is not None:
+            from .recovery import restore
+
+            restore(self, resume)
+            self.notice, self._notice_until = "resumed after an interruption", self.wall_clock() + 10.0
+            self.judge.note("recover", f"resumed from the checkpoint at t = {self.t:.2f} s after an "
+                                       "interruption (kaxan run --resume)"
+                            + (f"; the {resume['redone']} row(s) after it are flown again"
+                               if resume.get("redone") else ""))
+        elif sc.source != "<defaults>":
             from ..training.report import start_event_text
 
             self.judge.note("start", start_event_text(sc))
@@ -410,7 +444,32 @@ class Simulator:
 
     def _schedule_checkpoint(self) -> None:
         every = self.config.checkpoint_every    # on the grid k * every, not drifting by steps
-        self._next_checkpoint = (math.floor(self.t / every + 1e-9) + 1) * every
+        if every:
+            self._next_checkpoint = (math.floor(self.t / every + 1e-9) + 1) * every
+        if self._disk is not None:
+            from .recovery import DISK_CHECKPOINT_EVERY as every
+            self._next_disk = (math.floor(self.t / every + 1e-9) + 1) * every
+
+    def write_checkpoint(self) -> None:
+        """A crash-safe checkpoint on disk now (:mod:`.recovery`); scheduled every few seconds."""
+        from .recovery import write_checkpoint
+
+        write_checkpoint(self, self._disk)
+        self._schedule_checkpoint()
+
+    def _attempt_over(self) -> bool:
+        """The attempt ended (passed, failed, the duration, the trainee quit or restarted); not
+        an interruption (Ctrl-C, SIGTERM, the window lost for good), which can be resumed."""
+        reason = self.stop_reason or ""
+        return not (reason.startswith(("interrupted", "terminated")) or self.window_failed)
+
+    def replay_pad(self, pad, count: int) -> None:
+        """The scripted pad as it was after its first ``count`` events (a resumed attempt): the
+        events go through the pad reader, what its buttons did is the checkpoint's already."""
+        pad.replay(count)
+        if self._pygame is not None:
+            for event in self._pygame.event.get():
+                self.gamepad.handle(event)
 
     def rewind(self) -> None:
         """Back to the newest checkpoint at least REWIND_MIN_AGE old (else the first one)."""
@@ -499,7 +558,13 @@ class Simulator:
             # without a window there is no menu: the pad's Start button stops the run
             self.stop_reason = self.stop_reason or "stopped by the operator"
         elif action == "window_closed":
-            self.stop_reason = self.stop_reason or "window closed"
+            window = self.config.window
+            if window is None or self.stop_reason or window.on_purpose():
+                self.stop_reason = self.stop_reason or "window closed"
+            else:
+                self.window_lost(window)
+        elif action == "window_opened" and self.config.window is not None:
+            self.config.window.greet()           # a restarted window: straight into this attempt
         elif action in ("restart", "menu_list"):
             self.next = action
             self.stop_reason = self.stop_reason or ("restart requested" if action == "restart"
@@ -532,6 +597,26 @@ class Simulator:
             self.reset_camera()
         elif action == "toggle_heading_hold" and not self.test_mode:
             self.toggle_heading_hold()
+
+    def window_lost(self, window) -> None:
+        """The window died (not closed on purpose): pause here (simulated time stands still, the
+        pad's thrust is zero), say so in the telemetry, and start a new window, which comes
+        straight into this attempt; the trainee resumes with P / Start.  Too many deaths in a
+        short time end the run (not ok: exit status 1)."""
+        how = window.ended() or "its control channel closed"
+        was_paused = self.paused
+        self.pause(True, event=False)
+        self.log(f"the window ended ({how}) at t = {self.t:.2f} s")
+        restarted = window.restart()
+        self.judge.note("window", f"the window ended ({how}) at t = {self.t:.2f} s; "
+                                  + ("simulation paused, a new window is starting" if restarted
+                                     else window.gave_up))
+        if not restarted:
+            self.stop_reason = f"the window ended ({how}): {window.gave_up}"
+            self.window_failed = True
+            return
+        self.notice, self._notice_until = ("the window restarted: P / Start resumes" if not was_paused
+                                           else "the window restarted"), self.wall_clock() + 30.0
 
     def _operator(self) -> None:
         """Normal mode: turn the operator's command into voltages and set-points (App. C.2)."""
@@ -617,12 +702,11 @@ class Simulator:
     # -- judge ---------------------------------------------------------------------------
     def sample(self, values: list) -> dict:
         """The state the exercise is judged on: outputs, FMU inputs, status (as in the telemetry)."""
-        s = dict(zip(self.plant.output_names, self.plant.out))
-        s.update(zip(INPUT_NAMES, values))
-        s["t"] = self.t
-        s["failsafe"] = int(self.operator.failsafe)
-        s["pad_connected"] = int(self.pad_connected)
-        return s
+        keys = self._sample_keys
+        if keys is None:
+            keys = self._sample_keys = self.plant.output_names + INPUT_NAMES + ("t", "failsafe", "pad_connected")
+        return dict(zip(keys, (*self.plant.out, *values[:_N_INPUTS], self.session.time,
+                               int(self.operator.failsafe), int(self.pad_connected))))
 
     def _judge(self, values: list) -> list:
         """Feed the exercise this step's sample; returns its events (plus pending session events)."""
@@ -650,6 +734,12 @@ class Simulator:
                           (tether.row() if tether is not None else [])
                           + (self.sensors.row() if self.sensors is not None else []))
 
+    def _record_pending(self) -> None:
+        """Session events noted after the last step (the run ended paused: a window that died,
+        a pause) join the last row, so the telemetry and the card have them."""
+        events, self.judge.pending = self.judge.pending, []
+        self.recorder.amend(events)
+
     # -- stream --------------------------------------------------------------------------
     def flags(self) -> int:
         op = self.operator
@@ -665,6 +755,8 @@ class Simulator:
     def _keep_alive(self) -> None:
         """While paused: the same state at 10 Hz, so the viewer's link stays up, and the status."""
         now = self.wall_clock()
+        if self.recorder is not None:
+            self.recorder.tick()
         if self.instructor is not None:
             self.instructor.publish(self)
         if self.sender is not None and now - getattr(self, "_last_alive", -1.0) >= 0.1:
@@ -690,12 +782,17 @@ class Simulator:
         period, due = self._stream_period, self._next_stream
         # due, or simulated time went back (a rewind): send, and keep to the grid t = k*period
         # unless the steps are longer than the period (then every step)
-        if self.sender is not None and (self.t + 1e-9 >= due or self.t + period < due - 1e-9):
-            self.sender.send(self.message())
-            self.operator.camera_reset = False
+        t = self.session.time
+        if self.sender is not None and (t + 1e-9 >= due or t + period < due - 1e-9):
+            o, op, tether = self.plant.out, self.operator, self.plant.tether    # = self.message()
+            self.sender.send_state(t, o[:12], o[_V0:_V0 + 4], op.depth_ref, op.heading_ref,
+                                   op.camera_angle, op.camera_height, self.wall_clock(), self.flags(),
+                                   tether.message(t) if tether is not None else None,
+                                   self.sensors.message(t) if self.sensors is not None else None)
+            op.camera_reset = False
             following = due + period
-            self._next_stream = (following if self.t < following <= self.t + period + 1e-9
-                                 else self.t + period)
+            self._next_stream = (following if t < following <= t + period + 1e-9
+                                 else t + period)
         if self.remote is not None:
             now = self.wall_clock()
             if now - self._last_status >= STATUS_PERIOD:
@@ -758,7 +855,7 @@ class Simulator:
         n_end = None
         if self.duration is not None:
             n_end = int(round(self.duration / self.h))
-        steps = 0
+        steps = first = self.steps       # a resumed attempt counts its duration from its start
         ok = True
         try:
             self.say(f"{'test' if self.test_mode else 'normal'} mode, step {self.h * 1e3:g} ms, "
@@ -776,10 +873,11 @@ class Simulator:
             self._record(values, self._judge(values))    # the initial state, t = 0
             if self._checkpointing:
                 self.checkpoint()                # t = 0 (judged): the first place to rewind to
+            self._schedule_checkpoint()          # (and the first one on disk)
             self._draw()
             self.pacer.restart()
             while self.stop_reason is None:
-                if (n_end is not None and steps >= n_end) or (max_steps is not None and steps >= max_steps):
+                if (n_end is not None and steps >= n_end) or (max_steps is not None and steps - first >= max_steps):
                     self.stop_reason = "duration reached"
                     break
                 self._process_events()
@@ -796,17 +894,23 @@ class Simulator:
                     ok = False
                     break
                 steps += 1
+                self.steps = steps
                 if self._checkpointing and self.t >= self._next_checkpoint - 1e-9:
                     self.checkpoint()
+                if self._disk is not None and self.t >= self._next_disk - 1e-9:
+                    self.write_checkpoint()
                 self._draw()
                 self.pacer.wait()
-            if self.stop_reason and self.stop_reason.startswith("FMU produced"):
+            if (self.stop_reason and self.stop_reason.startswith("FMU produced")) or self.window_failed:
                 ok = False
         finally:
             for s, h in previous.items():
                 signal.signal(s, h)
             if self.recorder is not None:
+                self._record_pending()
                 self.recorder.close()
+            if self._disk is not None and self._attempt_over():
+                self._disk.unlink(missing_ok=True)      # nothing left to resume
         outputs = self.outputs
         outputs.update(depth_ref=self.operator.depth_ref, heading_ref=self.operator.heading_ref)
         if self.plant.tether is not None:

@@ -34,7 +34,7 @@ when 47801 is taken, and exists only while a window is open), and it takes only 
 instructor's commands, behind a token, each connection limited, so nothing a console sends
 can pass for the trainee's input.
 
-Systems: ``--system FILE`` (an OSP-IS ``OspSystemStructure.xml``, runner/fmi/system.py) flies
+Systems: ``--system FILE`` (an OSP-IS ``OspSystemStructure.xml`` or an SSP ``.ssp``, runner/fmi/system.py) flies
 the coupled FMUs instead of one: the vehicle is the file's first simulator and takes the
 scenario and the operator's inputs; every FMU steps with the scenario's step.  ``--coupling``
 chooses the master's algorithm (:data:`DEFAULT_COUPLING`, see its comment); with a tether the
@@ -58,6 +58,7 @@ DEFAULT_FMU = KAXAN_FMU     # the shipped one, wherever the package is installed
 #: bench: the tethered manoeuvre at 10 ms).  Jacobi is libcosim's algorithm, the one
 #: `kaxan validate --system` compares.
 from .flight import DEFAULT_COUPLING, DEFAULT_TIMEOUT, Flight  # noqa: E402
+from .window import WindowSupervisor  # noqa: E402
 WINDOW_TIMEOUT = 60.0     # s for the window to open (shader compilation on llvmpipe is slow)
 
 
@@ -74,7 +75,7 @@ def add_arguments(p) -> None:
         "\n\nkeys and gamepad mapping: README.md (key map), runner/README.md"
     p.formatter_class = argparse.RawDescriptionHelpFormatter
     p.add_argument("--fmu", type=input_path, default=None, help=f"FMU with the interface of fmus/KaxanROV.md (default: the shipped {shown(DEFAULT_FMU)})")
-    p.add_argument("--system", type=input_path, metavar="XML", help="fly an OSP-IS system file instead of one FMU "
+    p.add_argument("--system", type=input_path, metavar="FILE", help="fly a system file (OSP-IS .xml or SSP .ssp) instead of one FMU "
                    "(systems/kaxan-tether.xml: the ROV on its umbilical); its first simulator is the vehicle")
     p.add_argument("--coupling", choices=("jacobi", "gauss-seidel"), default=None,
                    help=f"co-simulation master of --system (default {DEFAULT_COUPLING}: smaller coupling "
@@ -139,6 +140,12 @@ def add_arguments(p) -> None:
     p.add_argument("--deadzone", type=number(at_least=0, below=1),
                    help="override the mapping's dead zone (0..1)")
     p.add_argument("--quiet", action="store_true", help="only the final summary")
+    p.add_argument("--resume", metavar="RUN.csv",
+                   help="go on with an interrupted attempt from its last checkpoint (RUN.checkpoint "
+                        "beside it): the same scenario, FMU and pad script, the telemetry appended")
+    from ..centre.station import add_arguments as add_records_arguments
+
+    add_records_arguments(p)       # --trainee, --server, --station, --db: the training centre's records
     p.epilog += ("\n\nexit status: 0 done, 1 FMU failure (an FMU call failed or the state "
                  "diverged) or no window, 2 bad input (arguments, files, FMU, an unwritable or "
                  "taken telemetry file, a full disk, an unknown --stream host), 130 interrupted "
@@ -167,8 +174,10 @@ def start_viewer(host: str, port: int, log=print, scenario: str | Path | None = 
         cmd += ["--scenario", str(Path(scenario).resolve())]
     if view is not None:
         cmd += ["--view", view]
-    try:
-        return subprocess.Popen(cmd, start_new_session=True)     # in the user's folder: F12 saves there
+    from ..controls.gamepad import child_environment
+
+    try:    # in the user's folder (F12 saves there), with the user's display
+        return subprocess.Popen(cmd, start_new_session=True, env=child_environment())
     except OSError as exc:
         log(f"cannot start the viewer: {exc}")
         return None
@@ -197,35 +206,6 @@ def _attempt_telemetry(args, scenario, attempt: int) -> str:
     return str(path)
 
 
-class _Window:
-    """The application window seen from here: the viewer process and its control peer (and the
-    instructor port, answered while the window shows a menu)."""
-
-    def __init__(self, proc, remote, log, instructor=None):
-        self.proc, self.remote, self.log = proc, remote, log
-        self.instructor = instructor
-
-    @property
-    def alive(self) -> bool:
-        return not self.remote.closed and (self.proc is None or self.proc.poll() is None)
-
-    def wait(self, want, timeout: float, keep_alive=None):
-        """Poll until ``want(actions)`` is true; returns the actions, or None (window gone/timeout)."""
-        t0 = time.monotonic()
-        while time.monotonic() - t0 < timeout:
-            actions = self.remote.poll()
-            if "window_closed" in actions or "quit" in actions or not self.alive:
-                return None
-            if want(actions):
-                return actions
-            if keep_alive is not None:
-                keep_alive()
-            if self.instructor is not None:
-                self.instructor.idle()
-            time.sleep(0.02)
-        return None
-
-
 def main(args) -> int:
     from ..fmi.archive import FMUError
     from ..fmi.controller import ControllerError
@@ -239,6 +219,13 @@ def main(args) -> int:
 
     if args.list:
         return _list_exercises(log)
+    resume = None
+    if args.resume:
+        try:
+            resume = _resume_arguments(args)
+        except InputError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
     mode = "test" if args.test else None
     headless = args.headless or not display_available()
     with_window = not headless and not args.no_viewer and not args.no_stream
@@ -334,12 +321,40 @@ def main(args) -> int:
         instructor = _open_instructor(args, log)
         if instructor is None:
             return 2
+    from ..centre.station import open_station
+
+    station = None
     try:
+        station = open_station(args, instructor, log)      # None without --trainee
+        flight.resume = resume
         return _run(args, scenario, md, mapping, pad_script, fmu_path, with_window, picker, load, log,
-                    instructor, flight)
+                    instructor, flight, station)
     finally:
+        if station is not None:
+            station.close()
         if instructor is not None:
             instructor.close("the run ended")
+
+
+def _resume_arguments(args):
+    """``--resume RUN.csv``: the checkpoint beside it, checked, and the options it implies."""
+    from .recovery import CheckpointError, check_files, checkpoint_path, load_checkpoint
+
+    given = [flag for flag, value in (("--scenario", args.scenario), ("--fmu", args.fmu), ("--system", args.system),
+                                      ("--controller", getattr(args, "controller", None)),
+                                      ("--telemetry", args.telemetry), ("--test", args.test),
+                                      ("--pad-script", args.pad_script), ("--step", args.step)) if value]
+    if given:
+        raise CheckpointError(f"--resume goes on with the attempt as it was flown: not with {', '.join(given)}")
+    telemetry = Path(args.resume)
+    doc = load_checkpoint(checkpoint_path(telemetry))
+    if Path(doc["telemetry"]["path"]) != telemetry.resolve():
+        raise CheckpointError(f"{doc['path']}: the checkpoint of {doc['telemetry']['path']}, not of {telemetry}")
+    check_files(doc, doc["fmu"]["path"])
+    args.scenario, args.fmu, args.telemetry = Path(doc["scenario"]["path"]), Path(doc["fmu"]["path"]), str(telemetry)
+    if doc.get("pad_script"):
+        args.pad_script = Path(doc["pad_script"]["path"])
+    return doc
 
 
 def _list_exercises(log) -> int:
@@ -393,7 +408,7 @@ def _default_instructor():
 
 
 def _run(args, scenario, md, mapping, pad_script, fmu_path, with_window, picker, load, log, instructor,
-         flight):
+         flight, station=None):
     from .app import RunConfig, Simulator
     from ..fmi.session import FMUParameterError, FMUSession
 
@@ -412,11 +427,12 @@ def _run(args, scenario, md, mapping, pad_script, fmu_path, with_window, picker,
             server = ControlServer(args.control[0], 0)
             log(f"control port {args.control[1]} busy ({exc.strerror}); using {server.address[1]}")
         remote = RemoteInput(server, log=log)
-        proc = start_viewer(*args.stream, log=log, scenario=args.scenario, control=server.address,
-                            mapping=args.mapping, view=getattr(args, "view", None))
-        window = _Window(proc, remote, log, instructor)
-        if proc is None or window.wait(lambda a: remote.ready, WINDOW_TIMEOUT) is None:
-            stop_viewer(proc)
+        window = WindowSupervisor(lambda: start_viewer(*args.stream, log=log, scenario=args.scenario,
+                                                       control=server.address, mapping=args.mapping,
+                                                       view=getattr(args, "view", None)),
+                                  remote, log=log, instructor=instructor)
+        if not window.open() or window.wait(lambda a: remote.ready, WINDOW_TIMEOUT, restart=False) is None:
+            window.stop()
             server.close()
             print("error: the application window did not open (see its messages above); "
                   "`--headless` runs without one", file=sys.stderr)
@@ -443,8 +459,10 @@ def _run(args, scenario, md, mapping, pad_script, fmu_path, with_window, picker,
             attempt += 1
             result, card, status = _attempt(args, scenario, attempt, fmu_path, md, mapping, pad_script,
                                             remote, window, log, RunConfig, Simulator, FMUSession,
-                                            FMUParameterError, instructor, flight)
+                                            FMUParameterError, instructor, flight, station)
             if result is None or window is None or not window.alive:
+                if window is not None and window.gave_up and status == 0:
+                    status = 1
                 break
             nxt = result.next
             if not nxt and card is not None and result.exercise_state != "running":
@@ -459,7 +477,7 @@ def _run(args, scenario, md, mapping, pad_script, fmu_path, with_window, picker,
             break
     finally:
         if window is not None:
-            stop_viewer(window.proc)
+            window.stop()
             server.close()
     return status
 
@@ -476,7 +494,7 @@ def _pick(window, md, load, log):
     from ..training.catalog import exercises
 
     entries = exercises(log=log)
-    window.remote.send({"type": "catalog", "entries": entries})
+    window.show({"type": "catalog", "entries": entries})
     while True:
         window.remote.picked = None
         if window.wait(lambda a: "pick" in a, timeout=24 * 3600.0) is None:
@@ -487,7 +505,7 @@ def _pick(window, md, load, log):
             return sc
         except ScenarioError as exc:
             window.remote.send({"type": "error", "text": str(exc).splitlines()[0]})
-            window.remote.send({"type": "catalog", "entries": entries})
+            window.show({"type": "catalog", "entries": entries})
 
 
 def _after_debrief(window) -> str:
@@ -498,7 +516,7 @@ def _after_debrief(window) -> str:
 
 
 def _attempt(args, scenario, attempt, fmu_path, md, mapping, pad_script, remote, window, log,
-             RunConfig, Simulator, FMUSession, FMUParameterError, instructor=None, flight=None):
+             RunConfig, Simulator, FMUSession, FMUParameterError, instructor=None, flight=None, station=None):
     """One run of a scenario: (RunResult or None, report card or None, exit status)."""
     test_mode = scenario.mode == "test"
     from ..fmi.controller import ControllerError
@@ -527,16 +545,33 @@ def _attempt(args, scenario, attempt, fmu_path, md, mapping, pad_script, remote,
     except BaseException:          # also Ctrl-C / SIGTERM: the extracted FMU goes with it
         session.close()
         raise
+    resume = flight.resume if attempt == 1 else None
+    if resume is not None:
+        from .recovery import check_telemetry
+
+        try:
+            resume["redone"] = check_telemetry(resume, telemetry)
+        except InputError as exc:
+            session.close()
+            print(f"error: {exc}", file=sys.stderr)
+            return None, None, 2
+    from .recovery import checkpoint_path
+
     config = RunConfig(fmu=fmu_path, scenario=scenario, speed=args.speed, duration=args.duration,
                        telemetry=telemetry, stream=None if args.no_stream else args.stream,
                        stream_rate=args.stream_rate, use_input=not test_mode,
                        keyboard=False, mapping=mapping, pad_script=pad_script, remote=remote,
-                       quiet=args.quiet, instructor=instructor)
+                       quiet=args.quiet, instructor=instructor, window=window, resume=resume,
+                       checkpoint_file=None if test_mode else checkpoint_path(telemetry))
     sim = None
     try:
-        sim = Simulator(config, session=session, log=log)
+        try:
+            sim = Simulator(config, session=session, log=log)
+        except InputError as exc:         # a checkpoint that cannot be resumed from
+            print(f"error: {exc}", file=sys.stderr)
+            return None, None, 2
         if window is not None:
-            remote.send({"type": "started", "scenario": scenario.source, "name": scenario.name,
+            window.show({"type": "started", "scenario": scenario.source, "name": scenario.name,
                          "attempt": attempt})
             # the window loads this scenario's scene and says ready; the exercise starts
             # paused on its briefing there
@@ -565,7 +600,9 @@ def _attempt(args, scenario, attempt, fmu_path, md, mapping, pad_script, remote,
         except ReportError as exc:
             print(f"report card: {exc}", file=sys.stderr)
         if card is not None and remote is not None and window.alive:
-            remote.send({"type": "debrief", "card": _card_message(card)})
+            window.show({"type": "debrief", "card": _card_message(card)})
+        if station is not None:        # the records (runner/centre): a finished or interrupted attempt
+            station.hand_over(card, scenario, telemetry)
     plots_dir = args.plots
     if plots_dir is None and test_mode and not args.no_plots:
         plots_dir = str(Path(telemetry).with_suffix("")) + "_plots"

@@ -4,7 +4,7 @@ with noise, bias, dropouts, a drift, ranges and the instructor's failures.
 Usage (the live loop, :class:`kaxan.runner.live.app.Simulator`)::
 
     suite = SensorSuite(scenario.sensors, step=0.016, output_names=plant.output_names,
-                        seabed_depth=20.0)
+                        seabed_depth=scenario.seabed_depth)
     suite.update(t, out, depth_bias, heading_bias)   # after each step: the readings at t
     suite.row()                                      # telemetry (formats.sensors.COLUMNS)
     suite.message(t)                                 # the stream's sensor datagram (hud = true), or None
@@ -39,10 +39,6 @@ from ..formats.sensors import COLUMNS, FLAG_HUD, SENSORS, VALID_BITS, SensorConf
 _BLOCK_BITS = 12
 BLOCK = 1 << _BLOCK_BITS         # steps of noise drawn at a time
 MESSAGE_PERIOD = 0.1             # s of simulated time between two sensor datagrams
-#: decimals the telemetry keeps of a reading: 0.1 mm, 0.1 mm/s, 1e-4 rad (0.006°), finer than the
-#: instruments' own resolution, and a shorter CSV cell to write (the row's cost is its floats)
-RESOLUTION = 4
-_ROW_FORMAT = " ".join([f"%.{RESOLUTION}f"] * 6)     # written as text: half the cost of six floats
 _NAN = math.nan
 #: the true state each sensor stands in for, as a controller reads it (README "Controllers")
 CONTROLLER_SOURCES = {"z": ("depth", 0), "psi": ("heading", 1), "altitude": ("altimeter", 2),
@@ -53,10 +49,13 @@ MODES = ("fail", "stuck", "ok", "bias", "noise", "dropout", "drift", "range")
 
 
 class SensorSuite:
-    def __init__(self, config: SensorConfig | None, step: float, output_names, seabed_depth: float = 20.0):
+    def __init__(self, config: SensorConfig | None, step: float, output_names, seabed_depth: float | None = None):
         self.config = (config or SensorConfig()).copy()
         self.base = self.config.copy()                  # the scenario's figures (``ok`` restores them)
         self.h = float(step)
+        if seabed_depth is None:                        # the shipped FMU's seabed (formats.scenario.site_defaults)
+            from ..formats.scenario import site_defaults
+            seabed_depth = site_defaults()["seabed_depth"]
         self.seabed_depth = float(seabed_depth)
         names = list(output_names)
         self._has_altitude = "altitude" in names
@@ -92,7 +91,7 @@ class SensorSuite:
         config = getattr(scenario, "sensors", None)
         if config is not None and not config.on:
             return None
-        suite = cls(config, step, plant.output_names, getattr(scenario, "seabed_depth", 20.0))
+        suite = cls(config, step, plant.output_names, getattr(scenario, "seabed_depth", None))
         md = getattr(plant.session, "model_description", None)
         names = {v.name for v in md.modelVariables} if md is not None else set()
         if all(n in names for n in FELT_CURRENT):
@@ -119,8 +118,10 @@ class SensorSuite:
         return self.config.hud
 
     def row(self) -> list:
-        """The telemetry values (formats.sensors.COLUMNS): readings (NaN when none) and the valid bits."""
-        return (_ROW_FORMAT % tuple(self.values)).split(" ") + [self.valid]
+        """The telemetry values (formats.sensors.COLUMNS): readings (NaN when none) and the valid
+        bits, as numbers (the telemetry writer formats them in its thread: shortest round-trip
+        digits, what a resumed run must write again bit for bit)."""
+        return self.values + [self.valid]
 
     def message(self, t: float) -> SensorMessage | None:
         """The stream's sensor datagram for the state at t, or None: it goes only to a HUD that
