@@ -15,7 +15,7 @@ import time
 import numpy as np
 import pytest
 
-from kaxan.runner.formats.telemetry import read_events, read_telemetry
+from kaxan.runner.formats.telemetry import TelemetryError, read_events, read_telemetry
 from kaxan.runner.live.recovery import DISK_CHECKPOINT_EVERY, checkpoint_path, load_checkpoint
 from runner_helpers import REPO, require_kaxan_fmu
 
@@ -129,8 +129,11 @@ def test_a_finished_attempt_removes_its_checkpoint_and_test_mode_writes_none(tmp
                             cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     t0 = time.monotonic()
     while time.monotonic() - t0 < 120 and proc.poll() is None:
-        if test.is_file() and len(read_telemetry(test)["time"]) > 1.5 * DISK_CHECKPOINT_EVERY / 0.01:
-            break
+        try:
+            if test.is_file() and len(read_telemetry(test)["time"]) > 1.5 * DISK_CHECKPOINT_EVERY / 0.01:
+                break
+        except TelemetryError:                  # created, its header not yet written
+            pass
         time.sleep(0.2)
     proc.send_signal(signal.SIGTERM)
     proc.communicate(timeout=60)
@@ -159,7 +162,8 @@ def test_a_checkpoint_is_replaced_whole_or_not_at_all(tmp_path, monkeypatch):
         sim.run(max_steps=round(1.5 * DISK_CHECKPOINT_EVERY / sc.step))
         first = load_checkpoint(checkpoint_path(csv))
         assert first["time"] == pytest.approx(DISK_CHECKPOINT_EVERY, abs=sc.step)
-        sim.recorder = type(sim.recorder)(csv, append=(first["telemetry"]["bytes"], first["telemetry"]["rows"]))
+        sim.recorder = type(sim.recorder)(csv, sim.sensors.columns,      # (the pilot's instruments' columns)
+                                          append=(first["telemetry"]["bytes"], first["telemetry"]["rows"]))
 
         def full(fd):
             raise OSError(28, "No space left on device")
@@ -182,6 +186,10 @@ def test_a_checkpoint_is_replaced_whole_or_not_at_all(tmp_path, monkeypatch):
     (lambda d, raw: json.dumps(dict(d, fmu_state=base64.b64encode(b"garbage" * 50).decode())), "fmu_state"),
     (lambda d, raw: json.dumps(dict(d, operator=dict(d["operator"], depth_ref=None))), "operator.depth_ref"),
     (lambda d, raw: json.dumps(dict(d, injects=dict(d["injects"], stuck=[1, 2]))), "injects.stuck"),
+    (lambda d, raw: json.dumps({k: v for k, v in d.items() if k != "sensors"}), "sensors: missing"),
+    (lambda d, raw: json.dumps(dict(d, sensors=dict(d["sensors"], failed={"depth": 1}))), "sensors.failed.depth"),
+    (lambda d, raw: json.dumps(dict(d, sensors=dict(d["sensors"], drift="far"))), "sensors.drift"),
+    (lambda d, raw: json.dumps(dict(d, sensors=[])), "sensors"),
     (lambda d, raw: json.dumps(dict(d, scenario=dict(d["scenario"], sha256="0" * 64))), "not the one the attempt"),
     (lambda d, raw: json.dumps(dict(d, telemetry=dict(d["telemetry"], bytes=10 ** 12))), "fewer than"),
     (lambda d, raw: json.dumps(dict(d, telemetry=dict(d["telemetry"], path="/elsewhere.csv"))), "not of"),
@@ -228,3 +236,97 @@ def test_an_interrupted_attempt_resumed_then_interrupted_again_goes_on_from_the_
     t = read_telemetry(csv)["time"]
     assert (np.diff(t) > 0).all()                      # one attempt: the time never steps back
     assert [k for _, k, _ in read_events(csv)].count("recover") == 2
+
+
+SENSOR_SEA = """
+[sensors]
+seed = 3
+[sensors.depth]
+dropout = 0.2             # a fifth of the samples lost, drawn by the step number
+[sensors.altimeter]
+rate = 3.0                # Hz: held between samples (the checkpoint keeps the held one)
+[sensors.heading]
+drift_deg_per_min = 2.0
+
+[[inject]]
+t = 2.0
+command = "sensor"
+sensor = "heading"
+mode = "drift"
+value = 30.0              # deg/min from t = 2 s: 2.5 deg by the checkpoint at 5 s
+
+[[inject]]
+t = 3.0
+command = "sensor"
+sensor = "dvl"
+mode = "fail"
+
+[[inject]]
+t = 4.0
+command = "sensor"
+sensor = "depth"
+mode = "stuck"
+
+[[inject]]
+t = 6.5
+command = "sensor"
+sensor = "depth"
+mode = "ok"
+
+[[inject]]
+t = 8.0
+command = "sensor"
+sensor = "heading"
+mode = "ok"
+"""
+
+
+def test_the_pilots_instruments_resume_as_they_were_failures_drift_and_held_samples(tmp_path):
+    """The sensors' state the instructor and the scenario gave them before the checkpoint (a
+    failed DVL, a frozen depth gauge, a drifting gyro, a slow altimeter's held sample) is in the
+    checkpoint, and a killed attempt resumed writes the sensor columns of the unbroken one, bit
+    for bit -- also after the injects that come after the checkpoint (the frozen gauge released,
+    the gyro re-aligned)."""
+    require_kaxan_fmu()
+    scenario = tmp_path / "sensors.toml"
+    scenario.write_text(EXERCISE.read_text() + SENSOR_SEA)
+    killed = tmp_path / "killed.csv"
+    proc = subprocess.Popen([*KAXAN, "run", "--scenario", str(scenario), "--pad-script", str(GOOD), "--headless",
+                             "--speed", "3", "--telemetry", str(killed), "--no-instructor", "--no-stream"],
+                            cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        doc = _wait_for_checkpoint(proc, killed, DISK_CHECKPOINT_EVERY)
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert doc["time"] < 6.5                            # the later injects come after it
+    s = doc["sensors"]
+    assert s["failed"]["dvl"] is True and s["stuck"]["depth"] is not None and s["failed"]["depth"] is False
+    assert s["specs"]["heading"]["drift"] == pytest.approx(np.radians(30.0) / 60.0)
+    # the gyro's drift so far: 2 deg/min from 0 s folded in at 2 s, then 30 deg/min from there
+    drift_so_far = s["drift"][0] + s["specs"]["heading"]["drift"] * (doc["time"] - s["drift"][1])
+    assert np.degrees(drift_so_far) == pytest.approx(2.0 * 2.0 / 60 + 30.0 * (doc["time"] - 2.0) / 60, abs=2e-3)
+    assert s["last_sample"]["altimeter"] == int(np.floor(doc["time"] * 3.0 + 1e-9))
+    resumed = _run("--resume", killed, "--headless", "--speed", "0", "--no-instructor", "--no-stream", "--no-card",
+                   cwd=tmp_path, check_rc=0)
+    assert "result: PASS" in resumed.stdout, resumed.stdout[-3000:]
+    unbroken = tmp_path / "unbroken.csv"
+    _run("--scenario", scenario, "--pad-script", GOOD, "--headless", "--speed", "0", "--no-instructor",
+         "--no-stream", "--no-card", "--telemetry", unbroken, cwd=tmp_path, check_rc=0)
+    a, b = read_telemetry(killed), read_telemetry(unbroken)
+    assert len(a["time"]) == len(b["time"])
+    differ = [c for c in a if c != "wall_time" and not np.array_equal(a[c], b[c], equal_nan=True)]
+    assert differ == []
+    # and the columns say what was done to the instruments, on both sides of the checkpoint
+    t, depth, dvl, heading, psi = b["time"], b["sensor.depth"], b["sensor.dvl_u"], b["sensor.heading"], b["psi"]
+    after = (t > doc["time"]) & (t < 6.5)
+    assert np.isnan(dvl[t > 3.0 + 0.1]).all() and np.isfinite(dvl[t < 3.0]).all()
+    assert len(np.unique(depth[(t > 4.1) & (t < 6.5)])) == 1 and after.any()       # frozen
+    assert np.isnan(depth[t > 6.6]).mean() == pytest.approx(0.2, abs=0.03)           # the dropouts again
+    late = (t > 8.1) & (t < 9.0)           # re-aligned at 8 s: the scenario's 2 deg/min from there
+    assert np.degrees(np.median(heading[late] - psi[late])) == pytest.approx(2.0 * 0.55 / 60, abs=0.1)
+    before = (t > 7.5) & (t < 8.0)
+    assert np.degrees(np.median(heading[before] - psi[before])) == pytest.approx(
+        2.0 * 2.0 / 60 + 30.0 * (7.75 - 2.0) / 60, abs=0.2)

@@ -424,3 +424,56 @@ def test_the_hud_shows_the_sensors_readings_instead_of_the_truth(ctx):
     assert any("DVL  FAIL" in t for t in texts) and any("ALT  no echo" in t for t in texts)
     off = StateMessage(eta=truth.eta, depth_ref=6.0, sensors=SensorMessage(depth=6.42, valid=15, flags=0))  # hud off
     assert _hud_texts(ctx, off) == plain
+
+
+def test_a_sensor_frozen_on_a_lost_sample_keeps_its_last_good_reading():
+    cfg = SensorConfig()
+    cfg.specs["depth"].noise, cfg.specs["depth"].dropout = 0.0, 0.5
+    suite = SensorSuite(cfg, H, NAMES)
+    k, last_good = 0, None
+    while True:                                         # on until a sample is lost after a good one
+        suite.update(k * H, truth(z=3.0 + 0.01 * k, altitude=10.0))
+        if not math.isnan(suite.values[0]):
+            last_good = 3.0 + 0.01 * k
+        elif last_good is not None:
+            break
+        k += 1
+    suite.inject("depth", "stuck")
+    r = readings(suite, truth(z=9.0, altitude=10.0), 50, start=k + 1)
+    assert np.all(r[:, 0] == pytest.approx(last_good)) and np.all(r[:, 6].astype(int) & 1)
+
+
+def test_a_checkpointed_suite_reads_on_as_the_one_it_was_taken_from():
+    """kaxan run --resume's share of the instruments: a suite loaded from another's checkpoint
+    (through JSON, as on disk) gives the readings the first one goes on to give, bit for bit --
+    a slow altimeter's held sample, dropouts, a failed DVL, a frozen compass, a changed drift."""
+    import json
+
+    from kaxan.runner.live.recovery import CheckpointError
+
+    def config():
+        cfg = SensorConfig(seed=9)
+        cfg.specs["altimeter"].rate, cfg.specs["depth"].dropout = 2.0, 0.3
+        return cfg
+    out = truth(z=5.0, psi=0.3, altitude=12.0, u=0.2)
+    a = SensorSuite(config(), H, NAMES)
+    readings(a, out, 700)
+    a.inject("dvl", "fail")
+    a.inject("heading", "drift", math.radians(12.0) / 60.0)
+    readings(a, out, 300, start=700)
+    a.inject("heading", "stuck")
+    a.inject("altimeter", "range", 50.0)
+    readings(a, out, 77, start=1000)
+    doc = json.loads(json.dumps(a.checkpoint(), allow_nan=False))       # strict JSON: no NaN, no inf
+    b = SensorSuite(config(), H, NAMES)
+    b.load_checkpoint(SensorSuite.check_checkpoint(doc, "x.", CheckpointError))
+    a.inject("heading", "ok")
+    b.inject("heading", "ok")
+    ra, rb = readings(a, out, 900, start=1077), readings(b, out, 900, start=1077)
+    assert ra.tobytes() == rb.tobytes()
+    assert np.isnan(ra[:, 3]).all() and not np.isnan(ra[:, 2]).any()       # DVL failed, altimeter on
+    fresh = readings(SensorSuite(config(), H, NAMES), out, 1977)[1077:]      # without the checkpoint
+    assert fresh.tobytes() != ra.tobytes()
+    bad = dict(doc, stuck=dict(doc["stuck"], heading=[1.0, 2.0]))
+    with pytest.raises(CheckpointError, match=r"x\.stuck\.heading"):
+        SensorSuite.check_checkpoint(bad, "x.", CheckpointError)

@@ -173,10 +173,11 @@ class TelemetryWriter:
                 raise TelemetryError(f"{self.path}: its columns are not this run's: cannot append")
             if append[0] < header_bytes:
                 raise TelemetryError(f"{self.path}: cannot append after byte {append[0]}: the header is longer")
+        import pyarrow.csv  # noqa: F401  (imported here, not by the first block of a running loop;
+        #                     before the file exists: a reader finds it with its header at once)
         self._file = open_locked(self.path, inputs, keep=append[0] if append else None)
         self._queue = None
         self._thread = None
-        import pyarrow.csv  # noqa: F401  (imported here, not by the first block of a running loop)
         if append is None:
             header = io.StringIO()
             csv.writer(header).writerow(self.columns)

@@ -12,7 +12,9 @@ Usage (:class:`~kaxan.runner.live.app.Simulator` writes, :mod:`.run` reads)::
 Every :data:`DISK_CHECKPOINT_EVERY` seconds of simulated time the runner flushes the telemetry
 and writes, atomically (a temporary file renamed over the last one), a JSON document: the FMU
 state serialized by the FMU itself (``fmi2SerializeFMUstate``, base64), the session's clock,
-the operator's set-points and switches, the instructor's injects, where the scripted pad is,
+the operator's set-points and switches, the instructor's injects, the pilot's instruments (what
+the instructor did to them, a drifted gyro, held samples: :meth:`SensorSuite.checkpoint`; their
+noise is a function of the seed and the step), where the scripted pad is,
 the telemetry's length at that moment (bytes and rows) and what identifies the run (the FMU's
 and the scenario's sha256).  The exercise judge is not stored: it is judged again from the
 telemetry up to the checkpoint (:func:`kaxan.runner.training.report.judge`, what ``kaxan
@@ -99,6 +101,7 @@ def capture(sim) -> dict:
         "operator": op.state(),
         "last_reals": list(sim.plant.last_reals),
         "injects": inj.state(),
+        "sensors": None if sim.sensors is None else sim.sensors.checkpoint(),
         "controller_failed": sim.stage.kind == "failsafe",
     }
 
@@ -193,6 +196,12 @@ def load_checkpoint(path: str | Path) -> dict:
 
     doc["operator"] = Operator.check_state(_table(doc, "operator", where), f"{where}operator.", CheckpointError)
     doc["injects"] = Injects.check_state(_table(doc, "injects", where), f"{where}injects.", CheckpointError)
+    if "sensors" not in doc:
+        raise CheckpointError(f"{where}sensors: missing (the pilot's instruments, null for a run without them)")
+    if doc["sensors"] is not None:
+        from ..training.sensors import SensorSuite
+
+        SensorSuite.check_checkpoint(doc["sensors"], f"{where}sensors.", CheckpointError)
     reals = doc.get("last_reals")
     if not (isinstance(reals, list) and all(isinstance(v, (int, float)) and not isinstance(v, bool)
                                             and math.isfinite(v) for v in reals)):
@@ -263,6 +272,12 @@ def restore(sim, doc: dict) -> None:
 
     sim.operator.load_state(doc["operator"])
     sim.injects.load_state(doc["injects"])
+    if (doc["sensors"] is None) != (sim.sensors is None):
+        raise CheckpointError(f"{doc['path']}: sensors: the checkpoint was made "
+                              f"{'without' if doc['sensors'] is None else 'with'} the pilot's instruments, "
+                              f"this run has {'them' if sim.sensors is not None else 'none'}")
+    if sim.sensors is not None:
+        sim.sensors.load_checkpoint(doc["sensors"])
     sim.plant.last_reals = doc["last_reals"]
     sim.plant.refresh(restored=True)
     if doc.get("controller_failed"):

@@ -190,9 +190,9 @@ class SensorSuite:
         else:
             values = [z + depth_bias + bd + sd * n[0], heading, r, _NAN, _NAN, _NAN]
         if not self._simple:
-            valid = self._degrade(t, values)
+            valid = self._degrade(t, values)            # (keeps the last good readings itself)
         self.values, self.valid = values, valid
-        if self.track_held:
+        if self.track_held and self._simple:
             held = self.held_values
             for name, first, last in _SLOTS:
                 if valid & VALID_BITS[name]:
@@ -215,6 +215,7 @@ class SensorSuite:
                 values[first:last] = self.stuck[name]
             if values[first] == values[first]:              # not NaN
                 valid |= VALID_BITS[name]
+                self.held_values[first:last] = values[first:last]
         return valid
 
     def _sampled(self, name: str, t: float, spec) -> bool:
@@ -238,7 +239,9 @@ class SensorSuite:
         elif mode == "stuck":
             first, last = _RANGES[sensor]
             held = self.values[first:last]
-            self.stuck[sensor] = held if held[0] == held[0] else self.held_values[first:last]
+            if held[0] != held[0] and (self.track_held or not self._simple):
+                held = self.held_values[first:last]     # a lost sample: the last good reading
+            self.stuck[sensor] = held                   # (out of range: "no echo" stays)
         elif mode == "ok":
             self.failed[sensor], self.stuck[sensor] = False, None
             if sensor == "heading":              # healthy again: re-aligned, the drift so far gone
@@ -261,6 +264,85 @@ class SensorSuite:
         self._drift_offset += spec.drift * (t - self._drift_t0)
         self._drift_t0 = t
 
+    # -- checkpoints on disk (kaxan.runner.live.recovery) -----------------------------------------
+    #: a spec's figures the instructor can change (``ok`` puts the scenario's back)
+    SPEC_FIELDS = ("noise", "bias", "dropout", "rate", "drift", "min_range", "range")
+
+    def checkpoint(self) -> dict:
+        """What a resumed run needs to read on as this one would (JSON: NaN as null, an infinite
+        range as "inf"): the instructor's changes, failures and frozen readings, the gyro's drift
+        so far, the held samples of slow sensors and the last good readings.  The noise itself is
+        not stored: it is a function of the seed and the step number."""
+        return {"specs": {n: {a: _encode(getattr(self.config.specs[n], a)) for a in self.SPEC_FIELDS}
+                          for n in SENSORS},
+                "failed": {n: self.failed[n] for n in SENSORS},
+                "stuck": {n: None if self.stuck[n] is None else _encode_list(self.stuck[n]) for n in SENSORS},
+                "drift": [self._drift_offset, self._drift_t0],
+                "last_sample": {n: self._last_sample[n] for n in SENSORS},
+                "kept": {n: _encode_list(self._kept[n]) for n in SENSORS},
+                "held": _encode_list(self.held_values), "values": _encode_list(self.values),
+                "valid": self.valid, "sent_at": self._sent_at, "t": self.t}
+
+    def load_checkpoint(self, doc: dict) -> None:
+        """Back to :meth:`checkpoint`'s state (``doc`` checked by :meth:`check_checkpoint`)."""
+        for n in SENSORS:
+            for a in self.SPEC_FIELDS:
+                setattr(self.config.specs[n], a, _decode(doc["specs"][n][a]))
+            self.failed[n] = doc["failed"][n]
+            self.stuck[n] = None if doc["stuck"][n] is None else _decode_list(doc["stuck"][n])
+            self._last_sample[n] = doc["last_sample"][n]
+            self._kept[n] = _decode_list(doc["kept"][n])
+        self._drift_offset, self._drift_t0 = (float(x) for x in doc["drift"])
+        self.held_values = _decode_list(doc["held"])
+        self.values, self.valid = _decode_list(doc["values"]), doc["valid"]
+        self._sent_at, self.t = doc["sent_at"], doc["t"]
+        self._prepare()
+
+    @staticmethod
+    def check_checkpoint(doc, where: str, error) -> dict:
+        """``doc`` if it is a :meth:`checkpoint`; else ``error`` naming the field."""
+        def number(v, nan=False, inf=False):
+            if v is None:
+                return nan
+            if v in ("inf", "-inf"):
+                return inf
+            return not isinstance(v, bool) and isinstance(v, (int, float)) and math.isfinite(v)
+
+        def numbers(v, n, nan=True):
+            return isinstance(v, list) and len(v) == n and all(number(x, nan=nan) for x in v)
+
+        def per_sensor(key, ok, what):
+            table = doc.get(key)
+            if not isinstance(table, dict):
+                raise error(f"{where}{key}: missing or not an object")
+            for n in SENSORS:
+                if n not in table or not ok(n, table[n]):
+                    raise error(f"{where}{key}.{n}: missing or not {what} ({table.get(n)!r})")
+
+        if not isinstance(doc, dict):
+            raise error(f"{where.rstrip('.')}: not an object ({doc!r})"[:200])
+        sizes = {n: last - first for n, (first, last) in _RANGES.items()}
+        per_sensor("specs", lambda n, v: isinstance(v, dict) and all(
+            a in v and number(v[a], inf=a == "range") for a in SensorSuite.SPEC_FIELDS),
+            "its figures (" + ", ".join(SensorSuite.SPEC_FIELDS) + ")")
+        per_sensor("failed", lambda n, v: isinstance(v, bool), "true or false")
+        per_sensor("stuck", lambda n, v: v is None or numbers(v, sizes[n]), "null or its readings")
+        per_sensor("last_sample", lambda n, v: v is None or (isinstance(v, int) and not isinstance(v, bool)),
+                   "null or an integer")
+        per_sensor("kept", lambda n, v: numbers(v, sizes[n]), "its readings")
+        if not numbers(doc.get("drift"), 2, nan=False):
+            raise error(f"{where}drift: not [offset, t0] ({doc.get('drift')!r})")
+        for key in ("held", "values"):
+            if not numbers(doc.get(key), 6, nan=key == "values"):
+                raise error(f"{where}{key}: not 6 readings ({doc.get(key)!r})"[:200])
+        v = doc.get("valid")
+        if isinstance(v, bool) or not isinstance(v, int) or not 0 <= v <= 15:
+            raise error(f"{where}valid: not bits 0..15 ({v!r})")
+        for key in ("sent_at", "t"):
+            if not number(doc.get(key), nan=True):
+                raise error(f"{where}{key}: not a number or null ({doc.get(key)!r})")
+        return doc
+
     def state(self, sensor: str) -> str:
         """What the instructor's console shows of a sensor: ok, FAILED, STUCK, and the overrides."""
         if self.failed[sensor]:
@@ -275,3 +357,26 @@ class SensorSuite:
 _EVERY = (True, True, True, True)
 _RANGES = {"depth": (0, 1), "heading": (1, 2), "altimeter": (2, 3), "dvl": (3, 6)}
 _SLOTS = [(name, *_RANGES[name]) for name in SENSORS]
+
+
+def _encode(v: float):
+    """A float for JSON: NaN as null, an infinity as "inf"/"-inf"."""
+    if v != v:
+        return None
+    if math.isinf(v):
+        return "inf" if v > 0 else "-inf"
+    return v
+
+
+def _decode(v) -> float:
+    if v is None:
+        return _NAN
+    return float(v)                       # float("inf") reads "inf"
+
+
+def _encode_list(values) -> list:
+    return [_encode(v) for v in values]
+
+
+def _decode_list(values) -> list:
+    return [_decode(v) for v in values]
