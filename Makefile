@@ -9,11 +9,13 @@ STAMP := $(VENV)/.installed
 
 setup: $(STAMP)
 
+# PYTHONWARNINGS: setuptools' note on every editable install ("Editable installation. Please be
+# careful with folders ... with the same name as your package"); ours are runner/ and viewer/.
 $(STAMP): pyproject.toml tools/system-packages.txt
 	tools/install-system-deps
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
-	$(BIN)/pip install --quiet -e '.[test,bench,crosscheck]'
+	PYTHONWARNINGS="ignore:Editable installation" $(BIN)/pip install --quiet -e '.[test,bench,crosscheck]'
 	touch $(STAMP)
 
 # With a display: the interactive simulator (normal mode, gamepad or keyboard, 3D viewer).

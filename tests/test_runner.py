@@ -271,7 +271,27 @@ def test_cli_refuses_an_fmu_without_the_interface(msd, capsys):
 
 def test_cli_missing_fmu(tmp_path, capsys):
     assert cli.main(["run", "--fmu", str(tmp_path / "none.fmu"), "--test", "--headless"]) == 2
-    assert "FMU not found" in capsys.readouterr().err
+    assert capsys.readouterr().err.startswith(f"kaxan run: {tmp_path / 'none.fmu'}: no such FMU")
+
+
+def test_duration_is_simulated_time_across_a_rewind(tmp_path, capsys):
+    """`--duration 8` with a rewind at t = 5 s (back to the t = 0 checkpoint) ended at 2.99 s
+    simulated: the duration counted 500 steps.  It is simulated time: the run ends at t = 8 s,
+    after 5 + 8 s of steps."""
+    fmu = require_kaxan_fmu()
+    script = tmp_path / "rewind.toml"
+    script.write_text("[[event]]\nt = 0.0\nconnect = true\n[[event]]\nt = 5.0\nbutton = 2\n")  # X: rewind
+    csv = tmp_path / "rewind.csv"
+    assert cli.main(["run", "--fmu", str(fmu), "--headless", "--no-stream", "--no-instructor", "--speed", "0",
+                     "--duration", "8", "--pad-script", str(script), "--telemetry", str(csv)]) == 0
+    out = capsys.readouterr().out
+    t = read_telemetry(csv, ["time"])["time"]
+    assert t.max() == pytest.approx(8.0, abs=0.016) and t[-1] == pytest.approx(8.0, abs=0.016)
+    back = int((t[1:] < t[:-1]).sum())
+    assert back == 1, "one rewind"
+    assert "rewound to a checkpoint 1 time(s)" in out
+    h = 0.016                                       # normal mode's step
+    assert len(t) - 1 == pytest.approx((5.0 + 8.0) / h, abs=3)
 
 
 # ---- the loop with a fake session -------------------------------------------------------
@@ -480,6 +500,38 @@ def test_stream_rate_decimates():
         rx.close()
     assert res.stream_sent == 21 == len(msgs)          # t = 0, 0.05, ..., 1.0
     assert [round(m.t, 9) for m in msgs] == [round(0.05 * k, 9) for k in range(21)]
+
+
+def test_stream_wall_rate_caps_datagrams_per_wall_second():
+    """An unpaced run sends at most stream_wall_rate states a wall second (here the wall clock
+    moves 1 ms a reading: 100 steps in well under a second would be 101 datagrams), a rewind's
+    state at once."""
+    wall = [0.0]
+
+    def clock():
+        wall[0] += 0.001
+        return wall[0]
+
+    session = FakeSession()
+    rx = StreamReceiver("127.0.0.1", 0)
+    try:
+        sim = Simulator(RunConfig(fmu="fake", scenario=default_scenario("test"), speed=0.0,
+                                  duration=10.0, use_input=False, stream=rx.address, stream_rate=0,
+                                  stream_wall_rate=50.0),
+                        session=session, log=lambda m: None, wall_clock=clock)
+        sim.run(max_steps=400)
+        spent = wall[0]
+        session.time, sim.stop_reason = 0.5, None      # a rewind
+        sim.run(max_steps=1)
+        time.sleep(0.05)
+        msgs = rx.poll()
+    finally:
+        rx.close()
+    times = [m.t for m in msgs]
+    assert 0 < len(times) - 1 <= 50.0 * spent + 1, (len(times), spent)
+    gaps = [b.wall_time - a.wall_time for a, b in zip(msgs[:-2], msgs[1:-1])]
+    assert min(gaps) >= 1 / 50.0 - 1e-9
+    assert times[-1] == pytest.approx(0.5)             # the rewind's state was not held back
 
 
 def test_cli_scripted_pad_drives_then_unplug_failsafe(tmp_path, capsys):

@@ -10,9 +10,10 @@ and ``sensor_update_degraded_us`` with dropouts and a failed sensor (the slow pa
 """
 from __future__ import annotations
 
-import tempfile
 import time
 from pathlib import Path
+
+from ..common.osutil import temporary_folder
 
 ROUNDS = 5
 
@@ -30,7 +31,7 @@ def _runner_loop(ctx, vehicle, sensors_on: bool) -> float:
     sc.sensors = SensorConfig(on=sensors_on)
     n = max(200, int(round(ctx.seconds / ctx.step)))
     session = FMUSession(vehicle, step_size=ctx.step, required=None)
-    with tempfile.TemporaryDirectory(prefix="kaxan-bench-") as tmp:
+    with temporary_folder("kaxan-bench-") as tmp:
         cfg = RunConfig(fmu=vehicle, scenario=sc, speed=0.0, duration=n * ctx.step,
                         telemetry=Path(tmp) / "bench.csv", stream=(DEFAULT_HOST, 47899), use_input=False,
                         quiet=True, checkpoint_every=None)
@@ -54,7 +55,7 @@ def _realtime(ctx, vehicle, sensors_on: bool) -> tuple[float, float]:
     sc = default_scenario("test")
     sc.step = ctx.step
     sc.sensors = SensorConfig(on=sensors_on)
-    with tempfile.TemporaryDirectory(prefix="kaxan-bench-") as tmp:
+    with temporary_folder("kaxan-bench-") as tmp:
         cfg = RunConfig(fmu=vehicle, scenario=sc, speed=1.0, duration=ctx.realtime_seconds,
                         telemetry=Path(tmp) / "bench.csv", stream=(DEFAULT_HOST, 47899), use_input=False,
                         quiet=True, checkpoint_every=None)

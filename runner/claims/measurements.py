@@ -8,11 +8,11 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
+from ..common.osutil import temporary_folder
 from ..common.paths import REPO
 
 SWEEPS = REPO / "sweeps"
@@ -47,7 +47,7 @@ def variant(fmu: Path, spec_name: str, overrides: tuple) -> list[dict]:
     spec = dataclasses.replace(spec, fmu=Path(fmu), start={**spec.start, **dict(overrides)})
     backend = make_backend(2)
     try:
-        with tempfile.TemporaryDirectory(prefix="kaxan-claims-") as tmp:
+        with temporary_folder("kaxan-claims-") as tmp:
             result = run_sweep(spec, Path(tmp) / spec_name, backend, progress=False)
     finally:
         backend.close()

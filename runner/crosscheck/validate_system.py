@@ -36,7 +36,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..common.osutil import redirected_output
+from ..common.osutil import redirected_output, temporary_folder
 
 #: tol = 10^-6 (rumoca's default when toleranceDefined = false) times 100: see the module docstring
 RTOL = 1e-4
@@ -253,7 +253,7 @@ def validate_system(path: str | Path, steps: int = DEFAULT_STEPS, start_values: 
     except (FMUParameterError, SystemStructureError) as exc:
         said = str(exc)     # the file's own errors name it already
         raise SystemStructureError(said if said.startswith(f"{system.path}:") else f"{path}: {said}") from None
-    with tempfile.TemporaryDirectory(prefix="kaxan-validate-") as tmp:
+    with temporary_folder("kaxan-validate-") as tmp:
         archive = None
         if is_ssp(path):
             archive = _with_starts(system, start_values, Path(tmp)) if start_values else Path(path)

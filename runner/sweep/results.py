@@ -17,9 +17,9 @@ import datetime
 import functools
 import hashlib
 import sys
-import tempfile
 from pathlib import Path
 
+from ..common.osutil import temporary_folder
 from ..common.paths import CHECKOUT, GET_CHECKOUT, KAXAN_FMU, REPO
 
 RESULTS = REPO / "sweeps" / "RESULTS.md"
@@ -45,7 +45,7 @@ def run_tables(workers: int = 2, fmu: str | None = None) -> dict:
     out: dict = {}
     backend = make_backend(workers)
     try:
-        with tempfile.TemporaryDirectory(prefix="kaxan-results-") as tmp:
+        with temporary_folder("kaxan-results-") as tmp:
             for name in SPECS:
                 spec = load_spec(REPO / "sweeps" / f"{name}.toml")
                 if fmu is not None:
