@@ -48,7 +48,7 @@ import time
 from pathlib import Path
 
 from ..common.cliargs import input_path, number, path
-from ..common.errors import InputError, SetupError, interrupt_status
+from ..common.errors import InputError, SetupError, interrupt_status, one_line
 from ..common.osutil import display_available
 from ..common.paths import KAXAN_FMU, existing_fmu, shown
 
@@ -230,7 +230,7 @@ def main(args) -> int:
         try:
             resume = _resume_arguments(args)
         except InputError as exc:
-            print(f"error: {exc}", file=sys.stderr)
+            print(f"kaxan run: {one_line(str(exc))}", file=sys.stderr)
             return 2
     mode = "test" if args.test else None
     headless = args.headless or not display_available()
@@ -527,7 +527,7 @@ def _attempt(args, scenario, attempt, fmu_path, md, mapping, pad_script, remote,
             resume["redone"] = check_telemetry(resume, telemetry)
         except InputError as exc:
             session.close()
-            print(f"error: {exc}", file=sys.stderr)
+            print(f"kaxan run: {one_line(str(exc))}", file=sys.stderr)
             return None, None, 2
     from .app import DEFAULT_STREAM_WALL_RATE
     from .recovery import checkpoint_path
@@ -544,7 +544,7 @@ def _attempt(args, scenario, attempt, fmu_path, md, mapping, pad_script, remote,
         try:
             sim = Simulator(config, session=session, log=log)
         except InputError as exc:         # a checkpoint that cannot be resumed from
-            print(f"error: {exc}", file=sys.stderr)
+            print(f"kaxan run: {one_line(str(exc))}", file=sys.stderr)
             return None, None, 2
         if window is not None:
             window.show({"type": "started", "scenario": scenario.source, "name": scenario.name,
