@@ -474,6 +474,9 @@ register("soak", "kaxan.runner.bench.soak:measure_soak",
 register("controller_step_cost", "kaxan.runner.bench.controller:measure_controller_step_cost",
          "the runner's set + step + get with KaxanAutopilot.fmu in place of the built-in holds, in this "
          "process (CPU) and in its own (wall), beside the vehicle alone, interleaved")
+register("sensor_step_cost", "kaxan.runner.bench.sensors:measure_sensor_step_cost",
+         "kaxan run's loop with the pilot's sensors (depth, heading, altimeter, DVL) on and off, "
+         "interleaved; one sensor update alone")
 register("system_step_cost", "kaxan.runner.bench.system:measure_step_cost",
          "systems/kaxan-tether.xml steps/s (Jacobi, Gauss-Seidel) vs the vehicle FMU alone, same run")
 register("coupling_difference", "kaxan.runner.bench.system:measure_coupling_difference",
@@ -482,6 +485,9 @@ register("big_telemetry", "kaxan.runner.bench:measure_big_telemetry",
          "peak memory of kaxan plot / view --replay on a 1e6-row telemetry CSV (vs 1000 rows)")
 register("viewer_fps", "kaxan.viewer.bench:orbit_fps",
          "viewer frames/s, scripted orbit rendered offscreen at 1280x720", unit="frames/s")
+register("sonar_fps", "kaxan.viewer.bench:sonar_fps",
+         "the sonar view's frames/s at 1280x720 drawn as the window draws it, beside the orbit view "
+         "(same run); a ping's cost")
 register("centre_load", "kaxan.runner.centre.bench:centre_load",
          "kaxan server with 1e4 attempts, 20 stations uploading and reporting state for 60 s: p99 latency, "
          "uploads lost (SQLite, PostgreSQL)")

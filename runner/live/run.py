@@ -84,6 +84,11 @@ def add_arguments(p) -> None:
     p.add_argument("--controller", type=input_path, metavar="FMU",
                    help="a controller FMU in place of the vehicle's built-in depth and heading holds "
                         "(README \"Controllers\": fmus/KaxanAutopilot.fmu is the thesis' PIDs)")
+    p.add_argument("--view", choices=("orbit", "front", "split", "sonar"), default=None,
+                   help="the window's first view (V / 1-4 change it): sonar is the forward-looking imaging sonar")
+    p.add_argument("--controller-sensors", action="store_true",
+                   help="the controller FMU reads the pilot's sensors (depth, heading, altimeter, DVL: noise, "
+                        "dropouts, failures) instead of the true z, psi, altitude, u, v, w")
     p.add_argument("--isolate-controller", action="store_true",
                    help="run the controller FMU in a process of its own: its crash or hang trips the "
                         "failsafe instead of ending the run (a few hundred us a step more)")
@@ -151,9 +156,9 @@ def add_arguments(p) -> None:
 
 def start_viewer(host: str, port: int, log=print, scenario: str | Path | None = None,
                  control: tuple[str, int] | None = None, mapping: str | None = None,
-                 screenshots: str | Path | None = None):
+                 screenshots: str | Path | None = None, view: str | None = None):
     """Start `python -m kaxan.viewer --listen HOST:PORT [--control H:P] [--scenario PATH]
-    [--screenshot-dir DIR]`; None if it cannot.  It runs in the checkout (``cwd``), so the
+    [--screenshot-dir DIR] [--view VIEW]`; None if it cannot.  It runs in the checkout (``cwd``), so the
     folders it is given are absolute.
 
     The viewer runs in its own session (process group), so a Ctrl-C in the terminal
@@ -173,6 +178,8 @@ def start_viewer(host: str, port: int, log=print, scenario: str | Path | None = 
         cmd += ["--scenario", str(Path(scenario).resolve())]
     if screenshots is not None:
         cmd += ["--screenshot-dir", str(Path(screenshots).resolve())]
+    if view is not None:
+        cmd += ["--view", view]
     from ..controls.gamepad import child_environment
 
     try:    # in the user's folder, with the user's display
@@ -399,7 +406,7 @@ def _run(args, scenario, md, mapping, pad_script, fmu_path, with_window, picker,
         screenshots = Path(args.telemetry).parent if args.telemetry else RUNS_DIR   # F12, beside the telemetry
         window = WindowSupervisor(lambda: start_viewer(*args.stream, log=log, scenario=args.scenario,
                                                        control=server.address, mapping=args.mapping,
-                                                       screenshots=screenshots),
+                                                       screenshots=screenshots, view=getattr(args, "view", None)),
                                   remote, log=log, instructor=instructor)
         if not window.open() or window.wait(lambda a: remote.ready, WINDOW_TIMEOUT, restart=False) is None:
             window.stop()
