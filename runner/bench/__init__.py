@@ -139,7 +139,8 @@ def measure_loop_overhead(ctx: BenchContext) -> dict:
     beside the FMU calls it cannot avoid, interleaved three times (the medians): fmi2DoStep
     alone, and set inputs + doStep + read the 34 outputs.  runner_overhead_us = loop - that FMU
     work; runner_overhead_cpu_us the same in CPU time (this process: with its threads);
-    runner_overhead_full_stream_us with every state of the stream sent (no wall-time cap)."""
+    runner_overhead_full_stream_us with every state of the stream sent (no wall-time cap);
+    runner_overhead_no_instruments_us without the pilot's instruments (the run of 0.2.0)."""
     import socket
     import statistics
 
@@ -172,9 +173,12 @@ def measure_loop_overhead(ctx: BenchContext) -> dict:
                 read()
             return do_step, (time.perf_counter() - t0) / n, (time.process_time() - c0) / n
 
-    def loop(wall_rate):
+    def loop(wall_rate, instruments=True):
         sc = default_scenario("test")
         sc.step = ctx.step
+        if not instruments:               # the loop as it was before the pilot's instruments (0.3.0)
+            from ..formats.sensors import SensorConfig
+            sc.sensors = SensorConfig(on=False)
         with temporary_folder("kaxan-bench-") as tmp:
             cfg = RunConfig(fmu=path, scenario=sc, speed=0.0, duration=n * ctx.step,
                             telemetry=Path(tmp) / "bench.csv", stream=rx.getsockname(),
@@ -193,7 +197,7 @@ def measure_loop_overhead(ctx: BenchContext) -> dict:
             pass
         return wall / max(res.steps, 1), cpu / max(res.steps, 1)
 
-    rounds = {"do_step": [], "io": [], "loop": [], "cpu": [], "full": [], "io_cpu": []}
+    rounds = {"do_step": [], "io": [], "loop": [], "cpu": [], "full": [], "bare": [], "io_cpu": []}
     try:
         for _ in range(3):
             do_step, io, io_cpu = fmu_calls()
@@ -204,6 +208,7 @@ def measure_loop_overhead(ctx: BenchContext) -> dict:
             rounds["loop"].append(wall)
             rounds["cpu"].append(cpu)
             rounds["full"].append(loop(None)[0])
+            rounds["bare"].append(loop(DEFAULT_STREAM_WALL_RATE, instruments=False)[0])
     finally:
         rx.close()
     med = {k: statistics.median(v) for k, v in rounds.items()}
@@ -214,6 +219,7 @@ def measure_loop_overhead(ctx: BenchContext) -> dict:
         "runner_overhead_us": ((med["loop"] - med["io"]) * 1e6, "us/step"),
         "runner_overhead_cpu_us": ((med["cpu"] - med["io_cpu"]) * 1e6, "us/step"),
         "runner_overhead_full_stream_us": ((med["full"] - med["io"]) * 1e6, "us/step"),
+        "runner_overhead_no_instruments_us": ((med["bare"] - med["io"]) * 1e6, "us/step"),
         "runner_overhead_x_fmu": ((med["loop"] - med["io"]) / med["io"], "x fmu_set_step_get"),
     }
 
