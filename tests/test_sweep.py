@@ -6,6 +6,7 @@ engine is generic, nothing here is specific to that model.
 from __future__ import annotations
 
 import csv
+import json
 import math
 import os
 import signal
@@ -96,6 +97,94 @@ def test_random_sampling_seeded_and_bounded():
     assert set(col["i"]) == {1, 2, 3, 4}                     # inclusive bounds
     assert set(col["l"]) == {10, 20, 30} and set(col["r"]) == {0.0, 0.5, 1.0}
     assert all(type(r["u"]) is float and type(r["i"]) is int for r in runs[:5])
+
+
+def test_run_batches_carry_the_runs_compactly():
+    """A RunBatch (ids + numpy draws) turns back into the very runs of expand(), on the table or
+    on its shape without draws (what a worker gets); table[i] is run i of the product/draws."""
+    import itertools
+    import pickle
+
+    from kaxan.runner.sweep.spec import RunTable
+
+    grid = parse_spec(base(vary={"a": [1, 2, 3], "b": [True, False], "c": {"from": 0, "to": 1, "step": 0.5}}))
+    product = [{"run_id": i, "a": a, "b": b, "c": c}
+               for i, (a, b, c) in enumerate(itertools.product([1, 2, 3], [True, False], [0.0, 0.5, 1.0]))]
+    rnd = parse_spec(base(sampling="random", samples=50, seed=4,
+                          vary={"u": {"distribution": "uniform", "low": 0.0, "high": 1.0},
+                                "i": {"distribution": "randint", "low": 1, "high": 9}, "l": [2, 3.5]}))
+    rng = np.random.default_rng(4)
+    draws = [a.sample(rng, 50) for a in rnd.axes]             # Axis.sample, the draws of old
+    drawn = [{"run_id": i, "u": draws[0][i], "i": draws[1][i], "l": draws[2][i]} for i in range(50)]
+    for spec, runs in ((grid, product), (rnd, drawn)):
+        table = RunTable(spec)
+        assert len(table) == len(runs) and list(table) == runs == expand(spec)
+        ids = [5, 0, 17] if len(runs) > 17 else [5, 0, 7]
+        batch = table.batch(ids)
+        shape = pickle.loads(pickle.dumps(table.shape()))
+        assert shape.columns is None and len(pickle.dumps(shape)) < 2000
+        assert shape.runs(pickle.loads(pickle.dumps(batch))) == [runs[i] for i in ids] == table.runs(batch)
+        assert all(type(a) is type(b) for r in table.runs(batch) for a, b in zip(r.values(), runs[r["run_id"]].values()))
+    assert RunTable(rnd).types() == {"u": {float}, "i": {int}, "l": {int, float}}
+
+
+def test_batches_are_guided_and_about_a_second_long():
+    """The first task is one run; then a task is ~TASK_SECONDS of the mean run, but never more
+    than 1/(GUIDE x workers) of the runs left, nor MAX_BATCH; --batch fixes it."""
+    from kaxan.runner.sweep.engine import GUIDE, MAX_BATCH, TASK_SECONDS, BatchSizer
+
+    sizer = BatchSizer()
+    assert sizer.size(10_000, 2) == 1
+    sizer.learn([{"wall_time": 0.010}, {"wall_time": 0.030}, {"wall_time": math.nan}])
+    assert sizer.size(10_000, 2) == int(TASK_SECONDS / 0.020)              # 50 runs of 20 ms
+    assert sizer.size(120, 2) == -(-120 // (GUIDE * 2))                      # the tail shrinks
+    assert sizer.size(1, 2) == 1
+    sizer.learn([{"wall_time": 1e-7}] * 10_000)
+    assert sizer.size(10**7, 2) == MAX_BATCH
+    assert BatchSizer(7).size(10_000, 2) == 7
+
+
+def test_a_dask_worker_of_another_version_is_refused_by_name():
+    from kaxan.runner.fmi.interface import package_version
+    from kaxan.runner.sweep.backends import DaskBackend
+
+    class Client:
+        def __init__(self, answers):
+            self.answers, self.closed = answers, False
+
+        def run(self, func, on_error):
+            assert on_error == "return"
+            return self.answers
+
+        def close(self):
+            self.closed = True
+
+    backend = DaskBackend.__new__(DaskBackend)
+    backend.address, backend.cluster = "tcp://10.0.0.5:8786", None
+    backend.client = Client({"tcp://10.0.0.7:40001": package_version(), "tcp://10.0.0.9:40001": "0.0.1"})
+    with pytest.raises(OSError, match=r"--dask tcp://10.0.0.5:8786: worker tcp://10.0.0.9:40001 has version 0.0.1"):
+        backend._check_workers()
+    assert backend.client.closed
+    backend.client = Client({"tcp://10.0.0.7:40001": ModuleNotFoundError("No module named 'kaxan'")})
+    with pytest.raises(OSError, match=r"worker tcp://10.0.0.7:40001 cannot run the sweep \(ModuleNotFoundError"):
+        backend._check_workers()
+    backend.client = Client({"tcp://10.0.0.7:40001": package_version()})
+    backend._check_workers()
+    assert not backend.client.closed
+
+
+@pytest.mark.parametrize("address, message", [
+    ("nowhere.json", "--dask nowhere.json: no such scheduler file"),
+    ("localhost:8786", "--dask must be 'local', a scheduler address like tcp://127.0.0.1:8786 or a scheduler file"),
+])
+def test_a_bad_dask_address_is_one_line(tmp_path, capsys, address, message):
+    from kaxan.runner import cli
+
+    spec = tmp_path / "s.toml"
+    spec.write_text(f'fmu = "{MSD}"\nstop_time = 0.1\nstep = 0.01\n[[metric]]\nname = "last_value"\nsignal = "x"\n')
+    assert cli.main(["sweep", str(spec), "--dask", address, "--out", str(tmp_path / "o"), "--no-progress"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and len(err.splitlines()) == 1, err
 
 
 @pytest.mark.parametrize("raw,match", [
@@ -227,11 +316,13 @@ def test_a_lost_worker_is_retried_run_by_run(tmp_path):
     from kaxan.runner.sweep.engine import run_sweep
 
     class Flaky(InlineBackend):
-        workers = 2
+        @staticmethod
+        def capacity():
+            return 2
 
-        def submit(self, fn, job, runs):
-            ids = {r["run_id"] for r in runs}
-            if 5 in ids or (2 in ids and not runs[0].get("_retried")):
+        def submit(self, fn, job, runs):       # runs: a RunBatch (ids, retried)
+            ids = set(runs.ids.tolist())
+            if 5 in ids or (2 in ids and not runs.retried):
                 return _Raise()
             return super().submit(fn, job, runs)
 
@@ -262,6 +353,30 @@ def test_csv_and_parquet_hold_the_same_rows(tmp_path):
         assert float(a["overshoot"]) == b["overshoot"]  # repr round-trip: exact
         assert int(a["Kp"]) == b["Kp"] and a["status"] == b["status"]
     assert _nan_safe(pq_rows) == _nan_safe(sorted(res.rows, key=lambda r: r["run_id"]))
+
+
+@needs_msd
+def test_a_parquet_file_bigger_than_a_bucket_is_the_journal_sorted(tmp_path, monkeypatch):
+    """Beyond BUCKET rows the Parquet file is made in sorted buckets spilled to disk: the same
+    table as the journal read by the store's own parser, sorted (NaN, inf, empty cells, texts
+    with commas and quotes kept), and no spill file is left."""
+    from kaxan.runner.sweep import store as store_module
+    from kaxan.runner.sweep.store import ResultStore, read_results
+
+    monkeypatch.setattr(store_module, "BUCKET", 4)
+    types = {"run_id": int, "k": float, "flag": bool, "m": float, "status": str, "error": str,
+             "wall_time": float, "worker": str}
+    rows = [{"run_id": i, "k": i / 7, "flag": i % 2 == 0, "m": [math.nan, math.inf, -1e-300, 0.1][i % 4],
+             "status": "ok" if i % 3 else "error", "error": "" if i % 3 else 'a, "b" | c', "wall_time": 0.5,
+             "worker": "h:1"} for i in range(23)]
+    order = [rows[i] for i in np.random.default_rng(0).permutation(23)]
+    with ResultStore(tmp_path / "b", types, {"runs": 23}) as st:
+        for k in range(0, 23, 5):
+            st.append(order[k:k + 5])
+    table = read_results(tmp_path / "b")
+    assert [r["run_id"] for r in table] == list(range(23))
+    assert _nan_safe(table) == _nan_safe(rows)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["b.csv", "b.meta.json", "b.parquet"]
 
 
 def _nan_safe(rows):
@@ -375,6 +490,86 @@ Kp = {{from = 100, to = {100 + 10 * (n - 1)}, step = 10}}
     for r in final:                                    # rows written before the kill kept as is
         if r["run_id"] in before:
             assert r == before[r["run_id"]]
+
+
+@pytest.mark.slow
+@needs_msd
+def test_a_dask_sweep_resumes_losslessly_after_its_client_is_killed(tmp_path):
+    """SIGKILL the client of `kaxan sweep --dask local --workers 2` (only that process) mid-way:
+    its LocalCluster's workers go away with it, and --resume gives every run once, with the
+    rows of the sweep run without a break."""
+    import psutil
+
+    n = 400
+    body = f"""stop_time = 1.0
+step = 0.0002
+sampling = "random"
+samples = {n}
+seed = 11
+[start]
+controllerType = 3
+[vary]
+Kp = {{distribution = "uniform", low = 100.0, high = 500.0}}
+Kd = {{distribution = "uniform", low = 10.0, high = 50.0}}
+""" + METRICS_TOML
+    spec = write_spec(tmp_path, body)
+    out = tmp_path / "killed"
+    cmd = [sys.executable, "-m", "kaxan.runner.cli", "sweep", str(spec), "--out", str(out),
+           "--dask", "local", "--workers", "2", "--no-progress", "--no-table"]
+    proc = subprocess.Popen(cmd, cwd=REPO, start_new_session=True,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    csv_path = out.with_name(out.name + ".csv")
+    deadline = time.monotonic() + 180
+    rows_at_kill, workers = 0, []
+    try:
+        while time.monotonic() < deadline:
+            if csv_path.exists():
+                rows_at_kill = csv_path.read_text().count("\n") - 1
+                if rows_at_kill >= 20:
+                    break
+            assert proc.poll() is None, proc.stderr.read().decode()
+            time.sleep(0.05)
+        workers = psutil.Process(proc.pid).children(recursive=True)
+        os.kill(proc.pid, signal.SIGKILL)                    # the client alone
+        proc.wait(timeout=30)
+        gone, alive = psutil.wait_procs(workers, timeout=30)
+        assert not alive, f"workers outlived their client: {alive}"
+    finally:
+        for p in workers:                                    # ours, if they did not go
+            if p.is_running():
+                p.kill()
+    assert 20 <= rows_at_kill < n, "the sweep must be killed mid-way"
+    res = _run(spec, out, (2, "local"), resume=True)
+    assert res.total == n and res.counts == {"ok": n} and res.new_runs < n
+    assert [r["run_id"] for r in res.rows] == list(range(n))     # nothing lost, nothing twice
+    whole = _run(spec, tmp_path / "whole", (2, None))
+    assert _comparable(res.rows) == _comparable(whole.rows)
+
+
+@pytest.mark.slow
+@needs_msd
+def test_a_sweep_of_100000_runs_needs_the_memory_of_one_of_10000(tmp_path):
+    """`kaxan sweep --dask local --workers 2` of 10^5 runs completes with every row in the
+    Parquet file, and its client's peak resident memory is that of a sweep of 10^4 runs (the
+    runs are made and the rows stored one batch at a time; the Parquet file is made from the
+    journal in buckets), within a few MB: the draws of the random sweep (16 bytes a run here)
+    and the allocator's slack."""
+    import pyarrow.parquet as pq
+
+    from kaxan.runner.sweep.bench import TINY_SPEC, _peak_rss_tree
+
+    spec = tmp_path / "tiny.toml"
+    spec.write_text(TINY_SPEC.format(fmu=json.dumps(str(MSD)), samples=100_000))
+    peaks = {}
+    for n in (10_000, 100_000):
+        peaks[n], worker, _ = _peak_rss_tree(["sweep", str(spec), "--samples", str(n), "--dask", "local",
+                                              "--workers", "2", "--out", f"tiny-{n}", "--no-progress"],
+                                             str(tmp_path))
+        table = pq.read_table(tmp_path / f"tiny-{n}.parquet", columns=["run_id", "status"])
+        assert table.column("run_id").to_pylist() == list(range(n))
+        assert set(table.column("status").to_pylist()) == {"ok"}
+        assert worker < 250, worker
+    assert peaks[100_000] - peaks[10_000] < 15, peaks
 
 
 # ------------------------------------------------------------------ reporting

@@ -13,9 +13,11 @@ import csv
 import os
 import re
 import shutil
+import signal
 import subprocess
 import sys
 import sysconfig
+import time
 import tomllib
 import zipfile
 from pathlib import Path
@@ -182,3 +184,87 @@ def test_a_station_flies_from_an_empty_folder(station, tmp_path):
 
     assert sorted(p.name for p in tmp_path.iterdir()) == ["runs"]
     assert _tree(purelib / "kaxan") == before, "a command wrote into the installed package"
+
+
+def test_dask_workers_of_a_station_run_the_checkouts_sweep(station, tmp_path):
+    """A Dask scheduler and two workers started in an empty folder from the station (the
+    wheel's package only: no checkout on their path) run sweeps sent by this checkout's client
+    (`--dask SCHEDULER.json`): the FMU, and a system's FMUs, travel with the job (the workers
+    open the bytes they were sent), and the rows are those of the local process pool."""
+    from kaxan.runner.sweep.backends import DaskBackend, make_backend
+    from kaxan.runner.sweep.engine import run_sweep
+    from kaxan.runner.sweep.spec import load_spec
+
+    bin_dir, purelib = station
+    python = str(bin_dir / "python")
+    folder = tmp_path / "worker-station"
+    folder.mkdir()
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "VIRTUAL_ENV")}
+    scheduler_file = folder / "scheduler.json"
+    started = []
+    try:
+        started.append(subprocess.Popen(
+            [python, "-m", "dask", "scheduler", "--host", "127.0.0.1", "--port", "0",
+             "--dashboard-address", "127.0.0.1:0", "--scheduler-file", str(scheduler_file)],
+            cwd=folder, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True))
+        deadline = time.monotonic() + 120
+        while not scheduler_file.is_file() and time.monotonic() < deadline:
+            assert started[0].poll() is None, started[0].stderr.read().decode()[-2000:]
+            time.sleep(0.2)
+        started.append(subprocess.Popen(
+            [python, "-m", "dask", "worker", "--scheduler-file", str(scheduler_file), "--nworkers", "2",
+             "--nthreads", "1", "--host", "127.0.0.1", "--no-dashboard",
+             "--local-directory", str(folder / "dask-scratch")],
+            cwd=folder, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True))
+        backend = DaskBackend(str(scheduler_file))
+        try:
+            backend.client.wait_for_workers(2, timeout=120)
+            # the workers' package is the station's, their folder the empty one, no checkout in sight
+            where = backend.client.run(lambda: (__import__("kaxan.runner").runner.__file__, os.getcwd(), sys.path))
+            assert len(where) == 2
+            for module, cwd, path in where.values():
+                assert Path(module).is_relative_to(purelib / "kaxan") and Path(cwd) == folder, (module, cwd)
+                assert not any(p and Path(p).resolve() == REPO for p in path), path
+            spec = tmp_path / "remote.toml"
+            spec.write_text(f'fmu = "{REPO / "fmus" / "MassSpringDamper.fmu"}"\nstop_time = 1.0\nstep = 0.001\n'
+                            '[start]\ncontrollerType = 3\n[vary]\nKp = [200, 350]\nKd = [30, 50]\nKi = [0, 300]\n'
+                            '[[metric]]\nname = "overshoot"\nsignal = "x"\nsetpoint = "x_d"\n'
+                            '[[metric]]\nname = "iae"\nsignal = "x"\nsetpoint = "x_d"\n')
+            system = tmp_path / "tether.toml"
+            system.write_text(f'system = "{REPO / "systems" / "kaxan-tether.xml"}"\nstop_time = 1.0\nstep = 0.01\n'
+                              '[start]\nV1_cmd = 4.0\n[vary]\n"tether.EA" = [5e4, 2e5]\n'
+                              '[[metric]]\nname = "last_value"\ncolumn = "x_end"\nsignal = "x"\n'
+                              '[[metric]]\nname = "last_value"\ncolumn = "tension_end"\nsignal = "tether.tension_rov"\n')
+            remote = {p.stem: run_sweep(load_spec(p), tmp_path / f"remote-{p.stem}", backend, progress=False)
+                      for p in (spec, system)}
+            opened = backend.client.run(lambda: sorted(
+                str(getattr(w.fmu, "path", None) or getattr(getattr(w.fmu, "system", None), "path", ""))
+                for w in __import__("kaxan.runner.sweep.worker").runner.sweep.worker._SESSIONS.values()))
+        finally:
+            backend.close()
+    finally:
+        for proc in reversed(started):           # the workers, then the scheduler: ours only
+            if proc.poll() is None:
+                os.killpg(proc.pid, signal.SIGTERM)
+                try:
+                    proc.wait(timeout=30)
+                except subprocess.TimeoutExpired:
+                    os.killpg(proc.pid, signal.SIGKILL)
+                    proc.wait(timeout=30)
+    # each worker opened what it was sent, in its own scratch folder, never the checkout's files
+    paths = [p for answer in opened.values() for p in answer]
+    assert paths and all(not Path(p).is_relative_to(REPO) for p in paths), paths
+    assert any(p.endswith("model.fmu") for p in paths) and any(p.endswith("system.xml") for p in paths), paths
+    for name, path in (("remote", spec), ("tether", system)):
+        pool = make_backend(2)
+        try:
+            local = run_sweep(load_spec(path), tmp_path / f"local-{name}", pool, progress=False)
+        finally:
+            pool.close()
+        assert local.counts == remote[name].counts == {"ok": len(local.rows)}
+        assert _same_rows(local.rows) == _same_rows(remote[name].rows)
+    assert len({r["worker"] for r in remote["remote"].rows}) == 2         # both workers ran
+
+
+def _same_rows(rows):
+    return [{k: v for k, v in r.items() if k not in ("wall_time", "worker")} for r in rows]

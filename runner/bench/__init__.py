@@ -418,6 +418,10 @@ register("realtime_lateness", "kaxan.runner.bench:measure_realtime_lateness",
          "real-time loop at 100 Hz: late steps, wake-up lateness p50/p99")
 register("sweep_throughput", "kaxan.runner.sweep.bench:measure_sweep_throughput",
          "kaxan sweep runs/s, 1 and 2 workers, local process pool and Dask LocalCluster")
+register("sweep_scaling", "kaxan.runner.sweep.bench:measure_sweep_scaling",
+         "random_1000.toml at 2000 runs of 25 s: local pool and Dask LocalCluster, 1 and 2 workers, the ratios")
+register("sweep_memory", "kaxan.runner.sweep.bench:measure_sweep_memory",
+         "peak memory of `kaxan sweep --dask local --workers 2` (client, worker) at 10^4 and 10^5 runs")
 register("system_step_cost", "kaxan.runner.bench.system:measure_step_cost",
          "systems/kaxan-tether.xml steps/s (Jacobi, Gauss-Seidel) vs the vehicle FMU alone, same run")
 register("coupling_difference", "kaxan.runner.bench.system:measure_coupling_difference",

@@ -1,33 +1,51 @@
 """Execution backends for sweeps: a local process pool, Dask distributed, or in-process.
 
-All three expose the same four calls, so :func:`kaxan.runner.sweep.engine.run_sweep`
+All three expose the same calls, so :func:`kaxan.runner.sweep.engine.run_sweep`
 has one code path::
 
     handle = backend.share(job)                   # ship the job once
     fut = backend.submit(run_batch, handle, runs)
     done, pending = backend.wait_first(futures)   # -> sets of futures
+    backend.capacity()                            # batches it runs at once (workers x threads)
     backend.close()
 
 * :class:`LocalBackend` -- ``concurrent.futures.ProcessPoolExecutor`` with
   ``workers`` spawned processes (``--workers N``).
 * :class:`DaskBackend` -- ``distributed.Client``: ``"local"`` starts a
   ``LocalCluster`` of ``workers`` single-threaded worker processes bound to
-  127.0.0.1; ``"tcp://host:port"`` connects to a running scheduler.  The job,
-  FMU bytes included, is scattered (broadcast) once, so remote workers need
-  only the ``runner`` package installed, not the FMU file (FMPy's
-  ``parameter_variation.py`` does the same sweep with ``dask.delayed``).
+  127.0.0.1; ``"tcp://host:port"`` connects to a running scheduler, a path ending in
+  ``.json`` to the one a ``--scheduler-file`` names (``dask-scheduler``, ``dask-worker``,
+  dask-jobqueue).  The job, FMU bytes included, is scattered (broadcast) once, so the workers
+  need only this package installed (the same version: checked when connecting), not the FMU
+  file nor this checkout (FMPy's ``parameter_variation.py`` does the same sweep with
+  ``dask.delayed``).
 * :class:`InlineBackend` -- runs batches in this process, for ``--workers 0``
   (debugging, profiling).
 
-Each worker process keeps one extracted FMU and one instance (see
-:mod:`kaxan.runner.sweep.worker`).
+Each worker process (each thread of a multi-threaded Dask worker) keeps one extracted FMU and
+one instance (see :mod:`kaxan.runner.sweep.worker`).
 """
 from __future__ import annotations
 
 import concurrent.futures as cf
 import dataclasses
 import multiprocessing
-from pathlib import Path
+import time
+
+#: our LocalCluster's housekeeping at intervals that cost its processes ~1.5 % of a core
+#: instead of ~9 % (measured idle, 2 workers: the event loops' 20 ms tick, the 0.5 s system
+#: monitor, the nannies' 0.1 s memory monitor, work stealing every 0.1 s), CPU a 2-core
+#: machine's workers get back; the statistical profiler (a stack sample every 10 ms) and the
+#: GIL monitor slow a Python stepping loop by ~10 %: off.  The tasks are queued on the
+#: scheduler (distributed's default), so no work is there to steal.
+LOCAL_CLUSTER_CONFIG = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.system-monitor.gil.enabled": False,
+    "distributed.admin.tick.interval": "1s",
+    "distributed.admin.system-monitor.interval": "5s",
+    "distributed.worker.memory.monitor-interval": "1s",
+    "distributed.scheduler.work-stealing": False,
+}
 
 
 class LocalBackend:
@@ -58,6 +76,9 @@ class LocalBackend:
     def wait_first(futures):
         return cf.wait(futures, return_when=cf.FIRST_COMPLETED)
 
+    def capacity(self) -> int:
+        return self.workers
+
     def close(self) -> None:
         self._pool.shutdown(wait=True, cancel_futures=True)
 
@@ -66,7 +87,8 @@ class LocalBackend:
 
 
 class DaskBackend:
-    """Dask distributed: a LocalCluster (``address="local"``) or a running scheduler."""
+    """Dask distributed: a LocalCluster (``address="local"``), a running scheduler
+    (``tcp://host:port``) or the one a scheduler file names (``path.json``)."""
 
     kind = "dask"
 
@@ -78,22 +100,71 @@ class DaskBackend:
         if address == "local":
             if workers < 1:
                 raise ValueError(f"--workers must be >= 1 with --dask local, got {workers}")
-            # the workers' statistical profiler (a stack sample every 10 ms) and GIL monitor
-            # slow a Python stepping loop by ~10 %: off for our own cluster
-            with dask.config.set({"distributed.worker.profile.enabled": False,
-                                  "distributed.admin.system-monitor.gil.enabled": False}):
+            with dask.config.set(LOCAL_CLUSTER_CONFIG):
+                # the scheduler's HTTP server (health, metrics; no dashboard) on a free port
+                # of 127.0.0.1, not on 8787 that another cluster may hold
                 self.cluster = LocalCluster(n_workers=workers, threads_per_worker=1,
                                             processes=True, host="127.0.0.1",
                                             dashboard_address=None, scheduler_port=0,
+                                            scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
                                             silence_logs=40)
-            self.client = Client(self.cluster)
+            # results straight from the worker that holds them, not relayed by the scheduler
+            self.client = Client(self.cluster, direct_to_workers=True)
         elif address.startswith(("tcp://", "tls://", "inproc://", "ws://", "wss://")):
-            self.client = Client(address, timeout="20s")
+            self.client = self._connect(address, lambda: Client(address, timeout="20s"))
+        elif address.endswith(".json"):
+            import os
+
+            if not os.path.isfile(address):
+                raise ValueError(f"--dask {address}: no such scheduler file (dask-scheduler "
+                                 "--scheduler-file writes it)")
+            self.client = self._connect(address, lambda: Client(scheduler_file=address, timeout="20s"))
         else:
-            raise ValueError(f"--dask must be 'local' or a scheduler address like "
-                             f"tcp://127.0.0.1:8786, got {address!r}")
+            raise ValueError(f"--dask must be 'local', a scheduler address like "
+                             f"tcp://127.0.0.1:8786 or a scheduler file (.json), got {address!r}")
         self.address = address
-        self.workers = len(self.client.scheduler_info()["workers"])
+        self._capacity, self._checked = 0, 0.0
+        if self.cluster is None:
+            self._check_workers()
+
+    @staticmethod
+    def _connect(address: str, connect):
+        try:
+            return connect()
+        except (OSError, TimeoutError) as exc:
+            raise OSError(f"--dask {address}: cannot reach the scheduler ({exc})") from None
+
+    def _check_workers(self) -> None:
+        """Every worker there now must run this version of the package (it unpickles our
+        jobs and runs our code); one line naming the first that does not."""
+        from ..fmi.interface import DISTRIBUTION, package_version
+
+        ours = package_version()
+        answers = self.client.run(package_version, on_error="return")
+        for worker, answer in sorted(answers.items()):
+            if isinstance(answer, BaseException):
+                self.close()
+                raise OSError(f"--dask {self.address}: worker {worker} cannot run the sweep "
+                              f"({type(answer).__name__}: {answer}); install this package "
+                              f"({DISTRIBUTION} {ours}) in the workers' environment")
+            if answer != ours:
+                self.close()
+                raise OSError(f"--dask {self.address}: worker {worker} has version {answer} of "
+                              f"this package, the client {ours}: install the same version there")
+
+    def capacity(self) -> int:
+        """Threads of the cluster's workers (looked up again at most once a second: workers
+        that join a running sweep get work)."""
+        now = time.monotonic()
+        if now - self._checked >= 1.0:
+            workers = self.client.scheduler_info()["workers"].values()
+            self._capacity = sum(w.get("nthreads", 1) for w in workers)
+            self._checked = now
+        return self._capacity
+
+    @property
+    def workers(self) -> int:
+        return self.capacity()
 
     def share(self, job):
         # ship the FMU itself (or the system's files): remote workers may not see this file system
@@ -121,7 +192,7 @@ class DaskBackend:
 
     def describe(self) -> str:
         where = "LocalCluster on 127.0.0.1" if self.cluster is not None else self.address
-        return f"Dask distributed ({where}), {self.workers} worker(s)"
+        return f"Dask distributed ({where}), {self.capacity()} worker thread(s)"
 
 
 class _Done:
@@ -154,6 +225,10 @@ class InlineBackend:
     @staticmethod
     def wait_first(futures):
         return set(futures), set()
+
+    @staticmethod
+    def capacity() -> int:
+        return 1
 
     def close(self) -> None:
         # as a pool's worker processes do when they exit: free this process's FMU

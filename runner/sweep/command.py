@@ -6,6 +6,7 @@ Examples::
     kaxan sweep sweeps/random_1000.toml --workers 2     # local process pool
     kaxan sweep SPEC --dask local --workers 2           # Dask LocalCluster on 127.0.0.1
     kaxan sweep SPEC --dask tcp://10.0.0.5:8786         # a running Dask scheduler
+    kaxan sweep SPEC --dask ~/kaxan-scheduler.json      # the one dask-scheduler --scheduler-file names
     kaxan sweep SPEC --resume                           # skip the rows already written
     kaxan sweep SPEC --plot                             # + metric-vs-parameter PNGs
 
@@ -42,7 +43,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="worker processes (default 1; 0 = run in this process)")
     p.add_argument("--dask", metavar="ADDRESS",
                    help="use Dask distributed: 'local' (LocalCluster of --workers processes on "
-                        "127.0.0.1) or a scheduler address tcp://host:port")
+                        "127.0.0.1), a scheduler address tcp://host:port, or the scheduler file "
+                        "(.json) of dask-scheduler --scheduler-file")
     g = p.add_mutually_exclusive_group()
     g.add_argument("--resume", action="store_true", help="continue: skip runs already in STEM.csv")
     g.add_argument("--overwrite", action="store_true", help="discard existing result files")
@@ -111,11 +113,11 @@ def main(args: argparse.Namespace) -> int:
     finally:
         backend.close()
     if not args.no_table:
-        if len(result.rows) <= 200:
+        if result.total <= 200:
             print(format_table(spec, result.rows))
         else:
-            print(f"{len(result.rows)} rows (table not printed; see the CSV/Parquet files):")
-            print(format_stats(spec, result.rows))
+            print(f"{result.total} rows (table not printed; see the CSV/Parquet files):")
+            print(format_stats(spec, result.parquet_path))
     print(summary(result, description))
     if args.plot:
         from .plot import plot_sweep

@@ -115,15 +115,34 @@ def _fmt(v, kind: str, digits: int) -> str:
     return f"{v:.{digits}g}" if abs(v) >= 1 else f"{v:.{digits}f}".rstrip("0").rstrip(".") or "0"
 
 
-def format_stats(spec: SweepSpec, rows: list[dict]) -> str:
-    """Per metric column: finite count, min, median, max over the ok rows (for big sweeps)."""
-    ok = [r for r in rows if r["status"] == "ok"]
+def format_stats(spec: SweepSpec, table) -> str:
+    """Per metric column: finite count, min, median, max over the ok rows (for big sweeps).
+    ``table``: the rows, or the Parquet file of the results (read a column at a time)."""
+    import numpy as np
+
+    if isinstance(table, (str, Path)):
+        import pyarrow.compute as pc
+        import pyarrow.parquet as pq
+
+        def read(c):          # a row group at a time: no more memory than the column's values
+            with pq.ParquetFile(table) as f:
+                return [b.column(0) for b in f.iter_batches(columns=[c], use_threads=False)]
+
+        ok = np.concatenate([pc.equal(b, "ok").to_numpy(zero_copy_only=False) for b in read("status")] or [[]]).astype(bool)
+
+        def column(c):
+            return np.concatenate([b.to_numpy() for b in read(c)] or [np.zeros(0)])[ok]
+    else:
+        rows = [r for r in table if r["status"] == "ok"]
+
+        def column(c):
+            return np.array([r[c] for r in rows if isinstance(r[c], float)], dtype=float)
     lines = [f"{'metric':>18s}  {'n':>6s}  {'min':>11s}  {'median':>11s}  {'max':>11s}"]
     for c in spec.metric_columns:
-        v = sorted(r[c] for r in ok if isinstance(r[c], float) and math.isfinite(r[c]))
-        if v:
-            med = v[len(v) // 2] if len(v) % 2 else 0.5 * (v[len(v) // 2 - 1] + v[len(v) // 2])
-            lines.append(f"{c:>18s}  {len(v):6d}  {v[0]:11.4g}  {med:11.4g}  {v[-1]:11.4g}")
+        v = column(c)
+        v = v[np.isfinite(v)]
+        if v.size:
+            lines.append(f"{c:>18s}  {v.size:6d}  {v.min():11.4g}  {float(np.median(v)):11.4g}  {v.max():11.4g}")
         else:
             lines.append(f"{c:>18s}  {0:6d}")
     return "\n".join(lines)
@@ -132,7 +151,7 @@ def format_stats(spec: SweepSpec, rows: list[dict]) -> str:
 def summary(result, backend_description: str) -> str:
     counts = ", ".join(f"{k} {v}" for k, v in sorted(result.counts.items()))
     util = f", worker utilisation {100 * result.utilisation:.0f} %" if result.new_runs else ""
-    return (f"{len(result.rows)} rows ({counts}); {result.new_runs} runs now in "
+    return (f"{result.total} rows ({counts}); {result.new_runs} runs now in "
             f"{result.elapsed:.2f} s = {result.runs_per_second:.2f} runs/s on {backend_description}"
             f"{util}\n"
             f"results: {result.csv_path}  {result.parquet_path}")

@@ -63,7 +63,6 @@ from __future__ import annotations
 
 import hashlib
 import inspect
-import itertools
 import json
 import math
 import re
@@ -79,7 +78,7 @@ from ..common.errors import InputError
 from ..common.osutil import read_toml
 from ..common.paths import shipped
 
-#: a sweep of more runs is refused up front (the runs and their rows are held in memory)
+#: a sweep of more runs is refused up front (8 bytes per swept value of a random sweep are held)
 MAX_RUNS = 1_000_000
 #: communication steps of one run: the run's recorded signals are held in memory
 MAX_STEPS = 10_000_000
@@ -122,18 +121,31 @@ class Axis:
     args: tuple[float, ...] = ()
 
     def sample(self, rng: np.random.Generator, n: int) -> list:
+        """``n`` draws as Python values."""
+        column = self.sample_array(rng, n)
+        return [self.value_at(column, i) for i in range(n)]
+
+    def sample_array(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        """``n`` draws as a numpy array: the values themselves, or for a list or range the
+        indices of the values drawn."""
         if self.values is not None:
-            return [self.values[i] for i in rng.integers(0, len(self.values), size=n)]
+            return rng.integers(0, len(self.values), size=n)
         a, b = self.args
         if self.distribution == "uniform":
-            return rng.uniform(a, b, size=n).tolist()
+            return rng.uniform(a, b, size=n)
         if self.distribution == "loguniform":
-            return np.exp(rng.uniform(math.log(a), math.log(b), size=n)).tolist()
+            return np.exp(rng.uniform(math.log(a), math.log(b), size=n))
         if self.distribution == "normal":
-            return rng.normal(a, b, size=n).tolist()
+            return rng.normal(a, b, size=n)
         if self.distribution == "randint":
-            return rng.integers(int(a), int(b) + 1, size=n).tolist()
+            return rng.integers(int(a), int(b) + 1, size=n)
         raise AssertionError(self.distribution)
+
+    def value_at(self, column: np.ndarray, i: int):
+        """Draw ``i`` of :meth:`sample_array`'s column as a Python value."""
+        if self.values is not None:
+            return self.values[int(column[i])]
+        return column[i].item()
 
 
 @dataclass(frozen=True)
@@ -562,20 +574,109 @@ def _axis(name: str, value, sampling: str, err) -> Axis:
 
 
 # ----------------------------------------------------------------------------- expansion
-def expand(spec: SweepSpec) -> list[dict]:
-    """The runs of a spec: ``[{"run_id": i, name: value, ...}, ...]``.
+@dataclass
+class RunBatch:
+    """The runs of one task, compact: their ids and, for a random sweep, each axis' draws at
+    those ids (numpy arrays).  A task's arguments are kept by the Dask scheduler for a while;
+    a few arrays instead of a list of dicts keep that small (a batch of 2000 runs as dicts is
+    ~10^4 Python objects).  :meth:`RunTable.runs` turns it back into run dicts."""
+    ids: np.ndarray
+    columns: list | None = None
+    retried: bool = False          # the runs of a task that failed, again one by one
 
-    Grid: the full factorial product of the axes in spec order (the last axis
-    varies fastest).  Random: ``samples`` independent draws per axis from
-    ``numpy.random.default_rng(seed)``, axes drawn in spec order; lists and
-    ranges are sampled uniformly among their values.  Deterministic, so the
-    run ids are stable for ``--resume``.  No axes -> a single run.
+    def __len__(self) -> int:
+        return len(self.ids)
+
+
+class RunTable:
+    """The runs of a spec, made one at a time: ``len(table)``, ``table[i]`` -> ``{"run_id": i,
+    name: value, ...}``, iteration in run-id order.
+
+    Grid: the full factorial product of the axes in spec order (the last axis varies fastest),
+    run ``i`` found from its digits in the mixed radix of the axis lengths.  Random:
+    ``samples`` independent draws per axis from ``numpy.random.default_rng(seed)``, axes drawn
+    in spec order, lists and ranges sampled uniformly among their values; the draws are kept as
+    numpy arrays (8 bytes per swept value), a run's dict is made when it is asked for.
+    Deterministic, so the run ids are stable for ``--resume``.  No axes -> a single run.
+    A sweep of 10^5 runs so holds no 10^5 dicts (the engine streams them to the workers as
+    :class:`RunBatch` es, which :meth:`runs` turns into dicts on the worker).
     """
-    names = spec.swept_names
-    if spec.sampling == "grid":
-        combos = itertools.product(*(a.values for a in spec.axes))
-        return [{"run_id": i, **dict(zip(names, c))} for i, c in enumerate(combos)]
-    rng = np.random.default_rng(spec.seed)
-    columns = [a.sample(rng, spec.samples) for a in spec.axes]
-    return [{"run_id": i, **{n: col[i] for n, col in zip(names, columns)}}
-            for i in range(spec.samples)]
+
+    def __init__(self, spec: SweepSpec | None):
+        if spec is None:                       # for shape()
+            return
+        self.names = spec.swept_names
+        self.axes = spec.axes
+        self.grid = spec.sampling == "grid"
+        if self.grid:
+            self.sizes = [len(a.values) for a in spec.axes]
+            self.n = math.prod(self.sizes)
+            self.columns = None
+        else:
+            rng = np.random.default_rng(spec.seed)
+            self.n = spec.samples
+            # the draws of Axis.sample, in the same order: the same runs as ever
+            self.columns = [a.sample_array(rng, spec.samples) for a in spec.axes]
+
+    def __len__(self) -> int:
+        return self.n
+
+    def __getitem__(self, i: int) -> dict:
+        if not 0 <= i < self.n:
+            raise IndexError(i)
+        if self.grid:
+            return self._grid_run(int(i))
+        return self._run(int(i), [column[i] for column in self.columns])
+
+    def _grid_run(self, i: int) -> dict:
+        run, digits = {"run_id": i}, []
+        for size in reversed(self.sizes):
+            i, d = divmod(i, size)
+            digits.append(d)
+        for axis, d in zip(self.axes, reversed(digits)):
+            run[axis.name] = axis.values[d]
+        return run
+
+    def _run(self, i: int, draws) -> dict:
+        run = {"run_id": i}
+        for axis, draw in zip(self.axes, draws):
+            run[axis.name] = axis.values[int(draw)] if axis.values is not None else draw.item()
+        return run
+
+    def __iter__(self):
+        return (self[i] for i in range(self.n))
+
+    def batch(self, ids) -> RunBatch:
+        """The runs ``ids`` as a :class:`RunBatch`."""
+        ids = np.asarray(ids, dtype=np.int64)
+        return RunBatch(ids, None if self.grid else [column[ids] for column in self.columns])
+
+    def shape(self) -> "RunTable":
+        """This table without its draws (what a worker needs to turn a RunBatch into runs)."""
+        light = RunTable(None)
+        light.__dict__.update(self.__dict__, columns=None)
+        return light
+
+    def runs(self, batch: RunBatch) -> list[dict]:
+        """The run dicts of ``batch`` (on this table or its :meth:`shape`)."""
+        if self.grid:
+            return [self._grid_run(int(i)) for i in batch.ids]
+        return [self._run(int(i), [column[k] for column in batch.columns])
+                for k, i in enumerate(batch.ids)]
+
+    def types(self) -> dict[str, set]:
+        """Swept name -> the Python types of the values its runs take."""
+        out = {}
+        for axis, column in zip(self.axes, self.columns or [None] * len(self.axes)):
+            if axis.values is None:
+                out[axis.name] = {int} if axis.distribution == "randint" else {float}
+            elif column is None:
+                out[axis.name] = {type(v) for v in axis.values}
+            else:                                  # the values actually drawn
+                out[axis.name] = {type(axis.values[j]) for j in np.unique(column)}
+        return out
+
+
+def expand(spec: SweepSpec) -> list[dict]:
+    """The runs of a spec as a list (:class:`RunTable` makes them one at a time)."""
+    return list(RunTable(spec))

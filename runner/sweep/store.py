@@ -7,9 +7,10 @@ For an output stem ``out/table_4_1`` the store writes
   without its newline (the process was killed mid-write) is dropped, and so
   is any second row of a run id, so a resumed sweep neither loses nor
   duplicates runs;
-* ``out/table_4_1.parquet`` -- the whole table, rewritten atomically (temp
-  file + rename) every ``parquet_every`` seconds and on close, so it is always
-  a complete, readable file;
+* ``out/table_4_1.parquet`` -- the whole table sorted by run id, rewritten atomically (temp
+  file + rename) from the journal every ``parquet_every`` seconds (less often when a rewrite
+  takes more than 1/20 of that: a big table costs the workers no more than 5 % of a core) and
+  on close, so it is always a complete, readable file;
 * ``out/table_4_1.meta.json`` -- spec digest, FMU sha256, columns and run
   count; ``--resume`` refuses to continue a sweep of another spec or FMU.
 
@@ -18,6 +19,13 @@ store is open, and a second ``kaxan sweep`` on the same ``--out`` is refused.  A
 journal line (binary garbage, a short row, a non-numeric cell, a run id that is not one of
 this sweep's) is dropped on ``--resume`` -- that run is simply run again -- and the
 journal as it was is kept beside it as ``out/table_4_1.csv.damaged`` first, so nothing is lost.
+
+The store holds no rows in memory: which runs are done is a bitmap (a bit per run), the
+counts per status are counters, the journal is read and rewritten line by line on
+``--resume``, and the Parquet file is made from the journal by pyarrow in buckets of
+:data:`BUCKET` run ids (each sorted on its own, spilled to a temporary Arrow file beside the
+results when the table is bigger), so a sweep of 10^6 runs needs no more memory than one of
+10^3.  :meth:`ResultStore.read_rows` reads the finished table back.
 """
 from __future__ import annotations
 
@@ -43,11 +51,16 @@ class StoreError(InputError, RuntimeError):
     """Result files exist and cannot be continued (or overwritten) as asked."""
 
 
-def column_types(runs: list[dict], swept: list[str], metric_columns: list[str]) -> dict[str, type]:
-    """Column -> Python type (int, float, bool, str) for CSV read-back and Parquet."""
+def column_types(runs, swept: list[str], metric_columns: list[str]) -> dict[str, type]:
+    """Column -> Python type (int, float, bool, str) for CSV read-back and Parquet; ``runs`` is
+    a :class:`~kaxan.runner.sweep.spec.RunTable` (or a list of run dicts)."""
+    if hasattr(runs, "types"):
+        seen_types = runs.types()
+    else:
+        seen_types = {name: {type(r[name]) for r in runs} for name in swept}
     types: dict[str, type] = {"run_id": int}
     for name in swept:
-        seen = {type(r[name]) for r in runs}
+        seen = seen_types[name]
         if seen <= {bool}:
             types[name] = bool
         elif seen <= {int}:
@@ -62,6 +75,37 @@ def column_types(runs: list[dict], swept: list[str], metric_columns: list[str]) 
     return types
 
 
+#: run ids per sorted piece of the Parquet file (the rows held in memory at once)
+BUCKET = 1 << 13
+STATUSES = ("ok", "error", "diverged")
+
+
+class RunSet:
+    """Run ids 0 .. n-1 done so far, as a bitmap (a bit per run): ``i in s``, ``s.add(i)``,
+    ``len(s)``."""
+
+    def __init__(self, n: int):
+        self.n = n
+        self._bits = bytearray((n + 7) // 8)
+        self._count = 0
+
+    def __contains__(self, i) -> bool:
+        return 0 <= i < self.n and bool(self._bits[i >> 3] & (1 << (i & 7)))
+
+    def add(self, i: int) -> None:
+        byte, bit = i >> 3, 1 << (i & 7)
+        if not self._bits[byte] & bit:
+            self._bits[byte] |= bit
+            self._count += 1
+
+    def update(self, ids) -> None:
+        for i in ids:
+            self.add(i)
+
+    def __len__(self) -> int:
+        return self._count
+
+
 class ResultStore:
     def __init__(self, stem: str | Path, types: dict[str, type], meta: dict, *,
                  resume: bool = False, overwrite: bool = False, retry_failed: bool = False,
@@ -74,8 +118,11 @@ class ResultStore:
         self.columns = list(types)
         self.meta = dict(meta, columns=self.columns)
         self.parquet_every = parquet_every
-        self.rows: list[dict] = []
+        runs = meta.get("runs")
+        self.done_ids = RunSet(runs if isinstance(runs, int) and runs >= 0 else 0)
+        self.counts: dict[str, int] = {}
         self._last_parquet = 0.0
+        self._parquet_cost = 0.0        # seconds the last Parquet rewrite took
         self._fd = None
         self.warnings: list[str] = []
         for p in (self.csv_path, self.parquet_path, self.meta_path):
@@ -96,7 +143,6 @@ class ResultStore:
                 self._write_file(self.csv_path, self._csv_text([], header=True))
                 self._write_file(self.meta_path, json.dumps(self.meta, indent=2) + "\n")
                 self.parquet_path.unlink(missing_ok=True)
-            self.done_ids = {r["run_id"] for r in self.rows}
             self._fd = os.open(self.csv_path, os.O_WRONLY | os.O_APPEND)
         except OSError as exc:
             self._lock.__exit__(None, None, None)
@@ -124,49 +170,53 @@ class ResultStore:
                                  f"({old.get(key)!r} vs {self.meta.get(key)!r}); "
                                  "use --overwrite or another --out")
         regular_file(self.csv_path, StoreError, what="sweep journal")
+        runs = old.get("runs") if isinstance(old.get("runs"), int) else None
+        clean = self.csv_path.with_name(self.csv_path.name + ".tmp")
+        damaged: list[int] = []
         try:
-            with open(self.csv_path, "rb") as f:
-                data = f.read()
+            with open(self.csv_path, "rb") as f, open(clean, "wb") as out:
+                out.write(self._csv_text([], header=True).encode())
+                first = f.readline()
+                if first.endswith(b"\n"):     # else empty, or a header cut by a kill: no rows
+                    try:
+                        header = next(csv.reader([first[:-1].decode("utf-8")]))
+                    except (UnicodeDecodeError, csv.Error, StopIteration):
+                        header = None
+                    if header != self.columns:
+                        raise StoreError(f"cannot resume {self.csv_path}: its header is not "
+                                         f"{','.join(self.columns)}; use --overwrite or another --out")
+                    # line by line: a line without its newline is the one a kill cut, dropped
+                    for number, raw in enumerate(f, start=2):
+                        if not raw.endswith(b"\n"):
+                            break
+                        row = self._parse_line(raw[:-1], runs)
+                        if row is None:
+                            damaged.append(number)
+                            continue
+                        if row["run_id"] in self.done_ids or (retry_failed and row["status"] != "ok"):
+                            continue
+                        self.done_ids.add(row["run_id"])
+                        self.counts[row["status"]] = self.counts.get(row["status"], 0) + 1
+                        out.write(self._csv_text([row]).encode())
+            if damaged:
+                backup = self.csv_path.with_name(self.csv_path.name + ".damaged")
+                try:
+                    shutil.copyfile(self.csv_path, backup)
+                except OSError as exc:
+                    raise StoreError(f"cannot keep a copy of the damaged journal: "
+                                     f"{describe_os_error(exc, backup)}") from None
+                shown = ", ".join(map(str, damaged[:10])) + (" ..." if len(damaged) > 10 else "")
+                self.warnings.append(f"{self.csv_path}: dropped {len(damaged)} damaged line(s) "
+                                     f"({shown}); those runs run again; the journal as it was: "
+                                     f"{backup}")
+                print(f"kaxan sweep: warning: {self.warnings[-1]}", file=sys.stderr)
+            # the journal clean (no cut line, no dropped rows), atomically
+            os.replace(clean, self.csv_path)
         except OSError as exc:
             raise StoreError(f"cannot resume: {describe_os_error(exc, self.csv_path)}") from None
-        cut = bool(data) and not data.endswith(b"\n")
-        lines = data.split(b"\n")[: -1]        # after the last newline: "" or a line cut by a kill
-        header = None
-        if lines:
-            try:
-                header = next(csv.reader([lines[0].decode("utf-8")]))
-            except (UnicodeDecodeError, csv.Error):
-                header = None
-            if header != self.columns:
-                raise StoreError(f"cannot resume {self.csv_path}: its header is not "
-                                 f"{','.join(self.columns)}; use --overwrite or another --out")
-        seen, damaged = set(), []
-        runs = old.get("runs") if isinstance(old.get("runs"), int) else None
-        for number, raw in enumerate(lines[1:], start=2):
-            row = self._parse_line(raw, runs)
-            if row is None:
-                damaged.append(number)
-                continue
-            if row["run_id"] in seen or (retry_failed and row["status"] != "ok"):
-                continue
-            seen.add(row["run_id"])
-            self.rows.append(row)
-        if damaged:
-            backup = self.csv_path.with_name(self.csv_path.name + ".damaged")
-            try:
-                shutil.copyfile(self.csv_path, backup)
-            except OSError as exc:
-                raise StoreError(f"cannot keep a copy of the damaged journal: "
-                                 f"{describe_os_error(exc, backup)}") from None
-            shown = ", ".join(map(str, damaged[:10])) + (" ..." if len(damaged) > 10 else "")
-            self.warnings.append(f"{self.csv_path}: dropped {len(damaged)} damaged line(s) "
-                                 f"({shown}); those runs run again; the journal as it was: "
-                                 f"{backup}")
-            print(f"kaxan sweep: warning: {self.warnings[-1]}", file=sys.stderr)
-        elif cut:
-            pass  # a line cut by a kill: its run simply runs again
-        # rewrite the journal clean (no cut line, no dropped rows), atomically
-        self._write_file(self.csv_path, self._csv_text(self.rows, header=True))
+        finally:
+            with contextlib.suppress(OSError):
+                clean.unlink()
 
     def _parse_line(self, raw: bytes, runs: int | None) -> dict | None:
         """One journal line as a typed row, or None when it is damaged (see module docstring)."""
@@ -237,22 +287,88 @@ class ResultStore:
             raise StoreError(f"cannot append to {self.csv_path}: "
                              f"{describe_os_error(exc, self.csv_path).split(': ', 1)[-1]}; "
                              "the runs so far are kept: free space and --resume") from None
-        self.rows.extend(rows)
-        self.done_ids.update(r["run_id"] for r in rows)
-        if time.monotonic() - self._last_parquet >= self.parquet_every:
+        for r in rows:
+            self.done_ids.add(r["run_id"])
+            self.counts[r["status"]] = self.counts.get(r["status"], 0) + 1
+        if time.monotonic() - self._last_parquet >= max(self.parquet_every, 20.0 * self._parquet_cost):
             self.write_parquet()
 
+    def _arrow_schema(self):
+        import pyarrow as pa
+
+        arrow = {int: pa.int64(), float: pa.float64(), bool: pa.bool_(), str: pa.string()}
+        return pa.schema([(c, arrow[t]) for c, t in self.types.items()])
+
+    def _journal_batches(self, schema, chunk: int = 1 << 20):
+        """The journal's rows as Arrow tables of about ``chunk`` bytes of it each (pyarrow's
+        CSV parser on whole lines read here: its streaming reader reads ahead, so its memory
+        grows with the file): empty float cells are NaN as in :meth:`_parse`, True/False are
+        booleans."""
+        import pyarrow as pa
+        import pyarrow.compute as pc
+        import pyarrow.csv as pcsv
+
+        read = pcsv.ReadOptions(column_names=self.columns, use_threads=False)
+        convert = pcsv.ConvertOptions(column_types=schema, null_values=[""], strings_can_be_null=False,
+                                      true_values=["True"], false_values=["False"])
+        floats = [i for i, f in enumerate(schema) if pa.types.is_floating(f.type)]
+        with open(self.csv_path, "rb") as f:
+            f.readline()                                   # the header
+            rest = b""
+            while True:
+                block = f.read(chunk)
+                data, _, rest = (rest + block).rpartition(b"\n")
+                if data:
+                    table = pcsv.read_csv(pa.py_buffer(data + b"\n"), read_options=read,
+                                          convert_options=convert)
+                    columns = list(table.columns)
+                    for i in floats:
+                        columns[i] = pc.fill_null(columns[i], math.nan)
+                    yield pa.Table.from_arrays(columns, schema=schema)
+                if not block:
+                    return
+
+    def _sorted_pieces(self, schema, spill: Path):
+        """The journal as tables sorted by run id, one per bucket of :data:`BUCKET` run ids,
+        in run-id order; a journal of more rows than one bucket is spilled into one Arrow
+        file per bucket in ``spill`` first, so memory holds one bucket at a time."""
+        import pyarrow as pa
+        import pyarrow.compute as pc
+
+        if len(self.done_ids) <= BUCKET:
+            yield pa.concat_tables(list(self._journal_batches(schema)) or [schema.empty_table()]).sort_by("run_id")
+            return
+        writers: dict = {}
+        try:
+            for table in self._journal_batches(schema):
+                keys = pc.divide(table.column(0), BUCKET)      # int64 // BUCKET
+                for key in pc.unique(keys).to_pylist():
+                    if key not in writers:
+                        writers[key] = pa.ipc.new_file(str(spill / f"{key}.arrow"), schema)
+                    writers[key].write_table(table.filter(pc.equal(keys, key)))
+        finally:
+            for w in writers.values():
+                w.close()
+        for key in sorted(writers):
+            with pa.memory_map(str(spill / f"{key}.arrow")) as source:
+                yield pa.ipc.open_file(source).read_all().sort_by("run_id")
+            os.unlink(spill / f"{key}.arrow")
+
     def write_parquet(self) -> None:
+        """Rewrite the Parquet file from the journal (atomically; module docstring)."""
+        import tempfile
+
         import pyarrow as pa
         import pyarrow.parquet as pq
 
-        arrow = {int: pa.int64(), float: pa.float64(), bool: pa.bool_(), str: pa.string()}
-        schema = pa.schema([(c, arrow[t]) for c, t in self.types.items()])
-        rows = sorted(self.rows, key=lambda r: r["run_id"])
-        table = pa.Table.from_pylist([{c: r.get(c) for c in self.columns} for r in rows], schema=schema)
+        started = time.monotonic()
+        schema = self._arrow_schema()
         tmp = self.parquet_path.with_name(self.parquet_path.name + ".tmp")
         try:
-            pq.write_table(table, tmp)
+            with tempfile.TemporaryDirectory(prefix=f".{self.stem.name}-sort-", dir=self.stem.parent) as spill, \
+                    pq.ParquetWriter(tmp, schema) as writer:
+                for piece in self._sorted_pieces(schema, Path(spill)):
+                    writer.write_table(piece)
             os.replace(tmp, self.parquet_path)
         except (OSError, pa.ArrowException) as exc:
             with contextlib.suppress(OSError):
@@ -260,7 +376,14 @@ class ResultStore:
             reason = describe_os_error(exc) if isinstance(exc, OSError) else str(exc)
             raise StoreError(f"cannot write {self.parquet_path}: {reason}; the CSV journal "
                              "holds every run") from None
+        finally:
+            pa.default_memory_pool().release_unused()    # the pool keeps freed blocks otherwise
         self._last_parquet = time.monotonic()
+        self._parquet_cost = self._last_parquet - started
+
+    def read_rows(self) -> list[dict]:
+        """Every row of the table (from the Parquet file: after :meth:`close`)."""
+        return read_results(self.parquet_path)
 
     def close(self) -> None:
         if self._fd is not None:

@@ -5,7 +5,8 @@ against the FMU's modelDescription and turns it into a small picklable
 :class:`Job`.  :func:`run_batch` (in a worker process, local pool or Dask) runs
 a list of runs on that job and returns one result row per run.
 
-Per worker process the FMU is extracted once and instantiated once, as a
+Per worker process (per thread of a multi-threaded Dask worker) the FMU is extracted once
+and instantiated once, as a
 :class:`kaxan.runner.fmi.session.FMUSession` (the project's one FMU2Slave driver); each
 run is ``FMUSession.reset()`` with the run's experiment and start values (fmi2Reset,
 as in FMPy's ``efficient_loops.py``, except before the first run), then
@@ -30,6 +31,7 @@ import math
 import os
 import shutil
 import socket
+import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -41,7 +43,7 @@ from ..common import metrics as _metrics
 from ..common.errors import KaxanError, ModelError
 from ..common.osutil import private_tempdir
 from ..fmi.session import FMUInitError, FMUSession, FMUStepError, fmi2_type
-from .spec import RUN_SETTINGS, SpecError, SweepSpec
+from .spec import RUN_SETTINGS, RunBatch, SpecError, SweepSpec
 
 
 
@@ -67,6 +69,7 @@ class Job:
     system_path: str | None = None          # a system: its snapshot (fmu_path is its vehicle)
     coupling: str = "gauss-seidel"
     recording: str = "steps"                # "dense": FMUSession.recorder(dense=True) for single-FMU runs
+    table: Any = None                       # the sweep's RunTable.shape(): RunBatch -> runs (run_sweep)
 
 
 class Diverged(RuntimeError):
@@ -343,16 +346,22 @@ class _Worker:
     io: dict = field(default_factory=dict)   # (signals, dense) -> (reader, recorder), made once
 
 
-_SESSIONS: dict[str, _Worker] = {}
+#: (FMU sha256, thread) -> its session: a Dask worker with several threads runs as many
+#: batches at once, each on an FMU instance of its own (an instance is not thread-safe)
+_SESSIONS: dict[tuple[str, int], _Worker] = {}
 
 
-def run_batch(job: Job, runs: list[dict]) -> list[dict]:
-    """Run ``runs`` on this process's FMU instance; one row per run, never raises
-    for a failing run."""
-    w = _SESSIONS.get(job.fmu_sha256)
+def run_batch(job: Job, runs) -> list[dict]:
+    """Run ``runs`` (a list of run dicts, or a :class:`~kaxan.runner.sweep.spec.RunBatch` of
+    ``job.table``) on this thread's FMU instance; one row per run, never raises for a
+    failing run."""
+    if isinstance(runs, RunBatch):
+        runs = job.table.runs(runs)
+    key = (job.fmu_sha256, threading.get_ident())
+    w = _SESSIONS.get(key)
     if w is None:
         try:
-            w = _SESSIONS[job.fmu_sha256] = _open(job)
+            w = _SESSIONS[key] = _open(job)
         except KaxanError:            # picklable by construction (kaxan.runner.common.errors)
             raise
         except Exception as exc:
