@@ -337,26 +337,22 @@ class CoSimulation:
                                            f"{c.target[0]}.{c.target[1]}: only Real connections are supported")
             by_target.setdefault(c.target[0], []).append(c)
         self._connected_inputs = {c.target for c in self.system.connections}
-        # per target simulator: one reader per source simulator (one getReal each) and one
-        # setter for all its connected inputs, in the same order
-        self._transfers = []      # (target simulator, [(reader, count)], setter)
+        # per target simulator and source simulator: one transfer (get into a buffer, set from
+        # it: FMUSession.transfer) of all the connections between them
+        self._transfers = []      # (target simulator, [transfer per source simulator])
         for target, conns in by_target.items():
             by_source: dict[str, list[Connection]] = {}
             for c in conns:
                 by_source.setdefault(c.source[0], []).append(c)
-            ordered = [c for group in by_source.values() for c in group]
-            readers = [self.sessions[src].reader([c.source[1] for c in group])
-                       for src, group in by_source.items()]
-            setter = self.sessions[target].setter([c.target[1] for c in ordered])
-            self._transfers.append((target, readers, setter))
+            moves = [self.sessions[src].transfer([c.source[1] for c in group], self.sessions[target],
+                                                 [c.target[1] for c in group])
+                     for src, group in by_source.items()]
+            self._transfers.append((target, moves))
         self._order = [s.name for s in self.system.simulators]
-
-    @staticmethod
-    def _collect(readers) -> list:
-        values = []
-        for read in readers:
-            values += read()
-        return values
+        moves_into = {target: moves for target, moves in self._transfers}
+        # Gauss-Seidel's step: each simulator's inputs moved in, then its step, in file order
+        self._gauss_seidel = [(sim, tuple(moves_into.get(sim, ())), self.sessions[sim].step)
+                              for sim in self._order]
 
     def _exchange(self, target: str | None = None) -> None:
         """Connected inputs from the outputs now. All targets (Jacobi): every output is read
@@ -364,13 +360,17 @@ class CoSimulation:
         follows the vehicle's velocity) passes on the value of the step it just took, as
         libcosim does; else only ``target``'s inputs (Gauss-Seidel)."""
         if target is None:
-            pending = [(setter, self._collect(readers)) for _, readers, setter in self._transfers]
-            for setter, values in pending:
-                setter(values)
+            for _, moves in self._transfers:
+                for move in moves:
+                    move.fetch()
+            for _, moves in self._transfers:
+                for move in moves:
+                    move.deliver()
             return
-        for sim, readers, setter in self._transfers:
+        for sim, moves in self._transfers:
             if sim == target:
-                setter(self._collect(readers))
+                for move in moves:
+                    move()
 
     def _exchange_all(self) -> None:
         """Initial values of the connected inputs: one pass in the file's order (the outputs
@@ -430,6 +430,8 @@ class CoSimulation:
         parts = [(self.sessions[sim].reader([located[i][1] for i in idx]), idx)
                  for sim, idx in groups.items()]
         n = len(names)
+        if len(parts) == 1 and not numpy:        # one simulator's (the runner's 34): its reader
+            return self.sessions[located[0][0]].reader([v for _, v in located])
 
         def read():
             out = [0.0] * n
@@ -461,9 +463,10 @@ class CoSimulation:
                     self.observer(self)
                 self._exchange()
             else:
-                for sim in self._order:
-                    self._exchange(sim)
-                    self.sessions[sim].step(h)
+                for sim, moves, advance in self._gauss_seidel:
+                    for move in moves:
+                        move()
+                    advance(h)
                 self.time = self.sessions[self.primary].time
                 if self.observer is not None:
                     self.observer(self)
