@@ -424,6 +424,8 @@ register("sweep_memory", "kaxan.runner.sweep.bench:measure_sweep_memory",
          "peak memory of `kaxan sweep --dask local --workers 2` (client, worker) at 10^4 and 10^5 runs")
 register("system_step_cost", "kaxan.runner.bench.system:measure_step_cost",
          "systems/kaxan-tether.xml steps/s (Jacobi, Gauss-Seidel) vs the vehicle FMU alone, same run")
+register("system_trajectory", "kaxan.runner.bench.system:measure_system_trajectory",
+         "systems/kaxan-tether.xml at the FMUs' default tolerances vs integrated exactly, beside the 10 ms coupling's own error")
 register("coupling_difference", "kaxan.runner.bench.system:measure_coupling_difference",
          "Jacobi vs Gauss-Seidel: position difference at 10 ms, convergence under step halving")
 register("big_telemetry", "kaxan.runner.bench:measure_big_telemetry",

@@ -62,28 +62,55 @@ def step_cost(seconds: float = 10.0, step: float = 0.01, system_path=SYSTEM, chu
         cable = stack.enter_context(FMUSession(tether.source, step_size=step, start_values=tether.initial_values,
                                                required=None))
         loops["tether_alone"] = (cable.step, lambda: None)
+        systems = {}
         for coupling in COUPLINGS:
-            sim = stack.enter_context(CoSimulation(system, coupling=coupling, step_size=step,
-                                                   start_values=MANOEUVRE))
+            sim = systems[coupling] = stack.enter_context(CoSimulation(system, coupling=coupling, step_size=step,
+                                                                       start_values=MANOEUVRE))
             loops[f"system_{_short(coupling)}"] = (sim.step, sim.reader(OUTPUTS))
         spent = dict.fromkeys(loops, 0.0)
+        cpu = dict.fromkeys(loops, 0.0)
         done = 0
         while done < n:
             k = min(chunk, n - done)
             for name, (advance, read) in loops.items():
-                t0 = time.perf_counter()
+                c0, t0 = time.thread_time(), time.perf_counter()
                 for _ in range(k):
                     advance()
                     read()
                 spent[name] += time.perf_counter() - t0
+                cpu[name] += time.thread_time() - c0
             done += k
+        evaluations = {name: _evaluations(stack_session) for name, stack_session in
+                       (("vehicle_alone", fmu), ("tether_alone", cable))}
+        for coupling in COUPLINGS:
+            sim = systems[coupling]
+            evaluations[f"system_{_short(coupling)}_tether"] = _evaluations(sim.sessions[tether.name])
+            evaluations[f"system_{_short(coupling)}_vehicle"] = _evaluations(sim.sessions[vehicle.name])
     rate = {name: n / spent[name] for name in loops}
     figures = {f"{name}_steps_per_s": (value, "steps/s") for name, value in rate.items()}
     for coupling in COUPLINGS:
         c = _short(coupling)
         figures[f"system_{c}_cost_x_vehicle"] = (rate["vehicle_alone"] / rate[f"system_{c}"], "x")
     figures["system_realtime_factor_gs"] = (rate["system_gs"] * step, "x real time")
+    # the same ratios of this thread's CPU time: what another process's load does not change
+    for coupling in COUPLINGS:
+        c = _short(coupling)
+        figures[f"system_{c}_cpu_cost_x_vehicle"] = (cpu[f"system_{c}"] / cpu["vehicle_alone"], "x (thread CPU time)")
+    figures["tether_alone_cpu_steps_per_s"] = (n / cpu["tether_alone"], "steps/CPU s")
+    # model evaluations per step: the work, whatever the machine
+    for name, count in evaluations.items():
+        if count is not None:
+            figures[f"{name}_evaluations_per_step"] = (count / n, "evaluations/step")
     return figures
+
+
+def _evaluations(session) -> int | None:
+    """Derivative evaluations of a kaxan-built FMI 2.0 FMU since instantiation (None without
+    kaxan_evaluation_counts)."""
+    from .fmu import _evaluation_counts
+
+    counts = _evaluation_counts(session)
+    return None if counts is None else counts[1]
 
 
 def manoeuvre(coupling: str, step: float, seconds: float, every: float = 0.02, system_path=SYSTEM):
@@ -101,6 +128,79 @@ def manoeuvre(coupling: str, step: float, seconds: float, every: float = 0.02, s
             if k % stride == 0:
                 rows.append(read())
     return np.array(rows)
+
+
+#: what the system's trajectory of the shipped FMUs at their default tolerances may differ by from
+#: the same FMUs integrated as exactly as doubles allow, as a fraction of what the 10 ms
+#: co-simulation step itself changes (kaxan bench system_trajectory; issue 23)
+INTEGRATION_TOLERANCE = 0.1
+TRAJECTORY = POSITION + ("tether.tension_rov", "tether.tension_top")
+
+
+def dormand_prince(session) -> bool:
+    """Step a kaxan-built FMU with rumoca's Dormand-Prince 5(4) (the kaxan_integrator extension
+    of an FMU built with integrator = "rkc", runner/build/csrc/common/rkc.c); False without it."""
+    import ctypes
+
+    func = getattr(getattr(session._fmu, "dll", None), "kaxan_integrator", None)
+    if func is None:
+        return False
+    func.argtypes, func.restype = [ctypes.c_void_p, ctypes.c_int], ctypes.c_int
+    return func(session._fmu.component, 1) == 0
+
+
+def trajectory(step: float, seconds: float, exact: bool = False, every: float = 0.02,
+               system_path=SYSTEM) -> np.ndarray:
+    """The Gauss-Seidel manoeuvre: :data:`TRAJECTORY` every ``every`` seconds. ``exact``: every
+    FMU at tolerance 1e-10, an RKC-built one with Dormand-Prince (rumoca's integrator)."""
+    from ..fmi.system import CoSimulation, load_system
+
+    n = int(round(seconds / step))
+    stride = max(1, int(round(every / step)))
+    options = {"tolerance": 1e-10} if exact else {}
+    rows = []
+    with CoSimulation(load_system(system_path), coupling="gauss-seidel", step_size=step,
+                      start_values=MANOEUVRE, **options) as sim:
+        if exact:
+            for session in sim.sessions.values():
+                dormand_prince(session)
+        read = sim.reader(TRAJECTORY)
+        for k in range(1, n + 1):
+            sim.step(step)
+            if k % stride == 0:
+                rows.append(read())
+    return np.array(rows)
+
+
+def system_trajectory(seconds: float = 30.0, system_path=SYSTEM) -> dict:
+    """How far the manoeuvre of the shipped FMUs at their default tolerances (the tether's RKC
+    at 1e-3) is from the same FMUs integrated exactly (tolerance 1e-10, Dormand-Prince), beside
+    how far the exact FMUs at the 10 ms communication step are from them at 1.25 ms (what the
+    co-simulation's coupling changes): the vehicle's position [m] and the tensions [N], and the
+    larger of the two ratios, which :data:`INTEGRATION_TOLERANCE` bounds."""
+    shipped = trajectory(0.01, seconds, system_path=system_path)
+    exact = trajectory(0.01, seconds, exact=True, system_path=system_path)
+    fine = trajectory(0.00125, seconds, exact=True, system_path=system_path)
+
+    def position(a, b):
+        return float(np.linalg.norm(a[:, :3] - b[:, :3], axis=1).max())
+
+    def tension(a, b):
+        return float(np.abs(a[:, 3:] - b[:, 3:]).max())
+
+    figures = {"system_integration_position_m": (position(shipped, exact), "m"),
+               "system_integration_tension_n": (tension(shipped, exact), "N"),
+               "system_coupling_position_m": (position(exact, fine), "m"),
+               "system_coupling_tension_n": (tension(exact, fine), "N")}
+    ratio = max(figures["system_integration_position_m"][0] / figures["system_coupling_position_m"][0],
+                figures["system_integration_tension_n"][0] / figures["system_coupling_tension_n"][0])
+    figures["system_integration_over_coupling"] = (ratio, f"x (stated tolerance <= {INTEGRATION_TOLERANCE})")
+    return figures
+
+
+def measure_system_trajectory(ctx) -> dict:
+    """`kaxan bench` entry: the manoeuvre over max(30 s, ctx.seconds)."""
+    return system_trajectory(max(30.0, ctx.seconds))
 
 
 def coupling_difference(seconds: float = 10.0, long_seconds: float = 30.0, system_path=SYSTEM) -> dict:
