@@ -55,7 +55,8 @@ class SweepResult:
     @property
     def rows(self) -> list[dict]:
         """Every row of the sweep (old + new), sorted by run id: read from the Parquet file
-        when first asked for (a big sweep's summary does not need them)."""
+        when the sweep ends if there are at most :data:`ROWS_READ_AT_ONCE`, else when first
+        asked for (a big sweep's summary does not need them; the file must still be there)."""
         if not hasattr(self, "_rows"):
             from .store import read_results
 
@@ -77,6 +78,8 @@ class SweepResult:
         return self.new_runs / self.elapsed if self.elapsed > 0 else float("nan")
 
 
+#: a sweep of at most this many rows has them read at its end (SweepResult.rows)
+ROWS_READ_AT_ONCE = 10_000
 #: wall seconds of work per task once a run's cost is known
 TASK_SECONDS = 1.0
 #: a task takes at most 1/(GUIDE x workers) of the runs not yet submitted
@@ -174,8 +177,11 @@ def run_sweep(spec: SweepSpec, out: str | Path, backend, *, resume: bool = False
             store.close()
         finally:
             release_job(job)  # the workers hold their own extracted copies
-    return SweepResult(new, elapsed, dict(store.counts), store.csv_path, store.parquet_path, busy,
-                       max(1, backend.capacity()), tasks)
+    result = SweepResult(new, elapsed, dict(store.counts), store.csv_path, store.parquet_path, busy,
+                         max(1, backend.capacity()), tasks)
+    if result.total <= ROWS_READ_AT_ONCE:
+        result.rows                      # read now: callers may remove the files
+    return result
 
 
 def _failed_row(run: dict, spec: SweepSpec, exc: BaseException) -> dict:
