@@ -22,7 +22,8 @@ from kaxan.runner.live.app import INPUT_NAMES
 
 REPO = build.REPO
 SHIPPED = {"2.0": REPO / "fmus" / "KaxanROV.fmu", "3.0": REPO / "fmus" / "KaxanROV-fmi3.fmu"}
-SPEED_PATCHES = ("settle-cache", "derivative-reuse", "last-stage-settle", "batch-record", "dense-record")
+SPEED_PATCHES = ("settle-cache", "derivative-reuse", "last-stage-settle", "batch-record", "dense-record",
+                 "refresh-in-place")
 # inputs the tests drive, with the range of their random values
 INPUT_RANGES = {"V1_cmd": (-5, 5), "V2_cmd": (-5, 5), "V3_cmd": (-5, 5), "V4_cmd": (-5, 5),
                 "depth_ref": (0, 40), "heading_ref": (-3, 3), "current_speed": (0, 1),

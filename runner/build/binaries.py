@@ -2,8 +2,8 @@
 
 ``kaxan build`` calls :func:`build_binaries` for every FMU it writes::
 
-    linux64 / x86_64-linux      cc -std=c99 -O3 -fPIC -shared ... -lm
-    win64   / x86_64-windows    x86_64-w64-mingw32-gcc -std=c99 -O3 -shared -static-libgcc ...
+    linux64 / x86_64-linux      cc -std=c99 -O3 -fno-math-errno -fPIC -shared ... -lm
+    win64   / x86_64-windows    x86_64-w64-mingw32-gcc -std=c99 -O3 -fno-math-errno -shared -static-libgcc ...
 
 The compiler is called directly rather than through fmpy.build's CMake project: that project
 links no libm, so the binary's sin, cos, pow, atan2, ... stay undefined and only importers
@@ -11,7 +11,9 @@ whose process happens to have libm loaded (Python: fmpy, libcosimpy) can open th
 Compliance Checker or any plain C host fails with "undefined symbol: sincos". The include path
 is fmpy's copy of the FMI headers (fmpy/c-code, both versions). ISO C99 mode keeps GCC from
 contracting a*b+c into fused multiply-adds, which rumoca's generated code asks for
-(model.h), and no CPU-specific flags are used. The binaries are stripped, without build id or
+(model.h), and no CPU-specific flags are used; -fno-math-errno lets sqrt be the sqrtsd
+instruction (it is correctly rounded either way; only errno, which nothing reads, would be set
+by libm's call), which GCC otherwise leaves a call in the generated code's long functions. The binaries are stripped, without build id or
 PE timestamp, with a fixed image base (ld would hash the temporary output path into it), so a
 rebuild of the same sources gives the same bytes (no temporary paths in
 symbol tables).
@@ -51,11 +53,11 @@ class Platform:
 
 
 LINUX64 = Platform("linux64", "x86_64-linux", "cc", ".so",
-                   ("-std=c99", "-O3", "-fPIC", "-shared", "-fvisibility=hidden",
+                   ("-std=c99", "-O3", "-fno-math-errno", "-fPIC", "-shared", "-fvisibility=hidden",
                     "-s", "-Wl,--build-id=none", "-Wl,-z,defs"),
                    ("-lm",), "gcc")
 WIN64 = Platform("win64", "x86_64-windows", "x86_64-w64-mingw32-gcc", ".dll",
-                 ("-std=c99", "-O3", "-shared", "-static-libgcc", "-s", "-Wl,--no-insert-timestamp",
+                 ("-std=c99", "-O3", "-fno-math-errno", "-shared", "-static-libgcc", "-s", "-Wl,--no-insert-timestamp",
                   "-Wl,--disable-auto-image-base"),
                  (), "gcc-mingw-w64-x86-64-win32")
 PLATFORMS = {p.name: p for p in (LINUX64, WIN64)}

@@ -62,6 +62,7 @@ class FmuSpec:
     model: str
     source: Path
     fmi: tuple[str, ...] = FMI_VERSIONS
+    integrator: str = patches.INTEGRATORS[0]     # "dopri5" (rumoca's) or "rkc" (patch chebyshev-steps)
 
     @property
     def package_dir(self) -> Path:
@@ -94,7 +95,11 @@ def read_manifest(path: Path = MANIFEST) -> list[FmuSpec]:
                 or any(v not in FMI_VERSIONS for v in versions)):
             raise BuildError(f"{path}: [[fmu]] {table['name']}: fmi must be a list of "
                              f"{', '.join(repr(v) for v in FMI_VERSIONS)}")
-        specs.append(FmuSpec(table["name"], table["model"], source, tuple(versions)))
+        integrator = table.get("integrator", patches.INTEGRATORS[0])
+        if integrator not in patches.INTEGRATORS:
+            raise BuildError(f"{path}: [[fmu]] {table['name']}: integrator must be one of "
+                             f"{', '.join(repr(v) for v in patches.INTEGRATORS)}, not {integrator!r}")
+        specs.append(FmuSpec(table["name"], table["model"], source, tuple(versions), integrator))
     if not specs:
         raise BuildError(f"{path}: no [[fmu]] tables")
     return specs
@@ -444,7 +449,7 @@ def compile_sources(spec: FmuSpec, work: Path, rumoca: Path | None = None, fmi: 
     (normalise if fmi == FMI2 else normalise_fmi3)(fmu_dir, spec, digest, flat["variables"],
                                                     experiment_annotation(spec))
     try:
-        patches.apply_patches(fmu_dir, fmi, flat, skip_patches)
+        patches.apply_patches(fmu_dir, fmi, flat, skip_patches, integrator=spec.integrator)
     except patches.PatchError as exc:
         raise BuildError(f"{spec.name} (FMI {fmi}): {exc}") from exc
     final = work / f"{spec.name}-fmi{fmi[0]}"
@@ -485,7 +490,7 @@ def build_reference(name: str, out_dir: Path, rumoca: Path | None = None, rewrit
         package = root / spec.package_dir.relative_to(REPO)
         shutil.copytree(spec.package_dir, package)
         rewrite(package)
-        copy = FmuSpec(spec.name, spec.model, package / spec.source.name, spec.fmi)
+        copy = FmuSpec(spec.name, spec.model, package / spec.source.name, spec.fmi, spec.integrator)
         saved, REPO = REPO, root          # source hashes and paths are relative to the repository
         try:
             return build(copy, out_dir, rumoca, fmi, ("linux64",), skip_patches=skip)

@@ -35,6 +35,8 @@ CSRC = Path(__file__).parent / "csrc"
 MODEL_C = "sources/model.c"
 MODEL_H = "sources/model.h"
 FMI2, FMI3 = "2.0", "3.0"
+#: a co-simulation step's integrator: rumoca's Dormand-Prince, or RKC (patch "chebyshev-steps")
+INTEGRATORS = ("dopri5", "rkc")
 
 # Log categories of every patched FMU: rumoca's two and the one the patches add.
 CATEGORIES = (
@@ -60,6 +62,7 @@ class Target:
     fmi: str
     flat: dict
     patch: str = ""
+    integrator: str = INTEGRATORS[0]
     texts: dict[str, str] = field(default_factory=dict)
     root: ET.Element | None = None
 
@@ -893,6 +896,72 @@ def _dense_record(t: Target) -> None:
     t.append_fragment("record_dense.c")       # the version's exported function
 
 
+# ---------------------------------------------------------------------------------------------
+# refresh-in-place: no copy of every value before each refresh of the model
+# ---------------------------------------------------------------------------------------------
+def _refresh_in_place(t: Target) -> None:
+    """rumoca's rmc_refresh copies the whole value array (Y_LEN doubles) before every refresh
+    to put it back if the refresh fails; every model evaluation pays the copy (a tenth of the
+    umbilical's). The plans are plain assignments (settle-cache checks it), so a failed refresh
+    only leaves algebraic values that the next refresh computes again from the unchanged states,
+    inputs and parameters; the call fails either way, and doStep puts its own copy back."""
+    s = f"fmi{t.major}"
+    t.require(MODEL_C, "static void kx_invalidate(ModelInstance* m, bool keep_start);")   # settle-cache first
+    signature = (f"static {s}Status rmc_refresh(ModelInstance* m, const RmcStep* steps, size_t nsteps, "
+                 "const size_t* complete, size_t ncomplete) {")
+    t.edit_function(MODEL_C, signature, [
+        ("    double incoming[Y_LEN];\n", "", 1),
+        ("    memcpy(incoming, m->y, sizeof(incoming));\n",
+         "    /* kaxan-build patch \"refresh-in-place\": no copy to restore (runner/build/PATCHES.md) */\n", 1),
+        ("    memcpy(m->y, incoming, sizeof(incoming));\n", "", 1),
+    ])
+
+
+# ---------------------------------------------------------------------------------------------
+# chebyshev-steps: RKC substeps for a model stiff on the real axis (csrc/common/rkc.c)
+# ---------------------------------------------------------------------------------------------
+def _chebyshev_steps(t: Target) -> None:
+    """With integrator = "rkc" (fmus/manifest.toml): fmi*DoStep integrates with the
+    Runge-Kutta-Chebyshev method; Dormand-Prince stays in the binary (kaxan_integrator)."""
+    if t.integrator != "rkc":
+        return
+    s = f"fmi{t.major}"
+    signature = f"static {s}Status integrate_dopri5(ModelInstance* m, double start, double step) {{"
+    for fact in ("static unsigned long kx_substep_budget(double step);",              # substep-budget
+                 "static void kx_invalidate(ModelInstance* m, bool keep_start);",     # settle-cache
+                 "typedef struct KxDenseSink {"):                                      # dense-record
+        t.require(MODEL_C, fact)
+    found = re.findall(r"const double tol = m->tolerance > 0\.0 \? m->tolerance : ([0-9.eE+-]+);", t.text(MODEL_C))
+    if len(found) != 1:
+        raise t._fail(MODEL_C, f"integrate_dopri5's default tolerance found {len(found)} time(s), expected 1")
+    # rho, its eigenvector and age are FMU state (plain data); which integrator runs is the instance's
+    t.replace(MODEL_H, "KxEnvironment kx; } ModelInstance;",
+              "double kx_rkc_rho; unsigned long kx_rkc_age; unsigned long kx_rkc_fallback; "
+              "double kx_rkc_first; "
+              "double kx_rkc_vector[STATE_LEN]; "
+              "/* kaxan-build chebyshev-steps */\nKxEnvironment kx; } ModelInstance;")
+    t.replace(MODEL_H, "    uint64_t evaluations;             /* evaluations of the derivatives */\n",
+              "    uint64_t evaluations;             /* evaluations of the derivatives */\n"
+              "    bool dormand_prince;              /* step with rumoca's Dormand-Prince, not RKC (kaxan_integrator) */\n")
+    # fmi*Instantiate and fmi*Reset start without an estimate of the spectral radius
+    t.replace(MODEL_C, "m->tolerance=0.0; m->rmc_cs_substep=0.0;",
+              "m->tolerance=0.0; m->rmc_cs_substep=0.0; m->kx_rkc_rho=0.0; m->kx_rkc_age=0; m->kx_rkc_fallback=0; "
+              ""
+              "m->kx_rkc_first=0.0; "
+              "memset(m->kx_rkc_vector, 0, sizeof m->kx_rkc_vector);")
+    call = (f"    {s}Status advanced = integrate_dopri5(m, current, step);" if t.fmi == FMI2
+            else f"    {s}Status advanced=integrate_dopri5(m,current,step);")
+    t.replace(MODEL_C, call, f"    {s}Status advanced = kx_integrate(m, current, step);   /* chebyshev-steps */")
+    t.replace(MODEL_C, signature,
+              "/* kaxan-build patch \"chebyshev-steps\" (csrc/common/rkc.c) */\n"
+              f"static {s}Status kx_integrate(ModelInstance* m, double start, double step);\n" + signature)
+    # an importer that defines no tolerance (libcosim) gets the model's DefaultExperiment one
+    # (rumoca's fixed 1e-6 asks 3x the work of the tolerance the model was tuned at)
+    experiment = t.root.find("DefaultExperiment")
+    default = experiment.get("tolerance") if experiment is not None else None
+    t.append_fragment("rkc.c", DEFAULT_TOLERANCE=repr(float(default)) if default else found[0])
+
+
 @dataclass(frozen=True)
 class Patch:
     """One post-processing patch: name, FMI versions, what it does, and its note for rumoca."""
@@ -941,6 +1010,13 @@ PATCHES: list[Patch] = [
           "kaxan_fmi*RecordDense: a batch's samples from Dormand-Prince's continuous extension, "
           "the integrator not stopped at each",
           _dense_record),
+    Patch("refresh-in-place", (FMI2, FMI3),
+          "a refresh of the model's values does not copy them all first (to put back on a failure)",
+          _refresh_in_place),
+    Patch("chebyshev-steps", (FMI2, FMI3),
+          "integrator = \"rkc\": doStep's substeps by Runge-Kutta-Chebyshev, stable far out on the "
+          "real axis (a model whose stiffness is damping)",
+          _chebyshev_steps),
 ]
 
 
@@ -948,13 +1024,14 @@ def patch_names() -> list[str]:
     return [p.name for p in PATCHES]
 
 
-def apply_patches(fmu_dir: Path, fmi: str, flat: dict, skip=()) -> list[str]:
+def apply_patches(fmu_dir: Path, fmi: str, flat: dict, skip=(), integrator: str = INTEGRATORS[0]) -> list[str]:
     """Apply every patch for this FMI version to the unpacked FMU, except those named in
-    ``skip``; returns the names applied."""
+    ``skip``; ``integrator``: the manifest's (a patch may apply to one of them only);
+    returns the names applied."""
     unknown = set(skip) - set(patch_names())
     if unknown:
         raise PatchError(f"unknown patch(es) {', '.join(sorted(unknown))} (known: {', '.join(patch_names())})")
-    target = Target(fmu_dir, fmi, flat)
+    target = Target(fmu_dir, fmi, flat, integrator=integrator)
     target.fixed_parameters = []
     applied = []
     for patch in PATCHES:

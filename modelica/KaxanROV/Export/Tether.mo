@@ -62,12 +62,16 @@ equation
   node_x = cable.px;
   node_y = cable.py;
   node_z = cable.pz;
-  annotation(experiment(StopTime = 60, Interval = 0.01, Tolerance = 1e-6),
+  annotation(experiment(StopTime = 60, Interval = 0.01, Tolerance = 1e-3),
     Documentation(info="<html>
 <p>Signal-only top level of <code>Tethers.LumpedCable</code> (10 segments) with the FMI names of
 fmus/Tether.md. Coupled to fmus/KaxanROV.fmu in systems/kaxan-tether.xml: KaxanROV's
 <code>attach_x..attach_vz</code> drive <code>rov_x..rov_vz</code>, and
 <code>force_x..force_z</code> drive KaxanROV's <code>attach_Fx..attach_Fz</code>. The current
 inputs take the same values as the vehicle's (thesis eq. 2.19's NED current direction).</p>
+<p>Tolerance: the FMU is stepped by the Runge-Kutta-Chebyshev method (kaxan build's
+<code>integrator = \"rkc\"</code>, second order). At 10<sup>-3</sup> its error on the coupled
+manoeuvre is a small fraction of what the co-simulation's 10 ms coupling itself changes
+(<code>kaxan bench --only system_trajectory</code> measures both, fmus/Tether.md quotes them).</p>
 </html>"));
 end Tether;

@@ -126,7 +126,12 @@ per metre. The vehicle gets -T<sub>n</sub> e<sub>n</sub> plus the weight and dra
 segment at its end. At rest and with no current the node positions approach the elastic catenary
 (tests/test_tether.py compares them with the analytic one).</p>
 <p>Stiffness: a segment of L<sub>0</sub> = 5 m with EA = 10<sup>5</sup> N is a 2&times;10<sup>4</sup> N/m
-spring on a 3 kg node (about 80 rad/s); the Dormand-Prince substeps of the co-simulation step
-resolve it. A taut cable pulls the vehicle back when it flies further than the paid-out length.</p>
+spring on a 3 kg node (about 80 rad/s). The axial damping is stiffer: it grows as 1/L<sub>0</sub>
+while the critical damping of a segment does not, so on a short cable the highest axial modes are
+overdamped (15 m in 10 segments: eigenvalues down to -6000 1/s, every oscillation slower than
+100 rad/s). An explicit Dormand-Prince step would need 0.5 ms substeps for stability alone;
+<code>Export.Tether</code> is built with kaxan build's Runge-Kutta-Chebyshev integrator, stable
+far out on the negative real axis. A taut cable pulls the vehicle back when it flies further
+than the paid-out length.</p>
 </html>"));
 end LumpedCable;
