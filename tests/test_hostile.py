@@ -40,6 +40,7 @@ from kaxan.runner import cli
 REPO = hc.REPO
 MSD = hc.MSD_FMU
 KAXAN = hc.KAXAN_FMU
+AUTOPILOT = REPO / "fmus" / "KaxanAutopilot.fmu"
 pytestmark = pytest.mark.skipif(not (MSD.is_file() and KAXAN.is_file()),
                                 reason="fmus/*.fmu not built")
 
@@ -107,6 +108,8 @@ def csv_classes(d: Path) -> dict[str, Path]:
         "non-numeric": hc.write(d, "text.csv", header + row.replace("0.0", "abc", 3)),
         "huge-line": hc.write(d, "huge.csv", "time," + "x" * (2 * 1024 * 1024) + "\n0,1\n"),
         "duplicate-columns": hc.write(d, "dupe.csv", "time,x,x\n0,1,2\n"),
+        "nan-time": hc.write(d, "nantime.csv", header + row + row.replace("0.0", "nan", 1) + row),
+        "nan-rows": hc.write(d, "nanrows.csv", header + row + ",".join(["nan"] * len(COLUMNS)) + "\n" + row),
         "directory": hc.directory(d, "folder.csv"),
         "dev-zero": Path("/dev/zero"),
         "fifo": hc.fifo(d, "fifo.csv"),
@@ -148,6 +151,8 @@ def check(box: Sandbox, corpus: dict, argv: list, status, culprit: str, capfd, w
     lines = [ln for ln in err.splitlines() if ln.strip()]
     assert len(lines) <= max_lines, f"more than {max_lines} lines on stderr:\n{err}"
     assert any(culprit in ln for ln in text.splitlines()), f"{culprit!r} not named in:\n{text}"
+    if where == "err" and rc != 0:      # the one error line comes from one place: "kaxan VERB: ..."
+        assert lines and lines[-1].startswith(f"kaxan {argv[0]}: "), f"not a `kaxan {argv[0]}:` line:\n{err}"
     assert hc.snapshot(corpus["dir"]) == before, "an input was changed or a file was written beside it"
     assert sorted(os.listdir(box.tmp)) == [], f"left in $TMPDIR: {os.listdir(box.tmp)}"
     assert not _escaped(), "a zip entry escaped its folder"
@@ -168,22 +173,36 @@ RUN = ["run", "--test", "--headless", "--no-viewer", "--no-stream", "--no-plots"
        "--duration", "0.05", "--speed", "0", "--telemetry", "t.csv"]
 
 
+#: not a file at all: bad input for every command (exit 2), `kaxan validate` too (it finds
+#: problems in FMUs; a name that is no file is not one)
+NOT_A_FILE = ("directory", "dev-zero", "fifo", "missing")
+
+
 def _fmu_argv(command: str, corpus: dict, kind: str):
     fmu = corpus["fmu"][kind]
     return {
         "run": (RUN + ["--fmu", fmu], 2, "err"),
-        "validate": (["validate", fmu], 1, "out"),          # exit status = problems found
+        "validate": ((["validate", fmu], 2, "err") if kind in NOT_A_FILE else
+                     (["validate", fmu], 1, "out")),          # exit status = problems found
         "sweep": (["sweep", corpus["fmu_spec"][kind], "--workers", "0", "--no-progress",
                    "--out", "res/x"], 2, "err"),
         "msd": (["msd", "--fmu", fmu], 2, "err"),
         "table44": (["table44", "--fmu", fmu, "--workers", "0", "--stop-time", "0.05",
                      "--step", "0.01"], 2, "err"),
         "bench": (["bench", "--fmu", fmu, "--only", "fmu_vs_numpy", "--seconds", "0.05"], 1, "out"),
+        "run --controller": (RUN + ["--controller", fmu], 2, "err"),
+        "compare": (["compare", "--fmu", fmu, "--no-builtin", "--controller", AUTOPILOT, "--no-exercises",
+                     "--out", "c"], 2, "err"),
+        "compare --controller": (["compare", "--controller", fmu, "--no-exercises", "--out", "c"], 2, "err"),
+        "claims": (["claims", "--fmu", fmu, "--only", "data.Iz"], 2, "err"),
+        "sweep --controller": (["sweep", corpus["msd_spec"], "--controller", fmu, "--workers", "0",
+                                "--no-progress", "--out", "res/x"], 2, "err"),
     }[command]
 
 
 @pytest.mark.parametrize("kind", FMU_CLASSES)
-@pytest.mark.parametrize("command", ["run", "validate", "sweep", "msd", "table44", "bench"])
+@pytest.mark.parametrize("command", ["run", "validate", "sweep", "msd", "table44", "bench", "run --controller",
+                                     "compare", "compare --controller", "claims", "sweep --controller"])
 def test_hostile_fmu(command, kind, corpus, sandbox, capfd):
     argv, status, where = _fmu_argv(command, corpus, kind)
     if kind == "missing" and command == "sweep":
@@ -242,12 +261,14 @@ def _toml_argv(reader: str, corpus: dict, kind: str):
         "sweep scenario_file": ["sweep", corpus["scenario_file_spec"][kind], "--workers", "0",
                                 "--no-progress", "--out", "res/x"],
         "view --scenario": ["view", "--screenshot", "x.png", "--state", "x=1", "--scenario", p],
+        "server --competences": ["server", "--db", "sqlite:///records.sqlite", "--port", "0", "--competences", p],
     }[reader]
 
 
 @pytest.mark.parametrize("kind", TOML_CLASSES)
 @pytest.mark.parametrize("reader", ["run --scenario", "run --mapping", "run --pad-script",
-                                    "sweep spec", "sweep scenario_file", "view --scenario"])
+                                    "sweep spec", "sweep scenario_file", "view --scenario",
+                                    "server --competences"])
 def test_hostile_toml(reader, kind, corpus, sandbox, capfd):
     check(sandbox, corpus, _toml_argv(reader, corpus, kind), 2, _name(corpus["toml"][kind]), capfd)
 
@@ -339,8 +360,8 @@ def test_hostile_sweep_spec(body, culprit, corpus, sandbox, capfd):
 
 # --------------------------------------------------------------------------- CSV x reader
 CSV_CLASSES = ["binary", "bad-utf8-header", "nul", "empty", "header-only", "no-time-column",
-               "short-row", "non-numeric", "huge-line", "duplicate-columns", "directory",
-               "dev-zero", "fifo", "missing"]
+               "short-row", "non-numeric", "huge-line", "duplicate-columns", "nan-time", "nan-rows",
+               "directory", "dev-zero", "fifo", "missing"]
 
 
 @pytest.mark.parametrize("kind", CSV_CLASSES)
@@ -368,7 +389,7 @@ def _number_options():
 
 
 NEEDS = {"validate": lambda c: [MSD], "plot": lambda c: [c["telemetry"]],
-         "sweep": lambda c: [c["msd_spec"]]}
+         "sweep": lambda c: [c["msd_spec"]], "export": lambda c: [REPO / "systems" / "kaxan-tether.xml"]}
 
 
 def test_no_command_takes_a_plain_float():
@@ -401,15 +422,35 @@ ABSURD = [  # integers and ranges out of bounds
     (["run", "--stream", "127.0.0.1:0"], "--stream"),
     (["run", "--stream", "127.0.0.1:99999"], "--stream"),
     (["view", "--size", "100000x100000"], "--size"),
+    (["view", "--screenshot", "x.png", "--replay", "{telemetry}", "--at", "1e308"], "--at"),
+    (["view", "--screenshot", "x.png", "--replay", "{telemetry}", "--at", "1e6"], "--at"),
+    (["run", "--telemetry", ""], "--telemetry"),
+    (["sweep", "{spec}", "--out", ""], "--out"),
+    (["plot", ""], "csv"),
     (["table44", "--set", "Z_ww=nan"], "--set Z_ww"),
     (["table44", "--workers", "-3"], "--workers"),
+    (["server", "--port", "65536"], "--port"),
+    (["server", "--port", "-1"], "--port"),
+    (["server", "--host", ""], "--host"),
+    (["server", "--db", ""], "--db"),
+    (["server", "--competences", ""], "--competences"),
+    (["run", "--trainee", ""], "--trainee"),
+    (["run", "--trainee", "a\nb"], "--trainee"),
+    (["run", "--controller-timeout", "1e9"], "--controller-timeout"),
+    (["export", "{system}", "--ssp", ""], "--ssp"),
+    (["export", "{system}", "--fmu", "a\tb.fmu"], "--fmu"),
+    (["export", ""], "system"),
+    (["compare", "--out", ""], "--out"),
+    (["claims", "--fmu", ""], "--fmu"),
 ]
 
 
 @pytest.mark.parametrize("argv,culprit", ABSURD, ids=[" ".join(a[:1] + a[2:3]) + c for a, c in ABSURD])
 def test_absurd_cli_values(argv, culprit, corpus, sandbox, capfd):
-    argv = [a.format(spec=corpus["msd_spec"]) for a in argv]
+    argv = [a.format(spec=corpus["msd_spec"], telemetry=corpus["telemetry"],
+                     system=REPO / "systems" / "kaxan-tether.xml") for a in argv]
     check(sandbox, corpus, argv, 2, culprit, capfd, max_lines=1)
+    assert os.listdir(sandbox.work) == [], "an output was written (`--telemetry ''` went to runs/)"
 
 
 # ----------------------------------------------------------------------- output paths
@@ -434,10 +475,14 @@ def _outputs(corpus, box):
         (RUN[:-1] + [hc.fifo(box.work, "pipe.csv")], "pipe.csv"),
         (["view", "--screenshot", hc.fifo(box.work, "pipe.png"), "--state", "x=1",
           "--size", "64x64"], "pipe.png"),
+        (["export", REPO / "systems" / "kaxan-tether.xml", "--ssp", afile / "t.ssp"], "afile"),
+        (["export", REPO / "systems" / "kaxan-tether.xml", "--fmu", "/dev/full/T.fmu"], "/dev/full"),
+        (["export", REPO / "systems" / "kaxan-tether.xml", "--fmu", KAXAN], "KaxanROV.fmu"),
+        (["compare", "--controller", AUTOPILOT, "--no-exercises", "--out", afile], "afile"),
     ]
 
 
-@pytest.mark.parametrize("index", range(16))
+@pytest.mark.parametrize("index", range(20))
 def test_unwritable_outputs(index, corpus, sandbox, capfd):
     argv, culprit = _outputs(corpus, sandbox)[index]
     check(sandbox, corpus, argv, 2, culprit, capfd)
@@ -843,6 +888,27 @@ MISC = [  # other inputs of the commands: (argv, status, culprit)
     (["table44", "--set", "bogus=1", "--workers", "0"], 2, "--set bogus"),
     (["sweep", "{refspec}", "--workers", "0", "--no-progress"], 2, "reference.file"),
     (["run", "--test", "--pad-script", "{scenario}"], 2, "--pad-script"),
+    # a mode that ignores an input still checks it (test mode accepted --mapping foo)
+    (["run", "--test", "--headless", "--mapping", "foo"], 2, "foo"),
+    (["run", "--test", "--headless", "--mapping", "{scenario}"], 2, "ok-scenario.toml"),
+    (["instructor", "--connect", "127.0.0.1:{free_port}", "status"], 2, "no run is listening on 127.0.0.1:"),
+    (["validate", "{msd}", "--start", "no_such_variable=1"], 2, "--start no_such_variable"),
+    (["view", "--screenshot", "x.png", "--replay", "{telemetry}", "--at", "0.5"], 2, "--at 0.5"),
+    (["server", "--db", "mysql://nowhere/x", "--port", "0"], 2, "mysql"),
+    (["server", "--db", "sqlite:///{afile}/x.sqlite", "--port", "0"], 2, "afile"),
+    (["server", "--db", "sqlite:///records.sqlite", "--host", "no-such-host.invalid", "--port", "0"], 2,
+     "no-such-host.invalid"),
+    (["server", "--db", "sqlite:///records.sqlite", "--host", "0.0.0.0", "--port", "0"], 2, "--add-instructor"),
+    (["run", "--test", "--headless", "--server", "http://127.0.0.1:9/"], 2, "--server"),
+    (["export", "{scenario}", "--ssp", "x.ssp"], 2, "ok-scenario.toml"),
+    (["export", "{system}"], 2, "--ssp"),
+    (["export", "{system}", "--ssp", "x.zip"], 2, "x.zip"),
+    (["compare", "--no-builtin"], 2, "--controller"),
+    (["compare", "--controller", "{msd}", "--no-exercises"], 2, "MassSpringDamper.fmu"),
+    (["compare", "--controller", "{autopilot}", "--exercise", "99", "--out", "c"], 2, "99"),
+    (["claims", "--only", "no.such.claim"], 2, "no.such.claim"),
+    (["build", "--source", "{scenario}", "--model", "A.B"], 2, "--source"),
+    (["build", "--source", "{afile}", "--model", "not a class"], 2, "--source"),
 ]
 
 
@@ -853,9 +919,14 @@ def test_other_hostile_inputs(argv, status, culprit, corpus, sandbox, capfd):
     refspec = sandbox.work / "ref.toml"
     refspec.write_text(f'fmu = "{MSD}"\nstop_time = 0.05\nstep = 0.01\n[[metric]]\n'
                        f'name = "last_value"\nsignal = "x"\n[reference]\nfile = "{ref}"\n')
-    argv = [a.format(spec=corpus["msd_spec"], refspec=refspec, scenario=corpus["scenario"])
-            for a in argv]
-    check(sandbox, corpus, argv, status, culprit, capfd)
+    with socket.socket() as s:              # a port no run listens on (bound, not listening)
+        s.bind(("127.0.0.1", 0))
+        argv = [a.format(spec=corpus["msd_spec"], refspec=refspec, scenario=corpus["scenario"],
+                         telemetry=corpus["telemetry"], msd=MSD, free_port=s.getsockname()[1],
+                         afile=corpus["afile"], system=REPO / "systems" / "kaxan-tether.xml",
+                         autopilot=AUTOPILOT)
+                for a in argv]
+        check(sandbox, corpus, argv, status, culprit, capfd)
 
 
 def test_zip_bomb_is_refused_from_its_directory(corpus, sandbox, capfd, monkeypatch):
@@ -867,3 +938,28 @@ def test_zip_bomb_is_refused_from_its_directory(corpus, sandbox, capfd, monkeypa
     bomb = hc.zip_bomb_directory(sandbox.work)
     err = check(sandbox, corpus, RUN + ["--fmu", bomb], 2, "bomb.fmu", capfd)
     assert "zip bomb" in err
+
+
+# --------------------------------------------------------------------------- SSP x command
+SSP_CLASSES = ["zip-slip", "fmu-missing", "source-outside", "missing-variable", "unit-mismatch",
+               "connector-unit", "schema", "malformed-ssd", "no-ssd", "not-a-zip", "directory",
+               "missing"]
+
+
+@pytest.fixture(scope="module")
+def ssp_corpus(tmp_path_factory) -> dict:
+    d = tmp_path_factory.mktemp("hostile-ssp")
+    return {"dir": d, "ssp": hc.ssp_classes(d)}
+
+
+@pytest.mark.parametrize("command", ["run", "export", "validate"])
+@pytest.mark.parametrize("kind", SSP_CLASSES)
+def test_hostile_ssp(command, kind, ssp_corpus, sandbox, capfd):
+    """A bad SSP archive is one line naming the element (and the archive) and exit 2, whatever
+    reads it; nothing unpacked is left behind and no entry escapes (the FMU archive rules)."""
+    path, culprit = ssp_corpus["ssp"][kind]
+    argv = {"run": RUN + ["--system", path], "export": ["export", path, "--ssp", "out.ssp"],
+            "validate": ["validate", "--system", path, "--steps", "5"]}[command]
+    err = check(sandbox, ssp_corpus, argv, 2, culprit, capfd)
+    assert path.name in err, err
+    assert not Path("out.ssp").exists()

@@ -1,10 +1,13 @@
 """The one window under a real X server (Xvfb): keys typed into it with xdotool, a pad that is
 plugged in, moved and pulled out of it (SDL's virtual joystick, through pygame's real event
-path), and closing it ends the run with complete telemetry."""
+path), and quitting it ends the run with complete telemetry (a window that dies instead is
+restarted: tests/test_window_supervision.py)."""
 from __future__ import annotations
 
 import json
+import os
 import socket
+import stat
 import subprocess
 import sys
 import textwrap
@@ -43,7 +46,7 @@ def _window_id(env, title="KAXAN ROV trainer"):
 
 def test_keys_typed_into_the_one_window_fly_the_rov_and_closing_it_ends_the_run(display, tmp_path):
     """`kaxan run` opens one window; F (deeper), D (turn psi_d right 20 deg/s), W (ahead) typed
-    there reach the FMU; killing the window ends the run cleanly, telemetry complete."""
+    there reach the FMU; quitting in the window ends the run cleanly, telemetry complete."""
     fmu = require_kaxan_fmu()
     csv = tmp_path / "keys.csv"
     proc = subprocess.Popen([sys.executable, "-m", "kaxan.runner.cli", "run", "--fmu", str(fmu),
@@ -74,14 +77,17 @@ def test_keys_typed_into_the_one_window_fly_the_rov_and_closing_it_ends_the_run(
             time.sleep(seconds)
             xdo("keyup", "--window", wid, key)
         time.sleep(0.5)
-        xdo("windowkill", wid)                     # the window goes away (as if closed or crashed)
+        xdo("key", "--window", wid, "Escape")      # the menu: Resume ... Quit
+        time.sleep(1.0)
+        xdo("key", "--window", wid, "Up")          # (wraps round to Quit)
+        xdo("key", "--window", wid, "Return")      # closed on purpose (a crash: test_window_supervision)
         out, err = proc.communicate(timeout=30)
     finally:
         if proc.poll() is None:
             proc.kill()
             proc.communicate()
     assert proc.returncode == 0, err[-2000:]
-    assert "stopped: window closed" in out, out
+    assert "stopped: stopped by the operator" in out, out
     d = read_telemetry(csv)
     t = d["time"]
     assert (t[1:] > t[:-1]).all() and t[-1] > 5.0
@@ -187,3 +193,57 @@ def test_a_pad_plugged_into_the_window_drives_and_pulling_it_out_is_failsafe(dis
     assert set(d["failsafe"][after]) == {1.0} and set(d["V1_cmd"][after]) == {0.0}
     kinds = [k for _, k, _ in read_events(csv)]
     assert "hold" in kinds and "failsafe" in kinds
+
+
+def test_f12_saves_a_screenshot_in_the_picker_and_the_briefing_beside_the_runs(display, tmp_path):
+    """F12 wrote kaxan-view-*.png into the viewer's working folder (the checkout's root:
+    untracked, not ignored) and did nothing in the picker or the briefing.  Now it works in
+    every screen and writes into runs/ of the folder `kaxan run` was started in (where its
+    telemetry goes), with the outputs' file mode."""
+    fmu = require_kaxan_fmu()
+    in_checkout = set(REPO.glob("kaxan-view-*.png"))
+    proc = subprocess.Popen([sys.executable, "-m", "kaxan.runner.cli", "run", "--fmu", str(fmu),
+                             "--control", "127.0.0.1:0", "--stream", f"127.0.0.1:{_free_port()}",
+                             "--no-instructor", "--no-card"],
+                            env=display, cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: os.umask(0o022))
+    shots = tmp_path / "runs"
+    try:
+        wid = None
+        t0 = time.monotonic()
+        while wid is None and proc.poll() is None and time.monotonic() - t0 < 60:
+            time.sleep(0.3)
+            wid = _window_id(display)
+        if wid is None:                # the display has GL (probed): our window failed to open
+            out, err = proc.communicate(timeout=20)
+            pytest.fail(f"no window: {err[-2000:]}")
+
+        def xdo(*args):
+            subprocess.run(["xdotool", *args], env=display, check=True)
+
+        def wait_for(n):
+            deadline = time.monotonic() + 20
+            while len(list(shots.glob("kaxan-view-*.png"))) < n and time.monotonic() < deadline:
+                time.sleep(0.1)
+            return sorted(shots.glob("kaxan-view-*.png"))
+
+        time.sleep(2.0)                            # the exercise picker is up (no --scenario)
+        xdo("key", "--window", wid, "F12")
+        assert len(wait_for(1)) == 1, proc.stderr.read1(4096) if hasattr(proc.stderr, "read1") else ""
+        xdo("key", "--window", wid, "Return")      # the first exercise: its briefing, paused
+        time.sleep(3.0)
+        xdo("key", "--window", wid, "F12")
+        files = wait_for(2)
+        proc.terminate()               # the run ends (a killed window would be restarted)
+        out, err = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    assert len(files) == 2, err[-2000:]
+    assert set(REPO.glob("kaxan-view-*.png")) == in_checkout, "a screenshot went into the checkout"
+    from PIL import Image
+    for f in files:
+        assert stat.S_IMODE(f.stat().st_mode) == 0o644
+        with Image.open(f) as img:
+            assert img.size[0] > 100 and img.size[1] > 100

@@ -26,8 +26,6 @@ import os
 import re
 import shutil
 import subprocess
-import sys
-import tempfile
 import tomllib
 import uuid
 import xml.etree.ElementTree as ET
@@ -35,6 +33,8 @@ import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
+from ..common.errors import EXIT_MODEL, InputError, KaxanError
+from ..common.osutil import temporary_folder
 from ..common.paths import GET_CHECKOUT, REPO
 from . import binaries, patches
 
@@ -50,8 +50,10 @@ FMI2, FMI3 = patches.FMI2, patches.FMI3
 FMI_VERSIONS = (FMI2, FMI3)
 
 
-class BuildError(RuntimeError):
-    """A build step failed; the message says which and why."""
+class BuildError(KaxanError, RuntimeError):
+    """A build step failed; the message says which and why (exit 1)."""
+
+    exit_status = EXIT_MODEL
 
 
 @dataclass(frozen=True)
@@ -63,6 +65,9 @@ class FmuSpec:
     source: Path
     fmi: tuple[str, ...] = FMI_VERSIONS
     integrator: str = patches.INTEGRATORS[0]     # "dopri5" (rumoca's) or "rkc" (patch chebyshev-steps)
+    #: libraries the source uses beyond its own package (rumoca --source-root): a student's
+    #: controller extends KaxanROV.Control.Interfaces.Controller from modelica/KaxanROV
+    libraries: tuple[Path, ...] = ()
 
     @property
     def package_dir(self) -> Path:
@@ -99,7 +104,7 @@ def read_manifest(path: Path = MANIFEST) -> list[FmuSpec]:
         if integrator not in patches.INTEGRATORS:
             raise BuildError(f"{path}: [[fmu]] {table['name']}: integrator must be one of "
                              f"{', '.join(repr(v) for v in patches.INTEGRATORS)}, not {integrator!r}")
-        specs.append(FmuSpec(table["name"], table["model"], source, tuple(versions), integrator))
+        specs.append(FmuSpec(table["name"], table["model"], source, tuple(versions), integrator=integrator))
     if not specs:
         raise BuildError(f"{path}: no [[fmu]] tables")
     return specs
@@ -133,13 +138,20 @@ def source_files(package_dir: Path) -> list[Path]:
     return sorted(files, key=lambda p: p.relative_to(package_dir).as_posix())
 
 
-def source_hash(package_dir: Path) -> str:
-    """sha256 over the relative paths and contents of the package's sources."""
+def source_hash(package_dir: Path, libraries: tuple[Path, ...] = ()) -> str:
+    """sha256 over the relative paths and contents of the package's sources (and of the
+    libraries it uses: a controller built on KaxanROV changes with it)."""
     digest = hashlib.sha256()
-    for path in source_files(package_dir):
-        rel = path.relative_to(REPO).as_posix()
-        digest.update(rel.encode() + b"\0" + path.read_bytes() + b"\0")
+    for folder in (package_dir, *libraries):
+        base = REPO if folder.resolve().is_relative_to(REPO.resolve()) else folder.parent
+        for path in source_files(folder):
+            rel = path.resolve().relative_to(base.resolve()).as_posix()
+            digest.update(rel.encode() + b"\0" + path.read_bytes() + b"\0")
     return digest.hexdigest()
+
+
+def _roots(spec: FmuSpec) -> list[str]:
+    return [arg for library in spec.libraries for arg in ("--source-root", str(library))]
 
 
 def _strip_ansi(text: str) -> str:
@@ -166,7 +178,7 @@ def _summarise_rumoca_error(output: str) -> str:
 
 def run_rumoca(rumoca: Path, spec: FmuSpec, out_dir: Path, fmi: str = FMI2) -> Path:
     """Compile one model to an unpacked source FMU of that FMI version; return its directory."""
-    command = [str(rumoca), "compile", str(spec.source), "--model", spec.model,
+    command = [str(rumoca), "compile", str(spec.source), "--model", spec.model, *_roots(spec),
                "--target", "fmi2" if fmi == FMI2 else "fmi3", "--output", str(out_dir)]
     result = subprocess.run(command, capture_output=True, text=True,
                             env={**os.environ, "NO_COLOR": "1"})
@@ -183,9 +195,9 @@ def flat_model(rumoca: Path, spec: FmuSpec) -> dict:
     """rumoca's flattened model (--emit flat-json): variables with their attributes, equations."""
     import json
 
-    with tempfile.TemporaryDirectory() as tmp:
+    with temporary_folder("kaxan-build-") as tmp:
         out = Path(tmp) / "flat.json"
-        command = [str(rumoca), "compile", str(spec.source), "--model", spec.model,
+        command = [str(rumoca), "compile", str(spec.source), "--model", spec.model, *_roots(spec),
                    "--emit", "flat-json", "--output", str(out)]
         result = subprocess.run(command, capture_output=True, text=True,
                                 env={**os.environ, "NO_COLOR": "1"})
@@ -443,7 +455,7 @@ def compile_sources(spec: FmuSpec, work: Path, rumoca: Path | None = None, fmi: 
     """rumoca + normalisation + patches (but ``skip_patches``): the reproducible unpacked
     source FMU under work/."""
     rumoca = rumoca or find_rumoca()
-    digest = source_hash(spec.package_dir)
+    digest = source_hash(spec.package_dir, spec.libraries)
     flat = flat if flat is not None else flat_model(rumoca, spec)
     fmu_dir = run_rumoca(rumoca, spec, work / f"rumoca-fmi{fmi[0]}", fmi)
     (normalise if fmi == FMI2 else normalise_fmi3)(fmu_dir, spec, digest, flat["variables"],
@@ -462,7 +474,7 @@ def build(spec: FmuSpec, out_dir: Path, rumoca: Path | None = None, fmi: str = F
           skip_patches=()) -> Path:
     """Build fmus/<name>.fmu (FMI 2.0) or fmus/<name>-fmi3.fmu (sources + binaries);
     ``skip_patches``: names of runner/build/patches.py patches to leave out (a reference build)."""
-    with tempfile.TemporaryDirectory() as tmp:
+    with temporary_folder("kaxan-build-") as tmp:
         fmu_dir = compile_sources(spec, Path(tmp), rumoca, fmi, flat, skip_patches)
         build_binary(fmu_dir, platforms)
         out_dir.mkdir(parents=True, exist_ok=True)
@@ -485,12 +497,13 @@ def build_reference(name: str, out_dir: Path, rumoca: Path | None = None, rewrit
     skip = tuple(patches.patch_names()) if skip_patches is None else tuple(skip_patches)
     if rewrite is None:
         return build(spec, out_dir, rumoca, fmi, ("linux64",), skip_patches=skip)
-    with tempfile.TemporaryDirectory(prefix="kaxan-build-ref-") as tmp:
+    with temporary_folder("kaxan-build-ref-") as tmp:
         root = Path(tmp)
         package = root / spec.package_dir.relative_to(REPO)
         shutil.copytree(spec.package_dir, package)
         rewrite(package)
-        copy = FmuSpec(spec.name, spec.model, package / spec.source.name, spec.fmi, spec.integrator)
+        copy = FmuSpec(spec.name, spec.model, package / spec.source.name, spec.fmi, integrator=spec.integrator,
+                       libraries=spec.libraries)
         saved, REPO = REPO, root          # source hashes and paths are relative to the repository
         try:
             return build(copy, out_dir, rumoca, fmi, ("linux64",), skip_patches=skip)
@@ -538,7 +551,7 @@ def check_one(spec: FmuSpec, fmu_dir: Path, rumoca: Path | None, fmi: str = FMI2
                         f"{spec.package_dir.relative_to(REPO)} (recorded {recorded_hash(fmu)}, "
                         f"now {current}): run `kaxan build`")
     if rumoca is not None:
-        with tempfile.TemporaryDirectory() as tmp:
+        with temporary_folder("kaxan-build-") as tmp:
             fresh = compile_sources(spec, Path(tmp), rumoca, fmi, flat)
             with zipfile.ZipFile(fmu) as zf:
                 committed = {n: zf.read(n) for n in zf.namelist()
@@ -553,7 +566,14 @@ def check_one(spec: FmuSpec, fmu_dir: Path, rumoca: Path | None, fmi: str = FMI2
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("names", nargs="*", help="FMU names from fmus/manifest.toml (default: all)")
-    parser.add_argument("--out", type=Path, default=REPO / "fmus", help="output folder (default fmus/)")
+    parser.add_argument("--out", type=Path, default=None,
+                        help="output folder (default fmus/; with --source the current folder)")
+    parser.add_argument("--source", type=Path, metavar="PACKAGE.mo",
+                        help="build your own model instead of the manifest's: a package.mo (or .mo file) "
+                             "whose classes may use the KaxanROV library, e.g. a controller extending "
+                             "KaxanROV.Control.Interfaces.Controller (README \"Controllers\")")
+    parser.add_argument("--model", metavar="CLASS", help="with --source: the class to export, e.g. MyControllers.Depth")
+    parser.add_argument("--name", help="with --source: the FMU's name (default: the class's last name)")
     parser.add_argument("--check", action="store_true",
                         help="build nothing; report FMUs that are stale or differ from a rebuild")
     parser.add_argument("--no-rumoca", action="store_true",
@@ -571,6 +591,41 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              f"{','.join(binaries.DEFAULT_PLATFORMS)}; win64 needs mingw-w64)")
 
 
+LIBRARY = REPO / "modelica" / "KaxanROV"
+
+
+def _build_own(args) -> int:
+    """``kaxan build --source FILE --model CLASS``: one FMU of the user's own model, built as the
+    shipped ones are (normalised, patched, linux64 and win64 binaries), with the KaxanROV library
+    on rumoca's source path."""
+    if args.source is None or args.model is None:
+        raise InputError("--source and --model go together (the .mo file and the class to export)")
+    if args.names or args.check:
+        raise InputError("--source builds one model of yours: no manifest names, no --check")
+    source = args.source.resolve()
+    if not source.is_file() or source.suffix != ".mo":
+        raise InputError(f"--source {args.source}: no such Modelica file (.mo)")
+    if not re.fullmatch(r"[A-Za-z_]\w*(\.[A-Za-z_]\w*)*", args.model):
+        raise InputError(f"--model {args.model!r}: not a Modelica class name (Package.Model)")
+    name = args.name or args.model.rsplit(".", 1)[-1]
+    if not re.fullmatch(r"[A-Za-z_]\w*", name):
+        raise InputError(f"--name {name!r}: an FMU name is letters, digits and _ (it is its modelIdentifier)")
+    spec = FmuSpec(name, args.model, source, tuple(args.fmi or FMI_VERSIONS), libraries=(LIBRARY,))
+    out = Path(args.out or ".").resolve()
+    platforms = tuple(p for p in args.platforms.split(",") if p)
+    unknown = set(platforms) - set(binaries.PLATFORMS)
+    if unknown:
+        raise InputError(f"--platforms: unknown platform(s) {', '.join(sorted(unknown))} "
+                         f"(known: {', '.join(binaries.PLATFORMS)})")
+    rumoca = find_rumoca()
+    flat = flat_model(rumoca, spec)
+    for fmi in spec.fmi:
+        print(f"[{name}] rumoca compile {spec.model} (FMI {fmi}) ...", flush=True)
+        target = build(spec, out, rumoca, fmi, platforms, flat)
+        print(f"[{name}] wrote {target}", flush=True)
+    return 0
+
+
 def missing_sources() -> str | None:
     """None in a checkout; else one line saying what `kaxan build` lacks here and how to get it
     (an installed package carries the built FMUs, not the Modelica sources)."""
@@ -586,50 +641,47 @@ def missing_sources() -> str | None:
 
 
 def main(args: argparse.Namespace) -> int:
+    """Errors are one line "kaxan build: ..." (common.command): bad input 2, a failed build 1."""
     missing = missing_sources()
     if missing is not None:
-        print(f"kaxan build: {missing}", file=sys.stderr)
-        return 2
-    try:
-        specs = read_manifest()
-        unknown = set(args.names) - {s.name for s in specs}
-        if unknown:        # bad input (exit 2), not a failed build
-            print(f"kaxan build: not in {MANIFEST.relative_to(REPO)}: {', '.join(sorted(unknown))}",
-                  file=sys.stderr)
-            return 2
-        args.out = Path(args.out).resolve()
-        specs = [s for s in specs if not args.names or s.name in args.names]
-        platforms = tuple(p for p in args.platforms.split(",") if p)
-        unknown = set(platforms) - set(binaries.PLATFORMS)
-        if unknown:
-            raise BuildError(f"unknown platform(s) {', '.join(sorted(unknown))} "
-                             f"(known: {', '.join(binaries.PLATFORMS)})")
-        versions = {s.name: [v for v in s.fmi if not args.fmi or v in args.fmi] for s in specs}
-        skip = tuple(patches.patch_names()) if args.no_patches else tuple(args.skip_patch)
-        if skip and (args.check or args.out == (REPO / "fmus").resolve()):
-            print("kaxan build: --no-patches / --skip-patch build reference FMUs: give --out "
-                  "(fmus/ holds the patched ones) and no --check", file=sys.stderr)
-            return 2
-        if args.check:
-            rumoca = None if args.no_rumoca else find_rumoca()
-            problems, checked = [], 0
-            for spec in specs:
-                flat = flat_model(rumoca, spec) if rumoca is not None else None
-                for fmi in versions[spec.name]:
-                    checked += 1
-                    problems += check_one(spec, args.out, rumoca, fmi, platforms, flat)
-            for p in problems:
-                print(p)
-            print(f"{checked} FMU(s) checked, {len(problems)} problem(s)")
-            return min(len(problems), 255)   # an exit status wraps at 256
-        rumoca = find_rumoca()
+        raise InputError(missing)
+    if args.source is not None or args.model is not None:
+        return _build_own(args)
+    if args.out is None:
+        args.out = REPO / "fmus"
+    specs = read_manifest()
+    unknown = set(args.names) - {s.name for s in specs}
+    if unknown:        # bad input (exit 2), not a failed build
+        raise InputError(f"not in {MANIFEST.relative_to(REPO)}: {', '.join(sorted(unknown))}")
+    args.out = Path(args.out).resolve()
+    specs = [s for s in specs if not args.names or s.name in args.names]
+    platforms = tuple(p for p in args.platforms.split(",") if p)
+    unknown = set(platforms) - set(binaries.PLATFORMS)
+    if unknown:
+        raise InputError(f"--platforms: unknown platform(s) {', '.join(sorted(unknown))} "
+                         f"(known: {', '.join(binaries.PLATFORMS)})")
+    versions = {s.name: [v for v in s.fmi if not args.fmi or v in args.fmi] for s in specs}
+    skip = tuple(patches.patch_names()) if args.no_patches else tuple(args.skip_patch)
+    if skip and (args.check or args.out == (REPO / "fmus").resolve()):
+        raise InputError("--no-patches / --skip-patch build reference FMUs: give --out "
+                         "(fmus/ holds the patched ones) and no --check")
+    if args.check:
+        rumoca = None if args.no_rumoca else find_rumoca()
+        problems, checked = [], 0
         for spec in specs:
-            flat = flat_model(rumoca, spec)
+            flat = flat_model(rumoca, spec) if rumoca is not None else None
             for fmi in versions[spec.name]:
-                print(f"[{spec.name}] rumoca compile {spec.model} (FMI {fmi}) ...", flush=True)
-                target = build(spec, args.out, rumoca, fmi, platforms, flat, skip)
-                print(f"[{spec.name}] wrote {target}", flush=True)
-        return 0
-    except BuildError as exc:
-        print(f"kaxan build: {exc}", file=sys.stderr)
-        return 1
+                checked += 1
+                problems += check_one(spec, args.out, rumoca, fmi, platforms, flat)
+        for p in problems:
+            print(p)
+        print(f"{checked} FMU(s) checked, {len(problems)} problem(s)")
+        return min(len(problems), 255)   # an exit status wraps at 256
+    rumoca = find_rumoca()
+    for spec in specs:
+        flat = flat_model(rumoca, spec)
+        for fmi in versions[spec.name]:
+            print(f"[{spec.name}] rumoca compile {spec.model} (FMI {fmi}) ...", flush=True)
+            target = build(spec, args.out, rumoca, fmi, platforms, flat, skip)
+            print(f"[{spec.name}] wrote {target}", flush=True)
+    return 0

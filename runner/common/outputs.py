@@ -19,7 +19,11 @@ Usage::
   leaves the previous file (or none), never half a file, and no temporary file;
 * :func:`refuse_inputs` compares an output with the command's inputs by identity
   (same inode, or the same path once resolved), so ``--telemetry X --fmu X`` is an error;
-* every ``OSError`` becomes :class:`OutputError` naming the file and the reason.
+* every ``OSError`` becomes :class:`OutputError` naming the file and the reason;
+* every output file gets one mode, :func:`output_mode`: what a plain ``open()`` gives
+  (``0o666`` less the umask, 0644 under the usual umask 022), whether it was streamed,
+  renamed into place from a private temporary file, or written by a library (a PNG, a
+  Parquet file); only a secret says otherwise itself (the instructor's token file, 0600).
 """
 from __future__ import annotations
 
@@ -36,6 +40,25 @@ from .errors import InputError, describe_os_error
 
 class OutputError(InputError, OSError):
     """An output file that cannot be written (full disk, read-only, taken, an input)."""
+
+
+def _umask() -> int:
+    """This process' umask, read without changing it (``os.umask`` would, for every thread)."""
+    try:
+        with open("/proc/self/status", encoding="ascii") as f:
+            for line in f:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError, IndexError):
+        pass
+    old = os.umask(0o022)
+    os.umask(old)
+    return old
+
+
+def output_mode() -> int:
+    """The permission bits of every output file: 0o666 less the umask (as ``open()`` makes)."""
+    return 0o666 & ~_umask()
 
 
 def _same(a: Path, b: Path) -> bool:
@@ -104,8 +127,9 @@ def _open_for_writing(path) -> int:
     return fd
 
 
-def open_locked(path: str | Path, inputs: dict | None = None):
-    """Open ``path`` for writing text (UTF-8, newline='') under an exclusive lock, truncated.
+def open_locked(path: str | Path, inputs: dict | None = None, keep: int | None = None):
+    """Open ``path`` for writing text (UTF-8, newline='') under an exclusive lock, truncated
+    (``keep``: to its first ``keep`` bytes, the file positioned at its end: appending).
 
     The lock lives as long as the returned file is open.  Refuses inputs (see
     :func:`refuse_inputs`) and a file another process holds open this way."""
@@ -123,7 +147,8 @@ def open_locked(path: str | Path, inputs: dict | None = None):
     try:
         if stat.S_ISREG(os.fstat(fd).st_mode):     # a device (/dev/null) is neither locked nor cut
             _lock(fd, path)
-            os.ftruncate(fd, 0)
+            os.ftruncate(fd, keep or 0)
+            os.lseek(fd, 0, os.SEEK_END)
         return os.fdopen(fd, "w", newline="", encoding="utf-8")
     except OSError as exc:
         os.close(fd)
@@ -174,8 +199,10 @@ def exclusive(lock_path: str | Path):
 
 
 @contextlib.contextmanager
-def atomic_output(path: str | Path, inputs: dict | None = None):
-    """Yield a temporary path beside ``path`` (same suffix); rename it onto ``path`` on success.
+def atomic_output(path: str | Path, inputs: dict | None = None, shared: bool = False):
+    """Yield a temporary path beside ``path`` (same suffix); rename it onto ``path`` on success
+    (``shared``: with the permissions a new file gets under the umask, not the temporary
+    file's 0600: a file made to be handed on, as ``kaxan export``'s).
 
     On any exception the temporary file is removed and ``path`` is untouched; an
     ``OSError`` (full disk, read-only folder ...) becomes :class:`OutputError` naming ``path``."""
@@ -201,11 +228,21 @@ def atomic_output(path: str | Path, inputs: dict | None = None):
     try:
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=f".tmp{path.suffix}",
                                    dir=path.parent)
-        os.close(fd)
+        try:
+            os.fchmod(fd, output_mode())     # mkstemp makes 0600: the file gets the outputs' mode
+        except OSError:
+            os.unlink(tmp)
+            raise
+        finally:
+            os.close(fd)
     except OSError as exc:
         raise OutputError(f"{path}: cannot write: {describe_os_error(exc, path.parent)}") from None
     try:
         yield Path(tmp)
+        if shared:
+            umask = os.umask(0)
+            os.umask(umask)
+            os.chmod(tmp, 0o666 & ~umask)
         os.replace(tmp, path)
     except OSError as exc:
         with contextlib.suppress(OSError):

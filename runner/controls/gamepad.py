@@ -48,7 +48,7 @@ ACTIONS = ("surge", "sway", "depth", "camera_orbit", "camera_height")
 #: what a pad button may do ("quit" ends a run without a window at once; with the window
 #: the Start button is bound to "menu", which offers quit)
 BUTTON_ACTIONS = ("reset_camera", "heading_hold", "rewind", "next_view", "help", "menu", "quit",
-                  "winch_out", "winch_in")
+                  "winch_out", "winch_in", "resume")
 #: buttons that act while held (not one action per press)
 HELD_BUTTON_ACTIONS = ("winch_out", "winch_in")
 #: keyboard actions GamepadInput reports (flight and camera); the window handles the rest
@@ -126,6 +126,9 @@ def load_mapping(name_or_path: str | Path = DEFAULT_MAPPING) -> Mapping:
     """Read a mapping TOML (a shipped name such as ``xbox360`` or a path); see mappings/README."""
     path = _mapping_path(name_or_path)
     src = str(path)
+    if path.parent == MAPPINGS_DIR and Path(name_or_path) != path and not path.exists():
+        raise MappingError(f"{name_or_path}: no such mapping: not a file, nor a shipped mapping "
+                           f"({', '.join(available_mappings())})")
     doc = read_toml(path, MappingError,
                     missing=f"no such mapping (shipped: {', '.join(available_mappings())})")
     problems = []
@@ -350,8 +353,28 @@ class GamepadInput:
                                winch=winch("winch"))
 
 
+#: what init_pygame_input found in the environment before it set its SDL variables
+_ENV_BEFORE: dict[str, str | None] = {}
+_ENV_SET = ("PYGAME_HIDE_SUPPORT_PROMPT", "SDL_JOYSTICK_ALLOW_BACKGROUND_EVENTS", "SDL_VIDEODRIVER")
+
+
+def child_environment() -> dict:
+    """The environment for a process this one starts (the window): the user's, without the
+    variables :func:`init_pygame_input` set for this process's own headless pygame (a window
+    started with SDL_VIDEODRIVER=dummy has no display)."""
+    env = dict(os.environ)
+    for name, value in _ENV_BEFORE.items():
+        if value is None:
+            env.pop(name, None)
+        else:
+            env[name] = value
+    return env
+
+
 def init_pygame_input(headless: bool) -> None:
     """Initialise pygame's event system and joysticks (dummy video when headless)."""
+    if not _ENV_BEFORE:
+        _ENV_BEFORE.update({name: os.environ.get(name) for name in _ENV_SET})
     os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
     # Pads keep working while the viewer window, not ours, has the focus.
     os.environ.setdefault("SDL_JOYSTICK_ALLOW_BACKGROUND_EVENTS", "1")
@@ -415,28 +438,38 @@ class PadScript:
 
     def due(self, t: float) -> int:
         """Post every event with time <= t (to the pygame queue); return how many."""
-        import pygame
-
         n = 0
         while self._next < len(self.events) and self.events[self._next][0] <= t + 1e-9:
-            _, kind, v = self.events[self._next]
+            self._post(*self.events[self._next][1:])
             self._next += 1
-            iid = SCRIPT_INSTANCE_ID
-            if kind == "connect":
-                pygame.event.post(pygame.event.Event(pygame.JOYDEVICEADDED, device_index=SCRIPT_DEVICE_INDEX))
-            elif kind == "disconnect":
-                pygame.event.post(pygame.event.Event(pygame.JOYDEVICEREMOVED, instance_id=iid))
-            elif kind == "axis":
-                pygame.event.post(pygame.event.Event(pygame.JOYAXISMOTION, instance_id=iid, joy=iid,
-                                                     axis=v["axis"], value=v["value"]))
-            elif kind == "button":
-                for etype in (pygame.JOYBUTTONDOWN, pygame.JOYBUTTONUP):
-                    pygame.event.post(pygame.event.Event(etype, instance_id=iid, joy=iid, button=v["button"]))
-            elif kind in ("button_down", "button_up"):
-                etype = pygame.JOYBUTTONDOWN if kind == "button_down" else pygame.JOYBUTTONUP
-                pygame.event.post(pygame.event.Event(etype, instance_id=iid, joy=iid, button=v["button"]))
             n += 1
         return n
+
+    def replay(self, count: int) -> None:
+        """Post the first ``count`` events again, from the start (a resumed attempt: the pad as it
+        was at its checkpoint; the caller drops what the buttons did, which it restores itself)."""
+        self._next = 0
+        while self._next < min(count, len(self.events)):
+            self._post(*self.events[self._next][1:])
+            self._next += 1
+
+    def _post(self, kind: str, v: dict) -> None:
+        import pygame
+
+        iid = SCRIPT_INSTANCE_ID
+        if kind == "connect":
+            pygame.event.post(pygame.event.Event(pygame.JOYDEVICEADDED, device_index=SCRIPT_DEVICE_INDEX))
+        elif kind == "disconnect":
+            pygame.event.post(pygame.event.Event(pygame.JOYDEVICEREMOVED, instance_id=iid))
+        elif kind == "axis":
+            pygame.event.post(pygame.event.Event(pygame.JOYAXISMOTION, instance_id=iid, joy=iid,
+                                                 axis=v["axis"], value=v["value"]))
+        elif kind == "button":
+            for etype in (pygame.JOYBUTTONDOWN, pygame.JOYBUTTONUP):
+                pygame.event.post(pygame.event.Event(etype, instance_id=iid, joy=iid, button=v["button"]))
+        elif kind in ("button_down", "button_up"):
+            etype = pygame.JOYBUTTONDOWN if kind == "button_down" else pygame.JOYBUTTONUP
+            pygame.event.post(pygame.event.Event(etype, instance_id=iid, joy=iid, button=v["button"]))
 
 
 def load_pad_script(path: str | Path) -> PadScript:

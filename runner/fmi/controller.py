@@ -130,8 +130,8 @@ def load_controller(path: str | Path, vehicle_md, vehicle_name: str = "the vehic
                 spec.vehicle_inputs.append((v.name, source))
                 continue
             if source in vehicle:
-                raise ControllerError(f"{where}: input {v.name!r}: {source} is a {vehicle[source].causality} "
-                                      f"of {vehicle_name}, not an output a controller can read")
+                raise ControllerError(f"{where}: input {v.name!r}: {source} is the {vehicle[source].causality} "
+                                      f"{source} of {vehicle_name}, not an output a controller can read")
             raise ControllerError(f"{where}: input {v.name!r} is neither an output of {vehicle_name} nor "
                                   "an operator set-point (depth_ref, heading_ref, depth_hold, heading_hold, "
                                   "V1_pad .. V4_pad, V1_cmd .. V4_cmd): nothing can drive it")
@@ -227,14 +227,17 @@ class ControlledSession:
     ``Vk_cmd`` as ``Vk_pad``) too. ``isolate``: the controller runs in a process of its own
     (:mod:`.isolated`), so that a crash or a hang of it is a ControllerFault, not the runner's end.
     ``slot``: the wall time [s] a controller step may take (None: :data:`DEFAULT_TIMEOUT` in
-    its own process, unlimited in this one).
+    its own process, unlimited in this one).  ``controller_values``: start values of the
+    controller's own names on top (a system file's initial values, a scenario's parameters).
     """
 
     def __init__(self, plant, spec: ControllerSpec, step_size: float | None = None,
                  start_values: dict | None = None, tolerance: float | None = None,
-                 isolate: bool = False, slot: float | None = None):
+                 isolate: bool = False, slot: float | None = None, controller_values: dict | None = None,
+                 name: str = "controller"):
         self.plant = plant
         self.spec = spec
+        self.name = name                      # "<name>.<variable>" names its own variables
         self.step_size = step_size or getattr(plant, "step_size", None)
         self.isolated = isolate
         self.slot = slot
@@ -248,7 +251,10 @@ class ControlledSession:
         self._operator.update(depth_hold=False, heading_hold=False)
         self._operator_changed = True
         self._take_operator(start)
-        self._controller_start = self._controller_values(start)
+        # its own: routed from the plant's start values, then a system file's or a scenario's
+        self._controller_start = {**self._controller_values(start), **(controller_values or {})}
+        self._take_operator({OPERATOR_INPUTS[k]: v for k, v in (controller_values or {}).items()
+                             if k in OPERATOR_INPUTS})
         if isolate:
             from .isolated import IsolatedController
 
@@ -275,9 +281,11 @@ class ControlledSession:
 
     def _controller_values(self, values: dict) -> dict:
         """The start values of the controller's own names: parameters and inputs it has, the
-        operator's voltages also under the pad's names."""
+        operator's voltages also under the pad's names, and ``<name>.<variable>`` for it alone."""
         names = self._controller_names
         out = {k: v for k, v in values.items() if k in names and k not in self.spec.writes}
+        prefix = self.name + "."
+        out.update({k[len(prefix):]: v for k, v in values.items() if k.startswith(prefix)})
         for pad, cmd in zip(PAD_INPUTS, CONTROLLER_OUTPUTS):
             if pad in names and cmd in values:
                 out[pad] = values[cmd]
@@ -345,20 +353,24 @@ class ControlledSession:
         set_all = self.plant.setter([names[i] for i in plant_all], check_finite) if plant_all else None
         operator = self._operator
         biases = {name: sensor for sensor, name in SENSORS.items()}
+        pick_operator = _picker(operator_idx)
+        pick_active, pick_all = _picker(plant_active, list), _picker(plant_all, list)
+        operator_names = [names[i] for i in operator_idx]
+        last = [None]                     # the operator's values of the last call: set-points change seldom
 
         def set_values(values) -> None:
-            for i in operator_idx:
-                n = names[i]
-                if operator[n] != values[i]:
-                    operator[n] = values[i]
-                    self._operator_changed = True
+            now = pick_operator(values)
+            if now != last[0]:
+                last[0] = now
+                operator.update(zip(operator_names, now))
+                self._operator_changed = True
             for i, n in sensor_idx:
                 self.sensor_bias[biases[n]] = values[i]
             if self.active:
                 if set_active is not None:
-                    self._pending = (merged, set_active, [values[i] for i in plant_active])
+                    self._pending = (merged, set_active, pick_active(values))
             elif set_all is not None:
-                set_all([values[i] for i in plant_all])
+                set_all(pick_all(values))
 
         set_values.names = names
         return set_values
@@ -400,19 +412,19 @@ class ControlledSession:
         inner = self.plant.reader(names, numpy=numpy)
         sources = self._vehicle_sources
         keep = [names.index(src) for src in sources if src in names]
-        if numpy or not self._sources_are_states or len(keep) != len(sources):
+        if numpy or not self._sources_are_states or len(keep) != len(sources) or not keep:
             def read():
                 if self._pending is not None:
                     self._flush()
                 return inner()
             return read
-        picks = keep
+        pick = _picker(keep, list)
 
         def read_and_keep():
             if self._pending is not None:
                 self._flush()
             values = inner()
-            self._seen = [values[i] for i in picks]
+            self._seen = pick(values)
             self._seen_at = self._steps
             return values
         return read_and_keep
@@ -529,9 +541,17 @@ class ControlledSession:
     def reinstantiate(self, start_values: dict | None = None, **experiment) -> None:
         self._restart("reinstantiate", start_values, experiment)
 
+    def _plant_values(self, values):
+        """The start values that are not the controller's alone (``<name>.x``, or a name only it has)."""
+        if values is None:
+            return None
+        prefix = self.name + "."
+        return {k: v for k, v in values.items() if not k.startswith(prefix)
+                and (k in self._vehicle_names or k not in self._controller_names or "." in k)}
+
     def _restart(self, how: str, start_values, experiment) -> None:
         self._pending, self._seen_at = None, -1
-        getattr(self.plant, how)(start_values, **experiment)
+        getattr(self.plant, how)(self._plant_values(start_values), **experiment)
         values = start_values if start_values is not None else self.plant.start_values
         self._take_operator(values)
         self.controller.reset({**self._controller_start, **self._controller_values(values)},
@@ -550,6 +570,19 @@ class ControlledSession:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def _picker(indices: list, kind=tuple):
+    """values -> the items at ``indices`` (a tuple, or ``kind``): operator.itemgetter, as it should
+    be for 0 and 1 of them too."""
+    import operator
+
+    if not indices:
+        return lambda values: kind()
+    get = operator.itemgetter(*indices)
+    if len(indices) == 1:
+        return (lambda values: kind((get(values),))) if kind is not tuple else (lambda values: (get(values),))
+    return get if kind is tuple else (lambda values: kind(get(values)))
 
 
 @dataclass

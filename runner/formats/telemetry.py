@@ -18,7 +18,9 @@ Reading is streamed (pyarrow's CSV reader, one block at a time, only the columns
 for), so memory is the arrays returned, not the text: :func:`iter_telemetry` yields blocks,
 :func:`read_telemetry` fills preallocated arrays (``dtype`` per column, e.g. float32 for
 display).  Anything that is not a telemetry CSV -- binary, bad UTF-8, a directory, a line
-too long, a non-numeric cell, a short row -- is a :class:`TelemetryError` naming the file.
+too long, a non-numeric cell, a short row -- is a :class:`TelemetryError` naming the file,
+and a row whose ``time`` is empty, nan or infinite one naming the file and the line (every
+reader of a recording, `kaxan plot`, `kaxan report`, `kaxan view --replay`, reads it here).
 Writing goes through :func:`kaxan.runner.common.outputs.open_locked`: a second process
 writing the same file is refused, an input of the run (``--fmu``) is never overwritten, and
 a write error (full disk) is a :class:`TelemetryWriteError` saying what is on disk.
@@ -26,7 +28,8 @@ a write error (full disk) is a :class:`TelemetryWriteError` saying what is on di
 Column names are the FMI variable names of fmus/KaxanROV.md: ``time`` for the
 simulated time, the outputs, and the inputs -- the set-points Z_d and psi_d are
 the FMU inputs ``depth_ref`` and ``heading_ref`` (Z_d/psi_d are only plot labels).
-Booleans are written as 0/1; floats with ``repr`` (exact round trip).
+Booleans are written as 0/1; floats with the shortest digits that read back exactly (the digits
+``repr`` gives), NaN as an empty cell.
 
 The FMU's contact outputs (``seabed_force``, ``seabed_contact``, ``structure_clearance``,
 ``structure_force``, ``structure_contact``: NaN from an FMU without them) and its fault inputs
@@ -87,7 +90,8 @@ EVENT_COLORS = {"objective": "#1a9850", "pass": "#1a9850", "fail": "#d73027", "g
                 "look": "#4575b4", "touchdown": "#762a83", "current": "#35978f", "hold": "#fdae61",
                 "failsafe": "#d73027", "contact": "#f46d43", "fault": "#a50026", "pause": "#999999",
                 "resume": "#999999", "start": "#555555", "band": "#fee08b", "station": "#fee08b",
-                "circle": "#4575b4", "rewind": "#999999", "inject": "#e7298a", "mark": "#7570b3"}
+                "circle": "#4575b4", "rewind": "#999999", "inject": "#e7298a", "mark": "#7570b3",
+                "window": "#d73027", "recover": "#d73027"}
 
 
 def format_events(events) -> str:
@@ -134,73 +138,169 @@ class TelemetryWriteError(OutputError):
 class TelemetryWriter:
     """Streaming CSV writer with periodic flushes (see module docstring).
 
+    A row is given as its numbers (every column but the text ones, :data:`TEXT_COLUMNS`) and its
+    text cells.  The numbers are formatted by orjson (its shortest round-trip digits: the value
+    ``repr`` gives, read back exactly; Python's own float formatting is 7x slower, pyarrow's CSV
+    writer 7x too) and kept until a flush: every ``flush_rows`` rows and every ``flush_interval``
+    s of wall time the rows go to the OS in one write (and to the disk with ``fsync``).
+
     ``inputs`` ({label: path}): files the run reads, which the telemetry must not replace."""
 
     def __init__(self, path: str | Path, columns=COLUMNS, flush_interval: float = 0.2,
                  flush_rows: int = 100, fsync: bool = False, clock=time.monotonic,
-                 inputs: dict | None = None):
+                 inputs: dict | None = None, append: tuple[int, int] | None = None):
+        """``append``: (bytes, rows) -- go on writing the file after its first ``bytes`` (which
+        hold its header and ``rows`` rows, e.g. at a checkpoint), its header checked."""
+        import orjson
+
+        self._dumps = orjson.dumps
         self.path = Path(path)
-        self._failed = False
+        self._failed: str | None = None
         self.columns = tuple(columns)
         self.flush_interval = flush_interval
         self.flush_rows = flush_rows
         self.fsync = fsync
         self.clock = clock
-        self.rows = 0
-        self._pending = 0
-        self._file = open_locked(self.path, inputs)    # OutputError: taken, an input, unwritable
-        self._writer = csv.writer(self._file)
+        self.rows = 0                 # rows written
+        self._written = 0             # ... of them handed to the OS
+        self.bytes_written = 0        # ... and their bytes, with the header
+        self._text_at = [i for i, c in enumerate(self.columns) if c in TEXT_COLUMNS]
+        self._n_numbers = len(self.columns) - len(self._text_at)
+        # a row's layout: ("n", first, last) number runs and ("t", k) text cells, in column order
+        layout, first = [], 0
+        for k, i in enumerate(self._text_at):
+            if i - k > first:
+                layout.append(("n", first, i - k))
+            layout.append(("t", k))
+            first = i - k
+        if self._n_numbers > first:
+            layout.append(("n", first, self._n_numbers))
+        self._layout = layout
+        self._simple = [p[0] for p in layout] in (["n"], ["n", "t"])   # the loop's rows: one join
+        self._pending: list[bytes] = []      # the cells of the rows not yet written, in order
+        if append is not None:
+            names, header_bytes, _ = _header(self.path)
+            if tuple(names) != self.columns:
+                raise TelemetryError(f"{self.path}: its columns are not this run's: cannot append")
+            if append[0] < header_bytes:
+                raise TelemetryError(f"{self.path}: cannot append after byte {append[0]}: the header is longer")
+        self._file = open_locked(self.path, inputs, keep=append[0] if append else None)
+        self._raw = self._file.buffer
+        if append is None:
+            header = io.StringIO()
+            csv.writer(header).writerow(self.columns)
+            data = header.getvalue().encode("utf-8")
+            self._guarded(self._raw.write, data)
+            self._guarded(self._raw.flush)
+            self.bytes_written = len(data)
+        else:
+            self.bytes_written, self.rows = append
+            self._written = self.rows
         self._last_flush = clock()
-        self._guarded(self._writer.writerow, self.columns)
-        self.flush()
+
+    # -- rows ---------------------------------------------------------------------------
+    def write(self, row: dict) -> None:
+        """Write one row given by name (convenience; a missing number is NaN, a missing text empty)."""
+        self.write_row([row.get(c, "" if c in TEXT_COLUMNS else math.nan) for c in self.columns])
+
+    def write_row(self, values) -> None:
+        """Write one row given as a sequence in ``self.columns`` order: numbers (bools as 0/1)
+        in the numeric columns, str in the text columns."""
+        if len(values) != len(self.columns):
+            raise ValueError(f"{self.path}: a telemetry row of {len(values)} values for "
+                             f"{len(self.columns)} columns")
+        texts = tuple(values[i] for i in self._text_at)
+        numbers = tuple(int(v) if isinstance(v, bool) else v
+                        for i, v in enumerate(values) if i not in self._text_at)
+        self.write_numbers(numbers, texts)
+
+    def write_numbers(self, numbers, texts=()) -> None:
+        """The loop's fast path: one row as its numeric cells (every column but the text ones,
+        in order: floats and ints, booleans as 0/1 ints) and its text cells."""
+        if self._failed:
+            raise TelemetryWriteError(self._failed)
+        if not self.rows & 1023:                # the contract, checked now and then (it costs)
+            self._check_types(numbers, texts)
+        if self._simple:
+            self._pending += (self._cells(numbers), b"," if texts else b"",
+                              _text_cell(texts[0]) if texts else b"", b"\n")
+        else:
+            self._pending += (b",".join(self._cells(numbers[p[1]:p[2]]) if p[0] == "n" else _text_cell(texts[p[1]])
+                                        for p in self._layout), b"\n")
+        self.rows += 1
+        if self.rows - self._written >= self.flush_rows or self.clock() - self._last_flush >= self.flush_interval:
+            self._send()
+
+    def _check_types(self, numbers, texts) -> None:
+        if len(numbers) != self._n_numbers or len(texts) != len(self._text_at):
+            raise ValueError(f"{self.path}: a telemetry row of {len(numbers)} numbers and {len(texts)} texts "
+                             f"for {self._n_numbers} numeric and {len(self._text_at)} text columns")
+        bad = [v for v in numbers if isinstance(v, bool) or not isinstance(v, (int, float))]
+        if bad:
+            raise TypeError(f"{self.path}: telemetry numbers must be int or float (booleans as 0/1), "
+                            f"got {bad[0]!r}")
+
+    def _cells(self, numbers) -> bytes:
+        """``numbers`` as comma-separated CSV cells: exact digits, NaN an empty cell."""
+        if math.isfinite(sum(numbers)):        # one pass; NaN and inf spoil the sum
+            return self._dumps(numbers)[1:-1]
+        return ",".join("" if v != v else repr(v) if isinstance(v, float) else str(int(v)) for v in numbers).encode()
+
+    # -- to the OS ----------------------------------------------------------------------
+    def _send(self) -> None:
+        self._last_flush = self.clock()
+        if not self._pending:
+            return
+        data = b"".join(self._pending)
+        self._pending = []
+        self._guarded(self._raw.write, data)
+        self._guarded(self._raw.flush)
+        if self.fsync:
+            self._guarded(os.fsync, self._raw.fileno())
+        self._written = self.rows
+        self.bytes_written += len(data)
+
+    def _describe(self, exc: OSError) -> str:
+        reason = exc.strerror or str(exc)
+        if exc.errno == 28:
+            reason += " (the disk is full)"
+        return (f"{self.path}: cannot write telemetry: {reason}; the rows flushed before "
+                f"(about {self._written} of {self.rows}) are on disk")
 
     def _guarded(self, call, *args):
         try:
             return call(*args)
         except OSError as exc:
-            self._failed = True
-            reason = exc.strerror or str(exc)
-            if exc.errno == 28:
-                reason += " (the disk is full)"
-            raise TelemetryWriteError(
-                f"{self.path}: cannot write telemetry: {reason}; the rows flushed before "
-                f"(about {max(0, self.rows - self._pending)} of {self.rows}) are on disk") from None
+            self._failed = self._describe(exc)
+            raise TelemetryWriteError(self._failed) from None
 
-    def write(self, row: dict) -> None:
-        """Write one row given by name (convenience; missing columns are left empty)."""
-        self.write_row([int(v) if isinstance(v, bool) else v
-                        for v in (row.get(c, "") for c in self.columns)])
+    @property
+    def rows_written(self) -> int:
+        """Rows handed to the OS (all of them after :meth:`flush`)."""
+        return self._written
 
-    def write_row(self, values) -> None:
-        """Write one row given as a sequence in ``self.columns`` order (the loop's fast path).
+    @property
+    def failed(self) -> bool:
+        """A write failed (said once, by the call that raised)."""
+        return bool(self._failed)
 
-        Floats are written by the csv module with ``repr`` (nan/inf as such); pass
-        booleans as 0/1 ints -- ``True`` would be written as the word.
-        """
-        self._guarded(self._writer.writerow, values)
-        self.rows += 1
-        self._pending += 1
-        if self._pending >= self.flush_rows or self.clock() - self._last_flush >= self.flush_interval:
-            self.flush()
+    def tick(self) -> None:
+        """Without a new row: the rows go out if the flush interval is up (a paused run)."""
+        if self._pending and self.clock() - self._last_flush >= self.flush_interval:
+            self._send()
 
     def flush(self) -> None:
-        self._guarded(self._file.flush)
-        if self.fsync:
-            self._guarded(os.fsync, self._file.fileno())
-        self._pending = 0
-        self._last_flush = self.clock()
+        """Everything written so far to the OS (and the disk with ``fsync``)."""
+        if self._failed:
+            raise TelemetryWriteError(self._failed)
+        self._send()
 
     def close(self) -> None:
         if self._file.closed:
             return
-        if self._failed:       # the error was reported once; drop what cannot be written
-            try:
-                self._file.close()
-            except OSError:
-                pass
-            return
         try:
-            self.flush()
+            if not self._failed:
+                self.flush()
         finally:
             try:
                 self._file.close()
@@ -214,9 +314,18 @@ class TelemetryWriter:
         self.close()
 
 
+def _text_cell(text: str) -> bytes:
+    """A text cell as the csv module writes it (quoted when it has a comma, quote or newline)."""
+    if not text:
+        return b""
+    if any(c in text for c in ',"\r\n') or text != text.strip():
+        text = '"' + text.replace('"', '""') + '"'
+    return text.encode("utf-8")
+
+
 def _header(path: Path) -> tuple[list[str], int, int]:
     """(column names, bytes of the header line, bytes up to the last complete line)."""
-    regular_file(path, TelemetryError, missing="no such telemetry file", what="telemetry CSV")
+    regular_file(path, TelemetryError, missing="no such file", what="telemetry CSV")
     try:
         with open(path, "rb") as f:
             first = f.readline(MAX_LINE + 1)
@@ -332,10 +441,30 @@ def iter_telemetry(path: str | Path, columns=None):
     wanted = [n for n in names if n not in TEXT_COLUMNS and (columns is None or n in set(columns))]
     if end <= start or not wanted:
         return
+    row = 0
     for batch in _batches(path, names, start, end, {n: pa.float64() for n in wanted},
                           ["", "nan", "NaN", "-nan"], strings_can_be_null=False):
-        yield {n: batch.column(i).to_numpy(zero_copy_only=False)
-               for i, n in enumerate(batch.schema.names)}
+        block = {n: batch.column(i).to_numpy(zero_copy_only=False)
+                 for i, n in enumerate(batch.schema.names)}
+        if TIME_COLUMN in block:
+            _check_times(path, block[TIME_COLUMN], row)
+        row += batch.num_rows
+        yield block
+
+
+def _check_times(path: Path, times, first_row: int) -> None:
+    """TelemetryError naming the file, line and row of the first time that is not a finite
+    number (empty, nan, inf): a row without a time cannot be placed on the run's time axis
+    (rows may go back in time, after a rewind, but every one has a time)."""
+    import numpy as np
+
+    bad = np.flatnonzero(~np.isfinite(np.asarray(times, dtype=float)))
+    if len(bad):
+        row = first_row + int(bad[0]) + 1              # 1 = the first row after the header
+        value = float(times[bad[0]])
+        shown = "empty or nan" if math.isnan(value) else f"{value!r}"
+        raise TelemetryError(f"{path}: line {row + 1} (row {row}): {TIME_COLUMN} is {shown}, "
+                             "not a finite number of seconds")
 
 
 def _batches(path: Path, names: list[str], start: int, end: int, column_types: dict,
@@ -392,11 +521,13 @@ def read_telemetry(path: str | Path, columns=None, dtype=None) -> dict:
     at = 0
     for block in iter_telemetry(path, wanted):
         k = len(next(iter(block.values())))
-        if at + k > n_rows:      # the file grew while it was read (a run still writing it)
-            break
+        grew = at + k > n_rows       # the file grew while it was read (a run still writing it)
+        k = min(k, n_rows - at)      # ... the rows counted first
         for n, a in block.items():
-            out[n][at:at + k] = a
+            out[n][at:at + k] = a[:k]
         at += k
+        if grew:
+            break
     _release_heap()
     return {n: a[:at] for n, a in out.items()}
 
@@ -422,9 +553,13 @@ def read_events(path: str | Path) -> list[tuple[float, str, str]]:
     if "event" not in names or TIME_COLUMN not in names or end <= start:
         return []
     out = []
+    row = 0
     for batch in _batches(path, names, start, end, {TIME_COLUMN: pa.float64(), "event": pa.string()},
-                          [""], strings_can_be_null=True):
-        times = batch.column(batch.schema.get_field_index(TIME_COLUMN)).to_pylist()
+                          ["", "nan", "NaN", "-nan"], strings_can_be_null=True):
+        column = batch.column(batch.schema.get_field_index(TIME_COLUMN))
+        _check_times(path, column.to_numpy(zero_copy_only=False), row)
+        row += batch.num_rows
+        times = column.to_pylist()
         cells = batch.column(batch.schema.get_field_index("event")).to_pylist()
         for t, cell in zip(times, cells):
             if cell:

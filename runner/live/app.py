@@ -80,12 +80,17 @@ REWIND_MIN_AGE = 2.0    # s: a rewind goes to a checkpoint at least this old
 _V0 = OUTPUTS.index(VOLTAGES[0])
 _Z = OUTPUTS.index("z")
 _PSI = OUTPUTS.index("psi")
+_N_INPUTS = len(INPUT_NAMES)
 #: Z_d may go this far below the touch-down depth, so that a landing touches down [m]
 SEABED_SETPOINT_MARGIN = 0.05
 STATUS_PERIOD = 0.1      # s of wall time between exercise status messages to the window
 # the viewer draws at the display rate, interpolating 60 ms behind the newest state
 # (viewer/live.py): 50 states a second give it three in that window; more is CPU for nothing
 DEFAULT_STREAM_RATE = 50.0    # Hz (a slower step rate: every step)
+#: `kaxan run`'s cap of the stream per second of wall time: at --speed 0 the simulated 50 Hz are
+#: thousands of datagrams a second, which no window draws (it shows 60 frames a second, three
+#: states behind); in real time the cap is never reached
+DEFAULT_STREAM_WALL_RATE = 200.0   # Hz
 
 
 @dataclass
@@ -97,12 +102,16 @@ class RunConfig:
     telemetry: str | Path | None = None
     stream: tuple[str, int] | None = None
     stream_rate: float | None = None      # Hz; None: DEFAULT_STREAM_RATE; 0: every step
+    stream_wall_rate: float | None = None  # at most this many states a second of wall time (None: no cap)
     use_input: bool = True                # normal mode: read pads/keyboard
     keyboard: bool = False                # keyboard fallback (needs a focused window)
     mapping: object = None                # gamepad.Mapping
     pad_script: object = None             # gamepad.PadScript: timed pad events to replay
     remote: object = None                 # remote.RemoteInput: the application window's input
     instructor: object = None             # instructor.InstructorPort: the instructor's consoles
+    window: object = None                 # window.WindowSupervisor: restarts a window that died
+    checkpoint_file: str | Path | None = None   # crash-safe checkpoints on disk (.recovery), this path
+    resume: dict | None = None            # a checkpoint (recovery.load_checkpoint) to go on from
     quiet: bool = False
     checkpoint_every: float | None = CHECKPOINT_EVERY   # None: no checkpoints, no rewind
 
@@ -122,6 +131,18 @@ class RunResult:
     next: str = ""                        # what the operator asked for: restart, menu_list
     rewinds: int = 0
     controller: str = ""                  # what drove the thrusters at the end (ControllerStage.label)
+
+    def interruption(self) -> KeyboardInterrupt | None:
+        """The Ctrl-C (KeyboardInterrupt) or SIGTERM (errors.Terminated) that stopped the run,
+        None if none did: what a caller raises once it has kept what the run made, so the
+        command still ends 130 / 143 (the run's own handler took the signal)."""
+        from ..common.errors import Terminated
+
+        if self.reason.startswith("interrupted"):
+            return KeyboardInterrupt()
+        if self.reason.startswith("terminated"):
+            return Terminated()
+        return None
 
     def summary(self) -> str:
         o = self.outputs
@@ -211,11 +232,32 @@ class Simulator:
         self.next = ""
         self.notice = ""                   # a line for the window's HUD (rewind, ...)
         self._last_status = -1.0
+        self._sample_keys = None           # sample(): the judge's names (the plant's outputs may change)
+        self.window_failed = False         # the window kept dying: the run ended without one
         # -- recorder and stream
         self.recorder = None
+        resume = config.resume
+        if resume is not None:              # before the recorder cuts the telemetry back
+            from .recovery import restore_fmu
+
+            restore_fmu(session, resume)
         if config.telemetry:
             tether = self.plant.tether
-            self.recorder = Recorder(config.telemetry, tether.columns if tether is not None else ())
+            self.recorder = Recorder(config.telemetry, tether.columns if tether is not None else (),
+                                     append=(resume["telemetry"]["bytes"], resume["telemetry"]["rows"])
+                                     if resume else None)
+        self.steps = 0                           # steps flown (a resumed attempt: since its start)
+        self._disk = None                        # where the crash-safe checkpoints go
+        if config.checkpoint_file and self.recorder is not None:
+            from .recovery import can_checkpoint, file_sha256
+
+            if can_checkpoint(session) and Path(sc.source).is_file():
+                self._disk = Path(config.checkpoint_file)
+                self.fmu_sha256 = file_sha256(config.fmu)
+            else:
+                self.say("crash-safe checkpoints: off (only a run of one FMU that serializes its "
+                         "state, from a scenario file, is checkpointed on disk; rewind still works)")
+        self._next_disk = 0.0
         self.checkpoints: list[tuple] = []       # (FMU state, set-points), oldest first
         self.rewinds = 0
         self._checkpointing = bool(config.checkpoint_every) and getattr(self.session, "can_save_state", False)
@@ -223,8 +265,19 @@ class Simulator:
         self.sender = StreamSender(*config.stream) if config.stream else None
         rate = DEFAULT_STREAM_RATE if config.stream_rate is None else config.stream_rate
         self._stream_period = 1.0 / rate if rate else 0.0
+        self._wall_gap = 1.0 / config.stream_wall_rate if config.stream_wall_rate else 0.0
+        self._last_sent = -math.inf
         self._next_stream = 0.0
-        if sc.source != "<defaults>":
+        if resume is not None:
+            from .recovery import restore
+
+            restore(self, resume)
+            self.notice, self._notice_until = "resumed after an interruption", self.wall_clock() + 10.0
+            self.judge.note("recover", f"resumed from the checkpoint at t = {self.t:.2f} s after an "
+                                       "interruption (kaxan run --resume)"
+                            + (f"; the {resume['redone']} row(s) after it are flown again"
+                               if resume.get("redone") else ""))
+        elif sc.source != "<defaults>":
             from ..training.report import start_event_text
 
             self.judge.note("start", start_event_text(sc))
@@ -404,7 +457,32 @@ class Simulator:
 
     def _schedule_checkpoint(self) -> None:
         every = self.config.checkpoint_every    # on the grid k * every, not drifting by steps
-        self._next_checkpoint = (math.floor(self.t / every + 1e-9) + 1) * every
+        if every:
+            self._next_checkpoint = (math.floor(self.t / every + 1e-9) + 1) * every
+        if self._disk is not None:
+            from .recovery import DISK_CHECKPOINT_EVERY as every
+            self._next_disk = (math.floor(self.t / every + 1e-9) + 1) * every
+
+    def write_checkpoint(self) -> None:
+        """A crash-safe checkpoint on disk now (:mod:`.recovery`); scheduled every few seconds."""
+        from .recovery import write_checkpoint
+
+        write_checkpoint(self, self._disk)
+        self._schedule_checkpoint()
+
+    def _attempt_over(self) -> bool:
+        """The attempt ended (passed, failed, the duration, the trainee quit or restarted); not
+        an interruption (Ctrl-C, SIGTERM, the window lost for good), which can be resumed."""
+        reason = self.stop_reason or ""
+        return not (reason.startswith(("interrupted", "terminated")) or self.window_failed)
+
+    def replay_pad(self, pad, count: int) -> None:
+        """The scripted pad as it was after its first ``count`` events (a resumed attempt): the
+        events go through the pad reader, what its buttons did is the checkpoint's already."""
+        pad.replay(count)
+        if self._pygame is not None:
+            for event in self._pygame.event.get():
+                self.gamepad.handle(event)
 
     def rewind(self) -> None:
         """Back to the newest checkpoint at least REWIND_MIN_AGE old (else the first one)."""
@@ -493,7 +571,13 @@ class Simulator:
             # without a window there is no menu: the pad's Start button stops the run
             self.stop_reason = self.stop_reason or "stopped by the operator"
         elif action == "window_closed":
-            self.stop_reason = self.stop_reason or "window closed"
+            window = self.config.window
+            if window is None or self.stop_reason or window.on_purpose():
+                self.stop_reason = self.stop_reason or "window closed"
+            else:
+                self.window_lost(window)
+        elif action == "window_opened" and self.config.window is not None:
+            self.config.window.greet()           # a restarted window: straight into this attempt
         elif action in ("restart", "menu_list"):
             self.next = action
             self.stop_reason = self.stop_reason or ("restart requested" if action == "restart"
@@ -527,6 +611,26 @@ class Simulator:
         elif action == "toggle_heading_hold" and not self.test_mode:
             self.toggle_heading_hold()
 
+    def window_lost(self, window) -> None:
+        """The window died (not closed on purpose): pause here (simulated time stands still, the
+        pad's thrust is zero), say so in the telemetry, and start a new window, which comes
+        straight into this attempt; the trainee resumes with P / Start.  Too many deaths in a
+        short time end the run (not ok: exit status 1)."""
+        how = window.ended() or "its control channel closed"
+        was_paused = self.paused
+        self.pause(True, event=False)
+        self.log(f"the window ended ({how}) at t = {self.t:.2f} s")
+        restarted = window.restart()
+        self.judge.note("window", f"the window ended ({how}) at t = {self.t:.2f} s; "
+                                  + ("simulation paused, a new window is starting" if restarted
+                                     else window.gave_up))
+        if not restarted:
+            self.stop_reason = f"the window ended ({how}): {window.gave_up}"
+            self.window_failed = True
+            return
+        self.notice, self._notice_until = ("the window restarted: P / Start resumes" if not was_paused
+                                           else "the window restarted"), self.wall_clock() + 30.0
+
     def _operator(self) -> None:
         """Normal mode: turn the operator's command into voltages and set-points (App. C.2)."""
         op = self.operator
@@ -550,7 +654,7 @@ class Simulator:
         """The FMU inputs for the next step in :attr:`input_names` order (:data:`INPUT_NAMES`,
         then with an FMU that has them the fault inputs), every Real finite (a non-finite one is
         replaced by its last good value and counted)."""
-        t = self.t
+        t = self.session.time
         op = self.operator
         V, holds = self.stage.commands(op)
         if self.plant.fault_inputs:
@@ -563,8 +667,12 @@ class Simulator:
                                  faults, t)
 
     def fmu_inputs(self) -> dict:
-        """:meth:`input_values` by name (for inspection; the loop uses the list)."""
-        return dict(zip(self.input_names, self.input_values()))
+        """:meth:`input_values` by name, Booleans as bool (for inspection; the loop uses the
+        list, with the Booleans as 0/1 as the telemetry has them)."""
+        from ..fmi.session import BOOLEAN_INPUTS, FAULT_BOOLEAN_INPUTS
+
+        booleans = set(BOOLEAN_INPUTS + FAULT_BOOLEAN_INPUTS)
+        return {n: bool(v) if n in booleans else v for n, v in zip(self.input_names, self.input_values())}
 
     def _update(self) -> None:
         if self.injects.schedule:
@@ -611,16 +719,15 @@ class Simulator:
     # -- judge ---------------------------------------------------------------------------
     def sample(self, values: list) -> dict:
         """The state the exercise is judged on: outputs, FMU inputs, status (as in the telemetry)."""
-        s = dict(zip(self.plant.output_names, self.plant.out))
-        s.update(zip(INPUT_NAMES, values))
-        s["t"] = self.t
-        s["failsafe"] = int(self.operator.failsafe)
-        s["pad_connected"] = int(self.pad_connected)
-        return s
+        keys = self._sample_keys
+        if keys is None:
+            keys = self._sample_keys = self.plant.output_names + INPUT_NAMES + ("t", "failsafe", "pad_connected")
+        return dict(zip(keys, (*self.plant.out, *values[:_N_INPUTS], self.session.time,
+                               int(self.operator.failsafe), int(self.pad_connected))))
 
     def _judge(self, values: list) -> list:
         """Feed the exercise this step's sample; returns its events (plus pending session events)."""
-        events = self.judge.update(self.sample(values), self.t)
+        events = self.judge.update(self.sample(values), self.session.time)
         if self.judge.finished and self.stop_reason is None:
             run = self.judge.run
             self.stop_reason = f"exercise {run.state}: {run.reason}"
@@ -632,14 +739,19 @@ class Simulator:
         if self.recorder is None:
             return
         op = self.operator
-        faults = (values[len(INPUT_NAMES):] if self.plant.fault_inputs
-                  else self.injects.fault_values(self.t, self._faults))
+        faults = self.injects.fault_numbers(self.session.time, self._faults)   # = the FMU's, as 0/1
         tether = self.plant.tether
         self.recorder.row(self.t, self.plant.out, values,
                           (int(self.pad_connected), int(op.failsafe), op.camera_angle, op.camera_height,
                            self.wall_clock()),
                           bool(self.plant.contact_outputs), faults, self.judge.altitude, events,
                           tether.row() if tether is not None else None)
+
+    def _record_pending(self) -> None:
+        """Session events noted after the last step (the run ended paused: a window that died,
+        a pause) join the last row, so the telemetry and the card have them."""
+        events, self.judge.pending = self.judge.pending, []
+        self.recorder.amend(events)
 
     # -- stream --------------------------------------------------------------------------
     def flags(self) -> int:
@@ -656,6 +768,8 @@ class Simulator:
     def _keep_alive(self) -> None:
         """While paused: the same state at 10 Hz, so the viewer's link stays up, and the status."""
         now = self.wall_clock()
+        if self.recorder is not None:
+            self.recorder.tick()
         if self.instructor is not None:
             self.instructor.publish(self)
         if self.sender is not None and now - getattr(self, "_last_alive", -1.0) >= 0.1:
@@ -680,12 +794,21 @@ class Simulator:
         period, due = self._stream_period, self._next_stream
         # due, or simulated time went back (a rewind): send, and keep to the grid t = k*period
         # unless the steps are longer than the period (then every step)
-        if self.sender is not None and (self.t + 1e-9 >= due or self.t + period < due - 1e-9):
-            self.sender.send(self.message())
-            self.operator.camera_reset = False
+        t = self.session.time
+        if self.sender is not None and (t + 1e-9 >= due or t + period < due - 1e-9):
+            now = self.wall_clock()
+            # at most stream_wall_rate a second of wall time (an unpaced run would send thousands
+            # a second, more than any display draws); a rewind's state goes at once
+            if now - self._last_sent >= self._wall_gap or t + period < due - 1e-9:
+                self._last_sent = now
+                o, op, tether = self.plant.out, self.operator, self.plant.tether    # = self.message()
+                self.sender.send_state(t, o[:12], o[_V0:_V0 + 4], op.depth_ref, op.heading_ref,
+                                       op.camera_angle, op.camera_height, now, self.flags(),
+                                       tether.message(t) if tether is not None else None)
+                op.camera_reset = False
             following = due + period
-            self._next_stream = (following if self.t < following <= self.t + period + 1e-9
-                                 else self.t + period)
+            self._next_stream = (following if t < following <= t + period + 1e-9
+                                 else t + period)
         if self.remote is not None:
             now = self.wall_clock()
             if now - self._last_status >= STATUS_PERIOD:
@@ -745,7 +868,7 @@ class Simulator:
         n_end = None
         if self.duration is not None:
             n_end = int(round(self.duration / self.h))
-        steps = 0
+        steps = first = self.steps       # a resumed attempt counts its duration from its start
         ok = True
         try:
             self.say(f"{'test' if self.test_mode else 'normal'} mode, step {self.h * 1e3:g} ms, "
@@ -763,10 +886,13 @@ class Simulator:
             self._record(values, self._judge(values))    # the initial state, t = 0
             if self._checkpointing:
                 self.checkpoint()                # t = 0 (judged): the first place to rewind to
+            self._schedule_checkpoint()          # (and the first one on disk)
             self._draw()
             self.pacer.restart()
             while self.stop_reason is None:
-                if (n_end is not None and steps >= n_end) or (max_steps is not None and steps >= max_steps):
+                # the duration is simulated time (a rewind takes it back), not a count of steps
+                if (n_end is not None and self.session.time >= (n_end - 0.5) * self.h) or \
+                        (max_steps is not None and steps - first >= max_steps):
                     self.stop_reason = "duration reached"
                     break
                 self._process_events()
@@ -783,17 +909,24 @@ class Simulator:
                     ok = False
                     break
                 steps += 1
-                if self._checkpointing and self.t >= self._next_checkpoint - 1e-9:
+                self.steps = steps
+                t = self.session.time
+                if self._checkpointing and t >= self._next_checkpoint - 1e-9:
                     self.checkpoint()
+                if self._disk is not None and t >= self._next_disk - 1e-9:
+                    self.write_checkpoint()
                 self._draw()
                 self.pacer.wait()
-            if self.stop_reason and self.stop_reason.startswith("FMU produced"):
+            if (self.stop_reason and self.stop_reason.startswith("FMU produced")) or self.window_failed:
                 ok = False
         finally:
             for s, h in previous.items():
                 signal.signal(s, h)
             if self.recorder is not None:
+                self._record_pending()
                 self.recorder.close()
+            if self._disk is not None and self._attempt_over():
+                self._disk.unlink(missing_ok=True)      # nothing left to resume
         outputs = self.outputs
         outputs.update(depth_ref=self.operator.depth_ref, heading_ref=self.operator.heading_ref)
         if self.plant.tether is not None:

@@ -34,7 +34,7 @@ when 47801 is taken, and exists only while a window is open), and it takes only 
 instructor's commands, behind a token, each connection limited, so nothing a console sends
 can pass for the trainee's input.
 
-Systems: ``--system FILE`` (an OSP-IS ``OspSystemStructure.xml``, runner/fmi/system.py) flies
+Systems: ``--system FILE`` (an OSP-IS ``OspSystemStructure.xml`` or an SSP ``.ssp``, runner/fmi/system.py) flies
 the coupled FMUs instead of one: the vehicle is the file's first simulator and takes the
 scenario and the operator's inputs; every FMU steps with the scenario's step.  ``--coupling``
 chooses the master's algorithm (:data:`DEFAULT_COUPLING`, see its comment); with a tether the
@@ -47,18 +47,21 @@ import sys
 import time
 from pathlib import Path
 
-from ..common.cliargs import input_path, number
-from ..common.errors import InputError
+from ..common.cliargs import input_path, number, path
+from ..common.errors import InputError, SetupError, interrupt_status
 from ..common.osutil import display_available
-from ..common.paths import KAXAN_FMU, shown
+from ..common.paths import KAXAN_FMU, existing_fmu, shown
 
 DEFAULT_FMU = KAXAN_FMU     # the shipped one, wherever the package is installed
 #: Gauss-Seidel: the vehicle steps first, then the tether with the vehicle's new position; at
 #: the same cost (one step of each FMU) its coupling error is smaller than Jacobi's (kaxan
 #: bench: the tethered manoeuvre at 10 ms).  Jacobi is libcosim's algorithm, the one
 #: `kaxan validate --system` compares.
-DEFAULT_COUPLING = "gauss-seidel"
+from .flight import DEFAULT_COUPLING, DEFAULT_TIMEOUT, Flight  # noqa: E402
+from .window import WindowSupervisor  # noqa: E402
 WINDOW_TIMEOUT = 60.0     # s for the window to open (shader compilation on llvmpipe is slow)
+RUNS_DIR = "runs"         # the default telemetry folder (of the current directory), F12's too
+
 
 
 def add_arguments(p) -> None:
@@ -73,11 +76,21 @@ def add_arguments(p) -> None:
         "\n\nkeys and gamepad mapping: README.md (key map), runner/README.md"
     p.formatter_class = argparse.RawDescriptionHelpFormatter
     p.add_argument("--fmu", type=input_path, default=None, help=f"FMU with the interface of fmus/KaxanROV.md (default: the shipped {shown(DEFAULT_FMU)})")
-    p.add_argument("--system", type=input_path, metavar="XML", help="fly an OSP-IS system file instead of one FMU "
+    p.add_argument("--system", type=input_path, metavar="FILE", help="fly a system file (OSP-IS .xml or SSP .ssp) instead of one FMU "
                    "(systems/kaxan-tether.xml: the ROV on its umbilical); its first simulator is the vehicle")
     p.add_argument("--coupling", choices=("jacobi", "gauss-seidel"), default=None,
                    help=f"co-simulation master of --system (default {DEFAULT_COUPLING}: smaller coupling "
                         "error at the same cost; jacobi is libcosim's algorithm)")
+    p.add_argument("--controller", type=input_path, metavar="FMU",
+                   help="a controller FMU in place of the vehicle's built-in depth and heading holds "
+                        "(README \"Controllers\": fmus/KaxanAutopilot.fmu is the thesis' PIDs)")
+    p.add_argument("--isolate-controller", action="store_true",
+                   help="run the controller FMU in a process of its own: its crash or hang trips the "
+                        "failsafe instead of ending the run (a few hundred us a step more)")
+    p.add_argument("--controller-timeout", type=number(above=0, at_most=60.0), metavar="S",
+                   help="wall time one controller step may take before the failsafe trips (default: the "
+                        "step's real-time slot, step / speed, at least 50 ms in its own process; "
+                        f"{DEFAULT_TIMEOUT:g} s at --speed 0)")
     p.add_argument("--scenario", type=input_path, help="scenario or exercise TOML (scenarios/, scenarios/exercises/); "
                    "default with a display: the exercise picker, else thesis mode defaults")
     p.add_argument("--list", action="store_true",
@@ -109,10 +122,11 @@ def add_arguments(p) -> None:
     p.add_argument("--no-instructor", action="store_true", help="no instructor port")
     p.add_argument("--no-stream", action="store_true", help="send no UDP state messages (no window)")
     p.add_argument("--stream-rate", type=number(at_least=0, at_most=1e6), metavar="HZ",
-                   help="state messages per second (default 50: the viewer interpolates at the "
-                        "display rate; at most one per step; 0 = every step)")
-    p.add_argument("--telemetry", metavar="CSV", help="telemetry file (default runs/<scenario>-<time>.csv)")
-    p.add_argument("--plots", metavar="DIR", help="write the thesis figure set here at the end "
+                   help="state messages per second of simulated time (default 50: the viewer interpolates "
+                        "at the display rate; at most one per step; 0 = every step), and at most "
+                        "200 per second of wall time")
+    p.add_argument("--telemetry", type=path(), metavar="CSV", help="telemetry file (default runs/<scenario>-<time>.csv)")
+    p.add_argument("--plots", type=path(), metavar="DIR", help="write the thesis figure set here at the end "
                    "(default in test mode: next to the CSV)")
     p.add_argument("--no-plots", action="store_true", help="no plots at the end")
     p.add_argument("--no-card", action="store_true", help="no report card files (it is still printed)")
@@ -123,6 +137,12 @@ def add_arguments(p) -> None:
     p.add_argument("--deadzone", type=number(at_least=0, below=1),
                    help="override the mapping's dead zone (0..1)")
     p.add_argument("--quiet", action="store_true", help="only the final summary")
+    p.add_argument("--resume", metavar="RUN.csv",
+                   help="go on with an interrupted attempt from its last checkpoint (RUN.checkpoint "
+                        "beside it): the same scenario, FMU and pad script, the telemetry appended")
+    from ..centre.station import add_arguments as add_records_arguments
+
+    add_records_arguments(p)       # --trainee, --server, --station, --db: the training centre's records
     p.epilog += ("\n\nexit status: 0 done, 1 FMU failure (an FMU call failed or the state "
                  "diverged) or no window, 2 bad input (arguments, files, FMU, an unwritable or "
                  "taken telemetry file, a full disk, an unknown --stream host), 130 interrupted "
@@ -130,9 +150,11 @@ def add_arguments(p) -> None:
 
 
 def start_viewer(host: str, port: int, log=print, scenario: str | Path | None = None,
-                 control: tuple[str, int] | None = None, mapping: str | None = None):
-    """Start `python -m kaxan.viewer --listen HOST:PORT [--control H:P] [--scenario PATH]`;
-    None if it cannot.
+                 control: tuple[str, int] | None = None, mapping: str | None = None,
+                 screenshots: str | Path | None = None):
+    """Start `python -m kaxan.viewer --listen HOST:PORT [--control H:P] [--scenario PATH]
+    [--screenshot-dir DIR]`; None if it cannot.  It runs in the checkout (``cwd``), so the
+    folders it is given are absolute.
 
     The viewer runs in its own session (process group), so a Ctrl-C in the terminal
     reaches only the runner, which then stops the viewer with :func:`stop_viewer`.
@@ -149,8 +171,12 @@ def start_viewer(host: str, port: int, log=print, scenario: str | Path | None = 
         cmd += ["--mapping", str(mapping)]
     if scenario is not None:
         cmd += ["--scenario", str(Path(scenario).resolve())]
-    try:
-        return subprocess.Popen(cmd, start_new_session=True)     # in the user's folder: F12 saves there
+    if screenshots is not None:
+        cmd += ["--screenshot-dir", str(Path(screenshots).resolve())]
+    from ..controls.gamepad import child_environment
+
+    try:    # in the user's folder, with the user's display
+        return subprocess.Popen(cmd, start_new_session=True, env=child_environment())
     except OSError as exc:
         log(f"cannot start the viewer: {exc}")
         return None
@@ -171,7 +197,7 @@ def _attempt_telemetry(args, scenario, attempt: int) -> str:
         p = Path(args.telemetry)
         return str(p if attempt == 1 else p.with_name(f"{p.stem}-{attempt}{p.suffix}"))
     stem = Path(scenario.source).stem if scenario.source != "<defaults>" else scenario.mode
-    path = Path("runs") / f"{stem}-{time.strftime('%Y%m%d-%H%M%S')}.csv"
+    path = Path(RUNS_DIR) / f"{stem}-{time.strftime('%Y%m%d-%H%M%S')}.csv"
     k = 2
     while path.exists():
         path = path.with_name(f"{stem}-{time.strftime('%Y%m%d-%H%M%S')}-{k}.csv")
@@ -179,38 +205,11 @@ def _attempt_telemetry(args, scenario, attempt: int) -> str:
     return str(path)
 
 
-class _Window:
-    """The application window seen from here: the viewer process and its control peer (and the
-    instructor port, answered while the window shows a menu)."""
-
-    def __init__(self, proc, remote, log, instructor=None):
-        self.proc, self.remote, self.log = proc, remote, log
-        self.instructor = instructor
-
-    @property
-    def alive(self) -> bool:
-        return not self.remote.closed and (self.proc is None or self.proc.poll() is None)
-
-    def wait(self, want, timeout: float, keep_alive=None):
-        """Poll until ``want(actions)`` is true; returns the actions, or None (window gone/timeout)."""
-        t0 = time.monotonic()
-        while time.monotonic() - t0 < timeout:
-            actions = self.remote.poll()
-            if "window_closed" in actions or "quit" in actions or not self.alive:
-                return None
-            if want(actions):
-                return actions
-            if keep_alive is not None:
-                keep_alive()
-            if self.instructor is not None:
-                self.instructor.idle()
-            time.sleep(0.02)
-        return None
-
-
 def main(args) -> int:
     from ..fmi.archive import FMUError
+    from ..fmi.controller import ControllerError
     from ..fmi.session import FMUInterfaceError, require_interface
+    from ..fmi.system import SystemStructureError
     from ..formats.scenario import ScenarioError, default_scenario, load_scenario
 
     def log(msg):
@@ -219,6 +218,13 @@ def main(args) -> int:
 
     if args.list:
         return _list_exercises(log)
+    resume = None
+    if args.resume:
+        try:
+            resume = _resume_arguments(args)
+        except InputError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
     mode = "test" if args.test else None
     headless = args.headless or not display_available()
     with_window = not headless and not args.no_viewer and not args.no_stream
@@ -230,61 +236,39 @@ def main(args) -> int:
             sc.step = args.step
         return sc
 
+    # Every input given is checked before anything runs, also one this mode does not use
+    # (a --mapping in test mode): errors are one line "kaxan run: ..." (common.command).
     scenario = None
     if not picker:
-        try:
-            scenario = load(args.scenario)
-        except ScenarioError as exc:
-            print(f"error: {exc}", file=sys.stderr)
-            return 2
+        scenario = load(args.scenario)           # ScenarioError names the file and key
     test_mode = scenario is not None and scenario.mode == "test"
 
-    mapping = pad_script = None
+    from ..controls.gamepad import load_mapping, load_pad_script
+
+    mapping = load_mapping(args.mapping) if args.mapping else load_mapping()   # MappingError
     if args.pad_script and test_mode:
-        print("error: --pad-script needs normal mode (test mode ignores the pad)", file=sys.stderr)
-        return 2
-    if not test_mode:
-        from ..controls.gamepad import MappingError, load_mapping
+        raise InputError("--pad-script needs normal mode (test mode ignores the pad)")
+    pad_script = load_pad_script(args.pad_script) if args.pad_script else None
+    if args.deadzone is not None:                # in [0, 1): its argument type
+        mapping.deadzone = args.deadzone
+    if test_mode:
+        mapping = None                           # checked above; test mode reads no pad
 
-        try:
-            mapping = load_mapping(args.mapping) if args.mapping else load_mapping()
-        except MappingError as exc:
-            print(f"error: {exc}", file=sys.stderr)
-            return 2
-        if args.pad_script:
-            from ..controls.gamepad import load_pad_script
-
-            try:
-                pad_script = load_pad_script(args.pad_script)
-            except MappingError as exc:
-                print(f"error: {exc}", file=sys.stderr)
-                return 2
-        if args.deadzone is not None:            # in [0, 1): its argument type
-            mapping.deadzone = args.deadzone
-
-    system = None
+    system = system_controller = None
+    wiring: dict = {}
     if args.system:
-        from ..fmi.system import SystemStructureError, load_system
+        from ..fmi.system import load_system, split_controller
 
         if args.fmu:
-            print("error: --fmu and --system: the system file names the vehicle's FMU "
-                  "(its first simulator)", file=sys.stderr)
-            return 2
-        try:
-            system = load_system(args.system)
-        except SystemStructureError as exc:
-            print(f"error: {exc}", file=sys.stderr)
-            return 2
-        fmu_path = system.simulators[0].source
+            raise InputError("--fmu and --system: the system file names the vehicle's FMU "
+                             "(its first simulator)")
+        # SystemStructureError names the file
+        system, system_controller, wiring = split_controller(load_system(args.system))
+        fmu_path = existing_fmu(system.simulators[0].source)
     else:
         if args.coupling:
-            print("error: --coupling needs --system", file=sys.stderr)
-            return 2
-        fmu_path = Path(args.fmu) if args.fmu else DEFAULT_FMU
-    if not fmu_path.is_file():
-        hint = " (build it with `kaxan build`)" if fmu_path == DEFAULT_FMU else ""
-        print(f"error: FMU not found: {fmu_path}{hint}", file=sys.stderr)
-        return 2
+            raise InputError("--coupling needs --system")
+        fmu_path = existing_fmu(args.fmu or DEFAULT_FMU)    # NoSuchFMU: "PATH: no such FMU"
     try:
         from ..fmi.archive import check_fmu
 
@@ -294,28 +278,55 @@ def main(args) -> int:
             check_fmu(other.source)
         if scenario is not None:
             scenario.validate(md)
+        flight = Flight(args, md, system, system_controller, wiring)
+        if scenario is not None:
+            flight.prepare(scenario)
         if not args.no_stream:       # an unresolvable --stream host fails now, not silently
             from ..formats.stream import resolve_address
 
             resolve_address(*args.stream)
-    except (FMUInterfaceError, ScenarioError, FMUError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    except Exception as exc:  # not a zip, broken modelDescription, missing binary ...
-        print(f"error: cannot load {fmu_path}: {exc}", file=sys.stderr)
-        return 2
+    except InputError:       # FMUError, FMUInterfaceError, ScenarioError, ControllerError, ...
+        raise
+    except Exception as exc:  # fmpy's reader on a model description the archive check passed
+        raise FMUError(f"{fmu_path}: cannot load: {exc}") from None
 
     instructor = None
     if not args.no_instructor:
         instructor = _open_instructor(args, log)
-        if instructor is None:
-            return 2
+    from ..centre.station import open_station
+
+    station = None
     try:
+        station = open_station(args, instructor, log)      # None without --trainee
+        flight.resume = resume
         return _run(args, scenario, md, mapping, pad_script, fmu_path, with_window, picker, load, log,
-                    instructor, system)
+                    instructor, flight, station)
     finally:
+        if station is not None:
+            station.close()
         if instructor is not None:
             instructor.close("the run ended")
+
+
+def _resume_arguments(args):
+    """``--resume RUN.csv``: the checkpoint beside it, checked, and the options it implies."""
+    from .recovery import CheckpointError, check_files, checkpoint_path, load_checkpoint
+
+    given = [flag for flag, value in (("--scenario", args.scenario), ("--fmu", args.fmu), ("--system", args.system),
+                                      ("--controller", getattr(args, "controller", None)),
+                                      ("--telemetry", args.telemetry), ("--test", args.test),
+                                      ("--pad-script", args.pad_script), ("--step", args.step)) if value]
+    if given:
+        raise CheckpointError(f"--resume goes on with the attempt as it was flown: not with {', '.join(given)}")
+    telemetry = Path(args.resume)
+    doc = load_checkpoint(checkpoint_path(telemetry))
+    if Path(doc["telemetry"]["path"]) != telemetry.resolve():
+        raise CheckpointError(f"{doc['path']}: the checkpoint of {doc['telemetry']['path']}, not of {telemetry}")
+    check_files(doc, doc["fmu"]["path"])
+    args.scenario, args.fmu, args.telemetry = Path(doc["scenario"]["path"]), Path(doc["fmu"]["path"]), str(telemetry)
+    if doc.get("pad_script"):
+        args.pad_script = Path(doc["pad_script"]["path"])
+    return doc
 
 
 def _list_exercises(log) -> int:
@@ -334,7 +345,7 @@ def _list_exercises(log) -> int:
 
 
 def _open_instructor(args, log):
-    """The instructor port (a free one if the default is taken); None after an error message."""
+    """The instructor port (a free one if the default is taken); InputError if none opens."""
     from .instructor import InstructorPort
 
     host, port = args.instructor
@@ -342,14 +353,11 @@ def _open_instructor(args, log):
         instructor = InstructorPort(host, port, log=log)
     except OSError as exc:
         if port == 0 or (host, port) != _default_instructor():
-            print(f"error: cannot open the instructor port {host}:{port}: {exc.strerror or exc}",
-                  file=sys.stderr)
-            return None
+            raise InputError(f"cannot open the instructor port {host}:{port}: {exc.strerror or exc}") from None
         try:
             instructor = InstructorPort(host, 0, log=log)
         except OSError as exc2:
-            print(f"error: cannot open the instructor port {host}: {exc2.strerror or exc2}", file=sys.stderr)
-            return None
+            raise InputError(f"cannot open the instructor port {host}: {exc2.strerror or exc2}") from None
         log(f"instructor port {port} busy ({exc.strerror}); using {instructor.address[1]}")
     h, p = instructor.address
     where = "" if (h, p) == _default_instructor() else f" --connect {h}:{p}"
@@ -369,7 +377,7 @@ def _default_instructor():
 
 
 def _run(args, scenario, md, mapping, pad_script, fmu_path, with_window, picker, load, log, instructor,
-         system=None):
+         flight, station=None):
     from .app import RunConfig, Simulator
     from ..fmi.session import FMUParameterError, FMUSession
 
@@ -383,20 +391,21 @@ def _run(args, scenario, md, mapping, pad_script, fmu_path, with_window, picker,
             server = ControlServer(*args.control)
         except OSError as exc:
             if args.control[1] == 0:
-                print(f"error: cannot open the control channel {args.control[0]}: {exc}", file=sys.stderr)
-                return 2
+                raise InputError(f"cannot open the control channel {args.control[0]}: "
+                                 f"{exc.strerror or exc}") from None
             server = ControlServer(args.control[0], 0)
             log(f"control port {args.control[1]} busy ({exc.strerror}); using {server.address[1]}")
         remote = RemoteInput(server, log=log)
-        proc = start_viewer(*args.stream, log=log, scenario=args.scenario, control=server.address,
-                            mapping=args.mapping)
-        window = _Window(proc, remote, log, instructor)
-        if proc is None or window.wait(lambda a: remote.ready, WINDOW_TIMEOUT) is None:
-            stop_viewer(proc)
+        screenshots = Path(args.telemetry).parent if args.telemetry else RUNS_DIR   # F12, beside the telemetry
+        window = WindowSupervisor(lambda: start_viewer(*args.stream, log=log, scenario=args.scenario,
+                                                       control=server.address, mapping=args.mapping,
+                                                       screenshots=screenshots),
+                                  remote, log=log, instructor=instructor)
+        if not window.open() or window.wait(lambda a: remote.ready, WINDOW_TIMEOUT, restart=False) is None:
+            window.stop()
             server.close()
-            print("error: the application window did not open (see its messages above); "
-                  "`--headless` runs without one", file=sys.stderr)
-            return 1
+            raise SetupError("the application window did not open (see its messages above); "
+                             "`--headless` runs without one")
         log(f"window open; control channel {server.address[0]}:{server.address[1]}")
         if pad_script is not None:       # a scripted pad is replayed here, through pygame's queue
             from ..controls.gamepad import init_pygame_input
@@ -419,8 +428,10 @@ def _run(args, scenario, md, mapping, pad_script, fmu_path, with_window, picker,
             attempt += 1
             result, card, status = _attempt(args, scenario, attempt, fmu_path, md, mapping, pad_script,
                                             remote, window, log, RunConfig, Simulator, FMUSession,
-                                            FMUParameterError, instructor, system)
+                                            FMUParameterError, instructor, flight, station)
             if result is None or window is None or not window.alive:
+                if window is not None and window.gave_up and status == 0:
+                    status = 1
                 break
             nxt = result.next
             if not nxt and card is not None and result.exercise_state != "running":
@@ -435,7 +446,7 @@ def _run(args, scenario, md, mapping, pad_script, fmu_path, with_window, picker,
             break
     finally:
         if window is not None:
-            stop_viewer(window.proc)
+            window.stop()
             server.close()
     return status
 
@@ -452,7 +463,7 @@ def _pick(window, md, load, log):
     from ..training.catalog import exercises
 
     entries = exercises(log=log)
-    window.remote.send({"type": "catalog", "entries": entries})
+    window.show({"type": "catalog", "entries": entries})
     while True:
         window.remote.picked = None
         if window.wait(lambda a: "pick" in a, timeout=24 * 3600.0) is None:
@@ -463,7 +474,7 @@ def _pick(window, md, load, log):
             return sc
         except ScenarioError as exc:
             window.remote.send({"type": "error", "text": str(exc).splitlines()[0]})
-            window.remote.send({"type": "catalog", "entries": entries})
+            window.show({"type": "catalog", "entries": entries})
 
 
 def _after_debrief(window) -> str:
@@ -474,26 +485,19 @@ def _after_debrief(window) -> str:
 
 
 def _attempt(args, scenario, attempt, fmu_path, md, mapping, pad_script, remote, window, log,
-             RunConfig, Simulator, FMUSession, FMUParameterError, instructor=None, system=None):
+             RunConfig, Simulator, FMUSession, FMUParameterError, instructor=None, flight=None, station=None):
     """One run of a scenario: (RunResult or None, report card or None, exit status)."""
-    test_mode = scenario.mode == "test"
-    try:   # the site of the scenario becomes the FMU's contact parameters (when it has them)
-        if system is not None:
-            from ..fmi.system import CoSimulation
+    from ..fmi.archive import FMUError
 
-            session = CoSimulation(system, coupling=args.coupling or DEFAULT_COUPLING,
-                                   step_size=scenario.step, start_values=scenario.fmu_start_values(md))
-            log(f"system {system.path.name}: {', '.join(s.name for s in system.simulators)}, "
-                f"{session.coupling} coupling, step {scenario.step * 1e3:g} ms")
-        else:
-            session = FMUSession(fmu_path, step_size=scenario.step, start_values=scenario.fmu_start_values(md),
-                                 required=None, model_description=md)   # interface checked in main
-    except (FMUParameterError, InputError) as exc:     # names its culprit (a system file's: the file)
-        print(f"error: {exc}", file=sys.stderr)
-        return None, None, 2
+    test_mode = scenario.mode == "test"
+    system = flight.system
+    try:   # the site of the scenario becomes the FMU's contact parameters (when it has them)
+        flight.prepare(scenario)
+        session = flight.session(scenario, fmu_path, log)
+    except InputError:       # FMUParameterError, ControllerError, a system file's: names its culprit
+        raise
     except Exception as exc:
-        print(f"error: cannot load {fmu_path}: {exc}", file=sys.stderr)
-        return None, None, 2
+        raise FMUError(f"{fmu_path}: cannot load: {exc}") from None
     telemetry = _attempt_telemetry(args, scenario, attempt)
     from ..common.outputs import refuse_inputs
 
@@ -501,21 +505,42 @@ def _attempt(args, scenario, attempt, fmu_path, md, mapping, pad_script, remote,
         refuse_inputs(telemetry, {"--fmu": fmu_path, "--scenario": args.scenario,
                                   "--mapping": getattr(mapping, "source", None),
                                   "--pad-script": args.pad_script, "--system": args.system,
+                                  "--controller": getattr(args, "controller", None) or (
+                                      flight.system_controller.source if flight.system_controller else None),
                                   **{f"--system {s.name}": s.source for s in (system.simulators if system else ())}},
                       what="telemetry")
     except BaseException:          # also Ctrl-C / SIGTERM: the extracted FMU goes with it
         session.close()
         raise
+    resume = flight.resume if attempt == 1 else None
+    if resume is not None:
+        from .recovery import check_telemetry
+
+        try:
+            resume["redone"] = check_telemetry(resume, telemetry)
+        except InputError as exc:
+            session.close()
+            print(f"error: {exc}", file=sys.stderr)
+            return None, None, 2
+    from .app import DEFAULT_STREAM_WALL_RATE
+    from .recovery import checkpoint_path
+
     config = RunConfig(fmu=fmu_path, scenario=scenario, speed=args.speed, duration=args.duration,
                        telemetry=telemetry, stream=None if args.no_stream else args.stream,
-                       stream_rate=args.stream_rate, use_input=not test_mode,
+                       stream_rate=args.stream_rate, stream_wall_rate=DEFAULT_STREAM_WALL_RATE,
+                       use_input=not test_mode,
                        keyboard=False, mapping=mapping, pad_script=pad_script, remote=remote,
-                       quiet=args.quiet, instructor=instructor)
+                       quiet=args.quiet, instructor=instructor, window=window, resume=resume,
+                       checkpoint_file=None if test_mode else checkpoint_path(telemetry))
     sim = None
     try:
-        sim = Simulator(config, session=session, log=log)
+        try:
+            sim = Simulator(config, session=session, log=log)
+        except InputError as exc:         # a checkpoint that cannot be resumed from
+            print(f"error: {exc}", file=sys.stderr)
+            return None, None, 2
         if window is not None:
-            remote.send({"type": "started", "scenario": scenario.source, "name": scenario.name,
+            window.show({"type": "started", "scenario": scenario.source, "name": scenario.name,
                          "attempt": attempt})
             # the window loads this scenario's scene and says ready; the exercise starts
             # paused on its briefing there
@@ -530,7 +555,7 @@ def _attempt(args, scenario, attempt, fmu_path, md, mapping, pad_script, remote,
             sim.close()
         else:
             session.close()
-    print(f"{scenario.name} ({system.path if system is not None else fmu_path}):")
+    print(f"{scenario.name} ({args.system if system is not None else fmu_path}):")
     print(result.summary())
     if result.stream_sent:
         print(f"stream: {result.stream_sent} messages to {args.stream[0]}:{args.stream[1]}")
@@ -544,7 +569,9 @@ def _attempt(args, scenario, attempt, fmu_path, md, mapping, pad_script, remote,
         except ReportError as exc:
             print(f"report card: {exc}", file=sys.stderr)
         if card is not None and remote is not None and window.alive:
-            remote.send({"type": "debrief", "card": _card_message(card)})
+            window.show({"type": "debrief", "card": _card_message(card)})
+        if station is not None:        # the records (runner/centre): a finished or interrupted attempt
+            station.hand_over(card, scenario, telemetry)
     plots_dir = args.plots
     if plots_dir is None and test_mode and not args.no_plots:
         plots_dir = str(Path(telemetry).with_suffix("")) + "_plots"
@@ -555,10 +582,9 @@ def _attempt(args, scenario, attempt, fmu_path, md, mapping, pad_script, remote,
         print(f"plots: {len(files)} PNG in {plots_dir}/")
     if not result.ok:
         return result, card, 1
-    if result.reason.startswith("interrupted"):
-        return None, card, 130
-    if result.reason.startswith("terminated"):
-        return None, card, 143     # 128 + SIGTERM, as a shell reports a process killed by it
+    stopped = result.interruption()
+    if stopped is not None:        # 130 Ctrl-C, 143 SIGTERM (128 + SIGTERM, as a shell reports it)
+        return None, card, interrupt_status(stopped)
     return result, card, 0
 
 

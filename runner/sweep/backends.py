@@ -29,8 +29,13 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import dataclasses
+import logging
 import multiprocessing
+import shutil
 import time
+
+from ..common.errors import InputError
+from ..common.osutil import private_tempdir
 
 #: our LocalCluster's housekeeping at intervals that cost its processes ~1.5 % of a core
 #: instead of ~9 % (measured idle, 2 workers: the event loops' 20 ms tick, the 0.5 s system
@@ -55,10 +60,16 @@ class LocalBackend:
 
     def __init__(self, workers: int = 1):
         if workers < 1:
-            raise ValueError(f"--workers must be >= 1 for the process pool, got {workers}")
+            raise InputError(f"--workers must be >= 1 for the process pool, got {workers}")
         self.workers = workers
         self._ctx = multiprocessing.get_context("spawn")  # safe next to threads (tqdm, Dask)
-        self._pool = cf.ProcessPoolExecutor(max_workers=workers, mp_context=self._ctx)
+        self._pool = self._new_pool()
+
+    def _new_pool(self):
+        from .worker import stop_on_signals     # Ctrl-C: a worker removes its folder and ends
+
+        return cf.ProcessPoolExecutor(max_workers=self.workers, mp_context=self._ctx,
+                                      initializer=stop_on_signals)
 
     def share(self, job):
         return job
@@ -69,7 +80,7 @@ class LocalBackend:
         except cf.process.BrokenProcessPool:
             # a worker died (e.g. the FMU crashed the process): start a fresh pool
             self._pool.shutdown(wait=False, cancel_futures=True)
-            self._pool = cf.ProcessPoolExecutor(max_workers=self.workers, mp_context=self._ctx)
+            self._pool = self._new_pool()
             return self._pool.submit(fn, *args)
 
     @staticmethod
@@ -97,30 +108,45 @@ class DaskBackend:
         from distributed import Client, LocalCluster
 
         self.cluster = None
+        self._scratch = None
         if address == "local":
             if workers < 1:
-                raise ValueError(f"--workers must be >= 1 with --dask local, got {workers}")
-            with dask.config.set(LOCAL_CLUSTER_CONFIG):
-                # the scheduler's HTTP server (health, metrics; no dashboard) on a free port
-                # of 127.0.0.1, not on 8787 that another cluster may hold
-                self.cluster = LocalCluster(n_workers=workers, threads_per_worker=1,
-                                            processes=True, host="127.0.0.1",
-                                            dashboard_address=None, scheduler_port=0,
-                                            scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
-                                            silence_logs=40)
-            # results straight from the worker that holds them, not relayed by the scheduler
-            self.client = Client(self.cluster, direct_to_workers=True)
+                raise InputError(f"--workers must be >= 1 with --dask local, got {workers}")
+            # every temporary file of our cluster -- its dask-scratch-space, each worker's
+            # extracted FMU -- goes into one folder of ours, removed at close however the
+            # workers ended (a Ctrl-C reaches them too and ends them before their cleanup)
+            self._scratch = private_tempdir("kaxan-dask-")
+            try:
+                with dask.config.set({**LOCAL_CLUSTER_CONFIG, "temporary-directory": self._scratch}):
+                    # the scheduler's HTTP server (health, metrics; no dashboard) on a free port
+                    # of 127.0.0.1, not on 8787 that another cluster may hold
+                    self.cluster = LocalCluster(n_workers=workers, threads_per_worker=1,
+                                                processes=True, host="127.0.0.1",
+                                                dashboard_address=None, scheduler_port=0,
+                                                scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
+                                                local_directory=self._scratch,
+                                                env={"TMPDIR": self._scratch},
+                                                # its log is not ours to print (lost workers
+                                                # after a Ctrl-C); failed runs are in the rows
+                                                silence_logs=logging.CRITICAL)
+                # results straight from the worker that holds them, not relayed by the scheduler
+                self.client = Client(self.cluster, direct_to_workers=True)
+            except BaseException:
+                if self.cluster is not None:
+                    self.cluster.close()
+                shutil.rmtree(self._scratch, ignore_errors=True)
+                raise
         elif address.startswith(("tcp://", "tls://", "inproc://", "ws://", "wss://")):
             self.client = self._connect(address, lambda: Client(address, timeout="20s"))
         elif address.endswith(".json"):
             import os
 
             if not os.path.isfile(address):
-                raise ValueError(f"--dask {address}: no such scheduler file (dask-scheduler "
+                raise InputError(f"--dask {address}: no such scheduler file (dask-scheduler "
                                  "--scheduler-file writes it)")
             self.client = self._connect(address, lambda: Client(scheduler_file=address, timeout="20s"))
         else:
-            raise ValueError(f"--dask must be 'local', a scheduler address like "
+            raise InputError(f"--dask must be 'local', a scheduler address like "
                              f"tcp://127.0.0.1:8786 or a scheduler file (.json), got {address!r}")
         self.address = address
         self._capacity, self._checked = 0, 0.0
@@ -132,7 +158,7 @@ class DaskBackend:
         try:
             return connect()
         except (OSError, TimeoutError) as exc:
-            raise OSError(f"--dask {address}: cannot reach the scheduler ({exc})") from None
+            raise InputError(f"--dask {address}: cannot reach the scheduler: {exc}") from None
 
     def _check_workers(self) -> None:
         """Every worker there now must run this version of the package (it unpickles our
@@ -187,8 +213,12 @@ class DaskBackend:
         try:
             self.client.close()
         finally:
-            if self.cluster is not None:
-                self.cluster.close()
+            try:
+                if self.cluster is not None:
+                    self.cluster.close()
+            finally:
+                if self._scratch is not None:
+                    shutil.rmtree(self._scratch, ignore_errors=True)
 
     def describe(self) -> str:
         where = "LocalCluster on 127.0.0.1" if self.cluster is not None else self.address

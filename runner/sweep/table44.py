@@ -23,10 +23,11 @@ import csv
 import io
 import math
 import sys
-import tempfile
 from pathlib import Path
 
 from ..common.cliargs import input_path, integer, number
+from ..common.errors import InputError
+from ..common.osutil import temporary_folder
 from ..common.paths import KAXAN_FMU, SWEEPS, shown
 
 SPECS = {"old": SWEEPS / "table_4_4_old.toml",      # the shipped specs, wherever installed
@@ -50,7 +51,7 @@ def load_thesis(name_or_path: str | Path = THESIS) -> list[dict]:
 
 def load_specs(fmu: str | Path | None = None, sets: dict | None = None, *,
                stop_time: float | None = None, step: float | None = None,
-               tolerance: float | None = None) -> dict:
+               tolerance: float | None = None, controller: str | Path | None = None) -> dict:
     """The two table-4.4 sweep specs ({"old": spec, "new": spec}) with the command-line
     overrides applied: ``fmu`` (a path relative to the working directory), ``sets``
     (extra/replaced [start] values) and the run settings.  Raises SpecError."""
@@ -63,6 +64,8 @@ def load_specs(fmu: str | Path | None = None, sets: dict | None = None, *,
         raw = read_toml(path, SpecError, missing="the table 4.4 sweep spec is missing")
         if fmu is not None:
             raw["fmu"] = str(Path(fmu).resolve())
+        if controller is not None:
+            raw["controller"] = str(Path(controller).resolve())
         for key, value in (("stop_time", stop_time), ("step", step), ("tolerance", tolerance)):
             if value is not None:
                 raw[key] = value
@@ -80,21 +83,21 @@ def load_specs(fmu: str | Path | None = None, sets: dict | None = None, *,
 def run_table(fmu: str | Path | None = None, *, sets: dict | None = None,
               stop_time: float | None = None, step: float | None = None,
               tolerance: float | None = None, workers: int = 0, progress: bool = False,
-              thesis: str | Path = THESIS) -> list[dict]:
+              thesis: str | Path = THESIS, controller: str | Path | None = None) -> list[dict]:
     """Every row of table 4.4 with the thesis values and the FMU's (keys '<metric>_fmu',
     'status', 'error').  ``workers`` = 0 runs in this process, N a local pool of N."""
     from .backends import make_backend
     from .engine import run_sweep
     from .worker import make_job, release_job
 
-    specs = load_specs(fmu, sets, stop_time=stop_time, step=step, tolerance=tolerance)
+    specs = load_specs(fmu, sets, stop_time=stop_time, step=step, tolerance=tolerance, controller=controller)
     for spec in specs.values():          # every name against the modelDescription, before a run
         release_job(make_job(spec))
     ref = load_thesis(thesis)
     out = []
     backend = make_backend(workers)
     try:
-        with tempfile.TemporaryDirectory(prefix="kaxan-table44-") as tmp:
+        with temporary_folder("kaxan-table44-") as tmp:
             for label, spec in specs.items():
                 result = run_sweep(spec, Path(tmp) / spec.name, backend, progress=progress)
                 for run in result.rows:
@@ -138,8 +141,11 @@ def format_table(rows: list[dict]) -> str:
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--fmu", type=input_path, default=None,
                         help=f"KaxanROV FMU (default: the specs', {shown(FMU)})")
-    parser.add_argument("--stop-time", type=number(above=0), help="record length [s] (spec/thesis: 25)")
-    parser.add_argument("--step", "--interval", dest="step", type=number(above=0),
+    parser.add_argument("--controller", type=input_path, default=None, metavar="FMU",
+                        help="a controller FMU in place of the vehicle's built-in depth hold, gains by the "
+                             "same names (fmus/KaxanAutopilot.fmu: the thesis' PIDs)")
+    parser.add_argument("--stop-time", type=number(above=0, at_most=1e9), help="record length [s] (spec/thesis: 25)")
+    parser.add_argument("--step", "--interval", dest="step", type=number(above=0, at_most=1e6),
                         help="communication/sampling step [s] (spec/thesis: 0.001)")
     parser.add_argument("--tolerance", type=number(above=0, below=1),
                         help="FMU integrator tolerance (spec: 1e-6)")
@@ -158,16 +164,16 @@ def _parse_sets(items: list[str]) -> dict:
         name, sep, value = item.partition("=")
         name, value = name.strip(), value.strip()
         if not sep or not name:
-            raise ValueError(f"--set expects NAME=VALUE, got {item!r}")
+            raise InputError(f"--set expects NAME=VALUE, got {item!r}")
         if value.lower() in ("true", "false"):
             values[name] = value.lower() == "true"
             continue
         try:
             values[name] = float(value)
         except ValueError:
-            raise ValueError(f"--set {name}: {value!r} is not a number (or true/false)") from None
+            raise InputError(f"--set {name}: {value!r} is not a number (or true/false)") from None
         if not math.isfinite(values[name]):
-            raise ValueError(f"--set {name}: {value!r} is not a finite number")
+            raise InputError(f"--set {name}: {value!r} is not a finite number")
     return values
 
 
@@ -178,28 +184,23 @@ def _option_error(exc, sets: dict) -> str:
         return f"--set {key[len('start.'):]}: {exc.detail}"
     if key == "fmu":
         return f"--fmu: {exc.detail}"
+    if key == "controller":
+        return f"--controller: {exc.detail}"
     return str(exc)
 
 
 def main(args: argparse.Namespace) -> int:
     from .spec import SpecError
-    from .store import StoreError
 
+    sets = _parse_sets(args.set)                 # InputError naming the --set
+    if args.no_heading_hold:
+        sets["heading_hold"] = False
     try:
-        sets = _parse_sets(args.set)
-        if args.no_heading_hold:
-            sets["heading_hold"] = False
-        if args.workers < 0:
-            raise ValueError(f"--workers must be >= 0, got {args.workers}")
         rows = run_table(args.fmu, sets=sets, stop_time=args.stop_time, step=args.step,
-                         tolerance=args.tolerance, workers=args.workers,
-                         progress=sys.stderr.isatty())
-    except SpecError as exc:
-        print(f"kaxan table44: {_option_error(exc, sets)}", file=sys.stderr)
-        return 2
-    except (FileNotFoundError, ValueError, StoreError, OSError) as exc:
-        print(f"kaxan table44: {exc}", file=sys.stderr)
-        return 2
+                         tolerance=args.tolerance, workers=args.workers,   # --workers >= 0: its type
+                         progress=sys.stderr.isatty(), controller=args.controller)
+    except SpecError as exc:                     # in this command's words: the option, not the spec
+        raise InputError(_option_error(exc, sets)) from None
     hold = load_specs(args.fmu, sets)["new"].start.get("heading_hold", False)
     print(f"Thesis table 4.4 vs {args.fmu or shown(FMU)} (V1 = V2 = 2.5 V, heading hold "
           f"{'on' if hold else 'off'}, rise time 0->100 %, settling +-5 % of Zd)")
