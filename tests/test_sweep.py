@@ -160,7 +160,7 @@ def test_a_dask_worker_of_another_version_is_refused_by_name():
             self.closed = True
 
     backend = DaskBackend.__new__(DaskBackend)
-    backend.address, backend.cluster = "tcp://10.0.0.5:8786", None
+    backend.address, backend.cluster, backend._scratch = "tcp://10.0.0.5:8786", None, None
     backend.client = Client({"tcp://10.0.0.7:40001": package_version(), "tcp://10.0.0.9:40001": "0.0.1"})
     with pytest.raises(OSError, match=r"--dask tcp://10.0.0.5:8786: worker tcp://10.0.0.9:40001 has version 0.0.1"):
         backend._check_workers()
