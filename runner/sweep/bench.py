@@ -150,7 +150,7 @@ def sweep_scaling(fmu=None, runs: int = SCALE_RUNS, stop_time: float = SCALE_SEC
     figures: dict = {"sweep_scale_runs": (runs, "runs"), "sweep_scale_run_seconds": (stop_time, "s"),
                      "sweep_scale_load_start": (os.getloadavg()[0], "load average (1 min)")}
     me = psutil.Process()
-    with tempfile.TemporaryDirectory(prefix="kaxan-sweep-scale-") as tmp:
+    with temporary_folder("kaxan-sweep-scale-") as tmp:
         for kind, workers in configs:
             name = f"sweep_scale_{kind}_{workers}w"
             backend = make_backend(workers, "local" if kind == "dask" else None)
@@ -262,7 +262,7 @@ def sweep_memory(sizes=(10_000, 100_000), backend=("--dask", "local", "--workers
     if not fmu.is_file():
         raise FileNotFoundError(f"{fmu} not found (kaxan build MassSpringDamper)")
     figures = {}
-    with tempfile.TemporaryDirectory(prefix="kaxan-sweep-memory-") as tmp:
+    with temporary_folder("kaxan-sweep-memory-") as tmp:
         spec = Path(tmp) / "tiny.toml"
         spec.write_text(TINY_SPEC.format(fmu=json.dumps(str(fmu)), samples=max(sizes)))
         for n in sizes:

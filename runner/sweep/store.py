@@ -356,18 +356,22 @@ class ResultStore:
 
     def write_parquet(self) -> None:
         """Rewrite the Parquet file from the journal (atomically; module docstring)."""
-        import tempfile
-
         import pyarrow as pa
         import pyarrow.parquet as pq
 
         started = time.monotonic()
         schema = self._arrow_schema()
         tmp = self.parquet_path.with_name(self.parquet_path.name + ".tmp")
+        # the sorted buckets spill beside the output (not into $TMPDIR: a big sweep's rows),
+        # in a folder of this process's, removed however this ends; one a killed writer of
+        # this store left is removed first
+        spill = self.stem.parent / f".{self.stem.name}-sort-{os.getpid()}"
         try:
-            with tempfile.TemporaryDirectory(prefix=f".{self.stem.name}-sort-", dir=self.stem.parent) as spill, \
-                    pq.ParquetWriter(tmp, schema) as writer:
-                for piece in self._sorted_pieces(schema, Path(spill)):
+            for stale in self.stem.parent.glob(f".{self.stem.name}-sort-*"):
+                shutil.rmtree(stale, ignore_errors=True)
+            spill.mkdir()
+            with pq.ParquetWriter(tmp, schema) as writer:
+                for piece in self._sorted_pieces(schema, spill):
                     writer.write_table(piece)
             os.replace(tmp, self.parquet_path)
         except (OSError, pa.ArrowException) as exc:
@@ -377,6 +381,7 @@ class ResultStore:
             raise StoreError(f"cannot write {self.parquet_path}: {reason}; the CSV journal "
                              "holds every run") from None
         finally:
+            shutil.rmtree(spill, ignore_errors=True)
             pa.default_memory_pool().release_unused()    # the pool keeps freed blocks otherwise
         self._last_parquet = time.monotonic()
         self._parquet_cost = self._last_parquet - started
