@@ -80,6 +80,9 @@ class Flight:
         """Check the scenario's controller; a system file's step and operator start values where
         the scenario and the command line are silent (module docstring)."""
         path, values, _ = self.controller_of(scenario)
+        if path is None and getattr(self.args, "controller_sensors", False):
+            raise ControllerError("--controller-sensors: there is no controller to fly on the sensors (give "
+                                  "--controller FMU, a scenario's [controller] or a system file with one)")
         if path is not None:
             spec = self.spec_for(path)
             from ..fmi.session import check_start_values
@@ -144,6 +147,9 @@ class Flight:
         except Exception:
             plant.close()
             raise
+        session.read_sensors = bool(getattr(self.args, "controller_sensors", False)
+                                    or (scenario.controller or {}).get("sensors"))
         log(f"controller {spec.name}{' in its own process' if isolate else ''}: drives "
-            f"{', '.join(spec.writes)}; the vehicle's built-in holds are off")
+            f"{', '.join(spec.writes)}; the vehicle's built-in holds are off"
+            + ("; it reads the pilot's sensors, not the true state" if session.read_sensors else ""))
         return session

@@ -142,7 +142,9 @@ static @FMI@Status integrate_rkc(ModelInstance* m, double start, double step, bo
     bool first = true;
     unsigned long rejected = 0, attempt = 0, in_a_row = 0;
     for (size_t i = 0; i < n; ++i) y0[i] = m->y[i];
-    if (m->kx_has_start_derivative) {             /* derivative-reuse */
+    /* derivative-reuse: a derivative of equations that read the time only at that very time */
+    m->kx_time_read = false;
+    if (m->kx_has_start_derivative && (!m->kx_start_derivative_timed || start == m->time)) {
         for (size_t i = 0; i < n; ++i) f0[i] = m->kx_start_derivative[i];
     } else if (kx_rkc_derivative(m, t, y0, f0) != @FMI@OK) {
         *unsuited = true;
@@ -237,6 +239,7 @@ static @FMI@Status integrate_rkc(ModelInstance* m, double start, double step, bo
     kx_step_done(m, start, step, attempt, rejected);
     for (size_t i = 0; i < n; ++i) m->kx_start_derivative[i] = f0[i];   /* derivative-reuse */
     m->kx_has_start_derivative = true;
+    m->kx_start_derivative_timed = m->kx_time_read;
     return settle_assertion_event(m);
 }
 
