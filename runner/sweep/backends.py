@@ -131,6 +131,13 @@ class DaskBackend:
                                                 silence_logs=logging.CRITICAL)
                 # results straight from the worker that holds them, not relayed by the scheduler
                 self.client = Client(self.cluster, direct_to_workers=True)
+                # the scheduler runs in this process and hooks a diagnosis (a psutil call, a log
+                # line we silence) into every full garbage collection; a SIGTERM or Ctrl-C that
+                # arrives inside that gc callback is an exception Python ignores and prints
+                # ("Exception ignored in ... GCDiagnosis._gc_callback"), not the end of the sweep
+                from distributed.gc import disable_gc_diagnosis
+
+                disable_gc_diagnosis(force=True)
             except BaseException:
                 if self.cluster is not None:
                     self.cluster.close()
