@@ -474,6 +474,10 @@ register("realtime_lateness", "kaxan.runner.bench:measure_realtime_lateness",
          "real-time loop at 100 Hz: late steps, wake-up lateness p50/p99")
 register("sweep_throughput", "kaxan.runner.sweep.bench:measure_sweep_throughput",
          "kaxan sweep runs/s, 1 and 2 workers, local process pool and Dask LocalCluster")
+register("sweep_scaling", "kaxan.runner.sweep.bench:measure_sweep_scaling",
+         "random_1000.toml at 2000 runs of 25 s: local pool and Dask LocalCluster, 1 and 2 workers, the ratios")
+register("sweep_memory", "kaxan.runner.sweep.bench:measure_sweep_memory",
+         "peak memory of `kaxan sweep --dask local --workers 2` (client, worker) at 10^4 and 10^5 runs")
 register("soak", "kaxan.runner.bench.soak:measure_soak",
          "a day of training: 1e6 paced steps with telemetry, stream, window and instructor console; "
          "memory, fds, threads and p99 lateness at the start vs the end")
@@ -485,6 +489,8 @@ register("sensor_step_cost", "kaxan.runner.bench.sensors:measure_sensor_step_cos
          "interleaved; one sensor update alone")
 register("system_step_cost", "kaxan.runner.bench.system:measure_step_cost",
          "systems/kaxan-tether.xml steps/s (Jacobi, Gauss-Seidel) vs the vehicle FMU alone, same run")
+register("system_trajectory", "kaxan.runner.bench.system:measure_system_trajectory",
+         "systems/kaxan-tether.xml at the FMUs' default tolerances vs integrated exactly, beside the 10 ms coupling's own error")
 register("coupling_difference", "kaxan.runner.bench.system:measure_coupling_difference",
          "Jacobi vs Gauss-Seidel: position difference at 10 ms, convergence under step halving")
 register("big_telemetry", "kaxan.runner.bench:measure_big_telemetry",

@@ -64,6 +64,7 @@ class FmuSpec:
     model: str
     source: Path
     fmi: tuple[str, ...] = FMI_VERSIONS
+    integrator: str = patches.INTEGRATORS[0]     # "dopri5" (rumoca's) or "rkc" (patch chebyshev-steps)
     #: libraries the source uses beyond its own package (rumoca --source-root): a student's
     #: controller extends KaxanROV.Control.Interfaces.Controller from modelica/KaxanROV
     libraries: tuple[Path, ...] = ()
@@ -99,7 +100,11 @@ def read_manifest(path: Path = MANIFEST) -> list[FmuSpec]:
                 or any(v not in FMI_VERSIONS for v in versions)):
             raise BuildError(f"{path}: [[fmu]] {table['name']}: fmi must be a list of "
                              f"{', '.join(repr(v) for v in FMI_VERSIONS)}")
-        specs.append(FmuSpec(table["name"], table["model"], source, tuple(versions)))
+        integrator = table.get("integrator", patches.INTEGRATORS[0])
+        if integrator not in patches.INTEGRATORS:
+            raise BuildError(f"{path}: [[fmu]] {table['name']}: integrator must be one of "
+                             f"{', '.join(repr(v) for v in patches.INTEGRATORS)}, not {integrator!r}")
+        specs.append(FmuSpec(table["name"], table["model"], source, tuple(versions), integrator=integrator))
     if not specs:
         raise BuildError(f"{path}: no [[fmu]] tables")
     return specs
@@ -456,7 +461,7 @@ def compile_sources(spec: FmuSpec, work: Path, rumoca: Path | None = None, fmi: 
     (normalise if fmi == FMI2 else normalise_fmi3)(fmu_dir, spec, digest, flat["variables"],
                                                     experiment_annotation(spec))
     try:
-        patches.apply_patches(fmu_dir, fmi, flat, skip_patches)
+        patches.apply_patches(fmu_dir, fmi, flat, skip_patches, integrator=spec.integrator)
     except patches.PatchError as exc:
         raise BuildError(f"{spec.name} (FMI {fmi}): {exc}") from exc
     final = work / f"{spec.name}-fmi{fmi[0]}"
@@ -497,7 +502,8 @@ def build_reference(name: str, out_dir: Path, rumoca: Path | None = None, rewrit
         package = root / spec.package_dir.relative_to(REPO)
         shutil.copytree(spec.package_dir, package)
         rewrite(package)
-        copy = FmuSpec(spec.name, spec.model, package / spec.source.name, spec.fmi)
+        copy = FmuSpec(spec.name, spec.model, package / spec.source.name, spec.fmi, integrator=spec.integrator,
+                       libraries=spec.libraries)
         saved, REPO = REPO, root          # source hashes and paths are relative to the repository
         try:
             return build(copy, out_dir, rumoca, fmi, ("linux64",), skip_patches=skip)
@@ -604,7 +610,7 @@ def _build_own(args) -> int:
     name = args.name or args.model.rsplit(".", 1)[-1]
     if not re.fullmatch(r"[A-Za-z_]\w*", name):
         raise InputError(f"--name {name!r}: an FMU name is letters, digits and _ (it is its modelIdentifier)")
-    spec = FmuSpec(name, args.model, source, tuple(args.fmi or FMI_VERSIONS), (LIBRARY,))
+    spec = FmuSpec(name, args.model, source, tuple(args.fmi or FMI_VERSIONS), libraries=(LIBRARY,))
     out = Path(args.out or ".").resolve()
     platforms = tuple(p for p in args.platforms.split(",") if p)
     unknown = set(platforms) - set(binaries.PLATFORMS)
