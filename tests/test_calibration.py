@@ -138,6 +138,7 @@ def _thesis_entries(keys, metrics) -> int:
 
 
 @pytest.mark.parametrize("fit", ["all", "heading"])
+@pytest.mark.slow
 def test_the_default_fit_runs(fit, capsys):
     """`kaxan calibrate` (and --fit heading) exited 2 after 1.5 s: the run table filled [start]
     with zeros the spec check rejects (Iz = 0 is outside its min).  One evaluation per fit runs

@@ -10,6 +10,7 @@ from centre_helpers import db_url  # noqa: F401
 from kaxan.runner.centre.bench import run_load
 
 
+@pytest.mark.slow
 def test_under_load_no_upload_is_lost_and_none_is_stored_twice(db_url):
     r = run_load(db_url, seconds=6.0, stations=6, stored=500, upload_period=1.0, rows=300)
     assert r["uploads"] >= 6, r                      # every station uploaded

@@ -185,6 +185,7 @@ CASES = [pytest.param(c, *sig, id=f"{c}-{name}") for c in LONG
 
 
 @pytest.mark.parametrize("command,signum,target,status", CASES)
+@pytest.mark.slow
 def test_every_command_exits_130_on_ctrl_c_and_143_on_sigterm_and_cleans_up(command, signum, target, status, box):
     """The exit status, no traceback, and nothing left in $TMPDIR (a sweep's workers left their
     kaxan-sweep-* folders when Ctrl-C reached them, libcosim its libcosim_*, Dask its
@@ -230,6 +231,7 @@ def test_every_command_exits_130_on_ctrl_c_and_143_on_sigterm_and_cleans_up(comm
     ["compare", "--controller", "fmus/KaxanAutopilot.fmu", "--no-exercises", "--out", "c"],
     ["claims", "--only", "msd"],
 ], ids=["export", "compare", "claims"])
+@pytest.mark.slow
 def test_the_newer_commands_leave_nothing_in_the_temporary_folder(argv, box):
     """What export (the container's build folder), compare (its flights' telemetry) and claims
     (their sweeps) unpack is removed when they end (the shipped files, from an empty folder)."""
@@ -239,6 +241,7 @@ def test_the_newer_commands_leave_nothing_in_the_temporary_folder(argv, box):
     assert _left_in(box.tmp) == []
 
 
+@pytest.mark.slow
 def test_validate_leaves_nothing_in_the_temporary_folder(box):
     """Every importer, the win64 binary under wine included: its prefix and its server's
     folder are in the cache folder, not in $TMPDIR (they were kaxan-wine-*, wine-*)."""
@@ -348,6 +351,7 @@ def _outputs_of_every_command(work: Path, env: dict, umask: int, every: bool = T
 
 
 @pytest.mark.parametrize("umask", [0o022, 0o077])
+@pytest.mark.slow
 def test_every_output_file_has_the_mode_the_umask_gives(umask, box, ctx):
     """Screenshots and plot PNGs were 0600 (a private temporary file renamed into place),
     CSVs and report cards 0644."""

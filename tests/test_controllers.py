@@ -295,6 +295,7 @@ def test_the_autopilot_flies_test_mode_as_the_built_in_holds(isolate):
     assert abs(flown[-1, 0] - 5.0) < 0.01 and dz > 0      # it does hold 5 m, and it is not the same FMU
 
 
+@pytest.mark.slow
 def test_the_system_file_flies_as_the_controller_option(tmp_path):
     """systems/kaxan-autopilot.xml (its step, its start values) = --controller with test mode's."""
     a, b = tmp_path / "system.csv", tmp_path / "option.csv"
@@ -431,6 +432,7 @@ setpoint = "depth_ref"
     assert rows[10.0] > rows[30.0] + 3.0                     # K_d reached the controller
 
 
+@pytest.mark.slow
 def test_compare_writes_the_table_the_csv_and_the_plot(tmp_path):
     proc = kaxan("compare", "--controller", AUTOPILOT, "--no-exercises", "--out", tmp_path)
     assert proc.returncode == 0, proc.stderr

@@ -40,6 +40,7 @@ def _kaxan(*argv, cwd, timeout=300):
                           capture_output=True, text=True, timeout=timeout)
 
 
+@pytest.mark.slow
 def test_every_default_and_readme_path_works_from_another_folder(tmp_path):
     """Commands with a default file, and the README's relative file names, from a folder that
     holds none of them (an editable install here; tests/test_wheel.py: the same from a wheel)."""

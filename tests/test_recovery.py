@@ -115,6 +115,7 @@ def test_sigkill_mid_exercise_then_resume_passes_with_the_telemetry_of_an_unbrok
     assert [k for _, k, _ in read_events(unbroken)] == [k for k in kinds if k != "recover"]
 
 
+@pytest.mark.slow
 def test_a_finished_attempt_removes_its_checkpoint_and_test_mode_writes_none(tmp_path):
     require_kaxan_fmu()
     done = tmp_path / "done.csv"
@@ -218,6 +219,7 @@ def test_resume_takes_the_attempt_as_it_was_flown(interrupted, tmp_path):
         assert proc.stderr.count("\n") == 1 and extra[0] in proc.stderr
 
 
+@pytest.mark.slow
 def test_an_interrupted_attempt_resumed_then_interrupted_again_goes_on_from_the_newer_checkpoint(interrupted, tmp_path):
     csv, doc = _copy(interrupted, tmp_path)
     proc = subprocess.Popen([*KAXAN, "run", "--resume", str(csv), "--headless", "--speed", "4", "--no-instructor",
@@ -281,6 +283,7 @@ mode = "ok"
 """
 
 
+@pytest.mark.slow
 def test_the_pilots_instruments_resume_as_they_were_failures_drift_and_held_samples(tmp_path):
     """The sensors' state the instructor and the scenario gave them before the checkpoint (a
     failed DVL, a frozen depth gauge, a drifting gyro, a slow altimeter's held sample) is in the

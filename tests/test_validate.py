@@ -144,6 +144,7 @@ def test_an_importer_trajectory_is_compared_at_every_step(tmp_path):
                                "(largest disagreement over 5 compared steps)"]
 
 
+@pytest.mark.slow
 def test_a_start_value_goes_to_the_fmus_that_have_it(capsys):
     """`validate fmus/*.fmu --start depth_hold=true` reported 5 problems for every FMU without
     that variable (exit 20): a start value is set in each FMU that has it and said skipped in
