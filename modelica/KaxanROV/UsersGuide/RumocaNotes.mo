@@ -65,7 +65,7 @@ step starting from the derivative the previous one ended on and settling its end
 last stage, and a batch loop over doStep and getReal for sweeps (the same bits as without
 them). A model whose stiffness is damping (the umbilical, <code>Export.Tether</code>) is
 stepped by the Runge-Kutta-Chebyshev method instead of rumoca's Dormand-Prince
-(<code>integrator = "rkc"</code> in fmus/manifest.toml): its overdamped axial modes, with
+(<code>integrator = \"rkc\"</code> in fmus/manifest.toml): its overdamped axial modes, with
 eigenvalues down to -6000 1/s, held Dormand-Prince to 0.5 ms substeps for stability alone, while
 a Chebyshev step's stability interval grows with the square of its stages. It links the
 binaries against libm (linux64) and cross-compiles win64 ones with mingw-w64, and emits FMI 3.0
