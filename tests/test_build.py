@@ -201,3 +201,14 @@ def test_fmu_version_is_the_modelica_library_version(spec, fmi):
     with zipfile.ZipFile(build.REPO / "fmus" / build.fmu_filename(spec.name, fmi)) as zf:
         root = zf.read("modelDescription.xml").decode().split("<fmiModelDescription", 1)[1].split(">", 1)[0]
     assert f'version="{annotated}"' in root
+
+
+def test_the_library_parses_as_a_source_root_for_a_students_package(rumoca):
+    """Every file of modelica/KaxanROV parses when the library is another package's source root
+    (what `kaxan build --source` gives rumoca; a bare quote in one documentation string broke
+    it while the shipped FMUs, which do not read that file, still built)."""
+    student = build.REPO / "examples" / "controllers" / "modelica" / "StudentControllers" / "package.mo"
+    spec = build.FmuSpec("SlidingModeDepth", "StudentControllers.SlidingModeDepth", student,
+                         libraries=(build.LIBRARY,))
+    flat = build.flat_model(rumoca, spec)
+    assert any(name.startswith("V") for name in flat["variables"]), sorted(flat["variables"])[:10]
