@@ -750,7 +750,13 @@ class FMUSession:
             if status > _WARNING:
                 raise target._call_exception(put, status)
 
+        def zero() -> None:
+            """The inputs 0.0 (a master without an initial exchange)."""
+            ctypes.memset(buf, 0, ctypes.sizeof(buf))
+            deliver()
+
         move.fetch, move.deliver = fetch, deliver     # apart: every fetch before any delivery
+        move.zero = zero
         return move
 
     def _real_buffer(self, names, caller: str):

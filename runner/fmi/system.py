@@ -447,8 +447,9 @@ class CoSimulation:
         right after initialisation, as libcosim's initialisation iteration gives them); 0.0
         without ``initial_exchange``."""
         if not getattr(self, "initial_exchange", True):
-            for _, readers, setter in self._transfers:
-                setter([0.0] * len(setter.names))
+            for _, moves in self._transfers:
+                for move in moves:
+                    move.zero()
             return
         for sim in self._order:
             self._exchange(sim)
