@@ -107,3 +107,19 @@ def cache_dir(name: str) -> Path:
     folder = Path(root) / name
     folder.mkdir(parents=True, exist_ok=True)
     return folder
+
+
+def start_child(process) -> None:
+    """``process.start()`` (multiprocessing) with SIGINT blocked while it starts, as CPython's
+    own resource tracker is started: the child inherits the mask, so the terminal's Ctrl-C, which
+    reaches the whole process group, does not interrupt a child Python still importing ``site``
+    ('Fatal Python error' and a traceback on the user's terminal); this process gets the signal
+    as soon as the child is started, and ends the child itself (the callers kill it in a
+    ``finally``)."""
+    import signal
+
+    previous = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    try:
+        process.start()
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, previous)

@@ -29,7 +29,7 @@ import queue as queues
 import tempfile
 import time
 
-from ..common.osutil import redirected_output
+from ..common.osutil import redirected_output, start_child
 
 TIMEOUT = 600.0
 #: the name of the parameter set every component binds (kaxan.runner.fmi.ssp.PARAMETER_SET)
@@ -58,19 +58,21 @@ def run(tool: str, ssp_path: str, outputs: list[tuple[str, str, str]], steps: in
     context = multiprocessing.get_context("spawn")
     result_queue = context.Queue()
     child = context.Process(target=_child, args=(tool, ssp_path, outputs, steps, step_size, result_queue))
-    child.start()
+    start_child(child)
     deadline = time.monotonic() + TIMEOUT
     result = None
-    while result is None and time.monotonic() < deadline:
-        try:
-            result = result_queue.get(timeout=0.5)
-        except queues.Empty:
-            if not child.is_alive():
-                break
-    child.join(timeout=10)
-    if child.is_alive():
-        child.kill()
-        child.join()
+    try:
+        while result is None and time.monotonic() < deadline:
+            try:
+                result = result_queue.get(timeout=0.5)
+            except queues.Empty:
+                if not child.is_alive():
+                    break
+        child.join(timeout=10)
+    finally:
+        if child.is_alive():          # the timeout, or this process interrupted (the child does not get SIGINT)
+            child.kill()
+            child.join()
     if result is None:
         problems.append(f"{tool}: the tool crashed (exit code {child.exitcode}) or did not finish "
                         f"{steps} steps within {TIMEOUT:g} s")

@@ -39,7 +39,7 @@ from pathlib import Path
 from ..common.cliargs import input_path, integer, number
 from ..common.config import regular_file
 from ..common.errors import InputError
-from ..common.osutil import redirected_output, temporary_folder
+from ..common.osutil import redirected_output, start_child, temporary_folder
 from ..common.paths import CHECKOUT
 
 DEFAULT_STEPS = 100
@@ -209,7 +209,7 @@ def run_libcosim(path: Path, model_description, step_size: float, steps: int,
     with temporary_folder("kaxan-libcosim-") as scratch:
         child = context.Process(target=_libcosim_child,
                                 args=(str(path), outputs, step_size, steps, queue, starts, scratch))
-        child.start()
+        start_child(child)
         try:
             child.join(timeout=600)
             timed_out = child.is_alive()

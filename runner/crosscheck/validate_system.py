@@ -36,7 +36,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..common.osutil import redirected_output, temporary_folder
+from ..common.osutil import redirected_output, start_child, temporary_folder
 
 #: tol = 10^-6 (rumoca's default when toleranceDefined = false) times 100: see the module docstring
 RTOL = 1e-4
@@ -137,22 +137,27 @@ def run_libcosim(system, variables: list[Variable], steps: int, start_values: di
     child = context.Process(target=_libcosim_child,
                             args=(str(path or system.path), [(v.simulator, v.name, v.label) for v in variables],
                                   steps, starts, queue))
-    child.start()
     import queue as queues
 
+    start_child(child)
     # read before joining: the child's queue feeder cannot finish a large result into a full pipe
     deadline = time.monotonic() + LIBCOSIM_TIMEOUT
     result = None
-    while result is None and time.monotonic() < deadline:
-        try:
-            result = queue.get(timeout=0.5)
-        except queues.Empty:
-            if not child.is_alive():
-                break
-    child.join(timeout=10)
-    if child.is_alive():
-        child.kill()
-        child.join()
+    timed_out = False
+    try:
+        while result is None and time.monotonic() < deadline:
+            try:
+                result = queue.get(timeout=0.5)
+            except queues.Empty:
+                if not child.is_alive():
+                    break
+        child.join(timeout=10)
+        timed_out = child.is_alive()
+    finally:
+        if child.is_alive():          # the timeout, or this process interrupted (the child does not get SIGINT)
+            child.kill()
+            child.join()
+    if timed_out:
         if result is None:
             report.problems.append(f"libcosim: did not finish {steps} steps within {LIBCOSIM_TIMEOUT:g} s")
             return None
