@@ -2,8 +2,8 @@
 (it reaches the whole process group; a child Python still importing `site` printed 'Fatal Python
 error' and a traceback), and the command itself still gets it, once the child is started."""
 import multiprocessing
-import os
 import signal
+import threading
 
 import pytest
 
@@ -33,7 +33,9 @@ def test_a_ctrl_c_while_the_child_starts_reaches_this_process_after_it():
 
     class Process:
         def start(self):
-            os.kill(os.getpid(), signal.SIGINT)      # the terminal's Ctrl-C, mid-start
+            # the terminal's Ctrl-C, mid-start, to this thread (a signal to the process goes to
+            # any thread that does not block it: other tests leave threads in this process)
+            signal.pthread_kill(threading.get_ident(), signal.SIGINT)
             started.append(True)
 
     with pytest.raises(KeyboardInterrupt):

@@ -58,10 +58,10 @@ def run(tool: str, ssp_path: str, outputs: list[tuple[str, str, str]], steps: in
     context = multiprocessing.get_context("spawn")
     result_queue = context.Queue()
     child = context.Process(target=_child, args=(tool, ssp_path, outputs, steps, step_size, result_queue))
-    start_child(child)
     deadline = time.monotonic() + TIMEOUT
     result = None
     try:
+        start_child(child)
         while result is None and time.monotonic() < deadline:
             try:
                 result = result_queue.get(timeout=0.5)

@@ -209,8 +209,8 @@ def run_libcosim(path: Path, model_description, step_size: float, steps: int,
     with temporary_folder("kaxan-libcosim-") as scratch:
         child = context.Process(target=_libcosim_child,
                                 args=(str(path), outputs, step_size, steps, queue, starts, scratch))
-        start_child(child)
         try:
+            start_child(child)
             child.join(timeout=600)
             timed_out = child.is_alive()
         finally:

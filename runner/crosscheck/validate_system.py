@@ -139,12 +139,12 @@ def run_libcosim(system, variables: list[Variable], steps: int, start_values: di
                                   steps, starts, queue))
     import queue as queues
 
-    start_child(child)
     # read before joining: the child's queue feeder cannot finish a large result into a full pipe
     deadline = time.monotonic() + LIBCOSIM_TIMEOUT
     result = None
     timed_out = False
     try:
+        start_child(child)
         while result is None and time.monotonic() < deadline:
             try:
                 result = queue.get(timeout=0.5)
