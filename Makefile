@@ -34,7 +34,7 @@ TEST_ENV := SDL_VIDEODRIVER=dummy SDL_AUDIODRIVER=dummy MPLBACKEND=Agg
 test: setup
 	$(TEST_ENV) $(BIN)/pytest -q -rs
 
-# What a developer runs on every change: everything but the tests marked slow (and window), < 2 min.
+# What a developer runs on every change: everything but the tests marked slow (and window), ~3 min.
 test-fast: setup
 	$(TEST_ENV) $(BIN)/pytest -q -rs -m "not slow and not window"
 

@@ -16,6 +16,8 @@ import httpx
 import pytest
 from centre_helpers import ServerProcess, flown, record_of, small_telemetry, synthetic_record  # noqa: F401
 
+pytestmark = pytest.mark.slow      # a browser and a server per module (make test-fast leaves it out)
+
 CHROMIUM = "/usr/bin/chromium"
 FLAGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run", "--disable-background-networking",
          "--disable-component-update", "--disable-sync"]

@@ -31,6 +31,7 @@ def upload(client, rec, files, headers=None):
                       headers=headers or {})
 
 
+@pytest.mark.slow
 def test_an_uploaded_attempt_is_listed_with_its_result_and_repeating_the_upload_stores_nothing(db, flown):
     c = client_of(db)
     rec, files = record_of(flown, trainee="ana")

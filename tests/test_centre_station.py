@@ -18,6 +18,8 @@ from centre_helpers import (EXERCISE, GOOD_PILOT, KAXAN, ServerProcess, flown, r
 from kaxan.runner.records import store
 from kaxan.runner.records.db import open_database
 
+pytestmark = pytest.mark.slow      # stations and servers in processes of their own
+
 
 def _env(tmp_path, name):
     env = dict(os.environ, KAXAN_DATA_DIR=str(tmp_path / name))
@@ -78,7 +80,6 @@ def test_bad_records_options_are_one_line_and_exit_2(tmp_path, args, says):
     assert not (tmp_path / "run.csv").exists()          # refused before anything flew
 
 
-@pytest.mark.slow
 def test_a_station_whose_server_is_down_queues_the_attempt_and_sends_it_with_the_next(tmp_path):
     port = _free_port()
     url = f"http://127.0.0.1:{port}"
@@ -104,7 +105,6 @@ def test_a_station_whose_server_is_down_queues_the_attempt_and_sends_it_with_the
     assert "Traceback" not in log
 
 
-@pytest.mark.slow
 def test_the_queue_empties_when_the_server_comes_back_without_a_new_attempt(tmp_path, monkeypatch, flown):
     from kaxan.runner.centre import link, station as st
 
@@ -132,7 +132,6 @@ def test_the_queue_empties_when_the_server_comes_back_without_a_new_attempt(tmp_
         s.close()
 
 
-@pytest.mark.slow
 def test_an_upload_whose_answer_was_lost_is_stored_once(tmp_path, monkeypatch, flown):
     from kaxan.runner.centre.outbox import Outbox
     from kaxan.runner.centre.station import Uploader
@@ -183,7 +182,6 @@ def test_a_queue_entry_is_whole_or_absent(tmp_path, monkeypatch, flown):
     assert gzip.decompress(entry.parts()["telemetry"][1]) == files["telemetry"]
 
 
-@pytest.mark.slow
 def test_an_instructor_commands_a_flying_station_through_the_server(tmp_path):
     port = _free_port()
     url = f"http://127.0.0.1:{port}"
@@ -245,7 +243,6 @@ def _reply(s) -> str:
     return data.decode("latin-1")
 
 
-@pytest.mark.slow
 def test_the_server_refuses_a_200_mb_body_before_reading_it(tmp_path):
     server = ServerProcess(f"sqlite:///{tmp_path / 'server.sqlite'}", _env(tmp_path, "server"))
     try:
@@ -277,7 +274,6 @@ def test_the_server_refuses_a_200_mb_body_before_reading_it(tmp_path):
     assert "Traceback" not in log
 
 
-@pytest.mark.slow
 def test_a_server_others_can_reach_needs_an_instructor_first(tmp_path):
     env = _env(tmp_path, "server")
     db = f"sqlite:///{tmp_path / 'server.sqlite'}"

@@ -244,6 +244,7 @@ def test_the_patches_apply_to_rumocas_output(raw_sources, tmp_path):
      "            m->time = (s >= 4 && last) ? end : t + c[s] * h;\n"),
     ("dense-record", "        if (error <= 1.0) {\n", "        if (error <= 1.0)\n        {\n"),
 ])
+@pytest.mark.slow
 def test_a_moved_anchor_fails_the_build_naming_the_patch(raw_sources, tmp_path, patch, anchor, changed):
     with pytest.raises(patches.PatchError, match=rf"patch '{patch}' \(FMI 2.0\).*rumoca's generated code changed shape"):
         _patch_copy(raw_sources, tmp_path, lambda text: text.replace(anchor, changed))

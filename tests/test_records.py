@@ -96,6 +96,7 @@ def test_the_default_database_is_in_the_users_data_folder(monkeypatch, tmp_path)
         d.close()
 
 
+@pytest.mark.slow
 def test_an_attempt_is_stored_once_and_its_id_cannot_be_reused(db, flown):
     rec, files = record_of(flown)
     assert _store(db, rec, files) == "stored"

@@ -197,6 +197,7 @@ def test_a_checkpoint_is_replaced_whole_or_not_at_all(tmp_path, monkeypatch):
     (lambda d, raw: "[]", "not a kaxan checkpoint"),
     (lambda d, raw: b"\xff\xfe\x00", "not JSON"),
 ])
+@pytest.mark.slow
 def test_a_checkpoint_that_cannot_be_resumed_is_one_line_and_exit_2_and_the_telemetry_stays(interrupted, tmp_path,
                                                                                             spoil, says):
     csv, doc = _copy(interrupted, tmp_path)

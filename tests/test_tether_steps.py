@@ -186,6 +186,7 @@ def _binary():
     return folder / "binaries" / "linux64" / "Tether.so"
 
 
+@pytest.mark.slow
 def test_dormand_prince_mode_is_rumocas_integrator_bit_for_bit(rumoca, tmp_path):
     """The switch gives rumoca's own integrator: the shipped FMU in Dormand-Prince mode steps
     as a build of the same sources without the chebyshev-steps patch, bit for bit."""
