@@ -80,20 +80,28 @@ def measure_controller_step_cost(ctx) -> dict:
 def _runner_loop(ctx, vehicle, spec) -> float:
     """CPU seconds per step of kaxan run's loop (Simulator, test mode, --speed 0, telemetry and the
     stream on), with the vehicle's holds or with ``spec``'s controller."""
-    from ..common.osutil import temporary_folder
-
     from ..fmi.controller import ControlledSession
     from ..fmi.session import FMUSession
+
+    session = FMUSession(vehicle, step_size=ctx.step, required=None)
+    if spec is not None:
+        session = ControlledSession(session, spec, step_size=ctx.step)
+    return unpaced_loop_cpu(ctx, vehicle, session)
+
+
+def unpaced_loop_cpu(ctx, vehicle, session, sensors=None) -> float:
+    """CPU seconds per step of kaxan run's loop on ``session`` (test mode, --speed 0, telemetry
+    and the stream on; ``sensors``: the scenario's [sensors], None for the default)."""
+    from ..common.osutil import temporary_folder
     from ..formats.scenario import default_scenario
     from ..formats.stream import DEFAULT_HOST
     from ..live.app import RunConfig, Simulator
 
     sc = default_scenario("test")
     sc.step = ctx.step
+    if sensors is not None:
+        sc.sensors = sensors
     n = max(200, int(round(ctx.seconds / ctx.step)))
-    session = FMUSession(vehicle, step_size=ctx.step, required=None)
-    if spec is not None:
-        session = ControlledSession(session, spec, step_size=ctx.step)
     with temporary_folder("kaxan-bench-") as tmp:
         cfg = RunConfig(fmu=vehicle, scenario=sc, speed=0.0, duration=n * ctx.step,
                         telemetry=Path(tmp) / "bench.csv", stream=(DEFAULT_HOST, 47899), use_input=False,

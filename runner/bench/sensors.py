@@ -21,27 +21,11 @@ ROUNDS = 5
 def _runner_loop(ctx, vehicle, sensors_on: bool) -> float:
     """CPU seconds per step of kaxan run's loop with the sensors on or off."""
     from ..fmi.session import FMUSession
-    from ..formats.scenario import default_scenario
     from ..formats.sensors import SensorConfig
-    from ..formats.stream import DEFAULT_HOST
-    from ..live.app import RunConfig, Simulator
+    from .controller import unpaced_loop_cpu
 
-    sc = default_scenario("test")
-    sc.step = ctx.step
-    sc.sensors = SensorConfig(on=sensors_on)
-    n = max(200, int(round(ctx.seconds / ctx.step)))
-    session = FMUSession(vehicle, step_size=ctx.step, required=None)
-    with temporary_folder("kaxan-bench-") as tmp:
-        cfg = RunConfig(fmu=vehicle, scenario=sc, speed=0.0, duration=n * ctx.step,
-                        telemetry=Path(tmp) / "bench.csv", stream=(DEFAULT_HOST, 47899), use_input=False,
-                        quiet=True, checkpoint_every=None)
-        sim = Simulator(cfg, session=session, log=lambda m: None)
-        try:
-            t0 = time.process_time()
-            result = sim.run()
-            return (time.process_time() - t0) / max(result.steps, 1)
-        finally:
-            sim.close()
+    return unpaced_loop_cpu(ctx, vehicle, FMUSession(vehicle, step_size=ctx.step, required=None),
+                            SensorConfig(on=sensors_on))
 
 
 def _realtime(ctx, vehicle, sensors_on: bool) -> tuple[float, float]:
