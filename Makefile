@@ -34,9 +34,11 @@ TEST_ENV := SDL_VIDEODRIVER=dummy SDL_AUDIODRIVER=dummy MPLBACKEND=Agg
 test: setup
 	$(TEST_ENV) $(BIN)/pytest -q -rs
 
-# What a developer runs on every change: everything but the tests marked slow (and window), ~3 min.
+# What a developer runs on every change: everything but the tests marked slow (and window), one
+# pytest-xdist worker per core (under 2 min on 2 cores). The whole suite stays in one process:
+# its window and timing tests measure this machine, not a neighbour's test.
 test-fast: setup
-	$(TEST_ENV) $(BIN)/pytest -q -rs -m "not slow and not window"
+	$(TEST_ENV) $(BIN)/pytest -q -rs -n auto -m "not slow and not window"
 
 fmus: setup
 	$(BIN)/kaxan build

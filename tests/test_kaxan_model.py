@@ -57,7 +57,7 @@ MARGIN = 3.0
 @pytest.mark.parametrize("seed,holds", agreement.PARITY_CASES)
 def test_trajectory_matches_reference(fmu, seed, holds, record_property):
     worst, name, dV = agreement.parity_error(str(FMU_PATH), seed, holds)
-    record_property("max_rel_error", worst)
+    record_property("max_rel_error", float(worst))   # (plain floats: pytest-xdist sends them)
     print(f"seed {seed} holds {holds}: max relative error {worst:.3e} ({name}), max |dV| {dV:.3e} V")
     claim = published("model.parity_holds" if holds else "model.parity")
     assert worst <= MARGIN * claim, (name, worst, claim)
@@ -68,7 +68,7 @@ def test_trajectory_matches_reference(fmu, seed, holds, record_property):
 @pytest.mark.slow
 def test_energy_conserved_fmu(fmu, record_property):
     drift, nu0 = agreement.fmu_energy(str(FMU_PATH))
-    record_property("energy_drift", drift)
+    record_property("energy_drift", float(drift))
     print(f"FMU kinetic energy drift over 100 s: {drift:.3e}, nu(2 s) = {np.round(nu0, 4)}")
     assert np.abs(nu0[3:]).min() > 0.1    # rotating in p, q and r: the test is meaningful
     assert drift <= MARGIN * published("model.energy_drift")
@@ -120,7 +120,7 @@ def test_thrusters_match_thesis_matlab_curves(fmu, record_property):
         err = np.abs(got - expected)
         worst = max(worst, err.max())
         assert err.max() <= 1e-9, f"F{i}: max error {err.max():.3e} at V = {V[np.argmax(err)]}"
-    record_property("thruster_max_error", worst)
+    record_property("thruster_max_error", float(worst))
     print(f"thrusters: {len(V)} voltages, max |F_fmu - F_thesis| = {worst:.3e} N")
 
 
@@ -164,7 +164,7 @@ def test_thrusters_vs_datasheet_tables(fmu, table, model, backward, thesis_l2, r
                   [{f"V{thruster}_cmd": float(v)} for v in V], len(V) * 1e-3, 1e-3)
     err = res[f"F{thruster}"][1:] - F_table
     l2, rms, mx = math.sqrt(np.sum(err ** 2)), math.sqrt(np.mean(err ** 2)), np.abs(err).max()
-    record_property("fit_error", {"L2": l2, "rms": rms, "max": mx})
+    record_property("fit_error", {"L2": float(l2), "rms": float(rms), "max": float(mx)})
     print(f"{table}: L2 {l2:.4f} N, RMS {rms:.4f} N, max {mx:.4f} N")
     if thesis_l2 is not None:
         assert l2 == pytest.approx(thesis_l2, abs=1e-4)
@@ -245,9 +245,9 @@ def test_depth_step_and_heading_hold_test_mode(fmu, record_property):
     overshoot = metrics.overshoot(t, z, 5.0)
     rise = metrics.rise_time(t, z, 5.0)
     settling = metrics.settling_time(t, z, 5.0)
-    record_property("depth", {"overshoot_percent": overshoot, "rise_time": rise,
-                              "settling_time_5pc": settling, "z_final": z[-1],
-                              "max_abs_psi_deg": np.abs(psi).max()})
+    record_property("depth", {k: float(v) for k, v in {
+        "overshoot_percent": overshoot, "rise_time": rise, "settling_time_5pc": settling,
+        "z_final": z[-1], "max_abs_psi_deg": np.abs(psi).max()}.items()})
     print(f"depth step: overshoot {overshoot:.2f} % (thesis 4.01), rise {rise:.2f} s, "
           f"settling {settling:.2f} s (thesis 6.41), z(30) {z[-1]:.4f} m, "
           f"max |psi| {np.abs(psi).max():.3f} deg")
