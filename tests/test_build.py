@@ -80,6 +80,10 @@ def test_manifest_errors_name_the_key(tmp_path):
     bad.write_text('[[fmu]]\nname = "9bad"\nmodel = "A.B"\nsource = "modelica/KaxanROV/package.mo"\n')
     with pytest.raises(BuildError, match="not a C identifier"):
         build.read_manifest(bad)
+    bad.write_text('[[fmu]]\nname = "X"\nmodel = "A.B"\nsource = "modelica/KaxanROV/package.mo"\n'
+                   'interpolate_inputs = "yes"\n')
+    with pytest.raises(BuildError, match=r"\[\[fmu\]\] X: interpolate_inputs must be true or false, not 'yes'"):
+        build.read_manifest(bad)
 
 
 def test_modelica_error_reports_file_and_line(tmp_path, rumoca):

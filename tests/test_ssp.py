@@ -113,8 +113,9 @@ def _master(system, names, steps, coupling="jacobi"):
     from kaxan.runner.fmi.system import CoSimulation, load_system
 
     rows = []
+    # inputs held over a step, as the tools and the one-FMU container's master hold them
     with CoSimulation(load_system(system), coupling=coupling, default_tolerance=False,
-                      match_initial=False) as sim:
+                      match_initial=False, interpolate_inputs=False) as sim:
         read = sim.reader(names)
         rows.append(read())
         sim.observer = lambda s: rows.append(read())

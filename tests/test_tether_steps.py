@@ -60,20 +60,26 @@ def exact_10s():
 def test_the_tether_steps_with_chebyshev_stages_at_a_third_of_the_evaluations(exact_10s):
     """At its default tolerance (1e-3) the umbilical's 10 ms steps of the snap-taut manoeuvre
     take at most a third of the model evaluations Dormand-Prince takes at that tolerance (its
-    stability holds it to about 100 a step once the cable is taut), and the trajectory is the
-    exact one within a twentieth of what the coupling changes (kaxan bench system_trajectory
-    states the bound, a tenth)."""
+    stability holds it to about 100 a step once the cable is taut), and the trajectory is as
+    close to the converged one (exact, 1.25 ms) as the exact FMUs' at the same 10 ms step, within
+    the tenth kaxan bench system_trajectory states (ERROR_TOLERANCE); the integrator's own part
+    in the vehicle's position is a twentieth of what the coupling leaves."""
     rkc, rkc_evaluations = _tether_run(None, 10.0)
     _, dopri_evaluations = _tether_run(1e-3, 10.0, dormand_prince=True)
     assert dopri_evaluations > 60
     assert rkc_evaluations < dopri_evaluations / 3, (rkc_evaluations, dopri_evaluations)
     fine = system_bench.trajectory(0.00125, 10.0, exact=True, every=0.01)
-    coupling_position = np.linalg.norm(exact_10s[:, :3] - fine[:, :3], axis=1).max()
-    coupling_tension = np.abs(exact_10s[:, 3:] - fine[:, 3:]).max()
-    position = np.linalg.norm(rkc[:, :3] - exact_10s[:, :3], axis=1).max()
-    tension = np.abs(rkc[:, 3:] - exact_10s[:, 3:]).max()
-    assert coupling_position > 1e-3 and coupling_tension > 10.0       # the coupling: mm, tens of N
-    assert position < 0.05 * coupling_position and tension < 0.05 * coupling_tension, (position, tension)
+
+    def errors(a, b):
+        return np.linalg.norm(a[:, :3] - b[:, :3], axis=1).max(), np.abs(a[:, 3:] - b[:, 3:]).max()
+
+    coupling_position, coupling_tension = errors(exact_10s, fine)
+    position, tension = errors(rkc, fine)
+    integration_position, _ = errors(rkc, exact_10s)
+    assert coupling_position > 1e-4 and coupling_tension > 0.1      # the coupling: a tenth of a mm, of a N
+    assert position <= system_bench.ERROR_TOLERANCE * coupling_position, (position, coupling_position)
+    assert tension <= system_bench.ERROR_TOLERANCE * coupling_tension, (tension, coupling_tension)
+    assert integration_position < 0.05 * coupling_position, (integration_position, coupling_position)
 
 
 def test_the_chebyshev_steps_converge_to_the_exact_trajectory(exact_10s):
@@ -85,7 +91,9 @@ def test_the_chebyshev_steps_converge_to_the_exact_trajectory(exact_10s):
         errors.append(max(np.linalg.norm(got[:, :3] - exact_10s[:, :3], axis=1).max() / 1e-3,   # mm
                           np.abs(got[:, 3:] - exact_10s[:, 3:]).max()))                          # N
     assert errors[0] > errors[1] > errors[2], errors
-    assert errors[2] < 0.05 * errors[0] and errors[2] < 5e-3, errors
+    # at 1e-7 the segments' stretch is right to about 1e-7 m, which a taut 1.5 m segment
+    # (EA / L0 = 6.7e4 N/m) makes 7e-3 N of tension
+    assert errors[2] < 0.05 * errors[0] and errors[2] < 1e-2, errors
 
 
 def test_a_reset_instance_steps_as_a_new_one_bit_for_bit():

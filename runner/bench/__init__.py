@@ -490,7 +490,8 @@ register("sensor_step_cost", "kaxan.runner.bench.sensors:measure_sensor_step_cos
 register("system_step_cost", "kaxan.runner.bench.system:measure_step_cost",
          "systems/kaxan-tether.xml steps/s (Jacobi, Gauss-Seidel) vs the vehicle FMU alone, same run")
 register("system_trajectory", "kaxan.runner.bench.system:measure_system_trajectory",
-         "systems/kaxan-tether.xml at the FMUs' default tolerances vs integrated exactly, beside the 10 ms coupling's own error")
+         "systems/kaxan-tether.xml: the shipped FMUs at 10 ms vs the converged manoeuvre, beside the coupling's own "
+         "error, the integrator's and the held inputs'")
 register("coupling_difference", "kaxan.runner.bench.system:measure_coupling_difference",
          "Jacobi vs Gauss-Seidel: position difference at 10 ms, convergence under step halving")
 register("big_telemetry", "kaxan.runner.bench:measure_big_telemetry",

@@ -13,9 +13,10 @@ coupling (a 1.5 m segment is a 6.7e4 N/m spring jerked taut).
 
 * :func:`step_cost` steps, in the same run and interleaved, the vehicle FMU alone (the same
   start values and inputs, no tether), the tether FMU alone (its inputs held at the start
-  values) and the system with each coupling, every step reading the runner's 34 vehicle
-  outputs (not the tether alone); steps/s of each and the system's cost as a multiple of the
-  vehicle alone.
+  values) and the system with each coupling (Gauss-Seidel ramps the tether's inputs over a
+  step: CoSimulation's ``interpolate_inputs``), and Gauss-Seidel with them held
+  (``system_gs_held``), every step reading the runner's 34 vehicle outputs (not the tether
+  alone); steps/s of each and the system's cost as a multiple of the vehicle alone.
 * :func:`coupling_difference`: the largest distance between the vehicle's positions under
   Jacobi and under Gauss-Seidel at 10 ms over 30 s of the manoeuvre, and each coupling's
   convergence under step halving (20, 10, 5, 2.5 ms against 1.25 ms, over the first 10 s): the
@@ -67,6 +68,11 @@ def step_cost(seconds: float = 10.0, step: float = 0.01, system_path=SYSTEM, chu
             sim = systems[coupling] = stack.enter_context(CoSimulation(system, coupling=coupling, step_size=step,
                                                                        start_values=MANOEUVRE))
             loops[f"system_{_short(coupling)}"] = (sim.step, sim.reader(OUTPUTS))
+        # Gauss-Seidel with the tether's inputs held over a step (as before the input ramps,
+        # and as libcosim steps it): the baseline of what the ramps buy
+        held = stack.enter_context(CoSimulation(system, coupling="gauss-seidel", step_size=step,
+                                                start_values=MANOEUVRE, interpolate_inputs=False))
+        loops["system_gs_held"] = (held.step, held.reader(OUTPUTS))
         spent = dict.fromkeys(loops, 0.0)
         cpu = dict.fromkeys(loops, 0.0)
         done = 0
@@ -82,10 +88,10 @@ def step_cost(seconds: float = 10.0, step: float = 0.01, system_path=SYSTEM, chu
             done += k
         evaluations = {name: _evaluations(stack_session) for name, stack_session in
                        (("vehicle_alone", fmu), ("tether_alone", cable))}
-        for coupling in COUPLINGS:
-            sim = systems[coupling]
-            evaluations[f"system_{_short(coupling)}_tether"] = _evaluations(sim.sessions[tether.name])
-            evaluations[f"system_{_short(coupling)}_vehicle"] = _evaluations(sim.sessions[vehicle.name])
+        for name, sim in ((f"system_{_short(c)}", systems[c]) for c in COUPLINGS):
+            evaluations[f"{name}_tether"] = _evaluations(sim.sessions[tether.name])
+            evaluations[f"{name}_vehicle"] = _evaluations(sim.sessions[vehicle.name])
+        evaluations["system_gs_held_tether"] = _evaluations(held.sessions[tether.name])
     rate = {name: n / spent[name] for name in loops}
     figures = {f"{name}_steps_per_s": (value, "steps/s") for name, value in rate.items()}
     for coupling in COUPLINGS:
@@ -93,8 +99,7 @@ def step_cost(seconds: float = 10.0, step: float = 0.01, system_path=SYSTEM, chu
         figures[f"system_{c}_cost_x_vehicle"] = (rate["vehicle_alone"] / rate[f"system_{c}"], "x")
     figures["system_realtime_factor_gs"] = (rate["system_gs"] * step, "x real time")
     # the same ratios of this thread's CPU time: what another process's load does not change
-    for coupling in COUPLINGS:
-        c = _short(coupling)
+    for c in ("jacobi", "gs", "gs_held"):
         figures[f"system_{c}_cpu_cost_x_vehicle"] = (cpu[f"system_{c}"] / cpu["vehicle_alone"], "x (thread CPU time)")
     figures["tether_alone_cpu_steps_per_s"] = (n / cpu["tether_alone"], "steps/CPU s")
     # model evaluations per step: the work, whatever the machine
@@ -130,10 +135,10 @@ def manoeuvre(coupling: str, step: float, seconds: float, every: float = 0.02, s
     return np.array(rows)
 
 
-#: what the system's trajectory of the shipped FMUs at their default tolerances may differ by from
-#: the same FMUs integrated as exactly as doubles allow, as a fraction of what the 10 ms
-#: co-simulation step itself changes (kaxan bench system_trajectory; issue 23)
-INTEGRATION_TOLERANCE = 0.1
+#: how much farther from the converged trajectory the shipped system may be than the same FMUs
+#: integrated exactly at the same 10 ms communication step: the integrator adds at most a tenth
+#: to the error the coupling itself has (kaxan bench system_trajectory; issue 23)
+ERROR_TOLERANCE = 1.1
 TRAJECTORY = POSITION + ("tether.tension_rov", "tether.tension_top")
 
 
@@ -150,9 +155,10 @@ def dormand_prince(session) -> bool:
 
 
 def trajectory(step: float, seconds: float, exact: bool = False, every: float = 0.02,
-               system_path=SYSTEM) -> np.ndarray:
+               system_path=SYSTEM, interpolate_inputs: bool = True) -> np.ndarray:
     """The Gauss-Seidel manoeuvre: :data:`TRAJECTORY` every ``every`` seconds. ``exact``: every
-    FMU at tolerance 1e-10, an RKC-built one with Dormand-Prince (rumoca's integrator)."""
+    FMU at tolerance 1e-10, an RKC-built one with Dormand-Prince (rumoca's integrator);
+    ``interpolate_inputs``: the master's (False: the tether's inputs held over a step)."""
     from ..fmi.system import CoSimulation, load_system
 
     n = int(round(seconds / step))
@@ -160,7 +166,7 @@ def trajectory(step: float, seconds: float, exact: bool = False, every: float = 
     options = {"tolerance": 1e-10} if exact else {}
     rows = []
     with CoSimulation(load_system(system_path), coupling="gauss-seidel", step_size=step,
-                      start_values=MANOEUVRE, **options) as sim:
+                      start_values=MANOEUVRE, interpolate_inputs=interpolate_inputs, **options) as sim:
         if exact:
             for session in sim.sessions.values():
                 dormand_prince(session)
@@ -174,13 +180,16 @@ def trajectory(step: float, seconds: float, exact: bool = False, every: float = 
 
 def system_trajectory(seconds: float = 30.0, system_path=SYSTEM) -> dict:
     """How far the manoeuvre of the shipped FMUs at their default tolerances (the tether's RKC
-    at 1e-3) is from the same FMUs integrated exactly (tolerance 1e-10, Dormand-Prince), beside
-    how far the exact FMUs at the 10 ms communication step are from them at 1.25 ms (what the
-    co-simulation's coupling changes): the vehicle's position [m] and the tensions [N], and the
-    larger of the two ratios, which :data:`INTEGRATION_TOLERANCE` bounds."""
+    at 1e-3) and the 10 ms step is from the converged one (every FMU integrated exactly,
+    tolerance 1e-10 and Dormand-Prince, at 1.25 ms): the vehicle's position [m] and the tensions
+    [N]; beside it the same FMUs integrated exactly at 10 ms (what the coupling alone leaves),
+    the shipped FMUs with the tether's inputs held over a step (as before the input ramps, and
+    as libcosim steps it), and the integrator's own part (shipped against exact at 10 ms).
+    :data:`ERROR_TOLERANCE` bounds the shipped error over the coupling's."""
     shipped = trajectory(0.01, seconds, system_path=system_path)
     exact = trajectory(0.01, seconds, exact=True, system_path=system_path)
     fine = trajectory(0.00125, seconds, exact=True, system_path=system_path)
+    held = trajectory(0.01, seconds, system_path=system_path, interpolate_inputs=False)
 
     def position(a, b):
         return float(np.linalg.norm(a[:, :3] - b[:, :3], axis=1).max())
@@ -194,7 +203,14 @@ def system_trajectory(seconds: float = 30.0, system_path=SYSTEM) -> dict:
                "system_coupling_tension_n": (tension(exact, fine), "N")}
     ratio = max(figures["system_integration_position_m"][0] / figures["system_coupling_position_m"][0],
                 figures["system_integration_tension_n"][0] / figures["system_coupling_tension_n"][0])
-    figures["system_integration_over_coupling"] = (ratio, f"x (stated tolerance <= {INTEGRATION_TOLERANCE})")
+    figures["system_integration_over_coupling"] = (ratio, "x")
+    figures["system_error_position_m"] = (position(shipped, fine), "m")
+    figures["system_error_tension_n"] = (tension(shipped, fine), "N")
+    figures["system_held_error_position_m"] = (position(held, fine), "m")
+    figures["system_held_error_tension_n"] = (tension(held, fine), "N")
+    error = max(figures["system_error_position_m"][0] / figures["system_coupling_position_m"][0],
+                figures["system_error_tension_n"][0] / figures["system_coupling_tension_n"][0])
+    figures["system_error_over_coupling"] = (error, f"x (stated tolerance <= {ERROR_TOLERANCE})")
     return figures
 
 

@@ -21,6 +21,7 @@ byte-identical modelDescription.xml and sources (checked by ``kaxan build --chec
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import hashlib
 import os
 import re
@@ -65,6 +66,8 @@ class FmuSpec:
     source: Path
     fmi: tuple[str, ...] = FMI_VERSIONS
     integrator: str = patches.INTEGRATORS[0]     # "dopri5" (rumoca's) or "rkc" (patch chebyshev-steps)
+    #: FMI 2.0 co-simulation interpolates its Real inputs (patch input-ramps: canInterpolateInputs)
+    interpolate_inputs: bool = False
     #: libraries the source uses beyond its own package (rumoca --source-root): a student's
     #: controller extends KaxanROV.Control.Interfaces.Controller from modelica/KaxanROV
     libraries: tuple[Path, ...] = ()
@@ -104,7 +107,12 @@ def read_manifest(path: Path = MANIFEST) -> list[FmuSpec]:
         if integrator not in patches.INTEGRATORS:
             raise BuildError(f"{path}: [[fmu]] {table['name']}: integrator must be one of "
                              f"{', '.join(repr(v) for v in patches.INTEGRATORS)}, not {integrator!r}")
-        specs.append(FmuSpec(table["name"], table["model"], source, tuple(versions), integrator=integrator))
+        interpolate = table.get("interpolate_inputs", False)
+        if not isinstance(interpolate, bool):
+            raise BuildError(f"{path}: [[fmu]] {table['name']}: interpolate_inputs must be true or false, "
+                             f"not {interpolate!r}")
+        specs.append(FmuSpec(table["name"], table["model"], source, tuple(versions), integrator=integrator,
+                             interpolate_inputs=interpolate))
     if not specs:
         raise BuildError(f"{path}: no [[fmu]] tables")
     return specs
@@ -461,7 +469,8 @@ def compile_sources(spec: FmuSpec, work: Path, rumoca: Path | None = None, fmi: 
     (normalise if fmi == FMI2 else normalise_fmi3)(fmu_dir, spec, digest, flat["variables"],
                                                     experiment_annotation(spec))
     try:
-        patches.apply_patches(fmu_dir, fmi, flat, skip_patches, integrator=spec.integrator)
+        patches.apply_patches(fmu_dir, fmi, flat, skip_patches, integrator=spec.integrator,
+                              interpolate_inputs=spec.interpolate_inputs)
     except patches.PatchError as exc:
         raise BuildError(f"{spec.name} (FMI {fmi}): {exc}") from exc
     final = work / f"{spec.name}-fmi{fmi[0]}"
@@ -502,8 +511,7 @@ def build_reference(name: str, out_dir: Path, rumoca: Path | None = None, rewrit
         package = root / spec.package_dir.relative_to(REPO)
         shutil.copytree(spec.package_dir, package)
         rewrite(package)
-        copy = FmuSpec(spec.name, spec.model, package / spec.source.name, spec.fmi, integrator=spec.integrator,
-                       libraries=spec.libraries)
+        copy = dataclasses.replace(spec, source=package / spec.source.name)
         saved, REPO = REPO, root          # source hashes and paths are relative to the repository
         try:
             return build(copy, out_dir, rumoca, fmi, ("linux64",), skip_patches=skip)

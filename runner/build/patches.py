@@ -63,6 +63,7 @@ class Target:
     flat: dict
     patch: str = ""
     integrator: str = INTEGRATORS[0]
+    interpolate_inputs: bool = False
     texts: dict[str, str] = field(default_factory=dict)
     root: ET.Element | None = None
 
@@ -982,6 +983,50 @@ def _chebyshev_steps(t: Target) -> None:
     t.append_fragment("rkc.c", DEFAULT_TOLERANCE=repr(float(default)) if default else found[0])
 
 
+# ---------------------------------------------------------------------------------------------
+# input-ramps: fmi2SetRealInputDerivatives, canInterpolateInputs (csrc/fmi2/ramps.c)
+# ---------------------------------------------------------------------------------------------
+def _input_ramps(t: Target) -> None:
+    """With interpolate_inputs = true (fmus/manifest.toml): the first derivatives of the Real
+    inputs a master sets hold over the next fmi2DoStep (inputs ramped, not held)."""
+    if not t.interpolate_inputs:
+        return
+    s = "fmi2"
+    inputs = [v for v in t.root.iter("ScalarVariable") if v.get("causality") == "input" and v.find("Real") is not None]
+    if not inputs:
+        raise t._fail(MODEL_C, "interpolate_inputs = true, but the model has no Real inputs")
+    t.replace(MODEL_H, "KxEnvironment kx; } ModelInstance;",
+              f"size_t kx_ramps; size_t kx_ramp_index[{len(inputs)}]; double kx_ramp_rate[{len(inputs)}]; "
+              f"double kx_ramp_base[{len(inputs)}]; double kx_ramp_start; bool kx_ramping; "
+              "/* kaxan-build input-ramps */\nKxEnvironment kx; } ModelInstance;")
+    t.replace(MODEL_C, "m->tolerance=0.0; m->rmc_cs_substep=0.0;",
+              "m->tolerance=0.0; m->rmc_cs_substep=0.0; m->kx_ramps=0; m->kx_ramping=false;")
+    # every evaluation and settle inside a step sees the inputs at its own time
+    t.replace(MODEL_C, '/* kaxan-build patch "settle-cache" (csrc/common/cache.c) */\n',
+              '/* kaxan-build patch "input-ramps" (csrc/fmi2/ramps.c) */\n'
+              "static void kx_ramp_inputs(ModelInstance* m);\n"
+              "static void kx_ramp_begin(ModelInstance* m, double current);\n"
+              "static void kx_ramp_end(ModelInstance* m, bool done);\n"
+              f"static {s}Status kx_set_ramps({s}Component c, const {s}ValueReference vr[], size_t nvr, "
+              f"const {s}Integer order[], const {s}Real value[]);\n"
+              '/* kaxan-build patch "settle-cache" (csrc/common/cache.c) */\n')
+    for head in (f"static {s}Status settle_values(ModelInstance* m) {{\n",
+                 f"static {s}Status evaluate_derivatives(ModelInstance* m) {{\n"):
+        t.replace(MODEL_C, head, head + "    kx_ramp_inputs(m);   /* input-ramps */\n")
+    t.sub(MODEL_C, rf"^(    {s}Status advanced = \w+\(m, current, step\);.*\n)",
+          r"    kx_ramp_begin(m, current);   /* input-ramps */\n\1"
+          r"    kx_ramp_end(m, advanced == fmi2OK || advanced == fmi2Warning);\n")
+    t.sub(MODEL_C, rf"^static {s}Status kx_rumoca_{s}SetRealInputDerivatives\(([^)]*)\) \{{.*\}}$",
+          f"static {s}Status kx_rumoca_{s}SetRealInputDerivatives(\\1) {{ return kx_set_ramps(c, vr, nvr, order, value); }}")
+    # a derivative changes nothing at the step's start: the derivative it starts from stays
+    t.replace(MODEL_C, f"    if (kx_m) kx_invalidate(kx_m, false);   /* settle-cache */\n"
+                       f"    const {s}Status kx_status = kx_rumoca_{s}SetRealInputDerivatives(",
+              f"    if (kx_m) kx_invalidate(kx_m, true);   /* settle-cache; input-ramps: the start derivative stays */\n"
+              f"    const {s}Status kx_status = kx_rumoca_{s}SetRealInputDerivatives(")
+    t.root.find("CoSimulation").set("canInterpolateInputs", "true")
+    t.append_fragment("ramps.c", RAMPS_MAX=str(len(inputs)))
+
+
 @dataclass(frozen=True)
 class Patch:
     """One post-processing patch: name, FMI versions, what it does, and its note for rumoca."""
@@ -1037,6 +1082,10 @@ PATCHES: list[Patch] = [
           "integrator = \"rkc\": doStep's substeps by Runge-Kutta-Chebyshev, stable far out on the "
           "real axis (a model whose stiffness is damping)",
           _chebyshev_steps),
+    Patch("input-ramps", (FMI2,),
+          "interpolate_inputs = true: fmi2SetRealInputDerivatives, the inputs ramped over the next "
+          "step (canInterpolateInputs)",
+          _input_ramps),
 ]
 
 
@@ -1044,14 +1093,15 @@ def patch_names() -> list[str]:
     return [p.name for p in PATCHES]
 
 
-def apply_patches(fmu_dir: Path, fmi: str, flat: dict, skip=(), integrator: str = INTEGRATORS[0]) -> list[str]:
+def apply_patches(fmu_dir: Path, fmi: str, flat: dict, skip=(), integrator: str = INTEGRATORS[0],
+                  interpolate_inputs: bool = False) -> list[str]:
     """Apply every patch for this FMI version to the unpacked FMU, except those named in
-    ``skip``; ``integrator``: the manifest's (a patch may apply to one of them only);
+    ``skip``; ``integrator``, ``interpolate_inputs``: the manifest's (a patch may apply to one of them only);
     returns the names applied."""
     unknown = set(skip) - set(patch_names())
     if unknown:
         raise PatchError(f"unknown patch(es) {', '.join(sorted(unknown))} (known: {', '.join(patch_names())})")
-    target = Target(fmu_dir, fmi, flat, integrator=integrator)
+    target = Target(fmu_dir, fmi, flat, integrator=integrator, interpolate_inputs=interpolate_inputs)
     target.fixed_parameters = []
     applied = []
     for patch in PATCHES:

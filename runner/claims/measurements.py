@@ -292,6 +292,31 @@ def libcosim_vs_master(fmu: Path) -> dict:
             "vehicle_x": worst["vehicle.x"][0]}
 
 
+# -- the tethered system against its converged trajectory (README, kaxan bench system_*) --------
+@functools.lru_cache(maxsize=1)
+def tethered_system(fmu: Path) -> dict:
+    """systems/kaxan-tether.xml's full-ahead manoeuvre: kaxan bench system_trajectory's figures
+    (30 s; positions in mm, tensions in N), and the tether's model evaluations per 10 ms step
+    over the first 10 s under Gauss-Seidel with its inputs ramped and held."""
+    from ..bench import system as system_bench
+    from ..bench.fmu import _evaluation_counts
+    from ..fmi.system import CoSimulation, load_system
+
+    figures = {k: v for k, (v, _) in system_bench.system_trajectory(30.0).items()}
+    for key in list(figures):
+        if key.endswith("_position_m"):
+            figures[key[:-2] + "_mm"] = 1e3 * figures[key]
+    for name, interpolate in (("ramped", True), ("held", False)):
+        with CoSimulation(load_system(system_bench.SYSTEM), coupling="gauss-seidel",
+                          start_values=system_bench.MANOEUVRE, interpolate_inputs=interpolate) as sim:
+            tether = sim.sessions["tether"]
+            before = _evaluation_counts(tether)[1]
+            for _ in range(1000):
+                sim.step()
+            figures[f"{name}_evaluations"] = (_evaluation_counts(tether)[1] - before) / 1000
+    return figures
+
+
 # -- the thesis' PIDs as a controller FMU against the built-in holds (fmus/KaxanAutopilot.md) ----
 @functools.lru_cache(maxsize=2)
 def autopilot_test_mode(fmu: Path) -> dict:

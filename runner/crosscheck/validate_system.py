@@ -114,8 +114,10 @@ def run_master(system, variables: list[Variable], steps: int, start_values: dict
 
     labels = [v.label for v in variables]
     rows = []
+    # inputs held over a step (no ramps into an FMU that can interpolate them): what the tools do
     with CoSimulation(system, coupling=coupling, default_tolerance=False, match_initial=False,
-                      start_values=start_values, initial_exchange=initial_exchange) as sim:
+                      start_values=start_values, initial_exchange=initial_exchange,
+                      interpolate_inputs=False) as sim:
         read = sim.reader(labels)
         rows.append(read())
         if not after_exchange:

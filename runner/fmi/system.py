@@ -309,6 +309,10 @@ class CoSimulation:
     ``initial_exchange``  False: the connected inputs start at 0.0 instead of the connected
                   outputs' initial values (FMPy's ``simulate_ssp`` does this; ``kaxan validate``
                   compares it with the same rule)
+    ``interpolate_inputs``  Gauss-Seidel only: an FMU that declares canInterpolateInputs (the
+                  tether) gets the inputs from a simulator stepped before it as a ramp over the
+                  step (fmi2SetRealInputDerivatives), not held from its start (False: held, as
+                  libcosim, Ecos and FMPy's SSP master do)
     Other keyword arguments (``tolerance``, ``default_tolerance``, ``validate``) go to every
     :class:`FMUSession`.
     """
@@ -316,11 +320,12 @@ class CoSimulation:
     def __init__(self, system: SystemStructure, coupling: str = "jacobi",
                  step_size: float | None = None, start_values: dict | None = None,
                  required=None, match_initial: bool = True, initialize: bool = True,
-                 initial_exchange: bool = True, **session_options):
+                 initial_exchange: bool = True, interpolate_inputs: bool = True, **session_options):
         if coupling not in COUPLINGS:
             raise ValueError(f"coupling must be one of {', '.join(COUPLINGS)}, not {coupling!r}")
         self.system = system
         self.coupling = coupling
+        self.interpolate_inputs = interpolate_inputs and coupling == "gauss-seidel"
         self.step_size = step_size or system.step_size
         self.primary = system.simulators[0].name
         self.sessions: dict[str, FMUSession] = {}
@@ -410,6 +415,7 @@ class CoSimulation:
         # per target simulator and source simulator: one transfer (get into a buffer, set from
         # it: FMUSession.transfer) of all the connections between them
         self._transfers = []      # (target simulator, [transfer per source simulator])
+        self._sources: dict[str, tuple[str, ...]] = {}     # target -> its transfers' source simulators
         for target, conns in by_target.items():
             by_source: dict[str, list[Connection]] = {}
             for c in conns:
@@ -418,11 +424,23 @@ class CoSimulation:
                                                  [c.target[1] for c in group])
                      for src, group in by_source.items()]
             self._transfers.append((target, moves))
+            self._sources[target] = tuple(by_source)
         self._order = [s.name for s in self.system.simulators]
         moves_into = {target: moves for target, moves in self._transfers}
-        # Gauss-Seidel's step: each simulator's inputs moved in, then its step, in file order
-        self._gauss_seidel = [(sim, tuple(moves_into.get(sim, ())), self.sessions[sim].step)
-                              for sim in self._order]
+        # Gauss-Seidel's step: each simulator's inputs moved in, then its step, in file order.
+        # Inputs from a simulator that has already stepped, into one that interpolates its
+        # inputs (canInterpolateInputs), are ramped from their values at t to the source's at
+        # t + h (move.ramp) instead of jumping to them at t
+        self._gauss_seidel = []
+        for position, sim in enumerate(self._order):
+            before = set(self._order[:position])
+            held, ramped = [], []
+            for move, source in zip(moves_into.get(sim, ()), self._sources.get(sim, ())):
+                if self.interpolate_inputs and source in before and move.ramp is not None:
+                    ramped.append(move.ramp)
+                else:
+                    held.append(move)
+            self._gauss_seidel.append((sim, tuple(held), tuple(ramped), self.sessions[sim].step))
 
     def _exchange(self, target: str | None = None) -> None:
         """Connected inputs from the outputs now. All targets (Jacobi): every output is read
@@ -539,9 +557,11 @@ class CoSimulation:
                     self.observer(self)
                 self._exchange()
             else:
-                for sim, moves, advance in self._gauss_seidel:
+                for sim, moves, ramps, advance in self._gauss_seidel:
                     for move in moves:
                         move()
+                    for ramp in ramps:
+                        ramp(h)
                     advance(h)
                 self.time = self.sessions[self.primary].time
                 if self.observer is not None:
