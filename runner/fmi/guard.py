@@ -5,8 +5,9 @@ Usage::
     guard = StateGuard(OUTPUTS)                 # limits of KAXAN_LIMITS for these names
     problem = guard.check(values)               # None, or "p = 1.2e+03 rad/s beyond +-100"
 
-The check is a few passes over the values in C (``sum``, then ``max``/``min`` per limit), about 1 us,
-so the runner makes it after every step.  NaN and infinity always fail it.
+The check is two passes over the values in C (``sum``, then the largest |value| / limit; only
+near or beyond a limit ``max``/``min`` per limit), about 1 us, so the runner makes it after
+every step.  NaN and infinity always fail it.
 
 The limits (:data:`KAXAN_LIMITS`) are two or more orders of magnitude beyond anything the
 KAXAN ROV can do (about 1 m/s, a few deg/s, thrusters of +-5 V and tens of N): a state past
@@ -18,6 +19,8 @@ from __future__ import annotations
 
 import math
 import operator
+
+_NEARLY_ONE = 1.0 - 1e-12
 
 #: name -> (limit on |value|, unit)
 KAXAN_LIMITS: dict[str, tuple[float, str]] = {
@@ -51,10 +54,17 @@ class StateGuard:
                 groups.setdefault(lim, []).append(i)
         self._groups = tuple((operator.itemgetter(*idx) if len(idx) > 1 else _one(idx[0]), lim)
                              for lim, idx in groups.items())
+        #: |value| / limit of every value in one pass in C (a third of the groups' cost), below
+        #: 1 - 1e-12: the quotients' rounding (an ulp or two) cannot pass a value beyond its
+        #: limit; one that close to it is left to the exact comparisons
+        self._inverse = tuple(0.0 if lim == math.inf else 1.0 / lim for lim in self.limits)
+        self._mul = operator.mul
 
     def check(self, values) -> str | None:
         """None when every |value| <= its limit (and is finite); else what is wrong."""
         if math.isfinite(sum(values)):
+            if max(map(abs, map(self._mul, values, self._inverse)), default=0.0) < _NEARLY_ONE:
+                return None
             for group, lim in self._groups:
                 g = group(values)
                 if max(g) > lim or min(g) < -lim:
