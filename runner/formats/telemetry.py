@@ -180,6 +180,8 @@ class TelemetryWriter:
             layout.append(("n", first, self._n_numbers))
         self._layout = layout
         self._simple = [p[0] for p in layout] in (["n"], ["n", "t"])   # the loop's rows: one join
+        # the loop's rows with a tether's or the sensors' columns after the event: two runs
+        self._split = layout[0][2] if [p[0] for p in layout] == ["n", "t", "n"] else None
         self._pending: list[bytes] = []      # the cells of the rows not yet written, in order
         if append is not None:
             names, header_bytes, _ = _header(self.path)
@@ -227,6 +229,10 @@ class TelemetryWriter:
         if self._simple:
             self._pending += (self._cells(numbers), b"," if texts else b"",
                               _text_cell(texts[0]) if texts else b"", b"\n")
+        elif self._split is not None:
+            k = self._split
+            self._pending += (self._cells(numbers[:k]), b",", _text_cell(texts[0]) if texts else b"", b",",
+                              self._cells(numbers[k:]), b"\n")
         else:
             self._pending += (b",".join(self._cells(numbers[p[1]:p[2]]) if p[0] == "n" else _text_cell(texts[p[1]])
                                         for p in self._layout), b"\n")
