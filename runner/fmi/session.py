@@ -640,7 +640,18 @@ class FMUSession:
                           convert[kind]))
         real_pick = next((p[4] for p in parts if p[0] == fname["Real"]), None)
         isfinite = math.isfinite
-        cfunc, failed = self._cfunc, self._call_exception
+        failed = self._call_exception
+        # the raw calls with their arguments bound (functools.partial: no Python frame, no
+        # argument conversion), made again when the FMU is instantiated anew
+        bound: list = [None, ()]             # the _cfuncs they were made for, (call, array, pick, conv, name)
+
+        def bind() -> None:
+            calls = []
+            for func, vr_array, n, array, pick, conv in parts:
+                count = ctypes.c_size_t(n)
+                args = (vr_array, count, array, count) if fmi3 else (vr_array, count, array)
+                calls.append((partial(self._raw(func), self._instance(), *args), array, pick, conv, func))
+            bound[0], bound[1] = self._cfuncs, tuple(calls)
 
         def set_values(values) -> None:
             if check_finite and real_pick is not None:
@@ -649,8 +660,9 @@ class FMUSession:
                     bad = [f"{n} = {v}" for n, v in zip(names, values)
                            if isinstance(v, float) and not isfinite(v)]
                     raise ValueError(f"refusing non-finite input {', '.join(bad)}")
-            comp = self._fmu.component
-            for func, vr_array, n, array, pick, conv in parts:
+            if bound[0] is not self._cfuncs:
+                bind()
+            for call, array, pick, conv, func in bound[1]:
                 vals = pick(values)
                 if conv is None:
                     array[:] = vals
@@ -659,8 +671,7 @@ class FMUSession:
                         array[:] = vals              # bools and ints go in as they are
                     except TypeError:
                         array[:] = [conv(v) for v in vals]
-                call = self._cfuncs.get(func) or cfunc(func)     # (a dict look-up: the hot path)
-                status = call(comp, vr_array, n, array, n) if fmi3 else call(comp, vr_array, n, array)
+                status = call()
                 if status > _WARNING:
                     raise failed(func, status)
 
@@ -677,13 +688,15 @@ class FMUSession:
         """
         vr_array, buf, k = self._real_buffer(names, "reader")
         fname = "fmi3GetFloat64" if self.fmi == 3 else "fmi2GetReal"
-        fmi3 = self.fmi == 3
-        cfunc, failed = self._cfunc, self._call_exception
+        count = ctypes.c_size_t(k)
+        args = (vr_array, count, buf, count) if self.fmi == 3 else (vr_array, count, buf)
+        failed = self._call_exception
+        bound = [None, None]        # the _cfuncs it was made for, the raw call with its arguments
 
         def get() -> None:
-            call = self._cfuncs.get(fname) or cfunc(fname)
-            status = (call(self._fmu.component, vr_array, k, buf, k) if fmi3
-                      else call(self._fmu.component, vr_array, k, buf))
+            if bound[0] is not self._cfuncs:
+                bound[0], bound[1] = self._cfuncs, partial(self._raw(fname), self._instance(), *args)
+            status = bound[1]()
             if status > _WARNING:
                 raise failed(fname, status)
 
