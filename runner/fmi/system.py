@@ -26,7 +26,10 @@ in ``h``:
   every output read right after the step and before any input is set (an FMU with direct
   feedthrough, the tether's end force, passes on the value of the step it took);
 * ``gauss-seidel``: the FMUs step one after the other in the file's order, each with the
-  newest outputs of those before it (t + h) and of the others (t).
+  newest outputs of those before it (t + h) and of the others (t). An FMU that declares
+  ``canInterpolateInputs`` (the tether) gets those before it as a ramp over its step instead,
+  from where its inputs are (their values at t) to theirs at t + h
+  (``fmi2SetRealInputDerivatives``; ``interpolate_inputs=False`` holds them).
 
 A connected input NAME whose FMU has a parameter NAME0 (the tether's ``rov_x0`` ..: its
 vehicle end at t = 0) starts at the connected output's initial value (``match_initial``), so
