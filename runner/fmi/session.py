@@ -770,42 +770,37 @@ class FMUSession:
 
         move.fetch, move.deliver = fetch, deliver     # apart: every fetch before any delivery
         move.zero = zero
-        move.ramp = self._ramp(target, get, get_args, buf, target_vrs, k) if target.can_interpolate_inputs else None
+        move.ramp = self._ramp(target, fetch, buf, target_vrs, k) if target.can_interpolate_inputs else None
         return move
 
-    def _ramp(self, target: "FMUSession", get: str, get_args: tuple, buf, target_vrs, k: int):
+    def _ramp(self, target: "FMUSession", fetch, buf, target_vrs, k: int):
         """``move.ramp(h)``: the inputs go from where the target holds them now (the end of its
         last step) to this FMU's outputs now over the target's next step of ``h``
         (fmi2SetRealInputDerivatives; the target declares canInterpolateInputs): a Gauss-Seidel
         master that stepped this FMU first hands the target the ramp between the two ends of
         the step instead of a jump at its start. No input is set: the target's own end values
-        are the ramp's start, so the inputs are continuous from step to step."""
+        are the ramp's start, so the inputs are continuous from step to step. ``fetch``: the
+        transfer's half that reads this FMU's outputs into ``buf``."""
         held = (ctypes.c_double * k)()
         rates = (ctypes.c_double * k)()
         orders = (ctypes.c_int * k)(*([1] * k))
         count = ctypes.c_size_t(k)
-        bound = [None, None, None, None, None]   # source's _cfuncs, target's _cfuncs, get, read back, derivatives
-
-        def bind() -> None:
-            bound[0], bound[1] = self._cfuncs, target._cfuncs
-            bound[2] = partial(self._raw(get), self._instance(), *get_args)
-            bound[3] = partial(target._raw("fmi2GetReal"), target._instance(), target_vrs, count, held)
-            bound[4] = partial(target._raw("fmi2SetRealInputDerivatives"), target._instance(), target_vrs, count,
-                               orders, rates)
+        bound = [None, None, None]     # target's _cfuncs, its inputs read back, their derivatives set
 
         def ramp(h: float) -> None:
-            if bound[0] is not self._cfuncs or bound[1] is not target._cfuncs:
-                bind()
-            status = bound[2]()
-            if status > _WARNING:
-                raise self._call_exception(get, status)
-            status = bound[3]()
+            if bound[0] is not target._cfuncs:
+                bound[0], instance = target._cfuncs, target._instance()
+                bound[1] = partial(target._raw("fmi2GetReal"), instance, target_vrs, count, held)
+                bound[2] = partial(target._raw("fmi2SetRealInputDerivatives"), instance, target_vrs, count,
+                                   orders, rates)
+            fetch()
+            status = bound[1]()
             if status > _WARNING:
                 raise target._call_exception("fmi2GetReal", status)
             inverse = 1.0 / h
             for i in range(k):
                 rates[i] = (buf[i] - held[i]) * inverse
-            status = bound[4]()
+            status = bound[2]()
             if status > _WARNING:
                 raise target._call_exception("fmi2SetRealInputDerivatives", status)
 
