@@ -123,3 +123,32 @@ def start_child(process) -> None:
         process.start()
     finally:
         signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+
+
+
+def result_of_child(process, results, timeout: float):
+    """Start the multiprocessing ``process`` (:func:`start_child`) and wait for the one result it
+    puts on the queue ``results``: (the result or None, whether it was still running after
+    ``timeout`` s). The queue is read before the child is joined (its feeder cannot finish a
+    large result into a full pipe); a child still running at the end, or when this process is
+    interrupted (the child does not get SIGINT), is killed."""
+    import queue as queues
+    import time
+
+    deadline = time.monotonic() + timeout
+    result = None
+    try:
+        start_child(process)
+        while result is None and time.monotonic() < deadline:
+            try:
+                result = results.get(timeout=0.5)
+            except queues.Empty:
+                if not process.is_alive():
+                    break
+        process.join(timeout=10)
+        timed_out = process.is_alive()
+    finally:
+        if process.is_alive():
+            process.kill()
+            process.join()
+    return result, timed_out

@@ -25,11 +25,9 @@ of the connected output, which is compared), not at the instant libcosim's obser
 from __future__ import annotations
 
 import multiprocessing
-import queue as queues
 import tempfile
-import time
 
-from ..common.osutil import redirected_output, start_child
+from ..common.osutil import redirected_output, result_of_child
 
 TIMEOUT = 600.0
 #: the name of the parameter set every component binds (kaxan.runner.fmi.ssp.PARAMETER_SET)
@@ -58,21 +56,7 @@ def run(tool: str, ssp_path: str, outputs: list[tuple[str, str, str]], steps: in
     context = multiprocessing.get_context("spawn")
     result_queue = context.Queue()
     child = context.Process(target=_child, args=(tool, ssp_path, outputs, steps, step_size, result_queue))
-    deadline = time.monotonic() + TIMEOUT
-    result = None
-    try:
-        start_child(child)
-        while result is None and time.monotonic() < deadline:
-            try:
-                result = result_queue.get(timeout=0.5)
-            except queues.Empty:
-                if not child.is_alive():
-                    break
-        child.join(timeout=10)
-    finally:
-        if child.is_alive():          # the timeout, or this process interrupted (the child does not get SIGINT)
-            child.kill()
-            child.join()
+    result, _ = result_of_child(child, result_queue, TIMEOUT)
     if result is None:
         problems.append(f"{tool}: the tool crashed (exit code {child.exitcode}) or did not finish "
                         f"{steps} steps within {TIMEOUT:g} s")

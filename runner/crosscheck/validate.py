@@ -39,7 +39,7 @@ from pathlib import Path
 from ..common.cliargs import input_path, integer, number
 from ..common.config import regular_file
 from ..common.errors import InputError
-from ..common.osutil import redirected_output, start_child, temporary_folder
+from ..common.osutil import redirected_output, result_of_child, temporary_folder
 from ..common.paths import CHECKOUT
 
 DEFAULT_STEPS = 100
@@ -209,22 +209,15 @@ def run_libcosim(path: Path, model_description, step_size: float, steps: int,
     with temporary_folder("kaxan-libcosim-") as scratch:
         child = context.Process(target=_libcosim_child,
                                 args=(str(path), outputs, step_size, steps, queue, starts, scratch))
-        try:
-            start_child(child)
-            child.join(timeout=600)
-            timed_out = child.is_alive()
-        finally:
-            if child.is_alive():          # the timeout, or this process interrupted
-                child.kill()
-                child.join(timeout=10)
+        result, timed_out = result_of_child(child, queue, 600.0)
     if timed_out:
         report.problems.append("libcosim: did not finish within 600 s")
         return
-    if child.exitcode != 0 or queue.empty():
+    if child.exitcode != 0 or result is None:
         report.problems.append(f"libcosim: the importer crashed (exit code {child.exitcode}) "
                                "while loading or stepping the FMU")
         return
-    problems, outputs = queue.get()
+    problems, outputs = result
     report.problems.extend(problems)
     report.cosim_outputs = outputs
     if outputs:

@@ -32,11 +32,10 @@ from __future__ import annotations
 import math
 import multiprocessing
 import tempfile
-import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..common.osutil import redirected_output, start_child, temporary_folder
+from ..common.osutil import redirected_output, result_of_child, temporary_folder
 
 #: tol = 10^-6 (rumoca's default when toleranceDefined = false) times 100: see the module docstring
 RTOL = 1e-4
@@ -139,30 +138,10 @@ def run_libcosim(system, variables: list[Variable], steps: int, start_values: di
     child = context.Process(target=_libcosim_child,
                             args=(str(path or system.path), [(v.simulator, v.name, v.label) for v in variables],
                                   steps, starts, queue))
-    import queue as queues
-
-    # read before joining: the child's queue feeder cannot finish a large result into a full pipe
-    deadline = time.monotonic() + LIBCOSIM_TIMEOUT
-    result = None
-    timed_out = False
-    try:
-        start_child(child)
-        while result is None and time.monotonic() < deadline:
-            try:
-                result = queue.get(timeout=0.5)
-            except queues.Empty:
-                if not child.is_alive():
-                    break
-        child.join(timeout=10)
-        timed_out = child.is_alive()
-    finally:
-        if child.is_alive():          # the timeout, or this process interrupted (the child does not get SIGINT)
-            child.kill()
-            child.join()
-    if timed_out:
-        if result is None:
-            report.problems.append(f"libcosim: did not finish {steps} steps within {LIBCOSIM_TIMEOUT:g} s")
-            return None
+    result, timed_out = result_of_child(child, queue, LIBCOSIM_TIMEOUT)
+    if timed_out and result is None:
+        report.problems.append(f"libcosim: did not finish {steps} steps within {LIBCOSIM_TIMEOUT:g} s")
+        return None
     if result is None:
         report.problems.append(f"libcosim: the importer crashed (exit code {child.exitcode}) "
                                "while loading or stepping the system")
