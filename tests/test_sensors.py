@@ -76,6 +76,21 @@ def test_the_same_seed_and_step_give_the_same_noise_a_rewind_reads_it_again():
     assert not np.allclose(a[:, 0], c[:, 0])
 
 
+def test_the_noise_of_step_k_is_row_k_of_its_blocks_seeded_draws():
+    """The noise's definition (training/sensors.py): steps come in blocks of 4096, block b draws
+    standard_normal((4096, 6)) from default_rng([seed, b]); the depth reading of step k is
+    z + bias + noise * row k % 4096, column 0.  Steps on both sides of the chunk and block
+    boundaries, in order and jumping back (a rewind), against those draws made here."""
+    cfg = SensorConfig(seed=11)
+    cfg.specs["depth"].noise, cfg.specs["depth"].bias = 0.05, 0.3
+    suite = SensorSuite(cfg, H, NAMES)
+    out = truth(z=5.0, altitude=10.0)
+    draws = {b: np.random.default_rng([11, b]).standard_normal((4096, 6)) for b in (0, 1, 2)}
+    for k in (0, 1, 255, 256, 257, 4095, 4096, 4351, 4352, 8200, 300, 0, 4097):
+        suite.update(k * H, out)
+        assert suite.values[0] == 5.0 + 0.3 + 0.05 * draws[k // 4096][k % 4096, 0], k
+
+
 def test_a_dropout_loses_that_share_of_the_samples():
     cfg = SensorConfig()
     cfg.specs["depth"].dropout = 0.2

@@ -38,6 +38,8 @@ from ..formats.sensors import COLUMNS, FLAG_HUD, SENSORS, VALID_BITS, SensorConf
 
 _BLOCK_BITS = 12
 BLOCK = 1 << _BLOCK_BITS         # steps of noise drawn at a time
+_CHUNK_BITS = 8                  # ... handed to the step as Python floats this many at a time
+_CHUNK = 1 << _CHUNK_BITS        # (a 10 s run used to convert 41 s of it: 2 ms, 2 us a step)
 MESSAGE_PERIOD = 0.1             # s of simulated time between two sensor datagrams
 _NAN = math.nan
 #: the true state each sensor stands in for, as a controller reads it (README "Controllers")
@@ -60,8 +62,9 @@ class SensorSuite:
         names = list(output_names)
         self._has_altitude = "altitude" in names
         self._index = [names.index(n) if n in names else -1 for n in _TRUTH]
-        self._block = -1
-        self._normal: list = []
+        self._block = self._chunk = -1
+        self._block_normal = self._block_uniform = None     # the block's draws (numpy)
+        self._normal: list = []                             # ... this chunk's rows of them
         self._uniform: list = []
         self.values = [_NAN] * 6                        # depth, heading, altitude, u, v, w (NaN: none)
         self.held_values = [0.0] * 6                    # the last good reading of each
@@ -141,11 +144,19 @@ class SensorSuite:
         return self.held_values[CONTROLLER_SOURCES[source][1]]
 
     # -- the noise ----------------------------------------------------------------------------
-    def _load(self, block: int) -> None:
-        rng = np.random.default_rng([self.config.seed, block])
-        self._normal = rng.standard_normal((BLOCK, 6)).tolist()
-        self._uniform = rng.random((BLOCK, 4)).tolist()
-        self._block = block
+    def _load(self, chunk: int) -> None:
+        """The noise of steps chunk * _CHUNK ... as lists; its block drawn first if it is new
+        (the draws are the block's whatever the chunk: one seeded generator per block)."""
+        block = chunk >> (_BLOCK_BITS - _CHUNK_BITS)
+        if block != self._block:
+            rng = np.random.default_rng([self.config.seed, block])
+            self._block_normal = rng.standard_normal((BLOCK, 6))
+            self._block_uniform = rng.random((BLOCK, 4))
+            self._block = block
+        first = (chunk << _CHUNK_BITS) & (BLOCK - 1)
+        self._normal = self._block_normal[first:first + _CHUNK].tolist()
+        self._uniform = self._block_uniform[first:first + _CHUNK].tolist()
+        self._chunk = chunk
 
     # -- one step -----------------------------------------------------------------------------
     def _prepare(self) -> None:
@@ -163,9 +174,9 @@ class SensorSuite:
         """The readings at time t from the outputs ``out`` (in ``output_names`` order)."""
         self.t = t
         k = int(t / self.h + 0.5)
-        block, i = k >> _BLOCK_BITS, k & (BLOCK - 1)
-        if block != self._block:
-            self._load(block)
+        chunk, i = k >> _CHUNK_BITS, k & (_CHUNK - 1)
+        if chunk != self._chunk:
+            self._load(chunk)
         n = self._normal[i]
         z, psi, alt, uu, vv, ww, phi, theta = self._pick(out)
         if alt is None:
@@ -201,7 +212,7 @@ class SensorSuite:
     def _degrade(self, t: float, values: list) -> int:
         """Sample rates, dropouts, failures and frozen sensors on this step's readings."""
         specs, valid = self.config.specs, 0
-        u = self._uniform[int(t / self.h + 0.5) & (BLOCK - 1)]
+        u = self._uniform[int(t / self.h + 0.5) & (_CHUNK - 1)]      # (update loaded its chunk)
         for j, (name, first, last) in enumerate(_SLOTS):
             s = specs[name]
             if s.rate and not self._sampled(name, t, s):
