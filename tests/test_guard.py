@@ -46,3 +46,24 @@ def test_guard_names_the_value_beyond_its_limit():
     assert guard.check((1.0, 0.0, 0.0)) is None               # a tuple as well as a list
     single = StateGuard(("u",))
     assert single.check([99.0]) is None and single.check([-100.5]) is not None
+
+
+def test_a_block_of_states_fails_at_its_first_failing_row():
+    """first_failing (the live loop's blocks of steps) names the first row the rule fails, with
+    check's words for it; None when every row holds."""
+    names = OUTPUTS + ("unlimited",)
+    guard = StateGuard(names)
+    rng = random.Random(11)
+    specials = [math.nan, math.inf, -math.inf, 1e308]
+    for trial in range(300):
+        rows = [[rng.uniform(-1.0, 1.0) for _ in names] for _ in range(rng.randrange(1, 70))]
+        for _ in range(rng.choice((0, 1, 3))):
+            row, i = rng.randrange(len(rows)), rng.randrange(len(names))
+            lim = KAXAN_LIMITS.get(names[i], (1e300, ""))[0]
+            rows[row][i] = rng.choice(specials + [lim, -lim, math.nextafter(lim, math.inf)])
+        failing = [k for k, values in enumerate(rows) if not rule_holds(names, values)]
+        got = guard.first_failing(rows)
+        if not failing:
+            assert got is None
+        else:
+            assert got == (failing[0], guard.check(rows[failing[0]])) and got[1]

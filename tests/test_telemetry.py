@@ -67,6 +67,47 @@ def test_rows_with_nan_only_and_with_infinity_read_back(tmp_path):
     assert "null" not in p.read_text()
 
 
+def test_rows_formatted_together_read_back_exactly(tmp_path):
+    """The loop's rows (numbers, the event cell, and for the sensors' or a tether's columns more
+    numbers after it) are formatted together when they go to the OS: Python's csv module reads
+    back every value exactly (NaN an empty cell, infinity 'inf', integers without a point) and
+    every event (commas, quotes), with finite, NaN-only and infinite rows mixed, across flushes
+    of every size."""
+    import csv
+    import random
+
+    rng = random.Random(3)
+    specials = [math.nan, math.inf, -math.inf, -0.0, 1e-300, 2.5e17]
+    for after in (0, 3):                    # the simple layout, and numbers after the event
+        columns = ("time", "a", "b", "event") + tuple(f"s{i}" for i in range(after))
+        rows = []
+        for k in range(400):
+            numbers = [0.01 * k, rng.uniform(-1, 1), rng.randrange(-3, 4)] + [rng.random() for _ in range(after)]
+            if rng.random() < 0.2:
+                numbers[rng.choice([1] + list(range(3, 3 + after)))] = rng.choice(specials)
+            text = rng.choice(["", "", "", "gate 1, passed", 'say "hi"', "contact: seabed"])
+            rows.append((tuple(numbers), text))
+        p = tmp_path / f"rows{after}.csv"
+        with TelemetryWriter(p, columns=columns, flush_rows=rng.choice((1, 7, 100))) as tel:
+            for numbers, text in rows:
+                tel.write_numbers(numbers, (text,))
+                if rng.random() < 0.02:
+                    tel.flush()
+        with open(p, newline="") as f:
+            read = list(csv.reader(f))
+        assert tuple(read[0]) == columns and len(read) == len(rows) + 1
+        for (numbers, text), cells in zip(rows, read[1:]):
+            assert cells[3] == text
+            values = cells[:3] + cells[4:]
+            for v, c in zip(numbers, values):
+                if isinstance(v, int):
+                    assert c == str(v)
+                elif math.isnan(v):
+                    assert c == ""
+                else:
+                    assert float(c) == v and math.copysign(1, float(c)) == math.copysign(1, v), (c, v)
+
+
 def test_truncated_last_line_is_ignored(tmp_path):
     p = tmp_path / "run.csv"
     with TelemetryWriter(p, columns=("t", "x")) as tel:

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 import operator
+import sys
 
 _NEARLY_ONE = 1.0 - 1e-12
 
@@ -59,6 +60,7 @@ class StateGuard:
         #: limit; one that close to it is left to the exact comparisons
         self._inverse = tuple(0.0 if lim == math.inf else 1.0 / lim for lim in self.limits)
         self._mul = operator.mul
+        self._limit_array = None          # first_failing's limits (numpy, made at its first call)
 
     def check(self, values) -> str | None:
         """None when every |value| <= its limit (and is finite); else what is wrong."""
@@ -82,6 +84,23 @@ class StateGuard:
             elif abs(v) > lim:
                 bad.append(f"{name} = {v:.3g} {unit} beyond +-{lim:g}".rstrip())
         return ", ".join(bad[:4]) + (f" (and {len(bad) - 4} more)" if len(bad) > 4 else "")
+
+
+    def first_failing(self, rows) -> tuple[int, str] | None:
+        """The first of ``rows`` (each as :meth:`check` takes it) that fails, with what is
+        wrong; None when all pass.  One pass in numpy over them all (the live loop's blocks of
+        steps): |value| <= limit fails NaN, and infinity too, an unlimited name being held to
+        the largest finite float."""
+        import numpy as np
+
+        if self._limit_array is None:
+            self._limit_array = np.array([min(lim, sys.float_info.max) for lim in self.limits])
+        values = np.asarray(rows, dtype=float)
+        good = np.less_equal(np.abs(values), self._limit_array).all(axis=1)
+        if good.all():
+            return None
+        i = int(np.argmin(good))
+        return i, self.check(rows[i])
 
 
 def _one(i: int):

@@ -56,6 +56,7 @@ import io
 import math
 import os
 import time
+from itertools import chain
 from pathlib import Path
 
 from ..common.config import regular_file
@@ -183,6 +184,9 @@ class TelemetryWriter:
         # the loop's rows with a tether's or the sensors' columns after the event: two runs
         self._split = layout[0][2] if [p[0] for p in layout] == ["n", "t", "n"] else None
         self._pending: list[bytes] = []      # the cells of the rows not yet written, in order
+        # the loop's rows (one text cell) not yet formatted, (numbers, text): formatted together
+        # when they go to the OS, one orjson run for them all (1 to 2 us a row less)
+        self._queued: list[tuple] = []
         if append is not None:
             names, header_bytes, _ = _header(self.path)
             if tuple(names) != self.columns:
@@ -226,13 +230,10 @@ class TelemetryWriter:
             raise TelemetryWriteError(self._failed)
         if not self.rows & 1023:                # the contract, checked now and then (it costs)
             self._check_types(numbers, texts)
-        if self._simple:
-            self._pending += (self._cells(numbers), b"," if texts else b"",
-                              _text_cell(texts[0]) if texts else b"", b"\n")
-        elif self._split is not None:
-            k = self._split
-            self._pending += (self._cells(numbers[:k]), b",", _text_cell(texts[0]) if texts else b"", b",",
-                              self._cells(numbers[k:]), b"\n")
+        if self._simple and texts or self._split is not None:
+            self._queued.append((numbers, texts[0]))
+        elif self._simple:
+            self._pending += (self._cells(numbers), b"\n")
         else:
             self._pending += (b",".join(self._cells(numbers[p[1]:p[2]]) if p[0] == "n" else _text_cell(texts[p[1]])
                                         for p in self._layout), b"\n")
@@ -249,6 +250,33 @@ class TelemetryWriter:
             raise TypeError(f"{self.path}: telemetry numbers must be int or float (booleans as 0/1), "
                             f"got {bad[0]!r}")
 
+    def _format_queued(self) -> None:
+        """The queued rows' bytes (:attr:`_queued`), the same as one by one."""
+        queued, self._queued = self._queued, []
+        k = self._split
+        texts = [text for _, text in queued]
+        cells = [b"," + _text_cell(text) if text else b"," for text in texts] if any(texts) else None
+        if k is None:                      # numbers, then the text cell
+            heads = self._cells_of_rows([numbers for numbers, _ in queued])
+            lines = (map(b",".join, zip(heads, [b""] * len(heads))) if cells is None else
+                     map(bytes.__add__, heads, cells))
+        else:                              # numbers, the text cell, numbers
+            heads = self._cells_of_rows([numbers[:k] for numbers, _ in queued])
+            tails = self._cells_of_rows([numbers[k:] for numbers, _ in queued])
+            lines = (map(b",,".join, zip(heads, tails)) if cells is None else
+                     map(b"".join, zip(heads, cells, [b","] * len(heads), tails)))
+        self._pending += (b"\n".join(lines), b"\n")
+
+    def _cells_of_rows(self, rows: list) -> list[bytes]:
+        """:meth:`_cells` of each of ``rows``, in one orjson run (NaN and infinity are both its
+        null: with an infinity among them, row by row)."""
+        data = self._dumps(rows)
+        if b"null" in data:
+            if any(map(math.isinf, chain.from_iterable(rows))):
+                return [self._cells(numbers) for numbers in rows]
+            data = data.replace(b"null", b"")
+        return data[2:-2].split(b"],[")
+
     def _cells(self, numbers) -> bytes:
         """``numbers`` as comma-separated CSV cells: exact digits, NaN an empty cell."""
         if math.isfinite(sum(numbers)):        # one pass; NaN and inf spoil the sum
@@ -260,6 +288,8 @@ class TelemetryWriter:
     # -- to the OS ----------------------------------------------------------------------
     def _send(self) -> None:
         self._last_flush = self.clock()
+        if self._queued:
+            self._format_queued()
         if not self._pending:
             return
         data = b"".join(self._pending)
@@ -297,7 +327,7 @@ class TelemetryWriter:
 
     def tick(self) -> None:
         """Without a new row: the rows go out if the flush interval is up (a paused run)."""
-        if self._pending and self.clock() - self._last_flush >= self.flush_interval:
+        if (self._pending or self._queued) and self.clock() - self._last_flush >= self.flush_interval:
             self._send()
 
     def flush(self) -> None:

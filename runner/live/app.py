@@ -92,6 +92,11 @@ DEFAULT_STREAM_RATE = 50.0    # Hz (a slower step rate: every step)
 #: thousands of datagrams a second, which no window draws (it shows 60 frames a second, three
 #: states behind); in real time the cap is never reached
 DEFAULT_STREAM_WALL_RATE = 200.0   # Hz
+#: an unpaced run (--speed 0) in which nothing outside the loop can act between two steps (no
+#: pad, keyboard, window, console or controller FMU; no tether) flies this many steps at a
+#: time: the FMU steps them, the guard checks them at once, then each is judged, recorded and
+#: streamed in order, as one by one (Simulator._fly_block)
+BLOCK_STEPS = 64
 
 
 @dataclass
@@ -115,6 +120,7 @@ class RunConfig:
     resume: dict | None = None            # a checkpoint (recovery.load_checkpoint) to go on from
     quiet: bool = False
     checkpoint_every: float | None = CHECKPOINT_EVERY   # None: no checkpoints, no rewind
+    block_steps: int = BLOCK_STEPS        # an unpaced run's steps at a time (1: one by one; Simulator.run)
 
 
 @dataclass
@@ -701,13 +707,16 @@ class Simulator:
             out = self.plant.step(self.h, self.operator.winch)
         problem = self.plant.guard.check(out)           # also NaN and infinity
         if problem:
-            said = getattr(self.session, "last_error", lambda: "")()
-            self.stop_reason = (f"FMU produced a diverging state at t = {self.t:.3f} s: {problem}"
-                                " (the model blew up: check its parameters)"
-                                + (f"; the FMU says: {said}" if said else ""))
+            self._diverged(self.t, problem)
             self._record(values, [])
             return
         self._record(values, self._judge(values))
+
+    def _diverged(self, t: float, problem: str) -> None:
+        said = getattr(self.session, "last_error", lambda: "")()
+        self.stop_reason = (f"FMU produced a diverging state at t = {t:.3f} s: {problem}"
+                            " (the model blew up: check its parameters)"
+                            + (f"; the FMU says: {said}" if said else ""))
 
     def _sync_sensor_bias(self) -> None:
         controlled = self.stage.controlled
@@ -725,18 +734,23 @@ class Simulator:
     # -- judge ---------------------------------------------------------------------------
     def sample(self, values: list) -> dict:
         """The state the exercise is judged on: outputs, FMU inputs, status (as in the telemetry)."""
+        return self._sample(self.plant.out, values, self.session.time)
+
+    def _sample(self, out: list, values: list, t: float) -> dict:
         keys = self._sample_keys
         if keys is None:
             keys = self._sample_keys = self.plant.output_names + INPUT_NAMES + ("t", "failsafe", "pad_connected")
             self._sample_template = dict.fromkeys(keys)
         s = self._sample_template.copy()       # already its size: no growing while filled (1/4 of the cost)
-        s.update(zip(keys, (*self.plant.out, *values[:_N_INPUTS], self.session.time,
-                            int(self.operator.failsafe), int(self.pad_connected))))
+        s.update(zip(keys, (*out, *values[:_N_INPUTS], t, int(self.operator.failsafe), int(self.pad_connected))))
         return s
 
     def _judge(self, values: list) -> list:
         """Feed the exercise this step's sample; returns its events (plus pending session events)."""
-        events = self.judge.update(self.sample(values), self.session.time)
+        return self._judge_row(self.plant.out, values, self.session.time)
+
+    def _judge_row(self, out: list, values: list, t: float) -> list:
+        events = self.judge.update(self._sample(out, values, t), t)
         if self.judge.finished and self.stop_reason is None:
             run = self.judge.run
             self.stop_reason = f"exercise {run.state}: {run.reason}"
@@ -745,17 +759,21 @@ class Simulator:
     # -- recorder ------------------------------------------------------------------------
     def _record(self, values: list, events: list) -> None:
         """One telemetry row in kaxan.runner.formats.telemetry.COLUMNS order."""
+        self._record_row(self.session.time, self.plant.out, values, events, None, self.judge.altitude)
+
+    def _record_row(self, t: float, out: list, values: list, events: list, wall: float | None, altitude) -> None:
+        """The row of the state ``out`` at ``t`` after ``values`` (``wall``: its wall clock, None: now)."""
         if self.sensors is not None:            # the readings at t, for the row, the stream, a controller
-            self.sensors.update(self.t, self.plant.out, self.injects.depth_bias, self.injects.heading_bias)
+            self.sensors.update(t, out, self.injects.depth_bias, self.injects.heading_bias)
         if self.recorder is None:
             return
         op = self.operator
-        faults = self.injects.fault_numbers(self.session.time, self._faults)   # = the FMU's, as 0/1
+        faults = self.injects.fault_numbers(t, self._faults)   # = the FMU's, as 0/1
         tether = self.plant.tether
-        self.recorder.row(self.t, self.plant.out, values,
+        self.recorder.row(t, out, values,
                           (int(self.pad_connected), int(op.failsafe), op.camera_angle, op.camera_height,
-                           self.wall_clock()),
-                          bool(self.plant.contact_outputs), faults, self.judge.altitude, events,
+                           self.wall_clock() if wall is None else wall),
+                          bool(self.plant.contact_outputs), faults, altitude, events,
                           (tether.row() if tether is not None else [])
                           + (self.sensors.row() if self.sensors is not None else []))
 
@@ -804,10 +822,20 @@ class Simulator:
                             sensors=self.sensors.message(self.t) if self.sensors is not None else None)
 
     def _draw(self) -> None:
+        self._stream_state(self.session.time)
+        if self.remote is not None:
+            now = self.wall_clock()
+            if now - self._last_status >= STATUS_PERIOD:
+                self._last_status = now
+                self.remote.send(self.status())
+        if self.instructor is not None:
+            self.instructor.publish(self)
+
+    def _stream_state(self, t: float) -> None:
+        """The viewer's state datagram of the state at ``t`` (the plant's outputs), when due."""
         period, due = self._stream_period, self._next_stream
         # due, or simulated time went back (a rewind): send, and keep to the grid t = k*period
         # unless the steps are longer than the period (then every step)
-        t = self.session.time
         if self.sender is not None and (t + 1e-9 >= due or t + period < due - 1e-9):
             now = self.wall_clock()
             # at most stream_wall_rate a second of wall time (an unpaced run would send thousands
@@ -823,13 +851,6 @@ class Simulator:
             following = due + period
             self._next_stream = (following if t < following <= t + period + 1e-9
                                  else t + period)
-        if self.remote is not None:
-            now = self.wall_clock()
-            if now - self._last_status >= STATUS_PERIOD:
-                self._last_status = now
-                self.remote.send(self.status())
-        if self.instructor is not None:
-            self.instructor.publish(self)
 
     def status(self) -> dict:
         """The exercise status for the window's HUD (formats/control.py ``status``)."""
@@ -870,6 +891,120 @@ class Simulator:
                 "fog": self.injects.fog,
                 "sensor_bias": {"depth": self.injects.depth_bias, "heading": self.injects.heading_bias}}
 
+    # -- blocks of steps (an unpaced run nothing outside acts on) -------------------------
+    def _blocks_allowed(self) -> bool:
+        """Nothing outside the loop can act between two steps, and a block can be undone (the
+        FMU state saved at its start): :data:`BLOCK_STEPS`."""
+        return (self.config.block_steps > 1 and self.pacer.period == 0.0 and self._pygame is None
+                and self.remote is None and self.instructor is None and self.config.window is None
+                and self.stage.kind == "holds" and self.stage.controlled is None and self.plant.tether is None
+                and bool(getattr(self.session, "can_save_state", False)))
+
+    def _block_end(self, end_time: float) -> float:
+        """The simulated time a block stops at: the duration's end, the next checkpoint (on
+        disk) or scheduled inject, each of which the loop sees to between two steps."""
+        until = end_time
+        if self._checkpointing:
+            until = min(until, self._next_checkpoint - 1e-9)
+        if self._disk is not None:
+            until = min(until, self._next_disk - 1e-9)
+        if self.injects.schedule:
+            due = self.injects.next_due()
+            if due is not None:
+                until = min(until, due - 1e-9)
+        return until
+
+    def _fly_block(self, most: int, until: float) -> tuple[int, FMUStepError | None]:
+        """Up to ``most`` steps, the last the first to reach ``until``: the FMU steps them all,
+        the guard checks their outputs at once, then each is judged, recorded and streamed in
+        order as :meth:`_update` and :meth:`_draw` would one by one (a free flight's samples
+        that cannot have an event pass by the judge: Judge.quiet).  The run stopping at a step
+        (the exercise ended, a diverging state, a signal) takes the FMU back to the block's
+        start and steps it again to there, so the run ends where one by one it would.
+        Returns the steps flown and the error of a step that failed after them."""
+        session, plant, h = self.session, self.plant, self.h
+        start = session.save_state()
+        rejected = plant.rejected
+        rows, error = [], None
+        step, read, set_inputs, wall = session.step, plant.read, plant.set, self.wall_clock
+        try:
+            try:
+                held = None                   # the inputs set last (the same again: not set)
+                for _ in range(most):
+                    values = self.input_values()
+                    if values != held:
+                        set_inputs(values)
+                        held = values
+                    step(h)
+                    rows.append((values, read(), session.time, wall()))
+                    if session.time >= until:
+                        break
+            except FMUStepError as exc:       # the steps before it are flown; the loop stops after them
+                error = exc
+            failing = plant.guard.first_failing([row[1] for row in rows]) if rows else None
+            last = self._judge_and_record(rows, len(rows) if failing is None else failing[0])
+            if last is None and failing is not None:
+                last = failing[0]
+                values, out, t, wall_time = rows[last]
+                plant.out = out
+                self._diverged(t, failing[1])
+                self._record_row(t, out, values, [], wall_time, self.judge.altitude)   # as _update
+            if last is not None and last < len(rows) - 1:   # stopped inside the block: back to that step
+                error = None
+                session.restore_state(start)
+                plant.rejected = rejected            # (the steps after it were never flown)
+                for values, _, _, _ in rows[:last + 1]:
+                    set_inputs(values)
+                    step(h)
+                plant.last_reals = rows[last][0][:len(plant.last_reals)]
+                rows = rows[:last + 1]
+            if rows:
+                plant.out = rows[-1][1]
+            return len(rows), error
+        finally:
+            session.free_state(start)
+
+    def _judge_and_record(self, rows: list, count: int) -> int | None:
+        """Judge, record and stream the first ``count`` of a block's ``rows`` in order; the index
+        of the row the run stopped at (the exercise ended, a signal), or None."""
+        plant, judge, operator = self.plant, self.judge, self.operator
+        names = plant.output_names
+        seabed = names.index("seabed_contact") if "seabed_contact" in names else None
+        structure = names.index("structure_contact") if "structure_contact" in names else None
+        given = names.index("altitude") if "altitude" in names else None
+        env, failsafe = judge.env, operator.failsafe
+        passed = None               # the last row the judge let pass (Judge.quiet), not yet told
+        previous = None             # the current of the row before
+        for i in range(count):
+            values, out, t, wall = rows[i]
+            plant.out = out
+            current = (values[6], values[7], values[8])
+            contact = seabed is None or not out[seabed] <= 0.5 or (structure is not None and not out[structure] <= 0.5)
+            if judge.quiet(current, values[10], failsafe, contact, previous if passed is not None else None):
+                passed = i
+                altitude = env.altitude_at(out[_Z], out[given] if given is not None else None)
+                events = []
+            else:
+                if passed is not None:
+                    self._pass_judge(rows[passed])
+                    passed = None
+                events = self._judge_row(out, values, t)
+                altitude = judge.altitude
+            previous = current
+            self._record_row(t, out, values, events, wall, altitude)
+            self._stream_state(t)
+            if self.stop_reason is not None:
+                if passed is not None:
+                    self._pass_judge(rows[passed])
+                return i
+        if passed is not None:
+            self._pass_judge(rows[passed])
+        return None
+
+    def _pass_judge(self, row) -> None:
+        values, out, t, _ = row
+        self.judge.passed_quietly(self._sample(out, values, t))
+
     # -- run ------------------------------------------------------------------------------
     def _install_signals(self):
         def handler(signum, frame):
@@ -906,6 +1041,8 @@ class Simulator:
             self._schedule_checkpoint()          # (and the first one on disk)
             self._draw()
             self.pacer.restart()
+            blocks = self._blocks_allowed()
+            end_time = (n_end - 0.5) * self.h if n_end is not None else math.inf
             while self.stop_reason is None:
                 # the duration is simulated time (a rewind takes it back), not a count of steps
                 if (n_end is not None and self.session.time >= (n_end - 0.5) * self.h) or \
@@ -918,6 +1055,26 @@ class Simulator:
                 if self.paused:                  # simulated time stands still
                     self._keep_alive()
                     self.pacer.sleep(0.01)
+                    continue
+                most = self.config.block_steps if max_steps is None else \
+                    min(self.config.block_steps, max_steps - (steps - first))
+                until = self._block_end(end_time) if blocks and most > 1 else -math.inf
+                if until > self.session.time:
+                    if not self.test_mode:
+                        self._operator()         # (no device: the scenario's commands or the failsafe's)
+                    done, error = self._fly_block(most, until)
+                    steps += done
+                    self.steps = steps
+                    self.pacer.steps += done
+                    if error is not None:
+                        self.stop_reason = f"FMU step failed: {error}"
+                        ok = False
+                        break
+                    t = self.session.time
+                    if self._checkpointing and t >= self._next_checkpoint - 1e-9:
+                        self.checkpoint()
+                    if self._disk is not None and t >= self._next_disk - 1e-9:
+                        self.write_checkpoint()
                     continue
                 try:
                     self._update()

@@ -121,6 +121,10 @@ class Injects:
             self._next += 1
         return out
 
+    def next_due(self) -> float | None:
+        """The time of the next scheduled command not yet due (None: none left)."""
+        return self.schedule[self._next].t if self._next < len(self.schedule) else None
+
     def current_at(self, t: float, h: float = 0.0) -> tuple[float, float, float]:
         """(speed, alpha, beta) for the step from t to t + h: the scenario's (as it is at t), or
         the instructor's once set, ramped linearly (its value at the end of the step, so the

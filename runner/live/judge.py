@@ -67,6 +67,20 @@ class Judge:
             del self.recent[:-6]
         return events
 
+    def quiet(self, current: tuple, heading_hold: bool, failsafe: bool, contact: bool,
+              previous_current: tuple | None = None) -> bool:
+        """A sample with these inputs and contact flags (``contact``: either one on, or unknown)
+        would have no event and change nothing but the time and the last sample
+        (ExerciseRun.quiet; no session event waiting).  ``previous_current``: the current of
+        the sample before, when that one was let pass too (else the judge's last sample's)."""
+        return not self.pending and not contact and self.run.quiet(current, heading_hold, failsafe, previous_current)
+
+    def passed_quietly(self, s: dict) -> None:
+        """The judge as :meth:`update` leaves it after quiet samples (:meth:`quiet`) up to ``s``."""
+        self.sample = s
+        self.altitude = self.run.env.altitude(s)
+        self.run.passed_quietly(s)
+
     def resumed(self, run: ExerciseRun) -> None:
         """The judge of a recording up to a checkpoint takes over (``kaxan run --resume``)."""
         self.run = run

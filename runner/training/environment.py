@@ -48,10 +48,13 @@ class Environment:
 
     def altitude(self, s) -> float:
         """Height of the skids above the seabed [m] (a sample's own ``altitude`` if it has one)."""
-        given = s.get("altitude")
+        return self.altitude_at(s["z"], s.get("altitude"))
+
+    def altitude_at(self, z: float, given: float | None = None) -> float:
+        """:meth:`altitude` of a vehicle at depth ``z`` whose own reading is ``given`` (or None)."""
         if given is not None and math.isfinite(given):
             return float(given)
-        return self.seabed_depth - (s["z"] + ROV_HALF_HEIGHT)
+        return self.seabed_depth - (z + ROV_HALF_HEIGHT)
 
     def gaps(self, s) -> list[tuple[str, float]]:
         """(obstacle, gap [m]) for the seabed and every leg; gap <= 0 is a contact."""
@@ -132,6 +135,10 @@ class ContactTracker:
                     text += f", {force:.0f} N"
                 events.append(("contact", name, text))
         return events
+
+    def passed(self, s) -> None:
+        """Samples without a touch up to ``s`` (their contact flags off, nothing touching)."""
+        self._prev = s
 
     def jump(self) -> None:
         """The vehicle was moved (teleport): the next sample is not the continuation of this one."""

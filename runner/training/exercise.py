@@ -167,6 +167,29 @@ class ExerciseRun:
         self._prev = s
         return events
 
+    def quiet(self, current: tuple, heading_hold: bool, failsafe: bool, previous_current: tuple | None = None) -> bool:
+        """Whether a sample with these inputs, and its contact flags off, would change nothing
+        but the time and the last sample (no event): a free flight under way, nothing touching,
+        the holds and failsafe the last sample's, the current as last told or still changing
+        (:meth:`_operator_events` tells it once it is steady).  The
+        live loop's blocks of steps (kaxan.runner.live.app) pass such samples by
+        (:meth:`passed_quietly`) instead of judging each; ``previous_current``: the current of
+        the sample before when that one was passed by too (else the last judged sample's)."""
+        p = self._prev
+        if p is None:
+            return False
+        if previous_current is None:
+            previous_current = (p["current_speed"], p["current_alpha"], p["current_beta"])
+        return (self.exercise is None and self.state == "running" and not self.contacts.touching
+                and (current == self._told_current or current != previous_current)
+                and bool(heading_hold) == bool(p["heading_hold"]) and bool(failsafe) == bool(p.get("failsafe", 0)))
+
+    def passed_quietly(self, s) -> None:
+        """The judge as :meth:`update` leaves it after quiet samples (:meth:`quiet`) up to ``s``."""
+        self.t = s["t"]
+        self.contacts.passed(s)
+        self._prev = s
+
     def _operator_events(self, s) -> list:
         p = self._prev
         if p is None:
