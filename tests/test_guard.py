@@ -3,6 +3,8 @@ every value finite and |value| <= its limit, names without a limit only finite."
 import math
 import random
 
+import numpy as np
+
 from kaxan.runner.fmi.guard import KAXAN_LIMITS, StateGuard
 from kaxan.runner.fmi.session import OUTPUTS
 
@@ -62,8 +64,8 @@ def test_a_block_of_states_fails_at_its_first_failing_row():
             lim = KAXAN_LIMITS.get(names[i], (1e300, ""))[0]
             rows[row][i] = rng.choice(specials + [lim, -lim, math.nextafter(lim, math.inf)])
         failing = [k for k, values in enumerate(rows) if not rule_holds(names, values)]
-        got = guard.first_failing(rows)
-        if not failing:
-            assert got is None
-        else:
-            assert got == (failing[0], guard.check(rows[failing[0]])) and got[1]
+        for got in (guard.first_failing(rows), guard.first_failing(np.array(rows))):   # lists or an array
+            if not failing:
+                assert got is None
+            else:
+                assert got == (failing[0], guard.check(rows[failing[0]])) and got[1]

@@ -87,8 +87,8 @@ class StateGuard:
 
 
     def first_failing(self, rows) -> tuple[int, str] | None:
-        """The first of ``rows`` (each as :meth:`check` takes it) that fails, with what is
-        wrong; None when all pass.  One pass in numpy over them all (the live loop's blocks of
+        """The first of ``rows`` (each as :meth:`check` takes it, or a 2-D array) that fails,
+        with what is wrong; None when all pass.  One pass in numpy over them all (the live loop's blocks of
         steps): |value| <= limit fails NaN, and infinity too, an unlimited name being held to
         the largest finite float."""
         import numpy as np
@@ -100,7 +100,8 @@ class StateGuard:
         if good.all():
             return None
         i = int(np.argmin(good))
-        return i, self.check(rows[i])
+        row = rows[i]
+        return i, self.check(row.tolist() if isinstance(row, np.ndarray) else row)
 
 
 def _one(i: int):

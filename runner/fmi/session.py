@@ -715,6 +715,33 @@ class FMUSession:
             return buf[:]
         return read
 
+    def block_reader(self, names, rows: int):
+        """``block, read_into = fmu.block_reader(names, rows)`` -- a float64 array of ``rows`` x
+        ``len(names)`` and ``read_into(i)``: one fmi2GetReal (fmi3GetFloat64) of ``names``
+        straight into row i (the live loop's blocks of steps: their outputs are an array for
+        the guard without a conversion, and lists for the rest with one ``tolist``)."""
+        import numpy as np
+
+        vr_array, _, k = self._real_buffer(names, "block_reader")
+        block = np.zeros((rows, k))
+        pointers = [block[i].ctypes.data_as(ctypes.POINTER(ctypes.c_double)) for i in range(rows)]
+        fname = "fmi3GetFloat64" if self.fmi == 3 else "fmi2GetReal"
+        count = ctypes.c_size_t(k)
+        failed = self._call_exception
+        bound = [None, None]        # the _cfuncs they were made for, one raw call per row
+
+        def read_into(i: int) -> None:
+            if bound[0] is not self._cfuncs:
+                raw, instance = self._raw(fname), self._instance()
+                bound[0] = self._cfuncs
+                bound[1] = [partial(raw, instance, vr_array, count, p, count) if self.fmi == 3 else
+                            partial(raw, instance, vr_array, count, p) for p in pointers]
+            status = bound[1][i]()
+            if status > _WARNING:
+                raise failed(fname, status)
+
+        return block, read_into
+
     def transfer(self, names, target: "FMUSession", target_names):
         """``move = fmu.transfer(outputs, other, inputs); move()`` -- this FMU's Reals ``names``
         into ``target``'s ``target_names`` (a co-simulation master's connections): one get into

@@ -280,6 +280,7 @@ class Simulator:
         self._wall_gap = 1.0 / config.stream_wall_rate if config.stream_wall_rate else 0.0
         self._last_sent = -math.inf
         self._next_stream = 0.0
+        self._block = None                       # _fly_block's outputs array and its reader
         if resume is not None:
             from .recovery import restore
 
@@ -923,25 +924,31 @@ class Simulator:
         start and steps it again to there, so the run ends where one by one it would.
         Returns the steps flown and the error of a step that failed after them."""
         session, plant, h = self.session, self.plant, self.h
+        if self._block is None or len(self._block[0]) < most:
+            self._block = plant.block_reader(max(most, self.config.block_steps))
+        block, read_into = self._block
         start = session.save_state()
         rejected = plant.rejected
-        rows, error = [], None
-        step, read, set_inputs, wall = session.step, plant.read, plant.set, self.wall_clock
+        steps, error = [], None
+        step, set_inputs, wall = session.step, plant.set, self.wall_clock
         try:
             try:
                 held = None                   # the inputs set last (the same again: not set)
-                for _ in range(most):
+                for i in range(most):
                     values = self.input_values()
                     if values != held:
                         set_inputs(values)
                         held = values
                     step(h)
-                    rows.append((values, read(), session.time, wall()))
+                    read_into(i)
+                    steps.append((values, session.time, wall()))
                     if session.time >= until:
                         break
             except FMUStepError as exc:       # the steps before it are flown; the loop stops after them
                 error = exc
-            failing = plant.guard.first_failing([row[1] for row in rows]) if rows else None
+            flown = block[:len(steps)]
+            rows = [(values, out, t, at) for (values, t, at), out in zip(steps, flown.tolist())]
+            failing = plant.guard.first_failing(flown) if rows else None
             last = self._judge_and_record(rows, len(rows) if failing is None else failing[0])
             if last is None and failing is not None:
                 last = failing[0]

@@ -49,6 +49,20 @@ class Plant:
         self._rejected_names: set[str] = set()
         self.log = log
 
+    def block_reader(self, rows: int):
+        """(block, read_into): the outputs of up to ``rows`` steps into a float64 array, row i
+        by ``read_into(i)`` (FMUSession.block_reader; any other session through its reader)."""
+        fast = getattr(self.session, "block_reader", None)
+        if fast is not None:
+            return fast(self.output_names, rows)
+        import numpy as np
+
+        block, read = np.zeros((rows, len(self.output_names))), self.read
+
+        def read_into(i: int) -> None:
+            block[i] = read()
+        return block, read_into
+
     @property
     def time(self) -> float:
         return self.session.time
