@@ -52,7 +52,7 @@ def test_bench_figures_on_the_kaxan_fmu(tmp_path, capsys):
     fig = json.loads(out.read_text())["figures"]
     for key in ("fmu_steps_per_s", "numpy_steps_per_s", "fmu_over_numpy", "rt_lateness_p50",
                 "rt_lateness_p99", "rt_late_steps", "loop_us_per_step", "fmu_do_step_us", "fmu_set_step_get_us",
-                "runner_overhead_us"):
+                "runner_overhead_us", "runner_overhead_one_by_one_us", "loop_blocks_speedup"):
         assert key in fig
     # the overhead is the loop beyond the FMU's own set + step + get, measured in the same run
     assert fig["loop_us_per_step"]["value"] > 0 and fig["fmu_do_step_us"]["value"] > 0

@@ -72,7 +72,7 @@ def test_rows_formatted_together_read_back_exactly(tmp_path):
     numbers after it) are formatted together when they go to the OS: Python's csv module reads
     back every value exactly (NaN an empty cell, infinity 'inf', integers without a point) and
     every event (commas, quotes), with finite, NaN-only and infinite rows mixed, across flushes
-    of every size."""
+    of every size, written as one row of numbers or as the two runs around the text cell."""
     import csv
     import random
 
@@ -90,7 +90,10 @@ def test_rows_formatted_together_read_back_exactly(tmp_path):
         p = tmp_path / f"rows{after}.csv"
         with TelemetryWriter(p, columns=columns, flush_rows=rng.choice((1, 7, 100))) as tel:
             for numbers, text in rows:
-                tel.write_numbers(numbers, (text,))
+                if rng.random() < 0.5:
+                    tel.write_numbers(numbers, (text,))
+                else:                       # the recorder's way: the numbers before and after the text
+                    tel.write_split(numbers[:3], text, list(numbers[3:]))
                 if rng.random() < 0.02:
                     tel.flush()
         with open(p, newline="") as f:

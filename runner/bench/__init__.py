@@ -140,7 +140,11 @@ def measure_loop_overhead(ctx: BenchContext) -> dict:
     alone, and set inputs + doStep + read the 34 outputs.  runner_overhead_us = loop - that FMU
     work; runner_overhead_cpu_us the same in CPU time (this process: with its threads);
     runner_overhead_full_stream_us with every state of the stream sent (no wall-time cap);
-    runner_overhead_no_instruments_us without the pilot's instruments (the run of 0.2.0)."""
+    runner_overhead_no_instruments_us without the pilot's instruments (the run of 0.2.0).
+    The loop flies its unpaced steps in blocks (kaxan.runner.live.app.BLOCK_STEPS) and does not
+    set inputs again that did not change, which the FMU figure sets every step;
+    runner_overhead_one_by_one_us is the same loop one step at a time (``block_steps = 1``, the
+    loop of 0.3.0) and loop_blocks_speedup its cost beyond the FMU over the blocks'."""
     import socket
     import statistics
 
@@ -173,7 +177,7 @@ def measure_loop_overhead(ctx: BenchContext) -> dict:
                 read()
             return do_step, (time.perf_counter() - t0) / n, (time.process_time() - c0) / n
 
-    def loop(wall_rate, instruments=True):
+    def loop(wall_rate, instruments=True, block_steps=None):
         sc = default_scenario("test")
         sc.step = ctx.step
         if not instruments:               # the loop as it was before the pilot's instruments (0.3.0)
@@ -183,6 +187,8 @@ def measure_loop_overhead(ctx: BenchContext) -> dict:
             cfg = RunConfig(fmu=path, scenario=sc, speed=0.0, duration=n * ctx.step,
                             telemetry=Path(tmp) / "bench.csv", stream=rx.getsockname(),
                             stream_wall_rate=wall_rate, use_input=False, quiet=True)
+            if block_steps is not None:
+                cfg.block_steps = block_steps
             sim = Simulator(cfg, log=lambda m: None)
             try:
                 c0, t0 = time.process_time(), time.perf_counter()
@@ -197,7 +203,7 @@ def measure_loop_overhead(ctx: BenchContext) -> dict:
             pass
         return wall / max(res.steps, 1), cpu / max(res.steps, 1)
 
-    rounds = {"do_step": [], "io": [], "loop": [], "cpu": [], "full": [], "bare": [], "io_cpu": []}
+    rounds = {"do_step": [], "io": [], "loop": [], "cpu": [], "full": [], "bare": [], "io_cpu": [], "single": []}
     try:
         for _ in range(3):
             do_step, io, io_cpu = fmu_calls()
@@ -209,6 +215,7 @@ def measure_loop_overhead(ctx: BenchContext) -> dict:
             rounds["cpu"].append(cpu)
             rounds["full"].append(loop(None)[0])
             rounds["bare"].append(loop(DEFAULT_STREAM_WALL_RATE, instruments=False)[0])
+            rounds["single"].append(loop(DEFAULT_STREAM_WALL_RATE, block_steps=1)[0])
     finally:
         rx.close()
     med = {k: statistics.median(v) for k, v in rounds.items()}
@@ -221,6 +228,8 @@ def measure_loop_overhead(ctx: BenchContext) -> dict:
         "runner_overhead_full_stream_us": ((med["full"] - med["io"]) * 1e6, "us/step"),
         "runner_overhead_no_instruments_us": ((med["bare"] - med["io"]) * 1e6, "us/step"),
         "runner_overhead_x_fmu": ((med["loop"] - med["io"]) / med["io"], "x fmu_set_step_get"),
+        "runner_overhead_one_by_one_us": ((med["single"] - med["io"]) * 1e6, "us/step"),
+        "loop_blocks_speedup": ((med["single"] - med["io"]) / (med["loop"] - med["io"]), "x"),
     }
 
 

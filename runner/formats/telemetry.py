@@ -230,13 +230,37 @@ class TelemetryWriter:
             raise TelemetryWriteError(self._failed)
         if not self.rows & 1023:                # the contract, checked now and then (it costs)
             self._check_types(numbers, texts)
-        if self._simple and texts or self._split is not None:
-            self._queued.append((numbers, texts[0]))
+        if self._split is not None:
+            k = self._split
+            self._queued.append((numbers[:k], texts[0], numbers[k:]))
+        elif self._simple and texts:               # (kept until they go to the OS: not a list to change)
+            self._queued.append((numbers if type(numbers) is tuple else tuple(numbers), texts[0], None))
         elif self._simple:
             self._pending += (self._cells(numbers), b"\n")
         else:
             self._pending += (b",".join(self._cells(numbers[p[1]:p[2]]) if p[0] == "n" else _text_cell(texts[p[1]])
                                         for p in self._layout), b"\n")
+        self.rows += 1
+        if self.rows - self._written >= self.flush_rows or self.clock() - self._last_flush >= self.flush_interval:
+            self._send()
+
+    def write_split(self, head, text: str, tail) -> None:
+        """``write_numbers((*head, *tail), (text,))`` for a row of numbers, the one text cell
+        and numbers after it (the loop's rows with the sensors' or a tether's columns), the
+        two runs of numbers as they come, not joined into one row first.  They are kept as
+        they are until the row goes to the OS: sequences nobody changes after this call."""
+        if self._failed:
+            raise TelemetryWriteError(self._failed)
+        if self._split is not None and len(head) == self._split:
+            queued = (head, text, tail)
+        elif self._simple and self._text_at and not tail:       # no numbers after the text cell
+            queued = (head, text, None)
+        else:
+            self.write_numbers((*head, *tail), (text,))
+            return
+        if not self.rows & 1023:
+            self._check_types((*head, *tail), (text,))
+        self._queued.append(queued)
         self.rows += 1
         if self.rows - self._written >= self.flush_rows or self.clock() - self._last_flush >= self.flush_interval:
             self._send()
@@ -253,16 +277,14 @@ class TelemetryWriter:
     def _format_queued(self) -> None:
         """The queued rows' bytes (:attr:`_queued`), the same as one by one."""
         queued, self._queued = self._queued, []
-        k = self._split
-        texts = [text for _, text in queued]
+        texts = [text for _, text, _ in queued]
         cells = [b"," + _text_cell(text) if text else b"," for text in texts] if any(texts) else None
-        if k is None:                      # numbers, then the text cell
-            heads = self._cells_of_rows([numbers for numbers, _ in queued])
+        heads = self._cells_of_rows([head for head, _, _ in queued])
+        if self._split is None:            # numbers, then the text cell
             lines = (map(b",".join, zip(heads, [b""] * len(heads))) if cells is None else
                      map(bytes.__add__, heads, cells))
         else:                              # numbers, the text cell, numbers
-            heads = self._cells_of_rows([numbers[:k] for numbers, _ in queued])
-            tails = self._cells_of_rows([numbers[k:] for numbers, _ in queued])
+            tails = self._cells_of_rows([tail for _, _, tail in queued])
             lines = (map(b",,".join, zip(heads, tails)) if cells is None else
                      map(b"".join, zip(heads, cells, [b","] * len(heads), tails)))
         self._pending += (b"\n".join(lines), b"\n")

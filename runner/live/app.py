@@ -19,6 +19,8 @@ One step of the loop, part by part::
                        the instructor's consoles (.instructor)
 
 :class:`Simulator` owns the parts and what spans them: the modes, pause, checkpoints and rewind.
+Unpaced, with nothing outside the loop to act between two steps, it flies :data:`BLOCK_STEPS`
+steps at a time, the same steps as one by one (:meth:`Simulator._fly_block`).
 
 Modes (thesis §3.6.5): *test* holds the scenario's commands (default Z_d = 5 m,
 psi_d = 0, V1 = V2 = 2.5 V at 100 Hz) for ``duration``; *normal* runs until stopped (or

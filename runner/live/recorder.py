@@ -29,7 +29,6 @@ _N_OUT = len(OUTPUTS)
 _N_IN = len(INPUT_NAMES)
 _NO_CONTACT = [_NAN] * len(CONTACT_COLUMNS)
 _N_FAULTS = len(FAULT_COLUMNS)
-_NO_TEXT = ("",)
 
 
 class Recorder:
@@ -38,8 +37,8 @@ class Recorder:
         assert COLUMNS[1:1 + _N_OUT + _N_IN] == OUTPUTS + INPUT_NAMES
         assert COLUMNS[-1] == "event"      # the one text column, after the numbers of row() below
         self.writer = TelemetryWriter(path, columns=COLUMNS + tuple(tether_columns), append=append)
-        self._write = self.writer.write_numbers
-        self._held = None            # (numbers, texts) of the newest row
+        self._write = self.writer.write_split
+        self._held = None            # (numbers, event text, the tether's or sensors' numbers) of the newest row
 
     def row(self, t: float, out: list, values: list, status: tuple, contact: bool, faults: list,
             altitude, events: list, tether_row=None) -> None:
@@ -50,17 +49,15 @@ class Recorder:
                    *status,
                    *(out[_N_OUT + 1:] if contact else _NO_CONTACT),    # CONTACT_COLUMNS: after altitude
                    *faults[:_N_FAULTS], _NAN if altitude is None else altitude)
-        if tether_row is not None:
-            numbers += tuple(tether_row)
         if self._held is not None:
             self._write(*self._held)
-        self._held = (numbers, (format_events(events),) if events else _NO_TEXT)
+        self._held = (numbers, format_events(events) if events else "", () if tether_row is None else tether_row)
 
     def amend(self, events: list) -> None:
         """Add ``events`` to the newest row's (they happened after its step)."""
         if self._held is not None and events:
-            numbers, (text,) = self._held
-            self._held = (numbers, (EVENT_SEPARATOR.join(filter(None, (text, format_events(events)))),))
+            numbers, text, more = self._held
+            self._held = (numbers, EVENT_SEPARATOR.join(filter(None, (text, format_events(events)))), more)
 
     def flush(self) -> None:
         """Every row but the newest on disk (with the OS); waits for it."""
