@@ -941,6 +941,8 @@ class Simulator:
                     if values != held:
                         set_inputs(values)
                         held = values
+                    else:
+                        values = held         # (the same list: the judge sees the inputs did not change)
                     step(h)
                     read_into(i)
                     steps.append((values, session.time, wall()))
@@ -984,12 +986,19 @@ class Simulator:
         env, failsafe = judge.env, operator.failsafe
         passed = None               # the last row the judge let pass (Judge.quiet), not yet told
         previous = None             # the current of the row before
+        previous_values = None
+        steady = False              # the row before passed with the inputs of the one before it
         for i in range(count):
             values, out, t, wall = rows[i]
             plant.out = out
             current = (values[6], values[7], values[8])
             contact = seabed is None or not out[seabed] <= 0.5 or (structure is not None and not out[structure] <= 0.5)
-            if judge.quiet(current, values[10], failsafe, contact, previous if passed is not None else None):
+            same = values is previous_values
+            # the inputs of a steady row again: quiet as it was (the judge has not changed since)
+            if not contact and (steady and same or
+                                judge.quiet(current, values[10], failsafe, contact,
+                                            previous if passed is not None else None)):
+                steady = same
                 passed = i
                 altitude = env.altitude_at(out[_Z], out[given] if given is not None else None)
                 events = []
@@ -999,7 +1008,8 @@ class Simulator:
                     passed = None
                 events = self._judge_row(out, values, t)
                 altitude = judge.altitude
-            previous = current
+                steady = False
+            previous, previous_values = current, values
             self._record_row(t, out, values, events, wall, altitude)
             self._stream_state(t)
             if self.stop_reason is not None:
