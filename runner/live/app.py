@@ -84,6 +84,8 @@ _V0 = OUTPUTS.index(VOLTAGES[0])
 _Z = OUTPUTS.index("z")
 _PSI = OUTPUTS.index("psi")
 _N_INPUTS = len(INPUT_NAMES)
+_CURRENT = INPUT_NAMES.index("current_speed")       # ... _alpha, _beta after it
+_HEADING_HOLD = INPUT_NAMES.index("heading_hold")
 #: Z_d may go this far below the touch-down depth, so that a landing touches down [m]
 SEABED_SETPOINT_MARGIN = 0.05
 STATUS_PERIOD = 0.1      # s of wall time between exercise status messages to the window
@@ -991,13 +993,12 @@ class Simulator:
         for i in range(count):
             values, out, t, wall = rows[i]
             plant.out = out
-            current = (values[6], values[7], values[8])
+            current = (values[_CURRENT], values[_CURRENT + 1], values[_CURRENT + 2])
             contact = seabed is None or not out[seabed] <= 0.5 or (structure is not None and not out[structure] <= 0.5)
             same = values is previous_values
             # the inputs of a steady row again: quiet as it was (the judge has not changed since)
-            if not contact and (steady and same or
-                                judge.quiet(current, values[10], failsafe, contact,
-                                            previous if passed is not None else None)):
+            if (not contact and steady and same) or judge.quiet(current, values[_HEADING_HOLD], failsafe, contact,
+                                                                 previous if passed is not None else None):
                 steady = same
                 passed = i
                 altitude = env.altitude_at(out[_Z], out[given] if given is not None else None)
