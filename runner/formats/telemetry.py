@@ -225,16 +225,18 @@ class TelemetryWriter:
 
     def write_numbers(self, numbers, texts=()) -> None:
         """The loop's fast path: one row as its numeric cells (every column but the text ones,
-        in order: floats and ints, booleans as 0/1 ints) and its text cells."""
+        in order: floats and ints, booleans as 0/1 ints) and its text cells.  The loop's layouts
+        (numbers and one text cell, and numbers after it) are queued and formatted together
+        when they go to the OS (:meth:`_send`): the same bytes, in the same order."""
         if self._failed:
             raise TelemetryWriteError(self._failed)
         if not self.rows & 1023:                # the contract, checked now and then (it costs)
             self._check_types(numbers, texts)
         if self._split is not None:
             k = self._split
-            self._queued.append((numbers[:k], texts[0], numbers[k:]))
-        elif self._simple and texts:               # (kept until they go to the OS: not a list to change)
-            self._queued.append((numbers if type(numbers) is tuple else tuple(numbers), texts[0], None))
+            self._queued.append((numbers[:k], texts[0] if texts else "", numbers[k:]))
+        elif self._simple and self._text_at:       # (kept until they go to the OS: not a list to change)
+            self._queued.append((numbers if type(numbers) is tuple else tuple(numbers), texts[0] if texts else "", None))
         elif self._simple:
             self._pending += (self._cells(numbers), b"\n")
         else:
