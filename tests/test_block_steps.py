@@ -4,7 +4,8 @@ free flight's quiet samples passed by the judge.  The reference is the same run 
 time (``block_steps = 1``, the loop as it always ran): the same telemetry byte for byte (but the
 wall clock's column), the same stream, events, stop reason, time and final state -- in test
 mode, with a scheduled current and touch-downs, an exercise that ends inside a block, a model
-that diverges inside one, and step counts and durations that are no multiple of the block.
+that diverges inside one, a doStep that fails inside one (and one after the exercise's end), and
+step counts and durations that are no multiple of the block.
 """
 from __future__ import annotations
 
@@ -12,6 +13,7 @@ import socket
 
 import pytest
 
+from kaxan.runner.fmi.session import KAXAN_INTERFACE, FMUSession, FMUStepError
 from kaxan.runner.formats.scenario import default_scenario, load_scenario
 from kaxan.runner.formats.stream import decode
 from kaxan.runner.formats.telemetry import read_events
@@ -60,17 +62,41 @@ K_pp = 0.0
 """
 
 
+class FailingAt:
+    """An FMUSession whose doStep from ``t_fail`` on fails (as a Discard would)."""
+
+    def __init__(self, session, t_fail: float):
+        self._session, self._t_fail = session, t_fail
+
+    def __getattr__(self, name):
+        return getattr(self._session, name)
+
+    def step(self, h=None):
+        if self._session.time >= self._t_fail - 1e-9:
+            raise FMUStepError(self._session.time, 2, f"doStep at t = {self._session.time:.3f} s refused")
+        return self._session.step(h)
+
+
 def fly(tmp_path, scenario, block_steps: int, duration: float | None = None, max_steps: int | None = None,
-        name: str = "run"):
-    """(RunResult, telemetry lines with the wall clock blanked, states streamed, events)."""
+        name: str = "run", fail_at: float | None = None):
+    """(RunResult, telemetry lines with the wall clock blanked, states streamed, events, the
+    end: time, outputs read again, judge's state and altitude, the inputs set, rejections)."""
     rx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     rx.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 22)
     rx.bind(("127.0.0.1", 0))
     rx.setblocking(False)
     path = tmp_path / f"{name}-{block_steps}.csv"
+    session = None
+    if fail_at is not None:
+        from kaxan.runner.fmi.archive import read_model
+
+        fmu = require_kaxan_fmu()
+        session = FailingAt(FMUSession(fmu, step_size=scenario.step, required=KAXAN_INTERFACE,
+                                       start_values=scenario.fmu_start_values(read_model(fmu))), fail_at)
     sim = Simulator(RunConfig(fmu=require_kaxan_fmu(), scenario=scenario, speed=0.0, duration=duration,
                               telemetry=path, stream=rx.getsockname(), stream_wall_rate=None,
-                              use_input=False, quiet=True, block_steps=block_steps), log=lambda m: None)
+                              use_input=False, quiet=True, block_steps=block_steps), session=session,
+                    log=lambda m: None)
     try:
         result = sim.run(max_steps=max_steps)
         final = (sim.session.time, list(sim.plant.read()), sim.judge.run.state, sim.judge.altitude,
@@ -100,6 +126,7 @@ def fly(tmp_path, scenario, block_steps: int, duration: float | None = None, max
 
 
 def assert_same_run(tmp_path, scenario, **kwargs):
+    """The run one step at a time and in blocks: the same in every way fly() sees."""
     one = fly(tmp_path, scenario, 1, **kwargs)
     block = fly(tmp_path, scenario, BLOCK_STEPS, **kwargs)
     (r1, lines1, states1, events1, final1), (r2, lines2, states2, events2, final2) = one, block
@@ -145,6 +172,23 @@ def test_a_model_that_diverges_inside_a_block_stops_at_the_same_step(tmp_path):
     result, lines, _, _, _ = assert_same_run(tmp_path, load_scenario(path), duration=25.0)
     assert not result.ok and "diverging state" in result.reason
     assert result.steps % BLOCK_STEPS != 0 and len(lines) == result.steps + 2
+
+
+def test_a_step_that_fails_inside_a_block_fails_the_run_at_the_same_step(tmp_path):
+    sc = default_scenario("test")
+    t_fail = 150 * sc.step                              # inside the third block
+    result, lines, *_ = assert_same_run(tmp_path, sc, duration=5.0, fail_at=t_fail)
+    assert not result.ok and result.reason.startswith("FMU step failed") and result.steps == 150
+    assert len(lines) == 152
+
+
+def test_an_exercise_that_ends_the_step_before_a_failing_one_ends_with_the_exercise(tmp_path):
+    """Inside a block the failing step is tried; one by one it never is: the exercise's end wins."""
+    sc = load_scenario(REPO / "scenarios" / "exercises" / "01-descend-hold.toml")
+    t_end = 150 * sc.step
+    sc.exercise.time_limit = t_end
+    result, *_ = assert_same_run(tmp_path, sc, fail_at=t_end)
+    assert result.exercise_state == "failed" and "time limit" in result.reason and result.steps == 150
 
 
 def test_max_steps_that_are_no_multiple_of_the_block(tmp_path):

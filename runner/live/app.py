@@ -962,7 +962,9 @@ class Simulator:
                 plant.out = out
                 self._diverged(t, failing[1])
                 self._record_row(t, out, values, [], wall_time, self.judge.altitude)   # as _update
-            if last is not None and last < len(rows) - 1:   # stopped inside the block: back to that step
+            if last is not None and (last < len(rows) - 1 or error is not None):
+                # stopped inside the block (or at its last good step, a failed one after it):
+                # back to that step, which one by one is where the run ends
                 error = None
                 session.restore_state(start)
                 plant.rejected = rejected            # (the steps after it were never flown)
