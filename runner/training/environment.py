@@ -48,7 +48,8 @@ class Environment:
 
     def altitude(self, s) -> float:
         """Height of the skids above the seabed [m] (a sample's own ``altitude`` if it has one)."""
-        return self.altitude_at(s["z"], s.get("altitude"))
+        given = s.get("altitude")
+        return float(given) if given is not None and math.isfinite(given) else self.altitude_at(s["z"])
 
     def altitude_at(self, z: float, given: float | None = None) -> float:
         """:meth:`altitude` of a vehicle at depth ``z`` whose own reading is ``given`` (or None)."""
