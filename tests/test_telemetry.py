@@ -111,6 +111,22 @@ def test_rows_formatted_together_read_back_exactly(tmp_path):
                     assert float(c) == v and math.copysign(1, float(c)) == math.copysign(1, v), (c, v)
 
 
+def test_a_value_the_writer_cannot_format_keeps_the_rows_before_it(tmp_path):
+    """Rows are formatted when they go to the OS: one that cannot be (past the writer's check,
+    made every 1024 rows) is named then, and the rows before it still reach the file."""
+    import pytest
+
+    p = tmp_path / "bad.csv"
+    tel = TelemetryWriter(p, columns=("time", "a", "event"), flush_rows=100)
+    tel.write_numbers((0.0, 1.0), ("",))
+    tel.write_numbers((0.01, 2.0), ("gate 1",))
+    tel.write_numbers((0.02, object()), ("",))
+    with pytest.raises(TypeError, match="object"):
+        tel.flush()
+    tel.close()
+    assert p.read_text().splitlines()[1:] == ["0.0,1.0,", "0.01,2.0,gate 1"]
+
+
 def test_truncated_last_line_is_ignored(tmp_path):
     p = tmp_path / "run.csv"
     with TelemetryWriter(p, columns=("t", "x")) as tel:

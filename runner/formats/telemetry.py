@@ -184,8 +184,9 @@ class TelemetryWriter:
         # the loop's rows with a tether's or the sensors' columns after the event: two runs
         self._split = layout[0][2] if [p[0] for p in layout] == ["n", "t", "n"] else None
         self._pending: list[bytes] = []      # the cells of the rows not yet written, in order
-        # the loop's rows (one text cell) not yet formatted, (numbers, text): formatted together
-        # when they go to the OS, one orjson run for them all (1 to 2 us a row less)
+        # the loop's rows (one text cell) not yet formatted, (numbers, text, numbers after it or
+        # None): formatted together when they go to the OS, one orjson run for them all (1 to 2
+        # us a row less)
         self._queued: list[tuple] = []
         if append is not None:
             names, header_bytes, _ = _header(self.path)
@@ -279,6 +280,13 @@ class TelemetryWriter:
     def _format_queued(self) -> None:
         """The queued rows' bytes (:attr:`_queued`), the same as one by one."""
         queued, self._queued = self._queued, []
+        try:
+            self._pending += self._lines(queued)
+        except (TypeError, ValueError):     # a value orjson cannot take: row by row, as they came,
+            for row in queued:              # so the rows before it are kept and it is the one named
+                self._pending += self._lines([row])
+
+    def _lines(self, queued: list) -> tuple[bytes, bytes]:
         texts = [text for _, text, _ in queued]
         cells = [b"," + _text_cell(text) if text else b"," for text in texts] if any(texts) else None
         heads = self._cells_of_rows([head for head, _, _ in queued])
@@ -289,7 +297,7 @@ class TelemetryWriter:
             tails = self._cells_of_rows([tail for _, _, tail in queued])
             lines = (map(b",,".join, zip(heads, tails)) if cells is None else
                      map(b"".join, zip(heads, cells, [b","] * len(heads), tails)))
-        self._pending += (b"\n".join(lines), b"\n")
+        return b"\n".join(lines), b"\n"
 
     def _cells_of_rows(self, rows: list) -> list[bytes]:
         """:meth:`_cells` of each of ``rows``, in one orjson run (NaN and infinity are both its
