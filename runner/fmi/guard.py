@@ -88,9 +88,9 @@ class StateGuard:
 
     def first_failing(self, rows) -> tuple[int, str] | None:
         """The first of ``rows`` (each as :meth:`check` takes it, or a 2-D array) that fails,
-        with what is wrong; None when all pass.  One pass in numpy over them all (the live loop's blocks of
-        steps): |value| <= limit fails NaN, and infinity too, an unlimited name being held to
-        the largest finite float."""
+        with what is wrong; None when all pass.  One pass in numpy over them all (the live
+        loop's blocks of steps): |value| <= limit fails NaN, and infinity too, an unlimited
+        name being held to the largest finite float."""
         import numpy as np
 
         if self._limit_array is None:

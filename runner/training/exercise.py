@@ -171,10 +171,10 @@ class ExerciseRun:
         """Whether a sample with these inputs, and its contact flags off, would change nothing
         but the time and the last sample (no event): a free flight under way, nothing touching,
         the holds and failsafe the last sample's, the current as last told or still changing
-        (:meth:`_operator_events` tells it once it is steady).  The
-        live loop's blocks of steps (kaxan.runner.live.app) pass such samples by
-        (:meth:`passed_quietly`) instead of judging each; ``previous_current``: the current of
-        the sample before when that one was passed by too (else the last judged sample's)."""
+        (:meth:`_operator_events` tells it once it is steady).  The live loop's blocks of
+        steps (kaxan.runner.live.app) pass such samples by (:meth:`passed_quietly`) instead of
+        judging each; ``previous_current``: the current of the sample before when that one was
+        passed by too (else the last judged sample's)."""
         p = self._prev
         if p is None:
             return False
