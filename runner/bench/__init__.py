@@ -148,7 +148,7 @@ def measure_loop_overhead(ctx: BenchContext) -> dict:
     import socket
     import statistics
 
-    from ..live.app import DEFAULT_STREAM_WALL_RATE, INPUT_NAMES, RunConfig, Simulator
+    from ..live.app import BLOCK_STEPS, DEFAULT_STREAM_WALL_RATE, INPUT_NAMES, RunConfig, Simulator
     from ..fmi.session import OUTPUTS, FMUSession
     from ..formats.scenario import default_scenario
 
@@ -177,7 +177,7 @@ def measure_loop_overhead(ctx: BenchContext) -> dict:
                 read()
             return do_step, (time.perf_counter() - t0) / n, (time.process_time() - c0) / n
 
-    def loop(wall_rate, instruments=True, block_steps=None):
+    def loop(wall_rate, instruments=True, block_steps=BLOCK_STEPS):
         sc = default_scenario("test")
         sc.step = ctx.step
         if not instruments:               # the loop as it was before the pilot's instruments (0.3.0)
@@ -186,9 +186,7 @@ def measure_loop_overhead(ctx: BenchContext) -> dict:
         with temporary_folder("kaxan-bench-") as tmp:
             cfg = RunConfig(fmu=path, scenario=sc, speed=0.0, duration=n * ctx.step,
                             telemetry=Path(tmp) / "bench.csv", stream=rx.getsockname(),
-                            stream_wall_rate=wall_rate, use_input=False, quiet=True)
-            if block_steps is not None:
-                cfg.block_steps = block_steps
+                            stream_wall_rate=wall_rate, use_input=False, quiet=True, block_steps=block_steps)
             sim = Simulator(cfg, log=lambda m: None)
             try:
                 c0, t0 = time.process_time(), time.perf_counter()

@@ -243,6 +243,10 @@ class TelemetryWriter:
         else:
             self._pending += (b",".join(self._cells(numbers[p[1]:p[2]]) if p[0] == "n" else _text_cell(texts[p[1]])
                                         for p in self._layout), b"\n")
+        self._counted()
+
+    def _counted(self) -> None:
+        """One row more; to the OS when flush_rows are waiting or the flush interval is up."""
         self.rows += 1
         if self.rows - self._written >= self.flush_rows or self.clock() - self._last_flush >= self.flush_interval:
             self._send()
@@ -264,9 +268,7 @@ class TelemetryWriter:
         if not self.rows & 1023:
             self._check_types((*head, *tail), (text,))
         self._queued.append(queued)
-        self.rows += 1
-        if self.rows - self._written >= self.flush_rows or self.clock() - self._last_flush >= self.flush_interval:
-            self._send()
+        self._counted()
 
     def _check_types(self, numbers, texts) -> None:
         if len(numbers) != self._n_numbers or len(texts) != len(self._text_at):

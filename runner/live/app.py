@@ -928,8 +928,8 @@ class Simulator:
         start and steps it again to there, so the run ends where one by one it would.
         Returns the steps flown and the error of a step that failed after them."""
         session, plant, h = self.session, self.plant, self.h
-        if self._block is None or len(self._block[0]) < most:
-            self._block = plant.block_reader(max(most, self.config.block_steps))
+        if self._block is None:                  # (most <= block_steps: run() caps it)
+            self._block = plant.block_reader(self.config.block_steps)
         block, read_into = self._block
         start = session.save_state()
         rejected = plant.rejected
