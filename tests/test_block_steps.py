@@ -18,6 +18,7 @@ from kaxan.runner.formats.scenario import default_scenario, load_scenario
 from kaxan.runner.formats.stream import decode
 from kaxan.runner.formats.telemetry import read_events
 from kaxan.runner.live.app import BLOCK_STEPS, RunConfig, Simulator
+from kaxan.runner.live.instructor import InstructorPort
 from runner_helpers import REPO, require_kaxan_fmu
 
 FREE_FLIGHT = """
@@ -78,7 +79,7 @@ class FailingAt:
 
 
 def fly(tmp_path, scenario, block_steps: int, duration: float | None = None, max_steps: int | None = None,
-        name: str = "run", fail_at: float | None = None):
+        name: str = "run", fail_at: float | None = None, instructor: bool = False):
     """(RunResult, telemetry lines with the wall clock blanked, states streamed, events, the
     end: time, outputs read again, judge's state and altitude, the inputs set, rejections)."""
     rx = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -93,16 +94,20 @@ def fly(tmp_path, scenario, block_steps: int, duration: float | None = None, max
         fmu = require_kaxan_fmu()
         session = FailingAt(FMUSession(fmu, step_size=scenario.step, required=KAXAN_INTERFACE,
                                        start_values=scenario.fmu_start_values(read_model(fmu))), fail_at)
+    port = InstructorPort("127.0.0.1", 0, log=lambda m: None) if instructor else None
     sim = Simulator(RunConfig(fmu=require_kaxan_fmu(), scenario=scenario, speed=0.0, duration=duration,
                               telemetry=path, stream=rx.getsockname(), stream_wall_rate=None,
-                              use_input=False, quiet=True, block_steps=block_steps), session=session,
-                    log=lambda m: None)
+                              use_input=False, quiet=True, block_steps=block_steps, instructor=port),
+                    session=session, log=lambda m: None)
     try:
         result = sim.run(max_steps=max_steps)
         final = (sim.session.time, list(sim.plant.read()), sim.judge.run.state, sim.judge.altitude,
                  list(sim.plant.last_reals), sim.plant.rejected)
+        result.flew_blocks = sim._block is not None        # (the block's array is made by the first)
     finally:
         sim.close()
+        if port is not None:
+            port.close()
     states = []
     try:
         while True:
@@ -130,6 +135,7 @@ def assert_same_run(tmp_path, scenario, **kwargs):
     one = fly(tmp_path, scenario, 1, **kwargs)
     block = fly(tmp_path, scenario, BLOCK_STEPS, **kwargs)
     (r1, lines1, states1, events1, final1), (r2, lines2, states2, events2, final2) = one, block
+    assert r2.flew_blocks and not r1.flew_blocks
     assert lines2 == lines1
     assert states2 == states1
     assert events2 == events1
@@ -140,9 +146,11 @@ def assert_same_run(tmp_path, scenario, **kwargs):
     return one
 
 
-def test_test_mode_flies_in_blocks_as_step_by_step(tmp_path):
+@pytest.mark.parametrize("instructor", [False, True])     # kaxan run opens the instructor's port
+def test_test_mode_flies_in_blocks_as_step_by_step(tmp_path, instructor):
     sc = default_scenario("test")
-    result, lines, states, _, _ = assert_same_run(tmp_path, sc, duration=21.37)   # past two checkpoints
+    result, lines, states, _, _ = assert_same_run(tmp_path, sc, duration=21.37,    # past two checkpoints
+                                                  instructor=instructor)
     assert result.steps == 2137 and len(lines) == 2139 and len(states) > 1000
 
 

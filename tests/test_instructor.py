@@ -598,6 +598,40 @@ def test_one_shot_calls_against_a_headless_run(tmp_path):
     assert not list((tmp_path / "rt").glob("instructor-*.json"))           # the run removed its file
 
 
+@pytest.mark.slow
+def test_a_console_commands_an_unpaced_run_between_its_blocks_of_steps(tmp_path):
+    """kaxan run --speed 0 flies in blocks of steps (kaxan.runner.live.app.BLOCK_STEPS); the
+    console's commands are carried out between them and reach the telemetry, and a bad one is
+    refused in one line."""
+    env = dict(os.environ, KAXAN_RUNTIME_DIR=str(tmp_path / "rt"))
+    env.pop("KAXAN_INSTRUCTOR_TOKEN", None)
+    csv = tmp_path / "run.csv"
+    proc = subprocess.Popen([sys.executable, "-m", "kaxan.runner", "run", "--fmu", str(require_kaxan_fmu()),
+                             "--test", "--headless", "--speed", "0", "--no-stream", "--duration", "100000",
+                             "--instructor", "127.0.0.1:0", "--telemetry", str(csv), "--quiet"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, cwd=REPO)
+    try:
+        m = re.search(r"--connect (127\.0\.0\.1:\d+)", proc.stderr.readline())
+        assert m
+        where = ["--connect", m.group(1)]
+        current = _kaxan("instructor", *where, "current", "0.4", "90", env=env)
+        assert current.returncode == 0, current.stderr
+        at = float(re.match(r"t = (\d+\.\d\d) s", current.stdout).group(1))
+        bad = _kaxan("instructor", *where, "fault", "9", "stuck", env=env)
+        assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and "thruster must be 1, 2, 3 or 4" in bad.stderr
+        assert _kaxan("instructor", *where, "mark", "between blocks", env=env).returncode == 0
+        proc.terminate()
+        proc.communicate(timeout=20)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    events = [(t, k, x) for t, k, x in read_events(csv) if k in ("inject", "mark")]
+    assert [x for _, _, x in events] == ["current 0.40 m/s towards 090° over 10 s (console)", "between blocks (console)"]
+    assert events[0][0] == pytest.approx(at + 0.01)          # the row after the step it was heard at
+    assert read_telemetry(csv)["current_speed"][-1] == pytest.approx(0.4)
+
+
 def _free_tcp_port():
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))

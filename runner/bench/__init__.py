@@ -134,8 +134,9 @@ def measure_fmu_vs_numpy(ctx: BenchContext) -> dict:
 
 
 def measure_loop_overhead(ctx: BenchContext) -> dict:
-    """Wall time per step of the real loop (kaxan.runner.live.app, test mode, unpaced, telemetry
-    and the stream to a listening socket, as `kaxan run --test --headless --speed 0` has them)
+    """Wall time per step of the real loop (kaxan.runner.live.app, test mode, unpaced, telemetry,
+    the stream to a listening socket and the instructor's port, as `kaxan run --test --headless
+    --speed 0` has them)
     beside the FMU calls it cannot avoid, interleaved three times (the medians): fmi2DoStep
     alone, and set inputs + doStep + read the 34 outputs.  runner_overhead_us = loop - that FMU
     work; runner_overhead_cpu_us the same in CPU time (this process: with its threads);
@@ -149,6 +150,7 @@ def measure_loop_overhead(ctx: BenchContext) -> dict:
     import statistics
 
     from ..live.app import BLOCK_STEPS, DEFAULT_STREAM_WALL_RATE, INPUT_NAMES, RunConfig, Simulator
+    from ..live.instructor import InstructorPort
     from ..fmi.session import OUTPUTS, FMUSession
     from ..formats.scenario import default_scenario
 
@@ -183,10 +185,13 @@ def measure_loop_overhead(ctx: BenchContext) -> dict:
         if not instruments:               # the loop as it was before the pilot's instruments (0.3.0)
             from ..formats.sensors import SensorConfig
             sc.sensors = SensorConfig(on=False)
+        # the instructor's port that every kaxan run opens (no console on it)
+        port = InstructorPort("127.0.0.1", 0, log=lambda m: None)
         with temporary_folder("kaxan-bench-") as tmp:
             cfg = RunConfig(fmu=path, scenario=sc, speed=0.0, duration=n * ctx.step,
                             telemetry=Path(tmp) / "bench.csv", stream=rx.getsockname(),
-                            stream_wall_rate=wall_rate, use_input=False, quiet=True, block_steps=block_steps)
+                            stream_wall_rate=wall_rate, use_input=False, quiet=True, block_steps=block_steps,
+                            instructor=port)
             sim = Simulator(cfg, log=lambda m: None)
             try:
                 c0, t0 = time.process_time(), time.perf_counter()
@@ -194,6 +199,7 @@ def measure_loop_overhead(ctx: BenchContext) -> dict:
                 wall, cpu = time.perf_counter() - t0, time.process_time() - c0
             finally:
                 sim.close()
+                port.close()
         try:
             while True:
                 rx.recv(4096)

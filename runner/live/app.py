@@ -97,9 +97,9 @@ DEFAULT_STREAM_RATE = 50.0    # Hz (a slower step rate: every step)
 #: states behind); in real time the cap is never reached
 DEFAULT_STREAM_WALL_RATE = 200.0   # Hz
 #: an unpaced run (--speed 0) in which nothing outside the loop can act between two steps (no
-#: pad, keyboard, window, console or controller FMU; no tether) flies this many steps at a
-#: time: the FMU steps them, the guard checks them at once, then each is judged, recorded and
-#: streamed in order, as one by one (Simulator._fly_block)
+#: pad, keyboard, window or controller FMU; no tether; an instructor's console is heard between
+#: blocks) flies this many steps at a time: the FMU steps them, the guard checks them at once,
+#: then each is judged, recorded and streamed in order, as one by one (Simulator._fly_block)
 BLOCK_STEPS = 64
 
 
@@ -899,9 +899,11 @@ class Simulator:
     # -- blocks of steps (an unpaced run nothing outside acts on) -------------------------
     def _blocks_allowed(self) -> bool:
         """Nothing outside the loop can act between two steps, and a block can be undone (the
-        FMU state saved at its start): :data:`BLOCK_STEPS`."""
+        FMU state saved at its start): :data:`BLOCK_STEPS`.  An instructor's console is heard
+        between blocks: at full speed when its command comes, in simulated time, is the
+        machine's doing anyway (a block is a millisecond or two of wall time)."""
         return (self.config.block_steps > 1 and self.pacer.period == 0.0 and self._pygame is None
-                and self.remote is None and self.instructor is None and self.config.window is None
+                and self.remote is None and self.config.window is None
                 and self.stage.kind == "holds" and self.stage.controlled is None and self.plant.tether is None
                 and bool(getattr(self.session, "can_save_state", False)))
 
@@ -1097,6 +1099,8 @@ class Simulator:
                         self.checkpoint()
                     if self._disk is not None and t >= self._next_disk - 1e-9:
                         self.write_checkpoint()
+                    if self.instructor is not None:
+                        self.instructor.publish(self)     # (the stream went out step by step)
                     continue
                 try:
                     self._update()
