@@ -110,6 +110,69 @@ def test_what_a_ramp_cannot_be_is_an_error_naming_it(tether, names, orders, rate
     assert abs(_end_offset(tether)) < 1e-12 and tether.get("rov_vx") == before
 
 
+def _ramp_to(fmu, names, ends, h=H):
+    """kaxan_fmi2RampInputs: the inputs ``names`` from where they are held to ``ends`` over h."""
+    import ctypes
+
+    k = len(names)
+    func = fmu._ramp_extension()
+    status = func(fmu._instance(), (ctypes.c_uint * k)(*fmu.refs(names)), ctypes.c_size_t(k),
+                  (ctypes.c_double * k)(*ends), ctypes.c_double(h))
+    if status > 1:
+        raise fmu._call_exception("kaxan_fmi2RampInputs", status)
+
+
+def test_a_ramp_to_an_end_value_is_the_derivative_the_master_would_set(tether):
+    """kaxan_fmi2RampInputs (one call of the Gauss-Seidel master's three): the step it ramps ends
+    where one ramped by fmi2SetRealInputDerivatives with the rate (end - held) * (1/h) does, bit
+    for bit, and the input holds the end value afterwards."""
+    assert tether._ramp_extension() is not None
+    start = tether.save_state()
+    held = tether.get("rov_vx"), tether.get("rov_z")
+    ends = [0.37, 4.9]
+    _ramp(tether, ["rov_vx", "rov_z"], [(e - v) * (1.0 / H) for e, v in zip(ends, held)])
+    tether.step()
+    by_derivatives = [tether.get(n) for n in ("bottom[1]", "bottom[3]", "force_x", "rov_vx", "rov_z")]
+    tether.restore_state(start)
+    _ramp_to(tether, ["rov_vx", "rov_z"], ends)
+    tether.step()
+    assert [tether.get(n) for n in ("bottom[1]", "bottom[3]", "force_x", "rov_vx", "rov_z")] == by_derivatives
+    assert by_derivatives[3:] == pytest.approx(ends, rel=1e-12)             # the inputs hold the end values
+    tether.free_state(start)
+
+
+@pytest.mark.parametrize("names, ends, h, says", [
+    (["force_x"], [1.0], H, "value reference {ref} is not a Real input"),
+    (["EA"], [1.0], H, "value reference {ref} is not a Real input"),
+    (["rov_vx"], [math.nan], H, "value reference {ref}: end value nan gives the derivative nan, not finite"),
+    (["rov_vx"], [1e308], 1e-300, "not finite"),
+    (["rov_vx"], [1.0], 0.0, "step 0 is not a positive finite number"),
+    (["rov_vx"], [1.0], -H, "is not a positive finite number"),
+    (["rov_vx"], [1.0], math.inf, "step inf is not a positive finite number"),
+])
+def test_what_a_ramp_to_an_end_cannot_be_is_an_error_naming_it(tether, names, ends, h, says):
+    before = tether.get("rov_vx")
+    with pytest.raises(FMICallException):
+        _ramp_to(tether, names, ends, h)
+    said = tether.last_error()
+    assert "kaxan_fmi2RampInputs" in said and says.format(ref=tether.refs(names)[0]) in said, said
+    tether.step()                                          # nothing was taken: the input held
+    assert abs(_end_offset(tether)) < 1e-12 and tether.get("rov_vx") == before
+
+
+def test_the_master_ramps_in_one_call_with_the_bits_of_three(monkeypatch):
+    """CoSimulation's Gauss-Seidel step hands the tether its ramp through kaxan_fmi2RampInputs
+    where the binary has it: the manoeuvre's trajectory and evaluations are those of the three
+    FMI calls (fmi2GetReal, the rates, fmi2SetRealInputDerivatives), bit for bit."""
+    with FMUSession(TETHER, step_size=H, required=None) as cable:
+        assert cable._ramp_extension() is not None
+    one_call, one_call_evaluations = _run(7.0)
+    monkeypatch.setattr(FMUSession, "use_ramp_extension", False)
+    three_calls, three_calls_evaluations = _run(7.0)
+    assert np.array_equal(one_call, three_calls) and one_call_evaluations == three_calls_evaluations
+    assert np.abs(np.diff(one_call[:, 3])).max() > 0.0                       # the cable did pull
+
+
 def _run(seconds: float, step: float = H, **options):
     """The manoeuvre of kaxan bench's system figures: (rows of TRAJECTORY, tether evaluations a step)."""
     n = int(round(seconds / step))

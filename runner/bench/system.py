@@ -15,8 +15,10 @@ coupling (a 1.5 m segment is a 6.7e4 N/m spring jerked taut).
   start values and inputs, no tether), the tether FMU alone (its inputs held at the start
   values) and the system with each coupling (Gauss-Seidel ramps the tether's inputs over a
   step: CoSimulation's ``interpolate_inputs``), and Gauss-Seidel with them held
-  (``system_gs_held``), every step reading the runner's 34 vehicle outputs (not the tether
-  alone); steps/s of each and the system's cost as a multiple of the vehicle alone.
+  (``system_gs_held``), and Gauss-Seidel ramping through the three FMI calls instead of
+  kaxan_fmi2RampInputs (``system_gs_fmi_ramps``), every step reading the runner's 34 vehicle
+  outputs (not the tether alone); steps/s of each and the system's cost as a multiple of the
+  vehicle alone.
 * :func:`coupling_difference`: the largest distance between the vehicle's positions under
   Jacobi and under Gauss-Seidel at 10 ms over 30 s of the manoeuvre, and each coupling's
   convergence under step halving (20, 10, 5, 2.5 ms against 1.25 ms, over the first 10 s): the
@@ -73,6 +75,12 @@ def step_cost(seconds: float = 10.0, step: float = 0.01, system_path=SYSTEM, chu
         held = stack.enter_context(CoSimulation(system, coupling="gauss-seidel", step_size=step,
                                                 start_values=MANOEUVRE, interpolate_inputs=False))
         loops["system_gs_held"] = (held.step, held.reader(OUTPUTS))
+        # Gauss-Seidel ramping the tether's inputs with the three FMI calls (fmi2GetReal of the
+        # held inputs, the rates in Python, fmi2SetRealInputDerivatives), not kaxan_fmi2RampInputs
+        fmi_ramps = stack.enter_context(CoSimulation(system, coupling="gauss-seidel", step_size=step,
+                                                     start_values=MANOEUVRE))
+        fmi_ramps.sessions[tether.name].use_ramp_extension = False
+        loops["system_gs_fmi_ramps"] = (fmi_ramps.step, fmi_ramps.reader(OUTPUTS))
         spent = dict.fromkeys(loops, 0.0)
         cpu = dict.fromkeys(loops, 0.0)
         done = 0
@@ -99,7 +107,7 @@ def step_cost(seconds: float = 10.0, step: float = 0.01, system_path=SYSTEM, chu
         figures[f"system_{c}_cost_x_vehicle"] = (rate["vehicle_alone"] / rate[f"system_{c}"], "x")
     figures["system_realtime_factor_gs"] = (rate["system_gs"] * step, "x real time")
     # the same ratios of this thread's CPU time: what another process's load does not change
-    for c in ("jacobi", "gs", "gs_held"):
+    for c in ("jacobi", "gs", "gs_held", "gs_fmi_ramps"):
         figures[f"system_{c}_cpu_cost_x_vehicle"] = (cpu[f"system_{c}"] / cpu["vehicle_alone"], "x (thread CPU time)")
     figures["tether_alone_cpu_steps_per_s"] = (n / cpu["tether_alone"], "steps/CPU s")
     # model evaluations per step: the work, whatever the machine

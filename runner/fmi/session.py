@@ -807,20 +807,32 @@ class FMUSession:
         master that stepped this FMU first hands the target the ramp between the two ends of
         the step instead of a jump at its start. No input is set: the target's own end values
         are the ramp's start, so the inputs are continuous from step to step. ``fetch``: the
-        transfer's half that reads this FMU's outputs into ``buf``."""
+        transfer's half that reads this FMU's outputs into ``buf``. A kaxan-built target takes
+        the ramp in one call (kaxan_fmi2RampInputs, runner/build/PATCHES.md "input-ramps"), the
+        same bits as the three FMI calls and the rates computed here."""
         held = (ctypes.c_double * k)()
         rates = (ctypes.c_double * k)()
         orders = (ctypes.c_int * k)(*([1] * k))
         count = ctypes.c_size_t(k)
-        bound = [None, None, None]     # target's _cfuncs, its inputs read back, their derivatives set
+        bound = [None, None, None, None]     # target's _cfuncs, inputs read back, derivatives set, the extension
+
+        def bind() -> None:
+            bound[0], instance = target._cfuncs, target._instance()
+            extension = target._ramp_extension()
+            bound[3] = None if extension is None else partial(extension, instance, target_vrs, count, buf)
+            bound[1] = partial(target._raw("fmi2GetReal"), instance, target_vrs, count, held)
+            bound[2] = partial(target._raw("fmi2SetRealInputDerivatives"), instance, target_vrs, count,
+                               orders, rates)
 
         def ramp(h: float) -> None:
             if bound[0] is not target._cfuncs:
-                bound[0], instance = target._cfuncs, target._instance()
-                bound[1] = partial(target._raw("fmi2GetReal"), instance, target_vrs, count, held)
-                bound[2] = partial(target._raw("fmi2SetRealInputDerivatives"), instance, target_vrs, count,
-                                   orders, rates)
+                bind()
             fetch()
+            if bound[3] is not None:
+                status = bound[3](ctypes.c_double(h))
+                if status > _WARNING:
+                    raise target._call_exception("kaxan_fmi2RampInputs", status)
+                return
             status = bound[1]()
             if status > _WARNING:
                 raise target._call_exception("fmi2GetReal", status)
@@ -832,6 +844,16 @@ class FMUSession:
                 raise target._call_exception("fmi2SetRealInputDerivatives", status)
 
         return ramp
+
+    #: False: ramps through the three FMI calls even where the binary has kaxan_fmi2RampInputs
+    #: (the tests compare the two)
+    use_ramp_extension = True
+
+    def _ramp_extension(self):
+        """The binary's kaxan_fmi2RampInputs (raw, as :meth:`_raw`), or None without it."""
+        if not self.use_ramp_extension or self.fmi != 2 or getattr(self._fmu.dll, "kaxan_fmi2RampInputs", None) is None:
+            return None
+        return self._raw("kaxan_fmi2RampInputs")
 
     @property
     def can_interpolate_inputs(self) -> bool:
